@@ -1,0 +1,26 @@
+"""skidsteer: dynamics of skid-steered wheeled robots, starting with the Pioneer 3-AT.
+
+Quick start::
+
+    import skidsteer as ss
+    traj = ss.simulate(ss.pioneer3at(), "straight")
+    traj.distance(), traj.plot("straight.png")
+"""
+
+from .drive import ConstantTorque, Hold, PiecewiseTorque, SampledTorque, read_torque_csv
+from .model import CoulombOptions
+from .scenarios import REGISTRY as SCENARIOS
+from .scenarios import InitialState, Reference, Scenario
+from .simulate import MODELS, SimulationError, simulate
+from .terrain import FLAT, Plane
+from .trajectory import MARKER, Trajectory
+from .vehicle import ParameterError, Vehicle, load, pioneer3at, save
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConstantTorque", "CoulombOptions", "FLAT", "Hold", "InitialState", "MARKER", "MODELS",
+    "ParameterError", "PiecewiseTorque", "Plane", "Reference", "SCENARIOS", "SampledTorque",
+    "Scenario", "SimulationError", "Trajectory", "Vehicle", "load", "pioneer3at",
+    "read_torque_csv", "save", "simulate",
+]

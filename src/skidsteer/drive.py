@@ -1,0 +1,196 @@
+"""Drive: commanded side torques (schedules) and the torque controller's limits.
+
+A *schedule* maps time (s) to the commanded side torques ``(τ_left, τ_right)`` in N·m; each side
+drives its two chained wheels (thesis 1.5). :class:`Hold` instead locks the wheels (brakes on).
+
+The delivered torque is the command clipped to the envelope of a DC motor driven by a current
+(torque) controller from a fixed battery voltage (thesis 1.5.1: "by maintaining a constant
+torque, the velocity keeps increasing until the saturation limit of the motor"). With ``τ_max``
+the side's current-limited torque and ``v₀`` the no-load rim speed, the back-EMF leaves::
+
+    τ_hi(v) = min(τ_max, τ_max (1 − v / v₀))      τ_lo(v) = max(−τ_max, −τ_max (1 + v / v₀))
+
+where ``v`` is the side's wheel rim speed, m/s (under the thesis's no-longitudinal-slip
+assumption, the side's longitudinal contact velocity). This is the linear torque–speed line
+of a DC motor whose stall torque equals the current limit; it makes the speed plateau depend
+on the load (about 0.92 m/s on the flat, lower uphill), as measured. Above ``v₀`` the
+envelope turns negative: the motor brakes, as a DC motor at full voltage does.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .vehicle import Drive, ParameterError
+
+
+def delivered_torque(command: float, rim_speed: float, drive: Drive) -> float:
+    """Side torque (N·m) the controller delivers for ``command`` at ``rim_speed`` (m/s)."""
+    return envelope_clip(command, rim_speed, drive.max_side_torque, drive.no_load_speed)
+
+
+def envelope_clip(command: float, v: float, tau_max: float, v0: float) -> float:
+    """Clip ``command`` to the DC-motor envelope (module docstring); scalars, SI."""
+    if v0 == math.inf:
+        hi, lo = tau_max, -tau_max
+    else:
+        hi = min(tau_max, tau_max * (1.0 - v / v0))
+        lo = max(-tau_max, -tau_max * (1.0 + v / v0))
+    if command > hi:
+        return hi
+    if command < lo:
+        return lo
+    return command
+
+
+def _check_finite(values, what: str) -> None:
+    arr = np.asarray(values, dtype=float)
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ParameterError(f"{what}[{bad[0]}] = {arr.flat[bad[0]]}: must be a finite number")
+
+
+@dataclass(frozen=True)
+class ConstantTorque:
+    """Constant side torques, N·m."""
+
+    left: float
+    right: float
+    locked = False
+
+    def __post_init__(self) -> None:
+        for side in ("left", "right"):
+            v = getattr(self, side)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(f"inputs.{side} = {v!r} N·m: must be a finite number")
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return ()
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        return (self.left, self.right)
+
+    def describe(self) -> str:
+        return f"constant torque left {self.left:g} N·m, right {self.right:g} N·m"
+
+
+@dataclass(frozen=True)
+class PiecewiseTorque:
+    """Piecewise-constant side torques: ``left[k], right[k]`` hold from ``times[k]`` until
+    ``times[k+1]`` (the last value holds on). ``times[0]`` must be 0 s."""
+
+    times: tuple[float, ...]
+    left: tuple[float, ...]
+    right: tuple[float, ...]
+    locked = False
+
+    def __post_init__(self) -> None:
+        n = len(self.times)
+        if n == 0:
+            raise ParameterError("inputs.times: must hold at least one time")
+        for name in ("left", "right"):
+            if len(getattr(self, name)) != n:
+                raise ParameterError(
+                    f"inputs.{name}: has {len(getattr(self, name))} values, times has {n}")
+        _check_finite(self.times, "inputs.times")
+        _check_finite(self.left, "inputs.left")
+        _check_finite(self.right, "inputs.right")
+        if self.times[0] != 0:
+            raise ParameterError(f"inputs.times[0] = {self.times[0]} s: must be 0")
+        if any(b <= a for a, b in zip(self.times, self.times[1:])):
+            raise ParameterError("inputs.times: must be strictly increasing")
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return tuple(self.times[1:])
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        k = int(np.searchsorted(self.times, t, side="right")) - 1
+        k = max(k, 0)
+        return (self.left[k], self.right[k])
+
+    def describe(self) -> str:
+        return f"piecewise torque, {len(self.times)} segments"
+
+
+@dataclass(frozen=True)
+class SampledTorque:
+    """Side torques sampled in time, linearly interpolated, held after the last sample."""
+
+    times: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    source: str = ""
+    locked = False
+
+    def __post_init__(self) -> None:
+        where = f"inputs ({self.source})" if self.source else "inputs"
+        if len(self.times) < 1:
+            raise ParameterError(f"{where}: no samples")
+        _check_finite(self.times, f"{where}.t")
+        _check_finite(self.left, f"{where}.tau_left")
+        _check_finite(self.right, f"{where}.tau_right")
+        if np.any(np.diff(self.times) <= 0):
+            raise ParameterError(f"{where}.t: times must be strictly increasing")
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return ()
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        return (float(np.interp(t, self.times, self.left)),
+                float(np.interp(t, self.times, self.right)))
+
+    def describe(self) -> str:
+        return f"sampled torque, {len(self.times)} samples {self.source}".strip()
+
+
+def read_torque_csv(path: str | os.PathLike) -> SampledTorque:
+    """Read a CSV with header ``t,tau_left,tau_right`` (s, N·m, N·m)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"torque CSV {str(p)!r}: not found")
+    with p.open(newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        need = ["t", "tau_left", "tau_right"]
+        if reader.fieldnames is None or any(c not in reader.fieldnames for c in need):
+            raise ParameterError(
+                f"torque CSV {str(p)!r}: header must have columns {need}, got {reader.fieldnames}")
+        rows = list(reader)
+    cols = {c: [] for c in need}
+    for i, row in enumerate(rows, start=2):
+        for c in need:
+            try:
+                cols[c].append(float(row[c]))
+            except (TypeError, ValueError):
+                raise ParameterError(
+                    f"torque CSV {str(p)!r} line {i}: {c} = {row[c]!r} is not a number") from None
+    return SampledTorque(np.array(cols["t"]), np.array(cols["tau_left"]),
+                         np.array(cols["tau_right"]), source=str(p))
+
+
+@dataclass(frozen=True)
+class Hold:
+    """Wheels locked (brakes on, no drive torque): the tyres can only slide."""
+
+    locked = True
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        return ()
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        return (0.0, 0.0)
+
+    def describe(self) -> str:
+        return "wheels held (locked)"
+
+
+Schedule = ConstantTorque | PiecewiseTorque | SampledTorque | Hold

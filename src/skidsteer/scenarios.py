@@ -1,0 +1,254 @@
+"""Scenarios: small registered objects (initial state, inputs, terrain, duration, references).
+
+:data:`REGISTRY` is an explicit dict of the built-in scenarios; :func:`get` looks one up by
+name and :func:`load` reads a user scenario from TOML (layout in :func:`from_dict`).
+
+References are the thesis's figures (SPEC.md, "Runs to compare against"): measured on the
+robot, its MATLAB model and its ADAMS model, each for a named quantity (:data:`QUANTITIES`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from .drive import ConstantTorque, Hold, PiecewiseTorque, Schedule, read_torque_csv
+from .terrain import FLAT, Plane, deg_to_rad
+from .trajectory import MARKER, Trajectory
+from .vehicle import ParameterError
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial conditions: plane position (m), heading (rad), body velocities (m/s, rad/s)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    heading: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    yaw_rate: float = 0.0
+
+    def __post_init__(self) -> None:
+        for k, v in self.__dict__.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(f"initial.{k} = {v!r}: must be a finite number")
+
+
+QUANTITIES: dict[str, tuple[str, Callable[[Trajectory], float]]] = {
+    "distance": ("CG displacement, start to end (m)", lambda tr: tr.distance()),
+    "path_length": ("CG path length (m)", lambda tr: tr.path_length()),
+    "marker_circle_diameter": ("circle through the marker 0.23 m behind the CG (m)",
+                               lambda tr: tr.circle_diameter(MARKER)),
+    "cg_circle_diameter": ("circle through the CG path (m)", lambda tr: tr.circle_diameter()),
+}
+"""Named scalar results a reference can be compared on: ``name -> (description, function)``."""
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A thesis figure for one quantity; ``None`` where the thesis gives none."""
+
+    quantity: str
+    measured: float | None = None
+    matlab: float | None = None
+    adams: float | None = None
+    note: str = ""
+
+    def __post_init__(self) -> None:
+        if self.quantity not in QUANTITIES:
+            raise ParameterError(
+                f"reference.quantity = {self.quantity!r}: must be one of {sorted(QUANTITIES)}")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named run. ``drive`` overrides the vehicle's drive limits (dotted keys under
+    ``drive.``) where the thesis ran a drive other than the robot's torque controller."""
+
+    name: str
+    description: str
+    inputs: Schedule
+    duration: float
+    terrain: Plane = FLAT
+    initial: InitialState = InitialState()
+    references: tuple[Reference, ...] = ()
+    drive: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
+                and self.duration > 0):
+            raise ParameterError(f"duration = {self.duration!r} s: must be positive and finite")
+        for k in self.drive:
+            if k not in ("max_side_torque", "no_load_speed"):
+                raise ParameterError(f"drive.{k}: unknown key; allowed: max_side_torque, "
+                                     "no_load_speed")
+
+
+_CIRCLE_DRIVE = {"max_side_torque": 20.0}
+CIRCLE_NOTE = ("ADAMS drove the right wheels at twice the left's speed, 'about 20 and 10 N·m' "
+                "(thesis 4.2.1); without a speed-controlled drive we apply that torque pair, "
+                "lifting the side torque limit to 20 N·m so it is delivered")
+
+REGISTRY: dict[str, Scenario] = {
+    s.name: s
+    for s in (
+        Scenario(
+            "straight", "Straight run on the lab floor, 3.4362 N·m a side for 5 s (thesis 3.2.1)",
+            ConstantTorque(3.4362, 3.4362), 5.0,
+            references=(Reference("distance", measured=4.62, matlab=4.79, adams=4.65,
+                                  note="measured: average of repeats; ADAMS at 0.9 m/s"),)),
+        Scenario(
+            "curve", "Curve on the lab floor, right 9 N·m, left −5 N·m for 5 s (thesis 3.2.2)",
+            ConstantTorque(-5.0, 9.0), 5.0,
+            references=(
+                Reference("marker_circle_diameter", measured=0.78, adams=0.72,
+                          note="marker 0.23 m behind the CG; ADAMS 'about 0.72 m'"),
+                Reference("cg_circle_diameter", measured=0.32, matlab=0.25,
+                          note="measured CG circle inferred: 0.78/2 − 0.23 = 0.16 m radius"),
+            )),
+        Scenario(
+            "incline", "Up a 10° outdoor ramp, 10.308 N·m a side for 4 s (thesis 3.2.3)",
+            ConstantTorque(10.308, 10.308), 4.0, terrain=Plane.from_degrees(10.0),
+            references=(Reference("distance", measured=2.54, matlab=2.5, adams=2.8,
+                                  note="ADAMS 'approximately 2.8 m'"),)),
+        Scenario(
+            "listing-incline", "The appendix listing's own run: 8.2 N·m a side, 10° plane, 5 s "
+            "(thesis appendix A; its published MATLAB figure is about 2.5 m)",
+            ConstantTorque(8.2, 8.2), 5.0, terrain=Plane.from_degrees(10.0),
+            references=(Reference("distance", matlab=2.5,
+                                  note="the listing as printed; compare the thesis-listing model"),)),
+        Scenario(
+            "circle-flat", "Right side driven at twice the left (20 / 10 N·m), flat, 10 s "
+            "(thesis 4.2.1, ADAMS only; a closed circle)",
+            ConstantTorque(10.0, 20.0), 10.0, drive=_CIRCLE_DRIVE),
+        Scenario(
+            "circle-uphill", "20 / 10 N·m starting up a +10° plane, 10 s (thesis 4.2.1, ADAMS "
+            "only; cannot complete the circle, drifts down the slope)",
+            ConstantTorque(10.0, 20.0), 10.0, terrain=Plane.from_degrees(10.0),
+            drive=_CIRCLE_DRIVE),
+        Scenario(
+            "circle-downhill", "20 / 10 N·m starting down a −10° plane, 10 s (thesis 4.2.1, "
+            "ADAMS only; slides down, then recovers a curve)",
+            ConstantTorque(10.0, 20.0), 10.0, terrain=Plane.from_degrees(-10.0),
+            drive=_CIRCLE_DRIVE),
+    )
+}
+
+
+def get(name: str) -> Scenario:
+    """Built-in scenario by name."""
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        raise ParameterError(
+            f"scenario {name!r}: unknown; built-in scenarios are {sorted(REGISTRY)} "
+            "(or give a scenario TOML file)") from None
+
+
+def resolve(name_or_path: str) -> Scenario:
+    """A built-in name, or a path to a scenario TOML file."""
+    if name_or_path in REGISTRY:
+        return REGISTRY[name_or_path]
+    if name_or_path.endswith(".toml") or os.path.sep in name_or_path:
+        return load(name_or_path)
+    return get(name_or_path)
+
+
+def _table(data: dict[str, Any], key: str, allowed: set[str]) -> dict[str, Any]:
+    t = data.get(key, {})
+    if not isinstance(t, dict):
+        raise ParameterError(f"{key}: expected a table")
+    unknown = sorted(set(t) - allowed)
+    if unknown:
+        raise ParameterError(f"{key}.{unknown[0]}: unknown key; allowed: {sorted(allowed)}")
+    return t
+
+
+def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenario:
+    """Scenario from the TOML layout::
+
+        name = "my-run"
+        description = "..."          # optional
+        duration = 5.0               # s
+        [terrain]                    # optional; degrees
+        slope_deg = 10.0
+        uphill_deg = 0.0
+        [initial]                    # optional
+        x = 0.0                      # m (plane frame)
+        y = 0.0
+        heading_deg = 0.0
+        vx = 0.0                     # m/s (body)
+        vy = 0.0
+        yaw_rate = 0.0               # rad/s
+        [inputs]
+        type = "constant"            # left = .., right = ..   (N·m)
+        # type = "piecewise"         # times = [..] (s), left = [..], right = [..]
+        # type = "csv"               # path = "torques.csv" (columns t, tau_left, tau_right)
+        # type = "hold"              # wheels locked
+        [drive]                      # optional overrides of the vehicle's drive limits
+        max_side_torque = 20.0
+        [[reference]]                # optional
+        quantity = "distance"
+        measured = 4.62
+    """
+    allowed = {"name", "description", "duration", "terrain", "initial", "inputs", "drive",
+               "reference"}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ParameterError(f"scenario: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
+    for k in ("name", "duration", "inputs"):
+        if k not in data:
+            raise ParameterError(f"scenario: missing key {k!r}")
+    terr = _table(data, "terrain", {"slope_deg", "uphill_deg"})
+    terrain = Plane.from_degrees(terr.get("slope_deg", 0.0), terr.get("uphill_deg", 0.0))
+    ini = _table(data, "initial", {"x", "y", "heading_deg", "vx", "vy", "yaw_rate"})
+    initial = InitialState(
+        x=ini.get("x", 0.0), y=ini.get("y", 0.0),
+        heading=deg_to_rad(ini.get("heading_deg", 0.0), "initial.heading_deg"),
+        vx=ini.get("vx", 0.0), vy=ini.get("vy", 0.0), yaw_rate=ini.get("yaw_rate", 0.0))
+    inp = _table(data, "inputs", {"type", "left", "right", "times", "path"})
+    kind = inp.get("type")
+    if kind == "constant":
+        inputs: Schedule = ConstantTorque(inp.get("left"), inp.get("right"))
+    elif kind == "piecewise":
+        inputs = PiecewiseTorque(tuple(inp.get("times", ())), tuple(inp.get("left", ())),
+                                 tuple(inp.get("right", ())))
+    elif kind == "csv":
+        if "path" not in inp:
+            raise ParameterError("inputs.path: missing (CSV with columns t, tau_left, tau_right)")
+        inputs = read_torque_csv(Path(base_dir) / inp["path"])
+    elif kind == "hold":
+        inputs = Hold()
+    else:
+        raise ParameterError(
+            f"inputs.type = {kind!r}: must be one of 'constant', 'piecewise', 'csv', 'hold'")
+    drive = _table(data, "drive", {"max_side_torque", "no_load_speed"})
+    refs = data.get("reference", [])
+    if not isinstance(refs, list):
+        raise ParameterError("reference: expected an array of tables ([[reference]])")
+    references = []
+    for i, r in enumerate(refs):
+        bad = sorted(set(r) - {"quantity", "measured", "matlab", "adams", "note"})
+        if bad:
+            raise ParameterError(f"reference[{i}].{bad[0]}: unknown key")
+        references.append(Reference(**r))
+    return Scenario(name=str(data["name"]), description=str(data.get("description", "")),
+                    inputs=inputs, duration=data["duration"], terrain=terrain, initial=initial,
+                    references=tuple(references), drive=dict(drive))
+
+
+def load(path: str | os.PathLike) -> Scenario:
+    """Read a scenario TOML file (CSV inputs are relative to it)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"scenario file {str(p)!r}: not found")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"scenario file {str(p)!r}: not valid TOML ({e})") from None
+    return from_dict(data, base_dir=p.parent)

@@ -1,0 +1,305 @@
+"""Vehicle parameters: frozen, typed, nested dataclasses; TOML load/save; validation.
+
+Every quantity is SI. Body frame follows ROS REP-103: x forward, y left, z up, origin at the
+centre of gravity (CG). Wheels are numbered as in the thesis (section 3.1): 1 front-left,
+2 front-right, 3 rear-left, 4 rear-right.
+
+The Pioneer 3-AT preset holds the values the thesis measured in chapter 2 (see
+``shared/SPEC.md``); :func:`pioneer3at` returns it and ``data/pioneer3at.toml`` is the same
+preset as a file.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import tomllib
+from dataclasses import asdict, dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+
+class ParameterError(ValueError):
+    """A parameter is missing, unknown or outside its allowed range.
+
+    The message always names the field (dotted path), the value and the rule.
+    """
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Wheel positions and body size, metres.
+
+    Attributes
+    ----------
+    cg_to_front_axle : float
+        ``a``: distance along body x from the CG forward to the front axle, m (thesis 2.1.1).
+    cg_to_rear_axle : float
+        ``b``: distance along body x from the CG back to the rear axle, m. ``a + b`` is the
+        wheelbase. Both positive means the CG lies between the axles.
+    track : float
+        ``t``: lateral distance between left and right wheel centres, m.
+    cg_height : float
+        ``h``: height of the CG above the ground plane, m (thesis 2.1, tilt test).
+    wheel_radius : float
+        ``r``: tyre radius, m.
+    wheel_width : float
+        Tyre width, m (drawing and the multibody backend only).
+    body_length, body_width, body_height : float
+        Outer size of the chassis box, m (drawing only).
+    """
+
+    cg_to_front_axle: float
+    cg_to_rear_axle: float
+    track: float
+    cg_height: float
+    wheel_radius: float
+    wheel_width: float
+    body_length: float
+    body_width: float
+    body_height: float
+
+    @property
+    def wheelbase(self) -> float:
+        """``L = a + b``, m."""
+        return self.cg_to_front_axle + self.cg_to_rear_axle
+
+
+@dataclass(frozen=True)
+class MassProperties:
+    """Mass and principal moments of inertia about the CG in body axes.
+
+    Attributes
+    ----------
+    mass : float
+        Total mass, kg.
+    ixx, iyy, izz : float
+        Moments of inertia about body x (roll), y (pitch), z (yaw) through the CG, kg·m².
+        The planar model uses ``izz`` only; the others are kept for the multibody backend.
+    """
+
+    mass: float
+    ixx: float
+    iyy: float
+    izz: float
+
+
+@dataclass(frozen=True)
+class TyreGround:
+    """Tyre–ground contact coefficients (dimensionless).
+
+    Attributes
+    ----------
+    friction_coefficient : float
+        ``µ``: Coulomb friction coefficient, sliding force / normal force (thesis 2.3).
+    rolling_resistance : float
+        ``fr``: rolling resistance force / normal force (thesis 2.3).
+    """
+
+    friction_coefficient: float
+    rolling_resistance: float
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Limits of the torque controller, per side (two chained wheels).
+
+    The delivered side torque is the commanded one clipped to a DC motor's envelope at full
+    battery voltage: ``|τ| ≤ max_side_torque`` (current limit) and, in the direction of motion,
+    ``τ ≤ max_side_torque (1 − v/no_load_speed)`` (back-EMF), see :mod:`skidsteer.drive`.
+
+    Attributes
+    ----------
+    max_side_torque : float
+        Largest torque one side delivers, N·m (thesis 1.5.1: about 10 N·m). ``inf`` disables.
+    no_load_speed : float
+        Wheel rim speed at which the motor's torque falls to zero, m/s (thesis 1.5.1: the
+        robot saturates near 1 m/s). ``inf`` disables the speed limit.
+    """
+
+    max_side_torque: float
+    no_load_speed: float
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A skid-steered, four-wheeled vehicle. All fields SI."""
+
+    name: str
+    geometry: Geometry
+    mass: MassProperties
+    tyre: TyreGround
+    drive: Drive
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    @property
+    def weight(self) -> float:
+        """``m g``, N, with standard gravity."""
+        return self.mass.mass * STANDARD_GRAVITY
+
+    def wheel_positions(self) -> tuple[tuple[float, float], ...]:
+        """Contact points (x, y) in body axes, m, wheels 1..4 (FL, FR, RL, RR)."""
+        g = self.geometry
+        a, b, half = g.cg_to_front_axle, g.cg_to_rear_axle, g.track / 2
+        return ((a, half), (a, -half), (-b, half), (-b, -half))
+
+    def with_changes(self, **changes: Any) -> "Vehicle":
+        """Copy with dotted-path changes, e.g. ``with_changes(**{"tyre.rolling_resistance": 0})``."""
+        data = to_dict(self)
+        for key, value in changes.items():
+            node = data
+            *parents, leaf = key.split(".")
+            for p in parents:
+                if p not in node or not isinstance(node[p], dict):
+                    raise ParameterError(f"{key}: no such parameter group {p!r}")
+                node = node[p]
+            if leaf not in node:
+                raise ParameterError(f"{key}: no such parameter")
+            node[leaf] = value
+        return from_dict(data)
+
+
+STANDARD_GRAVITY = 9.80665  # m/s², ISO 80000-3
+
+
+# --------------------------------------------------------------------------------------------
+# validation
+
+_POSITIVE = {
+    "geometry": ("cg_to_front_axle", "cg_to_rear_axle", "track", "cg_height", "wheel_radius",
+                 "wheel_width", "body_length", "body_width", "body_height"),
+    "mass": ("mass", "ixx", "iyy", "izz"),
+    "drive": ("max_side_torque", "no_load_speed"),
+}
+_NON_NEGATIVE = {"tyre": ("friction_coefficient", "rolling_resistance")}
+_INF_ALLOWED = {("drive", "max_side_torque"), ("drive", "no_load_speed")}
+
+
+def validate(vehicle: Vehicle) -> None:
+    """Check every field; raise :class:`ParameterError` naming the field, value and rule."""
+    if not isinstance(vehicle.name, str) or not vehicle.name:
+        raise ParameterError(f"name = {vehicle.name!r}: must be a non-empty string")
+    for group, names in (_POSITIVE | _NON_NEGATIVE).items():
+        obj = getattr(vehicle, group)
+        for n in names:
+            v = getattr(obj, n)
+            where = f"{group}.{n}"
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ParameterError(f"{where} = {v!r}: must be a number")
+            if math.isnan(v):
+                raise ParameterError(f"{where} = nan: must be a finite number")
+            if math.isinf(v) and (group, n) not in _INF_ALLOWED:
+                raise ParameterError(f"{where} = {v}: must be finite")
+            if group in _POSITIVE and not v > 0:
+                rule = "must be positive"
+                if n == "cg_to_rear_axle":
+                    rule += " (the CG must lie between the axles; negative is behind the rear axle)"
+                if n == "cg_to_front_axle":
+                    rule += " (the CG must lie between the axles; negative is ahead of the front axle)"
+                raise ParameterError(f"{where} = {v}: {rule}")
+            if group in _NON_NEGATIVE and v < 0:
+                raise ParameterError(f"{where} = {v}: must be non-negative")
+
+
+# --------------------------------------------------------------------------------------------
+# dict / TOML
+
+_GROUPS = {"geometry": Geometry, "mass": MassProperties, "tyre": TyreGround, "drive": Drive}
+
+
+def to_dict(vehicle: Vehicle) -> dict[str, Any]:
+    """Nested plain dict, the TOML layout."""
+    return asdict(vehicle)
+
+
+def from_dict(data: dict[str, Any], source: str = "vehicle") -> Vehicle:
+    """Build a validated :class:`Vehicle` from the TOML layout; unknown or missing keys fail."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"{source}: expected a table, got {type(data).__name__}")
+    allowed = {"name", *_GROUPS}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ParameterError(f"{source}: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
+    missing = sorted(allowed - set(data))
+    if missing:
+        raise ParameterError(f"{source}: missing key {missing[0]!r}")
+    groups = {}
+    for gname, cls in _GROUPS.items():
+        table = data[gname]
+        if not isinstance(table, dict):
+            raise ParameterError(f"{gname}: expected a table, got {table!r}")
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(table) - set(names))
+        if unknown:
+            raise ParameterError(f"{gname}.{unknown[0]}: unknown key; allowed: {names}")
+        missing = [n for n in names if n not in table]
+        if missing:
+            raise ParameterError(f"{gname}.{missing[0]}: missing")
+        for n in names:
+            v = table[n]
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ParameterError(f"{gname}.{n} = {v!r}: must be a number")
+        groups[gname] = cls(**{n: float(table[n]) for n in names})
+    return Vehicle(name=data["name"], **groups)
+
+
+def load(path: str | os.PathLike) -> Vehicle:
+    """Read a vehicle TOML file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ParameterError(f"vehicle file {str(p)!r}: not found") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"vehicle file {str(p)!r}: not valid TOML ({e})") from None
+    return from_dict(data, source=str(p))
+
+
+def dumps(vehicle: Vehicle) -> str:
+    """The vehicle as TOML text, with a unit comment header."""
+    header = (
+        "# skidsteer vehicle file. SI units: m, kg, kg*m^2, N*m, m/s; coefficients dimensionless.\n"
+        "# Body axes REP-103 (x forward, y left, z up), origin at the CG.\n"
+    )
+    return header + tomli_w.dumps(to_dict(vehicle))
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file and rename: never half-written."""
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.",
+                               suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+        os.replace(tmp, p)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save(vehicle: Vehicle, path: str | os.PathLike) -> None:
+    """Write the vehicle as TOML, atomically."""
+    atomic_write_text(path, dumps(vehicle))
+
+
+def pioneer3at() -> Vehicle:
+    """The Pioneer 3-AT as measured in the thesis (chapter 2; SPEC.md table)."""
+    text = resources.files("skidsteer").joinpath("data/pioneer3at.toml").read_text("utf-8")
+    return from_dict(tomllib.loads(text), source="pioneer3at preset")
+
+
+__all__ = [
+    "Drive", "Geometry", "MassProperties", "ParameterError", "STANDARD_GRAVITY", "TyreGround",
+    "Vehicle", "atomic_write_text", "dumps", "from_dict", "load", "pioneer3at", "save",
+    "to_dict", "validate",
+]
