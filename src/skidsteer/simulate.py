@@ -72,7 +72,8 @@ class _Coulomb:
 
     def geometry(self, states, terrain, vehicle):
         xy, heading = states[:, :2], states[:, 2]
-        return xy, heading, _plane_pose(terrain, xy, heading, vehicle.geometry.cg_height)
+        pose = _plane_pose(terrain, xy, heading, vehicle.geometry.cg_height)
+        return xy, heading, pose, states[:, 3:6]
 
 
 @dataclass(frozen=True)
@@ -116,7 +117,8 @@ class _Listing:
         yaw, pitch = rpy[:, 2], rpy[:, 1]
         bx = np.column_stack([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch),
                               -np.sin(pitch)]) @ r_wp
-        return xy, np.arctan2(bx[:, 1], bx[:, 0]), pose
+        velocity = np.column_stack([states[:, 3], -states[:, 4], -states[:, 2]])  # SAE -> REP-103
+        return xy, np.arctan2(bx[:, 1], bx[:, 0]), pose, velocity
 
 
 MODELS: dict[str, Any] = {m.name: m for m in (_Coulomb(), _Listing())}
@@ -252,10 +254,11 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     outputs = {n: outs[:, i] for i, n in enumerate(m.output_names)}
     if "min_load_ratio" in outputs and not log:
         log.extend(_liftoff_intervals(t, outputs))
-    xy, heading, pose = m.geometry(states, terrain, vehicle)
+    xy, heading, pose, velocity = m.geometry(states, terrain, vehicle)
     return Trajectory(
         t=t, states=states, state_names=names, state_units=m.state_units, inputs=cmds,
-        outputs=outputs, pose=pose, plane_xy=xy, heading=heading, vehicle=vehicle,
+        outputs=outputs, pose=pose, plane_xy=xy, heading=heading, velocity=velocity,
+        vehicle=vehicle,
         terrain=terrain, model=model, scenario=sc.name if sc else None, events=log,
         settings={"method": method, "rtol": rtol, "atol": atol, "dt": dt,
                   "output_dt": output_dt, "evaluations": evals[0],

@@ -43,6 +43,8 @@ class Trajectory:
     pose : (N, 6) world pose of the CG, :data:`POSE_NAMES`.
     plane_xy : (N, 2) CG position in terrain-plane coordinates, m.
     heading : (N,) in-plane heading, rad.
+    velocity : (N, 3) CG velocity in body axes (REP-103) and yaw rate: vx, vy (m/s), wz (rad/s),
+        whatever the model's own state layout.
     """
 
     t: np.ndarray
@@ -54,6 +56,7 @@ class Trajectory:
     pose: np.ndarray
     plane_xy: np.ndarray
     heading: np.ndarray
+    velocity: np.ndarray
     vehicle: Vehicle
     terrain: Plane
     model: str

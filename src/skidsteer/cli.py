@@ -1,0 +1,170 @@
+"""``skidsteer`` command line: a thin layer over the library.
+
+Exit codes: 0 success; 2 bad input (a one-line ``error: ...`` on stderr, nothing written);
+3 the simulation failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from . import scenarios as _scenarios
+from .simulate import MODELS, SimulationError, simulate
+from .trajectory import MARKER
+from .vehicle import ParameterError, atomic_write_text, load, pioneer3at
+
+
+def _vehicle(path: str | None):
+    return load(path) if path else pioneer3at()
+
+
+def _check_output(path: str | None, what: str) -> None:
+    """Fail before any work if an output file could not be written."""
+    if path is None or path == "-":
+        return
+    parent = Path(path).resolve().parent
+    if not parent.is_dir():
+        raise ParameterError(f"{what} = {path!r}: directory {str(parent)!r} does not exist")
+
+
+def cmd_scenarios(args) -> int:
+    print(f"{'name':16s} {'duration':>8s} {'slope':>6s}  inputs / description")
+    for s in _scenarios.REGISTRY.values():
+        print(f"{s.name:16s} {s.duration:7.1f}s {s.terrain.slope_deg:5.1f}°  "
+              f"{s.inputs.describe()}")
+        print(f"{'':34s}{s.description}")
+    return 0
+
+
+def _summary(traj, sc) -> str:
+    f = traj.final
+    lines = [
+        f"scenario   {traj.scenario}  ({sc.description})",
+        f"model      {traj.model}   method {traj.settings['method']} "
+        f"rtol {traj.settings['rtol']:g} atol {traj.settings['atol']:g}   "
+        f"{traj.settings['evaluations']} RHS evaluations",
+        f"vehicle    {traj.vehicle.name}   terrain slope {traj.terrain.slope_deg:.2f}° "
+        f"uphill {math.degrees(traj.terrain.uphill):.1f}°",
+        f"duration   {traj.t[-1]:.3f} s",
+        f"distance   {traj.distance():.4f} m (CG displacement)   path length "
+        f"{traj.path_length():.4f} m",
+        f"final pose x {f['X']:.4f} m  y {f['Y']:.4f} m  z {f['Z']:.4f} m  roll "
+        f"{math.degrees(f['roll']):.2f}°  pitch {math.degrees(f['pitch']):.2f}°  yaw "
+        f"{math.degrees(f['yaw_world']):.2f}°",
+        f"final vel  vx {traj.velocity[-1, 0]:.4f} m/s  vy {traj.velocity[-1, 1]:.4f} m/s  "
+        f"wz {traj.velocity[-1, 2]:.4f} rad/s",
+    ]
+    if traj.path_length() > 1.5 * max(traj.distance(), 1e-9):
+        lines.append(f"circles    marker ⌀ {traj.circle_diameter(MARKER):.4f} m   "
+                     f"CG ⌀ {traj.circle_diameter():.4f} m")
+    for e in traj.events:
+        lines.append(f"event      {e.kind} at {e.time:.3f} s: {e.detail}")
+    for ref in sc.references:
+        val = _scenarios.QUANTITIES[ref.quantity][1](traj)
+        parts = [f"{k} {v:.3f}" for k, v in (("measured", ref.measured), ("MATLAB", ref.matlab),
+                                             ("ADAMS", ref.adams)) if v is not None]
+        lines.append(f"reference  {ref.quantity}: this run {val:.3f} m; thesis " + ", ".join(parts))
+    return "\n".join(lines)
+
+
+def cmd_run(args) -> int:
+    _check_output(args.csv, "--csv")
+    _check_output(args.plot, "--plot")
+    sc = _scenarios.resolve(args.scenario)
+    vehicle = _vehicle(args.vehicle)
+    traj = simulate(vehicle, sc, model=args.model, method=args.method, duration=args.duration,
+                    stop_on_liftoff=args.stop_on_liftoff)
+    print(_summary(traj, sc))
+    if args.csv:
+        traj.to_csv(args.csv)
+        print(f"wrote {args.csv}")
+    if args.plot:
+        traj.plot(args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from . import validate
+
+    _check_output(args.json, "--json")
+    if args.plots and not Path(args.plots).is_dir():
+        raise ParameterError(f"--plots = {args.plots!r}: directory does not exist")
+    vehicle = _vehicle(args.vehicle)
+    models = args.models.split(",") if args.models else list(MODELS)
+    for m in models:
+        if m not in MODELS:
+            raise ParameterError(f"--models: {m!r} is not a model; models are {sorted(MODELS)}")
+    rows = validate.validation_rows(vehicle, models=models)
+    if args.json == "-":
+        print(validate.to_json(rows))
+    else:
+        print(validate.format_table(rows))
+        if args.json:
+            atomic_write_text(args.json, validate.to_json(rows) + "\n")
+            print(f"wrote {args.json}")
+    if args.plots:
+        from . import plots
+
+        for run in validate.RUNS:
+            trajs = []
+            for m in models:
+                try:
+                    trajs.append(simulate(vehicle, run, model=m, max_evaluations=20_000))
+                except SimulationError:
+                    continue
+            out = Path(args.plots) / f"{run}.png"
+            plots.compare_paths(trajs, out, title=_scenarios.get(run).description)
+            plots.summary(trajs[0], Path(args.plots) / f"{run}-{trajs[0].model}.png")
+            print(f"wrote {out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="skidsteer", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("scenarios", help="list the built-in scenarios")
+    s.set_defaults(func=cmd_scenarios)
+
+    r = sub.add_parser("run", help="simulate a scenario and print a summary")
+    r.add_argument("scenario", help="built-in scenario name or a scenario TOML file")
+    r.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
+    r.add_argument("--model", default="coulomb", choices=sorted(MODELS))
+    r.add_argument("--method", default="RK45", help="RK45 (default), DOP853, ... or RK4")
+    r.add_argument("--duration", type=float, help="override the scenario's duration, s")
+    r.add_argument("--csv", help="write the trajectory as CSV")
+    r.add_argument("--plot", help="write a summary figure (PNG, PDF or SVG)")
+    r.add_argument("--stop-on-liftoff", action="store_true",
+                   help="end the run when a wheel's load reaches zero")
+    r.set_defaults(func=cmd_run)
+
+    v = sub.add_parser("validate", help="measured vs thesis vs our models for the thesis runs")
+    v.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
+    v.add_argument("--models", help=f"comma-separated subset of {','.join(MODELS)}")
+    v.add_argument("--json", help="also write the table as JSON to this file ('-': stdout only)")
+    v.add_argument("--plots", help="directory to write path and summary figures into")
+    v.set_defaults(func=cmd_validate)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ParameterError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f"error: simulation failed: {e}", file=sys.stderr)
+        return 3
+    except OSError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
