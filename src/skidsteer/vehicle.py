@@ -205,6 +205,12 @@ def validate(vehicle: Vehicle) -> None:
                 raise ParameterError(f"{where} = {v}: {rule}")
             if group in _NON_NEGATIVE and v < 0:
                 raise ParameterError(f"{where} = {v}: must be non-negative")
+    d = vehicle.drive
+    if math.isinf(d.max_side_torque) and not math.isinf(d.no_load_speed):
+        raise ParameterError(
+            f"drive.max_side_torque = inf: the speed limit no_load_speed = {d.no_load_speed} "
+            "m/s needs a finite torque (the envelope's stall torque); set both to inf to "
+            "disable the drive limits")
 
 
 # --------------------------------------------------------------------------------------------

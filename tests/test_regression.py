@@ -1,0 +1,82 @@
+"""Tier 4: regression against the thesis numbers (SPEC.md), tolerances stated."""
+
+import math
+
+import numpy as np
+import pytest
+
+import skidsteer as ss
+from skidsteer import listing
+
+
+def test_listing_reproduces_its_published_incline_figure(p3at):
+    """Appendix A as printed, its own settings: about 2.5 m (issue 2: within 2%)."""
+    tr = ss.simulate(p3at, "listing-incline", model="thesis-listing")
+    assert tr.settings["rtol"] == 1e-3 and tr.settings["atol"] == 1e-6  # ode45 defaults
+    assert tr.distance() == pytest.approx(2.5, rel=0.02)
+    x = tr.state("X")
+    assert x[-1] - x[0] == pytest.approx(2.5, rel=0.02)  # along the listing's own X axis
+
+
+def test_listing_straight_branch_by_hand(p3at):
+    """One evaluation of the listing at rest on its 10° pitch, checked against the printed
+    arithmetic: stuck branch, Fx = trac/2 per wheel, gravity +w sinθ, Rx from Z1."""
+    p = listing.make_params(p3at)
+    x = np.zeros(12)
+    x[10] = 10.0
+    x[3] = 0.5  # moving forward: sign(long_vel) = 1
+    d, out = listing.diffa1a12(x, 8.2, 8.2, p)
+    w, m = 35.833 * 9.8, 35.833
+    s10, c10 = math.sin(math.radians(10)), math.cos(math.radians(10))
+    front = 0.122 / 0.26 + 0.2413 * s10 / (0.26 * c10 + 0.01)
+    z1 = w * c10 * front * 0.5
+    fx = 4 * 8.2 / (2 * 0.1075) / 2
+    assert d[3] == pytest.approx((fx - 4 * 0.3 * z1 + w * s10) / m, rel=1e-12)
+    assert d[8] == pytest.approx(-0.5 * s10, rel=1e-12)  # Z decreases: the path climbs (SAE)
+    assert out[0] == pytest.approx(-z1, rel=1e-12)
+
+
+def test_corrected_model_straight_run_within_ten_percent_of_measured(p3at):
+    """The straight run is where the thesis says Coulomb works. Our corrected model with the
+    thesis's own drive limits (10 N·m, 1 m/s) is 8% short of the measured 4.62 m; the bound
+    is 10%, the spread the thesis reports between its figures (4.62–4.79 m, 3.7%) plus the
+    speed plateau uncertainty (0.9–1 m/s, SPEC.md)."""
+    tr = ss.simulate(p3at, "straight")
+    assert tr.distance() == pytest.approx(4.62, rel=0.10)
+    assert 0.85 < tr.velocity[-1, 0] < 1.0  # the plateau the thesis reports (about 0.9 m/s)
+
+
+def test_incline_plateau_is_lower_than_on_the_flat(p3at):
+    """The DC-motor envelope makes the speed plateau load dependent, as measured: 4.62 m in
+    5 s on the flat (≈1 m/s) but 2.54 m in 4 s up 10° (≈0.7 m/s)."""
+    flat = ss.simulate(p3at, "straight")
+    up = ss.simulate(p3at, "incline")
+    assert up.velocity[-1, 0] < 0.8 * flat.velocity[-1, 0]
+
+
+def test_curve_run_turns_left_but_wider_than_measured(p3at):
+    """The thesis's verdict, reproduced: the Coulomb model does not match curved motion. The
+    drive's yaw moment (t/2)(9+5)/r = 25.7 N·m is below the Coulomb moment of a full skid,
+    µ(a N_f + b N_r) + fr W t/2 = 26.0 N·m, so the robot cannot keep spinning and drives a
+    wide arc. This test pins that qualitative finding, not a number."""
+    tr = ss.simulate(p3at, "curve")
+    assert tr.state("yaw")[-1] > 0.5  # turned left (right side pushes forward)
+    assert tr.circle_diameter(ss.MARKER) > 2 * 0.78
+    g, mu, fr = p3at.geometry, 0.506, 0.043
+    w = p3at.weight
+    nf, nr = w * g.cg_to_rear_axle / g.wheelbase, w * g.cg_to_front_axle / g.wheelbase
+    resist = mu * (g.cg_to_front_axle * nf + g.cg_to_rear_axle * nr) + fr * w * g.track / 2
+    drive = g.track / 2 * (9 + 5) / g.wheel_radius
+    assert drive < resist
+
+
+def test_validation_rows_cover_the_three_measured_runs(p3at):
+    from skidsteer.validate import format_table, validation_rows
+
+    rows = validation_rows(p3at, models=("coulomb",), runs=("straight", "curve", "incline"))
+    assert [r.run for r in rows] == ["straight", "curve", "curve", "incline"]
+    for r in rows:
+        assert r.measured is not None and r.models["coulomb"] is not None
+    assert rows[0].error(4.62 * 1.1) == pytest.approx(10.0)
+    text = format_table(rows)
+    assert "4.620" in text and "coulomb" in text

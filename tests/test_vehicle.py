@@ -1,0 +1,85 @@
+import math
+
+import pytest
+
+import skidsteer as ss
+from skidsteer import vehicle as vh
+
+
+def test_preset_holds_the_thesis_values():
+    v = ss.pioneer3at()
+    g = v.geometry
+    assert (g.cg_to_front_axle, g.cg_to_rear_axle, g.track) == (0.138, 0.122, 0.395)
+    assert (g.cg_height, g.wheel_radius) == (0.2413, 0.1075)
+    assert v.mass.mass == pytest.approx(79 * 0.45359237, abs=0.01)  # 79 lb
+    assert (v.mass.ixx, v.mass.iyy, v.mass.izz) == (0.1961, 0.1924, 0.4101)
+    assert (v.tyre.friction_coefficient, v.tyre.rolling_resistance) == (0.506, 0.043)
+
+
+def test_toml_round_trip(tmp_path, p3at):
+    path = tmp_path / "v.toml"
+    ss.save(p3at, path)
+    assert ss.load(path) == p3at
+    no_limit = p3at.with_changes(**{"drive.no_load_speed": math.inf,
+                                    "drive.max_side_torque": math.inf})
+    ss.save(no_limit, path)
+    assert ss.load(path).drive.no_load_speed == math.inf
+
+
+def edit(p3at, group, key, value):
+    d = vh.to_dict(p3at)
+    d[group][key] = value
+    return d
+
+
+@pytest.mark.parametrize("group,key,value,match", [
+    ("mass", "mass", -35.8, r"mass\.mass = -35\.8: must be positive"),
+    ("mass", "izz", 0.0, r"mass\.izz = 0\.0: must be positive"),
+    ("geometry", "wheel_radius", -0.1, r"geometry\.wheel_radius = -0\.1"),
+    ("geometry", "track", 0.0, r"geometry\.track"),
+    ("geometry", "cg_height", -0.2, r"geometry\.cg_height"),
+    ("geometry", "cg_to_rear_axle", -0.05, r"cg_to_rear_axle = -0\.05.*behind the rear axle"),
+    ("geometry", "cg_to_front_axle", -0.01, r"cg_to_front_axle.*ahead of the front axle"),
+    ("tyre", "friction_coefficient", -0.1, r"tyre\.friction_coefficient = -0\.1: must be non"),
+    ("tyre", "rolling_resistance", float("nan"), r"tyre\.rolling_resistance = nan"),
+    ("mass", "mass", "heavy", r"mass\.mass = 'heavy': must be a number"),
+    ("mass", "mass", math.inf, r"mass\.mass = inf: must be finite"),
+])
+def test_validation_names_field_value_and_rule(p3at, group, key, value, match):
+    with pytest.raises(ss.ParameterError, match=match):
+        vh.from_dict(edit(p3at, group, key, value))
+
+
+def test_unknown_and_missing_keys_are_errors(p3at):
+    d = vh.to_dict(p3at)
+    d["tyre"]["mu_lateral"] = 0.3
+    with pytest.raises(ss.ParameterError, match=r"tyre\.mu_lateral: unknown key"):
+        vh.from_dict(d)
+    d = vh.to_dict(p3at)
+    d["colour"] = "red"
+    with pytest.raises(ss.ParameterError, match="unknown key 'colour'"):
+        vh.from_dict(d)
+    d = vh.to_dict(p3at)
+    del d["geometry"]["track"]
+    with pytest.raises(ss.ParameterError, match=r"geometry\.track: missing"):
+        vh.from_dict(d)
+
+
+def test_infinite_torque_limit_needs_infinite_no_load_speed(p3at):
+    with pytest.raises(ss.ParameterError, match="drive.max_side_torque = inf"):
+        p3at.with_changes(**{"drive.max_side_torque": math.inf})
+
+
+def test_load_reports_missing_file_and_bad_toml(tmp_path):
+    with pytest.raises(ss.ParameterError, match="not found"):
+        ss.load(tmp_path / "nope.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("mass = = 3")
+    with pytest.raises(ss.ParameterError, match="not valid TOML"):
+        ss.load(bad)
+
+
+def test_wheel_positions_follow_the_thesis_numbering(p3at):
+    (x1, y1), (x2, y2), (x3, y3), (x4, y4) = p3at.wheel_positions()
+    assert x1 == x2 == 0.138 and x3 == x4 == -0.122
+    assert y1 == y3 == 0.1975 and y2 == y4 == -0.1975  # REP-103: left is +y
