@@ -51,7 +51,7 @@ def test_bad_vehicle_file_fails_cleanly(capsys, tmp_path, p3at, case):
                                                 -0.03),
     }[case]()
     out_csv = tmp_path / "out.csv"
-    rc, out, err = run_cli(capsys, "run", "straight", "--vehicle", str(path), "--csv",
+    rc, _out, err = run_cli(capsys, "run", "straight", "--vehicle", str(path), "--csv",
                            str(out_csv))
     assert rc == 2
     assert err.startswith("error: ") and err.count("\n") == 1

@@ -42,8 +42,8 @@ def test_user_scenario_from_toml_with_piecewise_and_csv(tmp_path, p3at):
     ('name="x"\nduration=1\n[inputs]\ntype="warp"\n', "inputs.type = 'warp'"),
     ('name="x"\nduration=-1\n[inputs]\ntype="hold"\n', "duration = -1"),
     ('name="x"\nduration=1\nspeed=3\n[inputs]\ntype="hold"\n', "unknown key 'speed'"),
-    ('name="x"\nduration=1\n[inputs]\ntype="piecewise"\ntimes=[0,2,1]\nleft=[1,1,1]\n'
-     'right=[1,1,1]\n', "strictly increasing"),
+    (('name="x"\nduration=1\n[inputs]\ntype="piecewise"\ntimes=[0,2,1]\nleft=[1,1,1]\n'
+     'right=[1,1,1]\n'), "strictly increasing"),
     ('name="x"\nduration=1\n[terrain]\nslope_deg=100\n[inputs]\ntype="hold"\n',
      "terrain.slope"),
 ])

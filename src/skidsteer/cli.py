@@ -43,19 +43,19 @@ def _summary(traj, sc) -> str:
     f = traj.final
     lines = [
         f"scenario   {traj.scenario}  ({sc.description})",
-        f"model      {traj.model}   method {traj.settings['method']} "
+        (f"model      {traj.model}   method {traj.settings['method']} "
         f"rtol {traj.settings['rtol']:g} atol {traj.settings['atol']:g}   "
-        f"{traj.settings['evaluations']} RHS evaluations",
-        f"vehicle    {traj.vehicle.name}   terrain slope {traj.terrain.slope_deg:.2f}° "
-        f"uphill {math.degrees(traj.terrain.uphill):.1f}°",
+        f"{traj.settings['evaluations']} RHS evaluations"),
+        (f"vehicle    {traj.vehicle.name}   terrain slope {traj.terrain.slope_deg:.2f}° "
+        f"uphill {math.degrees(traj.terrain.uphill):.1f}°"),
         f"duration   {traj.t[-1]:.3f} s",
-        f"distance   {traj.distance():.4f} m (CG displacement)   path length "
-        f"{traj.path_length():.4f} m",
-        f"final pose x {f['X']:.4f} m  y {f['Y']:.4f} m  z {f['Z']:.4f} m  roll "
+        (f"distance   {traj.distance():.4f} m (CG displacement)   path length "
+        f"{traj.path_length():.4f} m"),
+        (f"final pose x {f['X']:.4f} m  y {f['Y']:.4f} m  z {f['Z']:.4f} m  roll "
         f"{math.degrees(f['roll']):.2f}°  pitch {math.degrees(f['pitch']):.2f}°  yaw "
-        f"{math.degrees(f['yaw_world']):.2f}°",
-        f"final vel  vx {traj.velocity[-1, 0]:.4f} m/s  vy {traj.velocity[-1, 1]:.4f} m/s  "
-        f"wz {traj.velocity[-1, 2]:.4f} rad/s",
+        f"{math.degrees(f['yaw_world']):.2f}°"),
+        (f"final vel  vx {traj.velocity[-1, 0]:.4f} m/s  vy {traj.velocity[-1, 1]:.4f} m/s  "
+        f"wz {traj.velocity[-1, 2]:.4f} rad/s"),
     ]
     if traj.path_length() > 1.5 * max(traj.distance(), 1e-9):
         lines.append(f"circles    marker ⌀ {traj.circle_diameter(MARKER):.4f} m   "
@@ -91,8 +91,8 @@ def cmd_validate(args) -> int:
     from . import validate
 
     _check_output(args.json, "--json")
-    if args.plots and not Path(args.plots).is_dir():
-        raise ParameterError(f"--plots = {args.plots!r}: directory does not exist")
+    if args.plots:
+        Path(args.plots).mkdir(parents=True, exist_ok=True)
     vehicle = _vehicle(args.vehicle)
     models = args.models.split(",") if args.models else list(MODELS)
     for m in models:
@@ -146,8 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
     v.add_argument("--models", help=f"comma-separated subset of {','.join(MODELS)}")
     v.add_argument("--json", help="also write the table as JSON to this file ('-': stdout only)")
-    v.add_argument("--plots", help="directory to write path and summary figures into")
+    v.add_argument("--plots", help="directory (created if needed) to write path and summary figures into")
     v.set_defaults(func=cmd_validate)
+
+    from .identify import add_cli as add_identify
+
+    add_identify(sub)
     return p
 
 

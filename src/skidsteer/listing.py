@@ -113,7 +113,7 @@ def diffa1a12(a1a12, torque_left: float, torque_right: float, p: ListingParams):
     fr, mu, tracmax = p.fr, p.mu, p.tracmax
     trac1 = torque_left / (2 * p.r)
     trac2 = torque_right / (2 * p.r)
-    a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12 = (float(v) for v in a1a12)
+    a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12 = (float(v) for v in a1a12)  # noqa: RUF059 (as printed)
 
     # weight distribution
     gx = -cosd(a12) * sind(a11) * cosd(a10) + sind(a12) * sind(a10)
@@ -171,7 +171,7 @@ def diffa1a12(a1a12, torque_left: float, torque_right: float, p: ListingParams):
         for i in range(4):
             if Ft[i] < (mu * abs(Z[i])):  # friction force is greater, the vehicle will not slide
                 Fy[i] = Y[i]
-                Fx[i] = trac[i] / 2 if trac[i] / 2 < tracmax else tracmax
+                Fx[i] = min(tracmax, trac[i] / 2)
             else:  # the vehicle slides down the slope when placed on it
                 Fy[i] = (mu * abs(Z[i]) * Y[i]) / Ft[i]
                 Fx[i] = (mu * abs(Z[i]) * X[i]) / Ft[i]

@@ -21,12 +21,12 @@ import matplotlib
 if os.environ.get("MPLBACKEND") is None:
     matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon
 
-from . import metrics  # noqa: E402
-from .trajectory import MARKER, Trajectory  # noqa: E402
+from . import metrics
+from .trajectory import MARKER, Trajectory
 
 WHEEL_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 

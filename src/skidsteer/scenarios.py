@@ -12,9 +12,10 @@ from __future__ import annotations
 import math
 import os
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from .drive import ConstantTorque, Hold, PiecewiseTorque, Schedule, read_torque_csv
 from .terrain import FLAT, Plane, deg_to_rad

@@ -21,9 +21,11 @@ falls through zero. Solver failure, a non-finite state or derivative, and a stal
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -125,7 +127,7 @@ MODELS: dict[str, Any] = {m.name: m for m in (_Coulomb(), _Listing())}
 
 
 def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
-    n = int(math.floor((t1 - t0) / dt + 1e-9))
+    n = math.floor((t1 - t0) / dt + 1e-9)
     g = t0 + dt * np.arange(n + 1)
     if t1 - g[-1] > 1e-9 * max(1.0, t1):
         g = np.append(g, t1)
@@ -225,7 +227,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     x = x0
     if edges_done:
         log.append(Event("liftoff", 0.0, "a wheel's normal load is zero at the start"))
-    for t0, t1 in zip(edges, edges[1:]):
+    for t0, t1 in itertools.pairwise(edges):
         if edges_done:
             break
         if method.upper() == "RK4":
@@ -315,7 +317,7 @@ def _rk4(rhs, events, t0, t1, x0, dt, output_dt):
     out_t, out_x = [], []
     ev_prev = [e(t, x) for e in events]
     for tg in grid[1:]:
-        n = max(1, int(math.ceil((tg - t) / dt - 1e-9)))
+        n = max(1, math.ceil((tg - t) / dt - 1e-9))
         h = (tg - t) / n
         for _ in range(n):
             k1 = np.asarray(rhs(t, x))

@@ -59,7 +59,7 @@ class Plane:
                 f"terrain.slope = {math.degrees(self.slope):.6g} deg: must be in (-90, 90) deg")
 
     @classmethod
-    def from_degrees(cls, slope_deg: float = 0.0, uphill_deg: float = 0.0) -> "Plane":
+    def from_degrees(cls, slope_deg: float = 0.0, uphill_deg: float = 0.0) -> Plane:
         """Plane from a slope and uphill azimuth in degrees (the edge conversion)."""
         return cls(slope=deg_to_rad(slope_deg, "terrain.slope_deg"),
                    uphill=deg_to_rad(uphill_deg, "terrain.uphill_deg"))

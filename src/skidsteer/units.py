@@ -91,7 +91,7 @@ SI_UNIT = {"mass": "kg", "length": "m", "time": "s", "angle": "rad", "force": "N
 
 
 def allowed_units(kind: str | None = None) -> list[str]:
-    """Unit strings :func:`to_si` accepts, all of them or those of one ``kind``."""
+    """List the unit strings :func:`to_si` accepts, all or those of one ``kind``."""
     return sorted(u for u, (k, _) in UNITS.items() if kind is None or k == kind)
 
 

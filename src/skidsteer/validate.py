@@ -85,13 +85,14 @@ def format_table(rows: list[Row]) -> str:
     head = ["run", "quantity (m)", "measured", "thesis MATLAB", "thesis ADAMS", *models]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        cells = [r.run, r.quantity, _cell(r.measured, None), _cell(r.matlab, r.error(r.matlab)),
+        matlab_err = r.error(r.matlab) if r.basis == "measured" else None
+        cells = [r.run, r.quantity, _cell(r.measured, None), _cell(r.matlab, matlab_err),
                  _cell(r.adams, r.error(r.adams))]
         for m in models:
             cells.append("stalled" if m in r.failures else _cell(r.models[m],
                                                                  r.error(r.models[m])))
         lines.append("| " + " | ".join(cells) + " |")
-    notes = sorted({f"{m}: {msg}" for r in rows for m, msg in r.failures.items()})
+    notes = sorted({f"{m} on {r.run}: {msg}" for r in rows for m, msg in r.failures.items()})
     if notes:
         lines.append("")
         lines.extend(f"stalled — {n}" for n in notes)

@@ -149,7 +149,7 @@ class Vehicle:
         a, b, half = g.cg_to_front_axle, g.cg_to_rear_axle, g.track / 2
         return ((a, half), (a, -half), (-b, half), (-b, -half))
 
-    def with_changes(self, **changes: Any) -> "Vehicle":
+    def with_changes(self, **changes: Any) -> Vehicle:
         """Copy with dotted-path changes, e.g. ``with_changes(**{"tyre.rolling_resistance": 0})``."""
         data = to_dict(self)
         for key, value in changes.items():
@@ -305,7 +305,19 @@ def pioneer3at() -> Vehicle:
 
 
 __all__ = [
-    "Drive", "Geometry", "MassProperties", "ParameterError", "STANDARD_GRAVITY", "TyreGround",
-    "Vehicle", "atomic_write_text", "dumps", "from_dict", "load", "pioneer3at", "save",
-    "to_dict", "validate",
+    "STANDARD_GRAVITY",
+    "Drive",
+    "Geometry",
+    "MassProperties",
+    "ParameterError",
+    "TyreGround",
+    "Vehicle",
+    "atomic_write_text",
+    "dumps",
+    "from_dict",
+    "load",
+    "pioneer3at",
+    "save",
+    "to_dict",
+    "validate",
 ]
