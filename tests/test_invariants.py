@@ -124,3 +124,14 @@ def test_lift_off_is_detected_and_can_stop_the_run(p3at):
     stopped = ss.simulate(v, inputs=ss.PiecewiseTorque((0.0, 0.5), (0.0, 15.0), (0.0, 15.0)),
                           duration=1.0, stop_on_liftoff=True)
     assert stopped.t[-1] == pytest.approx(0.5, abs=1e-6)
+
+
+def test_regularisation_converges_as_epsilon_shrinks(p3at):
+    """The smoothed Coulomb sign is a consistent approximation: halving ε moves the curve
+    run's final heading by less each time (the README quotes these headings)."""
+    yaw = [ss.simulate(p3at, "curve", options=ss.CoulombOptions(slip_velocity=e)).state("yaw")[-1]
+           for e in (0.01, 0.005, 0.0025)]
+    assert abs(yaw[2] - yaw[1]) < 0.7 * abs(yaw[1] - yaw[0])
+    straight = [ss.simulate(p3at, "straight", options=ss.CoulombOptions(slip_velocity=e))
+                .distance() for e in (0.01, 0.0025)]
+    assert abs(straight[1] - straight[0]) < 1e-3 * straight[0]
