@@ -1,7 +1,9 @@
 """Drive: commanded side torques (schedules) and the torque controller's limits.
 
 A *schedule* maps time (s) to the commanded side torques ``(τ_left, τ_right)`` in N·m; each side
-drives its two chained wheels (thesis 1.5). :class:`Hold` instead locks the wheels (brakes on).
+drives its two chained wheels (thesis 1.5). :class:`Hold` instead locks the wheels (brakes on),
+and :class:`PrescribedSpeed` prescribes the sides' rim speeds (m/s). ``mode`` tells them apart:
+``"torque"``, ``"hold"`` or ``"speed"``.
 
 The delivered torque is the command clipped to the envelope of a DC motor driven by a current
 (torque) controller from a fixed battery voltage (thesis 1.5.1: "by maintaining a constant
@@ -63,6 +65,7 @@ class ConstantTorque:
     left: float
     right: float
     locked = False
+    mode = "torque"
 
     def __post_init__(self) -> None:
         for side in ("left", "right"):
@@ -90,6 +93,7 @@ class PiecewiseTorque:
     left: tuple[float, ...]
     right: tuple[float, ...]
     locked = False
+    mode = "torque"
 
     def __post_init__(self) -> None:
         n = len(self.times)
@@ -129,6 +133,7 @@ class SampledTorque:
     right: np.ndarray
     source: str = ""
     locked = False
+    mode = "torque"
 
     def __post_init__(self) -> None:
         where = f"inputs ({self.source})" if self.source else "inputs"
@@ -181,6 +186,7 @@ class Hold:
     """Wheels locked (brakes on, no drive torque): the tyres can only slide."""
 
     locked = True
+    mode = "hold"
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -193,4 +199,22 @@ class Hold:
         return "wheels held (locked)"
 
 
-Schedule = ConstantTorque | PiecewiseTorque | SampledTorque | Hold
+@dataclass(frozen=True)
+class PrescribedSpeed(PiecewiseTorque):
+    """Prescribed wheel rim speeds per side, m/s (``ω r``), piecewise constant: ``left[k],
+    right[k]`` from ``times[k]`` on. This is how the thesis drove its ADAMS model (4.2); the
+    torque is then whatever the wheels need, within the drive's torque limit."""
+
+    mode = "speed"
+
+    @classmethod
+    def constant(cls, left: float, right: float) -> PrescribedSpeed:
+        return cls((0.0,), (left,), (right,))
+
+    def describe(self) -> str:
+        if len(self.times) == 1:
+            return f"prescribed rim speed left {self.left[0]:g} m/s, right {self.right[0]:g} m/s"
+        return f"prescribed rim speed, {len(self.times)} segments"
+
+
+Schedule = ConstantTorque | PiecewiseTorque | SampledTorque | Hold | PrescribedSpeed

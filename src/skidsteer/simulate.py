@@ -189,6 +189,9 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol
 
+    if inputs.mode == "speed" and model != "coulomb-slip":
+        raise ParameterError(
+            f"inputs: prescribed wheel speeds need a model with wheel spin; {model!r} has none")
     params = m.params(vehicle, terrain, options)
     locked = bool(inputs.locked)
     names = m.state_names
