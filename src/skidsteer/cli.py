@@ -134,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="built-in scenario name or a scenario TOML file")
     r.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
     r.add_argument("--model", default="coulomb", choices=sorted(MODELS))
-    r.add_argument("--method", default="RK45", help="RK45 (default), DOP853, ... or RK4")
+    r.add_argument("--method", help="RK45, DOP853, LSODA, ... or RK4 (default: the model's)")
     r.add_argument("--duration", type=float, help="override the scenario's duration, s")
     r.add_argument("--csv", help="write the trajectory as CSV")
     r.add_argument("--plot", help="write a summary figure (PNG, PDF or SVG)")

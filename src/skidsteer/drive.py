@@ -2,8 +2,9 @@
 
 A *schedule* maps time (s) to the commanded side torques ``(τ_left, τ_right)`` in N·m; each side
 drives its two chained wheels (thesis 1.5). :class:`Hold` instead locks the wheels (brakes on),
-and :class:`PrescribedSpeed` prescribes the sides' rim speeds (m/s). ``mode`` tells them apart:
-``"torque"``, ``"hold"`` or ``"speed"``.
+:class:`PrescribedSpeed` prescribes the sides' rim speeds (m/s) and :class:`SpeedCommand` asks
+the PI wheel-speed controller for them. ``mode`` tells them apart: ``"torque"``, ``"hold"``,
+``"speed"`` or ``"pid"``.
 
 The delivered torque is the command clipped to the envelope of a DC motor driven by a current
 (torque) controller from a fixed battery voltage (thesis 1.5.1: "by maintaining a constant
@@ -49,6 +50,26 @@ def envelope_clip(command: float, v: float, tau_max: float, v0: float) -> float:
     if command < lo:
         return lo
     return command
+
+
+def motor_side_torque(command: float, omega: float, motor) -> tuple[float, float]:
+    """Side torque (N·m) and motor current (A) of a current-controlled DC drive.
+
+    The controller asks for ``i* = τ*/(n Kt G)`` in each of the side's ``n`` motors, clamped to
+    ``±i_max``; the battery can only drive ``i = (u − Kt G ω)/R`` with ``|u| ≤ V``, so the
+    current is further clipped to ``[(−V − e)/R, (V − e)/R]`` with back-EMF ``e = Kt G ω``
+    (``ω`` the wheel speed, rad/s; SI: back-EMF constant = ``Kt``). Winding inductance is
+    neglected (its L/R time constant is milliseconds). The speed plateau under constant torque
+    follows: it is where ``n Kt G (V − e)/R`` meets the load, lower uphill than on the flat.
+    """
+    ktg = motor.torque_constant * motor.gear_ratio
+    i = command / (motor.motors_per_side * ktg)
+    i = min(max(i, -motor.current_limit), motor.current_limit)
+    e = ktg * omega
+    hi = (motor.battery_voltage - e) / motor.winding_resistance
+    lo = (-motor.battery_voltage - e) / motor.winding_resistance
+    i = min(max(i, lo), hi)
+    return motor.motors_per_side * ktg * i, i
 
 
 def _check_finite(values, what: str) -> None:
@@ -202,8 +223,8 @@ class Hold:
 @dataclass(frozen=True)
 class PrescribedSpeed(PiecewiseTorque):
     """Prescribed wheel rim speeds per side, m/s (``ω r``), piecewise constant: ``left[k],
-    right[k]`` from ``times[k]`` on. This is how the thesis drove its ADAMS model (4.2); the
-    torque is then whatever the wheels need, within the drive's torque limit."""
+    right[k]`` from ``times[k]`` on. This is how the thesis drove its ADAMS model (4.2): an
+    ideal speed source, the torque being whatever the wheels need, without motor limits."""
 
     mode = "speed"
 
@@ -217,4 +238,15 @@ class PrescribedSpeed(PiecewiseTorque):
         return f"prescribed rim speed, {len(self.times)} segments"
 
 
-Schedule = ConstantTorque | PiecewiseTorque | SampledTorque | Hold | PrescribedSpeed
+@dataclass(frozen=True)
+class SpeedCommand(PrescribedSpeed):
+    """Commanded wheel rim speeds per side, m/s, tracked by the robot's own PI wheel-speed
+    controller through the motors and their limits (the robot's normal mode; Yu et al. 2010)."""
+
+    mode = "pid"
+
+    def describe(self) -> str:
+        return "PI speed control: " + PrescribedSpeed.describe(self)
+
+
+Schedule = ConstantTorque | PiecewiseTorque | SampledTorque | Hold | PrescribedSpeed | SpeedCommand

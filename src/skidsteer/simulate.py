@@ -6,9 +6,13 @@ Models (:data:`MODELS`):
   ``rtol = 1e-6``, ``atol = 1e-9``.
 * ``"thesis-listing"`` — the appendix listing as printed (:mod:`skidsteer.listing`), run by
   default with ode45's own tolerances ``rtol = 1e-3``, ``atol = 1e-6``.
+* ``"slip"`` — wheel spin as state, traction from slip through the vehicle's friction law
+  and DC motor model (:mod:`skidsteer.slip`); takes torque, hold, prescribed-speed and PI
+  speed-control inputs. Default tolerances as ``"coulomb"``.
 
-Methods: any explicit ``scipy.integrate.solve_ivp`` method (``"RK45"``, Dormand–Prince 5(4),
-is MATLAB ode45's pair and the default; ``"DOP853"``), or ``"RK4"``: classic fixed-step
+Methods: any ``scipy.integrate.solve_ivp`` method (``"RK45"``, Dormand–Prince 5(4), is MATLAB
+ode45's pair and the default of the thesis models; ``"DOP853"``; ``"LSODA"``, the slip model's
+default), or ``"RK4"``: classic fixed-step
 fourth-order Runge–Kutta with step ``dt``. Piecewise inputs are integrated segment by segment
 so that no step straddles a switch.
 
@@ -32,6 +36,7 @@ from scipy.integrate import solve_ivp
 
 from . import listing as _listing
 from . import model as _model
+from . import slip as _slip
 from .frames import rot_z_batch, rpy_from_matrix
 from .scenarios import InitialState, Scenario, resolve
 from .terrain import FLAT, Plane
@@ -59,6 +64,7 @@ class _Coulomb:
     state_units = _model.STATE_UNITS
     output_names = _model.OUTPUT_NAMES
     tolerances = (1e-6, 1e-9)
+    method = "RK45"
 
     def params(self, vehicle, terrain, options):
         return _model.make_params(vehicle, terrain, options)
@@ -66,8 +72,10 @@ class _Coulomb:
     def x0(self, init: InitialState, terrain, vehicle):
         return np.array([init.x, init.y, init.heading, init.vx, init.vy, init.yaw_rate])
 
-    def evaluate(self, x, cmd, locked, p):
-        return _model.evaluate(x, cmd, locked, p)
+    modes = ("torque", "hold")
+
+    def evaluate(self, x, cmd, mode, p):
+        return _model.evaluate(x, cmd, mode == "hold", p)
 
     def liftoff(self, out) -> float:
         return out[-1]
@@ -85,6 +93,7 @@ class _Listing:
     state_units = _listing.STATE_UNITS
     output_names = _listing.OUTPUT_NAMES
     tolerances = (1e-3, 1e-6)
+    method = "RK45"
 
     def params(self, vehicle, terrain, options):
         if options is not None:
@@ -101,9 +110,9 @@ class _Listing:
         x[9:12] = np.degrees([pose[3], -pose[4], -pose[5]])
         return x
 
-    def evaluate(self, x, cmd, locked, p):
-        if locked:
-            raise ParameterError("inputs: the thesis-listing model has no wheel-hold mode")
+    modes = ("torque",)
+
+    def evaluate(self, x, cmd, mode, p):
         return _listing.diffa1a12(x, cmd[0], cmd[1], p)
 
     def liftoff(self, out) -> float:
@@ -123,7 +132,40 @@ class _Listing:
         return xy, np.arctan2(bx[:, 1], bx[:, 0]), pose, velocity
 
 
-MODELS: dict[str, Any] = {m.name: m for m in (_Coulomb(), _Listing())}
+@dataclass(frozen=True)
+class _Slip:
+    name = "slip"
+    state_names = _slip.STATE_NAMES
+    state_units = _slip.STATE_UNITS
+    output_names = _slip.OUTPUT_NAMES
+    tolerances = (1e-6, 1e-9)
+    method = "LSODA"
+    modes = ("torque", "hold", "speed", "pid")
+
+    def params(self, vehicle, terrain, options):
+        if options is not None:
+            raise ParameterError("options: the slip model's settings live in the vehicle's "
+                                 "[contact] table")
+        return _slip.make_params(vehicle, terrain)
+
+    def x0(self, init: InitialState, terrain, vehicle):
+        # wheels start rolling without slip at the initial velocity
+        ht, r = vehicle.geometry.track / 2, vehicle.geometry.wheel_radius
+        return np.array([init.x, init.y, init.heading, init.vx, init.vy, init.yaw_rate,
+                         (init.vx - init.yaw_rate * ht) / r, (init.vx + init.yaw_rate * ht) / r,
+                         0.0, 0.0])
+
+    def evaluate(self, x, cmd, mode, p):
+        return _slip.evaluate(x, cmd, mode, p)
+
+    def liftoff(self, out) -> float:
+        return out[-1]
+
+    def geometry(self, states, terrain, vehicle):
+        return _Coulomb.geometry(self, states, terrain, vehicle)
+
+
+MODELS: dict[str, Any] = {m.name: m for m in (_Coulomb(), _Listing(), _Slip())}
 
 
 def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
@@ -137,7 +179,7 @@ def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
 def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = None, *,
              inputs=None, terrain: Plane | None = None, duration: float | None = None,
              initial: InitialState | None = None, model: str = "coulomb",
-             method: str = "RK45", rtol: float | None = None, atol: float | None = None,
+             method: str | None = None, rtol: float | None = None, atol: float | None = None,
              dt: float = 1e-3, output_dt: float = 0.01, stop_on_liftoff: bool = False,
              stop: Callable[[float, dict[str, float]], float] | None = None,
              options: _model.CoulombOptions | None = None,
@@ -153,7 +195,12 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     terrain : :class:`~skidsteer.terrain.Plane` (default flat).
     duration : s. initial : :class:`~skidsteer.scenarios.InitialState`.
     model : ``"coulomb"`` or ``"thesis-listing"``.
-    method : solve_ivp method name, or ``"RK4"`` (fixed step ``dt``, s).
+    method : solve_ivp method name, or ``"RK4"`` (fixed step ``dt``, s). Default per model:
+        ``"RK45"`` (ode45's pair) for ``coulomb`` and the listing; ``"LSODA"`` for ``slip``,
+        whose wheel-spin mode is stiff while a slip is inside the smoothing band ``ε``
+        (time constant ``J ε / (r² · 1.5 µ N)`` ≈ 0.2 ms): LSODA switches between Adams and
+        BDF as the stiffness comes and goes, 75 times fewer evaluations than RK45 on the
+        straight run for the same result to 1e-4 m.
     rtol, atol : adaptive tolerances (default per model, see module docstring).
     output_dt : spacing of the returned samples, s.
     stop_on_liftoff : end the run when a wheel's load reaches zero (tip-over onset). Otherwise
@@ -186,14 +233,16 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     for name, val in (("output_dt", output_dt), ("dt", dt)):
         if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
             raise ParameterError(f"{name} = {val!r} s: must be positive and finite")
+    method = m.method if method is None else method
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol
 
-    if inputs.mode == "speed" and model != "coulomb-slip":
+    if inputs.mode not in m.modes:
         raise ParameterError(
-            f"inputs: prescribed wheel speeds need a model with wheel spin; {model!r} has none")
+            f"inputs: {inputs.describe()!r} (mode {inputs.mode!r}) is not available in model "
+            f"{model!r}, which takes {list(m.modes)}; wheel speeds need the 'slip' model")
     params = m.params(vehicle, terrain, options)
-    locked = bool(inputs.locked)
+    mode = inputs.mode
     names = m.state_names
     evals = [0]
 
@@ -203,14 +252,14 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
             raise SimulationError(
                 f"solver stalled: {max_evaluations} right-hand-side evaluations reached at "
                 f"t = {t:.6g} s of {duration:g} s (step size collapsed)")
-        xdot = m.evaluate(x, inputs(t), locked, params)[0]
+        xdot = m.evaluate(x, inputs(t), mode, params)[0]
         if not all(math.isfinite(v) for v in xdot):
             bad = [n for n, v in zip(names, xdot) if not math.isfinite(v)]
             raise SimulationError(f"non-finite derivative of {bad} at t = {t:.6g} s")
         return xdot
 
     def ev_liftoff(t, x):
-        return m.liftoff(m.evaluate(x, inputs(t), locked, params)[1])
+        return m.liftoff(m.evaluate(x, inputs(t), mode, params)[1])
 
     ev_liftoff.terminal, ev_liftoff.direction = True, -1
 
@@ -255,7 +304,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         raise SimulationError("non-finite state in the solution")
 
     cmds = np.array([inputs(ti) for ti in t], dtype=float)
-    outs = np.array([m.evaluate(xi, ci, locked, params)[1] for xi, ci in zip(states, cmds)])
+    outs = np.array([m.evaluate(xi, ci, mode, params)[1] for xi, ci in zip(states, cmds)])
     outputs = {n: outs[:, i] for i, n in enumerate(m.output_names)}
     if "min_load_ratio" in outputs and not log:
         log.extend(_liftoff_intervals(t, outputs))

@@ -125,15 +125,89 @@ class Drive:
     no_load_speed: float
 
 
+CONTACT_LAWS = ("friction-circle", "anisotropic", "shear-displacement")
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Tyre–ground law of the wheel-slip model (:mod:`skidsteer.slip`); optional table.
+
+    The longitudinal coefficient is :attr:`TyreGround.friction_coefficient` (measured).
+
+    Attributes
+    ----------
+    law : str
+        One of :data:`CONTACT_LAWS` (equations in :mod:`skidsteer.friction`).
+    lateral_friction_coefficient : float
+        ``µ_y``: sideways coefficient of the anisotropic and shear-displacement laws (the
+        friction-circle law uses ``µ`` both ways).
+    shear_modulus : float
+        ``K``, m: shear deformation modulus of the shear-displacement law (Wong & Chiang 2001).
+    patch_length : float
+        ``l``, m: contact patch length over which shear displacement accumulates.
+    slip_velocity : float
+        ``ε``, m/s: slip speed below which the Coulomb sign is smoothed (numerical).
+    """
+
+    law: str
+    lateral_friction_coefficient: float
+    shear_modulus: float
+    patch_length: float
+    slip_velocity: float
+
+
+@dataclass(frozen=True)
+class Motor:
+    """DC drive of the wheel-slip model (:mod:`skidsteer.drive`); optional table.
+
+    Attributes
+    ----------
+    battery_voltage : float
+        ``V``, volts (thesis 1.5.1: 12 V).
+    torque_constant : float
+        ``Kt``, N·m/A, equal to the back-EMF constant in V·s/rad (thesis 1.5.1: 0.023).
+    winding_resistance : float
+        ``R``, ohm, of one motor.
+    gear_ratio : float
+        ``G``, motor turns per wheel turn (thesis 1.5: 38.3).
+    current_limit : float
+        ``i_max``, A, per motor (the controller's current clamp; ``inf`` allowed).
+    motors_per_side : int
+        ``n`` (thesis 1.5: 2, chained to both wheels of a side).
+    side_inertia : float
+        ``J``, kg·m²: rotating inertia of one side (two wheels, chain, gears and the motor
+        rotors reflected through ``G²``) about the wheel axle.
+    speed_kp, speed_ki : float
+        Gains of the wheel-speed PI controller: N·m per m/s of rim-speed error, and N·m per m
+        of its integral.
+    """
+
+    battery_voltage: float
+    torque_constant: float
+    winding_resistance: float
+    gear_ratio: float
+    current_limit: float
+    motors_per_side: int
+    side_inertia: float
+    speed_kp: float
+    speed_ki: float
+
+
 @dataclass(frozen=True)
 class Vehicle:
-    """A skid-steered, four-wheeled vehicle. All fields SI."""
+    """A skid-steered, four-wheeled vehicle. All fields SI.
+
+    ``contact`` and ``motor`` are needed by the wheel-slip model only; the thesis's model
+    (``coulomb``) and the listing do without them.
+    """
 
     name: str
     geometry: Geometry
     mass: MassProperties
     tyre: TyreGround
     drive: Drive
+    contact: Contact | None = None
+    motor: Motor | None = None
 
     def __post_init__(self) -> None:
         validate(self)
@@ -171,40 +245,61 @@ STANDARD_GRAVITY = 9.80665  # m/s², ISO 80000-3
 # --------------------------------------------------------------------------------------------
 # validation
 
-_POSITIVE = {
-    "geometry": ("cg_to_front_axle", "cg_to_rear_axle", "track", "cg_height", "wheel_radius",
-                 "wheel_width", "body_length", "body_width", "body_height"),
-    "mass": ("mass", "ixx", "iyy", "izz"),
-    "drive": ("max_side_torque", "no_load_speed"),
+_RULES: dict[str, dict[str, str]] = {
+    "geometry": {n: "positive" for n in (
+        "cg_to_front_axle", "cg_to_rear_axle", "track", "cg_height", "wheel_radius",
+        "wheel_width", "body_length", "body_width", "body_height")},
+    "mass": {n: "positive" for n in ("mass", "ixx", "iyy", "izz")},
+    "tyre": {"friction_coefficient": "non-negative", "rolling_resistance": "non-negative"},
+    "drive": {"max_side_torque": "positive or inf", "no_load_speed": "positive or inf"},
+    "contact": {"law": "law", "lateral_friction_coefficient": "non-negative",
+                "shear_modulus": "positive", "patch_length": "positive",
+                "slip_velocity": "positive"},
+    "motor": {"battery_voltage": "positive", "torque_constant": "positive",
+              "winding_resistance": "positive", "gear_ratio": "positive",
+              "current_limit": "positive or inf", "motors_per_side": "count",
+              "side_inertia": "positive", "speed_kp": "non-negative",
+              "speed_ki": "non-negative"},
 }
-_NON_NEGATIVE = {"tyre": ("friction_coefficient", "rolling_resistance")}
-_INF_ALLOWED = {("drive", "max_side_torque"), ("drive", "no_load_speed")}
+"""Rule of every field, by group."""
+
+
+def _check(where: str, v: Any, rule: str) -> None:
+    if rule == "law":
+        if v not in CONTACT_LAWS:
+            raise ParameterError(f"{where} = {v!r}: must be one of {list(CONTACT_LAWS)}")
+        return
+    if rule == "count":
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise ParameterError(f"{where} = {v!r}: must be a whole number >= 1")
+        return
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ParameterError(f"{where} = {v!r}: must be a number")
+    if math.isnan(v):
+        raise ParameterError(f"{where} = nan: must be a finite number")
+    if math.isinf(v) and rule != "positive or inf":
+        raise ParameterError(f"{where} = {v}: must be finite")
+    if rule.startswith("positive") and not v > 0:
+        extra = ""
+        if where == "geometry.cg_to_rear_axle":
+            extra = " (the CG must lie between the axles; negative is behind the rear axle)"
+        if where == "geometry.cg_to_front_axle":
+            extra = " (the CG must lie between the axles; negative is ahead of the front axle)"
+        raise ParameterError(f"{where} = {v}: must be positive{extra}")
+    if rule == "non-negative" and v < 0:
+        raise ParameterError(f"{where} = {v}: must be non-negative")
 
 
 def validate(vehicle: Vehicle) -> None:
     """Check every field; raise :class:`ParameterError` naming the field, value and rule."""
     if not isinstance(vehicle.name, str) or not vehicle.name:
         raise ParameterError(f"name = {vehicle.name!r}: must be a non-empty string")
-    for group, names in (_POSITIVE | _NON_NEGATIVE).items():
+    for group, rules in _RULES.items():
         obj = getattr(vehicle, group)
-        for n in names:
-            v = getattr(obj, n)
-            where = f"{group}.{n}"
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ParameterError(f"{where} = {v!r}: must be a number")
-            if math.isnan(v):
-                raise ParameterError(f"{where} = nan: must be a finite number")
-            if math.isinf(v) and (group, n) not in _INF_ALLOWED:
-                raise ParameterError(f"{where} = {v}: must be finite")
-            if group in _POSITIVE and not v > 0:
-                rule = "must be positive"
-                if n == "cg_to_rear_axle":
-                    rule += " (the CG must lie between the axles; negative is behind the rear axle)"
-                if n == "cg_to_front_axle":
-                    rule += " (the CG must lie between the axles; negative is ahead of the front axle)"
-                raise ParameterError(f"{where} = {v}: {rule}")
-            if group in _NON_NEGATIVE and v < 0:
-                raise ParameterError(f"{where} = {v}: must be non-negative")
+        if obj is None:
+            continue
+        for n, rule in rules.items():
+            _check(f"{group}.{n}", getattr(obj, n), rule)
     d = vehicle.drive
     if math.isinf(d.max_side_torque) and not math.isinf(d.no_load_speed):
         raise ParameterError(
@@ -216,12 +311,14 @@ def validate(vehicle: Vehicle) -> None:
 # --------------------------------------------------------------------------------------------
 # dict / TOML
 
-_GROUPS = {"geometry": Geometry, "mass": MassProperties, "tyre": TyreGround, "drive": Drive}
+_GROUPS = {"geometry": Geometry, "mass": MassProperties, "tyre": TyreGround, "drive": Drive,
+           "contact": Contact, "motor": Motor}
+_OPTIONAL = ("contact", "motor")
 
 
 def to_dict(vehicle: Vehicle) -> dict[str, Any]:
-    """Nested plain dict, the TOML layout."""
-    return asdict(vehicle)
+    """Nested plain dict, the TOML layout (absent optional tables left out)."""
+    return {k: v for k, v in asdict(vehicle).items() if v is not None}
 
 
 def from_dict(data: dict[str, Any], source: str = "vehicle") -> Vehicle:
@@ -232,11 +329,13 @@ def from_dict(data: dict[str, Any], source: str = "vehicle") -> Vehicle:
     unknown = sorted(set(data) - allowed)
     if unknown:
         raise ParameterError(f"{source}: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
-    missing = sorted(allowed - set(data))
+    missing = sorted(allowed - set(data) - set(_OPTIONAL))
     if missing:
         raise ParameterError(f"{source}: missing key {missing[0]!r}")
     groups = {}
     for gname, cls in _GROUPS.items():
+        if gname not in data:
+            continue
         table = data[gname]
         if not isinstance(table, dict):
             raise ParameterError(f"{gname}: expected a table, got {table!r}")
@@ -247,11 +346,12 @@ def from_dict(data: dict[str, Any], source: str = "vehicle") -> Vehicle:
         missing = [n for n in names if n not in table]
         if missing:
             raise ParameterError(f"{gname}.{missing[0]}: missing")
+        values = {}
         for n in names:
-            v = table[n]
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ParameterError(f"{gname}.{n} = {v!r}: must be a number")
-        groups[gname] = cls(**{n: float(table[n]) for n in names})
+            v, rule = table[n], _RULES[gname][n]
+            _check(f"{gname}.{n}", v, rule)
+            values[n] = v if rule in ("law", "count") else float(v)
+        groups[gname] = cls(**values)
     return Vehicle(name=data["name"], **groups)
 
 
@@ -305,10 +405,13 @@ def pioneer3at() -> Vehicle:
 
 
 __all__ = [
+    "CONTACT_LAWS",
     "STANDARD_GRAVITY",
+    "Contact",
     "Drive",
     "Geometry",
     "MassProperties",
+    "Motor",
     "ParameterError",
     "TyreGround",
     "Vehicle",
