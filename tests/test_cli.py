@@ -92,7 +92,7 @@ def test_validate_table_and_json(capsys, tmp_path):
     rc, out, _ = run_cli(capsys, "validate", "--models", "coulomb", "--json", str(out_json))
     assert rc == 0
     assert "| straight | distance | 4.620" in out
-    rows = json.loads(out_json.read_text())
+    rows = json.loads(out_json.read_text())["rows"]
     assert {r["run"] for r in rows} >= {"straight", "curve", "incline"}
     straight = next(r for r in rows if r["run"] == "straight")
     assert straight["errors_percent"]["matlab"] == pytest.approx(100 * (4.79 - 4.62) / 4.62)
@@ -100,4 +100,4 @@ def test_validate_table_and_json(capsys, tmp_path):
 
 def test_validate_rejects_unknown_model(capsys):
     rc, _, err = run_cli(capsys, "validate", "--models", "adams")
-    assert rc == 2 and "'adams' is not a model" in err
+    assert rc == 2 and "'adams'" in err and "must be one of" in err

@@ -104,10 +104,11 @@ class Fit:
     message: str = ""
 
     def report(self) -> str:
-        lines = [f"calibration of {', '.join(self.names)} on {', '.join(self.runs)} "
-                 f"(model {self.model}, {self.vehicle.contact.law if self.vehicle.contact and self.model == 'slip' else 'n/a'} law), "
-                 f"{self.evaluations} simulations; {self.message}", "",
-                 f"{'parameter':22s} {'start':>10s} {'fitted':>10s}  unit    bounds"]
+        law = self.vehicle.contact.law if self.model == "slip" else "thesis Coulomb"
+        head = (f"calibration of {', '.join(self.names)} on {', '.join(self.runs)} "
+                f"(model {self.model}, {law} law), {self.evaluations} simulation sets; "
+                f"{self.message}")
+        lines = [head, "", f"{'parameter':22s} {'start':>10s} {'fitted':>10s}  unit    bounds"]
         for n in self.names:
             p = PARAMETERS[n]
             flag = "  (at bound)" if n in self.at_bound else ""

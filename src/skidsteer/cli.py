@@ -14,7 +14,7 @@ from pathlib import Path
 from . import scenarios as _scenarios
 from .simulate import MODELS, SimulationError, simulate
 from .trajectory import MARKER
-from .vehicle import ParameterError, atomic_write_text, load, pioneer3at
+from .vehicle import ParameterError, atomic_write_text, load, pioneer3at, save
 
 
 def _vehicle(path: str | None):
@@ -91,35 +91,58 @@ def cmd_validate(args) -> int:
     from . import validate
 
     _check_output(args.json, "--json")
+    vehicle = _vehicle(args.vehicle)
+    variants = args.models.split(",") if args.models else list(validate.VARIANTS)
+    for label in variants:
+        validate.variant(vehicle, label)  # rejects unknown labels before any work
     if args.plots:
         Path(args.plots).mkdir(parents=True, exist_ok=True)
-    vehicle = _vehicle(args.vehicle)
-    models = args.models.split(",") if args.models else list(MODELS)
-    for m in models:
-        if m not in MODELS:
-            raise ParameterError(f"--models: {m!r} is not a model; models are {sorted(MODELS)}")
-    rows = validate.validation_rows(vehicle, models=models)
+    trajectories: dict = {}
+    rows = validate.validation_rows(vehicle, models=variants, trajectories=trajectories)
+    preds = None
+    if args.predict:
+        preds = validate.predictive(vehicle, progress=lambda msg: print(msg, file=sys.stderr))
     if args.json == "-":
-        print(validate.to_json(rows))
+        print(validate.to_json(rows, preds))
     else:
         print(validate.format_table(rows))
+        if preds is not None:
+            print()
+            print(validate.format_predictions(preds))
         if args.json:
-            atomic_write_text(args.json, validate.to_json(rows) + "\n")
+            atomic_write_text(args.json, validate.to_json(rows, preds) + "\n")
             print(f"wrote {args.json}")
     if args.plots:
         from . import plots
 
-        for run in validate.RUNS:
-            trajs = []
-            for m in models:
-                try:
-                    trajs.append(simulate(vehicle, run, model=m, max_evaluations=20_000))
-                except SimulationError:
-                    continue
+        for run, results in trajectories.items():
+            trajs = [t for t in results.values() if not isinstance(t, SimulationError)]
             out = Path(args.plots) / f"{run}.png"
             plots.compare_paths(trajs, out, title=_scenarios.get(run).description)
-            plots.summary(trajs[0], Path(args.plots) / f"{run}-{trajs[0].model}.png")
             print(f"wrote {out}")
+            for t in trajs:
+                label = t.model if t.model != "slip" else f"slip-{t.vehicle.contact.law}"
+                plots.summary(t, Path(args.plots) / f"{run}-{label}.png")
+    return 0
+
+
+def cmd_calibrate(args) -> int:
+    from . import calibrate
+
+    _check_output(args.output, "--output")
+    vehicle = _vehicle(args.vehicle)
+    if args.law:
+        vehicle = vehicle.with_changes(**{"contact.law": args.law})
+    names = [n for n in args.fit.split(",") if n]
+    runs = [r for r in args.on.split(",") if r]
+    fit = calibrate.calibrate(
+        vehicle, names, runs, model=args.model,
+        progress=lambda k, res: print(f"  simulation set {k}: residuals "
+                                      + " ".join(f"{100 * v:+.2f}%" for v in res),
+                                      file=sys.stderr))
+    print(fit.report())
+    save(fit.vehicle, args.output)
+    print(f"wrote {args.output}")
     return 0
 
 
@@ -144,10 +167,25 @@ def build_parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("validate", help="measured vs thesis vs our models for the thesis runs")
     v.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
-    v.add_argument("--models", help=f"comma-separated subset of {','.join(MODELS)}")
+    v.add_argument("--models", help="comma-separated model variants (default all: coulomb, "
+                   "thesis-listing, slip:friction-circle, slip:anisotropic, "
+                   "slip:shear-displacement)")
+    v.add_argument("--predict", action="store_true",
+                   help="also calibrate the slip model on each subset of the measured runs "
+                   "and predict the held-out ones (a few minutes)")
     v.add_argument("--json", help="also write the table as JSON to this file ('-': stdout only)")
     v.add_argument("--plots", help="directory (created if needed) to write path and summary figures into")
     v.set_defaults(func=cmd_validate)
+
+    c = sub.add_parser("calibrate", help="fit unmeasured parameters to the measured runs")
+    c.add_argument("--fit", required=True, help="comma-separated parameters, e.g. "
+                   "winding_resistance,torque_constant")
+    c.add_argument("--on", required=True, help="comma-separated runs: straight,curve,incline")
+    c.add_argument("--vehicle", help="starting vehicle TOML (default: the Pioneer 3-AT preset)")
+    c.add_argument("--model", default="slip", choices=sorted(MODELS))
+    c.add_argument("--law", help="contact law of the slip model (default: the vehicle's)")
+    c.add_argument("-o", "--output", required=True, help="vehicle TOML file to write")
+    c.set_defaults(func=cmd_calibrate)
 
     from .identify import add_cli as add_identify
 

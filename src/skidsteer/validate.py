@@ -15,12 +15,40 @@ from dataclasses import asdict, dataclass, field
 
 from .scenarios import QUANTITIES, get
 from .simulate import MODELS, SimulationError, simulate
-from .vehicle import Vehicle, pioneer3at
+from .vehicle import CONTACT_LAWS, ParameterError, Vehicle, pioneer3at
 
 RUNS = ("straight", "curve", "incline", "listing-incline")
 
 # The listing stalls (sign chatter) on the flat runs; a few thousand steps show it.
 _LISTING_EVALUATIONS = 20_000
+
+VARIANTS = ("coulomb", "thesis-listing", *(f"slip:{law}" for law in CONTACT_LAWS))
+"""Model variants of the table: the thesis's two models, and the slip model with each law."""
+
+
+def variant(vehicle: Vehicle, label: str) -> tuple[Vehicle, str]:
+    """(vehicle, model name) for a variant label such as ``"slip:anisotropic"``."""
+    model, _, law = label.partition(":")
+    if model not in MODELS or (model == "slip") != bool(law):
+        raise ParameterError(f"model variant {label!r}: must be one of {list(VARIANTS)}")
+    if law:
+        if law not in CONTACT_LAWS:
+            raise ParameterError(f"model variant {label!r}: law must be one of {CONTACT_LAWS}")
+        vehicle = vehicle.with_changes(**{"contact.law": law})
+    return vehicle, model
+
+
+def run_variants(vehicle: Vehicle, run: str, variants=VARIANTS) -> dict[str, object]:
+    """Trajectory (or the SimulationError) of each variant on ``run``."""
+    out = {}
+    for label in variants:
+        veh, model = variant(vehicle, label)
+        kw = {"max_evaluations": _LISTING_EVALUATIONS} if model == "thesis-listing" else {}
+        try:
+            out[label] = simulate(veh, run, model=model, **kw)
+        except SimulationError as e:
+            out[label] = e
+    return out
 
 
 @dataclass
@@ -43,20 +71,19 @@ class Row:
         return 100.0 * (value - ref) / ref
 
 
-def validation_rows(vehicle: Vehicle | None = None, models=tuple(MODELS),
-                    runs=RUNS) -> list[Row]:
-    """Simulate each run with each model and collect the table rows."""
+def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
+                    trajectories: dict | None = None) -> list[Row]:
+    """Simulate each run with each model variant and collect the table rows.
+
+    ``trajectories``, if given, is filled with ``{run: {variant: Trajectory or error}}``.
+    """
     vehicle = vehicle or pioneer3at()
     rows = []
     for run in runs:
         sc = get(run)
-        results = {}
-        for m in models:
-            kw = {"max_evaluations": _LISTING_EVALUATIONS} if m == "thesis-listing" else {}
-            try:
-                results[m] = simulate(vehicle, sc, model=m, **kw)
-            except SimulationError as e:
-                results[m] = e
+        results = run_variants(vehicle, run, models)
+        if trajectories is not None:
+            trajectories[run] = results
         for ref in sc.references:
             row = Row(run=run, quantity=ref.quantity,
                       basis="measured" if ref.measured is not None else "matlab",
@@ -71,6 +98,87 @@ def validation_rows(vehicle: Vehicle | None = None, models=tuple(MODELS),
                     row.models[m] = v if math.isfinite(v) else None
             rows.append(row)
     return rows
+
+
+# ---- predictive mode -------------------------------------------------------------------------
+
+CALIBRATION_SETS = (("straight", "incline"), ("straight", "curve"), ("curve", "incline"),
+                    ("straight",), ("straight", "curve", "incline"))
+"""Which measured runs to calibrate on; the others are predicted."""
+
+_LATERAL = {"friction-circle": (), "anisotropic": ("lateral_friction",),
+            "shear-displacement": ("shear_modulus",)}
+
+UNCALIBRATED = {"motor.winding_resistance": 1.0, "motor.torque_constant": 0.023,
+                "contact.shear_modulus": 0.01}
+"""Starting values of the unmeasured constants (thesis 1.5.1 gives Kt = 0.023 N·m/A); the
+lateral coefficient starts at the measured µ. Used so that a held-out run never leaks into
+its own prediction through the preset's calibrated values."""
+
+
+def fit_names(law: str, runs) -> tuple[str, ...]:
+    """Parameters fitted on ``runs``: one per run, motor first (R, then Kt), then the law's
+    lateral parameter, which only a turning run can determine."""
+    names = ("winding_resistance", "torque_constant")
+    if "curve" in runs:
+        names += _LATERAL[law]
+    return names[:len(runs)]
+
+
+def uncalibrated(vehicle: Vehicle) -> Vehicle:
+    """The vehicle with every unmeasured constant back at its starting value."""
+    return vehicle.with_changes(
+        **UNCALIBRATED,
+        **{"contact.lateral_friction_coefficient": vehicle.tyre.friction_coefficient})
+
+
+@dataclass
+class Prediction:
+    law: str
+    calibrated_on: tuple[str, ...]
+    fitted: dict[str, float]
+    fit_errors: dict[str, float]
+    predicted: dict[str, float]
+    predicted_errors: dict[str, float]
+    at_bound: list[str]
+
+
+def predictive(vehicle: Vehicle | None = None, laws=CONTACT_LAWS, sets=CALIBRATION_SETS,
+               progress=None) -> list[Prediction]:
+    """Calibrate the slip model on each set of runs, for each law, and predict the rest."""
+    from .calibrate import MEASURED, calibrate, measured_value, simulate_quantity
+
+    base = uncalibrated(vehicle or pioneer3at())
+    out = []
+    for law in laws:
+        veh = base.with_changes(**{"contact.law": law})
+        for runs in sets:
+            if progress:
+                progress(f"calibrating {law} on {'+'.join(runs)}")
+            fit = calibrate(veh, fit_names(law, runs), runs, model="slip")
+            held = [r for r in MEASURED if r not in runs]
+            pred = {r: simulate_quantity(fit.vehicle, r, "slip") for r in held}
+            out.append(Prediction(
+                law=law, calibrated_on=tuple(runs), fitted=fit.values,
+                fit_errors=fit.residuals_percent, predicted=pred,
+                predicted_errors={r: 100 * (v - measured_value(r)) / measured_value(r)
+                                  for r, v in pred.items()},
+                at_bound=fit.at_bound))
+    return out
+
+
+def format_predictions(preds: list[Prediction]) -> str:
+    """Markdown table: calibration set, fitted values, fit errors and held-out predictions."""
+    lines = ["| law | calibrated on | fitted | fit error | predicted (error) |",
+             "|---|---|---|---|---|"]
+    for p in preds:
+        fitted = ", ".join(f"{k} {v:.4g}" + (" (bound)" if k in p.at_bound else "")
+                           for k, v in p.fitted.items())
+        fit = ", ".join(f"{r} {e:+.1f}%" for r, e in p.fit_errors.items())
+        pred = ", ".join(f"{r} {p.predicted[r]:.3f} m ({e:+.1f}%)"
+                         for r, e in p.predicted_errors.items()) or "—"
+        lines.append(f"| {p.law} | {' + '.join(p.calibrated_on)} | {fitted} | {fit} | {pred} |")
+    return "\n".join(lines)
 
 
 def _cell(value: float | None, err: float | None) -> str:
@@ -102,12 +210,13 @@ def format_table(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
-def to_json(rows: list[Row]) -> str:
-    """Rows as JSON, each with its errors."""
+def to_json(rows: list[Row], predictions: list[Prediction] | None = None) -> str:
+    """Rows (each with its errors) and, if given, the predictive results, as JSON."""
     out = []
     for r in rows:
         d = asdict(r)
         d["errors_percent"] = {"matlab": r.error(r.matlab), "adams": r.error(r.adams),
                                **{m: r.error(v) for m, v in r.models.items()}}
         out.append(d)
-    return json.dumps(out, indent=2)
+    preds = None if predictions is None else [asdict(p) for p in predictions]
+    return json.dumps({"rows": out, "predictions": preds}, indent=2)
