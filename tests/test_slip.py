@@ -1,5 +1,6 @@
 """The wheel-slip model (issue 4): drive modes, turning, spin, energy."""
 
+import itertools
 import math
 
 import numpy as np
@@ -27,19 +28,28 @@ def test_pi_speed_mode_settles_at_the_commanded_speed(p3at, law):
     # and no slip; the integral action removes the speed error. 1e-3 m/s: what 4 s of a
     # 0.1 s closed loop leaves of the start-up transient.
     assert tr.velocity[-1, 0] == pytest.approx(0.5, abs=1e-3)
-    assert abs(tr.velocity[-1, 2]) < 1e-4 and abs(tr.state("y")[-1]) < 1e-3
+    # Straight on by symmetry. With the shear law the yaw mode is barely damped during the
+    # start-up and LSODA's one-sided Jacobian seeds an asymmetry of ~1e-5 (README, "left
+    # alone"): it stays below 1 cm and 0.5° over the 2 m; the Coulomb laws keep it at 0.
+    assert abs(tr.velocity[-1, 2]) < 1e-4
+    assert abs(tr.state("y")[-1]) < 0.01 and abs(tr.state("yaw")[-1]) < 0.01
 
 
-def test_turning_radius_shrinks_as_the_speed_ratio_grows(p3at):
+@pytest.mark.parametrize("law", CONTACT_LAWS)
+def test_turning_radius_shrinks_as_the_speed_ratio_grows(p3at, law):
+    """Right side k times the left's 0.1 m/s (slow enough that the motors track every
+    command; faster, the right side saturates and the ratio stops growing)."""
     radii = []
-    for k in (1.5, 2.0, 3.0, 5.0):
-        tr = ss.simulate(p3at, inputs=SpeedCommand.constant(0.2, 0.2 * k), duration=8.0,
-                         model="slip")
+    for k in (1.5, 2.0, 3.0, 4.0):
+        tr = ss.simulate(with_law(p3at, law), inputs=SpeedCommand.constant(0.1, 0.1 * k),
+                         duration=8.0, model="slip")
+        assert tr.state("omega_right")[-1] * p3at.geometry.wheel_radius == pytest.approx(
+            0.1 * k, rel=1e-4)  # the PI loop tracks the command
         late = tr.t > 5.0  # after the transient
         speed = np.hypot(tr.velocity[late, 0], tr.velocity[late, 1])
         radii.append(float(np.mean(speed / tr.velocity[late, 2])))
     assert all(r > 0 for r in radii)  # right side faster: left turns
-    assert all(b < a for a, b in zip(radii, radii[1:]))
+    assert all(b < a for a, b in itertools.pairwise(radii))
 
 
 @pytest.mark.parametrize("law", CONTACT_LAWS)
@@ -67,7 +77,7 @@ def test_spin_in_place_centre_does_not_drift(p3at, law):
     second = (tr.t >= t1 + period) & (tr.t < t1 + 2 * period)
     assert second.sum() > 50
     c1, r1, _ = fit_circle(tr.plane_xy[first])
-    c2, r2, _ = fit_circle(tr.plane_xy[second])
+    c2, _r2, _ = fit_circle(tr.plane_xy[second])
     assert r1 < 0.05  # within a few cm of the CG
     assert np.linalg.norm(c2 - c1) < 1e-3
 

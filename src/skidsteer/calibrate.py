@@ -96,6 +96,7 @@ class Fit:
     runs: tuple[str, ...]
     values: dict[str, float]
     start: dict[str, float]
+    targets: dict[str, float]
     residuals_percent: dict[str, float]
     sensitivity: np.ndarray           # (runs, names): ∂ln q/∂ln p
     at_bound: list[str] = field(default_factory=list)
@@ -114,9 +115,9 @@ class Fit:
             flag = "  (at bound)" if n in self.at_bound else ""
             lines.append(f"{n:22s} {self.start[n]:10.4g} {self.values[n]:10.4g}  {p.unit:7s} "
                          f"[{p.lower:g}, {p.upper:g}]{flag}")
-        lines += ["", f"{'run':10s} {'measured':>9s} {'fitted':>9s} {'error':>8s}"]
+        lines += ["", f"{'run':10s} {'target':>9s} {'fitted':>9s} {'error':>8s}"]
         for r in self.runs:
-            meas = measured_value(r)
+            meas = self.targets[r]
             err = self.residuals_percent[r]
             lines.append(f"{r:10s} {meas:9.3f} {meas * (1 + err / 100):9.3f} {err:+7.2f}%")
         lines += ["", "sensitivity ∂ln(result)/∂ln(parameter) at the fit:",
@@ -127,13 +128,16 @@ class Fit:
 
 
 def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluations: int = 60,
-              progress=None) -> Fit:
+              progress=None, targets: dict[str, float] | None = None) -> Fit:
     """Fit ``names`` (keys of :data:`PARAMETERS`) to the measured ``runs``.
 
-    ``progress(evaluation_count, residuals)`` is called after each simulation set, if given.
+    ``targets`` replaces the thesis's measured values (``{run: value}``, m), e.g. for a round
+    trip on synthetic data. ``progress(evaluation_count, residuals)`` is called after each
+    simulation set, if given.
     """
     names, runs = tuple(names), tuple(runs)
     _check(names, runs)
+    targets = targets or {}
     params = [PARAMETERS[n] for n in names]
     start = {}
     for n, p in zip(names, params):
@@ -145,7 +149,7 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
     lo = np.log([p.lower for p in params])
     hi = np.log([p.upper for p in params])
     x0 = np.clip(np.log([start[n] for n in names]), lo + 1e-9, hi - 1e-9)
-    targets = np.array([measured_value(r) for r in runs])
+    goal = np.array([targets[r] if r in targets else measured_value(r) for r in runs])
     count = [0]
 
     def with_x(x):
@@ -157,8 +161,8 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
         try:
             sims = np.array([simulate_quantity(veh, r, model) for r in runs])
         except SimulationError:
-            sims = np.full(len(runs), 1e3 * targets.max())  # push the solver away
-        res = (sims - targets) / targets
+            sims = np.full(len(runs), 1e3 * goal.max())  # push the solver away
+        res = (sims - goal) / goal
         if progress:
             progress(count[0], res)
         return res
@@ -176,6 +180,7 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
     at_bound = [n for n, v, a, b in zip(names, sol.x, lo, hi) if v - a < 1e-3 or b - v < 1e-3]
     return Fit(vehicle=fitted, model=model, names=names, runs=runs,
                values={n: float(math.exp(v)) for n, v in zip(names, sol.x)}, start=start,
-               residuals_percent={r: 100 * float(v) for r, v in zip(runs, (q - targets) / targets)},
+               targets={r: float(g) for r, g in zip(runs, goal)},
+               residuals_percent={r: 100 * float(v) for r, v in zip(runs, (q - goal) / goal)},
                sensitivity=sens, at_bound=at_bound, evaluations=count[0],
                success=bool(sol.success), message=sol.message)

@@ -43,9 +43,10 @@ def _summary(traj, sc) -> str:
     f = traj.final
     lines = [
         f"scenario   {traj.scenario}  ({sc.description})",
-        (f"model      {traj.model}   method {traj.settings['method']} "
-        f"rtol {traj.settings['rtol']:g} atol {traj.settings['atol']:g}   "
-        f"{traj.settings['evaluations']} RHS evaluations"),
+        f"model      {traj.model}   method {traj.settings['method']}   " + (
+            f"{traj.settings['evaluations']} steps" if traj.model == "mujoco" else
+            f"rtol {traj.settings['rtol']:g} atol {traj.settings['atol']:g}   "
+            f"{traj.settings['evaluations']} RHS evaluations"),
         (f"vehicle    {traj.vehicle.name}   terrain slope {traj.terrain.slope_deg:.2f}° "
         f"uphill {math.degrees(traj.terrain.uphill):.1f}°"),
         f"duration   {traj.t[-1]:.3f} s",
@@ -75,8 +76,11 @@ def cmd_run(args) -> int:
     _check_output(args.plot, "--plot")
     sc = _scenarios.resolve(args.scenario)
     vehicle = _vehicle(args.vehicle)
-    traj = simulate(vehicle, sc, model=args.model, method=args.method, duration=args.duration,
-                    stop_on_liftoff=args.stop_on_liftoff)
+    if args.backend == "mujoco":
+        traj = simulate(vehicle, sc, duration=args.duration, backend="mujoco")
+    else:
+        traj = simulate(vehicle, sc, model=args.model, method=args.method,
+                        duration=args.duration, stop_on_liftoff=args.stop_on_liftoff)
     print(_summary(traj, sc))
     if args.csv:
         traj.to_csv(args.csv)
@@ -157,6 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="built-in scenario name or a scenario TOML file")
     r.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
     r.add_argument("--model", default="coulomb", choices=sorted(MODELS))
+    r.add_argument("--backend", default="analytic", choices=("analytic", "mujoco"),
+                   help="analytic models (default) or the MuJoCo multibody cross-check")
     r.add_argument("--method", help="RK45, DOP853, LSODA, ... or RK4 (default: the model's)")
     r.add_argument("--duration", type=float, help="override the scenario's duration, s")
     r.add_argument("--csv", help="write the trajectory as CSV")
@@ -187,9 +193,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("-o", "--output", required=True, help="vehicle TOML file to write")
     c.set_defaults(func=cmd_calibrate)
 
+    from .compare import add_cli as add_compare
     from .identify import add_cli as add_identify
 
     add_identify(sub)
+    add_compare(sub)
     return p
 
 
@@ -203,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as e:
         print(f"error: simulation failed: {e}", file=sys.stderr)
         return 3
-    except OSError as e:
+    except (OSError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
 

@@ -183,7 +183,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
              dt: float = 1e-3, output_dt: float = 0.01, stop_on_liftoff: bool = False,
              stop: Callable[[float, dict[str, float]], float] | None = None,
              options: _model.CoulombOptions | None = None,
-             max_evaluations: int = 100_000) -> Trajectory:
+             max_evaluations: int = 100_000, backend: str = "analytic") -> Trajectory:
     """Simulate a vehicle over a scenario (or explicit inputs, terrain, duration).
 
     Parameters
@@ -210,7 +210,25 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     stop : ``f(t, named_state) -> float``; the run ends when it falls through zero.
     options : :class:`~skidsteer.model.CoulombOptions` for the Coulomb model.
     max_evaluations : right-hand-side calls after which the solver counts as stalled.
+    backend : ``"analytic"`` (the models above) or ``"mujoco"``, the multibody cross-check of
+        :mod:`skidsteer.mujoco_backend` (optional extra ``skidsteer[mujoco]``), which takes
+        the vehicle, scenario, inputs, terrain, duration, initial state and ``output_dt`` only.
     """
+    if backend == "mujoco":
+        given = {"model": model != "coulomb", "method": method is not None,
+                 "rtol": rtol is not None, "atol": atol is not None,
+                 "options": options is not None, "stop": stop is not None,
+                 "stop_on_liftoff": stop_on_liftoff}
+        bad = [k for k, v in given.items() if v]
+        if bad:
+            raise ParameterError(f"backend = 'mujoco': {bad[0]} applies to the analytic "
+                                 "backend only")
+        from .mujoco_backend import simulate_mujoco
+
+        return simulate_mujoco(vehicle, scenario, inputs=inputs, terrain=terrain,
+                               duration=duration, initial=initial, output_dt=output_dt)
+    if backend != "analytic":
+        raise ParameterError(f"backend = {backend!r}: must be 'analytic' or 'mujoco'")
     if model not in MODELS:
         raise ParameterError(f"model = {model!r}: must be one of {sorted(MODELS)}")
     m = MODELS[model]
@@ -307,7 +325,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     outs = np.array([m.evaluate(xi, ci, mode, params)[1] for xi, ci in zip(states, cmds)])
     outputs = {n: outs[:, i] for i, n in enumerate(m.output_names)}
     if "min_load_ratio" in outputs and not log:
-        log.extend(_liftoff_intervals(t, outputs))
+        log.extend(liftoff_intervals(t, outputs))
     xy, heading, pose, velocity = m.geometry(states, terrain, vehicle)
     return Trajectory(
         t=t, states=states, state_names=names, state_units=m.state_units, inputs=cmds,
@@ -320,7 +338,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
                   "inputs": inputs.describe()})
 
 
-def _liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray]) -> list[Event]:
+def liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray]) -> list[Event]:
     """Events for each sampled interval during which some wheel carried no load."""
     off = outputs["min_load_ratio"] <= 0
     loads = np.column_stack([outputs[f"N{i}"] for i in range(1, 5)])

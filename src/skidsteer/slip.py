@@ -120,9 +120,11 @@ def _drive(command: float, speed_error_integral: float, omega: float, mode: str,
     err = command - omega * p.r  # PI on rim speed, m/s
     wanted = p.kp * err + p.ki * speed_error_integral
     tau, i = motor_side_torque(wanted, omega, p.motor)
-    # conditional integration (anti-windup): hold the integral while saturated in err's sense
-    saturated = tau != wanted and (wanted - tau) * err > 0
-    return tau, i, 0.0 if saturated else err
+    # Back-calculation anti-windup (Åström & Hägglund, "Advanced PID Control", 2006, 3.5)
+    # with the tracking time equal to the integral time kp/ki: while the motor saturates,
+    # the integral is pulled back by (τ − τ*)/kp. Continuous, unlike conditional integration,
+    # so a stiff solver sees no switching.
+    return tau, i, err + (tau - wanted) / p.kp if p.kp > 0 else err
 
 
 def evaluate(x, command: tuple[float, float], mode: str, p: SlipParams):

@@ -22,13 +22,16 @@ RUNS = ("straight", "curve", "incline", "listing-incline")
 # The listing stalls (sign chatter) on the flat runs; a few thousand steps show it.
 _LISTING_EVALUATIONS = 20_000
 
-VARIANTS = ("coulomb", "thesis-listing", *(f"slip:{law}" for law in CONTACT_LAWS))
-"""Model variants of the table: the thesis's two models, and the slip model with each law."""
+VARIANTS = ("coulomb", "thesis-listing", *(f"slip:{law}" for law in CONTACT_LAWS), "mujoco")
+"""Model variants of the table: the thesis's two models, the slip model with each law, and the
+MuJoCo multibody backend (shown as not run where the optional ``mujoco`` is not installed)."""
 
 
 def variant(vehicle: Vehicle, label: str) -> tuple[Vehicle, str]:
     """(vehicle, model name) for a variant label such as ``"slip:anisotropic"``."""
     model, _, law = label.partition(":")
+    if label == "mujoco":
+        return vehicle, "mujoco"
     if model not in MODELS or (model == "slip") != bool(law):
         raise ParameterError(f"model variant {label!r}: must be one of {list(VARIANTS)}")
     if law:
@@ -43,11 +46,18 @@ def run_variants(vehicle: Vehicle, run: str, variants=VARIANTS) -> dict[str, obj
     out = {}
     for label in variants:
         veh, model = variant(vehicle, label)
-        kw = {"max_evaluations": _LISTING_EVALUATIONS} if model == "thesis-listing" else {}
+        if model == "mujoco":
+            kw = {"backend": "mujoco"}
+        elif model == "thesis-listing":
+            kw = {"model": model, "max_evaluations": _LISTING_EVALUATIONS}
+        else:
+            kw = {"model": model}
         try:
-            out[label] = simulate(veh, run, model=model, **kw)
+            out[label] = simulate(veh, run, **kw)
         except SimulationError as e:
             out[label] = e
+        except ImportError as e:
+            out[label] = SimulationError(f"not run: {e}")
     return out
 
 

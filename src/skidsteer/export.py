@@ -1,0 +1,368 @@
+"""Multibody descriptions generated from a :class:`~skidsteer.vehicle.Vehicle`: MJCF and URDF.
+
+Nothing here is hand-kept: every number comes from the vehicle (and, for MJCF, the terrain).
+Frames are REP-103 (x forward, y left, z up), SI units. The chassis frame's origin is the
+vehicle's CG; the wheel centres sit at body ``(xᵢ, yᵢ, r − h)`` (``(xᵢ, yᵢ)`` from
+:meth:`Vehicle.wheel_positions`), so the CG is ``h`` above the ground when the wheels touch it.
+
+Mass split (:func:`mass_layout`). The vehicle's mass and inertia are the whole robot's. Each
+wheel gets ``WHEEL_MASS_FRACTION`` of the mass — the vendor description's 1.2 kg wheel
+(``amr-ros-config`` ``pioneer3at.urdf.xacro``, shared/NOTES.md) on the thesis's 35.833 kg robot,
+scaled with mass for other vehicles — as a uniform solid cylinder of the vehicle's wheel radius
+and width (``I_spin = m r²/2``, ``I_⊥ = m (3r² + w²)/12``). The chassis takes the rest, with
+its CG moved so that the assembly's CG is the vehicle's, and the inertia left after removing the
+wheels' own inertia and their parallel-axis terms (Steiner):
+``I_c = I − Σ(I_w + m_w (|p|²𝟙 − p pᵀ)) − m_c (|c|²𝟙 − c cᵀ)``.
+
+Inertia adjustment. Table 2.3 is not a rigid body's inertia: Izz = 0.4101 kg·m² exceeds
+Ixx + Iyy = 0.3885, and Ixx, Iyy are even smaller than what four 1.2 kg wheels 0.134 m below
+the CG contribute on their own, so the chassis remainder has negative roll and pitch moments,
+which MuJoCo (and any physics engine) rejects. We keep mass, CG and Izz exactly (Izz is the one
+moment the planar model uses, and it governs turning) and raise the chassis's roll and pitch
+moments to at least ``0.505 I_c,zz`` — just past half its yaw moment, the smallest equal pair the
+triangle inequality allows. :attr:`MassLayout.vehicle_inertia` reports the assembly's resulting
+moments (for the preset about 0.36 / 0.29 / 0.4101 kg·m²) and :attr:`MassLayout.adjusted` says
+whether the rule acted. Roll and pitch moments only set how fast the chassis rocks on its soft
+contacts, not the planar motion.
+
+Collision geometry. MJCF wheels collide as **spheres** of the wheel radius centred on the wheel:
+a sphere on a plane makes one contact point directly below the centre, where the planar model
+puts it, whereas a cylinder makes two at the tread edges (a lateral lever that the planar model
+does not have and that makes cars crab; mujoco issue 57, NOTES.md). The cylinder is kept as a
+visual geom. The chassis box is visual only; only the wheels touch the ground. URDF wheels
+collide as cylinders (the Gazebo convention; URDF has no per-geom choice of contact model).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from .terrain import FLAT, Plane
+from .vehicle import STANDARD_GRAVITY, ParameterError, Vehicle, atomic_write_text
+
+WHEEL_MASS_FRACTION = 1.2 / 35.833
+"""Mass of one wheel / vehicle mass: the vendor's 1.2 kg wheel on the thesis's 35.833 kg robot."""
+
+WHEEL_NAMES = ("wheel1_fl", "wheel2_fr", "wheel3_rl", "wheel4_rr")
+"""Wheel body / joint names, thesis numbering 1 FL, 2 FR, 3 RL, 4 RR."""
+
+FORMATS = ("mjcf", "urdf")
+
+_TRIANGLE_FLOOR = 0.505
+"""Chassis roll and pitch moments are raised to at least this fraction of its yaw moment."""
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """MuJoCo solver and contact settings (see :mod:`skidsteer.mujoco_backend` for why).
+
+    Attributes
+    ----------
+    timestep : float
+        Integration step, s.
+    integrator : str
+        MJCF ``option/integrator``.
+    cone : str
+        Friction cone, ``"elliptic"`` or ``"pyramidal"``.
+    impratio : float
+        Ratio of frictional to normal constraint impedance (elliptic cones only).
+    noslip_iterations : int
+        Iterations of the noslip post-processor, which removes soft-contact creep.
+    solref : tuple[float, float]
+        Contact time constant (s) and damping ratio.
+    solimp : tuple[float, float, float]
+        Contact impedance ``d0, dwidth, width`` (dimensionless, dimensionless, m).
+    servo_gain : float
+        Speed-mode wheel servo gain ``kv``, N·m·s/rad.
+    """
+
+    timestep: float = 1e-3
+    integrator: str = "implicitfast"
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    noslip_iterations: int = 20
+    solref: tuple[float, float] = (0.02, 1.0)
+    solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    servo_gain: float = 100.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.timestep, (int, float)) and math.isfinite(self.timestep)
+                and 0 < self.timestep <= 0.01):
+            raise ParameterError(f"timestep = {self.timestep!r} s: must be in (0, 0.01] s")
+        if self.solref[0] < 2 * self.timestep:
+            raise ParameterError(
+                f"solref[0] = {self.solref[0]} s: must be at least 2 timesteps "
+                f"({2 * self.timestep:g} s); MuJoCo would silently raise it")
+
+
+@dataclass(frozen=True)
+class MassLayout:
+    """How the vehicle's mass is shared between chassis and wheels (body axes, SI).
+
+    Attributes
+    ----------
+    wheel_mass : float
+        Mass of one wheel, kg.
+    wheel_inertia : tuple[float, float]
+        ``(I_spin, I_⊥)`` of one wheel about its centre, kg·m².
+    wheel_centres : np.ndarray
+        (4, 3) wheel centres in chassis axes (origin at the vehicle CG), m.
+    chassis_mass : float
+        kg.
+    chassis_com : np.ndarray
+        (3,) chassis CG in chassis axes, m.
+    chassis_inertia : np.ndarray
+        (3, 3) chassis inertia about its own CG, chassis axes, kg·m², after the adjustment.
+    vehicle_inertia : np.ndarray
+        (3, 3) the assembly's inertia about the vehicle CG, kg·m² (equals the vehicle's unless
+        ``adjusted``).
+    adjusted : bool
+        True if the chassis's roll/pitch moments had to be raised (module docstring).
+    """
+
+    wheel_mass: float
+    wheel_inertia: tuple[float, float]
+    wheel_centres: np.ndarray
+    chassis_mass: float
+    chassis_com: np.ndarray
+    chassis_inertia: np.ndarray
+    vehicle_inertia: np.ndarray
+    adjusted: bool
+
+
+def _steiner(m: float, p: np.ndarray) -> np.ndarray:
+    """Parallel-axis term ``m (|p|² 𝟙 − p pᵀ)``, kg·m²."""
+    return m * (float(p @ p) * np.eye(3) - np.outer(p, p))
+
+
+def mass_layout(vehicle: Vehicle) -> MassLayout:
+    """Split the vehicle's mass and inertia into chassis and wheels (module docstring)."""
+    g, mp = vehicle.geometry, vehicle.mass
+    r, w = g.wheel_radius, g.wheel_width
+    if not r < g.cg_height:
+        raise ParameterError(f"geometry.cg_height = {g.cg_height} m: must exceed the wheel "
+                             f"radius {r} m for the multibody model (CG above the axles)")
+    mw = WHEEL_MASS_FRACTION * mp.mass
+    spin, perp = mw * r * r / 2, mw * (3 * r * r + w * w) / 12
+    centres = np.array([(x, y, r - g.cg_height) for x, y in vehicle.wheel_positions()])
+    mc = mp.mass - 4 * mw
+    com = -mw * centres.sum(axis=0) / mc
+    wheels = sum(np.diag([perp, spin, perp]) + _steiner(mw, p) for p in centres)
+    ic = np.diag([mp.ixx, mp.iyy, mp.izz]) - wheels - _steiner(mc, com)
+    if not ic[2, 2] > 0:
+        raise ParameterError(
+            f"mass.izz = {mp.izz} kg*m^2: smaller than the wheels' own share "
+            f"({mp.izz - ic[2, 2]:.4g} kg*m^2 with {mw:.3g} kg wheels); no rigid chassis fits")
+    floor = _TRIANGLE_FLOOR * ic[2, 2]
+    adjusted = bool(ic[0, 0] < floor or ic[1, 1] < floor)
+    ic[0, 0], ic[1, 1] = max(ic[0, 0], floor), max(ic[1, 1], floor)
+    ev = np.linalg.eigvalsh(ic)
+    if ev[0] <= 0 or ev[2] > ev[0] + ev[1]:
+        raise ParameterError(f"mass: the chassis inertia left after the wheels, principal "
+                             f"moments {ev.round(5).tolist()} kg*m^2, is not a rigid body's")
+    total = ic + _steiner(mc, com) + wheels
+    return MassLayout(mw, (spin, perp), centres, mc, com, ic, total, adjusted)
+
+
+# --------------------------------------------------------------------------------------------
+# MJCF
+
+def _f(*values: float) -> str:
+    return " ".join(f"{v:.10g}" for v in values)
+
+
+def _quat(r: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method, w ≥ 0 branch)."""
+    t = np.trace(r)
+    if t > 0:
+        s = 2 * math.sqrt(1 + t)
+        q = (s / 4, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s)
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2 * math.sqrt(1 + r[i, i] - r[j, j] - r[k, k])
+        v = [0.0, 0.0, 0.0]
+        v[i], v[j], v[k] = s / 4, (r[j, i] + r[i, j]) / s, (r[k, i] + r[i, k]) / s
+        q = ((r[k, j] - r[j, k]) / s, *v)
+    n = math.sqrt(sum(c * c for c in q))
+    return tuple(c / n for c in q)
+
+
+def to_mjcf(vehicle: Vehicle, terrain: Plane = FLAT, *, mode: str = "torque",
+            settings: ContactSettings | None = None) -> str:
+    """MJCF text for ``vehicle`` standing at rest at the plane origin, heading 0.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Plane
+        The ground plane is tilted by ``terrain.rotation()`` (``R_WP``); gravity stays along
+        world −z, so MuJoCo's world frame is the package's world frame W.
+    mode : {"torque", "speed", "hold"}
+        Drive: ``"torque"`` a motor per wheel (control = wheel torque, N·m), the two wheels of a
+        side chained by a joint equality ``q_rear = q_front``; ``"speed"`` a velocity servo per
+        wheel (control = wheel speed, rad/s; gain ``settings.servo_gain``; force limited to
+        ``max_side_torque / 2``), chained likewise; ``"hold"`` every wheel locked at angle 0 by
+        a joint equality. Both equalities use the stiffest time constant MuJoCo accepts, two
+        time steps (a 20 ms lock would let a held wheel on a 10° slope turn by 6 mrad).
+    settings : ContactSettings
+
+    Returns
+    -------
+    str
+        The MJCF document. Rolling resistance (a torque ``−fr Nᵢ r sign ω`` on each wheel) and
+        the torque controller's envelope are applied by :mod:`skidsteer.mujoco_backend` at run
+        time; MJCF cannot express them, so a model loaded elsewhere rolls without them.
+    """
+    if mode not in ("torque", "speed", "hold"):
+        raise ParameterError(f"mode = {mode!r}: must be 'torque', 'speed' or 'hold'")
+    s = settings or ContactSettings()
+    lay = mass_layout(vehicle)
+    g = vehicle.geometry
+    mu = vehicle.tyre.friction_coefficient
+    r_wp = terrain.rotation()
+    ground_quat = _f(*_quat(r_wp))
+    start = r_wp @ np.array([0.0, 0.0, g.cg_height])
+    ic = lay.chassis_inertia
+    full = _f(ic[0, 0], ic[1, 1], ic[2, 2], ic[0, 1], ic[0, 2], ic[1, 2])
+    spin, perp = lay.wheel_inertia
+    contact = (f'condim="3" friction="{mu:.10g} 0 0" solref="{_f(*s.solref)}" '
+               f'solimp="{_f(*s.solimp)}"')
+    box_z = g.wheel_radius - g.cg_height + g.body_height / 2
+    box_x = (g.cg_to_front_axle - g.cg_to_rear_axle) / 2
+    wheels = []
+    for name, c in zip(WHEEL_NAMES, lay.wheel_centres):
+        wheels.append(
+            f'      <body name="{name}" pos="{_f(*c)}">\n'
+            f'        <joint name="{name}" type="hinge" axis="0 1 0"/>\n'
+            f'        <inertial pos="0 0 0" mass="{lay.wheel_mass:.10g}" '
+            f'diaginertia="{_f(perp, spin, perp)}"/>\n'
+            f'        <geom name="{name}_contact" type="sphere" size="{g.wheel_radius:.10g}" '
+            f'contype="2" conaffinity="1" group="3" {contact}/>\n'
+            f'        <geom name="{name}_visual" type="cylinder" '
+            f'size="{_f(g.wheel_radius, g.wheel_width / 2)}" quat="0.7071067811865476 '
+            f'0.7071067811865476 0 0" contype="0" conaffinity="0" group="1" rgba="0.1 0.1 0.1 1"/>\n'
+            f'      </body>')
+    act, eq = [], []
+    stiff = f'solref="{_f(2 * s.timestep, 1)}"'  # stiffest MuJoCo allows: two time steps
+    if mode == "hold":
+        eq = [f'    <joint name="lock{i + 1}" joint1="{n}" polycoef="0 0 0 0 0" {stiff}/>'
+              for i, n in enumerate(WHEEL_NAMES)]
+    else:
+        eq = [f'    <joint name="chain_{side}" joint1="{WHEEL_NAMES[rear]}" '
+              f'joint2="{WHEEL_NAMES[front]}" polycoef="0 1 0 0 0" {stiff}/>'
+              for side, front, rear in (("left", 0, 2), ("right", 1, 3))]
+        limit = vehicle.drive.max_side_torque / 2
+        for i, n in enumerate(WHEEL_NAMES):
+            if mode == "torque":
+                act.append(f'    <motor name="drive{i + 1}" joint="{n}" gear="1"/>')
+            else:
+                lim = (f' forcelimited="true" forcerange="{_f(-limit, limit)}"'
+                       if math.isfinite(limit) else "")
+                act.append(f'    <velocity name="drive{i + 1}" joint="{n}" '
+                           f'kv="{s.servo_gain:.10g}"{lim}/>')
+    return "\n".join([
+        f"<mujoco model={quoteattr(vehicle.name)}>",
+        ("  <!-- generated by skidsteer.export.to_mjcf: REP-103 axes, SI units; chassis origin at"
+        " the vehicle CG -->"),
+        '  <compiler angle="radian" autolimits="true"/>',
+        (f'  <option timestep="{s.timestep:.10g}" integrator="{s.integrator}" cone="{s.cone}" '
+        f'impratio="{s.impratio:.10g}" noslip_iterations="{s.noslip_iterations}" '
+        f'gravity="0 0 {-STANDARD_GRAVITY:.10g}"/>'),
+        "  <worldbody>",
+        (f'    <geom name="ground" type="plane" size="0 0 1" quat="{ground_quat}" '
+        f'contype="1" conaffinity="2" {contact} rgba="0.6 0.6 0.55 1"/>'),
+        f'    <body name="chassis" pos="{_f(*start)}" quat="{ground_quat}">',
+        '      <freejoint name="chassis"/>',
+        (f'      <inertial pos="{_f(*lay.chassis_com)}" mass="{lay.chassis_mass:.10g}" '
+        f'fullinertia="{full}"/>'),
+        (f'      <geom name="chassis_visual" type="box" '
+        f'size="{_f(g.body_length / 2, g.body_width / 2, g.body_height / 2)}" '
+        f'pos="{_f(box_x, 0, box_z)}" contype="0" conaffinity="0" group="1" '
+        f'rgba="0.8 0.15 0.1 0.6"/>'),
+        *wheels,
+        "    </body>",
+        "  </worldbody>",
+        *(["  <equality>", *eq, "  </equality>"] if eq else []),
+        *(["  <actuator>", *act, "  </actuator>"] if act else []),
+        "</mujoco>",
+        "",
+    ])
+
+
+# --------------------------------------------------------------------------------------------
+# URDF
+
+def _inertial(mass: float, com, i: np.ndarray) -> str:
+    return (f'    <inertial>\n      <origin xyz="{_f(*com)}" rpy="0 0 0"/>\n'
+            f'      <mass value="{mass:.10g}"/>\n'
+            f'      <inertia ixx="{i[0, 0]:.10g}" ixy="{i[0, 1]:.10g}" ixz="{i[0, 2]:.10g}" '
+            f'iyy="{i[1, 1]:.10g}" iyz="{i[1, 2]:.10g}" izz="{i[2, 2]:.10g}"/>\n'
+            f'    </inertial>')
+
+
+def to_urdf(vehicle: Vehicle) -> str:
+    """URDF text: ``base_link`` (chassis, origin at the vehicle CG) and four wheel links on
+    ``continuous`` joints about body y, with inertials (same split as :func:`mass_layout`),
+    cylinder collision and visual geometry and Gazebo friction ``mu1 = mu2 = µ``."""
+    lay = mass_layout(vehicle)
+    g = vehicle.geometry
+    mu = vehicle.tyre.friction_coefficient
+    spin, perp = lay.wheel_inertia
+    cyl = (f'<origin xyz="0 0 0" rpy="{math.pi / 2:.10g} 0 0"/>\n        <geometry><cylinder '
+           f'radius="{g.wheel_radius:.10g}" length="{g.wheel_width:.10g}"/></geometry>')
+    box_at = _f((g.cg_to_front_axle - g.cg_to_rear_axle) / 2, 0,
+                g.wheel_radius - g.cg_height + g.body_height / 2)
+    box = (f'<origin xyz="{box_at}" rpy="0 0 0"/>\n'
+           f'        <geometry><box size="{_f(g.body_length, g.body_width, g.body_height)}"/>'
+           f'</geometry>')
+    parts = [
+        '<?xml version="1.0"?>',
+        f"<robot name={quoteattr(vehicle.name)}>",
+        ("  <!-- generated by skidsteer.export.to_urdf: REP-103 axes, SI units; base_link origin "
+        "at the vehicle CG -->"),
+        '  <link name="base_link">',
+        _inertial(lay.chassis_mass, lay.chassis_com, lay.chassis_inertia),
+        f"    <visual>\n        {box}\n    </visual>",
+        "  </link>",
+    ]
+    wheel_i = np.diag([perp, spin, perp])
+    for name, c in zip(WHEEL_NAMES, lay.wheel_centres):
+        parts += [
+            f'  <link name="{name}">',
+            _inertial(lay.wheel_mass, (0, 0, 0), wheel_i),
+            f"    <visual>\n        {cyl}\n    </visual>",
+            f"    <collision>\n        {cyl}\n    </collision>",
+            "  </link>",
+            f'  <joint name="{name}_joint" type="continuous">',
+            '    <parent link="base_link"/>',
+            f'    <child link="{name}"/>',
+            f'    <origin xyz="{_f(*c)}" rpy="0 0 0"/>',
+            '    <axis xyz="0 1 0"/>',
+            "  </joint>",
+            f'  <gazebo reference="{name}"><mu1>{mu:.10g}</mu1><mu2>{mu:.10g}</mu2></gazebo>',
+        ]
+    parts += ["</robot>", ""]
+    return "\n".join(parts)
+
+
+def write(vehicle: Vehicle, fmt: str, path: str | os.PathLike, terrain: Plane = FLAT) -> None:
+    """Write ``vehicle`` as ``fmt`` (``"mjcf"`` or ``"urdf"``) to ``path``, atomically.
+
+    ``terrain`` tilts the MJCF ground plane; URDF has no ground and rejects a slope.
+    """
+    if fmt == "mjcf":
+        text = to_mjcf(vehicle, terrain)
+    elif fmt == "urdf":
+        if terrain.slope != 0:
+            raise ParameterError("--slope-deg: URDF describes the robot only, it has no ground "
+                                 "plane to tilt (use --format mjcf)")
+        text = to_urdf(vehicle)
+    else:
+        raise ParameterError(f"format = {fmt!r}: must be one of {list(FORMATS)}")
+    atomic_write_text(path, text)
