@@ -88,3 +88,12 @@ def test_trajectory_exports(tmp_path, p3at):
     assert tr.final["x"] == pytest.approx(tr.state("x")[-1])
     with pytest.raises(KeyError, match="no state 'z'"):
         tr.state("z")
+
+
+def test_pid_scenario_from_toml(tmp_path, p3at):
+    (tmp_path / "p.toml").write_text('name = "pi"\nduration = 3.0\n[inputs]\ntype = "pid"\n'
+                                     "left = 0.3\nright = 0.3\n")
+    sc = scenarios.load(tmp_path / "p.toml")
+    assert sc.inputs.mode == "pid"
+    tr = ss.simulate(p3at, sc, model="slip")
+    assert tr.velocity[-1, 0] == pytest.approx(0.3, abs=1e-3)  # the PI loop's steady state

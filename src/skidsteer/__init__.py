@@ -7,7 +7,15 @@ Quick start::
     traj.distance(), traj.plot("straight.png")
 """
 
-from .drive import ConstantTorque, Hold, PiecewiseTorque, SampledTorque, read_torque_csv
+from .drive import (
+    ConstantTorque,
+    Hold,
+    PiecewiseTorque,
+    PrescribedSpeed,
+    SampledTorque,
+    SpeedCommand,
+    read_torque_csv,
+)
 from .model import CoulombOptions
 from .scenarios import REGISTRY as SCENARIOS
 from .scenarios import InitialState, Reference, Scenario
@@ -30,10 +38,12 @@ __all__ = [
     "ParameterError",
     "PiecewiseTorque",
     "Plane",
+    "PrescribedSpeed",
     "Reference",
     "SampledTorque",
     "Scenario",
     "SimulationError",
+    "SpeedCommand",
     "Trajectory",
     "Vehicle",
     "load",

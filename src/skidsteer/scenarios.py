@@ -17,7 +17,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .drive import ConstantTorque, Hold, PiecewiseTorque, Schedule, read_torque_csv
+from .drive import (
+    ConstantTorque,
+    Hold,
+    PiecewiseTorque,
+    PrescribedSpeed,
+    Schedule,
+    SpeedCommand,
+    read_torque_csv,
+)
 from .terrain import FLAT, Plane, deg_to_rad
 from .trajectory import MARKER, Trajectory
 from .vehicle import ParameterError
@@ -191,6 +199,8 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
         # type = "piecewise"         # times = [..] (s), left = [..], right = [..]
         # type = "csv"               # path = "torques.csv" (columns t, tau_left, tau_right)
         # type = "hold"              # wheels locked
+        # type = "speed" / "pid"     # rim speeds (m/s) left, right [, times]: prescribed, or
+        #                            # tracked by the PI controller (slip model only)
         [drive]                      # optional overrides of the vehicle's drive limits
         max_side_torque = 20.0
         [[reference]]                # optional
@@ -225,9 +235,17 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
         inputs = read_torque_csv(Path(base_dir) / inp["path"])
     elif kind == "hold":
         inputs = Hold()
+    elif kind in ("speed", "pid"):
+        cls = PrescribedSpeed if kind == "speed" else SpeedCommand
+        if "times" in inp:
+            inputs = cls(tuple(inp.get("times", ())), tuple(inp.get("left", ())),
+                         tuple(inp.get("right", ())))
+        else:
+            inputs = cls.constant(inp.get("left"), inp.get("right"))
     else:
         raise ParameterError(
-            f"inputs.type = {kind!r}: must be one of 'constant', 'piecewise', 'csv', 'hold'")
+            f"inputs.type = {kind!r}: must be one of 'constant', 'piecewise', 'csv', 'hold', "
+            "'speed', 'pid'")
     drive = _table(data, "drive", {"max_side_torque", "no_load_speed"})
     refs = data.get("reference", [])
     if not isinstance(refs, list):
