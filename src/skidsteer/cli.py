@@ -195,9 +195,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .compare import add_cli as add_compare
     from .identify import add_cli as add_identify
+    from .report import add_cli as add_report
 
     add_identify(sub)
     add_compare(sub)
+    add_report(sub)
     return p
 
 

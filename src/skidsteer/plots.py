@@ -13,7 +13,6 @@ Figures are saved atomically (temporary file, then rename).
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -27,23 +26,15 @@ from matplotlib.patches import Polygon
 
 from . import metrics
 from .trajectory import MARKER, Trajectory
+from .vehicle import atomic_output
 
 WHEEL_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 
 
 def save_figure(fig, path: str | os.PathLike) -> None:
     """Save ``fig`` to ``path`` atomically; the format follows the extension."""
-    p = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.stem}.",
-                               suffix=p.suffix or ".png")
-    os.close(fd)
-    try:
+    with atomic_output(path, suffix=Path(path).suffix or ".png") as tmp:
         fig.savefig(tmp, dpi=130, bbox_inches="tight")
-        os.replace(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _outline(cx, cy, yaw, length, width, dx=0.0, dy=0.0):

@@ -1,0 +1,444 @@
+"""One self-contained HTML page of the validation: tables, figures and the parameters used.
+
+:func:`build_html` turns the validation rows, the trajectories behind them and (optionally) the
+predictive results of :mod:`skidsteer.validate` into a single HTML page: inline CSS, figures
+embedded as base64 PNG data URIs, no scripts and no external resources, so the file can be
+mailed or archived on its own. :func:`write_report` runs the validation and writes the page
+atomically; :func:`add_cli` registers the ``report`` sub-command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import html
+import io
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+
+from . import __version__, metrics, validate
+from .calibrate import MEASURED, PARAMETERS
+from .scenarios import QUANTITIES, get
+from .simulate import SimulationError
+from .trajectory import MARKER, Trajectory
+from .validate import Prediction, Row
+from .vehicle import ParameterError, Vehicle, atomic_write_text, dumps, load, pioneer3at
+
+MEASURED_RUNS = tuple(MEASURED)
+"""The runs measured on the robot; each gets a path figure and a velocity figure."""
+
+_TICK = 0.12
+"""Half-length (m) of the tick across each path at the measured distance."""
+
+_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown",
+            "tab:pink", "tab:olive")
+
+_THINNER = (" Each variant's line is drawn thinner than the one before, so coinciding ones "
+            "stay visible.")
+
+_CSS = """
+body { font-family: system-ui, sans-serif; max-width: 70rem; margin: 2rem auto; padding: 0 1rem;
+       color: #222; line-height: 1.4; }
+h1, h2, h3 { line-height: 1.2; }
+table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; }
+th, td { border: 1px solid #bbb; padding: 0.25rem 0.5rem; text-align: right; vertical-align: top; }
+th { background: #eee; }
+td.text, th.text { text-align: left; }
+td.failed { color: #a00; }
+figure { margin: 1.5rem 0; }
+figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
+figcaption { font-size: 0.9rem; color: #444; max-width: 60rem; }
+pre { background: #f6f6f6; padding: 0.75rem; overflow-x: auto; font-size: 0.85rem; }
+p.note, ul.note { font-size: 0.9rem; color: #444; }
+"""
+
+
+# ---- figures ---------------------------------------------------------------------------------
+
+def _png_data_uri(fig: Figure) -> str:
+    """The figure as a ``data:image/png;base64,...`` URI."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _styles(labels) -> dict[str, dict]:
+    """Line colour and width of each variant label, the same in every figure.
+
+    Widths shrink in the order drawn, so that a variant whose line coincides with an earlier
+    one's (e.g. two contact laws that agree on a run) still shows as a thin line inside it.
+    """
+    order = [*validate.VARIANTS, *sorted(set(labels) - set(validate.VARIANTS))]
+    return {lab: {"color": _COLOURS[order.index(lab) % len(_COLOURS)],
+                  "lw": max(3.0 - 0.5 * i, 0.8)} for i, lab in enumerate(labels)}
+
+
+def _split(results: dict[str, object]) -> tuple[dict[str, Trajectory], dict[str, str]]:
+    """Trajectories and failure messages of one run's variants."""
+    trajs = {k: v for k, v in results.items() if isinstance(v, Trajectory)}
+    failed = {k: str(v) for k, v in results.items() if isinstance(v, SimulationError)}
+    return trajs, failed
+
+
+def _measured(run: str, quantity: str) -> float | None:
+    """The measured figure of ``quantity`` on ``run``, if the thesis gives one."""
+    return next((r.measured for r in get(run).references if r.quantity == quantity), None)
+
+
+def path_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
+    """Top view of every variant's path on ``run``, with the measured result drawn in.
+
+    Parameters
+    ----------
+    run : str
+        ``"straight"``, ``"curve"`` or ``"incline"``.
+    results : dict
+        ``{variant: Trajectory or SimulationError}`` for the run.
+
+    Returns
+    -------
+    uri : str
+        The figure as a PNG data URI.
+    caption : str
+        Plain-text caption saying what the figure shows.
+    """
+    trajs, failed = _split(results)
+    styles = _styles(results)
+    fig = Figure(figsize=(8, 6) if run == "curve" else (9, 4.5))
+    ax = fig.add_subplot()
+    if run == "curve":
+        diameter = _measured(run, "marker_circle_diameter")
+        for lab, tr in trajs.items():
+            st = styles[lab]
+            mk = tr.point_path(MARKER)
+            ax.plot(*tr.plane_xy.T, color=st["color"], lw=0.6, alpha=0.5)
+            ax.plot(*mk.T, **st, label=f"{lab}: marker ⌀ {tr.circle_diameter(MARKER):.2f} m")
+            centre, _, _ = metrics.fit_circle(mk)
+            ax.add_patch(Circle(centre, diameter / 2, fill=False, ec=st["color"], ls=":",
+                                lw=1.4))
+        ax.plot([], [], color="k", ls=":", label=f"measured marker circle ⌀ {diameter:.2f} m")
+        caption = (
+            f"Curve run: the path of the pen marker {abs(MARKER[0]):.2f} m behind the CG (thick) "
+            "and of the CG (thin) of each model variant, in the floor plane. The dotted circles "
+            f"are the measured marker circle, ⌀ {diameter:.2f} m. Its position was not "
+            "recorded, so each is centred on the least-squares circle through that variant's "
+            "own marker path (in the variant's colour): a variant matches where its marker "
+            "trace lies on its dotted circle.")
+    else:
+        dist = _measured(run, "distance")
+        for lab, tr in trajs.items():
+            st = styles[lab]
+            xy = tr.plane_xy
+            ax.plot(*xy.T, **st, label=f"{lab}: {tr.distance():.2f} m")
+            step = xy[-1] - xy[0]
+            norm = float(np.hypot(*step))
+            if norm > 0:
+                u = step / norm
+                tick = xy[0] + dist * u + np.outer([-_TICK, _TICK], [-u[1], u[0]])
+                ax.plot(*tick.T, color=st["color"], lw=2.2)
+        ax.plot([], [], color="k", ls="none", marker="|", ms=12, mew=2,
+                label=f"measured distance {dist:.2f} m")
+        where = "on the lab floor" if run == "straight" else "in the plane of the 10° ramp"
+        caption = (
+            f"{run.capitalize()} run: the CG path of each model variant {where} (plane "
+            "coordinates, start at the origin). The tick across each path marks the measured "
+            f"distance, {dist:.2f} m from the start along that variant's start-to-end "
+            "direction: a variant matches where its path ends at its tick.")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x, plane (m)")
+    ax.set_ylabel("y, plane (m)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title(get(run).description, fontsize=9)
+    return _png_data_uri(fig), caption + _THINNER + _not_drawn(failed)
+
+
+def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
+    """Body velocities vx, vy and yaw rate wz against time, every variant, one subplot each.
+
+    Parameters
+    ----------
+    run : str
+        The run's name (for the caption).
+    results : dict
+        ``{variant: Trajectory or SimulationError}`` for the run.
+
+    Returns
+    -------
+    uri : str
+        The figure as a PNG data URI.
+    caption : str
+        Plain-text caption saying what the figure shows.
+    """
+    trajs, failed = _split(results)
+    styles = _styles(results)
+    fig = Figure(figsize=(9, 7))
+    axes = fig.subplots(3, 1, sharex=True)
+    names = ("vx (m/s)", "vy (m/s)", "wz (rad/s)")
+    for k, (ax, name) in enumerate(zip(axes, names, strict=True)):
+        for lab, tr in trajs.items():
+            ax.plot(tr.t, tr.velocity[:, k], **styles[lab], label=lab)
+        lo, hi = ax.get_ylim()
+        # at least ±0.05 m/s (rad/s): round-off of 1e-10 then reads as zero, not as a signal
+        ax.set_ylim(min(lo, -0.05), max(hi, 0.05))
+        ax.set_ylabel(name)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8, loc="best")
+    axes[-1].set_xlabel("t (s)")
+    axes[0].set_title(get(run).description, fontsize=9)
+    caption = (f"{run.capitalize()} run: body-axis velocities of the CG, forward vx and "
+               "leftward vy, and the yaw rate wz (positive turning left) against time, for each "
+               "model variant.")
+    return _png_data_uri(fig), caption + _THINNER + _not_drawn(failed)
+
+
+def _not_drawn(failed: dict[str, str]) -> str:
+    return "".join(f" Not drawn: {lab} (stalled: {msg})." for lab, msg in failed.items())
+
+
+# ---- HTML pieces -----------------------------------------------------------------------------
+
+def _e(text: object) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def _cell(value: float | None, err: float | None) -> str:
+    if value is None:
+        return "—"
+    return f"{value:.3f}" + (f" ({err:+.1f}%)" if err is not None else "")
+
+
+def validation_table(rows: list[Row]) -> str:
+    """The validation table as HTML: every variant next to measured, MATLAB and ADAMS.
+
+    Parameters
+    ----------
+    rows : list of Row
+        From :func:`skidsteer.validate.validation_rows`.
+
+    Returns
+    -------
+    str
+        A ``<table id="validation">`` with its notes.
+    """
+    models = list(rows[0].models) if rows else []
+    head = ["measured", "thesis MATLAB", "thesis ADAMS", *models]
+    out = ['<table id="validation">', "<thead><tr>", '<th class="text">run</th>',
+           '<th class="text">quantity (m)</th>', *(f"<th>{_e(h)}</th>" for h in head),
+           "</tr></thead>", "<tbody>"]
+    for r in rows:
+        matlab_err = r.error(r.matlab) if r.basis == "measured" else None
+        cells = [_cell(r.measured, None), _cell(r.matlab, matlab_err),
+                 _cell(r.adams, r.error(r.adams))]
+        tds = [f"<td>{_e(c)}</td>" for c in cells]
+        for m in models:
+            if m in r.failures:
+                tds.append(f'<td class="failed" title="{_e(r.failures[m])}">stalled</td>')
+            else:
+                tds.append(f"<td>{_e(_cell(r.models[m], r.error(r.models[m])))}</td>")
+        out.append(f'<tr><td class="text">{_e(r.run)}</td>'
+                   f'<td class="text" title="{_e(QUANTITIES[r.quantity][0])}">'
+                   f"{_e(r.quantity)}</td>{''.join(tds)}</tr>")
+    out.append("</tbody></table>")
+    out.append('<p class="note">Errors in percent against the measured figure '
+               "(listing-incline: against the thesis's published MATLAB figure). "
+               "Quantities: " + "; ".join(f"{_e(q)}: {_e(d)}" for q, (d, _) in QUANTITIES.items()
+                                          if any(r.quantity == q for r in rows)) + ".</p>")
+    notes = sorted({f"{r.run}, {r.quantity}: {r.note}" for r in rows if r.note})
+    failures = sorted({f"{m} on {r.run}: {msg}" for r in rows for m, msg in r.failures.items()})
+    items = [*notes, *(f"stalled — {f}" for f in failures)]
+    if items:
+        out.append('<ul class="note">' + "".join(f"<li>{_e(i)}</li>" for i in items) + "</ul>")
+    return "\n".join(out)
+
+
+def prediction_table(predictions: list[Prediction]) -> str:
+    """The predictive results as HTML: calibration set, fitted values, fit and held-out errors.
+
+    Parameters
+    ----------
+    predictions : list of Prediction
+        From :func:`skidsteer.validate.predictive`.
+
+    Returns
+    -------
+    str
+        A ``<table id="predictions">``.
+    """
+    out = ['<table id="predictions">', "<thead><tr>",
+           *(f'<th class="text">{h}</th>' for h in ("law", "calibrated on", "fitted",
+                                                     "fit error", "predicted (error)")),
+           "</tr></thead>", "<tbody>"]
+    for p in predictions:
+        fitted = ", ".join(f"{k} {v:.4g}" + (" (bound)" if k in p.at_bound else "")
+                           for k, v in p.fitted.items())
+        fit = ", ".join(f"{r} {e:+.1f}%" for r, e in p.fit_errors.items())
+        pred = ", ".join(f"{r} {p.predicted[r]:.3f} m ({e:+.1f}%)"
+                         for r, e in p.predicted_errors.items()) or "—"
+        cells = (p.law, " + ".join(p.calibrated_on), fitted, fit, pred)
+        out.append("<tr>" + "".join(f'<td class="text">{_e(c)}</td>' for c in cells) + "</tr>")
+    out.append("</tbody></table>")
+    out.append('<p class="note">Each row calibrates the slip model with one contact law on the '
+               "runs named, starting from the unmeasured constants' default values, and predicts "
+               "the held-out runs; errors in percent against the measured figures. "
+               "“(bound)”: the fit ended at the parameter's bound.</p>")
+    return "\n".join(out)
+
+
+def _fitted_table(predictions: list[Prediction]) -> str:
+    """Every prediction's fitted parameter values, full precision, with units."""
+    out = ['<table id="fitted">', "<thead><tr>",
+           *(f'<th class="text">{h}</th>' for h in ("law", "calibrated on", "parameter",
+                                                     "vehicle-file key")),
+           "<th>value</th>", '<th class="text">unit</th>', "</tr></thead>", "<tbody>"]
+    for p in predictions:
+        for k, v in p.fitted.items():
+            par = PARAMETERS.get(k)
+            path, unit = (par.path, par.unit) if par else ("", "")
+            bound = " (at bound)" if k in p.at_bound else ""
+            out.append(f'<tr><td class="text">{_e(p.law)}</td>'
+                       f'<td class="text">{_e(" + ".join(p.calibrated_on))}</td>'
+                       f'<td class="text">{_e(k)}</td><td class="text">{_e(path)}</td>'
+                       f"<td>{v:.6g}{_e(bound)}</td><td class=\"text\">{_e(unit)}</td></tr>")
+    out.append("</tbody></table>")
+    return "\n".join(out)
+
+
+def _figure(fig_id: str, uri: str, caption: str) -> str:
+    return (f'<figure id="{_e(fig_id)}"><img src="{uri}" alt="{_e(caption)}">'
+            f"<figcaption>{_e(caption)}</figcaption></figure>")
+
+
+def build_html(vehicle: Vehicle, rows: list[Row], trajectories: dict,
+               predictions: list[Prediction] | None = None) -> str:
+    """The report as one self-contained HTML page.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle the rows were simulated with (its TOML is printed; each slip variant uses
+        it with ``contact.law`` set to the variant's law).
+    rows : list of Row
+        From :func:`skidsteer.validate.validation_rows`.
+    trajectories : dict
+        ``{run: {variant: Trajectory or SimulationError}}`` as filled by
+        :func:`~skidsteer.validate.validation_rows`; each of :data:`MEASURED_RUNS` present gets
+        a path figure and a velocity figure.
+    predictions : list of Prediction, optional
+        From :func:`skidsteer.validate.predictive`; adds the predictive and fitted-value tables.
+
+    Returns
+    -------
+    str
+        The HTML text: inline CSS, PNG figures as data URIs, no scripts, no external resources.
+    """
+    parts = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+             '<meta name="viewport" content="width=device-width, initial-scale=1">',
+             f"<title>skidsteer validation report — {_e(vehicle.name)}</title>",
+             f"<style>{_CSS}</style>", "</head>", "<body>",
+             "<h1>skidsteer validation report</h1>",
+             (f"<p>Vehicle <b>{_e(vehicle.name)}</b>; skidsteer {_e(__version__)}. The "
+              "thesis's measured runs against its MATLAB and ADAMS models and against each of "
+              "our model variants.</p>"),
+             '<h2 id="validation-heading">Validation</h2>', validation_table(rows)]
+    if predictions is not None:
+        parts += ['<h2 id="predictions-heading">Predictive mode</h2>',
+                  prediction_table(predictions)]
+    parts.append('<h2 id="figures-heading">Figures</h2>')
+    for run in MEASURED_RUNS:
+        if run not in trajectories:
+            continue
+        parts.append(f"<h3>{_e(run)}</h3>")
+        parts.append(_figure(f"fig-{run}-paths", *path_figure(run, trajectories[run])))
+        parts.append(_figure(f"fig-{run}-velocities",
+                             *velocity_figure(run, trajectories[run])))
+    parts += ['<h2 id="parameters-heading">Parameters</h2>',
+              ("<p>Vehicle file used by every variant (the slip variants set "
+               "<code>contact.law</code> to their own law):</p>"),
+              f'<pre id="vehicle-toml">{_e(dumps(vehicle))}</pre>']
+    if predictions is not None:
+        start = ", ".join(f"{k} = {v:g}" for k, v in validate.UNCALIBRATED.items())
+        parts += [(f"<p>Fitted values of each prediction. Every other value is the vehicle "
+                   f"file's, except the unmeasured constants, which each calibration starts "
+                   f"from (and keeps where it does not fit them): {_e(start)}, and "
+                   f"contact.lateral_friction_coefficient = the measured µ.</p>"),
+                  _fitted_table(predictions)]
+    parts += ["</body>", "</html>", ""]
+    return "\n".join(parts)
+
+
+# ---- running it ------------------------------------------------------------------------------
+
+def write_report(path: str | os.PathLike, vehicle: Vehicle | None = None, predict: bool = True,
+                 progress: Callable[[str], None] | None = None) -> None:
+    """Run the validation (and the predictive mode) and write the HTML report atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        HTML file to write; its directory must exist.
+    vehicle : Vehicle, optional
+        Default: the Pioneer 3-AT preset.
+    predict : bool
+        Also calibrate on each subset of the measured runs and predict the rest (a few minutes).
+    progress : callable, optional
+        Called with a one-line message before each slow step.
+
+    Raises
+    ------
+    ParameterError
+        If the output directory does not exist (checked before any simulation).
+    """
+    parent = Path(path).resolve().parent
+    if not parent.is_dir():
+        raise ParameterError(f"report path {str(path)!r}: directory {str(parent)!r} "
+                             "does not exist")
+    vehicle = vehicle or pioneer3at()
+    if progress:
+        progress("simulating the validation runs")
+    trajectories: dict = {}
+    rows = validate.validation_rows(vehicle, trajectories=trajectories)
+    predictions = validate.predictive(vehicle, progress=progress) if predict else None
+    if progress:
+        progress("drawing the figures")
+    atomic_write_text(path, build_html(vehicle, rows, trajectories, predictions))
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    """Run the ``report`` sub-command; returns the exit code 0 (errors raise ParameterError)."""
+    vehicle = load(args.vehicle) if args.vehicle else pioneer3at()
+    write_report(args.output, vehicle, predict=args.predict,
+                 progress=lambda msg: print(msg, file=sys.stderr))
+    print(f"wrote {args.output}")
+    return 0
+
+
+def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register ``report -o PATH [--vehicle F.toml] [--no-predict]``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The main parser's sub-command collection.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``report`` parser, with ``func`` set to :func:`run_cli`.
+    """
+    p = subparsers.add_parser(
+        "report", help="write the validation as one self-contained HTML page",
+        description="Validation table, predictive table, path and velocity figures and the "
+                    "parameters used, as one HTML file with the figures embedded.")
+    p.add_argument("-o", "--output", required=True, help="HTML file to write")
+    p.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
+    p.add_argument("--no-predict", dest="predict", action="store_false",
+                   help="skip the predictive mode (which takes a few minutes)")
+    p.set_defaults(func=run_cli)
+    return p

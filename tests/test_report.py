@@ -1,0 +1,244 @@
+"""The HTML report: structure, embedded figures, the CLI, and rendering in headless Chromium."""
+
+import argparse
+import base64
+import dataclasses
+import io
+import shutil
+import struct
+import subprocess
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+from matplotlib import image as mpimg
+
+import skidsteer as ss
+from skidsteer import report, validate
+from skidsteer.vehicle import dumps
+
+MODELS = ("coulomb", "slip:friction-circle")
+FIGURES = [f"fig-{run}-{kind}" for run in ("straight", "curve", "incline")
+           for kind in ("paths", "velocities")]
+
+# Chromium's start plus layout of a ~0.5 MB page takes a few seconds; the margin is for a slow
+# CI machine, the timeout only for a browser that hangs.
+CHROMIUM_TIMEOUT_S = 120
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                  "--no-first-run", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--hide-scrollbars"]
+
+
+class Page(HTMLParser):
+    """Tags (with attributes) in document order, and the text inside each element with an id."""
+
+    def __init__(self, text: str):
+        super().__init__()
+        self.tags: list[tuple[str, dict]] = []
+        self.text_by_id: dict[str, str] = {}
+        self._open: list[str | None] = []
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.append((tag, a))
+        if tag not in ("img", "meta", "br", "link"):  # void elements never close
+            self._open.append(a.get("id"))
+            if a.get("id"):
+                self.text_by_id[a["id"]] = ""
+
+    def handle_endtag(self, tag):
+        if self._open:
+            self._open.pop()
+
+    def handle_data(self, data):
+        for i in self._open:
+            if i:
+                self.text_by_id[i] += data
+
+    def find(self, tag, **attrs):
+        """Attributes of every ``tag`` element whose attributes include ``attrs``."""
+        return [a for t, a in self.tags
+                if t == tag and all(a.get(k) == v for k, v in attrs.items())]
+
+    def figure_images(self) -> dict[str, str]:
+        """``{figure id: img src}`` for each figure, in order."""
+        out, current = {}, None
+        for t, a in self.tags:
+            if t == "figure":
+                current = a.get("id")
+            elif t == "img" and current:
+                out[current] = a.get("src", "")
+        return out
+
+
+def _png(uri: str) -> bytes:
+    prefix = "data:image/png;base64,"
+    assert uri.startswith(prefix)
+    return base64.b64decode(uri[len(prefix):], validate=True)
+
+
+def _check_png(data: bytes) -> np.ndarray:
+    """A valid PNG of a real figure: signature, a sensible size, and decodable pixels."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = struct.unpack(">II", data[16:24])  # IHDR, right after the signature
+    # the figures are 8-9 in wide at 110 dpi (~900 px); 300 px would already be a broken figure
+    assert width >= 300 and height >= 300
+    pixels = mpimg.imread(io.BytesIO(data), format="png")
+    assert pixels.shape[:2] == (height, width)
+    return pixels
+
+
+def _distinct(pixels: np.ndarray) -> int:
+    """Number of distinct RGB colours."""
+    rgb = np.round(pixels[..., :3] * 255).astype(np.int64)
+    return len(np.unique(rgb[..., 0] << 16 | rgb[..., 1] << 8 | rgb[..., 2]))
+
+
+def _saturated(pixels: np.ndarray) -> int:
+    """Number of strongly coloured pixels: the figures' data lines, not grey text or grids."""
+    rgb = pixels[..., :3]
+    return int(((rgb.max(axis=-1) - rgb.min(axis=-1)) > 0.4).sum())
+
+
+@pytest.fixture(scope="module")
+def small():
+    vehicle = ss.pioneer3at()
+    trajectories: dict = {}
+    rows = validate.validation_rows(vehicle, models=MODELS, trajectories=trajectories)
+    return vehicle, rows, trajectories
+
+
+@pytest.fixture(scope="module")
+def page_text(small):
+    return report.build_html(*small)
+
+
+def test_page_has_the_table_every_figure_and_the_vehicle(small, page_text):
+    vehicle, rows, _ = small
+    page = Page(page_text)
+    assert page_text.startswith("<!DOCTYPE html>")
+    table = page.text_by_id["validation"]
+    for head in ("measured", "thesis MATLAB", "thesis ADAMS", *MODELS):
+        assert head in table
+    # one body row per validation row, plus the header row
+    assert len(page.find("tr")) == len(rows) + 1
+    curve = next(r for r in rows if r.run == "curve")
+    value = curve.models["coulomb"]
+    assert "4.620" in table and f"{value:.3f} ({curve.error(value):+.1f}%)" in table
+    assert list(page.figure_images()) == FIGURES
+    for fig_id in FIGURES:
+        assert len(page.text_by_id[fig_id].strip()) > 80  # every figure has a real caption
+    curve = page.text_by_id["fig-curve-paths"]
+    assert "0.78 m" in curve and "not recorded" in curve and "centred" in curve
+    assert "4.62 m" in page.text_by_id["fig-straight-paths"]
+    assert "2.54 m" in page.text_by_id["fig-incline-paths"]
+    assert page.text_by_id["vehicle-toml"] == dumps(vehicle)
+    assert not page.find("table", id="predictions")
+
+
+def test_page_is_self_contained(page_text):
+    page = Page(page_text)
+    assert not page.find("script") and not page.find("link") and not page.find("iframe")
+    for _, attrs in page.tags:
+        for key in ("src", "href", "data", "srcset"):
+            if key in attrs:
+                assert attrs[key].startswith(("data:image/png;base64,", "#")), attrs[key]
+    assert "url(" not in page_text and "@import" not in page_text
+    assert "http://" not in page_text and "https://" not in page_text
+
+
+def test_embedded_figures_are_real_pngs(page_text):
+    for fig_id, src in Page(page_text).figure_images().items():
+        pixels = _check_png(_png(src))
+        # the data lines are coloured: each figure here has 3700-17000 such pixels, an empty
+        # axes with its labels, title and grid none (measured when this test was written)
+        assert _saturated(pixels) > 1000, fig_id
+
+
+def test_predictions_add_their_tables():
+    pred = validate.Prediction(
+        law="anisotropic", calibrated_on=("straight", "curve"),
+        fitted={"winding_resistance": 1.234567, "lateral_friction": 0.05},
+        fit_errors={"straight": 0.1, "curve": -0.2}, predicted={"incline": 2.6},
+        predicted_errors={"incline": 2.362}, at_bound=["lateral_friction"])
+    page = Page(report.build_html(ss.pioneer3at(), [], {}, [pred]))
+    preds = page.text_by_id["predictions"]
+    assert "straight + curve" in preds and "incline 2.600 m (+2.4%)" in preds
+    assert "lateral_friction 0.05 (bound)" in preds
+    fitted = page.text_by_id["fitted"]
+    assert "1.23457" in fitted and "motor.winding_resistance" in fitted and "ohm" in fitted
+    assert "0.05 (at bound)" in fitted
+
+
+def test_a_stalled_variant_is_marked_and_named_in_the_captions(small):
+    vehicle, rows, trajectories = small
+    rows = [dataclasses.replace(r, models=dict(r.models), failures=dict(r.failures))
+            for r in rows if r.run == "straight"]
+    rows[0].models["slip:friction-circle"] = None
+    rows[0].failures["slip:friction-circle"] = "solver stalled: test"
+    results = {**trajectories["straight"],
+               "slip:friction-circle": ss.SimulationError("solver stalled: test")}
+    page = Page(report.build_html(vehicle, rows, {"straight": results}))
+    assert "stalled" in page.text_by_id["validation"]
+    assert list(page.figure_images()) == ["fig-straight-paths", "fig-straight-velocities"]
+    for fig_id in page.figure_images():
+        assert "Not drawn: slip:friction-circle (stalled: solver stalled: test)" in (
+            page.text_by_id[fig_id])
+
+
+def _cli(argv):
+    parser = argparse.ArgumentParser()
+    report.add_cli(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_cli_writes_the_full_report_atomically(tmp_path, capsys):
+    out = tmp_path / "report.html"
+    assert _cli(["report", "-o", str(out), "--no-predict"]) == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["report.html"]  # no temporary left over
+    page = Page(out.read_text(encoding="utf-8"))
+    table = page.text_by_id["validation"]
+    assert all(v in table for v in validate.VARIANTS)
+    assert list(page.figure_images()) == FIGURES
+    assert f"wrote {out}" in capsys.readouterr().out
+
+
+def test_cli_rejects_a_missing_directory_before_simulating(tmp_path):
+    with pytest.raises(ss.ParameterError, match="does not exist"):
+        _cli(["report", "-o", str(tmp_path / "no" / "report.html"), "--no-predict"])
+
+
+def _chromium(tmp_path, *args) -> subprocess.CompletedProcess:
+    exe = shutil.which("chromium")
+    if exe is None:
+        pytest.skip("chromium not installed (Debian: apt-get install chromium)")
+    profile = tmp_path / "profile"
+    profile.mkdir(exist_ok=True)
+    return subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args],
+                          capture_output=True, text=True, timeout=CHROMIUM_TIMEOUT_S,
+                          check=True)
+
+
+def test_chromium_renders_the_table_and_every_figure(tmp_path, page_text):
+    html_file = tmp_path / "report.html"
+    html_file.write_text(page_text, encoding="utf-8")
+    url = html_file.as_uri()
+
+    dom = Page(_chromium(tmp_path, "--dump-dom", url).stdout)
+    assert "coulomb" in dom.text_by_id["validation"]
+    images = dom.figure_images()
+    assert list(images) == FIGURES
+    for src in images.values():
+        _check_png(_png(src))
+
+    shot = tmp_path / "shot.png"
+    _chromium(tmp_path, f"--screenshot={shot}", "--window-size=1280,2400", url)
+    pixels = _check_png(shot.read_bytes())
+    # measured when this test was written: this page ~1200 colours and ~18000 saturated
+    # pixels; a blank page 34 and 0; the page with every image corrupted ~340 and ~160 (the
+    # broken-image icons). The thresholds sit between, so they show that the page was laid out
+    # and that the embedded figures were decoded and painted.
+    assert _distinct(pixels) > 600
+    assert _saturated(pixels) > 2000
