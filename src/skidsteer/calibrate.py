@@ -4,9 +4,10 @@ The measured runs (:data:`MEASURED`) each give one scalar (SPEC.md): the straigh
 distance, the curve's marker-circle diameter, the incline's distance. A fit minimises the
 relative residuals ``(simulated − measured)/measured`` over the chosen runs with
 ``scipy.optimize.least_squares`` (trust-region reflective, bounds from :data:`PARAMETERS`),
-parameters scaled by their bounds' geometric means. Sensitivities are the log–log Jacobian
-``∂ ln q / ∂ ln p`` at the solution (finite differences, 1 % steps): how many percent a result
-moves per percent of a parameter.
+parameters in ``ln p`` so that each moves in proportion to its size. The Jacobian is taken by
+forward differences of 1 % in each parameter; the sensitivities printed are the same log–log
+Jacobian ``∂ ln q / ∂ ln p`` at the solution: how many percent a result moves per percent of a
+parameter.
 
 The measured coefficients µ and fr are never fitted: the registry holds only what the thesis
 did not measure (motor constants, the lateral coefficient, the shear modulus, and the Coulomb
@@ -51,6 +52,8 @@ PARAMETERS: dict[str, Parameter] = {
     "no_load_speed": Parameter("drive.no_load_speed", 0.3, 3.0, "m/s",
                                "Coulomb model: envelope no-load rim speed"),
 }
+
+_LOG_STEP = math.log(1.01)  # finite-difference step in ln p: 1 %
 
 MEASURED: dict[str, str] = {
     "straight": "distance",
@@ -167,16 +170,36 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
             progress(count[0], res)
         return res
 
-    sol = least_squares(resid, x0, bounds=(lo, hi), method="trf", diff_step=1e-3,
+    cache: dict[tuple, np.ndarray] = {}
+
+    def fun(x):
+        key = tuple(x)
+        if key not in cache:
+            cache[key] = resid(x)
+        return cache[key]
+
+    def jac(x):
+        # forward differences with an absolute 1 % step in ln p (scipy's relative diff_step
+        # degenerates at ln p = 0, i.e. p = 1 in SI); 1 % is far above the solver's 1e-6 noise
+        f0 = fun(x)
+        cols = []
+        for j in range(len(x)):
+            xp = x.copy()
+            step = _LOG_STEP if xp[j] + _LOG_STEP <= hi[j] else -_LOG_STEP
+            xp[j] += step
+            cols.append((fun(xp) - f0) / step)
+        return np.column_stack(cols)
+
+    sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
                         max_nfev=max_evaluations, xtol=1e-6, ftol=1e-8)
     fitted = with_x(sol.x)
     q = np.array([simulate_quantity(fitted, r, model) for r in runs])
     sens = np.zeros((len(runs), len(names)))
     for j in range(len(names)):
         xp = sol.x.copy()
-        xp[j] += math.log(1.01)
+        xp[j] += _LOG_STEP
         qp = np.array([simulate_quantity(with_x(xp), r, model) for r in runs])
-        sens[:, j] = np.log(qp / q) / math.log(1.01)
+        sens[:, j] = np.log(qp / q) / _LOG_STEP
     at_bound = [n for n, v, a, b in zip(names, sol.x, lo, hi) if v - a < 1e-3 or b - v < 1e-3]
     return Fit(vehicle=fitted, model=model, names=names, runs=runs,
                values={n: float(math.exp(v)) for n, v in zip(names, sol.x)}, start=start,
