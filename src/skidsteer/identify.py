@@ -29,10 +29,8 @@ import argparse
 import math
 import os
 import sys
-import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -46,6 +44,7 @@ from skidsteer.vehicle import (
     ParameterError,
     TyreGround,
     Vehicle,
+    read_toml,
     save,
 )
 
@@ -749,16 +748,7 @@ def _check_wheel_scales(readings: Mapping[str, Reading]) -> None:
 
 def read_experiments(path: str | os.PathLike) -> Experiments:
     """Read and validate an experiments TOML file (see :func:`parse_experiments`)."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ParameterError(f"experiments file {str(p)!r}: not found") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"experiments file {str(p)!r}: not valid TOML ({e})") from None
-    return parse_experiments(data, source=str(p))
+    return parse_experiments(read_toml(path, "experiments"), source=str(path))
 
 
 # --------------------------------------------------------------------------------------------

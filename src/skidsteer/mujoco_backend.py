@@ -64,11 +64,11 @@ from .export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf
 from .frames import rot_z, rpy_from_matrix
 from .friction import smooth_sign
 from .model import CoulombOptions
-from .scenarios import InitialState, Scenario, resolve
+from .scenarios import InitialState, Scenario, positive_seconds, prepare_run
 from .simulate import SimulationError, liftoff_intervals
-from .terrain import FLAT, Plane
+from .terrain import Plane
 from .trajectory import Trajectory
-from .vehicle import STANDARD_GRAVITY, ParameterError, Vehicle, pioneer3at
+from .vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 
 STATE_NAMES = ("x", "y", "yaw", "vx", "vy", "wz")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
@@ -167,33 +167,18 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
         mujoco is not installed.
     """
     mujoco = _import_mujoco()
-    vehicle = vehicle or pioneer3at()
-    sc = resolve(scenario) if isinstance(scenario, str) else scenario
-    if sc is not None:
-        inputs = inputs if inputs is not None else sc.inputs
-        terrain = terrain if terrain is not None else sc.terrain
-        duration = duration if duration is not None else sc.duration
-        initial = initial if initial is not None else sc.initial
-        if sc.drive:
-            vehicle = vehicle.with_changes(**{f"drive.{k}": v for k, v in sc.drive.items()})
-    if inputs is None:
-        raise ParameterError("inputs: give a scenario or an input schedule")
+    run = prepare_run(vehicle, scenario, inputs, terrain, duration, initial)
+    vehicle, sc, inputs, terrain = run.vehicle, run.scenario, run.inputs, run.terrain
+    duration, initial = run.duration, run.initial
     mode = getattr(inputs, "mode", None)
     if mode not in ("torque", "speed", "hold"):
         raise ParameterError(f"inputs = {inputs!r}: not a drive schedule (mode must be "
                              "'torque', 'speed' or 'hold')")
-    terrain = terrain or FLAT
-    initial = initial or InitialState()
-    if duration is None or isinstance(duration, bool) or not (
-            isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise ParameterError(f"duration = {duration!r} s: must be positive and finite")
     s = settings or ContactSettings()
     if timestep is not None:
         s = dataclasses.replace(s, timestep=timestep)
     dt = s.timestep
-    if isinstance(output_dt, bool) or not (isinstance(output_dt, (int, float))
-                                           and math.isfinite(output_dt) and output_dt > 0):
-        raise ParameterError(f"output_dt = {output_dt!r} s: must be positive and finite")
+    positive_seconds(output_dt, "output_dt")
     every = round(output_dt / dt)
     if every < 1 or abs(every * dt - output_dt) > 1e-9 * output_dt:
         raise ParameterError(f"output_dt = {output_dt!r} s: must be a whole multiple of the "

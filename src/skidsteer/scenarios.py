@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +27,15 @@ from .drive import (
 )
 from .terrain import FLAT, Plane, deg_to_rad
 from .trajectory import MARKER, Trajectory
-from .vehicle import ParameterError
+from .vehicle import ParameterError, read_toml
+
+
+def positive_seconds(value, name: str) -> float:
+    """``value`` if it is a positive finite number of seconds, else a :class:`ParameterError`."""
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
+                                       and value > 0):
+        raise ParameterError(f"{name} = {value!r} s: must be positive and finite")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -89,9 +96,7 @@ class Scenario:
     drive: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
-                and self.duration > 0):
-            raise ParameterError(f"duration = {self.duration!r} s: must be positive and finite")
+        positive_seconds(self.duration, "duration")
         for k in self.drive:
             if k not in ("max_side_torque", "no_load_speed"):
                 raise ParameterError(f"drive.{k}: unknown key; allowed: max_side_torque, "
@@ -263,11 +268,39 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
 
 def load(path: str | os.PathLike) -> Scenario:
     """Read a scenario TOML file (CSV inputs are relative to it)."""
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"scenario file {str(p)!r}: not found")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"scenario file {str(p)!r}: not valid TOML ({e})") from None
-    return from_dict(data, base_dir=p.parent)
+    return from_dict(read_toml(path, "scenario"), base_dir=Path(path).parent)
+
+
+@dataclass(frozen=True)
+class Run:
+    """What a simulation needs, resolved from a scenario and explicit overrides."""
+
+    vehicle: object
+    scenario: Scenario | None
+    inputs: Schedule
+    terrain: Plane
+    duration: float
+    initial: InitialState
+
+
+def prepare_run(vehicle, scenario, inputs=None, terrain=None, duration=None,
+                initial=None) -> Run:
+    """Resolve a scenario (object or registered name/TOML path) and explicit overrides into a
+    :class:`Run`: explicit arguments win, the scenario's drive overrides are applied to the
+    vehicle, and the defaults are the Pioneer 3-AT, flat ground and rest at the origin."""
+    from .vehicle import pioneer3at
+
+    vehicle = vehicle or pioneer3at()
+    sc = resolve(scenario) if isinstance(scenario, str) else scenario
+    if sc is not None:
+        inputs = inputs if inputs is not None else sc.inputs
+        terrain = terrain if terrain is not None else sc.terrain
+        duration = duration if duration is not None else sc.duration
+        initial = initial if initial is not None else sc.initial
+        if sc.drive:
+            vehicle = vehicle.with_changes(**{f"drive.{k}": v for k, v in sc.drive.items()})
+    if inputs is None:
+        raise ParameterError("inputs: give a scenario or an input schedule")
+    return Run(vehicle=vehicle, scenario=sc, inputs=inputs, terrain=terrain or FLAT,
+               duration=positive_seconds(duration, "duration"),
+               initial=initial or InitialState())

@@ -38,10 +38,10 @@ from . import listing as _listing
 from . import model as _model
 from . import slip as _slip
 from .frames import rot_z_batch, rpy_from_matrix
-from .scenarios import InitialState, Scenario, resolve
-from .terrain import FLAT, Plane
+from .scenarios import InitialState, Scenario, positive_seconds, prepare_run
+from .terrain import Plane
 from .trajectory import Event, Trajectory
-from .vehicle import ParameterError, Vehicle, pioneer3at
+from .vehicle import ParameterError, Vehicle
 
 
 class SimulationError(RuntimeError):
@@ -232,25 +232,11 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     if model not in MODELS:
         raise ParameterError(f"model = {model!r}: must be one of {sorted(MODELS)}")
     m = MODELS[model]
-    vehicle = vehicle or pioneer3at()
-    sc = resolve(scenario) if isinstance(scenario, str) else scenario
-    if sc is not None:
-        inputs = inputs if inputs is not None else sc.inputs
-        terrain = terrain if terrain is not None else sc.terrain
-        duration = duration if duration is not None else sc.duration
-        initial = initial if initial is not None else sc.initial
-        if sc.drive:
-            vehicle = vehicle.with_changes(**{f"drive.{k}": v for k, v in sc.drive.items()})
-    if inputs is None:
-        raise ParameterError("inputs: give a scenario or an input schedule")
-    terrain = terrain or FLAT
-    initial = initial or InitialState()
-    if duration is None or not (isinstance(duration, (int, float)) and math.isfinite(duration)
-                                and duration > 0):
-        raise ParameterError(f"duration = {duration!r} s: must be positive and finite")
-    for name, val in (("output_dt", output_dt), ("dt", dt)):
-        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
-            raise ParameterError(f"{name} = {val!r} s: must be positive and finite")
+    run = prepare_run(vehicle, scenario, inputs, terrain, duration, initial)
+    vehicle, sc, inputs, terrain = run.vehicle, run.scenario, run.inputs, run.terrain
+    duration, initial = run.duration, run.initial
+    positive_seconds(output_dt, "output_dt")
+    positive_seconds(dt, "dt")
     method = m.method if method is None else method
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol

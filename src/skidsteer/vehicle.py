@@ -356,18 +356,22 @@ def from_dict(data: dict[str, Any], source: str = "vehicle") -> Vehicle:
     return Vehicle(name=data["name"], **groups)
 
 
-def load(path: str | os.PathLike) -> Vehicle:
-    """Read a vehicle TOML file."""
+def read_toml(path: str | os.PathLike, what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing or malformed file is a :class:`ParameterError` naming it."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ParameterError(f"vehicle file {str(p)!r}: not found") from None
+    except (FileNotFoundError, IsADirectoryError):
+        raise ParameterError(f"{what} file {str(p)!r}: not found") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"vehicle file {str(p)!r}: not valid TOML ({e})") from None
-    return from_dict(data, source=str(p))
+        raise ParameterError(f"{what} file {str(p)!r}: not valid TOML ({e})") from None
+
+
+def load(path: str | os.PathLike) -> Vehicle:
+    """Read a vehicle TOML file."""
+    return from_dict(read_toml(path, "vehicle"), source=str(path))
 
 
 def dumps(vehicle: Vehicle) -> str:
@@ -433,6 +437,7 @@ __all__ = [
     "from_dict",
     "load",
     "pioneer3at",
+    "read_toml",
     "save",
     "to_dict",
     "validate",
