@@ -60,24 +60,32 @@ def test_fixed_step_rk4_agrees_with_the_adaptive_path(p3at):
     np.testing.assert_allclose(b.plane_xy, a.plane_xy, atol=1e-3)
 
 
-@pytest.mark.parametrize("name", sorted(ss.SCENARIOS))
-@pytest.mark.parametrize("model", sorted(ss.MODELS))
-def test_no_nan_at_the_start_of_every_scenario(p3at, name, model):
-    from skidsteer.simulate import MODELS
+def _runs(scenario, model):
+    return scenario.inputs.mode in ss.MODELS[model].modes
 
+
+@pytest.mark.parametrize("name,model", [(n, m) for n in sorted(ss.SCENARIOS)
+                                        for m in sorted(ss.MODELS)
+                                        if _runs(ss.SCENARIOS[n], m)])
+def test_no_nan_at_the_start_of_every_scenario(p3at, name, model):
     sc = ss.SCENARIOS[name]
-    m = MODELS[model]
+    m = ss.MODELS[model]
     params = m.params(p3at, sc.terrain, None)
     x0 = m.x0(sc.initial, sc.terrain, p3at)
-    xdot, out = m.evaluate(x0, sc.inputs(0.0), sc.inputs.locked, params)
-    assert all(math.isfinite(v) for v in (*xdot, *out))
+    xdot, out = m.evaluate(x0, sc.inputs(0.0), sc.inputs.mode, params)
+    # NaN only where a quantity does not exist (motor current of a prescribed wheel speed)
+    assert all(math.isfinite(v) for v in xdot)
+    named = dict(zip(m.output_names, out))
+    assert all(math.isfinite(v) for k, v in named.items() if not k.startswith("current"))
 
 
 @pytest.mark.parametrize("name", sorted(ss.SCENARIOS))
-def test_every_scenario_runs_finite_with_the_corrected_model(p3at, name):
-    tr = ss.simulate(p3at, name)
+def test_every_scenario_runs_finite(p3at, name):
+    sc = ss.SCENARIOS[name]
+    model = "coulomb" if _runs(sc, "coulomb") else "slip"
+    tr = ss.simulate(p3at, name, model=model)
     assert np.all(np.isfinite(tr.states)) and np.all(np.isfinite(tr.pose))
-    assert tr.t[-1] == pytest.approx(ss.SCENARIOS[name].duration)
+    assert tr.t[-1] == pytest.approx(sc.duration)
 
 
 def test_no_nan_at_rest_and_in_a_spin_in_place(p3at):

@@ -150,6 +150,14 @@ REGISTRY: dict[str, Scenario] = {
             "ADAMS only; slides down, then recovers a curve)",
             ConstantTorque(10.0, 20.0), 10.0, terrain=Plane.from_degrees(-10.0),
             drive=_CIRCLE_DRIVE),
+        *(Scenario(
+            f"circle-{name}-speed", f"Right wheels at twice the left's rim speed (0.5 / 0.25 m/s, "
+            f"prescribed, as ADAMS was driven), {label}, 10 s (thesis 4.2.1; the speeds are "
+            "ours: the thesis gives none). Needs a model with wheel spin: --model slip or "
+            "--backend mujoco",
+            PrescribedSpeed.constant(0.25, 0.5), 10.0, terrain=Plane.from_degrees(slope))
+          for name, label, slope in (("flat", "flat", 0.0), ("uphill", "starting up +10°", 10.0),
+                                     ("downhill", "starting down −10°", -10.0))),
     )
 }
 
