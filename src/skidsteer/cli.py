@@ -78,6 +78,9 @@ def cmd_run(args) -> int:
     vehicle = _vehicle(args.vehicle)
     if args.backend == "mujoco":
         traj = simulate(vehicle, sc, duration=args.duration, backend="mujoco")
+    elif args.backend == "compiled":
+        traj = simulate(vehicle, sc, method=args.method, duration=args.duration,
+                        backend="compiled")
     else:
         traj = simulate(vehicle, sc, model=args.model, method=args.method,
                         duration=args.duration, stop_on_liftoff=args.stop_on_liftoff)
@@ -161,8 +164,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="built-in scenario name or a scenario TOML file")
     r.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
     r.add_argument("--model", default="coulomb", choices=sorted(MODELS))
-    r.add_argument("--backend", default="analytic", choices=("analytic", "mujoco"),
-                   help="analytic models (default) or the MuJoCo multibody cross-check")
+    r.add_argument("--backend", default="analytic", choices=("analytic", "compiled", "mujoco"),
+                   help="analytic models (default), the compiled coulomb model, or the MuJoCo "
+                   "multibody cross-check")
     r.add_argument("--method", help="RK45, DOP853, LSODA, ... or RK4 (default: the model's)")
     r.add_argument("--duration", type=float, help="override the scenario's duration, s")
     r.add_argument("--csv", help="write the trajectory as CSV")
@@ -196,10 +200,12 @@ def build_parser() -> argparse.ArgumentParser:
     from .compare import add_cli as add_compare
     from .identify import add_cli as add_identify
     from .report import add_cli as add_report
+    from .sweep import add_cli as add_sweep
 
     add_identify(sub)
     add_compare(sub)
     add_report(sub)
+    add_sweep(sub)
     return p
 
 

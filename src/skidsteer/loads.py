@@ -49,7 +49,7 @@ def clip_liftoff(n: tuple[float, float, float, float]) -> tuple[float, float, fl
     reported as lift-off instead.
     """
     n1, n2, n3, n4 = n
-    if min(n) >= 0.0:
+    if min(n1, n2, n3, n4) >= 0.0:
         return n  # nothing lifted: unchanged (no round-off that could break symmetry)
     total = n1 + n2 + n3 + n4
     if total <= 0.0:

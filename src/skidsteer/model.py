@@ -45,8 +45,9 @@ Because the loads depend on the tyre forces through ``A = ΣF/m`` and the forces
 the sliding branch solves that loop by fixed-point iteration. The loop gain is at most
 ``2µh/L · 2h/t · max(fr, µ)`` (front/rear transfer changes lateral force, left/right transfer
 changes rolling resistance or saturated traction): 0.05 for the Pioneer 3-AT with unsaturated
-traction, 0.56 when both sides are friction-limited; :attr:`CoulombOptions.load_iterations`
-passes make the residual negligible next to the integration tolerance.
+traction, 0.56 when both sides are friction-limited; at most
+:attr:`CoulombOptions.load_iterations` passes, stopping once converged to 1e-12 g, make the
+residual negligible next to the integration tolerance.
 
 Loads that come out negative (a wheel lifting off) are clipped by
 :func:`skidsteer.loads.clip_liftoff`, which keeps the total normal load, and reported
@@ -91,7 +92,8 @@ class CoulombOptions:
     stick_time_constant : float
         ``τ_s``, s: time constant with which a stuck body's residual velocity (< ε) decays.
     load_iterations : int
-        Fixed-point passes of the load ↔ force loop in the sliding branch.
+        Most fixed-point passes of the load ↔ force loop in the sliding branch; it stops
+        early once the tyre force per unit mass changes by less than 1e-12 g.
     """
 
     slip_velocity: float = 0.01
@@ -159,82 +161,130 @@ def _split_side(force: float, nf: float, nr: float, mu: float) -> tuple[float, f
     return tf, force - tf
 
 
-def _sliding_forces(n, vxl, vxr, vyf, vyr, tl, tr, locked, p: CoulombParams):
-    """Tyre forces (Fx₁..₄, Fy₁..₄), N, for (lift-off-clipped) loads ``n`` while sliding."""
-    n1, n2, n3, n4 = n
+def _slip_factors(vxl, vxr, vyf, vyr, locked, p: CoulombParams):
+    """Friction per newton of load of each wheel, from the contact velocities alone.
+
+    Held wheels: ``(kxᵢ, kyᵢ) = −µ σ(|vᵢ|) vᵢ/|vᵢ|`` for wheels 1..4. Rolling wheels: the signs
+    ``σ(vx_left), σ(vx_right), σ(vy_front), σ(vy_rear)`` (and four unused zeros). They do not
+    depend on the loads, so the load↔force loop computes them once.
+    """
     mu, eps = p.mu, p.eps
     if locked:
-        out_x, out_y = [], []
-        for ni, vxi, vyi in ((n1, vxl, vyf), (n2, vxr, vyf), (n3, vxl, vyr), (n4, vxr, vyr)):
+        out = [0.0] * 8
+        for i, (vxi, vyi) in enumerate(((vxl, vyf), (vxr, vyf), (vxl, vyr), (vxr, vyr))):
             sp = math.hypot(vxi, vyi)
-            k = -mu * ni * smooth_sign(sp, eps) / sp if sp > 0.0 else 0.0
-            out_x.append(k * vxi)
-            out_y.append(k * vyi)
-        return out_x, out_y
+            k = -mu * smooth_sign(sp, eps) / sp if sp > 0.0 else 0.0
+            out[2 * i], out[2 * i + 1] = k * vxi, k * vyi
+        return (out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7])
+    return (smooth_sign(vxl, eps), smooth_sign(vxr, eps), smooth_sign(vyf, eps),
+            smooth_sign(vyr, eps), 0.0, 0.0, 0.0, 0.0)
+
+
+def _sliding_forces(n, k, tl, tr, locked, p: CoulombParams):
+    """Tyre forces (Fx₁..₄, Fy₁..₄), N, for (lift-off-clipped) loads ``n`` while sliding;
+    ``k`` from :func:`_slip_factors`."""
+    n1, n2, n3, n4 = n
+    if locked:
+        return ((n1 * k[0], n2 * k[2], n3 * k[4], n4 * k[6]),
+                (n1 * k[1], n2 * k[3], n3 * k[5], n4 * k[7]))
+    mu, fr = p.mu, p.fr
     t1, t3 = _split_side(tl / p.r, n1, n3, mu)
     t2, t4 = _split_side(tr / p.r, n2, n4, mu)
-    sl, sr = smooth_sign(vxl, eps), smooth_sign(vxr, eps)
-    sf, sb = smooth_sign(vyf, eps), smooth_sign(vyr, eps)
-    fr = p.fr
-    fx = [t1 - fr * n1 * sl, t2 - fr * n2 * sr, t3 - fr * n3 * sl, t4 - fr * n4 * sr]
-    fy = [-mu * n1 * sf, -mu * n2 * sf, -mu * n3 * sb, -mu * n4 * sb]
+    sl, sr, sf, sb = k[0], k[1], k[2], k[3]
+    fx = (t1 - fr * n1 * sl, t2 - fr * n2 * sr, t3 - fr * n3 * sl, t4 - fr * n4 * sr)
+    fy = (-mu * n1 * sf, -mu * n2 * sf, -mu * n3 * sb, -mu * n4 * sb)
     return fx, fy
 
 
+def _solve_stick(sx, sy, cxy, cyx, szz, rx, qy, rm):
+    """Multipliers λ of ``(J C Jᵀ) λ = q`` and whether the system is consistent.
+
+    ``J C Jᵀ = [[sx, 0, −cxy], [0, sy, cyx], [−cxy, cyx, szz]]`` (symmetric, positive
+    semi-definite). Regular case: block elimination of λ₀, λ₁ (Schur complement of the 2×2
+    diagonal block). Singular case (a capacity sum or the complement vanishes, e.g. ``fr = 0``):
+    the least-squares minimum-norm solution, consistent when its residual is negligible.
+    """
+    if sx > 0.0 and sy > 0.0:
+        schur = szz - cxy * cxy / sx - cyx * cyx / sy
+        if schur > 1e-12 * szz:
+            l2 = (rm + cxy * rx / sx - cyx * qy / sy) / schur
+            return True, (rx + cxy * l2) / sx, (qy - cyx * l2) / sy, l2
+    jcj = np.array([[sx, 0.0, -cxy], [0.0, sy, cyx], [-cxy, cyx, szz]])
+    q = np.array([rx, qy, rm])
+    lam = np.linalg.lstsq(jcj, q, rcond=-1.0)[0]
+    scale = max(1.0, np.abs(q).max())
+    ok = np.abs(jcj @ lam - q).max() <= 1e-9 * scale
+    return ok, lam[0], lam[1], lam[2]
+
+
 def _stick_forces(n, tl, tr, locked, qx, qy, mz, p: CoulombParams):
-    """Tyre forces that supply the generalised force (qx, qy, mz) by static friction, or None.
+    """Tyre forces that supply the generalised force (qx, qy, mz) by static friction.
 
     Weighted least squares (capacity-weighted minimum norm): ``f = C Jᵀ λ``,
     ``(J C Jᵀ) λ = Q − Q_traction``; each contact's utilisation is then ``(Jᵀλ)ᵢ``, uniform
     for a pure force at static equilibrium, so holding fails exactly at the friction angle.
     Feasible when every utilisation is at most 1 (box for rolling wheels, circle for held ones).
+
+    Returns ``(held, fx, fy)``: ``held`` is False where the contacts cannot hold the body
+    (the forces are then zeros and unused).
     """
-    nn = list(n)
-    xs = (p.a, p.a, -p.b, -p.b)
-    ys = (p.half_track, -p.half_track, p.half_track, -p.half_track)
+    n1, n2, n3, n4 = n
+    a, b, ht, mu = p.a, p.b, p.half_track, p.mu
+    xs = (a, a, -b, -b)
+    ys = (ht, -ht, ht, -ht)
     if locked:
-        tx = [0.0] * 4
-        cx = [p.mu * v for v in nn]
+        tx = (0.0, 0.0, 0.0, 0.0)
+        cx = (mu * n1, mu * n2, mu * n3, mu * n4)
     else:
-        t1, t3 = _split_side(tl / p.r, nn[0], nn[2], p.mu)
-        t2, t4 = _split_side(tr / p.r, nn[1], nn[3], p.mu)
-        tx = [t1, t2, t3, t4]
-        cx = [p.fr * v for v in nn]
-    cy = [p.mu * v for v in nn]
-    rx = qx - sum(tx)
-    rm = mz + sum(y * t for y, t in zip(ys, tx))
-    q = np.array([rx, qy, rm])
-    jcj = np.array([
-        [sum(cx), 0.0, -sum(c * y for c, y in zip(cx, ys))],
-        [0.0, sum(cy), sum(c * x for c, x in zip(cy, xs))],
-        [0.0, 0.0, sum(c * y * y for c, y in zip(cx, ys)) + sum(c * x * x for c, x in zip(cy, xs))],
-    ])
-    jcj[1, 0], jcj[2, 0], jcj[2, 1] = jcj[0, 1], jcj[0, 2], jcj[1, 2]
-    lam = np.linalg.lstsq(jcj, q, rcond=None)[0]
-    scale = max(1.0, float(np.abs(q).max()))
-    if float(np.abs(jcj @ lam - q).max()) > 1e-9 * scale:
-        return None  # the requirement is outside what the contacts can supply at all
-    ux = [lam[0] - y * lam[2] for y in ys]
-    uy = [lam[1] + x * lam[2] for x in xs]
+        t1, t3 = _split_side(tl / p.r, n1, n3, mu)
+        t2, t4 = _split_side(tr / p.r, n2, n4, mu)
+        tx = (t1, t2, t3, t4)
+        cx = (p.fr * n1, p.fr * n2, p.fr * n3, p.fr * n4)
+    cy = (mu * n1, mu * n2, mu * n3, mu * n4)
+    rx = qx - (tx[0] + tx[1] + tx[2] + tx[3])
+    rm = mz + ht * (tx[0] - tx[1] + tx[2] - tx[3])
+    sx = cx[0] + cx[1] + cx[2] + cx[3]
+    sy = cy[0] + cy[1] + cy[2] + cy[3]
+    cxy = ht * (cx[0] - cx[1] + cx[2] - cx[3])
+    cyx = a * (cy[0] + cy[1]) - b * (cy[2] + cy[3])
+    szz = ht * ht * sx + a * a * (cy[0] + cy[1]) + b * b * (cy[2] + cy[3])
+    zeros = (0.0, 0.0, 0.0, 0.0)
+    ok, l0, l1, l2 = _solve_stick(sx, sy, cxy, cyx, szz, rx, qy, rm)
+    if not ok:
+        return False, zeros, zeros  # the requirement is outside what the contacts can supply
+    fx, fy = [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]
     for i in range(4):
+        ux = l0 - ys[i] * l2
+        uy = l1 + xs[i] * l2
         if locked:
-            util = math.hypot(ux[i], uy[i]) if nn[i] > 0 else 0.0
+            util = math.hypot(ux, uy) if n[i] > 0 else 0.0
         else:
-            util = max(abs(ux[i]) if cx[i] > 0 else 0.0, abs(uy[i]) if cy[i] > 0 else 0.0)
+            util = max(abs(ux) if cx[i] > 0 else 0.0, abs(uy) if cy[i] > 0 else 0.0)
         if util > 1.0:
-            return None
-    fx = [tx[i] + cx[i] * ux[i] for i in range(4)]
-    fy = [cy[i] * uy[i] for i in range(4)]
-    return fx, fy
+            return False, zeros, zeros
+        fx[i] = tx[i] + cx[i] * ux
+        fy[i] = cy[i] * uy
+    return True, (fx[0], fx[1], fx[2], fx[3]), (fy[0], fy[1], fy[2], fy[3])
 
 
 def evaluate(x, command: tuple[float, float], locked: bool, p: CoulombParams):
     """State derivative and outputs at state ``x`` for commanded side torques ``command``.
 
     Returns ``(xdot, outputs)`` with ``xdot`` ordered as :data:`STATE_NAMES` and ``outputs`` as
-    :data:`OUTPUT_NAMES`. Pure: no hidden state.
+    :data:`OUTPUT_NAMES`. Pure: no hidden state. The arithmetic is :func:`rhs`.
     """
-    _, _, psi, vx, vy, wz = (float(v) for v in x)
+    return rhs(float(x[2]), float(x[3]), float(x[4]), float(x[5]), float(command[0]),
+               float(command[1]), bool(locked), p)
+
+
+def rhs(psi: float, vx: float, vy: float, wz: float, cmd_left: float, cmd_right: float,
+        locked: bool, p: CoulombParams):
+    """:func:`evaluate` on scalars: heading, body velocities and commanded side torques (SI).
+
+    Plain scalar arithmetic on floats and tuples, so that the same function is the pure-Python
+    model and, compiled with ``numba.njit``, the kernel of :mod:`skidsteer.fast` and
+    :mod:`skidsteer.batch`. Returns ``(xdot, outputs)`` as tuples of floats.
+    """
     d = psi - p.uphill
     gx = -p.g * p.sin_slope * math.cos(d)
     gy = p.g * p.sin_slope * math.sin(d)
@@ -245,8 +295,8 @@ def evaluate(x, command: tuple[float, float], locked: bool, p: CoulombParams):
     if locked:
         tl = tr = 0.0
     else:
-        tl = envelope_clip(command[0], vxl, p.tau_max, p.v0)
-        tr = envelope_clip(command[1], vxr, p.tau_max, p.v0)
+        tl = envelope_clip(cmd_left, vxl, p.tau_max, p.v0)
+        tr = envelope_clip(cmd_right, vxr, p.tau_max, p.v0)
     c, s = math.cos(psi), math.sin(psi)
     kin = (vx * c - vy * s, vx * s + vy * c, wz)
     m, h = p.m, p.h
@@ -259,24 +309,31 @@ def evaluate(x, command: tuple[float, float], locked: bool, p: CoulombParams):
         ax = dvx - wz * vy - gx
         ay = dvy + wz * vx - gy
         n = wheel_loads(m, p.a, p.b, 2 * ht, h, gz, ax, ay)
-        held = _stick_forces(clip_liftoff(n), tl, tr, locked, m * ax, m * ay, p.izz * dwz, p)
-        if held is not None:
-            fx, fy = held
-            xdot = (*kin, dvx, dvy, dwz)
+        held, fx, fy = _stick_forces(clip_liftoff(n), tl, tr, locked, m * ax, m * ay,
+                                     p.izz * dwz, p)
+        if held:
+            xdot = kin + (dvx, dvy, dwz)
             return xdot, _outputs(n, fx, fy, tl, tr, 1.0, m, gz)
 
+    k = _slip_factors(vxl, vxr, vyf, vyr, locked, p)
     ax, ay = -gx, -gy  # start the load loop from the static split
     for _ in range(p.n_iter):
         n = wheel_loads(m, p.a, p.b, 2 * ht, h, gz, ax, ay)
-        fx, fy = _sliding_forces(clip_liftoff(n), vxl, vxr, vyf, vyr, tl, tr, locked, p)
-        ax, ay = sum(fx) / m, sum(fy) / m
+        fx, fy = _sliding_forces(clip_liftoff(n), k, tl, tr, locked, p)
+        ax_new = (fx[0] + fx[1] + fx[2] + fx[3]) / m
+        ay_new = (fy[0] + fy[1] + fy[2] + fy[3]) / m
+        converged = abs(ax_new - ax) + abs(ay_new - ay) <= 1e-12 * p.g
+        ax, ay = ax_new, ay_new
+        if converged:
+            break
     n = wheel_loads(m, p.a, p.b, 2 * ht, h, gz, ax, ay)
-    fx, fy = _sliding_forces(clip_liftoff(n), vxl, vxr, vyf, vyr, tl, tr, locked, p)
+    fx, fy = _sliding_forces(clip_liftoff(n), k, tl, tr, locked, p)
     mz = p.a * (fy[0] + fy[1]) - p.b * (fy[2] + fy[3]) - ht * (fx[0] + fx[2]) + ht * (fx[1] + fx[3])
-    xdot = (*kin, sum(fx) / m + gx + wz * vy, sum(fy) / m + gy - wz * vx, mz / p.izz)
+    xdot = kin + ((fx[0] + fx[1] + fx[2] + fx[3]) / m + gx + wz * vy,
+                  (fy[0] + fy[1] + fy[2] + fy[3]) / m + gy - wz * vx, mz / p.izz)
     return xdot, _outputs(n, fx, fy, tl, tr, 0.0, m, gz)
 
 
 def _outputs(n, fx, fy, tl, tr, stuck, m, gz):
     w = -m * gz
-    return (*clip_liftoff(n), *fx, *fy, tl, tr, stuck, min(n) / w)
+    return clip_liftoff(n) + fx + fy + (tl, tr, stuck, min(n[0], n[1], n[2], n[3]) / w)

@@ -210,7 +210,9 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     stop : ``f(t, named_state) -> float``; the run ends when it falls through zero.
     options : :class:`~skidsteer.model.CoulombOptions` for the Coulomb model.
     max_evaluations : right-hand-side calls after which the solver counts as stalled.
-    backend : ``"analytic"`` (the models above) or ``"mujoco"``, the multibody cross-check of
+    backend : ``"analytic"`` (the models above), ``"compiled"`` (the ``coulomb`` model and its
+        integrator compiled with numba, :mod:`skidsteer.fast`; optional extra
+        ``skidsteer[fast]``; same trajectories) or ``"mujoco"``, the multibody cross-check of
         :mod:`skidsteer.mujoco_backend` (optional extra ``skidsteer[mujoco]``), which takes
         the vehicle, scenario, inputs, terrain, duration, initial state and ``output_dt`` only.
     """
@@ -227,8 +229,20 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
 
         return simulate_mujoco(vehicle, scenario, inputs=inputs, terrain=terrain,
                                duration=duration, initial=initial, output_dt=output_dt)
+    if backend == "compiled":
+        if model != "coulomb" or stop is not None or stop_on_liftoff:
+            raise ParameterError("backend = 'compiled': runs model 'coulomb' without stop "
+                                 "conditions (lift-off is reported, not stopped on)")
+        from .fast import simulate_fast
+
+        return simulate_fast(vehicle, scenario, inputs=inputs, terrain=terrain,
+                             duration=duration, initial=initial, method=method or "RK45",
+                             rtol=1e-6 if rtol is None else rtol,
+                             atol=1e-9 if atol is None else atol, dt=dt, output_dt=output_dt,
+                             options=options, max_evaluations=max_evaluations)
     if backend != "analytic":
-        raise ParameterError(f"backend = {backend!r}: must be 'analytic' or 'mujoco'")
+        raise ParameterError(
+            f"backend = {backend!r}: must be 'analytic', 'compiled' or 'mujoco'")
     if model not in MODELS:
         raise ParameterError(f"model = {model!r}: must be one of {sorted(MODELS)}")
     m = MODELS[model]

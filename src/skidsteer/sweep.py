@@ -1,0 +1,315 @@
+"""``skidsteer sweep``: Monte Carlo over parameter uncertainty, resumable, local or on Dask.
+
+Spec (TOML)::
+
+    scenario = "curve"             # built-in name or scenario TOML (relative to the spec)
+    samples = 10000
+    vehicle = "robot.toml"         # optional, relative to the spec; default the Pioneer 3-AT
+    dt = 0.001                     # optional RK4 step, s
+    seed = 1                       # optional; --seed overrides
+    [parameters."tyre.friction_coefficient"]
+    distribution = "normal"        # mean, std
+    mean = 0.506
+    std = 0.02
+    [parameters."mass.mass"]
+    distribution = "uniform"       # low, high
+    low = 11.5
+    high = 12.5
+
+All samples are drawn up front from ``numpy.random.default_rng(seed)`` (parameters in sorted
+order), so a chunk's samples do not depend on where or in what order it runs. Chunks of
+``--chunk`` samples run through :func:`skidsteer.batch.simulate_batch`; each finished chunk is
+saved in the sidecar directory ``OUTPUT.parts/`` (with the sweep's fingerprint), so a sweep
+interrupted and started again recomputes none of them. The result (CSV or Parquet, by
+extension) is written atomically, then the sidecar is removed. With ``--scheduler
+tcp://host:port`` the chunks are Dask tasks on that cluster (optional extra
+``skidsteer[dask]``); results are identical to the local run with the same seed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import sys
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from .vehicle import ParameterError, atomic_write_text
+
+DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
+SUMMARY = ("end_x", "end_y", "end_yaw")
+
+
+def load_spec(path: str | os.PathLike) -> dict:
+    """Read and check a sweep spec; paths in it are made relative to its directory."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"sweep spec {str(p)!r}: not found")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"sweep spec {str(p)!r}: not valid TOML ({e})") from None
+    return check_spec(data, p.parent)
+
+
+def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
+    """Validate a spec table (layout in the module docstring); returns a normalised copy."""
+    from .batch import PARAMETERS
+
+    allowed = {"scenario", "samples", "vehicle", "dt", "seed", "parameters"}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ParameterError(f"sweep: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
+    for k in ("scenario", "samples", "parameters"):
+        if k not in data:
+            raise ParameterError(f"sweep: missing key {k!r}")
+    n = data["samples"]
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError(f"samples = {n!r}: must be a whole number >= 1")
+    params = data["parameters"]
+    if not isinstance(params, dict) or not params:
+        raise ParameterError("parameters: need at least one [parameters.\"group.name\"] table")
+    out = {}
+    for name, d in sorted(params.items()):
+        where = f"parameters.{name!r}"
+        if name not in PARAMETERS:
+            raise ParameterError(f"{where}: not a Coulomb-model parameter; allowed: "
+                                 f"{sorted(PARAMETERS)}")
+        dist = d.get("distribution") if isinstance(d, dict) else None
+        if dist not in DISTRIBUTIONS:
+            raise ParameterError(f"{where}.distribution = {dist!r}: must be one of "
+                                 f"{sorted(DISTRIBUTIONS)}")
+        fields = DISTRIBUTIONS[dist]
+        extra = sorted(set(d) - {"distribution", *fields})
+        if extra:
+            raise ParameterError(f"{where}.{extra[0]}: unknown key for {dist!r}; "
+                                 f"allowed: {list(fields)}")
+        for f in fields:
+            v = d.get(f)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(f"{where}.{f} = {v!r}: must be a finite number")
+        if dist == "normal" and d["std"] < 0:
+            raise ParameterError(f"{where}.std = {d['std']}: must be non-negative")
+        if dist == "uniform" and d["high"] < d["low"]:
+            raise ParameterError(f"{where}.high = {d['high']}: must be >= low = {d['low']}")
+        out[name] = {"distribution": dist, **{f: float(d[f]) for f in fields}}
+    dt = data.get("dt", 1e-3)
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not dt > 0:
+        raise ParameterError(f"dt = {dt!r} s: must be positive")
+    spec = {"scenario": str(data["scenario"]), "samples": n, "dt": float(dt),
+            "parameters": out, "seed": data.get("seed"), "vehicle": data.get("vehicle")}
+    base = Path(base_dir)
+    if spec["scenario"].endswith(".toml"):
+        spec["scenario"] = str(base / spec["scenario"])
+    if spec["vehicle"] is not None:
+        spec["vehicle"] = str(base / spec["vehicle"])
+    return spec
+
+
+def draw(spec: dict, seed: int | None) -> dict[str, np.ndarray]:
+    """All samples of the sweep, by parameter (sorted order, one generator)."""
+    rng = np.random.default_rng(seed)
+    n = spec["samples"]
+    out = {}
+    for name, d in sorted(spec["parameters"].items()):
+        if d["distribution"] == "normal":
+            out[name] = rng.normal(d["mean"], d["std"], n)
+        else:
+            out[name] = rng.uniform(d["low"], d["high"], n)
+    return out
+
+
+def run_chunk(spec: dict, samples: dict[str, np.ndarray], parallel: bool = True) -> dict:
+    """One chunk's result columns (the unit of work, local or a Dask task)."""
+    from . import batch, vehicle
+
+    v = vehicle.load(spec["vehicle"]) if spec["vehicle"] else vehicle.pioneer3at()
+    res = batch.simulate_batch(v, spec["scenario"], samples, dt=spec["dt"], parallel=parallel)
+    return res.columns()
+
+
+def _fingerprint(spec: dict, seed, chunk: int) -> str:
+    text = json.dumps({"spec": spec, "seed": seed, "chunk": chunk}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _save_part(path: Path, cols: dict) -> None:
+    tmp = path.with_suffix(".tmp.npz")
+    with open(tmp, "wb") as f:
+        np.savez(f, **cols)
+    os.replace(tmp, path)
+
+
+def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
+              seed: int | None = None, scheduler: str | None = None,
+              progress: Callable[[int, int], None] | None = None,
+              on_chunk: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
+    """Run a sweep (see the module docstring) and write ``output``; returns its columns.
+
+    Parameters
+    ----------
+    spec : from :func:`load_spec` or :func:`check_spec`.
+    output : ``.csv`` or ``.parquet`` file.
+    chunk : samples per chunk (unit of resumption and of Dask tasks).
+    seed : overrides the spec's seed.
+    scheduler : Dask scheduler address (``tcp://...``); None runs in-process on all cores.
+    progress : ``f(done, total)`` after each chunk, in chunks.
+    on_chunk : ``f(index)`` after chunk ``index`` has been computed and saved.
+    """
+    out = Path(output)
+    if out.suffix not in (".csv", ".parquet"):
+        raise ParameterError(f"output = {str(out)!r}: must end in .csv or .parquet")
+    if not out.resolve().parent.is_dir():
+        raise ParameterError(f"output = {str(out)!r}: directory does not exist")
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise ParameterError(f"--chunk = {chunk!r}: must be a whole number >= 1")
+    seed = spec["seed"] if seed is None else seed
+    samples = draw(spec, seed)
+    n = spec["samples"]
+    bounds = [(a, min(a + chunk, n)) for a in range(0, n, chunk)]
+    parts = out.with_name(out.name + ".parts")
+    parts.mkdir(exist_ok=True)
+    fp = _fingerprint(spec, seed, chunk)
+    stamp = parts / "fingerprint"
+    if stamp.exists() and stamp.read_text() != fp:
+        raise ParameterError(f"{str(parts)!r}: holds chunks of a different sweep (spec, seed or "
+                             "chunk changed); remove it to start afresh")
+    atomic_write_text(stamp, fp)
+    path = [parts / f"chunk-{k:06d}.npz" for k in range(len(bounds))]
+    todo = [k for k in range(len(bounds)) if not path[k].exists()]
+    done = len(bounds) - len(todo)
+    if progress:
+        progress(done, len(bounds))
+
+    def finish(k, cols):
+        nonlocal done
+        _save_part(path[k], cols)
+        done += 1
+        if on_chunk:
+            on_chunk(k)
+        if progress:
+            progress(done, len(bounds))
+
+    def piece(k):
+        a, b = bounds[k]
+        return {name: v[a:b] for name, v in samples.items()}
+
+    if scheduler is None:
+        for k in todo:
+            finish(k, run_chunk(spec, piece(k)))
+    else:
+        _run_dask(scheduler, spec, todo, piece, finish)
+    loaded = []
+    for p in path:
+        with np.load(p) as z:
+            loaded.append({name: z[name] for name in z.files})
+    cols = {"sample": np.arange(n)}
+    cols.update({name: np.concatenate([c[name] for c in loaded]) for name in loaded[0]})
+    write_table(cols, out)
+    shutil.rmtree(parts)
+    return cols
+
+
+def _run_dask(scheduler, spec, todo, piece, finish) -> None:
+    try:
+        from distributed import Client, as_completed
+    except ImportError as e:
+        raise ImportError("--scheduler needs Dask: pip install 'skidsteer[dask]'") from e
+    with Client(scheduler) as client:
+        futures = {client.submit(run_chunk, spec, piece(k), False, pure=False): k for k in todo}
+        for fut in as_completed(futures):
+            finish(futures[fut], fut.result())
+
+
+def write_table(cols: dict[str, np.ndarray], path: str | os.PathLike) -> None:
+    """Write columns as CSV or Parquet (by extension), atomically."""
+    p = Path(path)
+    if p.suffix == ".csv":
+        names = list(cols)
+        data = np.column_stack([cols[k] for k in names])
+        lines = [",".join(names)]
+        lines += [",".join(repr(float(v)) if k != "sample" else str(int(v))
+                           for k, v in zip(names, row)) for row in data]
+        atomic_write_text(p, "\n".join(lines) + "\n")
+        return
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError as e:
+        raise ImportError("Parquet output needs pyarrow: pip install 'skidsteer[dask]'") from e
+    tmp = p.with_name(f".{p.name}.tmp")
+    pq.write_table(pa.table(cols), tmp)
+    os.replace(tmp, p)
+
+
+def summary(cols: dict[str, np.ndarray]) -> str:
+    """Table of mean, std and 5/50/95th percentiles of end x, y (m) and heading (rad)."""
+    head = f"{'quantity':10s} {'mean':>10s} {'std':>10s} {'p5':>10s} {'p50':>10s} {'p95':>10s}"
+    lines = [head]
+    for k in SUMMARY:
+        v = cols[k]
+        p5, p50, p95 = np.percentile(v, (5, 50, 95))
+        lines.append(f"{k:10s} {v.mean():10.4f} {v.std(ddof=1) if len(v) > 1 else 0.0:10.4f} "
+                     f"{p5:10.4f} {p50:10.4f} {p95:10.4f}")
+    return "\n".join(lines)
+
+
+def scatter(cols: dict[str, np.ndarray], path: str | os.PathLike) -> None:
+    """Scatter plot of the end positions, saved with :func:`skidsteer.plots.save_figure`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import save_figure
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.scatter(cols["end_x"], cols["end_y"], s=4, alpha=0.5)
+    ax.set_xlabel("end x (m)")
+    ax.set_ylabel("end y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"end positions, {len(cols['end_x'])} runs")
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def _bar(done: int, total: int) -> None:
+    width = 30
+    fill = width * done // max(total, 1)
+    end = "\n" if done == total else ""
+    print(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {done}/{total} chunks", end=end,
+          file=sys.stderr, flush=True)
+
+
+def cmd_sweep(args) -> int:
+    """``skidsteer sweep``: run, print the summary, optionally plot."""
+    spec = load_spec(args.spec)
+    if args.plot and not Path(args.plot).resolve().parent.is_dir():
+        raise ParameterError(f"--plot = {args.plot!r}: directory does not exist")
+    cols = run_sweep(spec, args.output, chunk=args.chunk, seed=args.seed,
+                     scheduler=args.scheduler, progress=_bar)
+    print(summary(cols))
+    print(f"wrote {args.output}")
+    if args.plot:
+        scatter(cols, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def add_cli(subparsers) -> None:
+    """Register ``sweep`` on the ``skidsteer`` command line."""
+    s = subparsers.add_parser("sweep", help="Monte Carlo over parameter uncertainty (resumable)")
+    s.add_argument("spec", help="sweep spec TOML (scenario, samples, [parameters.*])")
+    s.add_argument("-o", "--output", required=True, help="results .csv or .parquet")
+    s.add_argument("--chunk", type=int, default=1000, help="samples per chunk (default 1000)")
+    s.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: "
+                   "in-process on all local cores)")
+    s.add_argument("--seed", type=int, help="random seed (overrides the spec's)")
+    s.add_argument("--plot", help="scatter plot of the end positions (PNG, PDF or SVG)")
+    s.set_defaults(func=cmd_sweep)

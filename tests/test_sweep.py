@@ -1,0 +1,74 @@
+"""Sweeps: resumable after an interruption, identical on a Dask cluster."""
+
+import numpy as np
+import pytest
+
+import skidsteer as ss
+
+pytest.importorskip("numba")
+from skidsteer import sweep
+
+SPEC = {"scenario": "curve", "samples": 12, "seed": 3,
+        "parameters": {"tyre.friction_coefficient": {"distribution": "normal", "mean": 0.506,
+                                                     "std": 0.02},
+                       "mass.mass": {"distribution": "uniform", "low": 11.5, "high": 12.5}}}
+
+
+class Interrupt(Exception):
+    pass
+
+
+def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
+    spec = sweep.check_spec(SPEC)
+    full = sweep.run_sweep(spec, tmp_path / "full.csv", chunk=4)
+    out = tmp_path / "part.csv"
+    first: list[int] = []
+
+    def stop_after_two(k):
+        first.append(k)
+        if len(first) == 2:
+            raise Interrupt
+
+    with pytest.raises(Interrupt):
+        sweep.run_sweep(spec, out, chunk=4, on_chunk=stop_after_two)
+    assert not out.exists()  # nothing half-written
+    again: list[int] = []
+    resumed = sweep.run_sweep(spec, out, chunk=4, on_chunk=again.append)
+    assert sorted(first + again) == [0, 1, 2] and not set(first) & set(again)
+    for k in full:
+        np.testing.assert_array_equal(resumed[k], full[k])
+    assert out.read_text() == (tmp_path / "full.csv").read_text()
+    assert not (tmp_path / "part.csv.parts").exists()
+
+
+def test_cli_sweep_writes_parquet_summary_and_plot(tmp_path, capsys):
+    pytest.importorskip("pyarrow")
+    spec = tmp_path / "spec.toml"
+    spec.write_text('scenario = "curve"\nsamples = 4\n[parameters."tyre.friction_coefficient"]\n'
+                    'distribution = "uniform"\nlow = 0.45\nhigh = 0.55\n')
+    from skidsteer import cli
+
+    rc = cli.main(["sweep", str(spec), "-o", str(tmp_path / "r.parquet"), "--seed", "1",
+                   "--plot", str(tmp_path / "s.png")])
+    assert rc == 0
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(tmp_path / "r.parquet").num_rows == 4
+    assert "end_x" in capsys.readouterr().out and (tmp_path / "s.png").stat().st_size > 0
+
+
+def test_bad_spec_is_a_parameter_error():
+    with pytest.raises(ss.ParameterError, match="distribution"):
+        sweep.check_spec({**SPEC, "parameters": {"mass.mass": {"distribution": "cauchy"}}})
+
+
+def test_dask_cluster_gives_the_local_results(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    spec = sweep.check_spec(SPEC)
+    local = sweep.run_sweep(spec, tmp_path / "local.csv", chunk=5)
+    with distributed.LocalCluster(host="127.0.0.1", protocol="tcp", n_workers=1, processes=False,
+                                  threads_per_worker=1, dashboard_address=None) as cluster:
+        remote = sweep.run_sweep(spec, tmp_path / "dask.csv", chunk=5,
+                                 scheduler=cluster.scheduler_address)
+    for k in local:  # same samples, same compiled per-run code: bit-identical
+        np.testing.assert_array_equal(remote[k], local[k])
