@@ -25,8 +25,8 @@ import numpy as np
 from . import fast
 from .fast import rk4_path
 from .model import CoulombParams, make_params
-from .scenarios import InitialState, Scenario
-from .simulate import MODELS, _grid
+from .scenarios import InitialState, Scenario, prepare_run
+from .simulate import MODELS, time_grid
 from .terrain import Plane
 from .vehicle import ParameterError, Vehicle
 
@@ -138,7 +138,7 @@ def _schedule_table(schedules) -> tuple:
 
 
 def _step_grids(schedules, duration, output_dt):
-    out = _grid(0.0, duration, output_dt)
+    out = time_grid(0.0, duration, output_dt)
     grids = []
     for s in schedules:
         extra = [b for b in s.breakpoints if 0 < b < duration]
@@ -183,8 +183,10 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     kernel = _kernel(parallel)
     samples = dict(param_samples or {})
     schedules = list(inputs) if isinstance(inputs, (list, tuple)) else None
-    vehicle, _, one, terrain, duration, initial = fast.resolve_run(
-        vehicle, scenario, schedules[0] if schedules else inputs, terrain, duration, initial)
+    run = prepare_run(vehicle, scenario, schedules[0] if schedules else inputs, terrain,
+                      duration, initial)
+    vehicle, one, terrain = run.vehicle, run.inputs, run.terrain
+    duration, initial = run.duration, run.initial
     schedules = schedules or [one]
     for name, val in (("output_dt", output_dt), ("dt", dt)):
         if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):

@@ -38,11 +38,11 @@ from . import loads as _loads
 from . import model as _model
 from .drive import PiecewiseTorque, SampledTorque
 from .model import CoulombOptions, CoulombParams, rhs
-from .scenarios import InitialState, Scenario, resolve
-from .simulate import MODELS, SimulationError, _grid, liftoff_intervals
-from .terrain import FLAT, Plane
+from .scenarios import InitialState, Scenario, prepare_run
+from .simulate import MODELS, SimulationError, liftoff_intervals, time_grid
+from .terrain import Plane
 from .trajectory import Trajectory
-from .vehicle import ParameterError, Vehicle, pioneer3at
+from .vehicle import ParameterError, Vehicle
 
 _MODEL_FUNCS = (
     (_friction, "smooth_sign"), (_drive, "envelope_clip"), (_loads, "wheel_loads"),
@@ -372,29 +372,10 @@ def schedule_arrays(inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
     return np.zeros(1), np.array([float(left)]), np.array([float(right)]), False
 
 
-def resolve_run(vehicle, scenario, inputs, terrain, duration, initial):
-    """Resolve a run's pieces as :func:`skidsteer.simulate.simulate` does."""
-    vehicle = vehicle or pioneer3at()
-    sc = resolve(scenario) if isinstance(scenario, str) else scenario
-    if sc is not None:
-        inputs = inputs if inputs is not None else sc.inputs
-        terrain = terrain if terrain is not None else sc.terrain
-        duration = duration if duration is not None else sc.duration
-        initial = initial if initial is not None else sc.initial
-        if sc.drive:
-            vehicle = vehicle.with_changes(**{f"drive.{k}": v for k, v in sc.drive.items()})
-    if inputs is None:
-        raise ParameterError("inputs: give a scenario or an input schedule")
-    if duration is None or not (isinstance(duration, (int, float)) and math.isfinite(duration)
-                                and duration > 0):
-        raise ParameterError(f"duration = {duration!r} s: must be positive and finite")
-    return vehicle, sc, inputs, terrain or FLAT, float(duration), initial or InitialState()
-
-
 def segment_grids(inputs, duration: float, output_dt: float) -> list[np.ndarray]:
     """Output grids of the segments between the schedule's breakpoints (as ``simulate``)."""
     edges = [0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [duration]
-    return [_grid(a, b, output_dt) for a, b in itertools.pairwise(edges)]
+    return [time_grid(a, b, output_dt) for a, b in itertools.pairwise(edges)]
 
 
 def simulate_fast(vehicle: Vehicle | None = None, scenario: Scenario | str | None = None, *,
@@ -421,8 +402,9 @@ def simulate_fast(vehicle: Vehicle | None = None, scenario: Scenario | str | Non
         Without numba. ParameterError: bad input. SimulationError: as ``simulate``.
     """
     k = kernels()
-    vehicle, sc, inputs, terrain, duration, initial = resolve_run(
-        vehicle, scenario, inputs, terrain, duration, initial)
+    run = prepare_run(vehicle, scenario, inputs, terrain, duration, initial)
+    vehicle, sc, inputs, terrain = run.vehicle, run.scenario, run.inputs, run.terrain
+    duration, initial = run.duration, run.initial
     for name, val in (("output_dt", output_dt), ("dt", dt)):
         if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
             raise ParameterError(f"{name} = {val!r} s: must be positive and finite")

@@ -168,7 +168,7 @@ class _Slip:
 MODELS: dict[str, Any] = {m.name: m for m in (_Coulomb(), _Listing(), _Slip())}
 
 
-def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
+def time_grid(t0: float, t1: float, dt: float) -> np.ndarray:
     n = math.floor((t1 - t0) / dt + 1e-9)
     g = t0 + dt * np.arange(n + 1)
     if t1 - g[-1] > 1e-9 * max(1.0, t1):
@@ -358,7 +358,7 @@ def liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray]) -> list[Eve
 
 
 def _adaptive(rhs, events, t0, t1, x0, method, rtol, atol, output_dt):
-    grid = _grid(t0, t1, output_dt)
+    grid = time_grid(t0, t1, output_dt)
     try:
         sol = solve_ivp(rhs, (t0, t1), x0, method=method, rtol=rtol, atol=atol,
                         t_eval=grid, events=events or None)
@@ -381,7 +381,7 @@ def _adaptive(rhs, events, t0, t1, x0, method, rtol, atol, output_dt):
 
 def _rk4(rhs, events, t0, t1, x0, dt, output_dt):
     """Classic RK4 with steps of at most ``dt`` that land on the output grid."""
-    grid = _grid(t0, t1, output_dt)
+    grid = time_grid(t0, t1, output_dt)
     x = np.asarray(x0, dtype=float)
     t = t0
     out_t, out_x = [], []

@@ -13,8 +13,8 @@ Spec (TOML)::
     std = 0.02
     [parameters."mass.mass"]
     distribution = "uniform"       # low, high
-    low = 11.5
-    high = 12.5
+    low = 35.0
+    high = 36.7
 
 All samples are drawn up front from ``numpy.random.default_rng(seed)`` (parameters in sorted
 order), so a chunk's samples do not depend on where or in what order it runs. Chunks of
@@ -34,13 +34,12 @@ import math
 import os
 import shutil
 import sys
-import tomllib
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from .vehicle import ParameterError, atomic_write_text
+from .vehicle import ParameterError, atomic_write_text, read_toml
 
 DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
 SUMMARY = ("end_x", "end_y", "end_yaw")
@@ -48,14 +47,7 @@ SUMMARY = ("end_x", "end_y", "end_yaw")
 
 def load_spec(path: str | os.PathLike) -> dict:
     """Read and check a sweep spec; paths in it are made relative to its directory."""
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"sweep spec {str(p)!r}: not found")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"sweep spec {str(p)!r}: not valid TOML ({e})") from None
-    return check_spec(data, p.parent)
+    return check_spec(read_toml(path, "sweep spec"), Path(path).parent)
 
 
 def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
