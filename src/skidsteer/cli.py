@@ -14,20 +14,7 @@ from pathlib import Path
 from . import scenarios as _scenarios
 from .simulate import MODELS, SimulationError, simulate
 from .trajectory import MARKER
-from .vehicle import ParameterError, atomic_write_text, load, pioneer3at, save
-
-
-def _vehicle(path: str | None):
-    return load(path) if path else pioneer3at()
-
-
-def _check_output(path: str | None, what: str) -> None:
-    """Fail before any work if an output file could not be written."""
-    if path is None or path == "-":
-        return
-    parent = Path(path).resolve().parent
-    if not parent.is_dir():
-        raise ParameterError(f"{what} = {path!r}: directory {str(parent)!r} does not exist")
+from .vehicle import ParameterError, atomic_write_text, check_output, load_or_preset, save
 
 
 def cmd_scenarios(args) -> int:
@@ -72,10 +59,10 @@ def _summary(traj, sc) -> str:
 
 
 def cmd_run(args) -> int:
-    _check_output(args.csv, "--csv")
-    _check_output(args.plot, "--plot")
+    check_output(args.csv, "--csv")
+    check_output(args.plot, "--plot")
     sc = _scenarios.resolve(args.scenario)
-    vehicle = _vehicle(args.vehicle)
+    vehicle = load_or_preset(args.vehicle)
     if args.backend == "mujoco":
         traj = simulate(vehicle, sc, duration=args.duration, backend="mujoco")
     elif args.backend == "compiled":
@@ -97,8 +84,8 @@ def cmd_run(args) -> int:
 def cmd_validate(args) -> int:
     from . import validate
 
-    _check_output(args.json, "--json")
-    vehicle = _vehicle(args.vehicle)
+    check_output(args.json, "--json")
+    vehicle = load_or_preset(args.vehicle)
     variants = args.models.split(",") if args.models else list(validate.VARIANTS)
     for label in variants:
         validate.variant(vehicle, label)  # rejects unknown labels before any work
@@ -136,8 +123,8 @@ def cmd_validate(args) -> int:
 def cmd_calibrate(args) -> int:
     from . import calibrate
 
-    _check_output(args.output, "--output")
-    vehicle = _vehicle(args.vehicle)
+    check_output(args.output, "--output")
+    vehicle = load_or_preset(args.vehicle)
     if args.law:
         vehicle = vehicle.with_changes(**{"contact.law": args.law})
     names = [n for n in args.fit.split(",") if n]

@@ -19,7 +19,7 @@ from . import scenarios as _scenarios
 from .simulate import simulate
 from .terrain import Plane
 from .trajectory import Trajectory
-from .vehicle import ParameterError, Vehicle, load, pioneer3at
+from .vehicle import ParameterError, Vehicle, check_output, load_or_preset, pioneer3at
 
 
 @dataclass(frozen=True)
@@ -145,23 +145,13 @@ def compare(vehicle: Vehicle | None, scenario: _scenarios.Scenario | str, *,
 # --------------------------------------------------------------------------------------------
 # command line
 
-def _vehicle(path: str | None) -> Vehicle:
-    return load(path) if path else pioneer3at()
-
-
-def _parent_exists(path: str, what: str) -> None:
-    parent = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(parent):
-        raise ParameterError(f"{what} = {path!r}: directory {parent!r} does not exist")
-
-
 def cmd_export(args) -> int:
     """``skidsteer export``: write the vehicle as MJCF or URDF."""
     from . import export
 
-    _parent_exists(args.output, "-o")
+    check_output(args.output, "-o")
     terrain = Plane.from_degrees(args.slope_deg)
-    export.write(_vehicle(args.vehicle), args.format, args.output, terrain=terrain)
+    export.write(load_or_preset(args.vehicle), args.format, args.output, terrain=terrain)
     print(f"wrote {args.output}")
     return 0
 
@@ -169,8 +159,8 @@ def cmd_export(args) -> int:
 def cmd_compare(args) -> int:
     """``skidsteer compare``: analytic vs MuJoCo on one scenario."""
     if args.plot:
-        _parent_exists(args.plot, "--plot")
-    result = compare(_vehicle(args.vehicle), args.scenario)
+        check_output(args.plot, "--plot")
+    result = compare(load_or_preset(args.vehicle), args.scenario)
     print(result.format_report())
     if args.plot:
         result.plot(args.plot)

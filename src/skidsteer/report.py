@@ -16,7 +16,6 @@ import io
 import os
 import sys
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -27,8 +26,15 @@ from .calibrate import MEASURED, PARAMETERS
 from .scenarios import QUANTITIES, get
 from .simulate import SimulationError
 from .trajectory import MARKER, Trajectory
-from .validate import Prediction, Row
-from .vehicle import ParameterError, Vehicle, atomic_write_text, dumps, load, pioneer3at
+from .validate import Prediction, Row, cell
+from .vehicle import (
+    Vehicle,
+    atomic_write_text,
+    check_output,
+    dumps,
+    load_or_preset,
+    pioneer3at,
+)
 
 MEASURED_RUNS = tuple(MEASURED)
 """The runs measured on the robot; each gets a path figure and a velocity figure."""
@@ -208,12 +214,6 @@ def _e(text: object) -> str:
     return html.escape(str(text), quote=True)
 
 
-def _cell(value: float | None, err: float | None) -> str:
-    if value is None:
-        return "—"
-    return f"{value:.3f}" + (f" ({err:+.1f}%)" if err is not None else "")
-
-
 def validation_table(rows: list[Row]) -> str:
     """The validation table as HTML: every variant next to measured, MATLAB and ADAMS.
 
@@ -234,14 +234,14 @@ def validation_table(rows: list[Row]) -> str:
            "</tr></thead>", "<tbody>"]
     for r in rows:
         matlab_err = r.error(r.matlab) if r.basis == "measured" else None
-        cells = [_cell(r.measured, None), _cell(r.matlab, matlab_err),
-                 _cell(r.adams, r.error(r.adams))]
+        cells = [cell(r.measured, None), cell(r.matlab, matlab_err),
+                 cell(r.adams, r.error(r.adams))]
         tds = [f"<td>{_e(c)}</td>" for c in cells]
         for m in models:
             if m in r.failures:
                 tds.append(f'<td class="failed" title="{_e(r.failures[m])}">stalled</td>')
             else:
-                tds.append(f"<td>{_e(_cell(r.models[m], r.error(r.models[m])))}</td>")
+                tds.append(f"<td>{_e(cell(r.models[m], r.error(r.models[m])))}</td>")
         out.append(f'<tr><td class="text">{_e(r.run)}</td>'
                    f'<td class="text" title="{_e(QUANTITIES[r.quantity][0])}">'
                    f"{_e(r.quantity)}</td>{''.join(tds)}</tr>")
@@ -395,10 +395,7 @@ def write_report(path: str | os.PathLike, vehicle: Vehicle | None = None, predic
     ParameterError
         If the output directory does not exist (checked before any simulation).
     """
-    parent = Path(path).resolve().parent
-    if not parent.is_dir():
-        raise ParameterError(f"report path {str(path)!r}: directory {str(parent)!r} "
-                             "does not exist")
+    check_output(path, "report path")
     vehicle = vehicle or pioneer3at()
     if progress:
         progress("simulating the validation runs")
@@ -412,7 +409,7 @@ def write_report(path: str | os.PathLike, vehicle: Vehicle | None = None, predic
 
 def run_cli(args: argparse.Namespace) -> int:
     """Run the ``report`` sub-command; returns the exit code 0 (errors raise ParameterError)."""
-    vehicle = load(args.vehicle) if args.vehicle else pioneer3at()
+    vehicle = load_or_preset(args.vehicle)
     write_report(args.output, vehicle, predict=args.predict,
                  progress=lambda msg: print(msg, file=sys.stderr))
     print(f"wrote {args.output}")

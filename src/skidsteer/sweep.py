@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .vehicle import ParameterError, atomic_write_text, read_toml
+from .vehicle import ParameterError, atomic_write_text, check_output, read_toml
 
 DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
 SUMMARY = ("end_x", "end_y", "end_yaw")
@@ -121,7 +121,7 @@ def run_chunk(spec: dict, samples: dict[str, np.ndarray], parallel: bool = True)
     """One chunk's result columns (the unit of work, local or a Dask task)."""
     from . import batch, vehicle
 
-    v = vehicle.load(spec["vehicle"]) if spec["vehicle"] else vehicle.pioneer3at()
+    v = vehicle.load_or_preset(spec["vehicle"])
     res = batch.simulate_batch(v, spec["scenario"], samples, dt=spec["dt"], parallel=parallel)
     return res.columns()
 
@@ -157,8 +157,7 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
     out = Path(output)
     if out.suffix not in (".csv", ".parquet"):
         raise ParameterError(f"output = {str(out)!r}: must end in .csv or .parquet")
-    if not out.resolve().parent.is_dir():
-        raise ParameterError(f"output = {str(out)!r}: directory does not exist")
+    check_output(out, "output")
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ParameterError(f"--chunk = {chunk!r}: must be a whole number >= 1")
     seed = spec["seed"] if seed is None else seed
@@ -282,8 +281,7 @@ def _bar(done: int, total: int) -> None:
 def cmd_sweep(args) -> int:
     """``skidsteer sweep``: run, print the summary, optionally plot."""
     spec = load_spec(args.spec)
-    if args.plot and not Path(args.plot).resolve().parent.is_dir():
-        raise ParameterError(f"--plot = {args.plot!r}: directory does not exist")
+    check_output(args.plot, "--plot")
     cols = run_sweep(spec, args.output, chunk=args.chunk, seed=args.seed,
                      scheduler=args.scheduler, progress=_bar)
     print(summary(cols))

@@ -191,7 +191,8 @@ def format_predictions(preds: list[Prediction]) -> str:
     return "\n".join(lines)
 
 
-def _cell(value: float | None, err: float | None) -> str:
+def cell(value: float | None, err: float | None) -> str:
+    """A table cell: the value to 3 decimals, with its error in percent if given."""
     if value is None:
         return "—"
     return f"{value:.3f}" + (f" ({err:+.1f}%)" if err is not None else "")
@@ -204,10 +205,10 @@ def format_table(rows: list[Row]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         matlab_err = r.error(r.matlab) if r.basis == "measured" else None
-        cells = [r.run, r.quantity, _cell(r.measured, None), _cell(r.matlab, matlab_err),
-                 _cell(r.adams, r.error(r.adams))]
+        cells = [r.run, r.quantity, cell(r.measured, None), cell(r.matlab, matlab_err),
+                 cell(r.adams, r.error(r.adams))]
         for m in models:
-            cells.append("stalled" if m in r.failures else _cell(r.models[m],
+            cells.append("stalled" if m in r.failures else cell(r.models[m],
                                                                  r.error(r.models[m])))
         lines.append("| " + " | ".join(cells) + " |")
     notes = sorted({f"{m} on {r.run}: {msg}" for r in rows for m, msg in r.failures.items()})

@@ -404,6 +404,21 @@ def atomic_output(path: str | os.PathLike, suffix: str = ".tmp"):
         raise
 
 
+def check_output(path: str | os.PathLike | None, what: str) -> None:
+    """Fail before any work if ``path`` (an output file; ``None`` or ``"-"``: none) could not be
+    written because its directory does not exist."""
+    if path is None or str(path) == "-":
+        return
+    parent = Path(path).resolve().parent
+    if not parent.is_dir():
+        raise ParameterError(f"{what} = {str(path)!r}: directory {str(parent)!r} does not exist")
+
+
+def load_or_preset(path: str | os.PathLike | None) -> Vehicle:
+    """The vehicle file at ``path``, or the Pioneer 3-AT preset when ``path`` is empty."""
+    return load(path) if path else pioneer3at()
+
+
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """Write ``text`` to ``path`` atomically (:func:`atomic_output`)."""
     with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="") as f:
@@ -433,9 +448,11 @@ __all__ = [
     "TyreGround",
     "Vehicle",
     "atomic_write_text",
+    "check_output",
     "dumps",
     "from_dict",
     "load",
+    "load_or_preset",
     "pioneer3at",
     "read_toml",
     "save",
