@@ -101,3 +101,12 @@ def test_validate_table_and_json(capsys, tmp_path):
 def test_validate_rejects_unknown_model(capsys):
     rc, _, err = run_cli(capsys, "validate", "--models", "adams")
     assert rc == 2 and "'adams'" in err and "must be one of" in err
+
+
+def test_a_backend_that_is_not_installed_shows_as_not_run():
+    from skidsteer.validate import Row, format_table
+
+    row = Row("straight", "distance", "measured", 4.62, None, None, models={"mujoco": None},
+              failures={"mujoco": "not run: the MuJoCo backend needs mujoco"})
+    text = format_table([row])
+    assert "| not run |" in text and "stalled" not in text

@@ -205,7 +205,8 @@ def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
 
 
 def _not_drawn(failed: dict[str, str]) -> str:
-    return "".join(f" Not drawn: {lab} (stalled: {msg})." for lab, msg in failed.items())
+    return "".join(f" Not drawn: {lab} ({validate.failure_word(msg)}: {msg})."
+                   for lab, msg in failed.items())
 
 
 # ---- HTML pieces -----------------------------------------------------------------------------
@@ -239,7 +240,8 @@ def validation_table(rows: list[Row]) -> str:
         tds = [f"<td>{_e(c)}</td>" for c in cells]
         for m in models:
             if m in r.failures:
-                tds.append(f'<td class="failed" title="{_e(r.failures[m])}">stalled</td>')
+                word = validate.failure_word(r.failures[m])
+                tds.append(f'<td class="failed" title="{_e(r.failures[m])}">{word}</td>')
             else:
                 tds.append(f"<td>{_e(cell(r.models[m], r.error(r.models[m])))}</td>")
         out.append(f'<tr><td class="text">{_e(r.run)}</td>'
@@ -251,8 +253,9 @@ def validation_table(rows: list[Row]) -> str:
                "Quantities: " + "; ".join(f"{_e(q)}: {_e(d)}" for q, (d, _) in QUANTITIES.items()
                                           if any(r.quantity == q for r in rows)) + ".</p>")
     notes = sorted({f"{r.run}, {r.quantity}: {r.note}" for r in rows if r.note})
-    failures = sorted({f"{m} on {r.run}: {msg}" for r in rows for m, msg in r.failures.items()})
-    items = [*notes, *(f"stalled — {f}" for f in failures)]
+    failures = sorted({f"{validate.failure_word(msg)} — {m} on {r.run}: {msg}"
+                       for r in rows for m, msg in r.failures.items()})
+    items = [*notes, *failures]
     if items:
         out.append('<ul class="note">' + "".join(f"<li>{_e(i)}</li>" for i in items) + "</ul>")
     return "\n".join(out)

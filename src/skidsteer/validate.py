@@ -27,6 +27,9 @@ VARIANTS = ("coulomb", "thesis-listing", *(f"slip:{law}" for law in CONTACT_LAWS
 MuJoCo multibody backend (shown as not run where the optional ``mujoco`` is not installed)."""
 
 
+NOT_RUN = "not run"
+
+
 def variant(vehicle: Vehicle, label: str) -> tuple[Vehicle, str]:
     """(vehicle, model name) for a variant label such as ``"slip:anisotropic"``."""
     model, _, law = label.partition(":")
@@ -57,7 +60,7 @@ def run_variants(vehicle: Vehicle, run: str, variants=VARIANTS) -> dict[str, obj
         except SimulationError as e:
             out[label] = e
         except ImportError as e:
-            out[label] = SimulationError(f"not run: {e}")
+            out[label] = SimulationError(f"{NOT_RUN}: {e}")
     return out
 
 
@@ -191,6 +194,11 @@ def format_predictions(preds: list[Prediction]) -> str:
     return "\n".join(lines)
 
 
+def failure_word(message: str) -> str:
+    """``"not run"`` for a backend that is not installed, else ``"stalled"``."""
+    return "not run" if message.startswith(NOT_RUN) else "stalled"
+
+
 def cell(value: float | None, err: float | None) -> str:
     """A table cell: the value to 3 decimals, with its error in percent if given."""
     if value is None:
@@ -208,13 +216,14 @@ def format_table(rows: list[Row]) -> str:
         cells = [r.run, r.quantity, cell(r.measured, None), cell(r.matlab, matlab_err),
                  cell(r.adams, r.error(r.adams))]
         for m in models:
-            cells.append("stalled" if m in r.failures else cell(r.models[m],
+            cells.append(failure_word(r.failures[m]) if m in r.failures else cell(r.models[m],
                                                                  r.error(r.models[m])))
         lines.append("| " + " | ".join(cells) + " |")
-    notes = sorted({f"{m} on {r.run}: {msg}" for r in rows for m, msg in r.failures.items()})
+    notes = sorted({f"{failure_word(msg)} — {m} on {r.run}: {msg}"
+                    for r in rows for m, msg in r.failures.items()})
     if notes:
         lines.append("")
-        lines.extend(f"stalled — {n}" for n in notes)
+        lines.extend(notes)
     lines.append("")
     lines.append("Errors in percent against the measured figure (listing-incline: against the "
                  "published MATLAB figure).")
