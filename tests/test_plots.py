@@ -17,7 +17,7 @@ def test_top_view_draws_an_outline_and_four_wheels_per_interval(curve):
     # 0, 0.5, 1, 1.5, 2 s: five outlines, each a body and four wheels
     assert len(ax.patches) == 5 * 5
     labels = [line.get_label() for line in ax.get_lines()]
-    assert "CG (coulomb)" in labels and any("marker" in lab for lab in labels)
+    assert "coulomb: CG" in labels and any("marker" in lab for lab in labels)
 
 
 def test_summary_figure_is_written_atomically(tmp_path, curve):

@@ -110,13 +110,12 @@ def cmd_validate(args) -> int:
         from . import plots
 
         for run, results in trajectories.items():
-            trajs = [t for t in results.values() if not isinstance(t, SimulationError)]
+            trajs = {k: t for k, t in results.items() if not isinstance(t, SimulationError)}
             out = Path(args.plots) / f"{run}.png"
             plots.compare_paths(trajs, out, title=_scenarios.get(run).description)
             print(f"wrote {out}")
-            for t in trajs:
-                label = t.model if t.model != "slip" else f"slip-{t.vehicle.contact.law}"
-                plots.summary(t, Path(args.plots) / f"{run}-{label}.png")
+            for label, t in trajs.items():
+                plots.summary(t, Path(args.plots) / f"{run}-{label.replace(':', '-')}.png")
     return 0
 
 

@@ -52,10 +52,11 @@ def top_view(traj: Trajectory, ax=None, every: float = 0.5, marker=MARKER, label
         _, ax = plt.subplots(figsize=(6, 6))
     g = traj.vehicle.geometry
     xy, yaw = traj.plane_xy, traj.heading
-    ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=1.8, label=label or f"CG ({traj.model})")
+    name = label or traj.model
+    ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=1.8, label=f"{name}: CG")
     mk = traj.point_path(marker)
     ax.plot(mk[:, 0], mk[:, 1], color=colour, lw=1, ls="--",
-            label=f"marker {abs(marker[0]):.2f} m behind CG")
+            label=f"{name}: marker {abs(marker[0]):.2f} m behind CG")
     times = np.arange(0.0, traj.t[-1] + 1e-9, every) if every > 0 else []
     for tk in times:
         i = int(np.argmin(np.abs(traj.t - tk)))
@@ -70,8 +71,8 @@ def top_view(traj: Trajectory, ax=None, every: float = 0.5, marker=MARKER, label
         ax.plot([xy[i, 0], nose[0]], [xy[i, 1], nose[1]], color=colour, alpha=0.35, lw=0.8)
     if show_circle and len(mk) >= 3 and traj.path_length(marker) > 1.5 * traj.distance():
         c, r, _ = metrics.fit_circle(mk)
-        ax.add_patch(matplotlib.patches.Circle(c, r, fill=False, ec="grey", ls=":",
-                                               label=f"marker circle ⌀ {2 * r:.2f} m"))
+        ax.add_patch(matplotlib.patches.Circle(c, r, fill=False, ec=colour, ls=":",
+                                               label=f"{name}: marker circle ⌀ {2 * r:.2f} m"))
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x, plane (m)")
     ax.set_ylabel("y, plane (m)")
@@ -143,12 +144,14 @@ def summary(traj: Trajectory, path: str | os.PathLike | None = None, every: floa
     return fig
 
 
-def compare_paths(trajs: list[Trajectory], path: str | os.PathLike | None = None,
+def compare_paths(trajs: dict[str, Trajectory], path: str | os.PathLike | None = None,
                   title: str = ""):
-    """Several runs' top views overlaid (outlines every second)."""
+    """Several runs' top views overlaid, labelled by the keys of ``trajs`` (robot outlines are
+    drawn for the first run only, every second, so the paths stay readable)."""
     fig, ax = plt.subplots(figsize=(7, 7))
-    for tr, c in zip(trajs, ("tab:blue", "tab:red", "tab:green", "tab:purple")):
-        top_view(tr, ax, every=1.0, colour=c, label=f"CG ({tr.model})")
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, ((label, tr), c) in enumerate(zip(trajs.items(), colours)):
+        top_view(tr, ax, every=1.0 if k == 0 else 0.0, colour=c, label=label)
     ax.set_title(title)
     if path is not None:
         save_figure(fig, path)
