@@ -275,16 +275,10 @@ def prediction_table(predictions: list[Prediction]) -> str:
         A ``<table id="predictions">``.
     """
     out = ['<table id="predictions">', "<thead><tr>",
-           *(f'<th class="text">{h}</th>' for h in ("law", "calibrated on", "fitted",
-                                                     "fit error", "predicted (error)")),
+           *(f'<th class="text">{h}</th>' for h in validate.PREDICTION_COLUMNS),
            "</tr></thead>", "<tbody>"]
     for p in predictions:
-        fitted = ", ".join(f"{k} {v:.4g}" + (" (bound)" if k in p.at_bound else "")
-                           for k, v in p.fitted.items())
-        fit = ", ".join(f"{r} {e:+.1f}%" for r, e in p.fit_errors.items())
-        pred = ", ".join(f"{r} {p.predicted[r]:.3f} m ({e:+.1f}%)"
-                         for r, e in p.predicted_errors.items()) or "—"
-        cells = (p.law, " + ".join(p.calibrated_on), fitted, fit, pred)
+        cells = validate.prediction_cells(p)
         out.append("<tr>" + "".join(f'<td class="text">{_e(c)}</td>' for c in cells) + "</tr>")
     out.append("</tbody></table>")
     out.append('<p class="note">Each row calibrates the slip model with one contact law on the '

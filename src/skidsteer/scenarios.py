@@ -27,7 +27,7 @@ from .drive import (
 )
 from .terrain import FLAT, Plane, deg_to_rad
 from .trajectory import MARKER, Trajectory
-from .vehicle import ParameterError, read_toml
+from .vehicle import ParameterError, check_keys, read_toml
 
 
 def positive_seconds(value, name: str) -> float:
@@ -222,12 +222,7 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
     """
     allowed = {"name", "description", "duration", "terrain", "initial", "inputs", "drive",
                "reference"}
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise ParameterError(f"scenario: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
-    for k in ("name", "duration", "inputs"):
-        if k not in data:
-            raise ParameterError(f"scenario: missing key {k!r}")
+    check_keys(data, "scenario", allowed, required=("name", "duration", "inputs"))
     terr = _table(data, "terrain", {"slope_deg", "uphill_deg"})
     terrain = Plane.from_degrees(terr.get("slope_deg", 0.0), terr.get("uphill_deg", 0.0))
     ini = _table(data, "initial", {"x", "y", "heading_deg", "vx", "vy", "yaw_rate"})

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .vehicle import ParameterError, atomic_write_text, check_output, read_toml
+from .vehicle import ParameterError, atomic_write_text, check_keys, check_output, read_toml
 
 DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
 SUMMARY = ("end_x", "end_y", "end_yaw")
@@ -55,12 +55,7 @@ def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     from .batch import PARAMETERS
 
     allowed = {"scenario", "samples", "vehicle", "dt", "seed", "parameters"}
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise ParameterError(f"sweep: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
-    for k in ("scenario", "samples", "parameters"):
-        if k not in data:
-            raise ParameterError(f"sweep: missing key {k!r}")
+    check_keys(data, "sweep", allowed, required=("scenario", "samples", "parameters"))
     n = data["samples"]
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ParameterError(f"samples = {n!r}: must be a whole number >= 1")

@@ -180,17 +180,23 @@ def predictive(vehicle: Vehicle | None = None, laws=CONTACT_LAWS, sets=CALIBRATI
     return out
 
 
+PREDICTION_COLUMNS = ("law", "calibrated on", "fitted", "fit error", "predicted (error)")
+
+
+def prediction_cells(p: Prediction) -> tuple[str, ...]:
+    """One prediction as the text of :data:`PREDICTION_COLUMNS`."""
+    fitted = ", ".join(f"{k} {v:.4g}" + (" (bound)" if k in p.at_bound else "")
+                       for k, v in p.fitted.items())
+    fit = ", ".join(f"{r} {e:+.1f}%" for r, e in p.fit_errors.items())
+    pred = ", ".join(f"{r} {p.predicted[r]:.3f} m ({e:+.1f}%)"
+                     for r, e in p.predicted_errors.items()) or "—"
+    return (p.law, " + ".join(p.calibrated_on), fitted, fit, pred)
+
+
 def format_predictions(preds: list[Prediction]) -> str:
     """Markdown table: calibration set, fitted values, fit errors and held-out predictions."""
-    lines = ["| law | calibrated on | fitted | fit error | predicted (error) |",
-             "|---|---|---|---|---|"]
-    for p in preds:
-        fitted = ", ".join(f"{k} {v:.4g}" + (" (bound)" if k in p.at_bound else "")
-                           for k, v in p.fitted.items())
-        fit = ", ".join(f"{r} {e:+.1f}%" for r, e in p.fit_errors.items())
-        pred = ", ".join(f"{r} {p.predicted[r]:.3f} m ({e:+.1f}%)"
-                         for r, e in p.predicted_errors.items()) or "—"
-        lines.append(f"| {p.law} | {' + '.join(p.calibrated_on)} | {fitted} | {fit} | {pred} |")
+    lines = ["| " + " | ".join(PREDICTION_COLUMNS) + " |", "|---|---|---|---|---|"]
+    lines += ["| " + " | ".join(prediction_cells(p)) + " |" for p in preds]
     return "\n".join(lines)
 
 

@@ -322,17 +322,23 @@ def to_dict(vehicle: Vehicle) -> dict[str, Any]:
     return {k: v for k, v in asdict(vehicle).items() if v is not None}
 
 
+def check_keys(data: dict[str, Any], where: str, allowed, required=()) -> None:
+    """Reject a key of ``data`` outside ``allowed`` and a missing ``required`` one, naming
+    ``where`` (a file or table) and the key."""
+    unknown = sorted(set(data) - set(allowed))
+    if unknown:
+        raise ParameterError(f"{where}: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
+    missing = sorted(set(required) - set(data))
+    if missing:
+        raise ParameterError(f"{where}: missing key {missing[0]!r}")
+
+
 def from_dict(data: dict[str, Any], source: str = "vehicle") -> Vehicle:
     """Build a validated :class:`Vehicle` from the TOML layout; unknown or missing keys fail."""
     if not isinstance(data, dict):
         raise ParameterError(f"{source}: expected a table, got {type(data).__name__}")
     allowed = {"name", *_GROUPS}
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise ParameterError(f"{source}: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
-    missing = sorted(allowed - set(data) - set(_OPTIONAL))
-    if missing:
-        raise ParameterError(f"{source}: missing key {missing[0]!r}")
+    check_keys(data, source, allowed, required=allowed - set(_OPTIONAL))
     groups = {}
     for gname, cls in _GROUPS.items():
         if gname not in data:
@@ -448,6 +454,7 @@ __all__ = [
     "TyreGround",
     "Vehicle",
     "atomic_write_text",
+    "check_keys",
     "check_output",
     "dumps",
     "from_dict",
