@@ -30,12 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .vehicle import Drive, ParameterError
-
-
-def delivered_torque(command: float, rim_speed: float, drive: Drive) -> float:
-    """Side torque (N·m) the controller delivers for ``command`` at ``rim_speed`` (m/s)."""
-    return envelope_clip(command, rim_speed, drive.max_side_torque, drive.no_load_speed)
+from .vehicle import ParameterError
 
 
 def envelope_clip(command: float, v: float, tau_max: float, v0: float) -> float:

@@ -52,10 +52,3 @@ def rpy_from_matrix(r: np.ndarray) -> np.ndarray:
     pitch = np.arcsin(np.clip(-r[..., 2, 0], -1.0, 1.0))
     roll = np.arctan2(r[..., 2, 1], r[..., 2, 2])
     return np.stack([roll, pitch, yaw], axis=-1)
-
-
-def sae_from_rep103(v: np.ndarray) -> np.ndarray:
-    """Vector(s) from REP-103 axes (x fwd, y left, z up) to the thesis's SAE axes (x fwd,
-    y right, z down): ``(x, y, z) -> (x, -y, -z)``. Its own inverse."""
-    v = np.asarray(v, dtype=float)
-    return v * np.array([1.0, -1.0, -1.0])

@@ -103,10 +103,9 @@ class Scenario:
                                      "no_load_speed")
 
 
+# ADAMS drove the right wheels at twice the left's speed, "about 20 and 10 N·m" (thesis 4.2.1);
+# the torque-pair circles lift the side torque limit to 20 N·m so that pair is delivered.
 _CIRCLE_DRIVE = {"max_side_torque": 20.0}
-CIRCLE_NOTE = ("ADAMS drove the right wheels at twice the left's speed, 'about 20 and 10 N·m' "
-                "(thesis 4.2.1); without a speed-controlled drive we apply that torque pair, "
-                "lifting the side torque limit to 20 N·m so it is delivered")
 
 REGISTRY: dict[str, Scenario] = {
     s.name: s

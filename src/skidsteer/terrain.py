@@ -78,9 +78,6 @@ class Plane:
         sa = math.sin(self.slope)
         return (-g * sa * math.cos(d), g * sa * math.sin(d), -g * math.cos(self.slope))
 
-    def heading_for(self, relative_to_uphill: float) -> float:
-        """In-plane heading (rad) that faces ``relative_to_uphill`` rad left of uphill."""
-        return self.uphill + relative_to_uphill
 
 
 FLAT = Plane()
