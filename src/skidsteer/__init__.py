@@ -16,7 +16,7 @@ from .drive import (
     SpeedCommand,
     read_torque_csv,
 )
-from .model import CoulombOptions
+from .models import ModelOptions
 from .scenarios import REGISTRY as SCENARIOS
 from .scenarios import InitialState, Reference, Scenario
 from .simulate import MODELS, SimulationError, simulate
@@ -32,9 +32,9 @@ __all__ = [
     "MODELS",
     "SCENARIOS",
     "ConstantTorque",
-    "CoulombOptions",
     "Hold",
     "InitialState",
+    "ModelOptions",
     "ParameterError",
     "PiecewiseTorque",
     "Plane",

@@ -63,9 +63,9 @@ from .drive import envelope_clip
 from .export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf
 from .frames import rot_z, rpy_from_matrix
 from .friction import smooth_sign
-from .model import CoulombOptions
+from .models import ModelOptions as CoulombOptions
 from .scenarios import InitialState, Scenario, positive_seconds, prepare_run
-from .simulate import SimulationError, liftoff_intervals
+from .backends import SimulationError, liftoff_intervals
 from .terrain import Plane
 from .trajectory import Trajectory
 from .vehicle import STANDARD_GRAVITY, ParameterError, Vehicle

@@ -27,7 +27,7 @@ Departures from the text (chapter 3) that this function keeps, line for line:
    SAE, and the listing's own kinematics climb) the weight pushes the robot *forward*.
 8. No speed limit and no drive envelope; ``sign(0) = 0`` at rest.
 
-Why the corrected model (:mod:`skidsteer.model`) differs: it uses the measured fr and µ, the
+Why the corrected model (:mod:`skidsteer.models.coulomb`) differs: it uses the measured fr and µ, the
 text's traction, forces in the yaw equation, each wheel's own load, radians throughout,
 gravity that resists climbing, the drive's torque–speed envelope, and the robot's heading on
 the plane for roll and pitch.
@@ -41,7 +41,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .vehicle import Vehicle
+from ..vehicle import ParameterError, Vehicle
+from .base import plane_pose
 
 STATE_NAMES = ("phi_dot", "theta_dot", "psi_dot", "x_dot", "y_dot", "z_dot",
                "X", "Y", "Z", "phi", "theta", "psi")
@@ -113,7 +114,10 @@ def diffa1a12(a1a12, torque_left: float, torque_right: float, p: ListingParams):
     fr, mu, tracmax = p.fr, p.mu, p.tracmax
     trac1 = torque_left / (2 * p.r)
     trac2 = torque_right / (2 * p.r)
-    a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12 = (float(v) for v in a1a12)  # noqa: RUF059 (as printed)
+    a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12 = (a1a12[0], a1a12[1], a1a12[2], a1a12[3],  # noqa: RUF059 (as printed)
+                                                         a1a12[4], a1a12[5], a1a12[6], a1a12[7],
+                                                         a1a12[8], a1a12[9], a1a12[10],
+                                                         a1a12[11])
 
     # weight distribution
     gx = -cosd(a12) * sind(a11) * cosd(a10) + sind(a12) * sind(a10)
@@ -199,3 +203,58 @@ def diffa1a12(a1a12, torque_left: float, torque_right: float, p: ListingParams):
     da = (a1_dot, a2_dot, a3_dot, a4_dot, a5_dot, a6_dot, a7_dot, a8_dot, a9_dot, a10_dot,
           a11_dot, a12_dot)
     return da, (*Z, *Fx, *Fy)
+
+
+# ---- the model interface (skidsteer.models.base.Model) ----------------------------------------
+
+name = "thesis-listing"
+state_names = STATE_NAMES
+state_units = STATE_UNITS
+output_names = OUTPUT_NAMES
+modes = ("torque",)
+method = "RK45"
+tolerances = (1e-3, 1e-6)
+"""ode45's own tolerances, as the thesis ran it."""
+
+
+def params(vehicle: Vehicle, terrain, options=None) -> ListingParams:
+    if options is not None:
+        raise ParameterError("options: the thesis-listing model takes no options")
+    return make_params(vehicle)
+
+
+def check_mode(vehicle: Vehicle, mode: str) -> None:
+    """The listing takes side torques only (checked against :data:`modes`)."""
+
+
+def initial_state(initial, terrain, vehicle) -> np.ndarray:
+    """Initial attitude and position from the plane, converted to the listing's SAE axes."""
+    pose = plane_pose(terrain, np.array([[initial.x, initial.y]]), np.array([initial.heading]),
+                      vehicle.geometry.cg_height)[0]
+    x = np.zeros(12)
+    x[2], x[3], x[4] = -initial.yaw_rate, initial.vx, -initial.vy
+    x[6:9] = pose[0], -pose[1], -pose[2]
+    x[9:12] = np.degrees([pose[3], -pose[4], -pose[5]])
+    return x
+
+
+def rhs(y, cmd_left, cmd_right, mode, p):
+    return diffa1a12(y, cmd_left, cmd_right, p)
+
+
+def liftoff(outputs) -> float:
+    return 1.0  # the listing has no lift-off test
+
+
+def geometry(states: np.ndarray, terrain, vehicle) -> tuple:
+    """Plane x–y, in-plane heading, REP-103 world pose and body velocity from SAE states."""
+    pos = np.column_stack([states[:, 6], -states[:, 7], -states[:, 8]])
+    rpy = np.radians(np.column_stack([states[:, 9], -states[:, 10], -states[:, 11]]))
+    pose = np.column_stack([pos, rpy])
+    r_wp = terrain.rotation()
+    xy = (pos @ r_wp)[:, :2]
+    yaw, pitch = rpy[:, 2], rpy[:, 1]  # in-plane heading: body x in plane axes
+    bx = np.column_stack([np.cos(yaw) * np.cos(pitch), np.sin(yaw) * np.cos(pitch),
+                          -np.sin(pitch)]) @ r_wp
+    velocity = np.column_stack([states[:, 3], -states[:, 4], -states[:, 2]])  # SAE -> REP-103
+    return xy, np.arctan2(bx[:, 1], bx[:, 0]), pose, velocity

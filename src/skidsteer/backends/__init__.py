@@ -1,0 +1,78 @@
+"""Backends: each runs any :class:`~skidsteer.models.base.Model` over a prepared run.
+
+* :mod:`.scipy` — the reference: the model's pure-Python ``rhs`` through
+  ``scipy.integrate.solve_ivp`` (or fixed-step RK4).
+* :mod:`.compiled` — the same ``rhs`` compiled with numba, with compiled integrators
+  (optional extra ``skidsteer[fast]``).
+* MuJoCo (:mod:`skidsteer.mujoco_backend`) — a multibody model generated from the vehicle.
+
+Shared here: the error type, the output time grid and the assembly of a
+:class:`~skidsteer.trajectory.Trajectory` from sampled states.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..trajectory import Event, Trajectory
+
+
+class SimulationError(RuntimeError):
+    """The integration failed: solver error, non-finite values, or a stalled solver."""
+
+
+def time_grid(t0: float, t1: float, dt: float) -> np.ndarray:
+    """Samples ``t0, t0 + dt, …`` up to and including ``t1`` (s)."""
+    n = math.floor((t1 - t0) / dt + 1e-9)
+    g = t0 + dt * np.arange(n + 1)
+    if t1 - g[-1] > 1e-9 * max(1.0, t1):
+        g = np.append(g, t1)
+    return g
+
+
+def evaluation_cap(duration: float, max_evaluations: int | None) -> int:
+    """Right-hand-side calls after which a solver counts as stalled: the given number, or
+    100,000 per 5 s simulated (at least 100,000), so that long runs are not cut short."""
+    if max_evaluations is not None:
+        return int(max_evaluations)
+    return max(100_000, math.ceil(20_000 * duration))
+
+
+def liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray]) -> list[Event]:
+    """Events for each sampled interval of non-zero length during which a wheel carried no
+    load."""
+    off = outputs["min_load_ratio"] <= 0
+    loads = np.column_stack([outputs[f"N{i}"] for i in range(1, 5)])
+    events, i = [], 0
+    while i < len(t):
+        if not off[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(t) and off[j + 1]:
+            j += 1
+        if j > i:
+            wheels = sorted({int(k) + 1 for r in range(i, j + 1)
+                             for k in np.flatnonzero(loads[r] <= 0)})
+            events.append(Event("liftoff", float(t[i]), f"wheel(s) {wheels} off the ground "
+                                f"from {t[i]:.3g} s to {t[j]:.3g} s"))
+        i = j + 1
+    return events
+
+
+def build_trajectory(model, run, t, states, cmds, outs, events, settings) -> Trajectory:
+    """A :class:`Trajectory` from sampled times, states, commands and outputs of ``model``."""
+    if not np.all(np.isfinite(states)):
+        raise SimulationError("non-finite state in the solution")
+    outputs = {n: outs[:, i] for i, n in enumerate(model.output_names)}
+    log = list(events)
+    if "min_load_ratio" in outputs and not log:
+        log.extend(liftoff_intervals(t, outputs))
+    xy, heading, pose, velocity = model.geometry(states, run.terrain, run.vehicle)
+    return Trajectory(
+        t=t, states=states, state_names=model.state_names, state_units=model.state_units,
+        inputs=cmds, outputs=outputs, pose=pose, plane_xy=xy, heading=heading,
+        velocity=velocity, vehicle=run.vehicle, terrain=run.terrain, model=model.name,
+        scenario=run.scenario.name if run.scenario else None, events=log, settings=settings)

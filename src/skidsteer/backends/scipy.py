@@ -1,0 +1,149 @@
+"""The reference backend: a model's pure-Python ``rhs`` through scipy's ``solve_ivp``.
+
+Methods: any ``solve_ivp`` method (``"RK45"``, Dormand–Prince 5(4), is MATLAB ode45's pair;
+``"DOP853"``, ``"LSODA"``, ``"Radau"``, ``"BDF"``), or ``"RK4"``: classic fixed-step RK4 with
+steps of at most ``dt`` landing on the output grid. Piecewise inputs are integrated segment by
+segment so that no step straddles a switch. Events: lift-off (terminal when
+``stop_on_liftoff``) and a user ``stop(t, named_state)`` falling through zero.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..contact import MODE_CODES
+from ..trajectory import Event
+from ..vehicle import ParameterError
+from . import SimulationError, build_trajectory, evaluation_cap, time_grid
+
+
+def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_liftoff,
+              stop, max_evaluations, options):
+    """Integrate ``model`` over the prepared ``run`` (:func:`skidsteer.scenarios.prepare_run`)."""
+    inputs, duration = run.inputs, run.duration
+    mode = MODE_CODES[inputs.mode]
+    names = model.state_names
+    cap = evaluation_cap(duration, max_evaluations)
+    evals = [0]
+    f = model.rhs
+
+    def rhs(t, x):
+        evals[0] += 1
+        if evals[0] > cap:
+            raise SimulationError(
+                f"solver stalled: {cap} right-hand-side evaluations reached at t = {t:.6g} s "
+                f"of {duration:g} s (raise max_evaluations, or use a stiff method such as "
+                "'LSODA' or 'Radau')")
+        c = inputs(t)
+        xdot = f(x.tolist(), float(c[0]), float(c[1]), mode, params)[0]
+        if not all(math.isfinite(v) for v in xdot):
+            bad = [n for n, v in zip(names, xdot) if not math.isfinite(v)]
+            raise SimulationError(f"non-finite derivative of {bad} at t = {t:.6g} s")
+        return xdot
+
+    def outputs_at(t, x):
+        c = inputs(t)
+        return f(list(map(float, x)), float(c[0]), float(c[1]), mode, params)[1]
+
+    def ev_liftoff(t, x):
+        return model.liftoff(outputs_at(t, x))
+
+    ev_liftoff.terminal, ev_liftoff.direction = True, -1
+
+    def ev_stop(t, x):
+        return float(stop(t, dict(zip(names, map(float, x)))))
+
+    ev_stop.terminal, ev_stop.direction = True, -1
+    events = ([ev_liftoff] if stop_on_liftoff else []) + ([ev_stop] if stop else [])
+
+    x0 = model.initial_state(run.initial, run.terrain, run.vehicle)
+    log = []
+    ts, xs = [np.array([0.0])], [x0[None, :]]
+    if stop_on_liftoff and ev_liftoff(0.0, x0) <= 0:
+        log.append(Event("liftoff", 0.0, "a wheel's normal load is zero at the start"))
+    else:
+        edges = [0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [float(duration)]
+        x = x0
+        for t0, t1 in itertools.pairwise(edges):
+            if method.upper() == "RK4":
+                seg_t, seg_x, hit = _rk4(rhs, events, t0, t1, x, dt, output_dt)
+            else:
+                seg_t, seg_x, hit = _adaptive(rhs, events, t0, t1, x, method, rtol, atol,
+                                              output_dt)
+            ts.append(seg_t)
+            xs.append(seg_x)
+            x = seg_x[-1]
+            if hit is not None:
+                which, te = hit
+                kind = "liftoff" if events[which] is ev_liftoff else "stop"
+                detail = ("a wheel's normal load reached zero" if kind == "liftoff"
+                          else "stop condition met")
+                log.append(Event(kind, te, detail))
+                break
+    t = np.concatenate(ts)
+    states = np.vstack(xs)
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    t, states = t[keep], states[keep]
+    cmds = np.array([inputs(ti) for ti in t], dtype=float)
+    outs = np.array([outputs_at(ti, xi) for ti, xi in zip(t, states)])
+    settings = {"backend": "scipy", "method": method, "rtol": rtol, "atol": atol, "dt": dt,
+                "output_dt": output_dt, "evaluations": evals[0], "options": options,
+                "inputs": inputs.describe()}
+    return build_trajectory(model, run, t, states, cmds, outs, log, settings)
+
+
+def _adaptive(rhs, events, t0, t1, x0, method, rtol, atol, output_dt):
+    grid = time_grid(t0, t1, output_dt)
+    try:
+        sol = solve_ivp(rhs, (t0, t1), x0, method=method, rtol=rtol, atol=atol,
+                        t_eval=grid, events=events or None)
+    except ValueError as e:
+        raise ParameterError(f"method = {method!r}: {e}") from None
+    if sol.status == -1:
+        raise SimulationError(f"solver failed at t = {sol.t[-1] if sol.t.size else t0:.6g} s: "
+                              f"{sol.message}")
+    t, y = sol.t[1:], sol.y.T[1:]
+    hit = None
+    if sol.status == 1:
+        for i, te in enumerate(sol.t_events):
+            if len(te):
+                hit = (i, float(te[0]))
+                t = np.append(t, te[0])
+                y = np.vstack([y, sol.y_events[i][0]])
+                break
+    return t, y, hit
+
+
+def _rk4(rhs, events, t0, t1, x0, dt, output_dt):
+    """Classic RK4 with steps of at most ``dt`` that land on the output grid."""
+    grid = time_grid(t0, t1, output_dt)
+    x = np.asarray(x0, dtype=float)
+    t = t0
+    out_t, out_x = [], []
+    ev_prev = [e(t, x) for e in events]
+    for tg in grid[1:]:
+        n = max(1, math.ceil((tg - t) / dt - 1e-9))
+        h = (tg - t) / n
+        for _ in range(n):
+            k1 = np.asarray(rhs(t, x))
+            k2 = np.asarray(rhs(t + h / 2, x + h / 2 * k1))
+            k3 = np.asarray(rhs(t + h / 2, x + h / 2 * k2))
+            k4 = np.asarray(rhs(t + h, x + h * k3))
+            xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            tn = t + h
+            for i, e in enumerate(events):
+                v = e(tn, xn)
+                if ev_prev[i] > 0 >= v:  # falls through zero: interpolate the crossing
+                    f = ev_prev[i] / (ev_prev[i] - v)
+                    out_t.append(t + f * h)
+                    out_x.append(x + f * (xn - x))
+                    return np.array(out_t), np.array(out_x), (i, t + f * h)
+                ev_prev[i] = v
+            x, t = xn, tn
+        out_t.append(t)
+        out_x.append(x.copy())
+    return np.array(out_t), np.array(out_x).reshape(-1, len(x0)), None

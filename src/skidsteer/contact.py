@@ -1,0 +1,521 @@
+"""Tyre–ground contact of a four-wheel skid-steer: one friction limit per contact, exact stick.
+
+This module is the physics that the ``coulomb`` and ``slip`` models share
+(:mod:`skidsteer.models`); each model is a parametrisation of :func:`dynamics` (``coulomb``:
+massless wheels, the isotropic friction circle and the thesis's torque envelope; ``slip``: the
+sides' rotating inertia, a chosen friction law and the DC motor). Everything is plain scalar
+arithmetic so that the same source is the pure-Python reference and, compiled with numba, the
+fast path.
+
+Frames and variables (REP-103 body axes at the CG, SI)
+------------------------------------------------------
+Wheels 1 front-left, 2 front-right, 3 rear-left, 4 rear-right at ``(xᵢ, yᵢ) = (a, t/2),
+(a, −t/2), (−b, t/2), (−b, −t/2)``. Body velocities ``vx, vy`` (m/s) and yaw rate ``wz``
+(rad/s); each side's two chained wheels turn together at rim speed ``u = ω r`` (m/s). The slip
+velocity of contact ``i`` (ground-contact point of the body relative to the wheel's rim) is::
+
+    sᵢ = (vx − wz yᵢ − u_side,  vy + wz xᵢ)                                    (thesis 3.1.2)
+
+and only four distinct components exist: ``σ_L = vx − wz t/2 − u_L`` (wheels 1, 3),
+``σ_R = vx + wz t/2 − u_R`` (2, 4), ``σ_f = vy + wz a`` (1, 2) and ``σ_b = vy − wz b`` (3, 4),
+conjugate to the force sums ``X_L = Fx₁+Fx₃``, ``X_R``, ``Y_f = Fy₁+Fy₂``, ``Y_b``.
+
+Equations of motion (own derivation; thesis 3.1.3 with wheel spin added)::
+
+    m (v̇x − wz vy) = X_L + X_R + m g_x
+    m (v̇y + wz vx) = Y_f + Y_b + m g_y
+    Izz ẇz         = a Y_f − b Y_b − (t/2) X_L + (t/2) X_R
+    j u̇_side       = τ_side / r − X_side − ρ_side                 j = J / r²  (kg)
+
+with ``g_B`` gravity in body axes (:mod:`skidsteer.terrain`), ``τ`` the side's drive torque
+(N·m), ``J`` the side's rotating inertia (kg·m²) and ``ρ = fr N_side σ(u)`` the rolling
+resistance, a moment ``fr N r`` on the wheel opposing its rotation expressed as a rim force (it
+reaches the body only through the tyre force, so it shares that contact's friction limit).
+``j = 0`` (the ``coulomb`` model) makes ``u`` algebraic: the side force balance
+``τ(u)/r = X_side(u) + ρ(u)`` is solved for ``u`` (:func:`_side_rim_speed`; unique, since the
+left side decreases and the right side increases with ``u``).
+
+Sliding: every tyre force comes from its contact's slip through the friction law
+(:mod:`skidsteer.friction`), ``Fᵢ = Nᵢ f(sᵢ)``: one friction limit per contact, shared by
+traction, lateral force and rolling resistance; the force opposes the slip, so ``F·s ≤ 0``.
+
+Stick (Karnopp 1985, ASME J. Dyn. Sys. Meas. Control 107:100, generalised to the contacts):
+while every slip component is below the smoothing band ``ε``, the model asks for the forces that
+make each slip decay, ``σ̇ = −σ/τ_s``. With the rim speeds free (torque or PI drive) the four
+slip rows and five equations of motion determine the accelerations and the four force sums
+uniquely (:func:`_stick_free`); with the rim speeds prescribed (wheels held or driven at equal
+speeds) three equations share four force sums, and the capacity-weighted minimum-norm solution
+is taken (:func:`_stick_prescribed`, the thesis's "reactions split like the loads", 3.1.1).
+Each sum is shared by its two contacts in proportion to their loads (the thesis's split), so
+contact ``i``'s utilisation is ``√((X_side/(µx N_side))² + (Y_axle/(µy N_axle))²)``. The stuck
+forces are used only if every contact is within its friction limit and they do no positive
+work on the residual slip (``Σ Fᵢ·sᵢ + Σ ρ u ≤ 0``: static friction never adds energy);
+otherwise the contacts slide. A parked robot with free wheels also sticks in rolling: its
+rolling resistance is then static, ``|ρ| ≤ fr N_side``, and the body's velocity decays.
+
+Loads: the static split plus load transfer of :mod:`skidsteer.loads` with the tyre force per
+unit mass ``A = ΣF/m``; in sliding the loads and forces are solved together by fixed-point
+iteration (stopping once ``A`` changes by under 1e-12 g), in stick ``A`` follows from the
+accelerations.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from .drive import envelope_clip, motor_side_torque
+from .friction import anisotropic, friction_circle, shear_displacement, smooth_sign
+from .loads import clip_liftoff, wheel_loads
+
+MODE_TORQUE, MODE_HOLD, MODE_SPEED, MODE_PID = 0, 1, 2, 3
+"""Input modes: commanded side torques (N·m); wheels held; prescribed rim speeds (m/s);
+PI-tracked rim speeds (m/s)."""
+MODE_CODES = {"torque": MODE_TORQUE, "hold": MODE_HOLD, "speed": MODE_SPEED, "pid": MODE_PID}
+
+LAW_CIRCLE, LAW_ANISOTROPIC, LAW_SHEAR = 0, 1, 2
+LAW_CODES = {"friction-circle": LAW_CIRCLE, "anisotropic": LAW_ANISOTROPIC,
+             "shear-displacement": LAW_SHEAR}
+
+DRIVE_ENVELOPE, DRIVE_MOTOR = 0, 1
+"""Drive laws: the thesis's torque envelope (:func:`skidsteer.drive.envelope_clip`) or the DC
+motor model (:func:`skidsteer.drive.motor_side_torque`)."""
+
+OUTPUT_NAMES = (
+    "N1", "N2", "N3", "N4", "Fx1", "Fx2", "Fx3", "Fx4", "Fy1", "Fy2", "Fy3", "Fy4",
+    "tau_left", "tau_right", "current_left", "current_right", "rim_left", "rim_right",
+    "slip_left", "slip_right", "stuck", "min_load_ratio",
+)
+"""Outputs of :func:`dynamics`: normal loads N (N, after lift-off clipping); tyre forces on the
+body, body axes (N); delivered side torques (N·m; with prescribed or held wheels, the torque
+the wheels need); motor current per motor (A; NaN where no motor model runs: the torque
+envelope, held or prescribed wheels); rim speeds ``u`` (m/s); longitudinal slips ``σ_L, σ_R``
+(m/s); ``stuck`` (1 while static friction holds every contact); smallest raw load / weight
+(< 0 after lift-off)."""
+
+_POWER_TOL = 1e-9
+"""Round-off allowance of the no-positive-work test, as a fraction of weight × ε (W)."""
+_STICK_LOAD_PASSES = 3  # stick: loads enter only through rolling resistance; 3 passes reach 1e-9
+
+
+class ContactParams(NamedTuple):
+    """Flat parameters of :func:`dynamics` (SI). The motor fields carry the names of
+    :class:`skidsteer.vehicle.Motor` so that :func:`skidsteer.drive.motor_side_torque` reads
+    them directly."""
+
+    m: float
+    izz: float
+    a: float
+    b: float
+    half_track: float
+    h: float
+    r: float
+    mu: float
+    mu_y: float
+    fr: float
+    law: int
+    shear_modulus: float
+    patch_length: float
+    eps: float
+    g: float
+    sin_slope: float
+    cos_slope: float
+    uphill: float
+    j: float
+    k_stick: float
+    drive: int
+    tau_max: float
+    v0: float
+    battery_voltage: float
+    torque_constant: float
+    winding_resistance: float
+    gear_ratio: float
+    current_limit: float
+    motors_per_side: float
+    speed_kp: float
+    speed_ki: float
+    n_iter: int
+
+
+def unit_force(sx: float, sy: float, rim: float, p: ContactParams) -> tuple[float, float]:
+    """Tyre force per newton of load (body axes) for slip ``(sx, sy)`` m/s at rim speed ``rim``."""
+    if p.law == LAW_CIRCLE:
+        return friction_circle(sx, sy, 1.0, p.mu, p.eps)
+    if p.law == LAW_ANISOTROPIC:
+        return anisotropic(sx, sy, 1.0, p.mu, p.mu_y, p.eps)
+    return shear_displacement(sx, sy, rim, 1.0, p.mu, p.mu_y, p.shear_modulus, p.patch_length,
+                              p.eps)
+
+
+def drive_torque(cmd: float, integral: float, u: float, mode: int,
+                 p: ContactParams) -> tuple[float, float, float]:
+    """Side torque (N·m), motor current (A per motor, NaN for the envelope) and the PI
+    integrator's rate (m/s) at rim speed ``u`` (m/s), for torque or PI modes.
+
+    PI on rim speed, ``τ* = kp (u* − u) + ki ∫(u* − u)``, then the actuator limit (envelope or
+    motor). Back-calculation anti-windup (Åström & Hägglund, *Advanced PID Control*, 2006,
+    3.5) with tracking time kp/ki: while the actuator saturates the integral is pulled back by
+    ``(τ − τ*)/kp``; continuous, so a stiff solver sees no switching.
+    """
+    if mode == MODE_PID:
+        err = cmd - u
+        wanted = p.speed_kp * err + p.speed_ki * integral
+    else:
+        err = 0.0
+        wanted = cmd
+    if p.drive == DRIVE_ENVELOPE:
+        tau = envelope_clip(wanted, u, p.tau_max, p.v0)
+        current = math.nan
+    else:
+        tau, current = motor_side_torque(wanted, u / p.r, p)
+    rate = 0.0
+    if mode == MODE_PID:
+        rate = err + (tau - wanted) / p.speed_kp if p.speed_kp > 0.0 else err
+    return tau, current, rate
+
+
+def _side_force(u, vxs, vyf, vyr, nf, nr, p):
+    """Tyre forces of one side's front and rear contact at rim speed ``u`` (N, body axes:
+    ``(Fx_front, Fx_rear, Fy_front, Fy_rear)``) and its rolling resistance ρ (N)."""
+    ff = unit_force(vxs - u, vyf, u, p)
+    fb = unit_force(vxs - u, vyr, u, p)
+    return nf * ff[0], nr * fb[0], nf * ff[1], nr * fb[1], p.fr * (nf + nr) * smooth_sign(u, p.eps)
+
+
+def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
+    """``τ(u)/r − X_side(u) − ρ(u)``: the massless wheel's force balance (N), decreasing in u."""
+    tau = drive_torque(cmd, integral, u, mode, p)[0]
+    xf, xr, _, _, rho = _side_force(u, vxs, vyf, vyr, nf, nr, p)
+    return tau / p.r - xf - xr - rho
+
+
+def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
+    """Rim speed (m/s) at which a massless side's drive torque balances its tyre forces, and
+    the static rolling resistance (N) where the wheels are held still by it (else NaN).
+
+    Rolling stick first (Karnopp on the wheels' rotation): at ``u = 0`` the rolling
+    resistance is static, any ``|ρ| ≤ fr N_side``; if ``τ(0)/r − X_side(0)`` is within that,
+    the wheels stand still while their contacts slide. Otherwise the balance is
+    non-increasing in ``u`` (the drive's torque falls or stays with speed, tyre force and
+    rolling resistance rise), so the root is bracketed by expanding steps from the contact's
+    own speed and found by the Illinois variant of regula falsi (superlinear, never leaves the
+    bracket), to 1e-12 m/s or 1e-10 N.
+    """
+    tau0 = drive_torque(cmd, integral, 0.0, mode, p)[0]
+    xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
+    need = tau0 / p.r - xf0 - xr0
+    if abs(need) <= p.fr * (nf + nr):
+        return 0.0, need
+    lo = hi = vxs
+    g0 = _balance(vxs, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
+    if g0 == 0.0:
+        return vxs, math.nan
+    step = p.eps
+    glo = ghi = g0
+    if g0 > 0.0:  # wheel must turn faster than the ground: search upwards
+        for _ in range(60):
+            hi = vxs + step
+            ghi = _balance(hi, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
+            if ghi <= 0.0:
+                break
+            lo, glo = hi, ghi
+            step *= 4.0
+        if ghi > 0.0:
+            return hi, math.nan  # no balance within 1e34 m/s: unbounded drive (v0 = inf)
+    else:
+        for _ in range(60):
+            lo = vxs - step
+            glo = _balance(lo, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
+            if glo >= 0.0:
+                break
+            hi, ghi = lo, glo
+            step *= 4.0
+        if glo < 0.0:
+            return lo, math.nan
+    side = 0
+    for _ in range(200):
+        if ghi == glo:
+            break
+        u = (lo * ghi - hi * glo) / (ghi - glo)
+        if not (lo < u < hi):
+            u = 0.5 * (lo + hi)
+        gu = _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
+        if gu == 0.0 or hi - lo < 1e-12 or abs(gu) < 1e-10:
+            return u, math.nan
+        if gu > 0.0:
+            lo, glo = u, gu
+            if side == 1:
+                ghi *= 0.5
+            side = 1
+        else:
+            hi, ghi = u, gu
+            if side == -1:
+                glo *= 0.5
+            side = -1
+    return 0.5 * (lo + hi), math.nan
+
+
+def _contact_ok(x_side, y_axle, n_side, n_axle, p):
+    """Utilisation ``√((X/(µx N_side))² + (Y/(µy N_axle))²)`` of the sums' shares (≤ 1 holds)."""
+    ux = x_side / (p.mu * n_side) if n_side > 0.0 else (0.0 if x_side == 0.0 else math.inf)
+    uy = y_axle / (p.mu_y * n_axle) if n_axle > 0.0 else (0.0 if y_axle == 0.0 else math.inf)
+    return math.hypot(ux, uy)
+
+
+def _shares(n, xl, xr, yf, yb):
+    """Per-contact forces from the four sums, each shared in proportion to the loads."""
+    n1, n2, n3, n4 = n
+    nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    fx = (xl * n1 / nl if nl > 0 else 0.0, xr * n2 / nr_ if nr_ > 0 else 0.0,
+          xl * n3 / nl if nl > 0 else 0.0, xr * n4 / nr_ if nr_ > 0 else 0.0)
+    fy = (yf * n1 / nf if nf > 0 else 0.0, yf * n2 / nf if nf > 0 else 0.0,
+          yb * n3 / nb if nb > 0 else 0.0, yb * n4 / nb if nb > 0 else 0.0)
+    return fx, fy
+
+
+def _feasible(n, xl, xr, yf, yb, p):
+    """Every contact within its friction limit (a lifted wheel carries nothing)."""
+    n1, n2, n3, n4 = n
+    nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    worst = max(_contact_ok(xl, yf, nl, nf, p) if n1 > 0 else 0.0,
+                _contact_ok(xr, yf, nr_, nf, p) if n2 > 0 else 0.0,
+                _contact_ok(xl, yb, nl, nb, p) if n3 > 0 else 0.0,
+                _contact_ok(xr, yb, nr_, nb, p) if n4 > 0 else 0.0)
+    return worst <= 1.0
+
+
+def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, p):
+    """Stick with free rim speeds (torque or PI drive): accelerations and force sums.
+
+    Slip rows decay, ``σ̇ = −k σ`` (``k = 1/τ_s``)::
+
+        ẇz = k (σ_b − σ_f)/L,   v̇y = −k σ_f − a ẇz                       (lateral rows)
+        (m + 2j) v̇x = m wz vy + m g_x + (τ_L + τ_R)/r − ρ_L − ρ_R − j k (σ_L + σ_R)
+        X_side = τ_side/r − ρ_side − j (v̇x ∓ (t/2) ẇz + k σ_side),  u̇_side = v̇x ∓ (t/2) ẇz + k σ_side
+        Y_f = (b S_y + M)/L,  Y_b = (a S_y − M)/L,  S_y = m (v̇y + wz vx − g_y),
+        M = Izz ẇz + (t/2)(X_L − X_R)
+
+    (the x rows eliminated from the wheel equations, then the body's x equation; y and yaw
+    equations for the lateral sums). Parked (both rim speeds inside ε) the rolling resistance
+    is static: ``v̇x = −k vx`` and the x equation gives the total ``ρ_L + ρ_R``, shared like
+    the side loads, feasible while ``|ρ| ≤ fr N``.
+
+    Returns ``(ok, (v̇x, v̇y, ẇz, u̇_L, u̇_R), (X_L, X_R, Y_f, Y_b), (ρ_L, ρ_R), loads)``.
+    """
+    m, j, k, r, ht = p.m, p.j, p.k_stick, p.r, p.half_track
+    length = p.a + p.b
+    sl, sr = vx - wz * ht - ul, vx + wz * ht - ur
+    sf, sb = vy + wz * p.a, vy - wz * p.b
+    dwz = k * (sb - sf) / length
+    dvy = -k * sf - p.a * dwz
+    parked = abs(ul) < p.eps and abs(ur) < p.eps
+    ay = dvy + wz * vx - gy
+    ax = -gx  # first guess for the loads: static split
+    n = clip_liftoff(wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay))
+    dvx = rho_l = rho_r = 0.0
+    ok = True
+    for _ in range(_STICK_LOAD_PASSES):
+        nl, nr_ = n[0] + n[2], n[1] + n[3]
+        drive = m * wz * vy + m * gx + (tl + tr) / r - j * k * (sl + sr)
+        if parked:
+            dvx = -k * vx
+            rho = drive - (m + 2 * j) * dvx
+            cap = p.fr * (nl + nr_)
+            ok = abs(rho) <= cap
+            rho_l = rho * nl / (nl + nr_) if nl + nr_ > 0 else 0.0
+            rho_r = rho - rho_l
+        else:
+            rho_l = p.fr * nl * smooth_sign(ul, p.eps)
+            rho_r = p.fr * nr_ * smooth_sign(ur, p.eps)
+            dvx = (drive - rho_l - rho_r) / (m + 2 * j)
+        ax = dvx - wz * vy - gx
+        n = clip_liftoff(wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay))
+    dul = dvx - ht * dwz + k * sl
+    dur = dvx + ht * dwz + k * sr
+    xl = tl / r - rho_l - j * dul
+    xr = tr / r - rho_r - j * dur
+    sy = m * ay
+    mz = p.izz * dwz + ht * (xl - xr)
+    yf = (p.b * sy + mz) / length
+    yb = (p.a * sy - mz) / length
+    ok = ok and _feasible(n, xl, xr, yf, yb, p)
+    # static friction never does positive work on the residual slip (nor static rolling
+    # resistance on the residual rolling)
+    power = xl * sl + xr * sr + yf * sf + yb * sb
+    if parked:
+        power -= rho_l * ul + rho_r * ur
+    ok = ok and power <= _POWER_TOL * m * p.g * p.eps
+    return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n
+
+
+def _solve3(s11, s13, s22, s23, s33, q1, q2, q3):
+    """Solve the symmetric system ``[[s11, 0, s13], [0, s22, s23], [s13, s23, s33]] λ = q``
+    by eliminating λ₁, λ₂ (Schur complement); ``ok`` False where it is singular."""
+    if s11 <= 0.0 or s22 <= 0.0:
+        return False, 0.0, 0.0, 0.0
+    schur = s33 - s13 * s13 / s11 - s23 * s23 / s22
+    if schur <= 1e-12 * s33:
+        return False, 0.0, 0.0, 0.0
+    l3 = (q3 - s13 * q1 / s11 - s23 * q2 / s22) / schur
+    return True, (q1 - s13 * l3) / s11, (q2 - s23 * l3) / s22, l3
+
+
+def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, p):
+    """Stick with prescribed, equal rim speeds (held wheels or equal speed commands).
+
+    The slip rows fix the accelerations, ``v̇x = −k (σ_L + σ_R)/2``, ``ẇz = k (σ_b − σ_f)/L``,
+    ``v̇y = −k σ_f − a ẇz`` (consistent because ``u_L = u_R``); three equations of motion share
+    the four sums, so take the one of least ``Σ sum²/capacity`` (capacities ``c = µ N`` of the
+    side or axle): ``X_L = c_L (λx − (t/2) λz)``, ``X_R = c_R (λx + (t/2) λz)``,
+    ``Y_f = c_f (λy + a λz)``, ``Y_b = c_b (λy − b λz)`` with λ from the three equations.
+
+    Returns ``(ok, (v̇x, v̇y, ẇz), (X_L, X_R, Y_f, Y_b), loads)``.
+    """
+    m, k, ht = p.m, p.k_stick, p.half_track
+    length = p.a + p.b
+    sl, sr = vx - wz * ht - ul, vx + wz * ht - ur
+    sf, sb = vy + wz * p.a, vy - wz * p.b
+    dvx = -0.5 * k * (sl + sr)
+    dwz = k * (sb - sf) / length
+    dvy = -k * sf - p.a * dwz
+    ax, ay = dvx - wz * vy - gx, dvy + wz * vx - gy
+    n = clip_liftoff(wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay))
+    cl, cr = p.mu * (n[0] + n[2]), p.mu * (n[1] + n[3])
+    cf, cb = p.mu_y * (n[0] + n[1]), p.mu_y * (n[2] + n[3])
+    s13 = ht * (cr - cl)
+    s23 = p.a * cf - p.b * cb
+    s33 = ht * ht * (cl + cr) + p.a * p.a * cf + p.b * p.b * cb
+    solved, lx, ly, lz = _solve3(cl + cr, s13, cf + cb, s23, s33, m * ax, m * ay, p.izz * dwz)
+    if not solved:
+        return False, (dvx, dvy, dwz), (0.0, 0.0, 0.0, 0.0), n
+    xl, xr = cl * (lx - ht * lz), cr * (lx + ht * lz)
+    yf, yb = cf * (ly + p.a * lz), cb * (ly - p.b * lz)
+    power = xl * sl + xr * sr + yf * sf + yb * sb
+    ok = _feasible(n, xl, xr, yf, yb, p) and power <= _POWER_TOL * m * p.g * p.eps
+    return ok, (dvx, dvy, dwz), (xl, xr, yf, yb), n
+
+
+def _wheel_rate(tau, x_side, rho, u, n_side, p):
+    """``u̇`` (m/s²) of a side with inertia while its contacts slide.
+
+    ``j u̇ = τ/r − X_side − ρ`` with kinetic rolling resistance; inside the band ``|u| < ε``
+    the rotation sticks (Karnopp) if the static resistance that makes ``u`` decay,
+    ``ρ_s = τ/r − X_side + j k u``, is within ``fr N_side`` and does no positive work
+    (``ρ_s u ≥ 0``).
+    """
+    if abs(u) < p.eps:
+        rho_s = tau / p.r - x_side + p.j * p.k_stick * u
+        if abs(rho_s) <= p.fr * n_side and rho_s * u >= -_POWER_TOL * p.m * p.g * p.eps:
+            return -p.k_stick * u
+    return (tau / p.r - x_side - rho) / p.j
+
+
+def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactParams):
+    """Accelerations and outputs of the skid-steer at one instant (module docstring).
+
+    Parameters
+    ----------
+    psi : heading on the plane, rad. vx, vy, wz : body velocities, m/s and rad/s.
+    ul, ur : side rim speeds, m/s (read when ``p.j > 0`` in torque or PI mode; otherwise the
+        rim speeds are solved for or prescribed). il, ir : PI integrals, m.
+    cmd_l, cmd_r : side commands: torques (N·m) or rim speeds (m/s), by ``mode``.
+    mode : one of :data:`MODE_CODES`' values. p : :class:`ContactParams`.
+
+    Returns
+    -------
+    ``(v̇x, v̇y, ẇz, u̇_L, u̇_R, i̇_L, i̇_R)`` and the outputs (:data:`OUTPUT_NAMES`).
+    """
+    d = psi - p.uphill
+    gx = -p.g * p.sin_slope * math.cos(d)
+    gy = p.g * p.sin_slope * math.sin(d)
+    gz = -p.g * p.cos_slope
+    m, r, ht, eps = p.m, p.r, p.half_track, p.eps
+    vxl, vxr = vx - wz * ht, vx + wz * ht
+    vyf, vyr = vy + wz * p.a, vy - wz * p.b
+    free = mode == MODE_TORQUE or mode == MODE_PID
+    massless = free and p.j == 0.0
+    if mode == MODE_HOLD:
+        ul = ur = 0.0
+    elif mode == MODE_SPEED:
+        ul, ur = cmd_l, cmd_r
+    elif massless:
+        ul, ur = vxl, vxr  # rolling without slip: the stick candidate
+    nan = math.nan
+    dil = dir_ = 0.0
+    tl = tr = 0.0
+    cur_l = cur_r = nan
+    if free:
+        tl, cur_l, dil = drive_torque(cmd_l, il, ul, mode, p)
+        tr, cur_r, dir_ = drive_torque(cmd_r, ir, ur, mode, p)
+
+    slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
+    if slow and free:
+        ok, acc, sums, rho, n = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, p)
+        if ok:
+            fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
+            raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, acc[0] - wz * vy - gx,
+                              acc[1] + wz * vx - gy)
+            out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 1.0,
+                                 min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
+            return (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_), out
+    elif slow and ul == ur:
+        ok, acc, sums, n = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, p)
+        if ok:
+            fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
+            rl = rr = 0.0
+            if mode == MODE_SPEED:
+                rl = p.fr * (n[0] + n[2]) * smooth_sign(ul, eps)
+                rr = p.fr * (n[1] + n[3]) * smooth_sign(ur, eps)
+            raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, acc[0] - wz * vy - gx,
+                              acc[1] + wz * vx - gy)
+            tl, tr = r * (sums[0] + rl), r * (sums[1] + rr)
+            out = n + fx + fy + (tl, tr, nan, nan, ul, ur, vxl - ul, vxr - ur, 1.0,
+                                 min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
+            return (acc[0], acc[1], acc[2], 0.0, 0.0, 0.0, 0.0), out
+
+    # ---- sliding: forces from the friction law, loads and forces by fixed-point iteration
+    ax, ay = -gx, -gy
+    fx = fy = (0.0, 0.0, 0.0, 0.0)
+    raw = n = (0.0, 0.0, 0.0, 0.0)
+    rho_l = rho_r = 0.0
+    for it in range(p.n_iter + 1):
+        raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay)
+        n = clip_liftoff(raw)
+        held_l = held_r = math.nan
+        if massless:
+            ul, held_l = _side_rim_speed(cmd_l, il, mode, vxl, vyf, vyr, n[0], n[2], p)
+            ur, held_r = _side_rim_speed(cmd_r, ir, mode, vxr, vyf, vyr, n[1], n[3], p)
+        x1, x3, y1, y3, rho_l = _side_force(ul, vxl, vyf, vyr, n[0], n[2], p)
+        x2, x4, y2, y4, rho_r = _side_force(ur, vxr, vyf, vyr, n[1], n[3], p)
+        if mode == MODE_HOLD:
+            rho_l = rho_r = 0.0  # locked wheels do not roll
+        if held_l == held_l:  # held still by static rolling resistance (not NaN)
+            rho_l = held_l
+        if held_r == held_r:
+            rho_r = held_r
+        fx = (x1, x2, x3, x4)
+        fy = (y1, y2, y3, y4)
+        ax_new = (fx[0] + fx[1] + fx[2] + fx[3]) / m
+        ay_new = (fy[0] + fy[1] + fy[2] + fy[3]) / m
+        converged = abs(ax_new - ax) + abs(ay_new - ay) <= 1e-12 * p.g
+        ax, ay = ax_new, ay_new
+        if converged or it == p.n_iter:
+            break
+    xl, xr = fx[0] + fx[2], fx[1] + fx[3]
+    if free:
+        if massless:
+            tl, cur_l, dil = drive_torque(cmd_l, il, ul, mode, p)
+            tr, cur_r, dir_ = drive_torque(cmd_r, ir, ur, mode, p)
+            dul = dur = 0.0
+        else:
+            dul = _wheel_rate(tl, xl, rho_l, ul, n[0] + n[2], p)
+            dur = _wheel_rate(tr, xr, rho_r, ur, n[1] + n[3], p)
+    else:
+        tl, tr = r * (xl + rho_l), r * (xr + rho_r)
+        dul = dur = 0.0
+    mz = p.a * (fy[0] + fy[1]) - p.b * (fy[2] + fy[3]) - ht * xl + ht * xr
+    acc = ((xl + xr) / m + gx + wz * vy, (fy[0] + fy[1] + fy[2] + fy[3]) / m + gy - wz * vx,
+           mz / p.izz)
+    out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 0.0,
+                         min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
+    return (acc[0], acc[1], acc[2], dul, dur, dil, dir_), out

@@ -1,0 +1,77 @@
+"""The model interface: what every model gives the backends (:class:`Model`).
+
+A model is one module in :mod:`skidsteer.models` and one object registered in
+:data:`skidsteer.models.MODELS`. It is pure: ``rhs`` has no hidden state and never reads
+files, prints or plots; controller memory and wheel spin are ODE states. Every backend
+(:mod:`skidsteer.backends`) consumes this interface only, so a new model is one file plus one
+registry line.
+
+Data flow::
+
+    Vehicle, Terrain, options ──params()──▶ p (flat NamedTuple of floats and ints)
+    InitialState ──initial_state()──▶ x0 (numpy array, state_names order)
+    (x, command, mode code, p) ──rhs()──▶ (ẋ, outputs)        one scalar function
+    states ──geometry()──▶ plane x–y, heading, world pose, body velocity (REP-103)
+
+``rhs(y, cmd_left, cmd_right, mode, p)`` takes the state ``y`` (indexable, :attr:`state_names`
+order), the side commands (N·m for torque mode, rim speeds m/s for the speed modes), the mode
+code (:data:`skidsteer.contact.MODE_CODES`) and the parameters, and returns two tuples of floats:
+``ẏ`` and the outputs (:attr:`output_names`). It is plain scalar Python so that
+:mod:`skidsteer.backends.compiled` compiles the same source with numba.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..frames import rot_z_batch, rpy_from_matrix
+
+
+class Model(Protocol):
+    """Protocol of a skidsteer model (see the module docstring)."""
+
+    name: str
+    """Registry name, e.g. ``"slip"``."""
+    state_names: tuple[str, ...]
+    state_units: tuple[str, ...]
+    output_names: tuple[str, ...]
+    modes: tuple[str, ...]
+    """Input modes accepted: ``"torque"``, ``"hold"``, ``"speed"``, ``"pid"``."""
+    method: str
+    """Default scipy method of the reference backend."""
+    tolerances: tuple[float, float]
+    """Default ``(rtol, atol)``."""
+
+    def params(self, vehicle, terrain, options) -> Any:
+        """Flat parameters for :meth:`rhs` from a vehicle, a terrain and numerical options."""
+
+    def initial_state(self, initial, terrain, vehicle) -> np.ndarray:
+        """State vector at the start from an :class:`~skidsteer.scenarios.InitialState`."""
+
+    def rhs(self, y, cmd_left: float, cmd_right: float, mode: int, p) -> tuple[tuple, tuple]:
+        """``(ẏ, outputs)``; the module-level function the compiled backend jits."""
+
+    def liftoff(self, outputs) -> float:
+        """Smallest raw wheel load over weight (< 0 once a wheel has lifted off)."""
+
+    def geometry(self, states: np.ndarray, terrain, vehicle) -> tuple:
+        """``(plane_xy (N, 2), heading (N,), world pose (N, 6), body velocity (N, 3))``."""
+
+
+def plane_pose(terrain, xy: np.ndarray, heading: np.ndarray, h: float) -> np.ndarray:
+    """World pose (N, 6: X, Y, Z in m; roll, pitch, yaw in rad) of a CG at plane coordinates
+    ``xy`` (m), height ``h`` (m) above the plane, in-plane heading (rad)."""
+    r_wp = terrain.rotation()
+    local = np.column_stack([xy, np.full(len(xy), h)])
+    pos = local @ r_wp.T
+    r_wb = r_wp @ rot_z_batch(heading)
+    return np.column_stack([pos, rpy_from_matrix(r_wb)])
+
+
+def planar_geometry(states: np.ndarray, terrain, vehicle) -> tuple:
+    """:meth:`Model.geometry` of a model whose states start ``x, y, yaw, vx, vy, wz``."""
+    xy, heading = states[:, :2], states[:, 2]
+    pose = plane_pose(terrain, xy, heading, vehicle.geometry.cg_height)
+    return xy, heading, pose, states[:, 3:6]

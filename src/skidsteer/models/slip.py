@@ -1,0 +1,98 @@
+"""``slip``: wheel spin as state, traction from slip, the DC motor and the PI speed loop.
+
+Beyond the thesis's chapter 3 (its chapter-5 future work): each side's two chained wheels spin
+at ``ω`` with the side's rotating inertia ``J`` (``[motor] side_inertia``: wheels, chain,
+gears and rotors reflected through G²), so longitudinal slip exists and every tyre force comes
+from the contact's slip through the friction law of the vehicle's ``[contact]`` table
+(:mod:`skidsteer.friction`: friction circle, anisotropic Coulomb, Wong–Chiang shear
+displacement); one friction limit per contact, exact stick (:mod:`skidsteer.contact`). The
+drive is the DC motor model (:func:`skidsteer.drive.motor_side_torque`) under torque commands,
+the PI wheel-speed controller (the robot's normal mode), or prescribed wheel speeds (how the
+thesis drove ADAMS); wheels can be held.
+
+State (REP-103, plane frame of :mod:`skidsteer.terrain`)::
+
+    x, y [m]  yaw [rad]  vx, vy [m/s]  wz [rad/s]  omega_left, omega_right [rad/s]
+    int_left, int_right [m]   (integrals of the PI controller's rim-speed errors)
+
+Equations: :func:`skidsteer.contact.dynamics` with ``j = J/r²``, rim speed ``u = ω r``.
+With held or prescribed wheels, ``ω`` follows the command and ``tau_left``/``tau_right``
+report the torque the wheels need.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import contact
+from ..contact import ContactParams, dynamics
+from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
+from .base import planar_geometry
+from .options import ModelOptions
+
+name = "slip"
+state_names = ("x", "y", "yaw", "vx", "vy", "wz", "omega_left", "omega_right", "int_left",
+               "int_right")
+state_units = ("m", "m", "rad", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m", "m")
+output_names = contact.OUTPUT_NAMES
+modes = ("torque", "hold", "speed", "pid")
+method = "RK45"
+tolerances = (1e-6, 1e-9)
+
+
+def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None) -> ContactParams:
+    """Flat parameters from the vehicle (which needs ``[contact]`` and ``[motor]``)."""
+    for table in ("contact", "motor"):
+        if getattr(vehicle, table) is None:
+            raise ParameterError(
+                f"vehicle {vehicle.name!r}: has no [{table}] table, which the slip model needs "
+                "(see src/skidsteer/data/pioneer3at.toml)")
+    o = options or ModelOptions()
+    g, c, mo = vehicle.geometry, vehicle.contact, vehicle.motor
+    r = g.wheel_radius
+    return ContactParams(
+        m=vehicle.mass.mass, izz=vehicle.mass.izz, a=g.cg_to_front_axle, b=g.cg_to_rear_axle,
+        half_track=g.track / 2, h=g.cg_height, r=r, mu=vehicle.tyre.friction_coefficient,
+        mu_y=c.lateral_friction_coefficient, fr=vehicle.tyre.rolling_resistance,
+        law=contact.LAW_CODES[c.law], shear_modulus=c.shear_modulus,
+        patch_length=c.patch_length,
+        eps=c.slip_velocity if o.slip_velocity is None else float(o.slip_velocity),
+        g=STANDARD_GRAVITY, sin_slope=math.sin(terrain.slope),
+        cos_slope=math.cos(terrain.slope), uphill=terrain.uphill, j=mo.side_inertia / r ** 2,
+        k_stick=1.0 / o.stick_time_constant, drive=contact.DRIVE_MOTOR,
+        tau_max=vehicle.drive.max_side_torque, v0=vehicle.drive.no_load_speed,
+        battery_voltage=mo.battery_voltage, torque_constant=mo.torque_constant,
+        winding_resistance=mo.winding_resistance, gear_ratio=mo.gear_ratio,
+        current_limit=mo.current_limit, motors_per_side=float(mo.motors_per_side),
+        speed_kp=mo.speed_kp, speed_ki=mo.speed_ki, n_iter=int(o.load_iterations))
+
+
+def check_mode(vehicle: Vehicle, mode: str) -> None:
+    """Every mode runs on a vehicle with ``[contact]`` and ``[motor]`` (checked by params)."""
+
+
+def initial_state(initial, terrain, vehicle) -> np.ndarray:
+    """Wheels start rolling without slip at the initial velocity."""
+    ht, r = vehicle.geometry.track / 2, vehicle.geometry.wheel_radius
+    return np.array([initial.x, initial.y, initial.heading, initial.vx, initial.vy,
+                     initial.yaw_rate, (initial.vx - initial.yaw_rate * ht) / r,
+                     (initial.vx + initial.yaw_rate * ht) / r, 0.0, 0.0])
+
+
+def rhs(y, cmd_left, cmd_right, mode, p):
+    """``(ẏ, outputs)``: kinematics on the plane plus :func:`skidsteer.contact.dynamics`."""
+    psi, vx, vy, wz, r = y[2], y[3], y[4], y[5], p.r
+    acc, out = dynamics(psi, vx, vy, wz, y[6] * r, y[7] * r, y[8], y[9], cmd_left, cmd_right,
+                        mode, p)
+    c, s = math.cos(psi), math.sin(psi)
+    return (vx * c - vy * s, vx * s + vy * c, wz, acc[0], acc[1], acc[2], acc[3] / r,
+            acc[4] / r, acc[5], acc[6]), out
+
+
+def liftoff(outputs) -> float:
+    return outputs[-1]
+
+
+geometry = planar_geometry
