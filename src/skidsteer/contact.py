@@ -49,7 +49,8 @@ is taken (:func:`_stick_prescribed`, the thesis's "reactions split like the load
 Each sum is shared by its two contacts in proportion to their loads (the thesis's split), so
 contact ``i``'s utilisation is ``√((X_side/(µx N_side))² + (Y_axle/(µy N_axle))²)``. The stuck
 forces are used only if every contact is within its friction limit and they do no positive
-work on the residual slip (``Σ Fᵢ·sᵢ + Σ ρ u ≤ 0``: static friction never adds energy);
+work on the residual slip (``Fᵢ·sᵢ ≤ 0`` at every contact and ``ρ u ≥ 0`` on every side:
+static friction never adds energy);
 otherwise the contacts slide. A parked robot with free wheels also sticks in rolling: its
 rolling resistance is then static, ``|ρ| ≤ fr N_side``, and the body's velocity decays.
 
@@ -95,6 +96,8 @@ envelope, held or prescribed wheels); rim speeds ``u`` (m/s); longitudinal slips
 
 _POWER_TOL = 1e-9
 """Round-off allowance of the no-positive-work test, as a fraction of weight × ε (W)."""
+_DEAD_SLIP = 1e-3
+"""Residual slip (fraction of ε) below which the no-positive-work test treats it as zero."""
 _STICK_LOAD_PASSES = 3  # stick: loads enter only through rolling resistance; 3 passes reach 1e-9
 
 
@@ -195,17 +198,19 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
 
     Rolling stick first (Karnopp on the wheels' rotation): at ``u = 0`` the rolling
     resistance is static, any ``|ρ| ≤ fr N_side``; if ``τ(0)/r − X_side(0)`` is within that,
-    the wheels stand still while their contacts slide. Otherwise the balance is
+    the wheels stand still while their contacts slide (tested only where both contacts would
+    slide faster than ε; slower, the contact stick of :func:`dynamics` decides). Otherwise the balance is
     non-increasing in ``u`` (the drive's torque falls or stays with speed, tyre force and
     rolling resistance rise), so the root is bracketed by expanding steps from the contact's
     own speed and found by the Illinois variant of regula falsi (superlinear, never leaves the
     bracket), to 1e-12 m/s or 1e-10 N.
     """
-    tau0 = drive_torque(cmd, integral, 0.0, mode, p)[0]
-    xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
-    need = tau0 / p.r - xf0 - xr0
-    if abs(need) <= p.fr * (nf + nr):
-        return 0.0, need
+    if math.hypot(vxs, vyf) >= p.eps and math.hypot(vxs, vyr) >= p.eps:
+        tau0 = drive_torque(cmd, integral, 0.0, mode, p)[0]
+        xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
+        need = tau0 / p.r - xf0 - xr0
+        if abs(need) <= p.fr * (nf + nr):
+            return 0.0, need
     lo = hi = vxs
     g0 = _balance(vxs, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
     if g0 == 0.0:
@@ -284,7 +289,51 @@ def _feasible(n, xl, xr, yf, yb, p):
     return worst <= 1.0
 
 
-def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, p):
+def _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p):
+    """Power of each contact's stuck force on its residual slip, per newton of load (W/N).
+
+    With load-proportional shares, ``Fᵢ·sᵢ = Nᵢ (X_side/N_side σ_side + Y_axle/N_axle σ_axle)``.
+    A slip component that has decayed below ``1e-3 ε`` counts as zero: an integrator's
+    overshoot of the decay through zero must not throw a held contact out of stick (adaptive
+    steps grow until the decay overshoots by about the absolute tolerance, far below this).
+    """
+    dz = _DEAD_SLIP * p.eps
+    sl = 0.0 if abs(sl) < dz else sl
+    sr = 0.0 if abs(sr) < dz else sr
+    sf = 0.0 if abs(sf) < dz else sf
+    sb = 0.0 if abs(sb) < dz else sb
+    n1, n2, n3, n4 = n
+    nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    px_l = xl / nl * sl if nl > 0 else 0.0
+    px_r = xr / nr_ * sr if nr_ > 0 else 0.0
+    py_f = yf / nf * sf if nf > 0 else 0.0
+    py_b = yb / nb * sb if nb > 0 else 0.0
+    return (px_l + py_f, px_r + py_f, px_l + py_b, px_r + py_b)
+
+
+def _decay_rate(k0, w0, w1, p):
+    """Smallest decay rate ``k ≥ k0`` (1/s) at which no stuck element does positive work.
+
+    Every element's power is linear in the decay rate (the accelerations, hence the stuck
+    forces, are; the loads barely move), ``P(k) = P(0) + k (P(k0) − P(0))/k0``, from its
+    values ``w0`` at ``k = 0`` and ``w1`` at ``k0``. An element doing positive work at
+    ``k0`` is brought to zero work by a faster decay where the decay's own work is
+    dissipative (``P(k0) < P(0)``): the residual slip is then killed in finite time, at a
+    deceleration below the holding force over the mass, as Coulomb friction would. Returns
+    ``-1`` where no decay rate makes every element dissipative.
+    """
+    tol = _POWER_TOL * p.g * p.eps
+    k = k0
+    for i in range(len(w1)):
+        if w1[i] > tol:
+            slope = (w1[i] - w0[i]) / k0
+            if slope >= 0.0:
+                return -1.0
+            k = max(k, -w0[i] / slope * (1.0 + 1e-9))
+    return k
+
+
+def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
     """Stick with free rim speeds (torque or PI drive): accelerations and force sums.
 
     Slip rows decay, ``σ̇ = −k σ`` (``k = 1/τ_s``)::
@@ -302,7 +351,7 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, p):
 
     Returns ``(ok, (v̇x, v̇y, ẇz, u̇_L, u̇_R), (X_L, X_R, Y_f, Y_b), (ρ_L, ρ_R), loads)``.
     """
-    m, j, k, r, ht = p.m, p.j, p.k_stick, p.r, p.half_track
+    m, j, r, ht = p.m, p.j, p.r, p.half_track
     length = p.a + p.b
     sl, sr = vx - wz * ht - ul, vx + wz * ht - ur
     sf, sb = vy + wz * p.a, vy - wz * p.b
@@ -339,13 +388,15 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, p):
     yf = (p.b * sy + mz) / length
     yb = (p.a * sy - mz) / length
     ok = ok and _feasible(n, xl, xr, yf, yb, p)
-    # static friction never does positive work on the residual slip (nor static rolling
-    # resistance on the residual rolling)
-    power = xl * sl + xr * sr + yf * sf + yb * sb
-    if parked:
-        power -= rho_l * ul + rho_r * ur
-    ok = ok and power <= _POWER_TOL * m * p.g * p.eps
-    return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n
+    w = _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p)
+    if parked:  # static rolling resistance's power on the residual rolling, per newton
+        dz = _DEAD_SLIP * p.eps
+        nl, nr_ = n[0] + n[2], n[1] + n[3]
+        w = w + ((-rho_l * ul / nl if nl > 0 and abs(ul) >= dz else 0.0),
+                 (-rho_r * ur / nr_ if nr_ > 0 and abs(ur) >= dz else 0.0))
+    else:
+        w = w + (0.0, 0.0)
+    return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n, w
 
 
 def _solve3(s11, s13, s22, s23, s33, q1, q2, q3):
@@ -360,7 +411,7 @@ def _solve3(s11, s13, s22, s23, s33, q1, q2, q3):
     return True, (q1 - s13 * l3) / s11, (q2 - s23 * l3) / s22, l3
 
 
-def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, p):
+def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p):
     """Stick with prescribed, equal rim speeds (held wheels or equal speed commands).
 
     The slip rows fix the accelerations, ``v̇x = −k (σ_L + σ_R)/2``, ``ẇz = k (σ_b − σ_f)/L``,
@@ -371,7 +422,7 @@ def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, p):
 
     Returns ``(ok, (v̇x, v̇y, ẇz), (X_L, X_R, Y_f, Y_b), loads)``.
     """
-    m, k, ht = p.m, p.k_stick, p.half_track
+    m, ht = p.m, p.half_track
     length = p.a + p.b
     sl, sr = vx - wz * ht - ul, vx + wz * ht - ur
     sf, sb = vy + wz * p.a, vy - wz * p.b
@@ -387,23 +438,23 @@ def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, p):
     s33 = ht * ht * (cl + cr) + p.a * p.a * cf + p.b * p.b * cb
     solved, lx, ly, lz = _solve3(cl + cr, s13, cf + cb, s23, s33, m * ax, m * ay, p.izz * dwz)
     if not solved:
-        return False, (dvx, dvy, dwz), (0.0, 0.0, 0.0, 0.0), n
+        return False, (dvx, dvy, dwz), (0.0, 0.0, 0.0, 0.0), n, (0.0, 0.0, 0.0, 0.0)
     xl, xr = cl * (lx - ht * lz), cr * (lx + ht * lz)
     yf, yb = cf * (ly + p.a * lz), cb * (ly - p.b * lz)
-    power = xl * sl + xr * sr + yf * sf + yb * sb
-    ok = _feasible(n, xl, xr, yf, yb, p) and power <= _POWER_TOL * m * p.g * p.eps
-    return ok, (dvx, dvy, dwz), (xl, xr, yf, yb), n
+    ok = _feasible(n, xl, xr, yf, yb, p)
+    return ok, (dvx, dvy, dwz), (xl, xr, yf, yb), n, _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p)
 
 
-def _wheel_rate(tau, x_side, rho, u, n_side, p):
+def _wheel_rate(tau, x_side, rho, u, n_side, sliding, p):
     """``u̇`` (m/s²) of a side with inertia while its contacts slide.
 
     ``j u̇ = τ/r − X_side − ρ`` with kinetic rolling resistance; inside the band ``|u| < ε``
     the rotation sticks (Karnopp) if the static resistance that makes ``u`` decay,
     ``ρ_s = τ/r − X_side + j k u``, is within ``fr N_side`` and does no positive work
-    (``ρ_s u ≥ 0``).
+    (``ρ_s u ≥ 0``), and if its contacts are ``sliding`` faster than ε (slower, the contact
+    stick of :func:`dynamics` decides).
     """
-    if abs(u) < p.eps:
+    if sliding and abs(u) < p.eps:
         rho_s = tau / p.r - x_side + p.j * p.k_stick * u
         if abs(rho_s) <= p.fr * n_side and rho_s * u >= -_POWER_TOL * p.m * p.g * p.eps:
             return -p.k_stick * u
@@ -450,7 +501,16 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
 
     slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
     if slow and free:
-        ok, acc, sums, rho, n = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, p)
+        k = p.k_stick
+        ok, acc, sums, rho, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p)
+        if ok and max(w) > _POWER_TOL * p.g * eps:
+            w0 = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, 0.0, p)[5]
+            k = _decay_rate(k, w0, w, p)
+            ok = k > 0.0
+            if ok:
+                ok, acc, sums, rho, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz,
+                                                       k, p)
+                ok = ok and max(w) <= _POWER_TOL * p.g * eps
         if ok:
             fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
             raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, acc[0] - wz * vy - gx,
@@ -459,7 +519,15 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
             return (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_), out
     elif slow and ul == ur:
-        ok, acc, sums, n = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, p)
+        k = p.k_stick
+        ok, acc, sums, n, w = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p)
+        if ok and max(w) > _POWER_TOL * p.g * eps:
+            w0 = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, 0.0, p)[4]
+            k = _decay_rate(k, w0, w, p)
+            ok = k > 0.0
+            if ok:
+                ok, acc, sums, n, w = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p)
+                ok = ok and max(w) <= _POWER_TOL * p.g * eps
         if ok:
             fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
             rl = rr = 0.0
@@ -508,8 +576,10 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
             tr, cur_r, dir_ = drive_torque(cmd_r, ir, ur, mode, p)
             dul = dur = 0.0
         else:
-            dul = _wheel_rate(tl, xl, rho_l, ul, n[0] + n[2], p)
-            dur = _wheel_rate(tr, xr, rho_r, ur, n[1] + n[3], p)
+            sl_l = math.hypot(vxl - ul, vyf) >= eps and math.hypot(vxl - ul, vyr) >= eps
+            sl_r = math.hypot(vxr - ur, vyf) >= eps and math.hypot(vxr - ur, vyr) >= eps
+            dul = _wheel_rate(tl, xl, rho_l, ul, n[0] + n[2], sl_l, p)
+            dur = _wheel_rate(tr, xr, rho_r, ur, n[1] + n[3], sl_r, p)
     else:
         tl, tr = r * (xl + rho_l), r * (xr + rho_r)
         dul = dur = 0.0
