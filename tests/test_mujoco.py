@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.export import ContactSettings, mass_layout
+from skidsteer.export import ContactSettings
 from skidsteer.loads import static_loads
 from skidsteer.simulate import SimulationError
 from skidsteer.vehicle import STANDARD_GRAVITY, ParameterError
@@ -21,18 +21,19 @@ def _loads(traj, i=-1):
 
 
 def test_straight_run_matches_closed_form(p3at):
-    # Speed limit off: constant torque, constant acceleration from rest,
-    # m_eff a = 2τ/r − fr m g with m_eff = m + 4 I_w / r² (the four wheels' spin inertia).
+    # Envelope drive, speed limit off: constant torque, constant acceleration from rest,
+    # m_eff a = 2τ/r − fr m g with m_eff = m + 2 J / r² (each side's rotating inertia J =
+    # motor.side_inertia: wheel bodies plus hinge armature, export.wheel_armature).
     vehicle = p3at.with_changes(**{"drive.no_load_speed": math.inf})
     tau, duration = 3.4362, 3.0
-    tr = simulate_mujoco(vehicle, inputs=ss.ConstantTorque(tau, tau), duration=duration)
+    tr = simulate_mujoco(vehicle, inputs=ss.ConstantTorque(tau, tau), duration=duration,
+                         drive="envelope")
     m, r = vehicle.mass.mass, vehicle.geometry.wheel_radius
-    spin = mass_layout(vehicle).wheel_inertia[0]
     acc = (2 * tau / r - vehicle.tyre.rolling_resistance * m * STANDARD_GRAVITY) / (
-        m + 4 * spin / r**2)
+        m + 2 * vehicle.motor.side_inertia / r**2)
     # 1 %: the soft contacts sink by hundredths of a mm (rolling radius r − δ) and slip by a
-    # noslip residual; both are far below 1 %, a missing wheel inertia (+7 %) or a rolling
-    # resistance on the wrong load would not be.
+    # noslip residual; both are far below 1 %, the rotors' missing armature (+10 %) or a
+    # rolling resistance on the wrong load would not be.
     assert tr.distance() == pytest.approx(acc * duration**2 / 2, rel=0.01)
     assert abs(tr.plane_xy[-1, 1]) < 1e-3 and abs(tr.heading[-1]) < 1e-3  # symmetric: straight
 
@@ -79,7 +80,7 @@ def test_states_follow_the_analytic_definitions(p3at):
     plane = ss.Plane.from_degrees(10.0)
     init = ss.InitialState(x=1.0, y=-0.5, heading=math.pi / 2)
     tr = simulate_mujoco(p3at, inputs=ss.ConstantTorque(2.0, 2.0), terrain=plane,
-                         duration=0.5, initial=init)
+                         duration=0.5, initial=init, drive="envelope")
     assert tr.model == "mujoco" and tr.state_names == STATE_NAMES
     assert tr.plane_xy[0] == pytest.approx([1.0, -0.5], abs=1e-4)
     assert tr.heading[0] == pytest.approx(math.pi / 2, abs=1e-4)
@@ -92,21 +93,32 @@ def test_states_follow_the_analytic_definitions(p3at):
         np.trapezoid(tr.velocity[:, 0], tr.t), rel=0.02)
 
 
-def test_speed_mode_tracks_and_hold_delivers_no_drive_torque(p3at):
+@pytest.mark.parametrize("drive", ["motor", "envelope"])
+def test_prescribed_speed_is_ideal_and_hold_reports_the_holding_torque(p3at, drive):
     speeds = ss.drive.PrescribedSpeed.constant(0.3, 0.3)
-    tr = simulate_mujoco(p3at, inputs=speeds, duration=2.0)
+    tr = simulate_mujoco(p3at, inputs=speeds, duration=1.0, drive=drive)
     w = np.array([tr.outputs[f"w{k}"][-1] for k in range(1, 5)])
-    # servo steady-state error τ/kv: about 0.4 N·m / 100 N·m·s/rad = 4 mrad/s on 2.8 rad/s
-    assert w * p3at.geometry.wheel_radius == pytest.approx(0.3, rel=0.01)
-    assert tr.velocity[-1, 0] == pytest.approx(0.3, rel=0.02)
-    held = simulate_mujoco(p3at, inputs=ss.Hold(), duration=0.1)
-    assert np.all(held.outputs["tau_left"] == 0)
+    # 0.1 %: the wheel angles follow their targets through a stiff lock (2 ms), which leaves
+    # no steady speed error; a servo's τ/kv error or a torque limit would show here.
+    assert w * p3at.geometry.wheel_radius == pytest.approx(0.3, rel=1e-3)
+    # 1 %: the body rolls at the rim speed less the contacts' sinkage (0.02 mm of 107 mm)
+    assert tr.velocity[-1, 0] == pytest.approx(0.3, rel=0.01)
+    # held on a 10° slope facing uphill, each side holds half the downhill pull at radius r:
+    # τ = m g sin α r / 2 (statics)
+    plane = ss.Plane.from_degrees(10.0)
+    held = simulate_mujoco(p3at, inputs=ss.Hold(), duration=0.3, terrain=plane, drive=drive)
+    tau = p3at.weight * math.sin(plane.slope) * p3at.geometry.wheel_radius / 2
+    # 2 %: the soft contacts sink (r − δ) and the support is hyperstatic (rocking); a lock
+    # that carried no torque or a wrong sign would be 100 % off.
+    assert held.outputs["tau_left"][-1] == pytest.approx(tau, rel=0.02)
+    assert held.outputs["tau_right"][-1] == pytest.approx(tau, rel=0.02)
 
 
 def test_torque_mode_plateau_is_the_envelopes(p3at):
     # Under the DC envelope the speed settles where the delivered torque balances rolling
     # resistance: 2 τ_max (1 − v/v₀)/r = fr m g, so v = v₀ (1 − fr m g r / (2 τ_max)) = 0.919 m/s.
-    tr = simulate_mujoco(p3at, inputs=ss.ConstantTorque(10.0, 10.0), duration=6.0)
+    tr = simulate_mujoco(p3at, inputs=ss.ConstantTorque(10.0, 10.0), duration=6.0,
+                         drive="envelope")
     d, r = p3at.drive, p3at.geometry.wheel_radius
     plateau = d.no_load_speed * (1 - p3at.tyre.rolling_resistance * p3at.weight * r
                                  / (2 * d.max_side_torque))
@@ -124,7 +136,7 @@ def test_bad_input(p3at):
     with pytest.raises(ParameterError, match="inputs"):
         simulate_mujoco(p3at, duration=1)
     with pytest.raises(ParameterError, match="timestep"):
-        simulate_mujoco(p3at, inputs=ss.Hold(), duration=1, timestep=0.5)
+        simulate_mujoco(p3at, inputs=ss.Hold(), duration=1, contact=ContactSettings(timestep=0.5))
     with pytest.raises(ParameterError, match="unknown"):
         simulate_mujoco(p3at, "no-such-scenario")
 
@@ -135,4 +147,4 @@ def test_divergence_raises_simulation_error(p3at):
                                 "drive.no_load_speed": math.inf})
     with pytest.raises(SimulationError):
         simulate_mujoco(wild, inputs=ss.ConstantTorque(1e6, 1e6), duration=1.0,
-                        settings=ContactSettings())
+                        contact=ContactSettings(), drive="envelope")

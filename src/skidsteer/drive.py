@@ -67,6 +67,37 @@ def motor_side_torque(command: float, omega: float, motor) -> tuple[float, float
     return motor.motors_per_side * ktg * i, i
 
 
+def pi_speed_torque(target: float, integral: float, omega: float, wheel_radius: float,
+                    motor) -> tuple[float, float, float]:
+    """One side's PI wheel-speed controller acting through :func:`motor_side_torque`.
+
+    The controller (Yu et al. 2010; gains ``motor.speed_kp`` N·m per m/s, ``motor.speed_ki``
+    N·m per m) works on the rim-speed error ``e = target − ω r`` (m/s) and asks for the torque
+    ``τ* = kp e + ki I``, where ``I`` (m) is the controller's integral state; the motor model
+    delivers ``τ`` (N·m) and the current ``i`` (A, per motor). The integral's rate is
+    ``İ = e + (τ − τ*)/kp``: back-calculation anti-windup (Åström & Hägglund, "Advanced PID
+    Control", 2006, 3.5) with the tracking time equal to the integral time ``kp/ki``, so while
+    the motor saturates the integral is pulled back instead of winding up; continuous, unlike
+    conditional integration, so a stiff solver sees no switching. With ``kp = 0`` it is a pure
+    integrator, ``İ = e``.
+
+    Parameters
+    ----------
+    target : commanded rim speed, m/s. integral : ``I``, m. omega : wheel speed, rad/s.
+    wheel_radius : ``r``, m. motor : :class:`skidsteer.vehicle.Motor`.
+
+    Returns
+    -------
+    tuple[float, float, float]
+        ``(τ, i, İ)``: side torque N·m, motor current A, integral rate m/s. Pure.
+    """
+    err = target - omega * wheel_radius
+    wanted = motor.speed_kp * err + motor.speed_ki * integral
+    tau, i = motor_side_torque(wanted, omega, motor)
+    rate = err + (tau - wanted) / motor.speed_kp if motor.speed_kp > 0 else err
+    return tau, i, rate
+
+
 def _check_finite(values, what: str) -> None:
     arr = np.asarray(values, dtype=float)
     bad = np.flatnonzero(~np.isfinite(arr))

@@ -59,7 +59,7 @@ _TRIANGLE_FLOOR = 0.505
 
 @dataclass(frozen=True)
 class ContactSettings:
-    """MuJoCo solver and contact settings (see :mod:`skidsteer.mujoco_backend` for why).
+    """MuJoCo solver and contact settings; docs/mujoco.md, "Contact setting", says why each.
 
     Attributes
     ----------
@@ -77,8 +77,6 @@ class ContactSettings:
         Contact time constant (s) and damping ratio.
     solimp : tuple[float, float, float]
         Contact impedance ``d0, dwidth, width`` (dimensionless, dimensionless, m).
-    servo_gain : float
-        Speed-mode wheel servo gain ``kv``, N·m·s/rad.
     """
 
     timestep: float = 1e-3
@@ -88,12 +86,13 @@ class ContactSettings:
     noslip_iterations: int = 20
     solref: tuple[float, float] = (0.02, 1.0)
     solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
-    servo_gain: float = 100.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.timestep, (int, float)) and math.isfinite(self.timestep)
                 and 0 < self.timestep <= 0.01):
             raise ParameterError(f"timestep = {self.timestep!r} s: must be in (0, 0.01] s")
+        if not (math.isfinite(self.impratio) and self.impratio > 0):
+            raise ParameterError(f"impratio = {self.impratio!r}: must be a positive number")
         if self.solref[0] < 2 * self.timestep:
             raise ParameterError(
                 f"solref[0] = {self.solref[0]} s: must be at least 2 timesteps "
@@ -169,6 +168,42 @@ def mass_layout(vehicle: Vehicle) -> MassLayout:
     return MassLayout(mw, (spin, perp), centres, mc, com, ic, total, adjusted)
 
 
+def wheel_armature(vehicle: Vehicle) -> float:
+    """Armature of each wheel hinge, kg·m², so that a side rotates with ``motor.side_inertia``.
+
+    ``motor.side_inertia`` ``J`` is one side's whole rotating inertia about the wheel axle:
+    both wheels, chain and gears, and the two motor rotors reflected through the gear ratio,
+    ``J = 2 I_spin + J_rest`` with ``J_rest = n J_rotor G² + J_gears`` (a rotor turning ``G``
+    times faster stores ``G²`` times the energy of the same inertia at wheel speed). The
+    MuJoCo model already carries each wheel body's own spin inertia ``I_spin = m_w r²/2``
+    (:func:`mass_layout`); the two hinges of a side are chained (``q_rear = q_front``), so
+    their generalised inertias add, and giving each hinge an armature (MuJoCo: a rotor
+    inertia added to the joint's diagonal of the mass matrix, MJCF ``joint/armature``)
+
+        ``A = J/2 − I_spin``
+
+    makes the side's rotating inertia ``2 (I_spin + A) = J``. For the preset
+    ``A = 0.034/2 − 0.00693 = 0.01007 kg·m²``. A vehicle without a ``[motor]`` table gets
+    ``A = 0``: the wheels' own inertia only.
+
+    Raises
+    ------
+    ParameterError
+        ``side_inertia`` smaller than the two wheel bodies' own spin inertia.
+    """
+    if vehicle.motor is None:
+        return 0.0
+    lay = mass_layout(vehicle)
+    spin = lay.wheel_inertia[0]
+    j = vehicle.motor.side_inertia
+    if j < 2 * spin:
+        raise ParameterError(
+            f"motor.side_inertia = {j} kg*m^2: smaller than the side's two wheels' own spin "
+            f"inertia {2 * spin:.4g} kg*m^2 (wheels of {lay.wheel_mass:.3g} kg, "
+            "radius r, as uniform cylinders); it must include them")
+    return j / 2 - spin
+
+
 # --------------------------------------------------------------------------------------------
 # MJCF
 
@@ -194,7 +229,7 @@ def _quat(r: np.ndarray) -> tuple[float, float, float, float]:
 
 
 def to_mjcf(vehicle: Vehicle, terrain: Plane = FLAT, *, mode: str = "torque",
-            settings: ContactSettings | None = None) -> str:
+            settings: ContactSettings | None = None, mujoco_defaults: bool = False) -> str:
     """MJCF text for ``vehicle`` standing at rest at the plane origin, heading 0.
 
     Parameters
@@ -205,24 +240,35 @@ def to_mjcf(vehicle: Vehicle, terrain: Plane = FLAT, *, mode: str = "torque",
         world −z, so MuJoCo's world frame is the package's world frame W.
     mode : {"torque", "speed", "hold"}
         Drive: ``"torque"`` a motor per wheel (control = wheel torque, N·m), the two wheels of a
-        side chained by a joint equality ``q_rear = q_front``; ``"speed"`` a velocity servo per
-        wheel (control = wheel speed, rad/s; gain ``settings.servo_gain``; force limited to
-        ``max_side_torque / 2``), chained likewise; ``"hold"`` every wheel locked at angle 0 by
-        a joint equality. Both equalities use the stiffest time constant MuJoCo accepts, two
-        time steps (a 20 ms lock would let a held wheel on a 10° slope turn by 6 mrad).
+        side chained by a joint equality ``q_rear = q_front``; ``"hold"`` every wheel locked
+        at angle 0 by a joint equality ``lock1..4``; ``"speed"`` the same locks, whose target
+        angles (``eq_data[0]``) :mod:`skidsteer.mujoco_backend` advances every step at the
+        prescribed wheel speed: an ideal speed source (:class:`~skidsteer.drive.
+        PrescribedSpeed`) without a servo's steady tracking error or torque limit (loaded as
+        it is, the model holds its wheels). The equalities use the stiffest time constant
+        MuJoCo accepts, two time steps (a 20 ms lock would let a held wheel on a 10° slope
+        turn by 6 mrad).
     settings : ContactSettings
+    mujoco_defaults : bool
+        Leave every solver, integrator, time-step and contact-softness setting at MuJoCo's
+        defaults (no ``option`` attributes but gravity, no ``solref``/``solimp``/``condim``, no
+        equality time constants): the model's geometry, masses, armature and friction only,
+        for the baseline of :func:`skidsteer.mujoco_backend.rollout_baseline`.
 
     Returns
     -------
     str
-        The MJCF document. Rolling resistance (a torque ``−fr Nᵢ r sign ω`` on each wheel) and
-        the torque controller's envelope are applied by :mod:`skidsteer.mujoco_backend` at run
-        time; MJCF cannot express them, so a model loaded elsewhere rolls without them.
+        The MJCF document. The wheel hinges carry :func:`wheel_armature`; MuJoCo's energy
+        computation is enabled. Rolling resistance (a torque ``−fr Nᵢ r sign ω`` on each
+        wheel) and the drive laws (torque envelope, DC motor, PI loop) are applied by
+        :mod:`skidsteer.mujoco_backend` at run time; MJCF cannot express them, so a model
+        loaded elsewhere rolls without them.
     """
     if mode not in ("torque", "speed", "hold"):
         raise ParameterError(f"mode = {mode!r}: must be 'torque', 'speed' or 'hold'")
     s = settings or ContactSettings()
     lay = mass_layout(vehicle)
+    armature = wheel_armature(vehicle)
     g = vehicle.geometry
     mu = vehicle.tyre.friction_coefficient
     r_wp = terrain.rotation()
@@ -231,15 +277,27 @@ def to_mjcf(vehicle: Vehicle, terrain: Plane = FLAT, *, mode: str = "torque",
     ic = lay.chassis_inertia
     full = _f(ic[0, 0], ic[1, 1], ic[2, 2], ic[0, 1], ic[0, 2], ic[1, 2])
     spin, perp = lay.wheel_inertia
-    contact = (f'condim="3" friction="{mu:.10g} 0 0" solref="{_f(*s.solref)}" '
-               f'solimp="{_f(*s.solimp)}"')
+    if mujoco_defaults:
+        contact = f'friction="{mu:.10g} 0.005 0.0001"'  # MuJoCo's default spin/roll values
+        option = f'  <option gravity="0 0 {-STANDARD_GRAVITY:.10g}"/>'
+        stiff = ""
+    else:
+        contact = (f'condim="3" friction="{mu:.10g} 0 0" solref="{_f(*s.solref)}" '
+                   f'solimp="{_f(*s.solimp)}"')
+        option = (f'  <option timestep="{s.timestep:.10g}" integrator="{s.integrator}" '
+                  f'cone="{s.cone}" impratio="{s.impratio:.10g}" '
+                  f'noslip_iterations="{s.noslip_iterations}" '
+                  f'gravity="0 0 {-STANDARD_GRAVITY:.10g}">\n'
+                  '    <flag energy="enable"/>\n  </option>')
+        stiff = f' solref="{_f(2 * s.timestep, 1)}"'  # stiffest MuJoCo allows: two time steps
     box_z = g.wheel_radius - g.cg_height + g.body_height / 2
     box_x = (g.cg_to_front_axle - g.cg_to_rear_axle) / 2
     wheels = []
     for name, c in zip(WHEEL_NAMES, lay.wheel_centres):
         wheels.append(
             f'      <body name="{name}" pos="{_f(*c)}">\n'
-            f'        <joint name="{name}" type="hinge" axis="0 1 0"/>\n'
+            f'        <joint name="{name}" type="hinge" axis="0 1 0" '
+            f'armature="{armature:.10g}"/>\n'
             f'        <inertial pos="0 0 0" mass="{lay.wheel_mass:.10g}" '
             f'diaginertia="{_f(perp, spin, perp)}"/>\n'
             f'        <geom name="{name}_contact" type="sphere" size="{g.wheel_radius:.10g}" '
@@ -249,31 +307,21 @@ def to_mjcf(vehicle: Vehicle, terrain: Plane = FLAT, *, mode: str = "torque",
             f'0.7071067811865476 0 0" contype="0" conaffinity="0" group="1" rgba="0.1 0.1 0.1 1"/>\n'
             f'      </body>')
     act, eq = [], []
-    stiff = f'solref="{_f(2 * s.timestep, 1)}"'  # stiffest MuJoCo allows: two time steps
-    if mode == "hold":
-        eq = [f'    <joint name="lock{i + 1}" joint1="{n}" polycoef="0 0 0 0 0" {stiff}/>'
+    if mode in ("hold", "speed"):
+        eq = [f'    <joint name="lock{i + 1}" joint1="{n}" polycoef="0 0 0 0 0"{stiff}/>'
               for i, n in enumerate(WHEEL_NAMES)]
     else:
         eq = [f'    <joint name="chain_{side}" joint1="{WHEEL_NAMES[rear]}" '
-              f'joint2="{WHEEL_NAMES[front]}" polycoef="0 1 0 0 0" {stiff}/>'
+              f'joint2="{WHEEL_NAMES[front]}" polycoef="0 1 0 0 0"{stiff}/>'
               for side, front, rear in (("left", 0, 2), ("right", 1, 3))]
-        limit = vehicle.drive.max_side_torque / 2
-        for i, n in enumerate(WHEEL_NAMES):
-            if mode == "torque":
-                act.append(f'    <motor name="drive{i + 1}" joint="{n}" gear="1"/>')
-            else:
-                lim = (f' forcelimited="true" forcerange="{_f(-limit, limit)}"'
-                       if math.isfinite(limit) else "")
-                act.append(f'    <velocity name="drive{i + 1}" joint="{n}" '
-                           f'kv="{s.servo_gain:.10g}"{lim}/>')
+        act = [f'    <motor name="drive{i + 1}" joint="{n}" gear="1"/>'
+               for i, n in enumerate(WHEEL_NAMES)]
     return "\n".join([
         f"<mujoco model={quoteattr(vehicle.name)}>",
         ("  <!-- generated by skidsteer.export.to_mjcf: REP-103 axes, SI units; chassis origin at"
         " the vehicle CG -->"),
         '  <compiler angle="radian" autolimits="true"/>',
-        (f'  <option timestep="{s.timestep:.10g}" integrator="{s.integrator}" cone="{s.cone}" '
-        f'impratio="{s.impratio:.10g}" noslip_iterations="{s.noslip_iterations}" '
-        f'gravity="0 0 {-STANDARD_GRAVITY:.10g}"/>'),
+        option,
         "  <worldbody>",
         (f'    <geom name="ground" type="plane" size="0 0 1" quat="{ground_quat}" '
         f'contype="1" conaffinity="2" {contact} rgba="0.6 0.6 0.55 1"/>'),

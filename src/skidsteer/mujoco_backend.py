@@ -14,70 +14,86 @@ unwrapped; ``vx, vy`` the CG velocity ``R_WPᵀ v_W`` resolved along and across 
 the angular velocity about the plane normal. The chassis may pitch and roll a little on its
 soft contacts; the pose reports that attitude, the states ignore it.
 
-Drive laws, applied before every step from the scenario's schedule:
+Drive laws (``drive``), applied before every step from the scenario's schedule. A side's
+two wheels are chained by a joint equality (``q_rear = q_front``, the Pioneer's chain drive),
+so the side speed is ``ω = (ω_front + ω_rear)/2`` and a side torque is split equally:
 
-* ``"torque"``: each side's command is clipped by :func:`skidsteer.drive.envelope_clip` at the
-  side's rim speed ``v = r (ω_front + ω_rear)/2`` and split equally over its two wheels, whose
-  joints are chained (``q_rear = q_front``, a joint equality: the Pioneer's chain drive);
-* ``"speed"``: a velocity servo per wheel to ``v_side / r`` with gain ``kv``, its torque limited to
-  ``max_side_torque / 2`` per wheel (a side's two wheels share the side's limit);
-* ``"hold"``: every wheel locked by a joint equality (a constraint, so it does not creep).
+* ``drive="motor"``: the ``slip`` model's drive (:mod:`skidsteer.slip`), from the same pure
+  functions: torque commands through the DC motor model :func:`skidsteer.drive.
+  motor_side_torque` at the side speed ``ω``; :class:`~skidsteer.drive.SpeedCommand` through
+  the PI loop :func:`skidsteer.drive.pi_speed_torque` (its integral state advanced by explicit
+  Euler over each step). Needs the vehicle's ``[motor]`` table.
+* ``drive="envelope"``: the ``coulomb`` model's drive: each side's torque command clipped by
+  :func:`skidsteer.drive.envelope_clip` at the side's rim speed ``v = ω r``. PI speed commands
+  are refused (the envelope model has no motor to close the loop through).
+
+With either drive, :class:`~skidsteer.drive.Hold` locks every wheel by a joint equality, and
+:class:`~skidsteer.drive.PrescribedSpeed` is what that type defines, an ideal speed source:
+each wheel's lock target is advanced every step by ``(v_side / r) dt``, so the wheel follows
+the prescribed angle through a stiff constraint (no servo tracking error, no torque limit);
+the torque reported is the lock's constraint torque, the torque the wheels need.
+
+Rotating inertia: each hinge carries :func:`skidsteer.export.wheel_armature`, so that a side
+rotates with the vehicle's ``motor.side_inertia`` (wheels, gears and rotors), as in ``slip``.
 
 Rolling resistance is an explicit wheel torque ``−fr Nᵢ r s(ω r)`` (thesis 2.3 and 3.1.2:
 ``Rx = fr Z sign(vx)``), with ``Nᵢ`` the wheel's contact normal force from the previous step and
-``s`` the smoothed sign of :func:`skidsteer.friction.smooth_sign` at the analytic model's 1 cm/s.
+``s`` the smoothed sign of :func:`skidsteer.friction.smooth_sign` at the vehicle's
+``contact.slip_velocity`` (:data:`SLIP_VELOCITY` without a ``[contact]`` table), as ``slip``.
 condim-6 rolling friction is not used: it shares the friction cone with sliding and would not
 scale with the wheel's own load the way ``fr`` is defined (NOTES.md).
 
-Contact and solver settings (:class:`skidsteer.export.ContactSettings`, from the MuJoCo
-modelling guide, "Computation" and "XML reference/option"):
+Contact and solver settings: :class:`skidsteer.export.ContactSettings`; docs/mujoco.md,
+"Contact setting", gives each value and why, and the sensitivity band of the results to them
+(:func:`skidsteer.compare.sensitivity_band`).
 
-* ``cone="elliptic"``: the friction circle ``|F_t| ≤ µ N`` that the analytic model's
-  isotropic sliding uses; MuJoCo's default pyramidal cone approximates it by facets and
-  makes friction direction-dependent. ``condim=3``: sliding friction only, no torsional or
-  rolling friction, matching the planar model's point contacts. ``µ`` is the vehicle's on
-  both the wheels and the ground (MuJoCo takes the larger of the two).
-* ``impratio=10``: makes the frictional dimensions ten times stiffer than the normal one
-  (only meaningful with elliptic cones), which reduces the soft-contact slip under traction.
-* ``noslip_iterations=20``: MuJoCo's soft contacts creep under any tangential load by design
-  (the force comes from a velocity-dependent reference). The noslip post-processor re-solves
-  the friction forces without regularisation, so a robot held below the friction angle stays
-  put (tests: less than 1 mm in 5 s) and a rolling wheel does not slip under traction.
-* ``solref=(0.02, 1)``, ``solimp=(0.95, 0.99, 0.001)``: MuJoCo's default critically damped
-  20 ms contact time constant with a high impedance, so the static sinkage is about 0.02 mm and
-  the effective rolling radius equals ``r`` to 0.02 %, which the straight-run test needs.
-  Stiffer contacts (5 ms) made the hyperstatic four-wheel support chatter more while skidding.
-* ``integrator="implicitfast"``, ``timestep=1 ms``: the recommended integrator; it treats the
-  speed servo's ``kv`` implicitly, so a stiff servo (``kv = 100 N·m·s/rad``, 1 ms time constant
-  on the loaded wheel) stays stable at this step.
+MuJoCo's warnings (unstable accelerations, non-finite or huge positions, velocities or
+controls, after which MuJoCo silently resets the state or zeroes the control) are caught by a
+handler installed for the run, so nothing is printed and no ``MUJOCO_LOG.TXT`` is written, and
+raised as :class:`~skidsteer.simulate.SimulationError` with MuJoCo's message.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from .drive import envelope_clip
-from .export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf
+from .drive import envelope_clip, motor_side_torque, pi_speed_torque
+from .export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf, wheel_armature
 from .frames import rot_z, rpy_from_matrix
 from .friction import smooth_sign
-from .model import CoulombOptions
 from .scenarios import InitialState, Scenario, positive_seconds, prepare_run
 from .simulate import SimulationError, liftoff_intervals
-from .terrain import Plane
+from .terrain import FLAT, Plane
 from .trajectory import Trajectory
 from .vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 
 STATE_NAMES = ("x", "y", "yaw", "vx", "vy", "wz")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
-OUTPUT_NAMES = ("N1", "N2", "N3", "N4", "tau_left", "tau_right", "w1", "w2", "w3", "w4",
+OUTPUT_NAMES = ("N1", "N2", "N3", "N4", "tau_left", "tau_right", "current_left",
+                "current_right", "w1", "w2", "w3", "w4", "kinetic_energy", "potential_energy",
                 "min_load_ratio")
 """Outputs: contact normal forces N1..N4 (N; mean over the steps since the previous sample, see
-:func:`simulate_mujoco`), delivered side drive torques (N·m; 0 with the
-wheels held), wheel angular speeds w1..w4 (rad/s, positive rolling forward) and
-``min_load_ratio`` (smallest N / weight's normal component; 0 while a wheel is off the ground)."""
+:func:`simulate_mujoco`); delivered side drive torques (N·m; 0 with the wheels held, the
+wheel locks' torque, what the wheels need, when held or at prescribed speeds); motor currents per motor (A; ``drive="motor"`` with
+torque or PI commands only, NaN otherwise: a held wheel or an ideal speed source has no motor
+model, as in ``slip``); wheel angular speeds w1..w4 (rad/s, positive rolling forward); MuJoCo's
+kinetic energy (J; chassis, wheels and their armature, so rotor spin included) and
+gravitational potential energy (J, zero at world z = 0); ``min_load_ratio`` (smallest N /
+weight's normal component; 0 while a wheel is off the ground)."""
+
+DRIVES = ("motor", "envelope")
+"""``drive`` values: the ``slip`` model's DC motor and PI loop, the ``coulomb`` model's
+torque envelope (module docstring)."""
+
+SLIP_VELOCITY = 0.01
+"""m/s: smoothing band of the rolling-resistance sign for a vehicle without ``[contact]``
+(the analytic models' default)."""
 
 MAX_SPEED = 100.0
 """m/s or rad/s: a CG or wheel speed beyond this counts as divergence."""
@@ -96,6 +112,36 @@ def _import_mujoco():
         raise ImportError("the MuJoCo backend needs the mujoco package: "
                           "pip install 'skidsteer[mujoco]'") from e
     return mujoco
+
+
+@contextlib.contextmanager
+def _captured_warnings(mujoco):
+    """Route MuJoCo's warnings into a list for the duration of a run.
+
+    MuJoCo's default handler prints each warning over several lines and appends it to
+    ``MUJOCO_LOG.TXT`` in the working directory; a user handler replaces both
+    (``mju_user_warning``, MuJoCo's "Programming / Errors and memory" guide). The previous
+    handler is restored afterwards.
+    """
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+_FATAL_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL")
+
+
+def _check_warnings(mujoco, data, messages: list[str]) -> None:
+    """Raise SimulationError if MuJoCo flagged a non-finite or huge value (it would then reset
+    the state or zero the control and carry on)."""
+    for name in _FATAL_WARNINGS:
+        if data.warning[int(getattr(mujoco.mjtWarning, name))].number > 0:
+            text = next((m for m in messages if "unstable" in m or "huge" in m), name)
+            raise SimulationError(f"MuJoCo: {text.strip()}")
 
 
 def _quat(r: np.ndarray, mujoco) -> np.ndarray:
@@ -130,11 +176,24 @@ def _settle(mujoco, model, data, start: np.ndarray, normal: np.ndarray, wdof: np
     mujoco.mj_forward(model, data)
 
 
+def _check_drive(drive: str, mode: str | None, vehicle: Vehicle, inputs) -> None:
+    if drive not in DRIVES:
+        raise ParameterError(f"drive = {drive!r}: must be one of {list(DRIVES)}")
+    if mode not in ("torque", "speed", "pid", "hold"):
+        raise ParameterError(f"inputs = {inputs!r}: not a drive schedule (mode must be "
+                             "'torque', 'speed', 'pid' or 'hold')")
+    if drive == "motor" and mode in ("torque", "pid") and vehicle.motor is None:
+        raise ParameterError(f"vehicle {vehicle.name!r}: has no [motor] table, which "
+                             "drive = 'motor' needs (or use drive = 'envelope')")
+    if drive == "envelope" and mode == "pid":
+        raise ParameterError(f"inputs: {inputs.describe()!r} (PI speed control) needs "
+                             "drive = 'motor': the torque envelope has no motor model")
+
+
 def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | None = None, *,
                     inputs=None, terrain: Plane | None = None, duration: float | None = None,
                     initial: InitialState | None = None, output_dt: float = 0.01,
-                    timestep: float | None = None,
-                    settings: ContactSettings | None = None) -> Trajectory:
+                    drive: str = "motor", contact: ContactSettings | None = None) -> Trajectory:
     """Simulate the vehicle as a MuJoCo multibody model over a scenario.
 
     Parameters
@@ -143,26 +202,31 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
     scenario : Scenario or its registered name; its inputs, terrain, duration, initial state
         and drive overrides are used unless given explicitly below (as
         :func:`skidsteer.simulate.simulate`).
-    inputs : a schedule of :mod:`skidsteer.drive` (torque N·m, rim speed m/s, or hold).
+    inputs : a schedule of :mod:`skidsteer.drive` (torque N·m, rim speed m/s, PI-tracked rim
+        speed m/s, or hold).
     terrain : :class:`~skidsteer.terrain.Plane`, default flat.
     duration : s. initial : :class:`~skidsteer.scenarios.InitialState` (plane frame).
     output_dt : spacing of the returned samples, s; a whole number of time steps. The wheel
-        loads reported at a sample are the mean over the steps since the previous one: a rigid chassis on four stiff contacts is
-        hyperstatic and rocks on them by micrometres while it skids, so a single step's loads
-        jump between diagonal pairs although their short-time mean is steady.
-    timestep : MuJoCo step, s (default ``settings.timestep``, 1 ms).
-    settings : contact and solver settings, default :class:`~skidsteer.export.ContactSettings`.
+        loads reported at a sample are the mean over the steps since the previous one: a rigid
+        chassis on four stiff contacts is hyperstatic and rocks on them by micrometres while
+        it skids, so a single step's loads jump between diagonal pairs although their
+        short-time mean is steady.
+    drive : ``"motor"`` (the ``slip`` model's DC motor and PI loop; for ``model="slip"``) or
+        ``"envelope"`` (the ``coulomb`` model's torque envelope; for ``model="coulomb"``).
+    contact : contact and solver settings, default :class:`~skidsteer.export.ContactSettings`.
 
     Returns
     -------
     Trajectory
-        ``model="mujoco"``, states :data:`STATE_NAMES`, outputs :data:`OUTPUT_NAMES`.
+        ``model="mujoco"``, states :data:`STATE_NAMES`, outputs :data:`OUTPUT_NAMES`;
+        ``settings["drive"]`` names the drive law that ran, ``settings["contact"]`` the
+        contact settings, ``settings["armature"]`` the hinge armature, kg·m².
 
     Raises
     ------
     ParameterError
-        Bad input. SimulationError: a non-finite or runaway state, or MuJoCo's bad-acceleration
-        warning (which would otherwise silently reset the state).
+        Bad input. SimulationError: a non-finite or runaway state, or one of MuJoCo's
+        instability warnings (after which it would silently reset the state).
     ImportError
         mujoco is not installed.
     """
@@ -171,12 +235,10 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
     vehicle, sc, inputs, terrain = run.vehicle, run.scenario, run.inputs, run.terrain
     duration, initial = run.duration, run.initial
     mode = getattr(inputs, "mode", None)
-    if mode not in ("torque", "speed", "hold"):
-        raise ParameterError(f"inputs = {inputs!r}: not a drive schedule (mode must be "
-                             "'torque', 'speed' or 'hold')")
-    s = settings or ContactSettings()
-    if timestep is not None:
-        s = dataclasses.replace(s, timestep=timestep)
+    _check_drive(drive, mode, vehicle, inputs)
+    s = contact or ContactSettings()
+    if not isinstance(s, ContactSettings):
+        raise ParameterError(f"contact = {s!r}: must be a skidsteer.export.ContactSettings")
     dt = s.timestep
     positive_seconds(output_dt, "output_dt")
     every = round(output_dt / dt)
@@ -184,12 +246,34 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
         raise ParameterError(f"output_dt = {output_dt!r} s: must be a whole multiple of the "
                              f"time step {dt:g} s")
 
-    model = mujoco.MjModel.from_xml_string(to_mjcf(vehicle, terrain, mode=mode, settings=s))
-    data = mujoco.MjData(model)
+    xml_mode = "torque" if mode == "pid" else mode
+    with _captured_warnings(mujoco) as messages:
+        model = mujoco.MjModel.from_xml_string(
+            to_mjcf(vehicle, terrain, mode=xml_mode, settings=s))
+        data = mujoco.MjData(model)
+        traj = _run(mujoco, model, data, messages, vehicle, terrain, inputs, mode, drive, s,
+                    duration, initial, every)
+    layout = mass_layout(vehicle)
+    traj.settings.update({
+        "method": f"mujoco {mujoco.__version__} {s.integrator}", "rtol": math.nan,
+        "atol": math.nan, "dt": dt, "output_dt": output_dt, "evaluations": round(duration / dt),
+        "drive": {"motor": "DC motor + PI (slip)", "envelope": "torque envelope (coulomb)"}[
+            drive], "contact": dataclasses.asdict(s), "wheel_mass": layout.wheel_mass,
+        "armature": wheel_armature(vehicle), "inertia_adjusted": layout.adjusted,
+        "vehicle_inertia": np.diag(layout.vehicle_inertia).tolist(),
+        "gravity": STANDARD_GRAVITY, "inputs": inputs.describe()})
+    return dataclasses.replace(traj, scenario=sc.name if sc else None)
+
+
+def _run(mujoco, model, data, messages, vehicle, terrain, inputs, mode, drive, s, duration,
+         initial, every) -> Trajectory:
+    """Step the model over the run and assemble the trajectory (see :func:`simulate_mujoco`)."""
+    dt = s.timestep
     g = vehicle.geometry
     r, fr = g.wheel_radius, vehicle.tyre.rolling_resistance
     tau_max, v0 = vehicle.drive.max_side_torque, vehicle.drive.no_load_speed
-    eps = CoulombOptions().slip_velocity
+    motor = vehicle.motor
+    eps = vehicle.contact.slip_velocity if vehicle.contact is not None else SLIP_VELOCITY
     joint = [model.joint(n) for n in WHEEL_NAMES]
     wdof = np.array([j.dofadr[0] for j in joint])
     wheel_geom = {model.geom(f"{n}_contact").id: i for i, n in enumerate(WHEEL_NAMES)}
@@ -211,6 +295,7 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
         for i, (_, y) in enumerate(positions):
             data.qvel[wdof[i]] = (initial.vx - initial.yaw_rate * y) / r
     mujoco.mj_forward(model, data)
+    _check_warnings(mujoco, data, messages)
 
     n_steps = max(1, round(duration / dt))
     samples = sorted(set(range(0, n_steps + 1, every)) | {n_steps})
@@ -218,7 +303,9 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
     force6 = np.zeros(6)
     vel6 = np.zeros(6)
     rec_t, rec_cmd, rec_pos, rec_mat, rec_vel, rec_out = [], [], [], [], [], []
-    bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+    integral = [0.0, 0.0]  # PI controllers' rim-speed error integrals, m
+    side_tau = [0.0, 0.0]
+    current = [math.nan, math.nan]
 
     def contact_loads() -> np.ndarray:
         n = np.zeros(4)
@@ -230,22 +317,41 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
                 n[i] += force6[0]
         return n
 
+    locks = [model.equality(f"lock{i + 1}").id for i in range(4)] if mode in (
+        "hold", "speed") else []
+    lock_angle = data.qpos[[j.qposadr[0] for j in joint]].copy()
+    if locks:
+        model.eq_data[locks, 0] = lock_angle
+
+    def lock_torques() -> np.ndarray:
+        """Each lock's constraint torque on its wheel (N·m): the lock rows' forces, ``J = 1``."""
+        tau = np.zeros(4)
+        eq_rows = data.efc_type[:data.nefc] == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+        for row in np.flatnonzero(eq_rows):
+            k = locks.index(data.efc_id[row]) if data.efc_id[row] in locks else None
+            if k is not None:
+                tau[k] += data.efc_force[row]
+        return tau
+
     def record(step: int, cmd, n: np.ndarray) -> None:
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, chassis, vel6, 0)
         w = data.qvel[wdof]
-        tau = data.actuator_force if mode != "hold" else np.zeros(4)
+        if locks:
+            tau = lock_torques()
+            tl, tr = tau[0] + tau[2], tau[1] + tau[3]
+        else:
+            tl, tr = side_tau
         rec_t.append(step * dt)
         rec_cmd.append(cmd)
         rec_pos.append(data.xpos[chassis].copy())
         rec_mat.append(data.xmat[chassis].reshape(3, 3).copy())
         rec_vel.append(vel6.copy())
-        rec_out.append((*n, tau[0] + tau[2], tau[1] + tau[3], *w, n.min() / weight_n))
+        rec_out.append((*n, tl, tr, *current, *w, data.energy[1], data.energy[0],
+                        n.min() / weight_n))
 
     def check(step: int) -> None:
+        _check_warnings(mujoco, data, messages)
         t = step * dt
-        if data.warning[bad_qacc].number > 0:
-            raise SimulationError(f"MuJoCo reported a bad acceleration (unstable) by "
-                                  f"t = {t:.6g} s")
         if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
             raise SimulationError(f"non-finite MuJoCo state at t = {t:.6g} s")
         if np.max(np.abs(data.qvel)) > MAX_SPEED:
@@ -258,19 +364,29 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
     for step in range(n_steps + 1):
         cmd = tuple(float(c) for c in inputs(step * dt))
         w = data.qvel[wdof]
-        if mode == "torque":
+        rates = (0.0, 0.0)
+        if mode in ("torque", "pid"):
             for side, (front, rear) in enumerate(_SIDES):
-                v = r * (w[front] + w[rear]) / 2
-                tau = envelope_clip(cmd[side], v, tau_max, v0)
+                omega = (w[front] + w[rear]) / 2
+                if drive == "envelope":
+                    tau = envelope_clip(cmd[side], omega * r, tau_max, v0)
+                elif mode == "torque":
+                    tau, current[side] = motor_side_torque(cmd[side], omega, motor)
+                else:
+                    tau, current[side], rate = pi_speed_torque(cmd[side], integral[side],
+                                                               omega, r, motor)
+                    rates = (rate, rates[1]) if side == 0 else (rates[0], rate)
+                side_tau[side] = tau
                 data.ctrl[front] = data.ctrl[rear] = tau / 2
         elif mode == "speed":
-            for side, (front, rear) in enumerate(_SIDES):
-                data.ctrl[front] = data.ctrl[rear] = cmd[side] / r
+            model.eq_data[locks, 0] = lock_angle
+            for side, wheels in enumerate(_SIDES):
+                lock_angle[list(wheels)] += cmd[side] / r * dt
         if mode != "hold":
             data.qfrc_applied[wdof] = [-fr * loads[i] * r * smooth_sign(w[i] * r, eps)
                                        for i in range(4)]
         if step == target:
-            mujoco.mj_forward(model, data)  # actuator forces for this step's controls
+            mujoco.mj_forward(model, data)  # actuator forces and energy for these controls
             check(step)
             record(step, cmd, window / window_steps if window_steps else loads)
             window, window_steps = np.zeros(4), 0
@@ -278,6 +394,9 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
         if step == n_steps:
             break
         mujoco.mj_step(model, data)
+        _check_warnings(mujoco, data, messages)
+        integral[0] += rates[0] * dt
+        integral[1] += rates[1] * dt
         loads = contact_loads()
         window += loads
         window_steps += 1
@@ -297,15 +416,89 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
     pose = np.column_stack([pos, rpy_from_matrix(mat)])
     out = np.array(rec_out)
     outputs = {n: out[:, i] for i, n in enumerate(OUTPUT_NAMES)}
-    layout = mass_layout(vehicle)
     return Trajectory(
         t=t, states=states, state_names=STATE_NAMES, state_units=STATE_UNITS,
         inputs=np.array(rec_cmd), outputs=outputs, pose=pose, plane_xy=states[:, :2],
         heading=heading, velocity=velocity, vehicle=vehicle, terrain=terrain, model="mujoco",
-        scenario=sc.name if sc else None, events=liftoff_intervals(t, outputs),
-        settings={"method": f"mujoco {mujoco.__version__} {s.integrator}", "rtol": math.nan,
-                  "atol": math.nan, "dt": dt, "output_dt": output_dt, "evaluations": n_steps,
-                  "contact": dataclasses.asdict(s), "wheel_mass": layout.wheel_mass,
-                  "inertia_adjusted": layout.adjusted,
-                  "vehicle_inertia": np.diag(layout.vehicle_inertia).tolist(),
-                  "gravity": STANDARD_GRAVITY, "inputs": inputs.describe()})
+        scenario=None, events=liftoff_intervals(t, outputs), settings={})
+
+
+@dataclass(frozen=True)
+class RolloutBaseline:
+    """Result of :func:`rollout_baseline`.
+
+    Attributes
+    ----------
+    states : np.ndarray
+        (nbatch, nstate) final MuJoCo full-physics states (``mjSTATE_FULLPHYSICS``: time,
+        qpos, qvel, act, ...; MuJoCo's own units: s, m, quaternion, m/s, rad/s).
+    wall_time : float
+        Wall-clock seconds of the :func:`mujoco.rollout.rollout` call alone.
+    n_steps : int
+    timestep : float
+        MuJoCo's default step, s (0.002).
+    model : object
+        The ``mujoco.MjModel`` that ran (default settings).
+    """
+
+    states: np.ndarray
+    wall_time: float
+    n_steps: int
+    timestep: float
+    model: object
+
+
+def rollout_baseline(vehicle: Vehicle | None = None, terrain: Plane = FLAT, *,
+                     side_torques: tuple[float, float] = (2.0, 2.0), n_steps: int = 5000,
+                     nbatch: int = 1) -> RolloutBaseline:
+    """The same generated robot at MuJoCo's **default** settings, stepped in C: a baseline.
+
+    The model is :func:`skidsteer.export.to_mjcf` with ``mujoco_defaults=True``: geometry,
+    masses, armature and friction µ from the vehicle, everything else MuJoCo's default (Euler
+    integrator, 2 ms step, pyramidal cone, Newton solver, default ``solref``/``solimp``, no
+    noslip), wheels driven by plain motors with constant controls: ``side_torques`` (N·m, left,
+    right) split equally over a side's two wheels, for ``n_steps`` steps by
+    :func:`mujoco.rollout.rollout` (no Python in the loop: no envelope, motor model, PI loop or
+    rolling resistance). It starts from the robot standing at the plane origin with the wheels
+    just touching (no settling), ``nbatch`` identical copies. What it measures is MuJoCo's raw
+    stepping cost of this model, the floor under :func:`simulate_mujoco`'s per-step Python
+    drive laws; its trajectories are not the cross-check's (other settings, no drive laws).
+
+    Parameters
+    ----------
+    vehicle : Vehicle, default the Pioneer 3-AT preset. terrain : Plane.
+    side_torques : (left, right) side torques, N·m. n_steps : int, ≥ 1. nbatch : int, ≥ 1.
+
+    Returns
+    -------
+    RolloutBaseline
+    """
+    mujoco = _import_mujoco()
+    from mujoco import rollout
+
+    from .vehicle import pioneer3at
+
+    vehicle = vehicle or pioneer3at()
+    for name, v in (("n_steps", n_steps), ("nbatch", nbatch)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise ParameterError(f"{name} = {v!r}: must be a positive whole number")
+    if len(side_torques) != 2 or not all(math.isfinite(float(x)) for x in side_torques):
+        raise ParameterError(f"side_torques = {side_torques!r}: must be two finite N*m values")
+    with _captured_warnings(mujoco) as messages:
+        model = mujoco.MjModel.from_xml_string(
+            to_mjcf(vehicle, terrain, mode="torque", mujoco_defaults=True))
+        data = mujoco.MjData(model)
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state0 = np.zeros(mujoco.mj_stateSize(model, spec))
+        mujoco.mj_getState(model, data, state0, spec)
+        left, right = (float(x) / 2 for x in side_torques)
+        ctrl = np.array([left, right, left, right])  # actuators drive1..4: FL, FR, RL, RR
+        control = np.tile(ctrl, (nbatch, n_steps, 1))
+        initial = np.tile(state0, (nbatch, 1))
+        t0 = time.perf_counter()
+        states, _ = rollout.rollout(model, data, initial, control, nstep=n_steps)
+        wall = time.perf_counter() - t0
+        if messages:
+            raise SimulationError(f"MuJoCo: {messages[0].strip()}")
+    return RolloutBaseline(states[:, -1, :].copy(), wall, n_steps, float(model.opt.timestep),
+                           model)
