@@ -1,10 +1,17 @@
-"""Analytic model vs MuJoCo multibody model on one scenario, and the ``export`` / ``compare``
-command-line sub-commands.
+"""Analytic models vs the MuJoCo multibody model, and the ``export`` / ``compare`` sub-commands.
 
-:func:`compare` runs :func:`skidsteer.simulate.simulate` (the corrected Coulomb model) and
-:func:`skidsteer.mujoco_backend.simulate_mujoco` on the same vehicle and scenario and measures
-their differences in the terrain-plane frame (m, rad, N): end position, final heading, the
-distance between the two CG paths at equal times, and the wheel loads.
+* :func:`compare` runs an analytic model (:func:`skidsteer.simulate.simulate`, ``coulomb`` or
+  ``slip``) and :func:`skidsteer.mujoco_backend.simulate_mujoco` with the matching drive law
+  (:data:`DRIVE_FOR_MODEL`) on the same vehicle and scenario, and measures their differences
+  in the terrain-plane frame (m, rad, N): end position, final heading, the distance between
+  the two CG paths at equal times, and the wheel loads.
+* :func:`sensitivity_band` reruns the MuJoCo side with its numerical contact settings moved
+  (:data:`BAND_VARIANTS`) and reports the min–max of each quantity: how far MuJoCo's answer
+  depends on settings rather than physics.
+* :func:`steady_turns` drives both ``slip`` (contact law ``friction-circle``) and MuJoCo at
+  prescribed wheel speeds over a range of speed ratios and compares the steady yaw rate,
+  turning radius and wheel loads (``skidsteer compare --turns``; the table in docs/mujoco.md is
+  its output).
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import scenarios as _scenarios
+from .drive import PrescribedSpeed
 from .simulate import simulate
 from .terrain import Plane
 from .trajectory import Trajectory
@@ -30,7 +38,7 @@ class ComparisonResult:
     ----------
     scenario : str
     analytic, mujoco : Trajectory
-        The corrected Coulomb model's run and the MuJoCo run, sampled on the same times.
+        The analytic model's run and the MuJoCo run, sampled on the same times.
     end_position_error : float
         Distance between the two final CG positions, m.
     heading_error : float
@@ -39,6 +47,8 @@ class ComparisonResult:
         (N,) distance between the CG positions at each common sample time, m.
     load_error : np.ndarray
         (4,) time-mean of |N_mujoco − N_analytic| per wheel (FL, FR, RL, RR), N.
+    model : str
+        The analytic model (``"coulomb"`` or ``"slip"``); MuJoCo ran its drive law.
     """
 
     scenario: str
@@ -48,6 +58,7 @@ class ComparisonResult:
     heading_error: float
     path_deviation: np.ndarray
     load_error: np.ndarray
+    model: str = "coulomb"
 
     @property
     def max_path_deviation(self) -> float:
@@ -61,17 +72,15 @@ class ComparisonResult:
 
     def quantities(self) -> dict[str, tuple[float, float]]:
         """Scenario quantities (:data:`skidsteer.scenarios.QUANTITIES`) as (analytic, mujoco)."""
-        names = ["distance", "path_length"]
-        if self.analytic.path_length() > 1.5 * max(self.analytic.distance(), 1e-9) or \
-                self.mujoco.path_length() > 1.5 * max(self.mujoco.distance(), 1e-9):
-            names += ["marker_circle_diameter", "cg_circle_diameter"]
+        names = _quantity_names(self.analytic, self.mujoco)
         return {n: (_scenarios.QUANTITIES[n][1](self.analytic),
                     _scenarios.QUANTITIES[n][1](self.mujoco)) for n in names}
 
     def format_report(self) -> str:
         """Plain-text report: quantities side by side, then the differences."""
         a, m = self.analytic, self.mujoco
-        lines = [f"scenario {self.scenario}: analytic (coulomb) vs mujoco, {a.t[-1]:.2f} s",
+        lines = [(f"scenario {self.scenario}: analytic ({self.model}) vs mujoco "
+                 f"({m.settings['drive']}), {a.t[-1]:.2f} s"),
                  f"{'quantity':26s} {'analytic':>10s} {'mujoco':>10s} {'diff':>9s}"]
         for name, (va, vm) in self.quantities().items():
             rel = f"{(vm - va) / va:+.1%}" if va else "—"
@@ -100,7 +109,7 @@ class ComparisonResult:
 
         fig = plt.figure(figsize=(13, 6))
         ax = fig.add_subplot(1, 2, 1)
-        plots.top_view(self.analytic, ax, every=1.0, colour="tab:blue", label="CG (coulomb)")
+        plots.top_view(self.analytic, ax, every=1.0, colour="tab:blue", label=f"CG ({self.model})")
         plots.top_view(self.mujoco, ax, every=1.0, colour="tab:red", label="CG (mujoco)")
         ax.set_title(f"{self.scenario}: top view, plane frame")
         ax2 = fig.add_subplot(2, 2, 2)
@@ -110,7 +119,7 @@ class ComparisonResult:
         ax3 = fig.add_subplot(2, 2, 4, sharex=ax2)
         for i, c in enumerate(plots.WHEEL_COLOURS):
             k = f"N{i + 1}"
-            ax3.plot(self.analytic.t, self.analytic.outputs[k], color=c, label=f"{k} coulomb")
+            ax3.plot(self.analytic.t, self.analytic.outputs[k], color=c, label=f"{k} {self.model}")
             ax3.plot(self.mujoco.t, self.mujoco.outputs[k], color=c, ls=":", label=f"{k} mujoco")
         ax3.set_xlabel("t (s)")
         ax3.set_ylabel("normal load (N)")
@@ -121,17 +130,37 @@ class ComparisonResult:
         return fig
 
 
-def compare(vehicle: Vehicle | None, scenario: _scenarios.Scenario | str, *,
-            output_dt: float = 0.01) -> ComparisonResult:
-    """Run the analytic and the MuJoCo model on ``scenario`` and measure their differences."""
-    from .mujoco_backend import simulate_mujoco
+DRIVE_FOR_MODEL = {"coulomb": "envelope", "slip": "motor"}
+"""The MuJoCo drive law (:func:`skidsteer.mujoco_backend.simulate_mujoco`) that matches each
+analytic model: the torque envelope for ``coulomb``, the DC motor and PI loop for ``slip``."""
 
+
+def _quantity_names(*runs: Trajectory) -> list[str]:
+    names = ["distance", "path_length"]
+    if any(tr.path_length() > 1.5 * max(tr.distance(), 1e-9) for tr in runs):
+        names += ["marker_circle_diameter", "cg_circle_diameter"]
+    return names
+
+
+def _resolve(vehicle, scenario):
     vehicle = vehicle or pioneer3at()
     sc = _scenarios.resolve(scenario) if isinstance(scenario, str) else scenario
     if sc is None:
         raise ParameterError("scenario: give a scenario or its name")
-    an = simulate(vehicle, sc, output_dt=output_dt)
-    mj = simulate_mujoco(vehicle, sc, output_dt=output_dt)
+    return vehicle, sc
+
+
+def compare(vehicle: Vehicle | None, scenario: _scenarios.Scenario | str, *,
+            model: str = "coulomb", output_dt: float = 0.01) -> ComparisonResult:
+    """Run an analytic model and MuJoCo (its matching drive, :data:`DRIVE_FOR_MODEL`) on
+    ``scenario`` and measure their differences."""
+    from .mujoco_backend import simulate_mujoco
+
+    if model not in DRIVE_FOR_MODEL:
+        raise ParameterError(f"model = {model!r}: must be one of {list(DRIVE_FOR_MODEL)}")
+    vehicle, sc = _resolve(vehicle, scenario)
+    an = simulate(vehicle, sc, model=model, output_dt=output_dt)
+    mj = simulate_mujoco(vehicle, sc, output_dt=output_dt, drive=DRIVE_FOR_MODEL[model])
     n = min(len(an.t), len(mj.t))  # equal grids unless the analytic run stopped early
     if not np.allclose(an.t[:n], mj.t[:n], atol=1e-9):
         raise ParameterError("compare: the two runs are not sampled on the same times")
@@ -139,7 +168,196 @@ def compare(vehicle: Vehicle | None, scenario: _scenarios.Scenario | str, *,
     dpsi = math.remainder(float(mj.heading[n - 1] - an.heading[n - 1]), math.tau)
     loads = np.array([np.mean(np.abs(mj.outputs[f"N{i}"][:n] - an.outputs[f"N{i}"][:n]))
                       for i in range(1, 5)])
-    return ComparisonResult(sc.name, an, mj, float(dev[-1]), dpsi, dev, loads)
+    return ComparisonResult(sc.name, an, mj, float(dev[-1]), dpsi, dev, loads, model)
+
+
+# --------------------------------------------------------------------------------------------
+# sensitivity of the MuJoCo answer to its numerical settings
+
+def band_variants(base=None) -> dict:
+    """The settings of :func:`sensitivity_band`: name → :class:`~skidsteer.export.
+    ContactSettings`. Each moves one numerical setting by a factor of two either way (the
+    impedance ratio from the documented 10 to MuJoCo's default 1): time step, impratio,
+    contact time constant ``solref[0]``."""
+    import dataclasses
+
+    from .export import ContactSettings
+
+    b = base or ContactSettings()
+    tc, damping = b.solref
+    return {
+        "documented": b,
+        "timestep/2": dataclasses.replace(b, timestep=b.timestep / 2),
+        "timestep*2": dataclasses.replace(b, timestep=b.timestep * 2),
+        "impratio 1": dataclasses.replace(b, impratio=1.0),
+        "solref/2": dataclasses.replace(b, solref=(tc / 2, damping)),
+        "solref*2": dataclasses.replace(b, solref=(tc * 2, damping)),
+    }
+
+
+BAND_VARIANTS = tuple(band_variants())
+"""Names of the :func:`sensitivity_band` runs, the documented setting first."""
+
+
+@dataclass(frozen=True)
+class SensitivityBand:
+    """MuJoCo's answer under each setting of :func:`band_variants`.
+
+    Attributes
+    ----------
+    scenario, drive : str
+    values : dict[str, dict[str, float]]
+        quantity → {variant name → value}; quantities in m (distance, path length, circle
+        diameters) and rad (``final_heading``).
+    """
+
+    scenario: str
+    drive: str
+    values: dict[str, dict[str, float]]
+
+    def band(self, quantity: str) -> tuple[float, float]:
+        """(min, max) of ``quantity`` over all variants."""
+        v = list(self.values[quantity].values())
+        return min(v), max(v)
+
+    def format_report(self) -> str:
+        lines = [f"MuJoCo sensitivity band ({self.scenario}, drive {self.drive}): min–max over "
+                 + ", ".join(BAND_VARIANTS),
+                 f"{'quantity':26s} {'documented':>10s} {'min':>9s} {'max':>9s} {'spread':>8s}"]
+        for q, per in self.values.items():
+            lo, hi = self.band(q)
+            base = per["documented"]
+            spread = f"{(hi - lo) / abs(base):.1%}" if base else "—"
+            lines.append(f"{q:26s} {base:10.3f} {lo:9.3f} {hi:9.3f} {spread:>8s}")
+        worst = {q: max(per, key=lambda k, per=per: abs(per[k] - per["documented"]))
+                 for q, per in self.values.items()}
+        lines.append("largest move from: " + ", ".join(f"{q} {k}" for q, k in worst.items()))
+        return "\n".join(lines)
+
+
+def sensitivity_band(vehicle: Vehicle | None, scenario: _scenarios.Scenario | str, *,
+                     drive: str = "motor", base=None) -> SensitivityBand:
+    """Rerun ``scenario`` in MuJoCo under each of :func:`band_variants` (six runs, about 3 s for
+    a 5 s scenario) and collect its quantities: distance, path length, the circle diameters
+    where the path turns, and the final heading."""
+    from .mujoco_backend import simulate_mujoco
+
+    vehicle, sc = _resolve(vehicle, scenario)
+    runs = {name: simulate_mujoco(vehicle, sc, drive=drive, contact=cs, output_dt=0.01)
+            for name, cs in band_variants(base).items()}
+    names = _quantity_names(*runs.values())
+    values = {n: {k: float(_scenarios.QUANTITIES[n][1](tr)) for k, tr in runs.items()}
+              for n in names}
+    values["final_heading"] = {k: float(tr.heading[-1]) for k, tr in runs.items()}
+    return SensitivityBand(sc.name, drive, values)
+
+
+# --------------------------------------------------------------------------------------------
+# steady turns
+
+TURN_RATIOS = (-1.0, -0.5, 0.0, 0.5, 2.0, 3.0)
+"""Speed ratios v_R/v_L of :func:`steady_turns` (v_R/v_L = 1 drives straight: no turn)."""
+
+TURN_DURATION = 6.0
+"""s: length of each steady-turn run."""
+
+TURN_DISCARD = 3.0
+"""s: the start of each run discarded as transient. Both models reach their steady yaw rate
+within about 1 s from rest (the wheel speeds are prescribed, so only the body's own
+yaw and sideslip settle, on a time scale ``Izz/(µ N t²)``-short); 3 s leaves a wide margin,
+and :attr:`TurnRow.unsteady` (the std of the yaw rate over the kept part) checks it."""
+
+
+@dataclass(frozen=True)
+class TurnRow:
+    """One speed ratio of :func:`steady_turns`: means over the steady part of each run.
+
+    Attributes
+    ----------
+    ratio : float
+        v_R/v_L. v_left, v_right : float, prescribed rim speeds, m/s.
+    yaw_rate : dict[str, float]
+        ``{"slip": …, "mujoco": …}``, rad/s (about the plane normal, + left).
+    radius : dict[str, float]
+        Turning radius of the CG, ``|v_CG| / |wz|``, m.
+    loads : dict[str, np.ndarray]
+        (4,) mean wheel loads N1..N4 (FL, FR, RL, RR), N.
+    unsteady : float
+        Largest std of the yaw rate over the kept part, either model, rad/s.
+    """
+
+    ratio: float
+    v_left: float
+    v_right: float
+    yaw_rate: dict[str, float]
+    radius: dict[str, float]
+    loads: dict[str, np.ndarray]
+    unsteady: float
+
+    @property
+    def yaw_rate_error(self) -> float:
+        """MuJoCo's yaw rate relative to slip's, (mujoco − slip)/|slip|."""
+        s, m = self.yaw_rate["slip"], self.yaw_rate["mujoco"]
+        return (m - s) / abs(s)
+
+    @property
+    def radius_error(self) -> float:
+        """MuJoCo's turning radius relative to slip's."""
+        s, m = self.radius["slip"], self.radius["mujoco"]
+        return (m - s) / s
+
+
+def steady_turns(vehicle: Vehicle | None = None, ratios=TURN_RATIOS, *, v_left: float = 0.3,
+                 duration: float = TURN_DURATION, discard: float = TURN_DISCARD,
+                 terrain: Plane | None = None) -> list[TurnRow]:
+    """Steady turns at prescribed wheel speeds (v_L = ``v_left``, v_R = ratio · v_L, m/s):
+    ``slip`` with contact law ``friction-circle`` (the friction circle MuJoCo's elliptic cone
+    is) against MuJoCo, both ideal speed sources, from rest; means over ``t ≥ discard``
+    (:data:`TURN_DISCARD`). One command regenerates the table: ``skidsteer compare --turns``."""
+    from .mujoco_backend import simulate_mujoco
+
+    vehicle = vehicle or pioneer3at()
+    if vehicle.contact is None:
+        raise ParameterError(f"vehicle {vehicle.name!r}: has no [contact] table, which the "
+                             "slip model needs")
+    if not 0 <= discard < duration:
+        raise ParameterError(f"discard = {discard!r} s: must be in [0, duration = {duration} s)")
+    circle = vehicle.with_changes(**{"contact.law": "friction-circle"})
+    rows = []
+    for ratio in ratios:
+        if ratio == 1:
+            raise ParameterError("ratios: v_R/v_L = 1 drives straight, there is no turn")
+        speeds = PrescribedSpeed.constant(v_left, ratio * v_left)
+        runs = {"slip": simulate(circle, inputs=speeds, terrain=terrain, duration=duration,
+                                 model="slip"),
+                "mujoco": simulate_mujoco(circle, inputs=speeds, terrain=terrain,
+                                          duration=duration)}
+        wz, radius, loads, spread = {}, {}, {}, 0.0
+        for k, tr in runs.items():
+            sel = tr.t >= discard
+            w = tr.velocity[sel, 2]
+            speed = np.hypot(tr.velocity[sel, 0], tr.velocity[sel, 1])
+            wz[k] = float(w.mean())
+            radius[k] = float(speed.mean() / abs(w.mean()))
+            loads[k] = np.array([tr.outputs[f"N{i}"][sel].mean() for i in range(1, 5)])
+            spread = max(spread, float(w.std()))
+        rows.append(TurnRow(float(ratio), v_left, ratio * v_left, wz, radius, loads, spread))
+    return rows
+
+
+def format_turns(rows: list[TurnRow]) -> str:
+    """Markdown table of :func:`steady_turns` (the one in docs/mujoco.md)."""
+    lines = [
+        ("| v_R/v_L | yaw rate slip (rad/s) | yaw rate MuJoCo | diff | radius slip (m) "
+        "| radius MuJoCo | diff | N1..N4 slip (N) | N1..N4 MuJoCo (N) |"),
+        "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(
+            f"| {r.ratio:g} | {r.yaw_rate['slip']:.4f} | {r.yaw_rate['mujoco']:.4f} | "
+            f"{r.yaw_rate_error:+.1%} | {r.radius['slip']:.4f} | {r.radius['mujoco']:.4f} | "
+            f"{r.radius_error:+.1%} | " + " ".join(f"{x:.1f}" for x in r.loads["slip"])
+            + " | " + " ".join(f"{x:.1f}" for x in r.loads["mujoco"]) + " |")
+    return "\n".join(lines)
 
 
 # --------------------------------------------------------------------------------------------
@@ -157,11 +375,25 @@ def cmd_export(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    """``skidsteer compare``: analytic vs MuJoCo on one scenario."""
+    """``skidsteer compare``: analytic vs MuJoCo on one scenario, with MuJoCo's sensitivity
+    band; ``--turns``: the steady-turn table."""
+    vehicle = load_or_preset(args.vehicle)
+    if args.turns:
+        if args.scenario or args.plot:
+            raise ParameterError("--turns: runs its own turns; give no scenario or --plot")
+        print(f"steady turns at prescribed wheel speeds, v_L = 0.3 m/s, {TURN_DURATION:g} s "
+              f"runs, means over t >= {TURN_DISCARD:g} s: slip (friction-circle) vs MuJoCo")
+        print(format_turns(steady_turns(vehicle)))
+        return 0
+    if not args.scenario:
+        raise ParameterError("compare: give a scenario name (or --turns)")
     if args.plot:
         check_output(args.plot, "--plot")
-    result = compare(load_or_preset(args.vehicle), args.scenario)
+    result = compare(vehicle, args.scenario, model=args.model)
     print(result.format_report())
+    if not args.no_band:
+        print(sensitivity_band(vehicle, args.scenario,
+                               drive=DRIVE_FOR_MODEL[args.model]).format_report())
     if args.plot:
         result.plot(args.plot)
         print(f"wrote {args.plot}")
@@ -178,11 +410,20 @@ def add_cli(subparsers) -> None:
     e.add_argument("-o", "--output", required=True, help="output file")
     e.set_defaults(func=cmd_export)
 
-    c = subparsers.add_parser("compare", help="analytic model vs MuJoCo on one scenario")
-    c.add_argument("scenario", help="built-in scenario name or a scenario TOML file")
+    c = subparsers.add_parser("compare", help="analytic model vs MuJoCo on one scenario "
+                              "(with MuJoCo's sensitivity band), or --turns")
+    c.add_argument("scenario", nargs="?", help="built-in scenario name or a scenario TOML file")
+    c.add_argument("--model", choices=tuple(DRIVE_FOR_MODEL), default="coulomb",
+                   help="analytic model; MuJoCo runs its drive law (default coulomb)")
+    c.add_argument("--turns", action="store_true",
+                   help="steady turns over speed ratios: slip (friction circle) vs MuJoCo")
+    c.add_argument("--no-band", action="store_true",
+                   help="skip the sensitivity band (five extra MuJoCo runs)")
     c.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
     c.add_argument("--plot", help="write a comparison figure (PNG, PDF or SVG)")
     c.set_defaults(func=cmd_compare)
 
 
-__all__ = ["ComparisonResult", "add_cli", "compare"]
+__all__ = ["BAND_VARIANTS", "DRIVE_FOR_MODEL", "TURN_RATIOS", "ComparisonResult",
+           "SensitivityBand", "TurnRow", "add_cli", "band_variants", "compare", "format_turns",
+           "sensitivity_band", "steady_turns"]
