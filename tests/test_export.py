@@ -91,10 +91,27 @@ def test_mjcf_loads_in_mujoco_with_the_vehicles_mass(p3at, mode):
     mujoco = pytest.importorskip("mujoco")
     model = mujoco.MjModel.from_xml_string(
         export.to_mjcf(p3at, ss.Plane.from_degrees(10), mode=mode))
-    assert model.nbody == 6 and model.nu == (0 if mode == "hold" else 4)
+    # torque: a motor per wheel, sides chained; hold and speed: four wheel locks (speed moves
+    # their targets at run time), no actuators
+    assert model.nbody == 6 and model.nu == (4 if mode == "torque" else 0)
+    assert model.neq == (2 if mode == "torque" else 4)
     assert model.body_subtreemass[1] == pytest.approx(p3at.mass.mass, rel=1e-9)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     # subtree CG of the chassis is the vehicle CG, h above the plane along its normal
     normal = ss.Plane.from_degrees(10).rotation()[:, 2]
     assert data.subtree_com[1] @ normal == pytest.approx(p3at.geometry.cg_height, abs=1e-9)
+
+
+def test_mjcf_at_mujoco_defaults_keeps_the_physics_only(p3at):
+    mujoco = pytest.importorskip("mujoco")
+    text = export.to_mjcf(p3at, mujoco_defaults=True)
+    assert "solref" not in text and "impratio" not in text and "integrator" not in text
+    model = mujoco.MjModel.from_xml_string(text)
+    default = mujoco.MjModel.from_xml_string("<mujoco/>")
+    assert model.opt.timestep == default.opt.timestep
+    assert model.opt.integrator == default.opt.integrator
+    assert model.opt.cone == default.opt.cone
+    assert model.body_subtreemass[1] == pytest.approx(p3at.mass.mass, rel=1e-9)
+    assert model.geom_friction[model.geom("wheel1_fl_contact").id][0] == pytest.approx(
+        p3at.tyre.friction_coefficient)

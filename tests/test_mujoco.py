@@ -148,3 +148,158 @@ def test_divergence_raises_simulation_error(p3at):
     with pytest.raises(SimulationError):
         simulate_mujoco(wild, inputs=ss.ConstantTorque(1e6, 1e6), duration=1.0,
                         contact=ContactSettings(), drive="envelope")
+
+
+def test_motor_drive_plateau_is_the_dc_motors(p3at):
+    # drive="motor": a 10 N·m command through the slip model's DC motor. On the flat the
+    # speed settles where each side's torque balances its rolling resistance,
+    # τ = fr (m g / 2) r, and the battery-limited current i = (V − Kt G ω)/R gives that τ:
+    # ω = (V − τ R / (n Kt G)) / (Kt G).
+    tr = simulate_mujoco(p3at, inputs=ss.ConstantTorque(10.0, 10.0), duration=5.0)
+    mo, r = p3at.motor, p3at.geometry.wheel_radius
+    ktg = mo.torque_constant * mo.gear_ratio
+    tau = p3at.tyre.rolling_resistance * p3at.weight / 2 * r
+    omega = (mo.battery_voltage - tau * mo.winding_resistance / (mo.motors_per_side * ktg)) / ktg
+    # 0.5 %: the approach is exponential (J_eff R/(n (Kt G)²) ≈ 0.5 s), e^{-10} is gone by 5 s;
+    # the rest is contact sinkage (0.3 %) and the soft rolling-resistance sign.
+    assert tr.outputs["w1"][-1] == pytest.approx(omega, rel=0.005)
+    assert tr.outputs["tau_left"][-1] == pytest.approx(tau, rel=0.05)  # 5 %: sinkage of N, r
+    assert tr.outputs["current_left"][-1] == pytest.approx(tau / (mo.motors_per_side * ktg),
+                                                           rel=0.05)
+    assert tr.settings["drive"].startswith("DC motor")
+
+
+def test_pi_speed_command_tracks_without_steady_error(p3at):
+    # SpeedCommand (mode "pid"): the PI loop's integral removes the steady error that rolling
+    # resistance would leave a P controller (τ_rr / kp = 0.19 N·m / 20 = 9.6 mm/s).
+    tr = simulate_mujoco(p3at, inputs=ss.drive.SpeedCommand.constant(0.4, 0.4), duration=3.0)
+    rim = tr.outputs["w1"][-1] * p3at.geometry.wheel_radius
+    # 1 mm/s: a tenth of the P-only error; the integral time 0.33 s has settled 9 times over
+    assert rim == pytest.approx(0.4, abs=1e-3)
+    assert np.isfinite(tr.outputs["current_left"]).all()
+
+
+def test_straight_run_agrees_with_slip_model(p3at):
+    # Like-for-like: the same DC motor, the same side inertia J (armature), the same rolling
+    # resistance. Straight, the friction law hardly matters (small slip), so the MuJoCo and
+    # slip runs must cover the same distance.
+    mj = simulate_mujoco(p3at, "straight")
+    sl = ss.simulate(p3at, "straight", model="slip")
+    # 1 %: what separates them is MuJoCo's 0.3 mm contact sinkage (rolling radius −0.3 %),
+    # its pitching start and its soft friction; without the armature MuJoCo's spin-up is 10 %
+    # lighter and the envelope drive would run to another plateau.
+    assert mj.distance() == pytest.approx(sl.distance(), rel=0.01)
+
+
+def test_armature_makes_side_inertia_the_vehicles(p3at):
+    # MuJoCo's own mass matrix: a side's two chained hinges together rotate with J.
+    from skidsteer.export import WHEEL_NAMES, to_mjcf, wheel_armature
+
+    model = mujoco.MjModel.from_xml_string(to_mjcf(p3at))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    dof = [model.joint(n).dofadr[0] for n in WHEEL_NAMES]
+    assert full[dof[0], dof[0]] + full[dof[2], dof[2]] == pytest.approx(
+        p3at.motor.side_inertia, rel=1e-9)
+    assert wheel_armature(p3at) > 0
+    with pytest.raises(ParameterError, match="side_inertia"):
+        wheel_armature(p3at.with_changes(**{"motor.side_inertia": 0.001}))
+
+
+def test_huge_torque_limit_raises_and_leaves_no_log(p3at, tmp_path, monkeypatch, capfd):
+    # issue 14 item 16: MuJoCo's "Nan, Inf or huge value" warning (here on a 1e27 N·m control
+    # from a 1e30 N·m envelope past its no-load speed) must end the run, quietly.
+    monkeypatch.chdir(tmp_path)
+    wild = p3at.with_changes(**{"drive.max_side_torque": 1e30})
+    with pytest.raises(SimulationError, match="huge value"):
+        simulate_mujoco(wild, "curve", drive="envelope")
+    assert list(tmp_path.iterdir()) == []  # no MUJOCO_LOG.TXT
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+    assert mujoco.get_mju_user_warning() is None  # the handler was restored
+
+
+def test_drive_choice_is_checked(p3at):
+    with pytest.raises(ParameterError, match="drive"):
+        simulate_mujoco(p3at, "straight", drive="magic")
+    with pytest.raises(ParameterError, match="PI"):
+        simulate_mujoco(p3at, inputs=ss.drive.SpeedCommand.constant(0.3, 0.3), duration=1,
+                        drive="envelope")
+    bare = ss.vehicle.from_dict({k: v for k, v in ss.vehicle.to_dict(p3at).items()
+                                 if k != "motor"})
+    with pytest.raises(ParameterError, match="motor"):
+        simulate_mujoco(bare, "straight")
+    assert simulate_mujoco(bare, "straight", drive="envelope", duration=0.1).settings[
+        "armature"] == 0
+
+
+@pytest.mark.parametrize("slope_deg", [0.0, 10.0])
+@pytest.mark.parametrize("inputs", [ss.Hold(), ss.ConstantTorque(0.0, 0.0)],
+                         ids=["held", "free"])
+def test_energy_never_rises_with_the_drive_off(p3at, slope_deg, inputs):
+    # Sliding (wheels held) or rolling freely while yawing, from a push: friction and rolling
+    # resistance can only take energy out. Counted: MuJoCo's kinetic energy (chassis, wheels,
+    # armature = rotor spin) + gravity's potential + the soft contacts' elastic energy.
+    init = ss.InitialState(vx=0.5, yaw_rate=0.5)
+    tr = simulate_mujoco(p3at, inputs=inputs, duration=2.0, initial=init,
+                         terrain=ss.Plane.from_degrees(slope_deg))
+    o = tr.outputs
+    energy = o["kinetic_energy"] + o["potential_energy"] + o["contact_energy"]
+    # The elastic term is a linear spring's ½ N δ; MuJoCo's contact impedance rises from 0.95
+    # to 0.99 over the first millimetre of penetration and its force has a damping part, so
+    # the term is uncertain by a few per cent of the stored 0.05–0.1 J: 5 % of the largest
+    # stored energy bounds a rise (the worst seen: a held robot rocking back after braking,
+    # 4 mJ). A drive doing work, or friction doing positive work, would add joules.
+    tol = 0.05 * o["contact_energy"].max()
+    assert np.diff(energy).max() <= tol
+    assert energy.max() <= energy[0] + 1e-6  # never above the start, to round-off
+    assert energy[-1] < energy[0] - 1.0  # and it really dissipated (4–5 J of push)
+
+
+def test_steady_turns_agree_with_slip_friction_circle(p3at):
+    # issue 9: MuJoCo and slip (friction circle) agree on steady yaw rate and radius within
+    # 10 % over speed ratios; three ratios (spin-ish, inner wheel stopped, wide) on short runs.
+    from skidsteer.compare import steady_turns
+
+    rows = steady_turns(p3at, (-0.5, 0.0, 3.0), duration=3.0, discard=1.5)
+    for row in rows:
+        assert row.unsteady < 0.02 * abs(row.yaw_rate["slip"])  # the kept part is steady
+        # 10 %: the issue's agreement claim (measured: under 3 %)
+        assert abs(row.yaw_rate_error) < 0.10
+        assert abs(row.radius_error) < 0.10
+        for k in ("slip", "mujoco"):  # both carry the weight
+            assert row.loads[k].sum() == pytest.approx(p3at.weight, rel=0.01)
+
+
+def test_sensitivity_band_brackets_the_documented_run(p3at):
+    import dataclasses
+
+    from skidsteer.compare import BAND_VARIANTS, sensitivity_band
+    from skidsteer.scenarios import resolve
+
+    sc = dataclasses.replace(resolve("curve"), duration=1.5)  # short: the test stays fast
+    band = sensitivity_band(p3at, sc)
+    assert tuple(band.values["distance"]) == BAND_VARIANTS
+    for q, per in band.values.items():
+        lo, hi = band.band(q)
+        assert lo <= per["documented"] <= hi
+        # 10 %: settings moved by 2× must not move an answer by a tenth (docs/mujoco.md
+        # reports 2–5 % on the full curve); an unconverged setting would move it more
+        assert hi - lo < 0.10 * abs(per["documented"])
+    assert "timestep/2" in band.format_report()
+
+
+def test_rollout_baseline_runs_the_default_model_in_c(p3at):
+    from skidsteer.mujoco_backend import rollout_baseline
+
+    res = rollout_baseline(p3at, side_torques=(2.0, 2.0), n_steps=500, nbatch=2)
+    assert res.timestep == pytest.approx(0.002)  # MuJoCo's default step
+    assert res.states.shape[0] == 2 and np.isfinite(res.states).all()
+    assert res.wall_time > 0
+    # 1 s of 2 N·m a side from rest: the robot rolls forward (+x; state: time, then qpos)
+    assert res.states[0, 1] > 0.05
+    assert res.states[0] == pytest.approx(res.states[1])  # identical copies
+    with pytest.raises(ParameterError, match="n_steps"):
+        rollout_baseline(p3at, n_steps=0)

@@ -77,14 +77,17 @@ STATE_NAMES = ("x", "y", "yaw", "vx", "vy", "wz")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
 OUTPUT_NAMES = ("N1", "N2", "N3", "N4", "tau_left", "tau_right", "current_left",
                 "current_right", "w1", "w2", "w3", "w4", "kinetic_energy", "potential_energy",
-                "min_load_ratio")
+                "contact_energy", "min_load_ratio")
 """Outputs: contact normal forces N1..N4 (N; mean over the steps since the previous sample, see
 :func:`simulate_mujoco`); delivered side drive torques (N·m; 0 with the wheels held, the
 wheel locks' torque, what the wheels need, when held or at prescribed speeds); motor currents per motor (A; ``drive="motor"`` with
 torque or PI commands only, NaN otherwise: a held wheel or an ideal speed source has no motor
 model, as in ``slip``); wheel angular speeds w1..w4 (rad/s, positive rolling forward); MuJoCo's
 kinetic energy (J; chassis, wheels and their armature, so rotor spin included) and
-gravitational potential energy (J, zero at world z = 0); ``min_load_ratio`` (smallest N /
+gravitational potential energy (J, zero at world z = 0); ``contact_energy`` (J), the elastic
+energy stored in the soft contacts, ``Σ ½ Nᵢ δᵢ`` with ``δᵢ`` the penetration (a linear
+spring's; MuJoCo's contacts are soft, about 0.3 mm deep at rest, and give this energy back
+when a wheel unloads, which ``kinetic + potential`` alone does not count); ``min_load_ratio`` (smallest N /
 weight's normal component; 0 while a wheel is off the ground)."""
 
 DRIVES = ("motor", "envelope")
@@ -307,15 +310,16 @@ def _run(mujoco, model, data, messages, vehicle, terrain, inputs, mode, drive, s
     side_tau = [0.0, 0.0]
     current = [math.nan, math.nan]
 
-    def contact_loads() -> np.ndarray:
-        n = np.zeros(4)
+    def contact_loads(elastic: bool = False):
+        n, energy = np.zeros(4), 0.0
         for k in range(data.ncon):
             c = data.contact[k]
             i = wheel_geom.get(c.geom1, wheel_geom.get(c.geom2))
             if i is not None:
                 mujoco.mj_contactForce(model, data, k, force6)
                 n[i] += force6[0]
-        return n
+                energy += 0.5 * force6[0] * max(-c.dist, 0.0)
+        return (n, energy) if elastic else n
 
     locks = [model.equality(f"lock{i + 1}").id for i in range(4)] if mode in (
         "hold", "speed") else []
@@ -346,7 +350,8 @@ def _run(mujoco, model, data, messages, vehicle, terrain, inputs, mode, drive, s
         rec_pos.append(data.xpos[chassis].copy())
         rec_mat.append(data.xmat[chassis].reshape(3, 3).copy())
         rec_vel.append(vel6.copy())
-        rec_out.append((*n, tl, tr, *current, *w, data.energy[1], data.energy[0],
+        elastic = contact_loads(elastic=True)[1]
+        rec_out.append((*n, tl, tr, *current, *w, data.energy[1], data.energy[0], elastic,
                         n.min() / weight_n))
 
     def check(step: int) -> None:
