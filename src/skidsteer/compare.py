@@ -227,7 +227,7 @@ class SensitivityBand:
         for q, per in self.values.items():
             lo, hi = self.band(q)
             base = per["documented"]
-            spread = f"{(hi - lo) / abs(base):.1%}" if base else "—"
+            spread = f"{(hi - lo) / abs(base):.1%}" if abs(base) >= 0.01 else "—"
             lines.append(f"{q:26s} {base:10.3f} {lo:9.3f} {hi:9.3f} {spread:>8s}")
         worst = {q: max(per, key=lambda k, per=per: abs(per[k] - per["documented"]))
                  for q, per in self.values.items()}
