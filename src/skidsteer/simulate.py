@@ -85,11 +85,15 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         if bad:
             raise ParameterError(f"backend = 'mujoco': {bad[0]} applies to the scipy and "
                                  "compiled backends only")
-        from .mujoco_backend import simulate_mujoco
+        from .mujoco_backend import DRIVE_FOR_MODEL, simulate_mujoco
 
+        if model not in DRIVE_FOR_MODEL:
+            raise ParameterError(f"backend = 'mujoco': model = {model!r} has no MuJoCo drive "
+                                 f"law; use one of {sorted(DRIVE_FOR_MODEL)}")
         return simulate_mujoco(run.vehicle, run.scenario, inputs=run.inputs,
                                terrain=run.terrain, duration=run.duration,
-                               initial=run.initial, output_dt=output_dt)
+                               initial=run.initial, output_dt=output_dt,
+                               drive=DRIVE_FOR_MODEL[model])
     params = m.params(run.vehicle, run.terrain, options)
     method = m.method if method is None else method
     rtol = m.tolerances[0] if rtol is None else rtol
