@@ -4,7 +4,9 @@
 name and :func:`load` reads a user scenario from TOML (layout in :func:`from_dict`).
 
 References are the thesis's figures (SPEC.md, "Runs to compare against"): measured on the
-robot, its MATLAB model and its ADAMS model, each for a named quantity (:data:`QUANTITIES`).
+robot, inferred from a measurement (with the assumption stated), its MATLAB model and its ADAMS
+model, each for a named quantity (:data:`QUANTITIES`); :attr:`Reference.basis` says which a
+target is (docs/validation.md).
 """
 
 from __future__ import annotations
@@ -58,27 +60,81 @@ class InitialState:
 QUANTITIES: dict[str, tuple[str, Callable[[Trajectory], float]]] = {
     "distance": ("CG displacement, start to end (m)", lambda tr: tr.distance()),
     "path_length": ("CG path length (m)", lambda tr: tr.path_length()),
-    "marker_circle_diameter": ("circle through the marker 0.23 m behind the CG (m)",
+    "marker_circle_diameter": ("circle through the marker 0.23 m behind the CG, steady part (m)",
                                lambda tr: tr.circle_diameter(MARKER)),
-    "cg_circle_diameter": ("circle through the CG path (m)", lambda tr: tr.circle_diameter()),
+    "cg_circle_diameter": ("circle through the CG path, steady part of the run (m)",
+                           lambda tr: tr.circle_diameter()),
 }
-"""Named scalar results a reference can be compared on: ``name -> (description, function)``."""
+"""Named scalar results a reference can be compared on: ``name -> (description, function)``.
+The circle quantities are NaN where the steady part of the path is no circle
+(:meth:`Trajectory.circle` gives the reason and the fit residual)."""
+
+CIRCLE_POINTS: dict[str, tuple[float, float]] = {
+    "marker_circle_diameter": MARKER,
+    "cg_circle_diameter": (0.0, 0.0),
+}
+"""The circle quantities and the body point (body axes, m) each is fitted through."""
+
+BASES = ("measured", "inferred", "published-model")
+"""What a reference's target figure is: measured on the robot; inferred from a measurement
+under an assumption (never a basis for an error in percent); or a published model's own
+output (the listing's run: a reproduction check)."""
 
 
 @dataclass(frozen=True)
 class Reference:
-    """A thesis figure for one quantity; ``None`` where the thesis gives none."""
+    """The thesis's figures for one quantity; ``None`` where the thesis gives none.
+
+    ``measured`` is a measurement on the robot; ``inferred`` a figure the thesis derived from a
+    measurement under an assumption, stated in ``inference``; ``matlab`` and ``adams`` are the
+    thesis's two models' results (other models, not targets, except where nothing was
+    measured: the listing's own run, whose target is its published MATLAB figure).
+    """
 
     quantity: str
     measured: float | None = None
     matlab: float | None = None
     adams: float | None = None
     note: str = ""
+    inferred: float | None = None
+    inference: str = ""
 
     def __post_init__(self) -> None:
         if self.quantity not in QUANTITIES:
             raise ParameterError(
                 f"reference.quantity = {self.quantity!r}: must be one of {sorted(QUANTITIES)}")
+        for k in ("measured", "matlab", "adams", "inferred"):
+            v = getattr(self, k)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
+                                  or not math.isfinite(v)):
+                raise ParameterError(f"reference.{k} = {v!r}: must be a finite number")
+        if self.measured is not None and self.inferred is not None:
+            raise ParameterError(f"reference {self.quantity!r}: give measured or inferred, "
+                                 "not both (an inference from a measurement is not a target "
+                                 "beside it)")
+        if self.inferred is not None and not self.inference:
+            raise ParameterError(f"reference {self.quantity!r}: an inferred figure needs its "
+                                 "inference (how it was derived, under what assumption)")
+
+    @property
+    def basis(self) -> str | None:
+        """What :attr:`target` is (one of :data:`BASES`); None where there is no figure."""
+        if self.measured is not None:
+            return "measured"
+        if self.inferred is not None:
+            return "inferred"
+        if self.matlab is not None or self.adams is not None:
+            return "published-model"
+        return None
+
+    @property
+    def target(self) -> float | None:
+        """The figure a model is compared on: measured, else inferred, else the published
+        model figure (MATLAB, else ADAMS)."""
+        for v in (self.measured, self.inferred, self.matlab, self.adams):
+            if v is not None:
+                return v
+        return None
 
 
 @dataclass(frozen=True)
@@ -121,8 +177,11 @@ REGISTRY: dict[str, Scenario] = {
             references=(
                 Reference("marker_circle_diameter", measured=0.78, adams=0.72,
                           note="marker 0.23 m behind the CG; ADAMS 'about 0.72 m'"),
-                Reference("cg_circle_diameter", measured=0.32, matlab=0.25,
-                          note="measured CG circle inferred: 0.78/2 − 0.23 = 0.16 m radius"),
+                Reference("cg_circle_diameter", inferred=0.32, matlab=0.25,
+                          inference="the thesis's: 0.78/2 − 0.23 = 0.16 m radius, which "
+                                    "assumes the turning centre on the centreline ahead of "
+                                    "the CG (docs/validation.md)",
+                          note="not measured: only the marker circle was"),
             )),
         Scenario(
             "incline", "Up a 10° outdoor ramp, 10.308 N·m a side for 4 s (thesis 3.2.3)",
@@ -134,7 +193,8 @@ REGISTRY: dict[str, Scenario] = {
             "(thesis appendix A; its published MATLAB figure is about 2.5 m)",
             ConstantTorque(8.2, 8.2), 5.0, terrain=Plane.from_degrees(10.0),
             references=(Reference("distance", matlab=2.5,
-                                  note="the listing as printed; compare the thesis-listing model"),)),
+                                  note="the listing as printed: a reproduction check of the "
+                                       "thesis-listing model, not a measurement"),)),
         Scenario(
             "circle-flat", "Right side driven at twice the left (20 / 10 N·m), flat, 10 s "
             "(thesis 4.2.1, ADAMS only; a closed circle)",
@@ -217,7 +277,7 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
         max_side_torque = 20.0
         [[reference]]                # optional
         quantity = "distance"
-        measured = 4.62
+        measured = 4.62              # or inferred = .. with inference = "how, assuming what"
     """
     allowed = {"name", "description", "duration", "terrain", "initial", "inputs", "drive",
                "reference"}
@@ -259,7 +319,8 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
         raise ParameterError("reference: expected an array of tables ([[reference]])")
     references = []
     for i, r in enumerate(refs):
-        bad = sorted(set(r) - {"quantity", "measured", "matlab", "adams", "note"})
+        bad = sorted(set(r) - {"quantity", "measured", "matlab", "adams", "note", "inferred",
+                               "inference"})
         if bad:
             raise ParameterError(f"reference[{i}].{bad[0]}: unknown key")
         references.append(Reference(**r))

@@ -99,13 +99,43 @@ class Trajectory:
         """Plane path (N, 2) of the body point ``point`` (body x, y in m)."""
         return metrics.body_point_track(self.plane_xy, self.heading, point)
 
+    def steady_from(self, point: tuple[float, float] = (0.0, 0.0),
+                    tol: float = metrics.STEADY_TOLERANCE) -> float:
+        """Start (s) of the steady part of the run for a body point: the first time after
+        which its velocity in body axes and the yaw rate stay within ``tol`` (relative) of
+        their final values (:func:`skidsteer.metrics.steady_index`)."""
+        return float(self.t[metrics.steady_index(self.velocity, point, tol)])
+
+    def circle(self, point: tuple[float, float] = (0.0, 0.0), t_from: float | None = None,
+               **rule) -> metrics.CircleFit:
+        """Least-squares circle through a body point's path over the steady part of the run.
+
+        Parameters
+        ----------
+        point : (x, y)
+            Body point, m (body axes); default the CG, the thesis's marker is :data:`MARKER`.
+        t_from : float, optional
+            Start of the fitted window, s; default the steady-state rule's
+            (:meth:`steady_from`).
+        **rule
+            ``tol``, ``min_turn`` (rad), ``max_relative_residual``: the rule's constants
+            (:func:`skidsteer.metrics.steady_circle`).
+
+        Returns
+        -------
+        skidsteer.metrics.CircleFit
+            Diameter and RMS residual (m), window start, heading change, centre; its
+            ``diameter`` is None, with a ``reason``, where the path is no circle.
+        """
+        return metrics.steady_circle(self.t, self.plane_xy, self.heading, self.velocity,
+                                     point, t_from, **rule)
+
     def circle_diameter(self, point: tuple[float, float] = (0.0, 0.0),
-                        t_from: float = 0.0) -> float:
-        """Diameter (m) of the least-squares circle through a body point's path after
-        ``t_from`` s (default the CG; the thesis's marker is :data:`MARKER`)."""
-        sel = self.t >= t_from
-        _, r, _ = metrics.fit_circle(self.point_path(point)[sel])
-        return 2 * r
+                        t_from: float | None = None) -> float:
+        """Diameter (m) of :meth:`circle`: the steady part's circle through a body point's
+        path (default the CG), or NaN where that path is no circle."""
+        d = self.circle(point, t_from).diameter
+        return float("nan") if d is None else d
 
     # ---- export -------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike | None = None) -> str:

@@ -1,10 +1,18 @@
-"""Model vs measured vs thesis: the validation table for the thesis's runs.
+"""Model vs measurement: the validation table for the thesis's runs.
 
 For each measured run (``straight``, ``curve``, ``incline``; SPEC.md) and each quantity the
-thesis reports, the table holds the robot's measured figure, the thesis's MATLAB and ADAMS
-figures, and each of our models' result, with errors in percent against the measured figure.
-The listing's own published run (``listing-incline``) is added, compared with its published
-MATLAB figure.
+thesis reports, a row holds the target figure with its basis (``measured`` on the robot, or
+``inferred`` from a measurement under a stated assumption), the thesis's MATLAB and ADAMS
+figures (other models, shown for comparison, not targets) and each of our model variants'
+result. Errors in percent are computed only against a measured target, never against an
+inferred one. The listing's own published run (``listing-incline``) is added as a
+reproduction check: its target is the listing's published MATLAB figure (basis
+``published-model``).
+
+Circles are fitted to the steady part of each path (:meth:`skidsteer.Trajectory.circle`);
+each circle comes with its RMS fit residual, or with the reason there is none. The curve's
+CG-circle row also shows the CG circle the measured marker circle implies with the turning
+centre abeam the CG (:func:`skidsteer.metrics.cg_circle_abeam`). See docs/validation.md.
 """
 
 from __future__ import annotations
@@ -13,8 +21,10 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
-from .scenarios import QUANTITIES, get
+from . import metrics
+from .scenarios import BASES, CIRCLE_POINTS, QUANTITIES, get
 from .simulate import MODELS, SimulationError, simulate
+from .trajectory import MARKER
 from .vehicle import CONTACT_LAWS, ParameterError, Vehicle, pioneer3at
 
 RUNS = ("straight", "curve", "incline", "listing-incline")
@@ -66,27 +76,85 @@ def run_variants(vehicle: Vehicle, run: str, variants=VARIANTS) -> dict[str, obj
 
 @dataclass
 class Row:
+    """One target: a quantity of a run, its target figure and every variant's result.
+
+    Attributes
+    ----------
+    run, quantity : str
+        Scenario name and :data:`~skidsteer.scenarios.QUANTITIES` key.
+    basis : str
+        What ``target`` is: ``"measured"``, ``"inferred"`` or ``"published-model"``
+        (:data:`~skidsteer.scenarios.BASES`).
+    target : float or None
+        The figure compared against, m.
+    matlab, adams : float or None
+        The thesis's MATLAB and ADAMS figures, m (other models, not targets).
+    models : dict
+        ``{variant: value}`` in m; None where the variant failed or gives no circle.
+    failures : dict
+        ``{variant: message}`` of the variants that did not run through.
+    note, source : str
+        Remarks on the figures; where the target comes from.
+    implied : dict
+        Other figures of the same quantity inferred from the run's measurements,
+        ``{how: value}`` (m), e.g. the CG circle with the turning centre abeam the CG.
+    residuals : dict
+        Circle rows: ``{variant: RMS radial residual of the fit}``, m.
+    windows : dict
+        Circle rows: ``{variant: start of the fitted (steady) window}``, s.
+    centres : dict
+        Circle rows: ``{variant: [x, y]}``, the turning centre relative to the CG in body
+        axes, m.
+    no_circle : dict
+        Circle rows: ``{variant: why its path gives no circle}``.
+    """
+
     run: str
     quantity: str
-    basis: str                      # "measured" or "matlab": what the errors are relative to
-    measured: float | None
+    basis: str
+    target: float | None
     matlab: float | None
     adams: float | None
     models: dict[str, float | None] = field(default_factory=dict)
     failures: dict[str, str] = field(default_factory=dict)
     note: str = ""
+    source: str = ""
+    implied: dict[str, float] = field(default_factory=dict)
+    residuals: dict[str, float | None] = field(default_factory=dict)
+    windows: dict[str, float] = field(default_factory=dict)
+    centres: dict[str, list[float] | None] = field(default_factory=dict)
+    no_circle: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.basis not in BASES:
+            raise ParameterError(f"row basis = {self.basis!r}: must be one of {list(BASES)}")
 
     def error(self, value: float | None) -> float | None:
-        """Percent error of ``value`` against the row's basis figure."""
-        ref = self.measured if self.basis == "measured" else self.matlab
-        if value is None or ref is None:
+        """Percent error of ``value`` against the target; None against an inferred target
+        (an inference is not a measurement to be wrong against)."""
+        if self.basis == "inferred" or value is None or self.target is None:
             return None
-        return 100.0 * (value - ref) / ref
+        return 100.0 * (value - self.target) / self.target
+
+    def thesis_error(self, which: str) -> float | None:
+        """Percent error of the thesis's ``"matlab"`` or ``"adams"`` figure against a
+        measured target; None otherwise (against an inference, or where the figure is the
+        target itself)."""
+        return self.error(getattr(self, which)) if self.basis == "measured" else None
+
+
+_SOURCES = {"measured": "measured on the robot",
+            "published-model": "the listing's published MATLAB figure (thesis appendix A)"}
 
 
 def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
                     trajectories: dict | None = None) -> list[Row]:
     """Simulate each run with each model variant and collect the table rows.
+
+    Each of a run's references gives one row whose target is its measured figure, else its
+    inferred one, else its published-model figure (:attr:`Reference.basis`). Circle
+    quantities are fitted to the steady part of each path (:meth:`Trajectory.circle`); a
+    variant whose path is no circle there has value None and its reason in ``no_circle``.
 
     ``trajectories``, if given, is filled with ``{run: {variant: Trajectory or error}}``.
     """
@@ -98,19 +166,49 @@ def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
         if trajectories is not None:
             trajectories[run] = results
         for ref in sc.references:
-            row = Row(run=run, quantity=ref.quantity,
-                      basis="measured" if ref.measured is not None else "matlab",
-                      measured=ref.measured, matlab=ref.matlab, adams=ref.adams, note=ref.note)
-            fn = QUANTITIES[ref.quantity][1]
+            if ref.basis is None:
+                continue
+            row = Row(run=run, quantity=ref.quantity, basis=ref.basis, target=ref.target,
+                      matlab=ref.matlab, adams=ref.adams, note=ref.note,
+                      source=ref.inference or _SOURCES[ref.basis],
+                      implied=implied_figures(sc.references, ref.quantity))
             for m, res in results.items():
                 if isinstance(res, SimulationError):
                     row.models[m] = None
                     row.failures[m] = str(res)
+                elif ref.quantity in CIRCLE_POINTS:
+                    c = res.circle(CIRCLE_POINTS[ref.quantity])
+                    row.models[m] = c.diameter
+                    row.residuals[m] = c.residual
+                    row.windows[m] = c.t_from
+                    row.centres[m] = None if c.centre_body is None else [
+                        float(v) for v in c.centre_body]
+                    if c.reason:
+                        row.no_circle[m] = c.reason
                 else:
-                    v = fn(res)
+                    v = QUANTITIES[ref.quantity][1](res)
                     row.models[m] = v if math.isfinite(v) else None
             rows.append(row)
     return rows
+
+
+ABEAM = "measured marker circle, turning centre abeam the CG"
+
+
+def implied_figures(references, quantity: str) -> dict[str, float]:
+    """Figures of ``quantity`` that a run's measurements imply, ``{how: value}`` (m).
+
+    The CG circle of a run with a measured marker circle: with the turning centre abeam the
+    CG, ``D_cg = 2 √((D_m/2)² − d²)`` (:func:`skidsteer.metrics.cg_circle_abeam`, d the
+    marker's 0.23 m offset). Empty for every other quantity.
+    """
+    if quantity != "cg_circle_diameter":
+        return {}
+    marker = next((r.measured for r in references
+                   if r.quantity == "marker_circle_diameter" and r.measured is not None), None)
+    if marker is None:
+        return {}
+    return {ABEAM: metrics.cg_circle_abeam(marker, MARKER[0])}
 
 
 # ---- predictive mode -------------------------------------------------------------------------
@@ -212,37 +310,88 @@ def cell(value: float | None, err: float | None) -> str:
     return f"{value:.3f}" + (f" ({err:+.1f}%)" if err is not None else "")
 
 
+def target_cell(row: Row) -> str:
+    """The target, and any figure the measurements imply beside it (e.g. ``0.320; centre
+    abeam the CG 0.630``)."""
+    text = cell(row.target, None)
+    for how, v in row.implied.items():
+        text += f"; {'centre abeam the CG' if how == ABEAM else how} {v:.3f}"
+    return text
+
+
+def model_cell(row: Row, variant: str) -> str:
+    """A variant's cell: value (error in percent where the target is not inferred), the
+    circle fit's RMS residual, or why there is no figure (``stalled``, ``not run``,
+    ``no circle``)."""
+    if variant in row.failures:
+        return failure_word(row.failures[variant])
+    if variant in row.no_circle:
+        return "no circle"
+    value = row.models[variant]
+    text = cell(value, row.error(value))
+    res = row.residuals.get(variant)
+    if value is not None and res is not None:
+        text += f" rms {1000 * res:.2g} mm"
+    return text
+
+
+BASIS_NOTE = ("Basis: measured = measured on the robot, errors in percent against it; inferred = "
+              "derived from a measurement under an assumption, no errors computed against it; "
+              "published-model = the listing's own published MATLAB figure, the percentage a "
+              "reproduction check. Thesis MATLAB and ADAMS are other models, shown for "
+              "comparison (their errors against measured targets only). Circles: fitted to the "
+              "steady part of the path (from where the point's body-axis velocity and the yaw "
+              f"rate stay within {100 * metrics.STEADY_TOLERANCE:g}% of their final values), "
+              "with the RMS radial residual of the fit; no circle where the steady part turns "
+              f"less than {math.degrees(metrics.MIN_TURN):.0f}° or the residual exceeds "
+              f"{100 * metrics.MAX_RELATIVE_RESIDUAL:g}% of the radius. docs/validation.md.")
+
+
+def row_notes(rows: list[Row]) -> list[str]:
+    """Sorted one-line notes: where each target comes from, why a variant gives no circle,
+    and each failure."""
+    notes = {f"{r.run}, {r.quantity} ({r.basis}): {r.source}" + (
+        f"; {r.note}" if r.note else "") for r in rows}
+    notes |= {f"{r.run}, {r.quantity}: {how}: {v:.3f} m (inferred, not a target)"
+              for r in rows for how, v in r.implied.items()}
+    notes |= {f"no circle — {m} on {r.run}, {r.quantity}: {why}"
+              for r in rows for m, why in r.no_circle.items()}
+    notes |= {f"{failure_word(msg)} — {m} on {r.run}: {msg}"
+              for r in rows for m, msg in r.failures.items()}
+    return sorted(notes)
+
+
+TABLE_HEAD = ("run", "quantity (m)", "basis", "target", "thesis MATLAB", "thesis ADAMS")
+
+
 def format_table(rows: list[Row]) -> str:
-    """Plain-text (Markdown-compatible) table; errors against the measured run."""
+    """Plain-text (Markdown-compatible) table with its notes; :data:`BASIS_NOTE` explains it."""
     models = list(rows[0].models) if rows else []
-    head = ["run", "quantity (m)", "measured", "thesis MATLAB", "thesis ADAMS", *models]
+    head = [*TABLE_HEAD, *models]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        matlab_err = r.error(r.matlab) if r.basis == "measured" else None
-        cells = [r.run, r.quantity, cell(r.measured, None), cell(r.matlab, matlab_err),
-                 cell(r.adams, r.error(r.adams))]
-        for m in models:
-            cells.append(failure_word(r.failures[m]) if m in r.failures else cell(r.models[m],
-                                                                 r.error(r.models[m])))
+        cells = [r.run, r.quantity, r.basis, target_cell(r),
+                 cell(r.matlab, r.thesis_error("matlab")),
+                 cell(r.adams, r.thesis_error("adams")),
+                 *(model_cell(r, m) for m in models)]
         lines.append("| " + " | ".join(cells) + " |")
-    notes = sorted({f"{failure_word(msg)} — {m} on {r.run}: {msg}"
-                    for r in rows for m, msg in r.failures.items()})
-    if notes:
-        lines.append("")
-        lines.extend(notes)
-    lines.append("")
-    lines.append("Errors in percent against the measured figure (listing-incline: against the "
-                 "published MATLAB figure).")
+    lines += ["", *row_notes(rows), "", BASIS_NOTE]
     return "\n".join(lines)
 
 
 def to_json(rows: list[Row], predictions: list[Prediction] | None = None) -> str:
-    """Rows (each with its errors) and, if given, the predictive results, as JSON."""
+    """Rows (each with its basis, errors and circle residuals), the circle-fit rule and, if
+    given, the predictive results, as JSON. ``errors_percent`` is null throughout a row whose
+    target is inferred."""
     out = []
     for r in rows:
         d = asdict(r)
-        d["errors_percent"] = {"matlab": r.error(r.matlab), "adams": r.error(r.adams),
+        d["errors_percent"] = {"matlab": r.thesis_error("matlab"),
+                               "adams": r.thesis_error("adams"),
                                **{m: r.error(v) for m, v in r.models.items()}}
         out.append(d)
+    rule = {"steady_tolerance": metrics.STEADY_TOLERANCE,
+            "min_turn_deg": math.degrees(metrics.MIN_TURN),
+            "max_relative_residual": metrics.MAX_RELATIVE_RESIDUAL}
     preds = None if predictions is None else [asdict(p) for p in predictions]
-    return json.dumps({"rows": out, "predictions": preds}, indent=2)
+    return json.dumps({"rows": out, "circle_fit": rule, "predictions": preds}, indent=2)
