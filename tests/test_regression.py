@@ -58,10 +58,12 @@ def test_curve_run_turns_left_but_wider_than_measured(p3at):
     """The thesis's verdict, reproduced: the Coulomb model does not match curved motion. The
     drive's yaw moment (t/2)(9+5)/r = 25.7 N·m is below the Coulomb moment of a full skid,
     µ(a N_f + b N_r) + fr W t/2 = 26.0 N·m, so the robot cannot keep spinning and drives a
-    wide arc. This test pins that qualitative finding, not a number."""
+    wide arc. This test pins that qualitative finding, not a number: the steady part of the
+    marker path is no circle at all, or one more than twice the measured 0.78 m."""
     tr = ss.simulate(p3at, "curve")
     assert tr.state("yaw")[-1] > 0.5  # turned left (right side pushes forward)
-    assert tr.circle_diameter(ss.MARKER) > 2 * 0.78
+    marker = tr.circle(ss.MARKER)
+    assert marker.diameter is None or marker.diameter > 2 * 0.78
     g, mu, fr = p3at.geometry, 0.506, 0.043
     w = p3at.weight
     nf, nr = w * g.cg_to_rear_axle / g.wheelbase, w * g.cg_to_front_axle / g.wheelbase
@@ -74,9 +76,14 @@ def test_validation_rows_cover_the_three_measured_runs(p3at):
     from skidsteer.validate import format_table, validation_rows
 
     rows = validation_rows(p3at, models=("coulomb",), runs=("straight", "curve", "incline"))
-    assert [r.run for r in rows] == ["straight", "curve", "curve", "incline"]
+    assert [(r.run, r.basis) for r in rows] == [
+        ("straight", "measured"), ("curve", "measured"), ("curve", "inferred"),
+        ("incline", "measured")]
     for r in rows:
-        assert r.measured is not None and r.models["coulomb"] is not None
+        assert r.target is not None
+        # every variant gives a figure, or says why it gives none
+        assert r.models["coulomb"] is not None or "coulomb" in r.no_circle
     assert rows[0].error(4.62 * 1.1) == pytest.approx(10.0)
+    assert rows[2].error(0.32 * 1.1) is None  # the CG circle is inferred, not measured
     text = format_table(rows)
     assert "4.620" in text and "coulomb" in text
