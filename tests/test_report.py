@@ -17,7 +17,8 @@ import skidsteer as ss
 from skidsteer import report, validate
 from skidsteer.vehicle import dumps
 
-MODELS = ("coulomb", "slip:friction-circle")
+SLIP = "slip:friction-circle"
+MODELS = ("coulomb", SLIP)
 FIGURES = [f"fig-{run}-{kind}" for run in ("straight", "curve", "incline")
            for kind in ("paths", "velocities")]
 
@@ -72,6 +73,34 @@ class Page(HTMLParser):
         return out
 
 
+def _row_cells(text: str, quantity: str) -> list[str]:
+    """Text of each cell of the validation table's row for ``quantity``."""
+
+    class Cells(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.rows, self._cell = [], None
+
+        def handle_starttag(self, tag, attrs):
+            if tag == "tr":
+                self.rows.append([])
+            elif tag == "td":
+                self._cell = ""
+
+        def handle_endtag(self, tag):
+            if tag == "td":
+                self.rows[-1].append(self._cell)
+                self._cell = None
+
+        def handle_data(self, data):
+            if self._cell is not None:
+                self._cell += data
+
+    p = Cells()
+    p.feed(text[text.index('<table id="validation">'):])
+    return next(r for r in p.rows if len(r) > 1 and r[1] == quantity)
+
+
 def _png(uri: str) -> bytes:
     prefix = "data:image/png;base64,"
     assert uri.startswith(prefix)
@@ -119,18 +148,24 @@ def test_page_has_the_table_every_figure_and_the_vehicle(small, page_text):
     page = Page(page_text)
     assert page_text.startswith("<!DOCTYPE html>")
     table = page.text_by_id["validation"]
-    for head in ("measured", "thesis MATLAB", "thesis ADAMS", *MODELS):
+    for head in ("basis", "target", "thesis MATLAB", "thesis ADAMS", *MODELS):
         assert head in table
     # one body row per validation row, plus the header row
     assert len(page.find("tr")) == len(rows) + 1
-    curve = next(r for r in rows if r.run == "curve")
-    value = curve.models["coulomb"]
-    assert "4.620" in table and f"{value:.3f} ({curve.error(value):+.1f}%)" in table
+    marker, cg = (r for r in rows if r.run == "curve")
+    value, res = marker.models[SLIP], marker.residuals[SLIP]
+    assert "4.620" in table
+    assert f"{value:.3f} ({marker.error(value):+.1f}%) rms {1000 * res:.2g} mm" in table
+    # the inferred CG circle: both inferences shown, the model's value without an error
+    cells = _row_cells(page_text, "cg_circle_diameter")
+    assert cells[2:4] == ["inferred", "0.320; centre abeam the CG 0.630"]
+    assert cells[-1] == f"{cg.models[SLIP]:.3f} rms {1000 * cg.residuals[SLIP]:.2g} mm"
+    assert "%" not in "".join(cells[4:])
     assert list(page.figure_images()) == FIGURES
     for fig_id in FIGURES:
         assert len(page.text_by_id[fig_id].strip()) > 80  # every figure has a real caption
     curve = page.text_by_id["fig-curve-paths"]
-    assert "0.78 m" in curve and "not recorded" in curve and "centred" in curve
+    assert "0.78 m" in curve and "not recorded" in curve and "steady" in curve
     assert "4.62 m" in page.text_by_id["fig-straight-paths"]
     assert "2.54 m" in page.text_by_id["fig-incline-paths"]
     assert page.text_by_id["vehicle-toml"] == dumps(vehicle)

@@ -21,7 +21,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from . import __version__, metrics, validate
+from . import __version__, validate
 from .calibrate import MEASURED, PARAMETERS
 from .scenarios import QUANTITIES, get
 from .simulate import SimulationError
@@ -123,19 +123,27 @@ def path_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
         for lab, tr in trajs.items():
             st = styles[lab]
             mk = tr.point_path(MARKER)
+            fit = tr.circle(MARKER)
             ax.plot(*tr.plane_xy.T, color=st["color"], lw=0.6, alpha=0.5)
-            ax.plot(*mk.T, **st, label=f"{lab}: marker ⌀ {tr.circle_diameter(MARKER):.2f} m")
-            centre, _, _ = metrics.fit_circle(mk)
-            ax.add_patch(Circle(centre, diameter / 2, fill=False, ec=st["color"], ls=":",
-                                lw=1.4))
+            text = (f"⌀ {fit.diameter:.2f} m, rms {1000 * fit.residual:.2g} mm"
+                    if fit.diameter is not None else "no circle")
+            ax.plot(*mk.T, **st, label=f"{lab}: marker {text}")
+            i0 = int(np.searchsorted(tr.t, fit.t_from))
+            ax.plot(*mk[i0], marker="o", ms=5, color=st["color"], ls="none")
+            if fit.diameter is not None:
+                ax.add_patch(Circle(fit.centre, diameter / 2, fill=False, ec=st["color"],
+                                    ls=":", lw=1.4))
         ax.plot([], [], color="k", ls=":", label=f"measured marker circle ⌀ {diameter:.2f} m")
+        ax.plot([], [], color="k", marker="o", ms=5, ls="none", label="start of the steady part")
         caption = (
             f"Curve run: the path of the pen marker {abs(MARKER[0]):.2f} m behind the CG (thick) "
-            "and of the CG (thin) of each model variant, in the floor plane. The dotted circles "
-            f"are the measured marker circle, ⌀ {diameter:.2f} m. Its position was not "
-            "recorded, so each is centred on the least-squares circle through that variant's "
-            "own marker path (in the variant's colour): a variant matches where its marker "
-            "trace lies on its dotted circle.")
+            "and of the CG (thin) of each model variant, in the floor plane; the dot marks where "
+            "its steady part starts, the part its circle is fitted to. The dotted circles are "
+            f"the measured marker circle, ⌀ {diameter:.2f} m. Its position was not recorded, so "
+            "each is centred on the least-squares circle through that variant's own steady "
+            "marker path (in the variant's colour): a variant matches where its marker trace "
+            "lies on its dotted circle. A variant whose steady part is no circle (too little "
+            "turn, or too large a residual) gets none.")
     else:
         dist = _measured(run, "distance")
         for lab, tr in trajs.items():
@@ -216,7 +224,8 @@ def _e(text: object) -> str:
 
 
 def validation_table(rows: list[Row]) -> str:
-    """The validation table as HTML: every variant next to measured, MATLAB and ADAMS.
+    """The validation table as HTML: each target with its basis, the thesis's MATLAB and ADAMS
+    figures, and every variant's result (circles with their fit residual).
 
     Parameters
     ----------
@@ -229,33 +238,30 @@ def validation_table(rows: list[Row]) -> str:
         A ``<table id="validation">`` with its notes.
     """
     models = list(rows[0].models) if rows else []
-    head = ["measured", "thesis MATLAB", "thesis ADAMS", *models]
+    head = ["target", "thesis MATLAB", "thesis ADAMS", *models]
     out = ['<table id="validation">', "<thead><tr>", '<th class="text">run</th>',
-           '<th class="text">quantity (m)</th>', *(f"<th>{_e(h)}</th>" for h in head),
-           "</tr></thead>", "<tbody>"]
+           '<th class="text">quantity (m)</th>', '<th class="text">basis</th>',
+           *(f"<th>{_e(h)}</th>" for h in head), "</tr></thead>", "<tbody>"]
     for r in rows:
-        matlab_err = r.error(r.matlab) if r.basis == "measured" else None
-        cells = [cell(r.measured, None), cell(r.matlab, matlab_err),
-                 cell(r.adams, r.error(r.adams))]
+        cells = [validate.target_cell(r), cell(r.matlab, r.thesis_error("matlab")),
+                 cell(r.adams, r.thesis_error("adams"))]
         tds = [f"<td>{_e(c)}</td>" for c in cells]
         for m in models:
-            if m in r.failures:
-                word = validate.failure_word(r.failures[m])
-                tds.append(f'<td class="failed" title="{_e(r.failures[m])}">{word}</td>')
+            text = validate.model_cell(r, m)
+            why = r.failures.get(m) or r.no_circle.get(m)
+            if why:
+                tds.append(f'<td class="failed" title="{_e(why)}">{_e(text)}</td>')
             else:
-                tds.append(f"<td>{_e(cell(r.models[m], r.error(r.models[m])))}</td>")
+                tds.append(f"<td>{_e(text)}</td>")
         out.append(f'<tr><td class="text">{_e(r.run)}</td>'
                    f'<td class="text" title="{_e(QUANTITIES[r.quantity][0])}">'
-                   f"{_e(r.quantity)}</td>{''.join(tds)}</tr>")
+                   f'{_e(r.quantity)}</td><td class="text" title="{_e(r.source)}">'
+                   f"{_e(r.basis)}</td>{''.join(tds)}</tr>")
     out.append("</tbody></table>")
-    out.append('<p class="note">Errors in percent against the measured figure '
-               "(listing-incline: against the thesis's published MATLAB figure). "
+    out.append(f'<p class="note">{_e(validate.BASIS_NOTE)} '
                "Quantities: " + "; ".join(f"{_e(q)}: {_e(d)}" for q, (d, _) in QUANTITIES.items()
                                           if any(r.quantity == q for r in rows)) + ".</p>")
-    notes = sorted({f"{r.run}, {r.quantity}: {r.note}" for r in rows if r.note})
-    failures = sorted({f"{validate.failure_word(msg)} — {m} on {r.run}: {msg}"
-                       for r in rows for m, msg in r.failures.items()})
-    items = [*notes, *failures]
+    items = validate.row_notes(rows)
     if items:
         out.append('<ul class="note">' + "".join(f"<li>{_e(i)}</li>" for i in items) + "</ul>")
     return "\n".join(out)
@@ -340,9 +346,10 @@ def build_html(vehicle: Vehicle, rows: list[Row], trajectories: dict,
              f"<title>skidsteer validation report — {_e(vehicle.name)}</title>",
              f"<style>{_CSS}</style>", "</head>", "<body>",
              "<h1>skidsteer validation report</h1>",
-             (f"<p>Vehicle <b>{_e(vehicle.name)}</b>; skidsteer {_e(__version__)}. The "
-              "thesis's measured runs against its MATLAB and ADAMS models and against each of "
-              "our model variants.</p>"),
+             (f"<p>Vehicle <b>{_e(vehicle.name)}</b>; skidsteer {_e(__version__)}. Each of "
+              "our model variants against what the thesis measured on the robot; the thesis's "
+              "MATLAB and ADAMS figures are shown beside them as other models, and inferred "
+              "figures without errors (docs/validation.md).</p>"),
              '<h2 id="validation-heading">Validation</h2>', validation_table(rows)]
     if predictions is not None:
         parts += ['<h2 id="predictions-heading">Predictive mode</h2>',
