@@ -158,7 +158,7 @@ def test_page_has_the_table_every_figure_and_the_vehicle(small, page_text):
     assert f"{value:.3f} ({marker.error(value):+.1f}%) rms {1000 * res:.2g} mm" in table
     # the inferred CG circle: both inferences shown, the model's value without an error
     cells = _row_cells(page_text, "cg_circle_diameter")
-    assert cells[2:4] == ["inferred", "0.320; centre abeam the CG 0.630"]
+    assert cells[2:4] == ["0.320; centre abeam the CG 0.630", "inferred"]
     assert cells[-1] == f"{cg.models[SLIP]:.3f} rms {1000 * cg.residuals[SLIP]:.2g} mm"
     assert "%" not in "".join(cells[4:])
     assert list(page.figure_images()) == FIGURES

@@ -12,6 +12,7 @@ from scipy.integrate import cumulative_trapezoid
 import skidsteer as ss
 from skidsteer import metrics, scenarios, validate
 from skidsteer.validate import Row
+from skidsteer.vehicle import CONTACT_LAWS
 
 D = 0.23  # the thesis's marker offset behind the CG, m
 MARKER = (-D, 0.0)
@@ -172,6 +173,21 @@ def test_curve_circles_do_not_depend_on_the_steady_band(slip_rows):
         d = [tr.circle(point, tol=tol).diameter for tol in (0.05, 0.02, 0.01)]
         assert None not in d
         assert max(d) / min(d) - 1 < 0.01
+
+
+def test_every_model_turns_about_a_centre_abeam_the_cg(p3at):
+    """docs/validation.md: the abeam inference is the one consistent with the models. Each
+    contact law's steady curve circle has its centre within 1 cm of abeam the CG (x_c, body
+    axes); the thesis's inference needs x_c = 0.16 m, and at 1 cm the abeam and the exact
+    relation R_cg² = R_m² − 2 x_c d − d² differ by under 2 % in D_cg."""
+    circles = 0
+    for law in CONTACT_LAWS:
+        tr = ss.simulate(p3at.with_changes(**{"contact.law": law}), "curve", model="slip")
+        c = tr.circle(MARKER)
+        if c.diameter is not None:
+            circles += 1
+            assert abs(c.centre_body[0]) < 0.01, law
+    assert circles > 0  # the claim is about the models that turn circles: some must
 
 
 def test_rows_carry_their_basis_and_no_error_against_an_inference(slip_rows):

@@ -87,7 +87,7 @@ the band above) a quarter turn fixes the diameter; a half turn is not needed."""
 MAX_RELATIVE_RESIDUAL = 0.05
 """Largest RMS radial residual, as a fraction of the fitted radius, for a path to count as a
 circle: 5 %. A window that passes the steady rule has its radius constant to about ±4 %, which
-leaves an RMS residual of at most about 1–2 % of the radius; above 5 % the path is a spiral,
+leaves an RMS residual of a few percent of the radius at most; above 5 % the path is a spiral,
 a drift or noise, not a circle."""
 
 

@@ -238,14 +238,15 @@ def validation_table(rows: list[Row]) -> str:
         A ``<table id="validation">`` with its notes.
     """
     models = list(rows[0].models) if rows else []
-    head = ["target", "thesis MATLAB", "thesis ADAMS", *models]
+    head = ["thesis MATLAB", "thesis ADAMS", *models]
     out = ['<table id="validation">', "<thead><tr>", '<th class="text">run</th>',
-           '<th class="text">quantity (m)</th>', '<th class="text">basis</th>',
+           '<th class="text">quantity (m)</th>', "<th>target</th>", '<th class="text">basis</th>',
            *(f"<th>{_e(h)}</th>" for h in head), "</tr></thead>", "<tbody>"]
     for r in rows:
-        cells = [validate.target_cell(r), cell(r.matlab, r.thesis_error("matlab")),
-                 cell(r.adams, r.thesis_error("adams"))]
-        tds = [f"<td>{_e(c)}</td>" for c in cells]
+        tds = [f"<td>{_e(validate.target_cell(r))}</td>",
+               f'<td class="text" title="{_e(r.source)}">{_e(r.basis)}</td>',
+               *(f"<td>{_e(c)}</td>" for c in (cell(r.matlab, r.thesis_error("matlab")),
+                                               cell(r.adams, r.thesis_error("adams"))))]
         for m in models:
             text = validate.model_cell(r, m)
             why = r.failures.get(m) or r.no_circle.get(m)
@@ -255,8 +256,7 @@ def validation_table(rows: list[Row]) -> str:
                 tds.append(f"<td>{_e(text)}</td>")
         out.append(f'<tr><td class="text">{_e(r.run)}</td>'
                    f'<td class="text" title="{_e(QUANTITIES[r.quantity][0])}">'
-                   f'{_e(r.quantity)}</td><td class="text" title="{_e(r.source)}">'
-                   f"{_e(r.basis)}</td>{''.join(tds)}</tr>")
+                   f"{_e(r.quantity)}</td>{''.join(tds)}</tr>")
     out.append("</tbody></table>")
     out.append(f'<p class="note">{_e(validate.BASIS_NOTE)} '
                "Quantities: " + "; ".join(f"{_e(q)}: {_e(d)}" for q, (d, _) in QUANTITIES.items()

@@ -361,7 +361,7 @@ def row_notes(rows: list[Row]) -> list[str]:
     return sorted(notes)
 
 
-TABLE_HEAD = ("run", "quantity (m)", "basis", "target", "thesis MATLAB", "thesis ADAMS")
+TABLE_HEAD = ("run", "quantity (m)", "target", "basis", "thesis MATLAB", "thesis ADAMS")
 
 
 def format_table(rows: list[Row]) -> str:
@@ -370,7 +370,7 @@ def format_table(rows: list[Row]) -> str:
     head = [*TABLE_HEAD, *models]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        cells = [r.run, r.quantity, r.basis, target_cell(r),
+        cells = [r.run, r.quantity, target_cell(r), r.basis,
                  cell(r.matlab, r.thesis_error("matlab")),
                  cell(r.adams, r.thesis_error("adams")),
                  *(model_cell(r, m) for m in models)]
