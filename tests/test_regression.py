@@ -81,8 +81,10 @@ def test_validation_rows_cover_the_three_measured_runs(p3at):
         ("incline", "measured")]
     for r in rows:
         assert r.target is not None
-        # every variant gives a figure, or says why it gives none
+        # every variant gives a figure, or says why it gives none (and no circle's figures)
         assert r.models["coulomb"] is not None or "coulomb" in r.no_circle
+        if "coulomb" in r.no_circle:
+            assert r.residuals["coulomb"] is None and r.centres["coulomb"] is None
     assert rows[0].error(4.62 * 1.1) == pytest.approx(10.0)
     assert rows[2].error(0.32 * 1.1) is None  # the CG circle is inferred, not measured
     text = format_table(rows)

@@ -99,12 +99,12 @@ class Row:
         Other figures of the same quantity inferred from the run's measurements,
         ``{how: value}`` (m), e.g. the CG circle with the turning centre abeam the CG.
     residuals : dict
-        Circle rows: ``{variant: RMS radial residual of the fit}``, m.
+        Circle rows: ``{variant: RMS radial residual of the fit}``, m (None where no circle).
     windows : dict
         Circle rows: ``{variant: start of the fitted (steady) window}``, s.
     centres : dict
         Circle rows: ``{variant: [x, y]}``, the turning centre relative to the CG in body
-        axes, m.
+        axes, m (None where no circle).
     no_circle : dict
         Circle rows: ``{variant: why its path gives no circle}``.
     """
@@ -179,12 +179,13 @@ def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
                 elif ref.quantity in CIRCLE_POINTS:
                     c = res.circle(CIRCLE_POINTS[ref.quantity])
                     row.models[m] = c.diameter
-                    row.residuals[m] = c.residual
                     row.windows[m] = c.t_from
-                    row.centres[m] = None if c.centre_body is None else [
-                        float(v) for v in c.centre_body]
-                    if c.reason:
+                    if c.reason:  # no circle: no figure of one either, the reason says why
                         row.no_circle[m] = c.reason
+                        row.residuals[m] = row.centres[m] = None
+                    else:
+                        row.residuals[m] = c.residual
+                        row.centres[m] = [float(v) for v in c.centre_body]
                 else:
                     v = QUANTITIES[ref.quantity][1](res)
                     row.models[m] = v if math.isfinite(v) else None
