@@ -161,7 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="end the run when a wheel's load reaches zero")
     r.set_defaults(func=cmd_run)
 
-    v = sub.add_parser("validate", help="measured vs thesis vs our models for the thesis runs")
+    v = sub.add_parser("validate", help="our models against what the thesis measured (each "
+                       "target with its basis; docs/validation.md)")
     v.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
     v.add_argument("--models", help="comma-separated model variants (default all: coulomb, "
                    "thesis-listing, slip:friction-circle, slip:anisotropic, "
