@@ -92,3 +92,84 @@ def test_smooth_sign_is_exact_outside_the_band_and_c1_inside():
     h = 1e-9
     assert (fr.smooth_sign(0.01 - h, 0.01) - 1.0) / h == pytest.approx(0.0, abs=1e-4)
     assert (fr.smooth_sign(h, 0.01) / h) == pytest.approx(1.5 / 0.01, rel=1e-6)
+
+
+# --------------------------------------------------------------------------------------------
+# closed forms at a general slip direction, inside and outside the regularisation band
+
+
+def test_friction_circle_closed_form_in_any_direction():
+    """Sliding (|s| ≥ ε): F = −µN s/|s|, magnitude µN whatever the direction. Inside the band
+    the magnitude is µN (1.5 u − 0.5 u³), u = |s|/ε, still along −s."""
+    s = np.array([0.3, -0.4])  # |s| = 0.5
+    np.testing.assert_allclose(fr.friction_circle(*s, N, MU, EPS), -MU * N * s / 0.5,
+                               rtol=1e-12)
+    small = s * EPS / 0.5 * 0.4  # |s| = 0.4 ε
+    mag = MU * N * (1.5 * 0.4 - 0.5 * 0.4**3)
+    np.testing.assert_allclose(fr.friction_circle(*small, N, MU, EPS), -mag * s / 0.5,
+                               rtol=1e-12)
+
+
+def test_anisotropic_closed_form_lies_on_the_ellipse():
+    """Sliding at s = (0.3, −0.4): F = −N (µx² sx, µy² sy)/sqrt(µx² sx² + µy² sy²), on the
+    boundary (Fx/µx)² + (Fy/µy)² = N². Inside the band (|s| = 0.4 ε, the band is on the slip
+    speed |s|, not on |M s|) the same direction, scaled by 1.5·0.4 − 0.5·0.4³."""
+    sx, sy = 0.3, -0.4
+    root = math.sqrt((MU * sx) ** 2 + (MUY * sy) ** 2)
+    expected = np.array([-N * MU**2 * sx / root, -N * MUY**2 * sy / root])
+    got = np.array(fr.anisotropic(sx, sy, N, MU, MUY, EPS))
+    np.testing.assert_allclose(got, expected, rtol=1e-12)
+    assert (got[0] / MU) ** 2 + (got[1] / MUY) ** 2 == pytest.approx(N**2, rel=1e-12)
+    k = 0.4 * EPS / 0.5
+    np.testing.assert_allclose(fr.anisotropic(k * sx, k * sy, N, MU, MUY, EPS),
+                               expected * (1.5 * 0.4 - 0.5 * 0.4**3), rtol=1e-12)
+
+
+def test_anisotropic_with_equal_coefficients_is_the_circle():
+    for s in ((0.3, -0.4), (0.002, 0.001), (-1.0, 0.0)):
+        np.testing.assert_allclose(fr.anisotropic(*s, N, MU, MU, EPS),
+                                   fr.friction_circle(*s, N, MU, EPS), rtol=1e-12)
+
+
+def test_force_scales_with_the_normal_load():
+    """Every law is proportional to N (Coulomb; Wong–Chiang with uniform pressure N/(l b))."""
+    for law in (lambda n: fr.friction_circle(0.2, 0.1, n, MU, EPS),
+                lambda n: fr.anisotropic(0.2, 0.1, n, MU, MUY, EPS),
+                lambda n: fr.shear_displacement(0.2, 0.1, 0.5, n, MU, MUY, K, L, EPS)):
+        np.testing.assert_allclose(law(3 * N), 3 * np.array(law(N)), rtol=1e-12)
+
+
+@pytest.mark.parametrize("q", [1e-7, 1e-3, 0.5, 2.0, 30.0])
+def test_shear_saturation_is_the_patch_average(q):
+    """(1/q) ∫₀^q (1 − e^(−x)) dx = 1 − (1 − e^(−q))/q: compare with numerical quadrature of
+    the integrand, so the closed form and its small-q series (q/2 − q²/6 …) are both checked.
+    At q = 1e-7 the series' first omitted term q²/6 is 1e-15 relative."""
+    from scipy.integrate import quad
+    integral, _ = quad(lambda x: -math.expm1(-x), 0.0, q, epsabs=0, epsrel=1e-13)
+    assert fr.shear_saturation(q) == pytest.approx(integral / q, rel=1e-9)
+
+
+def test_shear_direction_is_the_anisotropic_one_and_its_magnitude_the_saturation():
+    """F = −N S(q) M² s/|M s| with q = |s| l/(K sqrt(v_r² + ε²)): the anisotropic direction,
+    the patch-averaged magnitude. At v_r = 0.6, s = (0.03, −0.04): q = 0.05·4/0.6000833."""
+    sx, sy, vr = 0.03, -0.04, 0.6
+    q = 0.05 * L / (K * math.sqrt(vr**2 + EPS**2))
+    direction = np.array(fr.anisotropic(sx, sy, N, MU, MUY, EPS))  # |s| > ε: full µN ellipse
+    saturation = 1 - (1 - math.exp(-q)) / q
+    np.testing.assert_allclose(fr.shear_displacement(sx, sy, vr, N, MU, MUY, K, L, EPS),
+                               direction * saturation, rtol=1e-12)
+
+
+def test_shear_slope_at_a_locked_wheel_uses_the_regularised_rolling_speed():
+    """v_r = 0: the slope µN l/(2 K sqrt(0 + ε²)) = µN l/(2 K ε), finite."""
+    s = 1e-7
+    fx, _ = fr.shear_displacement(-s, 0.0, 0.0, N, MU, MUY, K, L, EPS)
+    # q = 4e-5: relative error of the linear term q/3 ≈ 1.3e-5
+    assert fx == pytest.approx(MU * N * L * s / (2 * K * EPS), rel=3e-5)
+
+
+def test_smooth_sign_inside_the_band_is_the_cubic():
+    """σ(v) = 1.5 u − 0.5 u³, u = v/ε: at u = ±0.5, ±0.6875; odd."""
+    assert fr.smooth_sign(0.005, 0.01) == pytest.approx(0.6875, rel=1e-12)
+    assert fr.smooth_sign(-0.005, 0.01) == pytest.approx(-0.6875, rel=1e-12)
+    assert fr.smooth_sign(-0.5, 0.01) == -1.0

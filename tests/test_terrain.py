@@ -52,3 +52,84 @@ def test_turning_on_a_slope_changes_reported_attitude(p3at):
 def test_bad_slope_is_rejected(bad):
     with pytest.raises(ss.ParameterError, match="terrain.slope"):
         ss.Plane.from_degrees(bad)
+
+
+# --------------------------------------------------------------------------------------------
+# closed forms from the slope's geometry (independent of frames.py)
+
+
+def slope_axes(slope, uphill):
+    """World-axis normal n, in-plane uphill u and level contour c (n × u) of the plane
+    z = tan α (x cos β + y sin β): n ∝ (−tan α cos β, −tan α sin β, 1), u the unit vector
+    along the horizontal uphill direction lifted onto the plane, c horizontal, to the left
+    when facing uphill."""
+    sa, ca, sb, cb = math.sin(slope), math.cos(slope), math.sin(uphill), math.cos(uphill)
+    return (np.array([-sa * cb, -sa * sb, ca]), np.array([ca * cb, ca * sb, sa]),
+            np.array([-sb, cb, 0.0]))
+
+
+@pytest.mark.parametrize(("slope", "uphill", "heading"), [
+    (10.0, 0.0, 0.0), (15.0, 40.0, 95.0), (-12.0, 200.0, 330.0), (25.0, -70.0, 160.0),
+    (5.0, 123.0, 123.0)])
+def test_gravity_in_body_axes_from_the_slope_geometry(slope, uphill, heading):
+    """The plane frame is world turned about the contour line c (the smallest rotation taking
+    z to n), which keeps angles from the uphill direction; so a robot at heading ψ faces
+    δ = ψ − β from uphill, its x axis is cos δ u + sin δ c, its z axis n, and
+    g_B = (0, 0, −g)·(x, n × x, n) = (−g sin α cos δ, g sin α sin δ, −g cos α)."""
+    plane = ss.Plane.from_degrees(slope, uphill)
+    n, u, c = slope_axes(plane.slope, plane.uphill)
+    d = math.radians(heading - uphill)
+    x = math.cos(d) * u + math.sin(d) * c
+    g_w = np.array([0.0, 0.0, -9.80665])
+    expected = [g_w @ x, g_w @ np.cross(n, x), g_w @ n]
+    np.testing.assert_allclose(plane.gravity_body(math.radians(heading), 9.80665), expected,
+                               atol=1e-12)  # a few products of sines: round-off
+
+
+@pytest.mark.parametrize(("slope", "uphill"), [(10.0, 0.0), (15.0, 40.0), (-12.0, 200.0)])
+def test_plane_rotation_is_the_smallest_one_onto_the_normal(slope, uphill):
+    """R_WP takes world z to the normal, leaves the contour line (the rotation axis) alone,
+    and takes the horizontal uphill direction to the in-plane uphill one."""
+    plane = ss.Plane.from_degrees(slope, uphill)
+    n, u, c = slope_axes(plane.slope, plane.uphill)
+    r = plane.rotation()
+    b = plane.uphill
+    np.testing.assert_allclose(r @ [0.0, 0.0, 1.0], n, atol=1e-12)
+    np.testing.assert_allclose(r @ c, c, atol=1e-12)
+    np.testing.assert_allclose(r @ [math.cos(b), math.sin(b), 0.0], u, atol=1e-12)
+
+
+@pytest.mark.parametrize("uphill", [0.0, 40.0, -135.0])
+def test_climbing_a_10_degree_slope_is_pitch_minus_10_at_any_azimuth(uphill):
+    """Heading = uphill azimuth: R_WB = Rz(β) Ry(−α) Rz(−β) Rz(β) = Rz(β) Ry(−α), i.e. roll 0,
+    pitch −α (REP-103 nose-up is negative), yaw β."""
+    plane = ss.Plane.from_degrees(10.0, uphill)
+    rpy = rpy_from_matrix(plane.rotation() @ rot_z(plane.uphill))
+    np.testing.assert_allclose(np.degrees(rpy), [0.0, -10.0, uphill], atol=1e-9)
+
+
+def test_slope_in_degrees_round_trips():
+    plane = ss.Plane.from_degrees(12.5, -30.0)
+    assert plane.slope == math.radians(12.5) and plane.uphill == math.radians(-30.0)
+    assert plane.slope_deg == pytest.approx(12.5, rel=1e-15)
+    assert ss.FLAT == ss.Plane(0.0, 0.0)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"slope": True}, "terrain.slope = True: must be a finite number (rad)"),
+    ({"slope": "10"}, "terrain.slope = '10': must be a finite number (rad)"),
+    ({"uphill": float("inf")}, "terrain.uphill = inf: must be a finite number (rad)"),
+    ({"slope": math.pi / 2}, "terrain.slope = 90 deg: must be in (-90, 90) deg"),
+    ({"slope": -math.pi / 2}, "terrain.slope = -90 deg: must be in (-90, 90) deg"),
+])
+def test_bad_plane_names_the_field_and_the_rule(kwargs, message):
+    with pytest.raises(ss.ParameterError) as err:
+        ss.Plane(**kwargs)
+    assert str(err.value) == message
+
+
+@pytest.mark.parametrize("bad", [True, "3", float("nan"), float("-inf")])
+def test_bad_degrees_name_the_field(bad):
+    with pytest.raises(ss.ParameterError) as err:
+        ss.Plane.from_degrees(0.0, bad)
+    assert str(err.value) == f"terrain.uphill_deg = {bad!r}: must be a finite number (degrees)"
