@@ -219,3 +219,30 @@ def test_clipping_with_no_net_load_gives_zero():
     """Upside down or in free fall (Σ N ≤ 0) there is nothing to share: all zero."""
     assert clip_liftoff((-1.0, 0.5, 0.2, 0.1)) == (0.0, 0.0, 0.0, 0.0)
     assert clip_liftoff((-1.0, 0.5, 0.3, 0.2)) == (0.0, 0.0, 0.0, 0.0)  # exactly zero total
+
+
+def test_clipping_leaves_touching_and_light_wheels_untouched():
+    """The no-change promise holds for every load ≥ 0: a wheel exactly at lift-off (N = 0,
+    the rollover threshold above) and loads below 1 N (a light robot) are returned as given."""
+    touching = wheel_loads(M, A, B, T, H, -G, 0.0, G * T / (2 * H))
+    touching = (0.0, touching[1], 0.0, touching[3])
+    assert clip_liftoff(touching) is touching
+    light = wheel_loads(0.2, A, B, T, H, -G, 1.0, 0.5)  # 2 N in all, each below 1 N
+    assert max(light) < 1.0 and min(light) > 0.0
+    assert clip_liftoff(light) is light
+
+
+def test_clipped_loads_are_never_negative_and_keep_any_positive_total():
+    """Whatever four loads come in (also ones that are not a product split, and totals below
+    1 N), the clipped loads are ≥ 0 and sum to the same positive total: lift-off moves load,
+    it neither creates nor removes it."""
+    rng = np.random.default_rng(15)
+    for scale in (0.3, 300.0):
+        for raw in rng.normal(0.4, 1.0, size=(400, 4)) * scale:
+            total = raw.sum()
+            if total <= 0.0:
+                continue
+            out = clip_liftoff(tuple(raw))
+            assert min(out) >= 0.0, raw
+            # a sum of four products of fractions of the total: a few ulp of it
+            assert sum(out) == pytest.approx(total, rel=1e-12), raw

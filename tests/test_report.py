@@ -4,10 +4,12 @@ import argparse
 import base64
 import dataclasses
 import io
+import os
 import shutil
 import struct
 import subprocess
 from html.parser import HTMLParser
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -210,10 +212,23 @@ def test_cli_rejects_a_missing_directory_before_simulating(tmp_path):
         _cli(["report", "-o", str(tmp_path / "no" / "report.html"), "--no-predict"])
 
 
-def _chromium(tmp_path, *args) -> subprocess.CompletedProcess:
+# .ci/run sets this: there, a missing browser is a CI failure, not a reason to skip.
+REQUIRE_CHROMIUM = "SKIDSTEER_REQUIRE_CHROMIUM"
+
+
+def _chromium_executable() -> str:
+    """Path of ``chromium``; skip without it, or fail if ``$SKIDSTEER_REQUIRE_CHROMIUM=1``."""
     exe = shutil.which("chromium")
     if exe is None:
-        pytest.skip("chromium not installed (Debian: apt-get install chromium)")
+        message = "chromium not installed (Debian: apt-get install chromium)"
+        if os.environ.get(REQUIRE_CHROMIUM) == "1":
+            pytest.fail(f"{message}, and {REQUIRE_CHROMIUM}=1 requires it")
+        pytest.skip(message)
+    return exe
+
+
+def _chromium(tmp_path, *args) -> subprocess.CompletedProcess:
+    exe = _chromium_executable()
     profile = tmp_path / "profile"
     profile.mkdir(exist_ok=True)
     return subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args],
@@ -242,3 +257,57 @@ def test_chromium_renders_the_table_and_every_figure(tmp_path, page_text):
     # and that the embedded figures were decoded and painted.
     assert _distinct(pixels) > 600
     assert _saturated(pixels) > 2000
+
+
+def test_missing_chromium_skips_locally_but_fails_where_required(monkeypatch):
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.delenv(REQUIRE_CHROMIUM, raising=False)
+    with pytest.raises(pytest.skip.Exception):
+        _chromium_executable()
+    monkeypatch.setenv(REQUIRE_CHROMIUM, "1")
+    with pytest.raises(pytest.fail.Exception, match="SKIDSTEER_REQUIRE_CHROMIUM=1 requires"):
+        _chromium_executable()
+
+
+CI_RUN = Path(__file__).resolve().parents[1] / ".ci" / "run"
+
+
+def _ci_run_with_stubs(tmp_path, apt_get_rc: int, chromium_appears: bool):
+    """Run .ci/run with PATH holding only stubs: apt-get (exit ``apt_get_rc``; on success it
+    creates ``chromium`` if ``chromium_appears``) and python3, which records that it ran and
+    exits 1, so the README's test command stops there (no venv, pip or pytest is run)."""
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "dirname").symlink_to(shutil.which("dirname"))
+    chromium = bin_dir / "chromium"
+    # only shell built-ins and absolute paths: PATH holds nothing but the stubs
+    make_chromium = (f"{{ printf '#!/bin/sh\\n' > {chromium}; "
+                     f"{shutil.which('chmod')} +x {chromium}; }}" if chromium_appears else ":")
+    stubs = {"apt-get": f"#!/bin/sh\n[ \"$1\" = install ] && {make_chromium}\nexit {apt_get_rc}\n",
+             "python3": f"#!/bin/sh\n: > {tmp_path}/python3-ran\nexit 1\n"}
+    for name, text in stubs.items():
+        (bin_dir / name).write_text(text)
+        (bin_dir / name).chmod(0o755)
+    bash = shutil.which("bash")
+    return subprocess.run([bash, str(CI_RUN)], env={"PATH": str(bin_dir)}, check=False,
+                          capture_output=True, text=True, timeout=60)
+
+
+def test_ci_fails_when_chromium_cannot_be_installed(tmp_path):
+    done = _ci_run_with_stubs(tmp_path, apt_get_rc=100, chromium_appears=False)
+    assert done.returncode != 0
+    assert "could not install chromium" in done.stderr
+    assert not (tmp_path / "python3-ran").exists()  # stopped before the tests ran
+
+
+def test_ci_fails_when_the_install_leaves_no_chromium(tmp_path):
+    done = _ci_run_with_stubs(tmp_path, apt_get_rc=0, chromium_appears=False)
+    assert done.returncode != 0
+    assert "not on PATH" in done.stderr
+    assert not (tmp_path / "python3-ran").exists()
+
+
+def test_ci_goes_on_to_the_tests_once_chromium_is_installed(tmp_path):
+    done = _ci_run_with_stubs(tmp_path, apt_get_rc=0, chromium_appears=True)
+    assert "chromium" not in done.stderr
+    assert (tmp_path / "python3-ran").exists()  # reached the README's test command

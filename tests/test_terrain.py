@@ -112,7 +112,13 @@ def test_slope_in_degrees_round_trips():
     plane = ss.Plane.from_degrees(12.5, -30.0)
     assert plane.slope == math.radians(12.5) and plane.uphill == math.radians(-30.0)
     assert plane.slope_deg == pytest.approx(12.5, rel=1e-15)
-    assert ss.FLAT == ss.Plane(0.0, 0.0)
+    assert ss.FLAT == ss.Plane(0.0, 0.0) == ss.Plane.from_degrees()
+
+
+def test_steep_but_valid_slopes_are_accepted():
+    """Any |α| < 90° is a plane (a 75° wall is steep, not invalid)."""
+    for deg in (75.0, -89.0):
+        assert ss.Plane.from_degrees(deg).slope == math.radians(deg)
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [
@@ -129,7 +135,8 @@ def test_bad_plane_names_the_field_and_the_rule(kwargs, message):
 
 
 @pytest.mark.parametrize("bad", [True, "3", float("nan"), float("-inf")])
-def test_bad_degrees_name_the_field(bad):
+@pytest.mark.parametrize("field", ["slope_deg", "uphill_deg"])
+def test_bad_degrees_name_the_field(bad, field):
     with pytest.raises(ss.ParameterError) as err:
-        ss.Plane.from_degrees(0.0, bad)
-    assert str(err.value) == f"terrain.uphill_deg = {bad!r}: must be a finite number (degrees)"
+        ss.Plane.from_degrees(**{field: bad})
+    assert str(err.value) == f"terrain.{field} = {bad!r}: must be a finite number (degrees)"
