@@ -240,6 +240,10 @@ def test_monte_carlo_is_reproducible_with_a_seed():
 
 
 def test_thesis_example_reproduces_chapter_2():
+    """Regression, not identification: the example's tilt angles, pendulum geometry and pulls
+    were back-solved from the thesis's results (see the file), so this pins that the thesis's
+    chapter 2 is reproduced. Recovery from data not derived from the answer is tested in
+    tests/test_identify_synthetic.py."""
     vehicle, rows, warnings = ident.identify(ident.read_experiments(EXAMPLE))
     g, mp, ty = vehicle.geometry, vehicle.mass, vehicle.tyre
     # thesis values as published (rounded to the digits it gives: half a unit of the last)
