@@ -53,7 +53,7 @@ def test_batch_of_z_rotations_is_the_stack_of_single_ones():
     angles = np.array([0.0, 0.4, -2.0, math.pi])
     batch = rot_z_batch(angles)
     assert batch.shape == (4, 3, 3)
-    for a, r in zip(angles, batch):
+    for a, r in zip(angles, batch, strict=True):
         np.testing.assert_allclose(r, rot_z(a), atol=0)
 
 
