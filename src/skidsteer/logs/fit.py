@@ -1,0 +1,447 @@
+"""Fit a vehicle to drive logs of one terrain, predict unseen runs, and cross-validate.
+
+What the logs determine (prescribed-speed replay, :mod:`skidsteer.logs.replay`):
+
+* the **yaw rate** depends, for given wheel speeds, on the ratio ``ρ = µ_y/µ_x`` of the
+  lateral to the longitudinal friction coefficient (anisotropic Coulomb contact: the tyre
+  forces are ``µ N`` times a function of the slip *direction*, so scaling both coefficients
+  scales every force and leaves the steady turning kinematics unchanged; only transients
+  shorter than the log interval move, ``v/(µ g)`` ≈ 0.05 s);
+* the **motor currents** follow the side torques, which scale with ``µ_x`` at fixed ``ρ``
+  (factor ``k = µ_x/µ_x0``), plus the rolling-resistance moment ``f_r N r`` (which also
+  absorbs the drivetrain's no-load loss).
+
+So the fit runs in two stages, each a least-squares problem with its own residual:
+
+1. ``ρ`` from the gyro: every window is simulated once on a fixed grid of ``ρ``
+   (:data:`RHO_GRID`, µ_x at the starting vehicle's value, ``f_r = 0``); the predicted yaw
+   rates are interpolated between grid points by a cubic spline in ``ln ρ`` and the sum of
+   squared yaw-rate errors is minimised over ``ln ρ`` (bounded, grid then
+   ``scipy.optimize.minimize_scalar``). One simulation set per grid point serves every
+   fold of the cross-validation. ``polish`` adds one Gauss–Newton step from a true
+   simulation at the estimate.
+2. ``(k, f_r)`` from the currents by ``scipy.optimize.least_squares`` on
+   ``|k τ₀ + f_r r N sgn v| / (n K_t G) − |i_logged|`` with ``τ₀, N`` the stage-1 torques
+   and side loads at the fitted ``ρ``. The additive form is how the rolling-resistance
+   moment enters the wheel balance (:mod:`skidsteer.slip`); whatever the model does, every
+   RMSE reported here comes from a fresh simulation of the fitted vehicle.
+
+Confidence intervals: ``1.96 σ`` with ``σ² = s² (JᵀJ)⁻¹`` (Gauss–Newton covariance at the
+optimum, ``s²`` the residual variance) inflated by ``(1 + ρ₁)/(1 − ρ₁)`` for the residuals'
+lag-1 autocorrelation (:func:`~skidsteer.logs.replay.autocorrelation_inflation`): log
+errors are not white. The cross-validation's spread across folds is the real check.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.optimize import least_squares, minimize_scalar
+
+from ..vehicle import ParameterError, Vehicle
+from .drivelog import DriveLog
+from .replay import (DEFAULT_WINDOW, autocorrelation_inflation, differential_drive,
+                     fit_steering_efficiency, replay_window, rmse, windows)
+
+RHO_GRID = np.geomspace(0.1, 4.0, 8)
+"""Grid of µ_y/µ_x on which every window is simulated (log-spaced, 1.69× apart)."""
+
+DEFAULT_MAX_WINDOWS = 3
+"""Windows per run used by fit and cross-validation (spread over the run)."""
+
+Z95 = 1.959964  # two-sided 95 % normal quantile
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A fitted value with its standard error (NaN: not determined by the logs)."""
+
+    value: float
+    stderr: float
+    unit: str = "1"
+    determined: bool = True
+
+    @property
+    def ci95(self) -> tuple[float, float]:
+        return (self.value - Z95 * self.stderr, self.value + Z95 * self.stderr)
+
+    def to_dict(self) -> dict:
+        lo, hi = self.ci95
+        return {"value": self.value, "stderr": self.stderr, "ci95": [lo, hi],
+                "unit": self.unit, "determined": self.determined}
+
+
+@dataclass
+class Samples:
+    """Every scored log tick of a set of windows, with the grid simulations (arrays (G, M)
+    over the ρ grid, or (M,))."""
+
+    run: np.ndarray            # (M,) index of the run each tick belongs to
+    wz: np.ndarray             # (M,) gyro, rad/s
+    dd: np.ndarray             # (M,) ideal differential drive, rad/s
+    current: np.ndarray | None  # (M, 2) |i| left, right, A (None without currents)
+    sgn: np.ndarray            # (M, 2) sign of the rim speeds
+    grid_wz: np.ndarray        # (G, M)
+    grid_tau: np.ndarray       # (G, M, 2) side torques, N·m
+    grid_load: np.ndarray      # (G, M, 2) side loads, N
+    windows: list = field(default_factory=list)  # (run index, window log)
+
+
+def _base(vehicle: Vehicle) -> Vehicle:
+    if vehicle.contact is None or vehicle.motor is None:
+        raise ParameterError(f"vehicle {vehicle.name!r}: fitting logs needs the slip model's "
+                             "[contact] and [motor] tables (see data/husky_a200.toml)")
+    return vehicle
+
+
+def _with(vehicle: Vehicle, rho: float, mu_x: float | None = None,
+          fr: float | None = None) -> Vehicle:
+    mu = vehicle.tyre.friction_coefficient if mu_x is None else mu_x
+    ch = {"contact.lateral_friction_coefficient": float(rho * mu),
+          "tyre.friction_coefficient": float(mu)}
+    if fr is not None:
+        ch["tyre.rolling_resistance"] = float(fr)
+    return vehicle.with_changes(**ch)
+
+
+def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
+                  max_windows: int | None = DEFAULT_MAX_WINDOWS,
+                  progress: Callable[[str], None] | None = None) -> Samples:
+    """Simulate every window of ``logs`` at every ρ of :data:`RHO_GRID` (stage 1's data)."""
+    vehicle = _base(vehicle)
+    for log in logs:
+        if not log.has("wz"):
+            raise ParameterError(f"{log.name}: fitting needs the gyro's yaw rate (wz)")
+    wins = [(i, w) for i, log in enumerate(logs) for w in windows(log, window, max_windows)]
+    if not wins:
+        raise ParameterError("no log is long enough for one window (3 ticks)")
+    has_i = all(log.has("current_left") and log.has("current_right") for log in logs)
+    rows = {"wz": [], "tau": [], "load": []}
+    total = len(RHO_GRID) * len(wins)
+    done = 0
+    for rho in RHO_GRID:
+        veh = _with(vehicle, rho, fr=0.0)
+        wz_r, tau_r, load_r = [], [], []
+        for _, w in wins:
+            rp = replay_window(veh, w)
+            wz_r.append(rp.wz)
+            tau_r.append(np.column_stack([rp.tau_left, rp.tau_right]))
+            load_r.append(np.column_stack([rp.load_left, rp.load_right]))
+            done += 1
+            if progress and (done % max(1, total // 20) == 0 or done == total):
+                progress(f"  grid simulations {done}/{total} (µy/µx = {rho:.3g})")
+        rows["wz"].append(np.concatenate(wz_r))
+        rows["tau"].append(np.concatenate(tau_r))
+        rows["load"].append(np.concatenate(load_r))
+    cur = (np.concatenate([np.column_stack([np.abs(w.current_left[1:]),
+                                            np.abs(w.current_right[1:])]) for _, w in wins])
+           if has_i else None)
+    return Samples(
+        run=np.concatenate([np.full(len(w) - 1, i) for i, w in wins]),
+        wz=np.concatenate([w.wz[1:] for _, w in wins]),
+        dd=np.concatenate([differential_drive(vehicle, w) for _, w in wins]),
+        current=cur,
+        sgn=np.concatenate([np.sign(np.column_stack([w.wheel_left[1:], w.wheel_right[1:]]))
+                            for _, w in wins]),
+        grid_wz=np.array(rows["wz"]), grid_tau=np.array(rows["tau"]),
+        grid_load=np.array(rows["load"]), windows=wins)
+
+
+@dataclass
+class TerrainFit:
+    """A fitted vehicle and what the fit says about itself.
+
+    ``parameters``: ``friction_coefficient``, ``lateral_friction_coefficient``,
+    ``rolling_resistance`` and their ratio ``lateral_ratio``; ``chi``: the constant-ICR
+    baseline's steering efficiency, fitted on the same ticks. ``rmse``: in-sample yaw-rate
+    RMSE (rad/s) of each model on the fitted ticks (spline-interpolated model).
+    """
+
+    vehicle: Vehicle
+    runs: list[str]
+    parameters: dict[str, Estimate]
+    chi: Estimate
+    rmse: dict[str, float]
+    ticks: int
+    at_bound: bool = False
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"vehicle": self.vehicle.name, "runs": self.runs, "ticks": self.ticks,
+                "parameters": {k: v.to_dict() for k, v in self.parameters.items()},
+                "constant_icr_chi": self.chi.to_dict(), "in_sample_yaw_rate_rmse": self.rmse,
+                "ratio_at_grid_bound": self.at_bound, "notes": self.notes}
+
+    def report(self) -> str:
+        lines = [f"fit of {self.vehicle.name} on {len(self.runs)} run(s), {self.ticks} ticks"]
+        for k, e in list(self.parameters.items()) + [("constant_icr_chi", self.chi)]:
+            lo, hi = e.ci95
+            tag = "" if e.determined else "   (not determined: kept from the start vehicle)"
+            lines.append(f"  {k:30s} {e.value:8.4f}  95% CI [{lo:.4f}, {hi:.4f}] {e.unit}{tag}")
+        lines.append("  in-sample yaw-rate RMSE (rad/s): " + ", ".join(
+            f"{k} {v:.4f}" for k, v in self.rmse.items()))
+        lines += [f"  note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+
+def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
+                names: list[str] | None = None, polish: bool = False) -> TerrainFit:
+    """Stages 1 and 2 (module docstring) on the ticks of runs ``train`` (default all)."""
+    vehicle = _base(vehicle)
+    runs = sorted(set(s.run.tolist())) if train is None else list(train)
+    mask = np.isin(s.run, runs)
+    y = s.wz[mask]
+    lg = np.log(RHO_GRID)
+    spl_wz = CubicSpline(lg, s.grid_wz[:, mask], axis=0)
+
+    def sse(u):
+        d = spl_wz(u) - y
+        return float(d @ d)
+
+    fine = np.linspace(lg[0], lg[-1], 241)
+    j = int(np.argmin([sse(u) for u in fine]))
+    a, b = fine[max(j - 1, 0)], fine[min(j + 1, len(fine) - 1)]
+    u_hat = float(minimize_scalar(sse, bounds=(a, b), method="bounded",
+                                  options={"xatol": 1e-5}).x)
+    notes = []
+    if polish:
+        # one Gauss–Newton step from a true simulation (corrects the spline's error)
+        wins = [w for (i, w) in s.windows if i in runs]
+        veh = _with(vehicle, math.exp(u_hat), fr=0.0)
+        pred = np.concatenate([replay_window(veh, w).wz for w in wins])
+        jac = spl_wz(u_hat, 1)
+        step = -float(jac @ (pred - y)) / float(jac @ jac) if jac @ jac > 0 else 0.0
+        u_hat = float(np.clip(u_hat + step, lg[0], lg[-1]))
+    jac = spl_wz(u_hat, 1)
+    res = spl_wz(u_hat) - y
+    n = len(y)
+    s2 = float(res @ res) / max(n - 1, 1)
+    jj = float(jac @ jac)
+    se_u = math.sqrt(s2 / jj * autocorrelation_inflation(res)) if jj > 0 else math.inf
+    rho = math.exp(u_hat)
+    at_bound = u_hat <= lg[0] + 1e-3 or u_hat >= lg[-1] - 1e-3
+    if at_bound:
+        notes.append(f"µy/µx = {rho:.3g} is at the edge of the grid "
+                     f"[{RHO_GRID[0]:g}, {RHO_GRID[-1]:g}]: the contact law cannot turn the "
+                     "robot as little (or as much) as the gyro says")
+    mu0 = vehicle.tyre.friction_coefficient
+    fr0 = vehicle.tyre.rolling_resistance
+    k, se_k, fr, se_fr, determined = 1.0, math.nan, fr0, math.nan, False
+    if s.current is not None:
+        tau = CubicSpline(lg, s.grid_tau[:, mask], axis=0)(u_hat)
+        load = CubicSpline(lg, s.grid_load[:, mask], axis=0)(u_hat)
+        sg, meas = s.sgn[mask], s.current[mask]
+        mo = vehicle.motor
+        kt = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
+        r = vehicle.geometry.wheel_radius
+
+        def cur_res(p):
+            return (np.abs(p[0] * tau + p[1] * r * load * sg) / kt - meas).ravel()
+
+        sol = least_squares(cur_res, [1.0, fr0], bounds=([0.02, 0.0], [10.0, 1.0]))
+        k, fr = map(float, sol.x)
+        rr = sol.fun
+        s2i = float(rr @ rr) / max(len(rr) - 2, 1)
+        infl = autocorrelation_inflation(rr)
+        try:
+            cov = np.linalg.inv(sol.jac.T @ sol.jac) * s2i * infl
+            se_k, se_fr = float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1]))
+        except np.linalg.LinAlgError:
+            se_k = se_fr = math.inf
+        determined = True
+    mu_x = k * mu0
+    se_mux = se_k * mu0 if determined else math.nan
+    mu_y = rho * mu_x
+    rel_k = se_k / k if determined else 0.0
+    se_muy = mu_y * math.sqrt(se_u ** 2 + rel_k ** 2)
+    fitted = _with(vehicle, rho, mu_x, fr)
+    chi, se_chi = fit_steering_efficiency_ticks(s.dd[mask], y)
+    params = {
+        "friction_coefficient": Estimate(mu_x, se_mux, "1", determined),
+        "lateral_friction_coefficient": Estimate(mu_y, se_muy, "1", True),
+        "lateral_ratio": Estimate(rho, rho * se_u, "1", True),
+        "rolling_resistance": Estimate(fr, se_fr, "1", determined),
+    }
+    if not determined:
+        notes.append("no currents in the logs: µx and f_r are kept from the start vehicle; "
+                     "only the ratio µy/µx is measured")
+    return TerrainFit(
+        vehicle=fitted, runs=names or [str(i) for i in runs], parameters=params,
+        chi=Estimate(chi, se_chi), ticks=n, at_bound=at_bound, notes=notes,
+        rmse={"model": rmse(spl_wz(u_hat), y), "differential_drive": rmse(s.dd[mask], y),
+              "constant_icr": rmse(chi * s.dd[mask], y)})
+
+
+def fit_steering_efficiency_ticks(dd: np.ndarray, wz: np.ndarray) -> tuple[float, float]:
+    """χ and its standard error from ticks (see :func:`~skidsteer.logs.replay.
+    fit_steering_efficiency`)."""
+    sxx = float(dd @ dd)
+    if sxx == 0:
+        return 1.0, math.inf
+    chi = float(dd @ wz) / sxx
+    res = wz - chi * dd
+    s2 = float(res @ res) / max(len(wz) - 1, 1)
+    return chi, math.sqrt(s2 / sxx * autocorrelation_inflation(res))
+
+
+def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
+             max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
+             progress: Callable[[str], None] | None = None) -> TerrainFit:
+    """Fit ``vehicle`` to ``logs`` (one terrain). See the module docstring."""
+    s = simulate_grid(vehicle, logs, window=window, max_windows=max_windows, progress=progress)
+    return fit_samples(vehicle, s, names=[log.name for log in logs], polish=polish)
+
+
+# --------------------------------------------------------------------------------------------
+# prediction
+
+
+@dataclass
+class Prediction:
+    """One run replayed by a fitted vehicle and scored against the log (SI).
+
+    ``t``, ``wz`` (gyro), ``model``, ``differential_drive``, ``constant_icr`` (rad/s),
+    ``vx`` (model forward speed, m/s), ``current`` and ``model_current`` ((M, 2) A or None).
+    """
+
+    name: str
+    terrain: str
+    t: np.ndarray
+    wz: np.ndarray
+    model: np.ndarray
+    differential_drive: np.ndarray
+    constant_icr: np.ndarray | None
+    vx: np.ndarray
+    current: np.ndarray | None
+    model_current: np.ndarray | None
+    turning_fraction: float
+
+    def scores(self) -> dict:
+        out = {"run": self.name, "terrain": self.terrain, "ticks": len(self.t),
+               "turning_fraction": self.turning_fraction,
+               "yaw_rate_rmse": {"model": rmse(self.model, self.wz),
+                                 "differential_drive": rmse(self.differential_drive, self.wz)}}
+        if self.constant_icr is not None:
+            out["yaw_rate_rmse"]["constant_icr"] = rmse(self.constant_icr, self.wz)
+        if self.current is not None:
+            out["current_rmse"] = {"model": rmse(self.model_current, self.current)}
+        return out
+
+
+TURNING_SPEED_DIFFERENCE = 0.1
+"""m/s: a tick is *turning* when its rim speeds differ by more than this (the data README's
+rule); a run with at least 10 % turning ticks is a turning run."""
+
+
+def predict(vehicle: Vehicle, log: DriveLog, chi: float | None = None, *,
+            window: float = DEFAULT_WINDOW, max_windows: int | None = None) -> Prediction:
+    """Replay ``log`` (its windows) with ``vehicle`` and the baselines (``chi``: the fitted
+    steering efficiency, None to leave the constant-ICR baseline out)."""
+    vehicle = _base(vehicle)
+    wins = windows(log, window, max_windows)
+    reps = [replay_window(vehicle, w) for w in wins]
+    cat = np.concatenate
+    dd = cat([differential_drive(vehicle, w) for w in wins])
+    has_i = log.has("current_left") and log.has("current_right")
+    cur = (cat([np.column_stack([np.abs(w.current_left[1:]), np.abs(w.current_right[1:])])
+                for w in wins]) if has_i else None)
+    mcur = cat([np.column_stack(rp.currents(vehicle)) for rp in reps]) if has_i else None
+    diff = cat([np.abs(w.wheel_right[1:] - w.wheel_left[1:]) for w in wins])
+    return Prediction(
+        name=log.name, terrain=log.terrain, t=cat([rp.t for rp in reps]),
+        wz=cat([w.wz[1:] for w in wins]), model=cat([rp.wz for rp in reps]),
+        differential_drive=dd, constant_icr=None if chi is None else chi * dd,
+        vx=cat([rp.vx for rp in reps]), current=cur, model_current=mcur,
+        turning_fraction=float(np.mean(diff > TURNING_SPEED_DIFFERENCE)))
+
+
+# --------------------------------------------------------------------------------------------
+# cross-validation
+
+
+@dataclass
+class CrossValidation:
+    """Leave-one-run-out results of one terrain: one fit and one prediction per fold."""
+
+    terrain: str
+    folds: list[dict]
+    fits: list[TerrainFit]
+    predictions: list[Prediction]
+
+    def pooled(self) -> dict:
+        """RMSE over every held-out tick of the terrain, per model, and ratios."""
+        p = self.predictions
+        cat = np.concatenate
+        wz = cat([x.wz for x in p])
+        out = {"model": rmse(cat([x.model for x in p]), wz),
+               "differential_drive": rmse(cat([x.differential_drive for x in p]), wz),
+               "constant_icr": rmse(cat([x.constant_icr for x in p]), wz)}
+        out["ratio_to_constant_icr"] = out["model"] / out["constant_icr"]
+        out["ratio_to_differential_drive"] = out["model"] / out["differential_drive"]
+        if all(x.current is not None for x in p):
+            out["current_rmse"] = rmse(cat([x.model_current for x in p]),
+                                       cat([x.current for x in p]))
+        turning = [x for x in p if x.turning_fraction >= 0.1]
+        out["turning_runs"] = len(turning)
+        if turning:
+            tw = cat([x.wz for x in turning])
+            out["turning_model"] = rmse(cat([x.model for x in turning]), tw)
+            out["turning_constant_icr"] = rmse(cat([x.constant_icr for x in turning]), tw)
+        return out
+
+    def spread(self) -> dict:
+        """Fitted parameters across folds: mean, standard deviation, min, max."""
+        out = {}
+        for k in list(self.fits[0].parameters) + ["constant_icr_chi"]:
+            v = np.array([f.chi.value if k == "constant_icr_chi" else f.parameters[k].value
+                          for f in self.fits])
+            out[k] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1
+                      else 0.0, "min": float(v.min()), "max": float(v.max())}
+        return out
+
+    def to_dict(self) -> dict:
+        return {"terrain": self.terrain, "folds": self.folds, "pooled": self.pooled(),
+                "parameter_spread": self.spread()}
+
+
+def crossval(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
+             max_windows: int | None = DEFAULT_MAX_WINDOWS,
+             progress: Callable[[str], None] | None = None) -> CrossValidation:
+    """Leave one run out: fit on the others (stage 1 from the shared grid simulations),
+    predict the held-out run with a fresh simulation of the fitted vehicle."""
+    if len(logs) < 2:
+        raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
+    terrain = logs[0].terrain or "?"
+    say = progress or (lambda msg: None)
+    say(f"{terrain}: {len(logs)} runs, simulating the µy/µx grid")
+    s = simulate_grid(vehicle, logs, window=window, max_windows=max_windows, progress=progress)
+    folds, fits, preds = [], [], []
+    for i, log in enumerate(logs):
+        train = [j for j in range(len(logs)) if j != i]
+        fit = fit_samples(vehicle, s, train=train, names=[logs[j].name for j in train])
+        pred = predict(fit.vehicle, log, fit.chi.value, window=window, max_windows=max_windows)
+        sc = pred.scores()
+        sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
+        sc["constant_icr_chi"] = fit.chi.to_dict()
+        folds.append(sc)
+        fits.append(fit)
+        preds.append(pred)
+        y = sc["yaw_rate_rmse"]
+        say(f"  fold {i + 1}/{len(logs)} held out {log.name}: yaw-rate RMSE model "
+            f"{y['model']:.4f}, constant χ {y['constant_icr']:.4f}, differential drive "
+            f"{y['differential_drive']:.4f} rad/s")
+    return CrossValidation(terrain=terrain, folds=folds, fits=fits, predictions=preds)
+
+
+def stderr_progress(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+__all__ = ["DEFAULT_MAX_WINDOWS", "RHO_GRID", "CrossValidation", "Estimate", "Prediction",
+           "Samples", "TerrainFit", "crossval", "fit_logs", "fit_samples", "predict",
+           "simulate_grid", "stderr_progress"]

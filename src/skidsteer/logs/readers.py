@@ -1,0 +1,371 @@
+"""Readers: BorealTC runs, generic CSV with a TOML column map, ROS 1/ROS 2/MCAP bags.
+
+Each returns a :class:`~skidsteer.logs.drivelog.DriveLog` in SI on one clock (the resampling
+rule is in :mod:`skidsteer.logs.drivelog`). Every malformed input is a
+:class:`~skidsteer.logs.drivelog.LogError` naming the file, the column and the row (rows
+counted as in the file: the header is row 1, the first data row 2).
+
+The map file (TOML) of :func:`read_csv` and :func:`read_bag`::
+
+    wheel_radius = 0.1651     # m: needed only for wheel speeds in rad/s or rpm
+    dt = 0.1                  # s: the log clock (default: median wheel-speed interval)
+    max_gap = 1.0             # s: longest allowed interval between samples of one signal
+    terrain = "asphalt"       # optional label
+
+    [columns]                 # CSV: channel = { column, unit, sign }
+    time = { column = "stamp", unit = "ms" }
+    wheel_left = { column = "vl", unit = "m/s" }
+    wheel_right = { column = "vr", unit = "rad/s", sign = 1 }
+    wz = { column = "gyro_z", unit = "deg/s", sign = -1 }   # sign -1: flips a left-handed axis
+
+    [topics]                  # bags: which topic carries what
+    joint_states = "/joint_states"      # sensor_msgs/JointState, velocity in rad/s
+    imu = "/imu/data"                   # sensor_msgs/Imu
+    odometry = "/odom"                  # nav_msgs/Odometry
+    cmd_vel = "/cmd_vel"                # geometry_msgs/Twist (or TwistStamped)
+
+    [joints]                  # bags: JointState names of each side (speeds averaged)
+    left = ["front_left_wheel", "rear_left_wheel"]
+    right = ["front_right_wheel", "rear_right_wheel"]
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..vehicle import check_keys, read_toml
+from .drivelog import (CHANNELS, DEFAULT_MAX_GAP, DriveLog, LogError, assemble, check_gaps,
+                       check_series, uniform_clock)
+
+# unit -> (kind, factor to SI); "wheel" kinds need the wheel radius (factor in rad/s)
+UNITS: dict[str, tuple[str, float]] = {
+    "s": ("time", 1.0), "ms": ("time", 1e-3), "us": ("time", 1e-6), "ns": ("time", 1e-9),
+    "m/s": ("speed", 1.0), "km/h": ("speed", 1 / 3.6), "mm/s": ("speed", 1e-3),
+    "rad/s": ("rate", 1.0), "deg/s": ("rate", math.pi / 180), "rpm": ("rate", 2 * math.pi / 60),
+    "A": ("current", 1.0), "mA": ("current", 1e-3),
+    "m/s^2": ("accel", 1.0), "g": ("accel", 9.80665),
+    "m": ("length", 1.0), "cm": ("length", 1e-2), "mm": ("length", 1e-3),
+    "rad": ("angle", 1.0), "deg": ("angle", math.pi / 180),
+}
+
+_KIND = {"time": ("time",), "wheel_left": ("speed", "rate"), "wheel_right": ("speed", "rate"),
+         "current_left": ("current",), "current_right": ("current",), "cmd_vx": ("speed",),
+         "cmd_wz": ("rate",), "wz": ("rate",), "ax": ("accel",), "ay": ("accel",),
+         "x": ("length",), "y": ("length",), "yaw": ("angle",), "vx": ("speed",)}
+
+
+def _where(path) -> str:
+    return str(path)
+
+
+# --------------------------------------------------------------------------------------------
+# CSV tables
+
+
+def read_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
+    """A CSV file as its header and an (N, C) array of strings; ragged rows are errors."""
+    p = Path(path)
+    if not p.is_file():
+        raise LogError(f"{_where(p)}: file not found")
+    with p.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise LogError(f"{_where(p)}: empty file (no header row)")
+    header = [h.strip() for h in rows[0]]
+    body = rows[1:]
+    for i, r in enumerate(body):
+        if len(r) != len(header):
+            raise LogError(f"{_where(p)}: row {i + 2} has {len(r)} fields, the header "
+                           f"{len(header)}")
+    if not body:
+        raise LogError(f"{_where(p)}: no data rows")
+    return header, np.array(body, dtype=str).reshape(len(body), len(header))
+
+
+def column(path, header: list[str], table: np.ndarray, name: str,
+           allow_empty: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Column ``name`` as floats and the mask of its non-empty cells; text that is not a
+    number (``nan`` included) is an error naming the file, the column and the row."""
+    if name not in header:
+        raise LogError(f"{_where(path)}: column {name!r} is missing; the file has {header}")
+    raw = np.char.strip(table[:, header.index(name)])
+    present = raw != ""
+    if not allow_empty and not present.all():
+        i = int(np.flatnonzero(~present)[0])
+        raise LogError(f"{_where(path)}: column {name!r} row {i + 2}: empty cell")
+    out = np.full(len(raw), np.nan)
+    try:
+        out[present] = raw[present].astype(float)
+    except ValueError:
+        for i in np.flatnonzero(present):
+            try:
+                float(raw[i])
+            except ValueError:
+                raise LogError(f"{_where(path)}: column {name!r} row {i + 2}: {raw[i]!r} is "
+                               "not a number") from None
+    check_series(_where(path), name, out[present], None, row_offset=2)
+    return out, present
+
+
+def _series(path, header, table, col: str, scale: float, max_gap: float, clock=None,
+            time_scale: float = 1.0, time_col: str = "time"):
+    """(t, y) of one column: empty cells skipped, gaps checked, non-finite rejected."""
+    t_all = clock if clock is not None else column(path, header, table, time_col)[0] * time_scale
+    y, present = column(path, header, table, col, allow_empty=True)
+    rows = np.flatnonzero(present)
+    if rows.size < 2:
+        raise LogError(f"{_where(path)}: column {col!r} has fewer than two values")
+    t = t_all[rows]
+    check_gaps(_where(path), col, t, max_gap, row_offset=2)
+    return t, y[rows] * scale
+
+
+# --------------------------------------------------------------------------------------------
+# BorealTC
+
+
+def borealtc_pair(pro: str | os.PathLike) -> tuple[Path, Path]:
+    """The ``pro_NN.csv`` path and its ``imu_NN.csv`` beside it."""
+    p = Path(pro)
+    if not p.name.startswith("pro_"):
+        raise LogError(f"{_where(p)}: a BorealTC run is named by its pro_NN.csv file")
+    imu = p.with_name("imu_" + p.name[len("pro_"):])
+    if not imu.is_file():
+        raise LogError(f"{_where(p)}: its IMU file {imu.name!r} is not beside it")
+    return p, imu
+
+
+def read_borealtc(pro: str | os.PathLike, max_gap: float = DEFAULT_MAX_GAP) -> DriveLog:
+    """A BorealTC run (``pro_NN.csv`` + ``imu_NN.csv``, layout in the dataset's README).
+
+    The log clock is the ``pro`` file's (about 6.5 Hz, uniform): wheel speeds and currents as
+    logged, the 100 Hz gyro and accelerometer as their mean over each preceding interval
+    (:func:`~skidsteer.logs.drivelog.resample`), cropped to the span both files cover.
+    The terrain label is the folder's name.
+    """
+    p, imu = borealtc_pair(pro)
+    hp, tp = read_table(p)
+    hi, ti = read_table(imu)
+    t_pro = column(p, hp, tp, "time")[0]
+    t_imu = column(imu, hi, ti, "time")[0]
+    check_series(_where(p), "time", t_pro, None, clock=True, row_offset=2)
+    check_series(_where(imu), "time", t_imu, None, clock=True, row_offset=2)
+    series = {}
+    for ch, col in (("wheel_left", "velL"), ("wheel_right", "velR"),
+                    ("current_left", "curL"), ("current_right", "curR")):
+        series[ch] = _series(p, hp, tp, col, 1.0, max_gap, clock=t_pro)
+    for ch in ("wz", "ax", "ay"):
+        series[ch] = _series(imu, hi, ti, ch, 1.0, max_gap, clock=t_imu)
+    return assemble(series, t_pro, name=f"{p.parent.name}/{p.stem}",
+                    source=f"{p} + {imu.name}", terrain=p.parent.name,
+                    meta={"format": "borealtc"})
+
+
+# --------------------------------------------------------------------------------------------
+# map files
+
+
+def read_map(path: str | os.PathLike) -> dict:
+    """Parse and check a map TOML (module docstring); errors name the file and key."""
+    data = read_toml(path, "log map")
+    where = f"log map {str(path)!r}"
+    check_keys(data, where, {"wheel_radius", "dt", "max_gap", "terrain", "columns", "topics",
+                             "joints"})
+    for k in ("wheel_radius", "dt", "max_gap"):
+        v = data.get(k)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
+                              or not v > 0 or not math.isfinite(v)):
+            raise LogError(f"{where}: {k} = {v!r}: must be a positive number")
+    cols = data.get("columns", {})
+    for ch, spec in cols.items():
+        if ch not in _KIND:
+            raise LogError(f"{where}: [columns] {ch!r} is not a channel; allowed: "
+                           f"{sorted(_KIND)}")
+        if not isinstance(spec, dict):
+            raise LogError(f"{where}: columns.{ch} must be a table {{column, unit, sign}}")
+        check_keys(spec, f"{where} columns.{ch}", {"column", "unit", "sign"}, {"column", "unit"})
+        unit_factor(spec["unit"], ch, where, data.get("wheel_radius"))
+        if spec.get("sign", 1) not in (1, -1):
+            raise LogError(f"{where}: columns.{ch}.sign = {spec['sign']!r}: must be 1 or -1")
+    if "topics" in data:
+        check_keys(data["topics"], f"{where} [topics]",
+                   {"joint_states", "imu", "odometry", "cmd_vel"})
+    if "joints" in data:
+        check_keys(data["joints"], f"{where} [joints]", {"left", "right"}, {"left", "right"})
+    return data
+
+
+def unit_factor(unit, channel: str, where: str, wheel_radius=None) -> float:
+    """Factor from ``unit`` to the SI unit of ``channel``; a unit that does not parse, or of
+    the wrong kind, is an error naming the channel and the allowed units."""
+    kinds = _KIND[channel]
+    entry = UNITS.get(unit) if isinstance(unit, str) else None
+    allowed = sorted(u for u, (k, _) in UNITS.items() if k in kinds)
+    if entry is None or entry[0] not in kinds:
+        raise LogError(f"{where}: {channel} unit {unit!r} does not parse as a "
+                       f"{'/'.join(kinds)} unit; allowed: {allowed}")
+    kind, factor = entry
+    if channel.startswith("wheel_") and kind == "rate":
+        if wheel_radius is None:
+            raise LogError(f"{where}: {channel} in {unit!r} needs wheel_radius (m) in the map "
+                           "to become a rim speed")
+        factor *= float(wheel_radius)
+    return factor
+
+
+def read_csv(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> DriveLog:
+    """A generic CSV log: one table, channels named by the map's ``[columns]``.
+
+    Empty cells mean "not sampled in this row" (logs merged from several rates); anything
+    else that is not a number is an error. Each channel is resampled onto a uniform clock
+    of step ``dt`` (default: the wheel-speed channel's median interval).
+    """
+    m = read_map(mapping) if not isinstance(mapping, dict) else mapping
+    p = Path(path)
+    cols = m.get("columns", {})
+    where = str(p)
+    for need in ("time", "wheel_left", "wheel_right"):
+        if need not in cols:
+            raise LogError(f"{where}: the map's [columns] has no {need!r} entry")
+    header, table = read_table(p)
+    tspec = cols["time"]
+    tscale = unit_factor(tspec["unit"], "time", where)
+    t_all = column(p, header, table, tspec["column"])[0] * tscale
+    check_series(where, tspec["column"], t_all, None, clock=True, row_offset=2)
+    max_gap = float(m.get("max_gap", DEFAULT_MAX_GAP))
+    series = {}
+    for ch, spec in cols.items():
+        if ch == "time":
+            continue
+        f = unit_factor(spec["unit"], ch, where, m.get("wheel_radius")) * spec.get("sign", 1)
+        series[ch] = _series(p, header, table, spec["column"], f, max_gap, clock=t_all)
+    clock = uniform_clock(series["wheel_left"][0], m.get("dt"))
+    return assemble(series, clock, name=p.stem, source=where, terrain=m.get("terrain", ""),
+                    meta={"format": "csv"})
+
+
+# --------------------------------------------------------------------------------------------
+# bags (rosbags, optional extra skidsteer[logs])
+
+
+def _yaw(q) -> float:
+    """Yaw (rad) of a quaternion (x, y, z, w): rotation about z, ZYX convention."""
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> DriveLog:
+    """A ROS 1 bag, ROS 2 bag (sqlite3 or MCAP storage) or MCAP file through ``rosbags``.
+
+    Messages are streamed one at a time (``AnyReader.messages``), so a 1 GB bag is never
+    held in memory: only the few numbers kept per message are. Times are the bag's receive
+    stamps (ns), the one clock every topic shares. Wheel speeds: the mean JointState
+    ``velocity`` (rad/s) of each side's joints times ``wheel_radius``.
+    """
+    try:
+        from rosbags.highlevel import AnyReader
+    except ImportError:
+        raise ImportError("reading ROS bags needs the optional extra: pip install "
+                          "'skidsteer[logs]' (rosbags)") from None
+    m = read_map(mapping) if not isinstance(mapping, dict) else mapping
+    p = Path(path)
+    where = str(p)
+    topics = m.get("topics", {})
+    if "joint_states" not in topics:
+        raise LogError(f"{where}: the map's [topics] has no 'joint_states' (wheel speeds)")
+    if "joints" not in m or "wheel_radius" not in m:
+        raise LogError(f"{where}: the map needs [joints] left/right names and wheel_radius")
+    if not p.exists():
+        raise LogError(f"{where}: file not found")
+    r = float(m["wheel_radius"])
+    left, right = list(m["joints"]["left"]), list(m["joints"]["right"])
+    cols: dict[str, tuple[list, list]] = {}
+
+    def put(ch, t, v):
+        cols.setdefault(ch, ([], []))
+        cols[ch][0].append(t)
+        cols[ch][1].append(v)
+
+    paths = [p]
+    with AnyReader(paths) as reader:
+        by_topic = {c.topic: c for c in reader.connections}
+        for role, topic in topics.items():
+            if topic not in by_topic:
+                raise LogError(f"{where}: topic {topic!r} ({role}) is not in the bag; it has "
+                               f"{sorted(by_topic)}")
+        role_of = {topic: role for role, topic in topics.items()}
+        conns = [c for c in reader.connections if c.topic in role_of]
+        for k, (conn, stamp, raw) in enumerate(reader.messages(connections=conns)):
+            msg = reader.deserialize(raw, conn.msgtype)
+            t = stamp * 1e-9
+            role = role_of[conn.topic]
+            if role == "joint_states":
+                names = list(msg.name)
+                missing = [j for j in left + right if j not in names]
+                if missing:
+                    raise LogError(f"{where}: topic {conn.topic!r} message {k}: joint "
+                                   f"{missing[0]!r} not in its names {names}")
+                vel = np.asarray(msg.velocity, dtype=float)
+                if vel.size != len(names):
+                    raise LogError(f"{where}: topic {conn.topic!r} message {k}: velocity has "
+                                   f"{vel.size} values for {len(names)} joints")
+                put("wheel_left", t, r * float(np.mean([vel[names.index(j)] for j in left])))
+                put("wheel_right", t, r * float(np.mean([vel[names.index(j)] for j in right])))
+            elif role == "imu":
+                put("wz", t, msg.angular_velocity.z)
+                put("ax", t, msg.linear_acceleration.x)
+                put("ay", t, msg.linear_acceleration.y)
+            elif role == "odometry":
+                put("x", t, msg.pose.pose.position.x)
+                put("y", t, msg.pose.pose.position.y)
+                put("yaw", t, _yaw(msg.pose.pose.orientation))
+                put("vx", t, msg.twist.twist.linear.x)
+            else:
+                tw = msg.twist if hasattr(msg, "twist") else msg
+                put("cmd_vx", t, tw.linear.x)
+                put("cmd_wz", t, tw.angular.z)
+    max_gap = float(m.get("max_gap", DEFAULT_MAX_GAP))
+    series = {}
+    for ch, (ts, vs) in cols.items():
+        t, v = np.asarray(ts), np.asarray(vs, dtype=float)
+        order = np.argsort(t, kind="stable")
+        t, v = t[order], v[order]
+        check_series(where, ch, v, None)
+        keep = np.concatenate([[True], np.diff(t) > 0])  # duplicate stamps: keep the first
+        t, v = t[keep], v[keep]
+        if t.size < 2:
+            raise LogError(f"{where}: channel {ch!r} has fewer than two messages")
+        check_gaps(where, ch, t, max_gap)
+        series[ch] = (t, v)
+    if "wheel_left" not in series:
+        raise LogError(f"{where}: no JointState messages on {topics['joint_states']!r}")
+    clock = uniform_clock(series["wheel_left"][0], m.get("dt"))
+    return assemble(series, clock, name=p.stem, source=where, terrain=m.get("terrain", ""),
+                    meta={"format": "bag"})
+
+
+FORMATS = ("borealtc", "csv", "bag")
+
+
+def read_log(path: str | os.PathLike, fmt: str | None = None, mapping=None,
+             max_gap: float = DEFAULT_MAX_GAP) -> DriveLog:
+    """Read one run in ``fmt`` (default: ``borealtc`` for ``pro_*.csv``, ``csv`` for other
+    ``.csv`` files, else ``bag``); ``csv`` and ``bag`` need ``mapping`` (a map file)."""
+    p = Path(path)
+    if fmt is None:
+        fmt = ("borealtc" if p.name.startswith("pro_") else "csv") if p.suffix == ".csv" else "bag"
+    if fmt not in FORMATS:
+        raise LogError(f"--format = {fmt!r}: must be one of {list(FORMATS)}")
+    if fmt == "borealtc":
+        return read_borealtc(p, max_gap=max_gap)
+    if mapping is None:
+        raise LogError(f"{p}: format {fmt!r} needs a column/topic map (--map map.toml)")
+    return read_csv(p, mapping) if fmt == "csv" else read_bag(p, mapping)
+
+
+__all__ = ["CHANNELS", "FORMATS", "UNITS", "borealtc_pair", "read_bag", "read_borealtc",
+           "read_csv", "read_log", "read_map", "read_table", "unit_factor"]

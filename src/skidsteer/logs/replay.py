@@ -1,0 +1,202 @@
+"""Replay a drive log through a model, and the kinematic baselines it is judged against.
+
+**Windows.** A run is cut into consecutive windows of ``length`` seconds; each is one call
+of :func:`skidsteer.simulate` (model ``"slip"``), started from the state the log gives at the
+window's first tick: forward speed the mean of the two rim speeds, yaw rate the gyro's,
+no side slip. Short windows keep an open-loop model from drifting away on a long run and
+bound the cost; the first tick of each window is the initial condition and is not scored.
+
+**Timing (no look-ahead).** The log value at ``t_k`` describes the interval
+``(t_{k-1}, t_k]`` (:mod:`skidsteer.logs.drivelog`). So the wheels are prescribed the rim
+speeds ``v_k`` over ``(t_{k-1}, t_k]`` (piecewise constant,
+:class:`~skidsteer.drive.PrescribedSpeed`), and every model output is compared as its mean
+over the same interval, sampled ``SUBSTEPS`` times within it.
+
+**Currents.** With prescribed wheels the model reports the side torque ``τ`` the wheels need
+(``tau_left``/``tau_right``); the DC motor (:func:`skidsteer.drive.motor_side_torque`,
+winding inductance neglected) carries ``i = τ / (n K_t G)`` in each of the side's ``n``
+motors. BorealTC logs the magnitude, so ``|i|`` is compared. The drivetrain's no-load
+current (about 1.35 A for the Husky: a torque ``i₀ K_t G`` opposing the rotation) has the
+form of the rolling-resistance moment ``f_r N r`` and is absorbed by the fitted ``f_r``.
+
+**Torque replay** (``drive="current"``): the logged currents become side torques
+``τ = n K_t G i`` (the sign of each side's rim speed, as BorealTC logs magnitudes) through the
+motor model (:class:`~skidsteer.drive.SampledTorque`); the model then predicts the wheel
+speeds as well.
+
+**Baselines** (yaw rate from the two rim speeds ``v_L, v_R`` and the track ``t``):
+
+* ideal differential drive ``ψ̇ = (v_R − v_L)/t`` (no slip; nothing fitted);
+* constant ICR / steering efficiency ``ψ̇ = χ (v_R − v_L)/t``. Mandow et al. (IROS 2007)
+  place the instantaneous centres of rotation of the two treads at ``y_L, y_R``; their
+  yaw rate is ``(v_R − v_L)/(y_L − y_R)``, i.e. ``χ = t/(y_L − y_R)``: one number either
+  way, fitted by linear least squares on the training runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..drive import PrescribedSpeed, SampledTorque
+from ..scenarios import InitialState
+from ..simulate import simulate
+from ..vehicle import ParameterError, Vehicle
+from .drivelog import DriveLog
+
+SUBSTEPS = 4
+"""Model output samples per log interval (their mean is compared with the log)."""
+
+CLOCK_QUANTUM = 4096
+"""1/s: the replay clock's resolution (see :func:`replay_window`)."""
+
+DEFAULT_WINDOW = 6.0
+"""s: length of one replay window."""
+
+
+@dataclass(frozen=True)
+class Replay:
+    """Model outputs on a window's log ticks ``1 .. n-1`` (interval means, SI).
+
+    Attributes
+    ----------
+    t : (M,) s, log clock.  wz : (M,) rad/s.  vx : (M,) m/s (body forward speed).
+    tau_left, tau_right : (M,) N·m, side torques.  load_left, load_right : (M,) N, side
+    normal loads (N₁+N₃, N₂+N₄).  wheel_left, wheel_right : (M,) m/s rim speeds.
+    """
+
+    t: np.ndarray
+    wz: np.ndarray
+    vx: np.ndarray
+    tau_left: np.ndarray
+    tau_right: np.ndarray
+    load_left: np.ndarray
+    load_right: np.ndarray
+    wheel_left: np.ndarray
+    wheel_right: np.ndarray
+
+    def currents(self, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+        """Motor current magnitude per side, A: ``|τ| / (n K_t G)``."""
+        mo = vehicle.motor
+        k = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
+        return np.abs(self.tau_left) / k, np.abs(self.tau_right) / k
+
+
+def windows(log: DriveLog, length: float = DEFAULT_WINDOW,
+            max_windows: int | None = None) -> list[DriveLog]:
+    """Consecutive windows of ``length`` s (at least 3 ticks each); with ``max_windows``,
+    that many spread evenly over the run (always the same ones: deterministic)."""
+    if not length > 0:
+        raise ParameterError(f"window = {length!r} s: must be positive")
+    n_tick = max(3, int(round(length / log.dt)) + 1)
+    starts = list(range(0, len(log) - n_tick + 1, n_tick - 1))
+    if not starts:
+        starts = [0] if len(log) >= 3 else []
+        n_tick = len(log)
+    if max_windows is not None and len(starts) > max_windows:
+        pick = np.unique(np.round(np.linspace(0, len(starts) - 1, max_windows)).astype(int))
+        starts = [starts[i] for i in pick]
+    return [log.slice(s, s + n_tick) for s in starts]
+
+
+def _interval_means(values: np.ndarray, m: int) -> np.ndarray:
+    """Means of each run of ``SUBSTEPS`` samples after the first: (m*S + 1,) -> (m,)."""
+    return values[1:1 + m * SUBSTEPS].reshape(m, SUBSTEPS).mean(axis=1)
+
+
+def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed") -> Replay:
+    """Simulate one window (module docstring): ``drive`` ``"speed"`` prescribes the logged
+    rim speeds, ``"current"`` applies the logged currents as motor torque."""
+    m = len(w) - 1
+    dts = np.diff(w.t)
+    if np.ptp(dts) > 1e-6 * dts.mean():
+        raise ParameterError(f"{w.name}: replay needs a uniform log clock (use resample)")
+    # Simulated clock: the log interval rounded to a multiple of 1/4096 s, so that every
+    # segment edge k*dt lands exactly on the output grid of step dt/SUBSTEPS (binary
+    # fractions add without round-off); the shift is below 0.1 ms per tick.
+    dt = round(float(dts.mean()) * CLOCK_QUANTUM) / CLOCK_QUANTUM
+    edges = dt * np.arange(m + 1)
+    init = InitialState(vx=float(0.5 * (w.wheel_left[0] + w.wheel_right[0])),
+                        yaw_rate=float(w.wz[0]) if w.has("wz") else 0.0)
+    if drive == "speed":
+        inputs = PrescribedSpeed(tuple(edges[:-1]), tuple(map(float, w.wheel_left[1:])),
+                                 tuple(map(float, w.wheel_right[1:])))
+    elif drive == "current":
+        if not (w.has("current_left") and w.has("current_right")):
+            raise ParameterError(f"{w.name}: torque replay needs logged currents")
+        mo = vehicle.motor
+        k = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
+        tl = k * np.abs(w.current_left) * np.sign(w.wheel_left)
+        tr = k * np.abs(w.current_right) * np.sign(w.wheel_right)
+        # the value at t_k acts over (t_{k-1}, t_k]: hold it from t_{k-1} (zero-order hold)
+        tt = np.repeat(edges, 2)[1:-1] + np.tile([0.0, -1e-9 * dt], m)
+        inputs = SampledTorque(tt, np.repeat(tl[1:], 2), np.repeat(tr[1:], 2), source=w.name)
+    else:
+        raise ParameterError(f"drive = {drive!r}: must be 'speed' or 'current'")
+    tr_ = simulate(vehicle, inputs=inputs, duration=float(edges[-1]), initial=init,
+                   model="slip", output_dt=dt / SUBSTEPS)
+    out = tr_.outputs
+    need = m * SUBSTEPS + 1
+    if len(tr_.t) < need:
+        raise ParameterError(f"{w.name}: the simulation returned {len(tr_.t)} samples, "
+                             f"expected {need}")
+    names = tr_.state_names
+    rim = {}
+    r = vehicle.geometry.wheel_radius
+    for side in ("left", "right"):
+        key = f"omega_{side}"
+        if drive == "current" and key in names:
+            rim[side] = _interval_means(tr_.states[:, names.index(key)] * r, m)
+        else:
+            rim[side] = getattr(w, f"wheel_{side}")[1:].astype(float)
+    return Replay(
+        t=w.t[1:], wz=_interval_means(tr_.velocity[:, 2], m),
+        vx=_interval_means(tr_.velocity[:, 0], m),
+        tau_left=_interval_means(out["tau_left"], m),
+        tau_right=_interval_means(out["tau_right"], m),
+        load_left=_interval_means(out["N1"] + out["N3"], m),
+        load_right=_interval_means(out["N2"] + out["N4"], m),
+        wheel_left=rim["left"], wheel_right=rim["right"])
+
+
+def differential_drive(vehicle: Vehicle, w: DriveLog) -> np.ndarray:
+    """Ideal differential-drive yaw rate on ticks ``1..n-1``, rad/s: ``(v_R − v_L)/t``."""
+    return (w.wheel_right[1:] - w.wheel_left[1:]) / vehicle.geometry.track
+
+
+def fit_steering_efficiency(vehicle: Vehicle, wins: list[DriveLog]) -> tuple[float, float]:
+    """χ by linear least squares of the gyro's yaw rate on ``(v_R − v_L)/t``, with its
+    standard error (inflated for the residuals' lag-1 autocorrelation,
+    :func:`autocorrelation_inflation`). Returns ``(chi, stderr)``."""
+    x = np.concatenate([differential_drive(vehicle, w) for w in wins])
+    y = np.concatenate([w.wz[1:] for w in wins])
+    sxx = float(x @ x)
+    if sxx == 0:
+        return 1.0, float("inf")  # never turned: χ undetermined
+    chi = float(x @ y) / sxx
+    res = y - chi * x
+    s2 = float(res @ res) / max(len(y) - 1, 1)
+    return chi, float(np.sqrt(s2 / sxx * autocorrelation_inflation(res)))
+
+
+def autocorrelation_inflation(res: np.ndarray) -> float:
+    """Variance inflation ``(1 + ρ₁)/(1 − ρ₁)`` of a mean-like estimate from residuals with
+    lag-1 autocorrelation ``ρ₁`` (AR(1) effective sample size, e.g. Wilks, "Statistical
+    Methods in the Atmospheric Sciences", 5.2.3); 1 for white residuals, clipped to [1, 100]."""
+    r = np.asarray(res, dtype=float) - np.mean(res)
+    den = float(r @ r)
+    if den == 0 or len(r) < 3:
+        return 1.0
+    rho = float(r[1:] @ r[:-1]) / den
+    rho = min(max(rho, 0.0), 0.99)
+    return min((1 + rho) / (1 - rho), 100.0)
+
+
+def rmse(a, b) -> float:
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    return float(np.sqrt(np.mean(d * d))) if d.size else float("nan")
+
+
+__all__ = ["DEFAULT_WINDOW", "SUBSTEPS", "Replay", "autocorrelation_inflation",
+           "differential_drive", "fit_steering_efficiency", "replay_window", "rmse", "windows"]
