@@ -185,6 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .compare import add_cli as add_compare
     from .identify import add_cli as add_identify
+    from .logs.cli import add_cli as add_logs
     from .report import add_cli as add_report
     from .sweep import add_cli as add_sweep
 
@@ -192,6 +193,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_compare(sub)
     add_report(sub)
     add_sweep(sub)
+    add_logs(sub)
     return p
 
 

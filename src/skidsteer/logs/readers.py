@@ -68,10 +68,20 @@ def _where(path) -> str:
 
 
 def read_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
-    """A CSV file as its header and an (N, C) array of strings; ragged rows are errors."""
+    """A CSV file as its header and an (N, C) array: floats for a clean numeric table, else
+    strings (:func:`column` converts and names the offending row); ragged rows are errors."""
     p = Path(path)
     if not p.is_file():
         raise LogError(f"{_where(p)}: file not found")
+    with p.open(newline="", encoding="utf-8") as f:
+        first = f.readline()
+    header = [h.strip() for h in next(csv.reader([first]))] if first else []
+    try:  # fast path: a clean numeric table (numpy's C parser)
+        table = np.loadtxt(p, delimiter=",", skiprows=1, dtype=float, ndmin=2)
+        if table.shape[0] and table.shape[1] == len(header):
+            return header, table
+    except ValueError:
+        pass  # empty cells, text or ragged rows: the checking path below names the row
     with p.open(newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
     if not rows:
@@ -93,6 +103,10 @@ def column(path, header: list[str], table: np.ndarray, name: str,
     number (``nan`` included) is an error naming the file, the column and the row."""
     if name not in header:
         raise LogError(f"{_where(path)}: column {name!r} is missing; the file has {header}")
+    if table.dtype.kind == "f":
+        out = table[:, header.index(name)].copy()
+        check_series(_where(path), name, out, None, row_offset=2)
+        return out, np.ones(len(out), dtype=bool)
     raw = np.char.strip(table[:, header.index(name)])
     present = raw != ""
     if not allow_empty and not present.all():
@@ -106,21 +120,20 @@ def column(path, header: list[str], table: np.ndarray, name: str,
             try:
                 float(raw[i])
             except ValueError:
-                raise LogError(f"{_where(path)}: column {name!r} row {i + 2}: {raw[i]!r} is "
+                raise LogError(f"{_where(path)}: column {name!r} row {i + 2}: {str(raw[i])!r} is "
                                "not a number") from None
     check_series(_where(path), name, out[present], None, row_offset=2)
     return out, present
 
 
-def _series(path, header, table, col: str, scale: float, max_gap: float, clock=None,
-            time_scale: float = 1.0, time_col: str = "time"):
-    """(t, y) of one column: empty cells skipped, gaps checked, non-finite rejected."""
-    t_all = clock if clock is not None else column(path, header, table, time_col)[0] * time_scale
+def _series(path, header, table, col: str, scale: float, max_gap: float, clock):
+    """(t, y) of one column on the file's ``clock``: empty cells skipped, gaps checked,
+    non-finite values rejected."""
     y, present = column(path, header, table, col, allow_empty=True)
     rows = np.flatnonzero(present)
     if rows.size < 2:
         raise LogError(f"{_where(path)}: column {col!r} has fewer than two values")
-    t = t_all[rows]
+    t = clock[rows]
     check_gaps(_where(path), col, t, max_gap, row_offset=2)
     return t, y[rows] * scale
 

@@ -1,0 +1,241 @@
+"""``skidsteer logs fit|predict|crossval`` and the prediction figure.
+
+``fit`` writes the vehicle TOML and, beside it, ``<name>.fit.json`` (parameters with 95 %
+confidence intervals, the constant-ICR baseline's χ), which ``predict`` reads to score that
+baseline.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..vehicle import (ParameterError, atomic_output, atomic_write_text, check_output, dumps,
+                       load)
+from .fit import DEFAULT_MAX_WINDOWS, crossval, fit_logs, predict, stderr_progress
+from .readers import FORMATS, read_log
+from .replay import DEFAULT_WINDOW
+
+PRESET = "husky_a200"
+
+
+def _vehicle(path):
+    from importlib import resources
+
+    if path:
+        return load(path)
+    return load(resources.files("skidsteer").joinpath("data/husky_a200.toml"))
+
+
+def _read(runs, args):
+    return [read_log(r, args.format, args.map) for r in runs]
+
+
+def sidecar(vehicle_path) -> Path:
+    p = Path(vehicle_path)
+    return p.with_name(p.stem + ".fit.json")
+
+
+def cmd_fit(args) -> int:
+    check_output(args.output, "-o")
+    logs = _read(args.runs, args)
+    start = _vehicle(args.vehicle)
+    fit = fit_logs(start, logs, window=args.window, max_windows=args.max_windows,
+                   progress=stderr_progress)
+    print(fit.report())
+    lines = [f"# fitted by `skidsteer logs fit` on {', '.join(fit.runs)}"]
+    for k, e in fit.parameters.items():
+        lo, hi = e.ci95
+        how = "measured" if e.determined else "kept from the start vehicle (not determined)"
+        lines.append(f"# {k} = {e.value:.5g}: {how}, 95% CI [{lo:.4g}, {hi:.4g}]")
+    text = "\n".join(lines) + "\n" + dumps(fit.vehicle)
+    side = sidecar(args.output)
+    with atomic_output(side) as tmp:
+        Path(tmp).write_text(json.dumps(fit.to_dict(), indent=2) + "\n", encoding="utf-8")
+        atomic_write_text(args.output, text)
+    print(f"wrote {args.output} and {side}")
+    return 0
+
+
+def cmd_predict(args) -> int:
+    check_output(args.json, "--json")
+    check_output(args.plot, "--plot")
+    vehicle = load(args.vehicle)
+    chi = args.chi
+    side = sidecar(args.vehicle)
+    if chi is None and side.is_file():
+        chi = json.loads(side.read_text(encoding="utf-8"))["constant_icr_chi"]["value"]
+    if chi is None:
+        print(f"note: no {side.name} beside the vehicle and no --chi: constant_icr left out")
+    logs = _read(args.runs, args)
+    preds = []
+    for log in logs:
+        print(f"predicting {log.name} ...", flush=True)
+        preds.append(predict(vehicle, log, chi, window=args.window))
+    rows = [p.scores() for p in preds]
+    for r in rows:
+        y = r["yaw_rate_rmse"]
+        cur = f", current {r['current_rmse']['model']:.3f} A" if "current_rmse" in r else ""
+        print(f"{r['run']:24s} yaw-rate RMSE (rad/s): model {y['model']:.4f}, differential "
+              f"drive {y['differential_drive']:.4f}"
+              + (f", constant χ {y['constant_icr']:.4f}" if "constant_icr" in y else "") + cur)
+    if args.json:
+        atomic_write_text(args.json, json.dumps({"vehicle": vehicle.name, "chi": chi,
+                                                 "runs": rows}, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    if args.plot:
+        plot_predictions(preds, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
+                  max_windows=DEFAULT_MAX_WINDOWS, progress=stderr_progress):
+    """Cross-validate each directory (one terrain's runs) and return the results."""
+    out = []
+    for d in dirs:
+        p = Path(d)
+        if not p.is_dir():
+            raise ParameterError(f"crossval: {str(p)!r} is not a directory")
+        files = (sorted(p.glob("pro_*.csv")) if fmt in (None, "borealtc")
+                 else sorted(p.glob("*.csv" if fmt == "csv" else "*")))
+        if not files:
+            raise ParameterError(f"crossval: no runs in {str(p)!r}")
+        logs = [read_log(f, fmt, mapping) for f in files]
+        out.append(crossval(vehicle, logs, window=window, max_windows=max_windows,
+                            progress=progress))
+    return out
+
+
+def format_table(results) -> str:
+    """Markdown: terrain × model yaw-rate RMSE (rad/s) on held-out runs, with ratios."""
+    head = ("| terrain | runs (turning) | model | constant χ | differential drive | "
+            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r |")
+    lines = [head, "|" + "---|" * 9]
+    for cv in results:
+        p, sp = cv.pooled(), cv.spread()
+        cur = f"{p['current_rmse']:.2f}" if "current_rmse" in p else "—"
+        par = (f"{sp['friction_coefficient']['mean']:.3f}, {sp['lateral_ratio']['mean']:.3f} "
+               f"± {sp['lateral_ratio']['std']:.3f}, {sp['rolling_resistance']['mean']:.3f}")
+        lines.append(f"| {cv.terrain} | {len(cv.folds)} ({p['turning_runs']}) | "
+                     f"{p['model']:.4f} | {p['constant_icr']:.4f} | "
+                     f"{p['differential_drive']:.4f} | {p['ratio_to_constant_icr']:.2f} | "
+                     f"{p['ratio_to_differential_drive']:.2f} | {cur} | {par} |")
+    return "\n".join(lines)
+
+
+def cmd_crossval(args) -> int:
+    check_output(args.json, "--json")
+    results = crossval_dirs(_vehicle(args.vehicle), args.dirs, args.format, args.map,
+                            args.window, args.max_windows)
+    print(format_table(results))
+    if args.json:
+        atomic_write_text(args.json, json.dumps({"terrains": [cv.to_dict() for cv in results]},
+                                                indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+def plot_predictions(preds, path: str | os.PathLike):
+    """Figure per run: yaw rate (gyro, model, baselines) and currents against time; last
+    panel: predicted against measured yaw rate for every run."""
+    import matplotlib.pyplot as plt
+
+    from .. import plots
+
+    n = len(preds)
+    fig, axes = plt.subplots(n + 1, 2, figsize=(13, 3.0 * (n + 1)), squeeze=False)
+    for row, p in zip(axes, preds):
+        ax = row[0]
+        ax.plot(p.t, p.wz, ".", ms=2, color="k", label="gyro")
+        ax.plot(p.t, p.model, ".", ms=2, color="tab:blue", label="model (slip)")
+        ax.plot(p.t, p.differential_drive, ".", ms=1.5, color="tab:grey",
+                label="differential drive")
+        if p.constant_icr is not None:
+            ax.plot(p.t, p.constant_icr, ".", ms=1.5, color="tab:orange", label="constant χ")
+        ax.set_ylabel("yaw rate (rad/s)")
+        ax.set_title(f"{p.name}: yaw rate", fontsize=9)
+        ax.legend(fontsize=7, markerscale=4)
+        ax = row[1]
+        if p.current is not None:
+            for k, (side, c) in enumerate((("left", "tab:green"), ("right", "tab:red"))):
+                ax.plot(p.t, p.current[:, k], ".", ms=2, color=c, label=f"{side} logged")
+                ax.plot(p.t, p.model_current[:, k], "-", lw=0.8, color=c,
+                        label=f"{side} model")
+            ax.set_ylabel("|motor current| (A)")
+            ax.legend(fontsize=7)
+        ax.set_title(f"{p.name}: currents", fontsize=9)
+        for a in row:
+            a.set_xlabel("t (s)")
+            a.grid(True, alpha=0.3)
+    ax = axes[-1][0]
+    lim = max(max(np.abs(p.wz).max(), np.abs(p.model).max()) for p in preds) * 1.05
+    for p in preds:
+        ax.plot(p.wz, p.model, ".", ms=2, label=p.name)
+    ax.plot([-lim, lim], [-lim, lim], "k-", lw=0.5)
+    ax.set_xlabel("measured yaw rate (rad/s)")
+    ax.set_ylabel("predicted yaw rate (rad/s)")
+    ax.set_aspect("equal")
+    ax.legend(fontsize=7, markerscale=4)
+    ax.grid(True, alpha=0.3)
+    ax = axes[-1][1]
+    for p in preds:
+        if p.current is not None:
+            ax.plot(p.current.ravel(), p.model_current.ravel(), ".", ms=2, label=p.name)
+    ax.plot(ax.get_xlim(), ax.get_xlim(), "k-", lw=0.5)
+    ax.set_xlabel("logged |current| (A)")
+    ax.set_ylabel("predicted |current| (A)")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    plots.save_figure(fig, path)
+    plt.close(fig)
+    return fig
+
+
+def add_cli(subparsers) -> None:
+    """Register ``skidsteer logs fit|predict|crossval``."""
+    lp = subparsers.add_parser("logs", help="real robot drive logs: fit, predict, "
+                               "cross-validate (BorealTC, CSV, ROS bags)")
+    sub = lp.add_subparsers(dest="logs_command", required=True)
+
+    def common(p):
+        p.add_argument("--format", choices=FORMATS,
+                       help="log format (default: borealtc for pro_*.csv, csv for other "
+                       ".csv, else bag)")
+        p.add_argument("--map", help="column/topic map TOML for csv and bag logs")
+        p.add_argument("--window", type=float, default=DEFAULT_WINDOW,
+                       help=f"replay window, s (default {DEFAULT_WINDOW:g})")
+
+    f = sub.add_parser("fit", help="fit a vehicle to runs of one terrain")
+    f.add_argument("runs", nargs="+", help="runs (BorealTC: the pro_NN.csv files)")
+    f.add_argument("-o", "--output", required=True, help="vehicle TOML to write")
+    f.add_argument("--vehicle", help=f"starting vehicle (default: the {PRESET} preset)")
+    f.add_argument("--max-windows", type=int, default=DEFAULT_MAX_WINDOWS,
+                   help=f"windows per run (default {DEFAULT_MAX_WINDOWS})")
+    common(f)
+    f.set_defaults(func=cmd_fit)
+
+    p = sub.add_parser("predict", help="replay runs with a fitted vehicle and score them")
+    p.add_argument("vehicle", help="vehicle TOML (from logs fit)")
+    p.add_argument("runs", nargs="+")
+    p.add_argument("--chi", type=float, help="steering efficiency of the constant-ICR "
+                   "baseline (default: from the vehicle's .fit.json)")
+    p.add_argument("--plot", help="write a figure (PNG, PDF or SVG)")
+    p.add_argument("--json", help="write the scores as JSON")
+    common(p)
+    p.set_defaults(func=cmd_predict)
+
+    c = sub.add_parser("crossval", help="leave-one-run-out per terrain directory")
+    c.add_argument("dirs", nargs="+", help="one directory per terrain")
+    c.add_argument("--vehicle", help=f"starting vehicle (default: the {PRESET} preset)")
+    c.add_argument("--max-windows", type=int, default=DEFAULT_MAX_WINDOWS,
+                   help=f"windows per run (default {DEFAULT_MAX_WINDOWS})")
+    c.add_argument("--json", help="write the results as JSON")
+    common(c)
+    c.set_defaults(func=cmd_crossval)
+
+
+__all__ = ["add_cli", "crossval_dirs", "format_table", "plot_predictions"]

@@ -1,0 +1,307 @@
+"""Drive logs: readers, bad-log errors, resampling rule, baselines, fit round trip, CLI."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import skidsteer as ss
+from skidsteer.cli import main
+from skidsteer.logs import DriveLog, LogError, read_borealtc, read_csv, resample
+from skidsteer.logs.fit import fit_logs
+from skidsteer.logs.readers import read_bag
+from skidsteer.logs.replay import differential_drive, replay_window, windows
+
+DATA = Path(__file__).parent / "data" / "borealtc"
+PRESET = Path(ss.__file__).parent / "data" / "husky_a200.toml"
+
+
+def husky():
+    return ss.load(PRESET)
+
+
+# ------------------------------------------------------------------------------------------
+# preset
+
+
+def test_husky_preset_loads_and_every_value_is_marked():
+    v = husky()
+    assert v.name == "husky_a200" and v.motor.motors_per_side == 1
+    for line in PRESET.read_text().splitlines():
+        if "=" in line and not line.lstrip().startswith("#") and not line.startswith("name"):
+            assert re.search(r"#.*\b(vendor|authors|assumed|measured)\b", line), line
+
+
+# ------------------------------------------------------------------------------------------
+# BorealTC reader and the resampling rule
+
+
+def test_borealtc_reader_uses_the_pro_clock_and_interval_means_of_the_imu():
+    log = read_borealtc(DATA / "ICE" / "pro_06.csv")
+    assert log.terrain == "ICE" and log.has("current_left") and log.has("wz")
+    pro = np.loadtxt(DATA / "ICE" / "pro_06.csv", delimiter=",", skiprows=1)
+    imu = np.loadtxt(DATA / "ICE" / "imu_06.csv", delimiter=",", skiprows=1)
+    k = 10  # an interior tick: the mean of the IMU rows in (t_{k-1}, t_k], computed directly
+    i0 = int(np.searchsorted(pro[:, 0], log.t[k]))
+    assert pro[i0, 0] == log.t[k]
+    rows = (imu[:, 0] > log.t[k - 1]) & (imu[:, 0] <= log.t[k])
+    assert rows.sum() >= 10
+    assert log.wz[k] == pytest.approx(imu[rows, 3].mean(), abs=1e-12)
+    assert log.wheel_left[k] == pro[i0, 3]
+
+
+def test_resample_is_causal():
+    # a step at t = 1.0 s may not show on any tick before 1.0 s (no look-ahead)
+    ts = np.arange(0, 2, 0.01)
+    ys = (ts >= 1.0).astype(float)
+    grid = np.arange(0, 2, 0.15)
+    out = resample(ts, ys, grid)
+    assert np.all(out[grid < 1.0] == 0)
+    assert np.all(out[grid >= 1.15] == 1)
+
+
+# ------------------------------------------------------------------------------------------
+# bad logs: file, column and row named
+
+
+def _pair(tmp_path, pro_text, imu_text=None):
+    d = tmp_path / "T"
+    d.mkdir()
+    (d / "pro_00.csv").write_text(pro_text)
+    imu = imu_text or "time,wx,wy,wz,ax,ay,az\n" + "".join(
+        f"{0.01 * i:.2f},0,0,0.1,0,0,9.8\n" for i in range(200))
+    (d / "imu_00.csv").write_text(imu)
+    return d / "pro_00.csv"
+
+
+PRO_OK = "time,curL,curR,velL,velR\n" + "".join(
+    f"{0.15 * i:.2f},1,1,0.2,0.3\n" for i in range(12))
+
+
+@pytest.mark.parametrize("edit, pattern", [
+    (lambda s: s.replace("velR", "vR"), r"pro_00.csv: column 'velR' is missing"),
+    (lambda s: s.replace("0.45,1,1", "0.2,1,1"), r"column 'time' row 5: time 0.2 s does not"),
+    (lambda s: s.replace("0.60,1,1,0.2", "0.60,1,1,nan"), r"column 'velL' row 6: value nan"),
+    (lambda s: s.replace("0.75,1,1,0.2", "0.75,1,1,fast"), r"column 'velL' row 7: 'fast' is"),
+    (lambda s: s.replace("0.90,", "3.90,").replace("1.05,", "4.05,").replace("1.20,", "4.20,")
+     .replace("1.35,", "4.35,").replace("1.50,", "4.50,").replace("1.65,", "4.65,"),
+     r"column 'velL' row 8: gap of 3.15 s"),
+])
+def test_bad_borealtc_logs_name_file_column_row(tmp_path, edit, pattern):
+    p = _pair(tmp_path, edit(PRO_OK))
+    with pytest.raises(LogError, match=pattern):
+        read_borealtc(p)
+
+
+def test_missing_imu_file_is_named(tmp_path):
+    p = _pair(tmp_path, PRO_OK)
+    (p.parent / "imu_00.csv").unlink()
+    with pytest.raises(LogError, match="imu_00.csv"):
+        read_borealtc(p)
+
+
+# ------------------------------------------------------------------------------------------
+# generic CSV with a TOML map
+
+
+MAP = """
+wheel_radius = 0.2
+dt = 0.1
+[columns]
+time = { column = "stamp", unit = "ms" }
+wheel_left = { column = "wl", unit = "rad/s" }
+wheel_right = { column = "vr", unit = "km/h" }
+wz = { column = "g", unit = "deg/s", sign = -1 }
+"""
+
+
+def _csv(tmp_path, text, mapping=MAP):
+    (tmp_path / "m.toml").write_text(mapping)
+    (tmp_path / "run.csv").write_text(text)
+    return tmp_path / "run.csv", tmp_path / "m.toml"
+
+
+def test_csv_map_converts_units_signs_and_skips_empty_cells(tmp_path):
+    rows = ["stamp,wl,vr,g"]
+    for i in range(40):  # wheels at 20 Hz, gyro at 10 Hz (empty cells between)
+        g = "10" if i % 2 == 0 else ""
+        rows.append(f"{50 * i},1.5,3.6,{g}")
+    p, m = _csv(tmp_path, "\n".join(rows) + "\n")
+    log = read_csv(p, m)
+    assert np.allclose(np.diff(log.t), 0.1)
+    assert np.allclose(log.wheel_left, 1.5 * 0.2)       # rad/s times the wheel radius
+    assert np.allclose(log.wheel_right, 1.0)            # 3.6 km/h
+    assert np.allclose(log.wz, -np.radians(10))         # deg/s, sign flipped
+
+
+@pytest.mark.parametrize("mapping, pattern", [
+    (MAP.replace('unit = "deg/s"', 'unit = "degrees per second"'),
+     r"wz unit 'degrees per second' does not parse"),
+    (MAP.replace("wheel_radius = 0.2\n", ""), r"wheel_left in 'rad/s' needs wheel_radius"),
+    (MAP.replace('column = "g"', 'column = "gyro"'), r"run.csv: column 'gyro' is missing"),
+])
+def test_bad_csv_maps_are_named(tmp_path, mapping, pattern):
+    p, m = _csv(tmp_path, "stamp,wl,vr,g\n0,1,1,1\n50,1,1,1\n100,1,1,1\n", mapping)
+    with pytest.raises(LogError, match=pattern):
+        read_csv(p, m)
+
+
+# ------------------------------------------------------------------------------------------
+# ROS bags (optional extra)
+
+
+def _write_bag(path, version):
+    rosbags = pytest.importorskip("rosbags")
+    del rosbags
+    from rosbags.typesys import Stores, get_typestore
+
+    if version == 1:
+        from rosbags.rosbag1 import Writer
+        store = get_typestore(Stores.ROS1_NOETIC)
+    else:
+        from rosbags.rosbag2 import Writer
+        store = get_typestore(Stores.ROS2_HUMBLE)
+    T = store.types
+    Time = T["builtin_interfaces/msg/Time"]
+    Header = T["std_msgs/msg/Header"]
+    js_t, imu_t = "sensor_msgs/msg/JointState", "sensor_msgs/msg/Imu"
+    vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+    with Writer(path) if version == 1 else Writer(path, version=8) as w:
+        cj = w.add_connection("/joint_states", js_t, typestore=store)
+        ci = w.add_connection("/imu", imu_t, typestore=store)
+        for k in range(60):
+            t_ns = 1_000_000_000 + k * 50_000_000
+            st = Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9)
+            hd = Header(seq=k, stamp=st, frame_id="base") if version == 1 else \
+                Header(stamp=st, frame_id="base")
+            js = T[js_t](header=hd, name=["fl", "fr", "rl", "rr"],
+                         position=np.zeros(4), velocity=np.array([1.0, 2.0, 1.0, 2.0]),
+                         effort=np.zeros(0))
+            imu = T[imu_t](header=hd, orientation=quat(x=0, y=0, z=0, w=1),
+                           orientation_covariance=np.zeros(9),
+                           angular_velocity=vec(x=0, y=0, z=0.25),
+                           angular_velocity_covariance=np.zeros(9),
+                           linear_acceleration=vec(x=0.1, y=0, z=9.8),
+                           linear_acceleration_covariance=np.zeros(9))
+            ser = store.serialize_ros1 if version == 1 else store.serialize_cdr
+            w.write(cj, t_ns, ser(js, js_t))
+            w.write(ci, t_ns + 1000, ser(imu, imu_t))
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_bag_reader_ros1_and_ros2(tmp_path, version):
+    path = tmp_path / ("run.bag" if version == 1 else "run")
+    _write_bag(path, version)
+    mapping = {"wheel_radius": 0.1, "dt": 0.1,
+               "topics": {"joint_states": "/joint_states", "imu": "/imu"},
+               "joints": {"left": ["fl", "rl"], "right": ["fr", "rr"]}}
+    log = read_bag(path, mapping)
+    assert np.allclose(log.wheel_left, 0.1) and np.allclose(log.wheel_right, 0.2)
+    assert np.allclose(log.wz, 0.25)
+    assert log.duration == pytest.approx(2.9, abs=0.11)  # 60 messages at 20 Hz, 0.1 s clock
+    with pytest.raises(LogError, match="topic '/odom' .* not in the bag"):
+        read_bag(path, {**mapping, "topics": {**mapping["topics"], "odometry": "/odom"}})
+
+
+# ------------------------------------------------------------------------------------------
+# baselines and replay
+
+
+def test_differential_drive_and_replay_on_a_spin_in_place():
+    log = read_borealtc(DATA / "ICE" / "pro_06.csv")
+    w = windows(log, 6.0, 1)[0]
+    v = husky()
+    dd = differential_drive(v, w)
+    assert np.allclose(dd, (w.wheel_right[1:] - w.wheel_left[1:]) / v.geometry.track)
+    rp = replay_window(v, w)
+    # spinning in place, the skidding model turns slower than the no-slip kinematics but in
+    # the same direction
+    late = slice(len(rp.wz) // 2, None)
+    assert np.all(rp.wz[late] > 0) and np.all(rp.wz[late] < dd[late])
+    assert np.all(np.isfinite(rp.currents(v)[0]))
+
+
+# ------------------------------------------------------------------------------------------
+# round trip: logs simulated by skidsteer from a known vehicle are fitted back
+
+
+def _synthetic_log(truth, rng):
+    dt = 0.15625  # s, 6.4 Hz like BorealTC (a binary fraction: exact clock)
+    levels = [(0.3, 0.3), (0.1, 0.4), (-0.2, 0.2), (0.35, 0.05), (0.25, -0.25), (0.2, 0.35)]
+    per = 13
+    vl = np.repeat([a for a, _ in levels], per)
+    vr = np.repeat([b for _, b in levels], per)
+    n = len(vl)
+    times = dt * np.arange(n)
+    sub = 4
+    tr = ss.simulate(truth, inputs=ss.PrescribedSpeed(tuple(times), tuple(vl), tuple(vr)),
+                     duration=float(n * dt), model="slip", output_dt=dt / sub,
+                     initial=ss.InitialState(vx=0.3))
+    wz = tr.velocity[1:, 2].reshape(n, sub).mean(axis=1)
+    kt = truth.motor.torque_constant * truth.motor.gear_ratio
+    il = np.abs(tr.outputs["tau_left"][1:].reshape(n, sub).mean(axis=1)) / kt
+    ir = np.abs(tr.outputs["tau_right"][1:].reshape(n, sub).mean(axis=1)) / kt
+    q_v, q_i = 0.0157, 0.131  # BorealTC's steps: rim speed m/s, current A
+    t = times + dt  # the value at t_k describes (t_{k-1}, t_k]
+    return DriveLog(
+        t=np.concatenate([[0.0], t]),
+        wheel_left=np.round(np.concatenate([[vl[0]], vl]) / q_v) * q_v,
+        wheel_right=np.round(np.concatenate([[vr[0]], vr]) / q_v) * q_v,
+        wz=np.concatenate([[0.0], wz + rng.normal(0, 0.01, n)]),   # gyro noise 0.01 rad/s
+        current_left=np.round(np.concatenate([[il[0]], il + rng.normal(0, 0.3, n)]) / q_i) * q_i,
+        current_right=np.round(np.concatenate([[ir[0]], ir + rng.normal(0, 0.3, n)]) / q_i) * q_i,
+        name="synthetic", terrain="synthetic")
+
+
+def test_round_trip_fit_recovers_known_parameters_within_their_intervals():
+    start = husky()
+    truth = start.with_changes(**{"tyre.friction_coefficient": 0.3,
+                                  "contact.lateral_friction_coefficient": 0.21,
+                                  "tyre.rolling_resistance": 0.1})
+    log = _synthetic_log(truth, np.random.default_rng(1))
+    fit = fit_logs(start, [log], window=6.0, max_windows=2)
+    want = {"friction_coefficient": 0.3, "lateral_ratio": 0.7, "rolling_resistance": 0.1}
+    for k, true in want.items():
+        e = fit.parameters[k]
+        lo, hi = e.ci95
+        assert lo <= true <= hi, (k, e)
+        # the interval must be informative, or the check above could not fail: 95 % CI
+        # half-width within 25 % of the value (noise 0.01 rad/s, 0.3 A over ~60 ticks)
+        assert (hi - lo) / 2 < 0.25 * true, (k, e)
+
+
+# ------------------------------------------------------------------------------------------
+# CLI
+
+
+def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
+    runs = [str(DATA / "ICE" / f"pro_{n}.csv") for n in ("04", "06")]
+    out = tmp_path / "ice.toml"
+    assert main(["logs", "fit", *runs, "-o", str(out), "--max-windows", "1"]) == 0
+    v = ss.load(out)
+    assert v.tyre.friction_coefficient != husky().tyre.friction_coefficient
+    assert (tmp_path / "ice.fit.json").is_file()
+    js = tmp_path / "pred.json"
+    assert main(["logs", "predict", str(out), runs[0], "--json", str(js),
+                 "--plot", str(tmp_path / "p.png")]) == 0
+    row = json.loads(js.read_text())["runs"][0]
+    assert set(row["yaw_rate_rmse"]) == {"model", "differential_drive", "constant_icr"}
+    assert "current_rmse" in row and (tmp_path / "p.png").stat().st_size > 0
+    cj = tmp_path / "cv.json"
+    assert main(["logs", "crossval", str(DATA / "ICE"), "--max-windows", "1",
+                 "--json", str(cj)]) == 0
+    t = json.loads(cj.read_text())["terrains"][0]
+    assert len(t["folds"]) == 3 and "constant_icr" in t["pooled"]
+    assert "| ICE |" in capsys.readouterr().out
+
+
+def test_cli_bad_log_exits_2_and_writes_nothing(tmp_path, capsys):
+    p = _pair(tmp_path, PRO_OK.replace("velR", "vR"))
+    out = tmp_path / "v.toml"
+    assert main(["logs", "fit", str(p), "-o", str(out)]) == 2
+    assert "column 'velR' is missing" in capsys.readouterr().err
+    assert not out.exists()
