@@ -13,8 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..vehicle import (ParameterError, atomic_output, atomic_write_text, check_output, dumps,
-                       load)
+from ..vehicle import ParameterError, atomic_output, atomic_write_text, check_output, dumps, load
 from .fit import DEFAULT_MAX_WINDOWS, crossval, fit_logs, predict, stderr_progress
 from .readers import FORMATS, read_log
 from .replay import DEFAULT_WINDOW

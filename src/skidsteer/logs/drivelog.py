@@ -219,7 +219,7 @@ def uniform_clock(t: np.ndarray, dt: float | None = None) -> np.ndarray:
     step = float(np.median(np.diff(t))) if dt is None else float(dt)
     if not (math.isfinite(step) and step > 0):
         raise ParameterError(f"dt = {dt!r}: must be a positive number of seconds")
-    n = int(math.floor((t[-1] - t[0]) / step + 1e-9))
+    n = math.floor((t[-1] - t[0]) / step + 1e-9)
     return t[0] + step * np.arange(n + 1)
 
 

@@ -45,8 +45,14 @@ from scipy.optimize import least_squares, minimize_scalar
 
 from ..vehicle import ParameterError, Vehicle
 from .drivelog import DriveLog
-from .replay import (DEFAULT_WINDOW, autocorrelation_inflation, differential_drive,
-                     fit_steering_efficiency, replay_window, rmse, windows)
+from .replay import (
+    DEFAULT_WINDOW,
+    autocorrelation_inflation,
+    differential_drive,
+    replay_window,
+    rmse,
+    windows,
+)
 
 RHO_GRID = np.geomspace(0.1, 4.0, 8)
 """Grid of µ_y/µ_x on which every window is simulated (log-spaced, 1.69× apart)."""
@@ -224,7 +230,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     jj = float(jac @ jac)
     se_u = math.sqrt(s2 / jj * autocorrelation_inflation(res)) if jj > 0 else math.inf
     rho = math.exp(u_hat)
-    at_bound = u_hat <= lg[0] + 1e-3 or u_hat >= lg[-1] - 1e-3
+    at_bound = bool(u_hat <= lg[0] + 1e-3 or u_hat >= lg[-1] - 1e-3)
     if at_bound:
         notes.append(f"µy/µx = {rho:.3g} is at the edge of the grid "
                      f"[{RHO_GRID[0]:g}, {RHO_GRID[-1]:g}]: the contact law cannot turn the "
@@ -254,6 +260,9 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         except np.linalg.LinAlgError:
             se_k = se_fr = math.inf
         determined = True
+        if fr < 1e-6:
+            notes.append("f_r is at its lower bound 0: the currents do not tell rolling "
+                         "resistance from the friction scale on these runs (see the CIs)")
     mu_x = k * mu0
     se_mux = se_k * mu0 if determined else math.nan
     mu_y = rho * mu_x

@@ -39,8 +39,16 @@ from pathlib import Path
 import numpy as np
 
 from ..vehicle import check_keys, read_toml
-from .drivelog import (CHANNELS, DEFAULT_MAX_GAP, DriveLog, LogError, assemble, check_gaps,
-                       check_series, uniform_clock)
+from .drivelog import (
+    CHANNELS,
+    DEFAULT_MAX_GAP,
+    DriveLog,
+    LogError,
+    assemble,
+    check_gaps,
+    check_series,
+    uniform_clock,
+)
 
 # unit -> (kind, factor to SI); "wheel" kinds need the wheel radius (factor in rad/s)
 UNITS: dict[str, tuple[str, float]] = {

@@ -89,7 +89,7 @@ def windows(log: DriveLog, length: float = DEFAULT_WINDOW,
     that many spread evenly over the run (always the same ones: deterministic)."""
     if not length > 0:
         raise ParameterError(f"window = {length!r} s: must be positive")
-    n_tick = max(3, int(round(length / log.dt)) + 1)
+    n_tick = max(3, round(length / log.dt) + 1)
     starts = list(range(0, len(log) - n_tick + 1, n_tick - 1))
     if not starts:
         starts = [0] if len(log) >= 3 else []
@@ -165,19 +165,6 @@ def differential_drive(vehicle: Vehicle, w: DriveLog) -> np.ndarray:
     return (w.wheel_right[1:] - w.wheel_left[1:]) / vehicle.geometry.track
 
 
-def fit_steering_efficiency(vehicle: Vehicle, wins: list[DriveLog]) -> tuple[float, float]:
-    """χ by linear least squares of the gyro's yaw rate on ``(v_R − v_L)/t``, with its
-    standard error (inflated for the residuals' lag-1 autocorrelation,
-    :func:`autocorrelation_inflation`). Returns ``(chi, stderr)``."""
-    x = np.concatenate([differential_drive(vehicle, w) for w in wins])
-    y = np.concatenate([w.wz[1:] for w in wins])
-    sxx = float(x @ x)
-    if sxx == 0:
-        return 1.0, float("inf")  # never turned: χ undetermined
-    chi = float(x @ y) / sxx
-    res = y - chi * x
-    s2 = float(res @ res) / max(len(y) - 1, 1)
-    return chi, float(np.sqrt(s2 / sxx * autocorrelation_inflation(res)))
 
 
 def autocorrelation_inflation(res: np.ndarray) -> float:
@@ -199,4 +186,4 @@ def rmse(a, b) -> float:
 
 
 __all__ = ["DEFAULT_WINDOW", "SUBSTEPS", "Replay", "autocorrelation_inflation",
-           "differential_drive", "fit_steering_efficiency", "replay_window", "rmse", "windows"]
+           "differential_drive", "replay_window", "rmse", "windows"]
