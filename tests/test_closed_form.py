@@ -36,7 +36,7 @@ def test_constant_traction_with_rolling_resistance(p3at):
     tau = 3.4362
     tr = ss.simulate(v, inputs=ss.ConstantTorque(tau, tau), duration=5.0)
     a = (2 * tau / v.geometry.wheel_radius - FR * v.mass.mass * G) / v.mass.mass
-    eps = ss.CoulombOptions().slip_velocity
+    eps = ss.ModelOptions().slip_velocity
     bound = FR * G * (eps / a) * tr.t + 1e-9
     err = tr.state("x") - a * tr.t**2 / 2
     assert np.all(np.abs(err) <= bound)

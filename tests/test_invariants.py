@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
+from skidsteer.contact import MODE_CODES
 
 
 def test_mirrored_torques_give_a_mirrored_path(p3at):
@@ -20,12 +21,13 @@ def test_mirrored_torques_give_a_mirrored_path(p3at):
 
 @pytest.mark.parametrize("heading", [0.7, -2.0, math.pi])
 def test_rotating_the_start_heading_on_flat_ground_rotates_the_path(p3at, heading):
-    ref = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0)
+    tight = {"rtol": 1e-9, "atol": 1e-12}  # so that 1e-6 m tests the physics, not the solver
+    ref = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0, **tight)
     rot = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0,
-                      initial=ss.InitialState(heading=heading))
+                      initial=ss.InitialState(heading=heading), **tight)
     c, s = math.cos(heading), math.sin(heading)
     expected = ref.plane_xy @ np.array([[c, s], [-s, c]])
-    np.testing.assert_allclose(rot.plane_xy, expected, atol=1e-6)  # solver rtol scale
+    np.testing.assert_allclose(rot.plane_xy, expected, atol=1e-6)  # 1e3 x solver rtol
     np.testing.assert_allclose(rot.state("yaw") - heading, ref.state("yaw"), atol=1e-6)
 
 
@@ -71,8 +73,9 @@ def test_no_nan_at_the_start_of_every_scenario(p3at, name, model):
     sc = ss.SCENARIOS[name]
     m = ss.MODELS[model]
     params = m.params(p3at, sc.terrain, None)
-    x0 = m.x0(sc.initial, sc.terrain, p3at)
-    xdot, out = m.evaluate(x0, sc.inputs(0.0), sc.inputs.mode, params)
+    x0 = m.initial_state(sc.initial, sc.terrain, p3at)
+    c = sc.inputs(0.0)
+    xdot, out = m.rhs(list(x0), c[0], c[1], MODE_CODES[sc.inputs.mode], params)
     # NaN only where a quantity does not exist (motor current of a prescribed wheel speed)
     assert all(math.isfinite(v) for v in xdot)
     named = dict(zip(m.output_names, out))
@@ -137,9 +140,9 @@ def test_lift_off_is_detected_and_can_stop_the_run(p3at):
 def test_regularisation_converges_as_epsilon_shrinks(p3at):
     """The smoothed Coulomb sign is a consistent approximation: halving ε moves the curve
     run's final heading by less each time (the README quotes these headings)."""
-    yaw = [ss.simulate(p3at, "curve", options=ss.CoulombOptions(slip_velocity=e)).state("yaw")[-1]
+    yaw = [ss.simulate(p3at, "curve", options=ss.ModelOptions(slip_velocity=e)).state("yaw")[-1]
            for e in (0.01, 0.005, 0.0025)]
     assert abs(yaw[2] - yaw[1]) < 0.7 * abs(yaw[1] - yaw[0])
-    straight = [ss.simulate(p3at, "straight", options=ss.CoulombOptions(slip_velocity=e))
+    straight = [ss.simulate(p3at, "straight", options=ss.ModelOptions(slip_velocity=e))
                 .distance() for e in (0.01, 0.0025)]
     assert abs(straight[1] - straight[0]) < 1e-3 * straight[0]

@@ -8,7 +8,7 @@ import pytest
 import skidsteer as ss
 from skidsteer.export import ContactSettings
 from skidsteer.loads import static_loads
-from skidsteer.simulate import SimulationError
+from skidsteer import SimulationError
 from skidsteer.vehicle import STANDARD_GRAVITY, ParameterError
 
 mujoco = pytest.importorskip("mujoco")

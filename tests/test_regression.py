@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer import listing
+from skidsteer.models import thesis_listing as listing
 
 
 def test_listing_reproduces_its_published_incline_figure(p3at):

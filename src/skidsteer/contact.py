@@ -52,7 +52,18 @@ forces are used only if every contact is within its friction limit and they do n
 work on the residual slip (``Fᵢ·sᵢ ≤ 0`` at every contact and ``ρ u ≥ 0`` on every side:
 static friction never adds energy);
 otherwise the contacts slide. A parked robot with free wheels also sticks in rolling: its
-rolling resistance is then static, ``|ρ| ≤ fr N_side``, and the body's velocity decays.
+rolling resistance is then static, ``|ρ| ≤ fr N_side``, and the body's velocity decays. The
+rotation of a side whose contacts slide sticks the same way (:func:`_wheel_rate`,
+:func:`_side_rim_speed`): in the thesis's curve the inner wheels stand still while their
+contacts skid.
+
+Where the stick test applies: always with massless wheels or prescribed rim speeds, and with
+wheel inertia under torque commands; not under the PI speed loop with wheel inertia. There the
+controller winds the torque up slowly against a stuck contact until it breaks away at
+utilisation exactly 1, a marginal breakaway that a memoryless switch between stick and slip
+turns into chattering on the switching surface (the solver stalls; an event-driven hybrid
+integrator would be needed). Those runs use the smoothed law throughout, whose creep inside
+the band is the regularisation's (a stiff mode, so the slip model picks LSODA for them).
 
 Loads: the static split plus load transfer of :mod:`skidsteer.loads` with the tyre force per
 unit mass ``A = ΣF/m``; in sliding the loads and forces are solved together by fixed-point
@@ -140,14 +151,16 @@ class ContactParams(NamedTuple):
     n_iter: int
 
 
-def unit_force(sx: float, sy: float, rim: float, p: ContactParams) -> tuple[float, float]:
-    """Tyre force per newton of load (body axes) for slip ``(sx, sy)`` m/s at rim speed ``rim``."""
+def unit_force(sx: float, sy: float, rim: float, eps: float,
+               p: ContactParams) -> tuple[float, float]:
+    """Tyre force per newton of load (body axes) for slip ``(sx, sy)`` m/s at rim speed
+    ``rim``, the law's sign smoothed over ``eps`` (m/s)."""
     if p.law == LAW_CIRCLE:
-        return friction_circle(sx, sy, 1.0, p.mu, p.eps)
+        return friction_circle(sx, sy, 1.0, p.mu, eps)
     if p.law == LAW_ANISOTROPIC:
-        return anisotropic(sx, sy, 1.0, p.mu, p.mu_y, p.eps)
+        return anisotropic(sx, sy, 1.0, p.mu, p.mu_y, eps)
     return shear_displacement(sx, sy, rim, 1.0, p.mu, p.mu_y, p.shear_modulus, p.patch_length,
-                              p.eps)
+                              eps)
 
 
 def drive_torque(cmd: float, integral: float, u: float, mode: int,
@@ -180,8 +193,8 @@ def drive_torque(cmd: float, integral: float, u: float, mode: int,
 def _side_force(u, vxs, vyf, vyr, nf, nr, p):
     """Tyre forces of one side's front and rear contact at rim speed ``u`` (N, body axes:
     ``(Fx_front, Fx_rear, Fy_front, Fy_rear)``) and its rolling resistance ρ (N)."""
-    ff = unit_force(vxs - u, vyf, u, p)
-    fb = unit_force(vxs - u, vyr, u, p)
+    ff = unit_force(vxs - u, vyf, u, p.eps, p)
+    fb = unit_force(vxs - u, vyr, u, p.eps, p)
     return nf * ff[0], nr * fb[0], nf * ff[1], nr * fb[1], p.fr * (nf + nr) * smooth_sign(u, p.eps)
 
 
@@ -336,20 +349,29 @@ def _decay_rate(k0, w0, w1, p):
 def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
     """Stick with free rim speeds (torque or PI drive): accelerations and force sums.
 
-    Slip rows decay, ``σ̇ = −k σ`` (``k = 1/τ_s``)::
+    Slip rows decay, ``σ̇ = −k σ`` (``k`` in 1/s)::
 
         ẇz = k (σ_b − σ_f)/L,   v̇y = −k σ_f − a ẇz                       (lateral rows)
         (m + 2j) v̇x = m wz vy + m g_x + (τ_L + τ_R)/r − ρ_L − ρ_R − j k (σ_L + σ_R)
-        X_side = τ_side/r − ρ_side − j (v̇x ∓ (t/2) ẇz + k σ_side),  u̇_side = v̇x ∓ (t/2) ẇz + k σ_side
+        X_side = τ_side/r − ρ_side − j u̇_side,   u̇_side = v̇x ∓ (t/2) ẇz + k σ_side
         Y_f = (b S_y + M)/L,  Y_b = (a S_y − M)/L,  S_y = m (v̇y + wz vx − g_y),
         M = Izz ẇz + (t/2)(X_L − X_R)
 
-    (the x rows eliminated from the wheel equations, then the body's x equation; y and yaw
-    equations for the lateral sums). Parked (both rim speeds inside ε) the rolling resistance
-    is static: ``v̇x = −k vx`` and the x equation gives the total ``ρ_L + ρ_R``, shared like
-    the side loads, feasible while ``|ρ| ≤ fr N``.
+    (the x rows eliminated with the wheel equations, then the body's x equation; y and yaw
+    equations for the lateral sums), with kinetic rolling resistance ``ρ = fr N σ(u)``.
 
-    Returns ``(ok, (v̇x, v̇y, ẇz, u̇_L, u̇_R), (X_L, X_R, Y_f, Y_b), (ρ_L, ρ_R), loads)``.
+    Parked (both rim speeds inside ε) the rotation sticks too and the rolling resistance is
+    static: every velocity decays (``v̇x = −k vx``, ``u̇ = −k u``), the wheel equations give
+    ``X_side + ρ_side = τ_side/r + j k u_side`` and the body's x equation ``X_L + X_R``; the
+    split ``d = X_L − X_R`` left free (the problem is statically indeterminate) is the one of
+    least capacity-weighted norm ``Σ X²/µN + Y²/µN + ρ²/(fr N)`` (closed form: every force is
+    affine in d). Feasible while ``|ρ_side| ≤ fr N_side`` too; where it is not, the wheels
+    roll against kinetic rolling resistance while the contacts may still stick.
+
+    Returns ``(ok, (v̇x, v̇y, ẇz, u̇_L, u̇_R), (X_L, X_R, Y_f, Y_b), (ρ_L, ρ_R), loads,
+    powers)``: ``ok`` where every contact is within its friction limit, the powers per
+    newton of load of each stuck element (:func:`_powers`, then the two sides' static
+    rolling resistance).
     """
     m, j, r, ht = p.m, p.j, p.r, p.half_track
     length = p.a + p.b
@@ -357,45 +379,71 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
     sf, sb = vy + wz * p.a, vy - wz * p.b
     dwz = k * (sb - sf) / length
     dvy = -k * sf - p.a * dwz
-    parked = abs(ul) < p.eps and abs(ur) < p.eps
     ay = dvy + wz * vx - gy
+    sy = m * ay
+    if abs(ul) < p.eps and abs(ur) < p.eps and p.fr > 0.0:
+        dvx = -k * vx
+        dul, dur = -k * ul, -k * ur
+        ax = dvx - wz * vy - gx
+        n = clip_liftoff(wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay))
+        nl, nr_, nf, nb = n[0] + n[2], n[1] + n[3], n[0] + n[1], n[2] + n[3]
+        px = m * ax
+        t_l, t_r = tl / r + j * k * ul, tr / r + j * k * ur
+        # (q0, q1) of X_L, X_R, Y_f, Y_b, ρ_L, ρ_R = q0 + q1 d, and their weights 1/capacity
+        yf0 = (p.b * sy + p.izz * dwz) / length
+        yb0 = (p.a * sy - p.izz * dwz) / length
+        q0 = (0.5 * px, 0.5 * px, yf0, yb0, t_l - 0.5 * px, t_r - 0.5 * px)
+        q1 = (0.5, -0.5, ht / length, -ht / length, -0.5, 0.5)
+        caps = (p.mu * nl, p.mu * nr_, p.mu_y * nf, p.mu_y * nb, p.fr * nl, p.fr * nr_)
+        num = den = 0.0
+        for i in range(6):
+            if caps[i] > 0.0:
+                num += q0[i] * q1[i] / caps[i]
+                den += q1[i] * q1[i] / caps[i]
+        d = -num / den if den > 0.0 else 0.0
+        xl, xr = q0[0] + q1[0] * d, q0[1] + q1[1] * d
+        yf, yb = q0[2] + q1[2] * d, q0[3] + q1[3] * d
+        rho_l, rho_r = q0[4] + q1[4] * d, q0[5] + q1[5] * d
+        ok = abs(rho_l) <= p.fr * nl and abs(rho_r) <= p.fr * nr_
+        ok = ok and _feasible(n, xl, xr, yf, yb, p)
+        dz = _DEAD_SLIP * p.eps
+        w = _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p) + (
+            (-rho_l * ul / nl if nl > 0 and abs(ul) >= dz else 0.0),
+            (-rho_r * ur / nr_ if nr_ > 0 and abs(ur) >= dz else 0.0))
+        if ok:
+            return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n, w
+        # the rotation cannot be held: the wheels turn against the full rolling resistance,
+        # in the direction the holding one had (Karnopp), while the contacts may still stick
+        # (only where that resists the residual rolling: never positive work)
+        sat_l = min(max(rho_l, -p.fr * nl), p.fr * nl)
+        sat_r = min(max(rho_r, -p.fr * nr_), p.fr * nr_)
+        static = (sat_l if sat_l * ul >= 0.0 else math.nan,
+                  sat_r if sat_r * ur >= 0.0 else math.nan)
+    else:
+        static = (math.nan, math.nan)
     ax = -gx  # first guess for the loads: static split
     n = clip_liftoff(wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay))
     dvx = rho_l = rho_r = 0.0
-    ok = True
     for _ in range(_STICK_LOAD_PASSES):
-        nl, nr_ = n[0] + n[2], n[1] + n[3]
+        rho_l = p.fr * (n[0] + n[2]) * smooth_sign(ul, p.eps)
+        rho_r = p.fr * (n[1] + n[3]) * smooth_sign(ur, p.eps)
+        if static[0] == static[0]:
+            rho_l = static[0]
+        if static[1] == static[1]:
+            rho_r = static[1]
         drive = m * wz * vy + m * gx + (tl + tr) / r - j * k * (sl + sr)
-        if parked:
-            dvx = -k * vx
-            rho = drive - (m + 2 * j) * dvx
-            cap = p.fr * (nl + nr_)
-            ok = abs(rho) <= cap
-            rho_l = rho * nl / (nl + nr_) if nl + nr_ > 0 else 0.0
-            rho_r = rho - rho_l
-        else:
-            rho_l = p.fr * nl * smooth_sign(ul, p.eps)
-            rho_r = p.fr * nr_ * smooth_sign(ur, p.eps)
-            dvx = (drive - rho_l - rho_r) / (m + 2 * j)
+        dvx = (drive - rho_l - rho_r) / (m + 2 * j)
         ax = dvx - wz * vy - gx
         n = clip_liftoff(wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay))
     dul = dvx - ht * dwz + k * sl
     dur = dvx + ht * dwz + k * sr
     xl = tl / r - rho_l - j * dul
     xr = tr / r - rho_r - j * dur
-    sy = m * ay
     mz = p.izz * dwz + ht * (xl - xr)
     yf = (p.b * sy + mz) / length
     yb = (p.a * sy - mz) / length
-    ok = ok and _feasible(n, xl, xr, yf, yb, p)
-    w = _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p)
-    if parked:  # static rolling resistance's power on the residual rolling, per newton
-        dz = _DEAD_SLIP * p.eps
-        nl, nr_ = n[0] + n[2], n[1] + n[3]
-        w = w + ((-rho_l * ul / nl if nl > 0 and abs(ul) >= dz else 0.0),
-                 (-rho_r * ur / nr_ if nr_ > 0 and abs(ur) >= dz else 0.0))
-    else:
-        w = w + (0.0, 0.0)
+    ok = _feasible(n, xl, xr, yf, yb, p)
+    w = _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p) + (0.0, 0.0)
     return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n, w
 
 
@@ -445,16 +493,16 @@ def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p):
     return ok, (dvx, dvy, dwz), (xl, xr, yf, yb), n, _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p)
 
 
-def _wheel_rate(tau, x_side, rho, u, n_side, sliding, p):
+def _wheel_rate(tau, x_side, rho, u, n_side, stick, p):
     """``u̇`` (m/s²) of a side with inertia while its contacts slide.
 
     ``j u̇ = τ/r − X_side − ρ`` with kinetic rolling resistance; inside the band ``|u| < ε``
     the rotation sticks (Karnopp) if the static resistance that makes ``u`` decay,
     ``ρ_s = τ/r − X_side + j k u``, is within ``fr N_side`` and does no positive work
-    (``ρ_s u ≥ 0``), and if its contacts are ``sliding`` faster than ε (slower, the contact
-    stick of :func:`dynamics` decides).
+    (``ρ_s u ≥ 0``); tested where ``stick``: under torque commands while the side's
+    contacts slide faster than ε (module docstring).
     """
-    if sliding and abs(u) < p.eps:
+    if stick and abs(u) < p.eps:
         rho_s = tau / p.r - x_side + p.j * p.k_stick * u
         if abs(rho_s) <= p.fr * n_side and rho_s * u >= -_POWER_TOL * p.m * p.g * p.eps:
             return -p.k_stick * u
@@ -500,35 +548,33 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
         tr, cur_r, dir_ = drive_torque(cmd_r, ir, ur, mode, p)
 
     slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
-    if slow and free:
+    tol = _POWER_TOL * p.g * eps
+    rolling = abs(ul) >= eps and abs(ur) >= eps
+    if slow and (massless or (mode == MODE_TORQUE and rolling)):
         k = p.k_stick
         ok, acc, sums, rho, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p)
-        if ok and max(w) > _POWER_TOL * p.g * eps:
+        if ok and max(w) > tol:
             w0 = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, 0.0, p)[5]
             k = _decay_rate(k, w0, w, p)
-            ok = k > 0.0
-            if ok:
+            if k > 0.0:
                 ok, acc, sums, rho, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz,
                                                        k, p)
-                ok = ok and max(w) <= _POWER_TOL * p.g * eps
-        if ok:
+        if ok and max(w) <= tol:
             fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
             raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, acc[0] - wz * vy - gx,
                               acc[1] + wz * vx - gy)
             out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
             return (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_), out
-    elif slow and ul == ur:
+    elif slow and not free and ul == ur:
         k = p.k_stick
         ok, acc, sums, n, w = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p)
-        if ok and max(w) > _POWER_TOL * p.g * eps:
+        if ok and max(w) > tol:
             w0 = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, 0.0, p)[4]
             k = _decay_rate(k, w0, w, p)
-            ok = k > 0.0
-            if ok:
+            if k > 0.0:
                 ok, acc, sums, n, w = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p)
-                ok = ok and max(w) <= _POWER_TOL * p.g * eps
-        if ok:
+        if ok and max(w) <= tol:
             fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
             rl = rr = 0.0
             if mode == MODE_SPEED:
@@ -536,7 +582,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
                 rr = p.fr * (n[1] + n[3]) * smooth_sign(ur, eps)
             raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, acc[0] - wz * vy - gx,
                               acc[1] + wz * vx - gy)
-            tl, tr = r * (sums[0] + rl), r * (sums[1] + rr)
+            tl, tr = r * (fx[0] + fx[2] + rl), r * (fx[1] + fx[3] + rr)
             out = n + fx + fy + (tl, tr, nan, nan, ul, ur, vxl - ul, vxr - ur, 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
             return (acc[0], acc[1], acc[2], 0.0, 0.0, 0.0, 0.0), out
@@ -576,10 +622,13 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
             tr, cur_r, dir_ = drive_torque(cmd_r, ir, ur, mode, p)
             dul = dur = 0.0
         else:
-            sl_l = math.hypot(vxl - ul, vyf) >= eps and math.hypot(vxl - ul, vyr) >= eps
-            sl_r = math.hypot(vxr - ur, vyf) >= eps and math.hypot(vxr - ur, vyr) >= eps
-            dul = _wheel_rate(tl, xl, rho_l, ul, n[0] + n[2], sl_l, p)
-            dur = _wheel_rate(tr, xr, rho_r, ur, n[1] + n[3], sl_r, p)
+            # rolling stick of a side whose contacts all slide faster than ε (torque commands)
+            st_l = (mode == MODE_TORQUE and math.hypot(vxl - ul, vyf) >= eps
+                    and math.hypot(vxl - ul, vyr) >= eps)
+            st_r = (mode == MODE_TORQUE and math.hypot(vxr - ur, vyf) >= eps
+                    and math.hypot(vxr - ur, vyr) >= eps)
+            dul = _wheel_rate(tl, xl, rho_l, ul, n[0] + n[2], st_l, p)
+            dur = _wheel_rate(tr, xr, rho_r, ur, n[1] + n[3], st_r, p)
     else:
         tl, tr = r * (xl + rho_l), r * (xr + rho_r)
         dul = dur = 0.0

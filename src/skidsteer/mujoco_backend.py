@@ -18,7 +18,7 @@ Drive laws (``drive``), applied before every step from the scenario's schedule. 
 two wheels are chained by a joint equality (``q_rear = q_front``, the Pioneer's chain drive),
 so the side speed is ``ω = (ω_front + ω_rear)/2`` and a side torque is split equally:
 
-* ``drive="motor"``: the ``slip`` model's drive (:mod:`skidsteer.slip`), from the same pure
+* ``drive="motor"``: the ``slip`` model's drive (:mod:`skidsteer.models.slip`), from the same pure
   functions: torque commands through the DC motor model :func:`skidsteer.drive.
   motor_side_torque` at the side speed ``ω``; :class:`~skidsteer.drive.SpeedCommand` through
   the PI loop :func:`skidsteer.drive.pi_speed_torque` (its integral state advanced by explicit

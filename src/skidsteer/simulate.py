@@ -95,7 +95,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
                                initial=run.initial, output_dt=output_dt,
                                drive=DRIVE_FOR_MODEL[model])
     params = m.params(run.vehicle, run.terrain, options)
-    method = m.method if method is None else method
+    method = m.method_for(mode) if method is None else method
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol
     kw = dict(method=method, rtol=rtol, atol=atol, dt=dt, output_dt=output_dt,

@@ -131,7 +131,7 @@ CONTACT_LAWS = ("friction-circle", "anisotropic", "shear-displacement")
 
 @dataclass(frozen=True)
 class Contact:
-    """Tyre–ground law of the wheel-slip model (:mod:`skidsteer.slip`); optional table.
+    """Tyre–ground law of the wheel-slip model (:mod:`skidsteer.models.slip`); optional table.
 
     The longitudinal coefficient is :attr:`TyreGround.friction_coefficient` (measured).
 

@@ -23,7 +23,7 @@ So the fit runs in two stages, each a least-squares problem with its own residua
 2. ``(k, f_r)`` from the currents by ``scipy.optimize.least_squares`` on
    ``|k τ₀ + f_r r N sgn v| / (n K_t G) − |i_logged|`` with ``τ₀, N`` the stage-1 torques
    and side loads at the fitted ``ρ``. The additive form is how the rolling-resistance
-   moment enters the wheel balance (:mod:`skidsteer.slip`); whatever the model does, every
+   moment enters the wheel balance (:mod:`skidsteer.models.slip`); whatever the model does, every
    RMSE reported here comes from a fresh simulation of the fitted vehicle.
 
 Confidence intervals: ``1.96 σ`` with ``σ² = s² (JᵀJ)⁻¹`` (Gauss–Newton covariance at the

@@ -39,13 +39,17 @@ class Model(Protocol):
     output_names: tuple[str, ...]
     modes: tuple[str, ...]
     """Input modes accepted: ``"torque"``, ``"hold"``, ``"speed"``, ``"pid"``."""
-    method: str
-    """Default scipy method of the reference backend."""
     tolerances: tuple[float, float]
     """Default ``(rtol, atol)``."""
 
     def params(self, vehicle, terrain, options) -> Any:
         """Flat parameters for :meth:`rhs` from a vehicle, a terrain and numerical options."""
+
+    def method_for(self, mode: str) -> str:
+        """Default scipy method of the reference backend for input ``mode``."""
+
+    def check_mode(self, vehicle, mode: str) -> None:
+        """Raise ParameterError where the vehicle lacks what ``mode`` needs."""
 
     def initial_state(self, initial, terrain, vehicle) -> np.ndarray:
         """State vector at the start from an :class:`~skidsteer.scenarios.InitialState`."""

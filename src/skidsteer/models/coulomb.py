@@ -78,6 +78,11 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
                              "and speed_ki the PI speed inputs need")
 
 
+def method_for(mode: str) -> str:
+    """The default scipy method, whatever the input mode."""
+    return method
+
+
 def initial_state(initial, terrain, vehicle) -> np.ndarray:
     return np.array([initial.x, initial.y, initial.heading, initial.vx, initial.vy,
                      initial.yaw_rate, 0.0, 0.0])

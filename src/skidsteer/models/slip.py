@@ -73,6 +73,12 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
     """Every mode runs on a vehicle with ``[contact]`` and ``[motor]`` (checked by params)."""
 
 
+def method_for(mode: str) -> str:
+    """The default scipy method for input ``mode``: RK45; LSODA for the PI speed loop, whose
+    contacts are smoothed throughout (:mod:`skidsteer.contact`) and stiff inside the band."""
+    return "LSODA" if mode == "pid" else method
+
+
 def initial_state(initial, terrain, vehicle) -> np.ndarray:
     """Wheels start rolling without slip at the initial velocity."""
     ht, r = vehicle.geometry.track / 2, vehicle.geometry.wheel_radius

@@ -227,6 +227,11 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
     """The listing takes side torques only (checked against :data:`modes`)."""
 
 
+def method_for(mode: str) -> str:
+    """The default scipy method, whatever the input mode."""
+    return method
+
+
 def initial_state(initial, terrain, vehicle) -> np.ndarray:
     """Initial attitude and position from the plane, converted to the listing's SAE axes."""
     pose = plane_pose(terrain, np.array([[initial.x, initial.y]]), np.array([initial.heading]),
