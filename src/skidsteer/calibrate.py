@@ -1,22 +1,51 @@
 """Calibration: fit unmeasured vehicle parameters to the measured runs by bounded least squares.
 
 The measured runs (:data:`MEASURED`) each give one scalar (SPEC.md): the straight run's
-distance, the curve's marker-circle diameter, the incline's distance. A fit minimises the
-relative residuals ``(simulated − measured)/measured`` over the chosen runs with
-``scipy.optimize.least_squares`` (trust-region reflective, bounds from :data:`PARAMETERS`),
-parameters in ``ln p`` so that each moves in proportion to its size. The Jacobian is taken by
-forward differences of 1 % in each parameter; the sensitivities printed are the same log–log
-Jacobian ``∂ ln q / ∂ ln p`` at the solution: how many percent a result moves per percent of a
-parameter.
+distance, the curve's marker-circle diameter, the incline's distance. So at most as many
+parameters as runs can be fitted, and only combinations the runs actually determine.
+
+**Identifiable coordinates.** On the voltage limit a DC drive's side torque is the line
+``τ = τ_s (1 − v/v₀)`` in the rim speed ``v`` (:func:`skidsteer.drive.motor_side_torque`), with
+the no-load rim speed ``v₀ = V r/(Kt G)`` and the stall side torque ``τ_s = n Kt G V/R``. The
+straight and incline runs end on speed plateaus where that line meets the load, so they
+determine ``v₀`` and ``τ_s`` and nothing else of ``V``, ``Kt``, ``R`` (fitting ``Kt`` and ``R``
+at a fixed ``V`` fits the same two numbers in disguise, and blames ``Kt`` for what is the
+voltage). The motor is therefore fitted as :data:`PARAMETERS` ``no_load_speed_motor`` and
+``stall_torque`` with the datasheet ``Kt`` (0.023 N·m/A, thesis 1.5.1), gear ratio and wheel
+radius held: ``v₀`` sets the effective voltage ``V = v₀ Kt G/r``, then ``τ_s`` sets
+``R = n Kt G V/τ_s``. Gear efficiency and motor friction enter the plateaus only through the
+same line (``drive.motor_side_torque``, Notes), so they are left at their file values unless
+named.
+
+**Objective.** Residuals ``(simulated − measured)/σ`` per run, with the measurement
+uncertainty ``σ`` of :data:`SIGMA` (assumed, see there), minimised by
+``scipy.optimize.least_squares`` (trust-region reflective) in ``x = ln p`` within the bounds of
+:data:`PARAMETERS`. The Jacobian is taken by forward differences of 1 % in each ``p``
+(:data:`_LOG_STEP`, far above the integrator's noise).
+
+**Multi-start.** Each fit starts from the vehicle's own values and from every point of a
+log-spaced grid over each parameter's bounds (``starts_per_parameter`` points, the centres of
+equal intervals in ``ln p``). All starts are screened by one simulation set; local fits run
+from the ``local_fits`` best, and the best result is kept. :attr:`Fit.starts_at_best` counts
+the local fits that ended within 1 % of it in every parameter. (The shear-displacement law
+needs this: above K ≈ 4–8 mm the robot spins in place and the runs barely depend on K, so a
+fit started there stalls; K = 0.2–2 mm meets all three runs.)
+
+**Confidence intervals.** Linearised at the fit: with ``J = ∂r/∂x`` the covariance of ``x`` is
+``(JᵀJ)⁻¹`` (σ taken as known, not rescaled by the residual: with as many runs as parameters
+the residual is zero and says nothing about the noise). Each interval is
+``p · exp(±1.96 √C_jj)`` (95 %, asymmetric in ``p``), the correlation ``C_jk/√(C_jj C_kk)``.
+A parameter at its bound has no such interval: it is flagged, not hidden.
 
 The measured coefficients µ and fr are never fitted: the registry holds only what the thesis
-did not measure (motor constants, the lateral coefficient, the shear modulus, and the Coulomb
-model's drive envelope).
+did not measure.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,33 +56,105 @@ from .simulate import SimulationError, simulate
 from .vehicle import ParameterError, Vehicle
 
 
+def _field(path: str) -> tuple[Callable, Callable]:
+    group, key = path.split(".")
+
+    def value(vehicle: Vehicle) -> float:
+        table = getattr(vehicle, group)
+        if table is None:
+            raise ParameterError(f"vehicle {vehicle.name!r} has no [{group}] table for {path}")
+        return float(getattr(table, key))
+
+    return value, lambda vehicle, v: {path: v}
+
+
+def _motor(vehicle: Vehicle):
+    if vehicle.motor is None:
+        raise ParameterError(f"vehicle {vehicle.name!r} has no [motor] table to calibrate")
+    return vehicle.motor
+
+
+def _v0(vehicle: Vehicle) -> float:
+    mo = _motor(vehicle)
+    return mo.battery_voltage * vehicle.geometry.wheel_radius / (mo.torque_constant *
+                                                                 mo.gear_ratio)
+
+
+def _set_v0(vehicle: Vehicle, v0: float) -> dict[str, float]:
+    mo = _motor(vehicle)
+    return {"motor.battery_voltage": v0 * mo.torque_constant * mo.gear_ratio
+            / vehicle.geometry.wheel_radius}
+
+
+def _stall(vehicle: Vehicle) -> float:
+    mo = _motor(vehicle)
+    return (mo.motors_per_side * mo.torque_constant * mo.gear_ratio * mo.battery_voltage
+            / mo.winding_resistance)
+
+
+def _set_stall(vehicle: Vehicle, tau: float) -> dict[str, float]:
+    mo = _motor(vehicle)
+    return {"motor.winding_resistance": mo.motors_per_side * mo.torque_constant
+            * mo.gear_ratio * mo.battery_voltage / tau}
+
+
 @dataclass(frozen=True)
 class Parameter:
-    path: str       # dotted path in the vehicle file
+    """A calibratable quantity.
+
+    Attributes
+    ----------
+    path : str
+        The vehicle-file key the value is written to (for ``no_load_speed_motor`` and
+        ``stall_torque``: the key they set, through their formula).
+    lower, upper : float
+        Bounds, in ``unit``; the fit works in ``ln p`` between them.
+    unit, description : str
+    value : callable
+        ``value(vehicle) -> float``: the quantity in the vehicle.
+    changes : callable
+        ``changes(vehicle, v) -> {path: value}``: the vehicle fields that give it ``v``.
+    """
+
+    path: str
     lower: float
     upper: float
     unit: str
     description: str
+    value: Callable[[Vehicle], float]
+    changes: Callable[[Vehicle, float], dict[str, float]]
+
+
+def _direct(path, lower, upper, unit, description) -> Parameter:
+    return Parameter(path, lower, upper, unit, description, *_field(path))
 
 
 PARAMETERS: dict[str, Parameter] = {
-    "winding_resistance": Parameter("motor.winding_resistance", 0.1, 20.0, "ohm",
-                                    "motor winding resistance"),
-    "torque_constant": Parameter("motor.torque_constant", 0.005, 0.1, "N*m/A",
-                                 "motor torque / back-EMF constant"),
-    "current_limit": Parameter("motor.current_limit", 0.5, 30.0, "A",
-                               "controller current clamp per motor"),
-    "lateral_friction": Parameter("contact.lateral_friction_coefficient", 0.05, 1.0, "1",
-                                  "lateral friction coefficient µ_y"),
-    "shear_modulus": Parameter("contact.shear_modulus", 1e-4, 0.2, "m",
-                               "shear deformation modulus K"),
-    "max_side_torque": Parameter("drive.max_side_torque", 1.0, 30.0, "N*m",
-                                 "Coulomb model: side torque limit (envelope stall torque)"),
-    "no_load_speed": Parameter("drive.no_load_speed", 0.3, 3.0, "m/s",
-                               "Coulomb model: envelope no-load rim speed"),
+    "no_load_speed_motor": Parameter(
+        "motor.battery_voltage", 0.3, 3.0, "m/s",
+        "slip model: no-load rim speed V r/(Kt G); sets the effective voltage V", _v0, _set_v0),
+    "stall_torque": Parameter(
+        "motor.winding_resistance", 2.0, 100.0, "N*m",
+        "slip model: stall side torque n Kt G V/R before losses; sets R", _stall, _set_stall),
+    "gear_efficiency": _direct("motor.gear_efficiency", 0.3, 1.0, "1", "gear efficiency η"),
+    "friction_torque": _direct("motor.friction_torque", 1e-5, 0.05, "N*m",
+                               "Coulomb friction torque at each motor shaft"),
+    "current_limit": _direct("motor.current_limit", 0.5, 30.0, "A",
+                             "controller current clamp per motor"),
+    "lateral_friction": _direct("contact.lateral_friction_coefficient", 0.05, 1.0, "1",
+                                "lateral friction coefficient µ_y"),
+    "shear_modulus": _direct("contact.shear_modulus", 1e-4, 0.2, "m",
+                             "shear deformation modulus K"),
+    "max_side_torque": _direct("drive.max_side_torque", 1.0, 30.0, "N*m",
+                               "Coulomb model: side torque limit (envelope stall torque)"),
+    "no_load_speed": _direct("drive.no_load_speed", 0.3, 3.0, "m/s",
+                             "Coulomb model: envelope no-load rim speed"),
 }
+"""Calibratable parameters, in the order they are applied (``no_load_speed_motor`` sets V
+before ``stall_torque`` sets R from it)."""
 
 _LOG_STEP = math.log(1.01)  # finite-difference step in ln p: 1 %
+_Z95 = 1.959964  # two-sided 95 % quantile of the standard normal
 
 MEASURED: dict[str, str] = {
     "straight": "distance",
@@ -62,8 +163,16 @@ MEASURED: dict[str, str] = {
 }
 """Measured run -> the quantity its reference gives."""
 
+SIGMA: dict[str, float] = {"straight": 0.05, "curve": 0.02, "incline": 0.05}
+"""Assumed standard uncertainty of each measured figure, m. The thesis reports averages of
+repeats without their spread, so these are estimates: the straight and incline distances end
+when the 5 s / 4 s command stops, and a 0.05 s timing jitter at the 0.7–0.9 m/s plateau moves
+them by about 0.04 m, plus a tape reading of about 1 cm; the marker circle's diameter is read
+off a drawn, not quite closed, circle, taken as ±2 cm."""
+
 
 def measured_value(run: str) -> float:
+    """The thesis's measured figure of ``run`` (m)."""
     q = MEASURED[run]
     return next(r.measured for r in get(run).references if r.quantity == q)
 
@@ -72,6 +181,15 @@ def simulate_quantity(vehicle: Vehicle, run: str, model: str) -> float:
     """The run's measured quantity as simulated (m)."""
     tr = simulate(vehicle, run, model=model)
     return float(QUANTITIES[MEASURED[run]][1](tr))
+
+
+def with_values(vehicle: Vehicle, values: dict[str, float]) -> Vehicle:
+    """``vehicle`` with the calibration parameters ``values`` (keys of :data:`PARAMETERS`)
+    applied in registry order."""
+    for name, p in PARAMETERS.items():
+        if name in values:
+            vehicle = vehicle.with_changes(**p.changes(vehicle, float(values[name])))
+    return vehicle
 
 
 def _check(names, runs):
@@ -87,11 +205,44 @@ def _check(names, runs):
         raise ParameterError("calibration needs at least one parameter and one run")
     if len(set(names)) != len(names) or len(set(runs)) != len(runs):
         raise ParameterError("--fit/--on: each name at most once")
+    if len(names) > len(runs):
+        raise ParameterError(
+            f"--fit names {len(names)} parameters ({', '.join(names)}) but --on only "
+            f"{len(runs)} run(s) ({', '.join(runs)}): each run gives one number, so at most "
+            f"{len(runs)} parameter(s) can be determined")
 
 
 @dataclass
 class Fit:
-    """Result of a calibration."""
+    """Result of a calibration (module docstring for the method).
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The fitted vehicle.
+    values, start : dict
+        Fitted values and the vehicle's own starting values, by parameter name.
+    interval : dict
+        95 % confidence interval ``(low, high)`` of each value; ``(nan, nan)`` at a bound,
+        ``(0, inf)`` where the runs do not determine it.
+    correlation : ndarray
+        (names, names) correlation matrix of the fitted ``ln p``.
+    sigma, targets : dict
+        Assumed uncertainty and target figure of each run, m.
+    residuals_percent : dict
+        ``100 (simulated − target)/target`` per run at the fit.
+    sensitivity : ndarray
+        (runs, names) log–log Jacobian ``∂ ln q/∂ ln p`` at the fit.
+    covariance : ndarray
+        (names, names) covariance of the fitted ``ln p``.
+    at_bound : list of str
+        Parameters that ended within 0.1 % of a bound.
+    starts, local_fits, starts_at_best : int
+        Starting points screened, local fits run from the best of them, and local fits that
+        ended within 1 % of the kept solution.
+    chi2 : float
+        ``Σ ((simulated − target)/σ)²`` at the fit.
+    """
 
     vehicle: Vehicle
     model: str
@@ -100,87 +251,158 @@ class Fit:
     values: dict[str, float]
     start: dict[str, float]
     targets: dict[str, float]
+    sigma: dict[str, float]
     residuals_percent: dict[str, float]
-    sensitivity: np.ndarray           # (runs, names): ∂ln q/∂ln p
+    sensitivity: np.ndarray
+    covariance: np.ndarray
+    interval: dict[str, tuple[float, float]]
+    correlation: np.ndarray
     at_bound: list[str] = field(default_factory=list)
+    starts: int = 1
+    local_fits: int = 1
+    starts_at_best: int = 1
+    chi2: float = 0.0
     evaluations: int = 0
     success: bool = True
     message: str = ""
 
     def report(self) -> str:
+        """Plain-text summary: values with intervals, run errors, correlations, sensitivity."""
         law = self.vehicle.contact.law if self.model == "slip" else "thesis Coulomb"
         head = (f"calibration of {', '.join(self.names)} on {', '.join(self.runs)} "
                 f"(model {self.model}, {law} law), {self.evaluations} simulation sets; "
-                f"{self.message}")
-        lines = [head, "", f"{'parameter':22s} {'start':>10s} {'fitted':>10s}  unit    bounds"]
+                f"{self.starts} starts screened, {self.local_fits} local fits, "
+                f"{self.starts_at_best} reached the best; {self.message}")
+        lines = [head, "", f"{'parameter':20s} {'start':>9s} {'fitted':>9s} "
+                 f"{'95% interval':>21s}  unit   bounds"]
         for n in self.names:
             p = PARAMETERS[n]
-            flag = "  (at bound)" if n in self.at_bound else ""
-            lines.append(f"{n:22s} {self.start[n]:10.4g} {self.values[n]:10.4g}  {p.unit:7s} "
-                         f"[{p.lower:g}, {p.upper:g}]{flag}")
-        lines += ["", f"{'run':10s} {'target':>9s} {'fitted':>9s} {'error':>8s}"]
+            lo, hi = self.interval[n]
+            ci = "at bound" if n in self.at_bound else f"[{lo:.4g}, {hi:.4g}]"
+            lines.append(f"{n:20s} {self.start[n]:9.4g} {self.values[n]:9.4g} {ci:>21s}  "
+                         f"{p.unit:6s} [{p.lower:g}, {p.upper:g}]")
+        sets = sorted({PARAMETERS[n].path for n in self.names})
+        lines.append("vehicle fields set: " + ", ".join(
+            f"{s} = {_field(s)[0](self.vehicle):.5g}" for s in sets))
+        lines += ["", f"{'run':10s} {'target':>9s} {'σ':>6s} {'fitted':>9s} {'error':>8s}"]
         for r in self.runs:
             meas = self.targets[r]
             err = self.residuals_percent[r]
-            lines.append(f"{r:10s} {meas:9.3f} {meas * (1 + err / 100):9.3f} {err:+7.2f}%")
+            lines.append(f"{r:10s} {meas:9.3f} {self.sigma[r]:6.3f} "
+                         f"{meas * (1 + err / 100):9.3f} {err:+7.2f}%")
+        lines.append(f"χ² = {self.chi2:.3g} on {len(self.runs) - len(self.names)} degrees of "
+                     "freedom (σ assumed per run; intervals are 95 %, linearised)")
+        lines += ["", "correlation of the fitted parameters:",
+                  f"{'':20s} " + " ".join(f"{n:>20s}" for n in self.names)]
+        for i, n in enumerate(self.names):
+            lines.append(f"{n:20s} " + " ".join(f"{v:20.3f}" for v in self.correlation[i]))
         lines += ["", "sensitivity ∂ln(result)/∂ln(parameter) at the fit:",
-                  f"{'run':10s} " + " ".join(f"{n:>18s}" for n in self.names)]
+                  f"{'run':10s} " + " ".join(f"{n:>20s}" for n in self.names)]
         for i, r in enumerate(self.runs):
-            lines.append(f"{r:10s} " + " ".join(f"{v:18.3f}" for v in self.sensitivity[i]))
+            lines.append(f"{r:10s} " + " ".join(f"{v:20.3f}" for v in self.sensitivity[i]))
         return "\n".join(lines)
 
 
-def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluations: int = 60,
-              progress=None, targets: dict[str, float] | None = None) -> Fit:
+def start_grid(names, points: int) -> list[np.ndarray]:
+    """Log-spaced starting points: ``points`` per parameter at the centres of equal intervals
+    of ``ln p`` between its bounds, every combination; each an array of ``ln p``."""
+    axes = []
+    for n in names:
+        p = PARAMETERS[n]
+        lo, hi = math.log(p.lower), math.log(p.upper)
+        axes.append(lo + (np.arange(points) + 0.5) / points * (hi - lo))
+    return [np.array(c) for c in itertools.product(*axes)]
+
+
+def covariance_from(jac: np.ndarray) -> np.ndarray:
+    """``(JᵀJ)⁻¹`` for a (runs, names) residual Jacobian in units of σ, runs ≥ names. Along a
+    direction the runs do not determine (singular value below 1e-9 of the largest) the
+    variance is infinite: every parameter taking part in it gets ``inf``."""
+    _, s, vt = np.linalg.svd(jac, full_matrices=False)
+    ok = s > 1e-9 * max(float(s.max()), 1e-300)
+    cov = (vt[ok].T / s[ok] ** 2) @ vt[ok]
+    loose = np.any(np.abs(vt[~ok]) > 1e-6, axis=0)
+    cov[loose, :] = np.inf
+    cov[:, loose] = np.inf
+    return cov
+
+
+def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluations: int = 40,
+              progress=None, targets: dict[str, float] | None = None,
+              sigma: dict[str, float] | None = None, starts_per_parameter: int = 3,
+              local_fits: int = 3, xtol: float = 1e-4) -> Fit:
     """Fit ``names`` (keys of :data:`PARAMETERS`) to the measured ``runs``.
 
-    ``targets`` replaces the thesis's measured values (``{run: value}``, m), e.g. for a round
-    trip on synthetic data. ``progress(evaluation_count, residuals)`` is called after each
-    simulation set, if given.
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Starting vehicle; everything not named keeps its value.
+    names, runs : sequence of str
+        Parameters to fit (at most as many as runs) and measured runs (:data:`MEASURED`).
+    model : str
+        ``"slip"`` (default) or ``"coulomb"``.
+    max_evaluations : int
+        Residual evaluations allowed to each local fit.
+    progress : callable, optional
+        ``progress(simulation_set_count, residuals)`` after each simulation set, residuals
+        relative (simulated/target − 1).
+    targets : dict, optional
+        ``{run: value}`` (m) replacing the measured figures, e.g. for a synthetic round trip.
+    sigma : dict, optional
+        ``{run: σ}`` (m) replacing :data:`SIGMA`.
+    starts_per_parameter : int
+        Grid points per parameter (module docstring); the vehicle's own values are a start too.
+    local_fits : int
+        Local fits run, from the best screened starts.
+    xtol : float
+        Step tolerance of each local fit in ``ln p`` (1e-4: 0.01 % of the value, well inside
+        any interval the runs allow).
+
+    Returns
+    -------
+    Fit
     """
     names, runs = tuple(names), tuple(runs)
     _check(names, runs)
+    if starts_per_parameter < 1 or local_fits < 1:
+        raise ParameterError("starts_per_parameter and local_fits must be at least 1")
     targets = targets or {}
+    sig = {r: float((sigma or SIGMA)[r]) for r in runs}
     params = [PARAMETERS[n] for n in names]
-    start = {}
-    for n, p in zip(names, params):
-        group, key = p.path.split(".")
-        table = getattr(vehicle, group)
-        if table is None:
-            raise ParameterError(f"vehicle {vehicle.name!r} has no [{group}] table for {n}")
-        start[n] = float(getattr(table, key))
+    start = {n: p.value(vehicle) for n, p in zip(names, params)}
     lo = np.log([p.lower for p in params])
     hi = np.log([p.upper for p in params])
-    x0 = np.clip(np.log([start[n] for n in names]), lo + 1e-9, hi - 1e-9)
     goal = np.array([targets[r] if r in targets else measured_value(r) for r in runs])
+    scale = np.array([sig[r] for r in runs])
     count = [0]
 
     def with_x(x):
-        return vehicle.with_changes(**{p.path: float(math.exp(v)) for p, v in zip(params, x)})
+        return with_values(vehicle, {n: math.exp(v) for n, v in zip(names, x)})
 
-    def resid(x):
+    def quantities(x):
         count[0] += 1
-        veh = with_x(x)
         try:
-            sims = np.array([simulate_quantity(veh, r, model) for r in runs])
+            sims = np.array([simulate_quantity(with_x(x), r, model) for r in runs])
         except SimulationError:
             sims = np.full(len(runs), 1e3 * goal.max())  # push the solver away
-        res = (sims - goal) / goal
         if progress:
-            progress(count[0], res)
-        return res
+            progress(count[0], sims / goal - 1)
+        return sims
 
     cache: dict[tuple, np.ndarray] = {}
 
-    def fun(x):
-        key = tuple(x)
+    def sims_at(x):
+        key = tuple(np.round(x, 12))
         if key not in cache:
-            cache[key] = resid(x)
+            cache[key] = quantities(x)
         return cache[key]
+
+    def fun(x):
+        return (sims_at(x) - goal) / scale
 
     def jac(x):
         # forward differences with an absolute 1 % step in ln p (scipy's relative diff_step
-        # degenerates at ln p = 0, i.e. p = 1 in SI); 1 % is far above the solver's 1e-6 noise
+        # degenerates at ln p = 0, i.e. p = 1 in SI), stepping inwards at the upper bound
         f0 = fun(x)
         cols = []
         for j in range(len(x)):
@@ -190,20 +412,63 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
             cols.append((fun(xp) - f0) / step)
         return np.column_stack(cols)
 
-    sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
-                        max_nfev=max_evaluations, xtol=1e-6, ftol=1e-8)
-    fitted = with_x(sol.x)
-    q = np.array([simulate_quantity(fitted, r, model) for r in runs])
-    sens = np.zeros((len(runs), len(names)))
-    for j in range(len(names)):
-        xp = sol.x.copy()
-        xp[j] += _LOG_STEP
-        qp = np.array([simulate_quantity(with_x(xp), r, model) for r in runs])
-        sens[:, j] = np.log(qp / q) / _LOG_STEP
-    at_bound = [n for n, v, a, b in zip(names, sol.x, lo, hi) if v - a < 1e-3 or b - v < 1e-3]
-    return Fit(vehicle=fitted, model=model, names=names, runs=runs,
-               values={n: float(math.exp(v)) for n, v in zip(names, sol.x)}, start=start,
-               targets={r: float(g) for r, g in zip(runs, goal)},
-               residuals_percent={r: 100 * float(v) for r, v in zip(runs, (q - goal) / goal)},
-               sensitivity=sens, at_bound=at_bound, evaluations=count[0],
-               success=bool(sol.success), message=sol.message)
+    inside = 1e-9
+    own = np.clip(np.log([start[n] for n in names]), lo + inside, hi - inside)
+    candidates = [own, *start_grid(names, starts_per_parameter)]
+    screened = sorted(candidates, key=lambda x: float(np.sum(fun(x) ** 2)))
+    results = []
+    for x0 in screened[:local_fits]:
+        sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf",
+                            max_nfev=max_evaluations, xtol=xtol, ftol=1e-10, gtol=1e-10)
+        results.append(sol)
+    best = min(results, key=lambda s: float(np.sum(s.fun ** 2)))
+    reached = sum(1 for s in results if np.all(np.abs(s.x - best.x) < math.log(1.01)))
+
+    x = best.x
+    J = jac(x)
+    sims = sims_at(x)
+    cov = covariance_from(J)
+    sd = np.sqrt(np.diag(cov))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    at_bound = [n for n, v, a, b in zip(names, x, lo, hi) if v - a < 1e-3 or b - v < 1e-3]
+    interval = {}
+    for n, v, s in zip(names, x, sd):
+        if n in at_bound:
+            interval[n] = (math.nan, math.nan)
+        elif math.isinf(s):
+            interval[n] = (0.0, math.inf)
+        else:
+            interval[n] = (math.exp(v - _Z95 * s), math.exp(v + _Z95 * s))
+    sens = J * (scale / sims)[:, None]  # ∂ln q/∂ln p = (σ/q) ∂r/∂ln p
+    return Fit(vehicle=with_x(x), model=model, names=names, runs=runs,
+               values={n: float(math.exp(v)) for n, v in zip(names, x)}, start=start,
+               targets={r: float(g) for r, g in zip(runs, goal)}, sigma=sig,
+               residuals_percent={r: 100 * float(v) for r, v in zip(runs, sims / goal - 1)},
+               sensitivity=sens, covariance=cov, interval=interval, correlation=corr,
+               at_bound=at_bound, starts=len(candidates), local_fits=len(results),
+               starts_at_best=reached, chi2=float(np.sum(best.fun ** 2)),
+               evaluations=count[0], success=bool(best.success), message=best.message)
+
+
+def propagate(fit: Fit, runs, model: str | None = None) -> dict[str, tuple[float, float]]:
+    """Simulated figure of each of ``runs`` with the fitted vehicle and its 95 % half-width
+    from the fit's covariance, ``1.96 √(g C gᵀ)`` with ``g = ∂q/∂ln p`` by 1 % forward
+    differences (linearised; ``nan`` where a fitted parameter sits at a bound)."""
+    model = model or fit.model
+    out = {}
+    for r in runs:
+        q = simulate_quantity(fit.vehicle, r, model)
+        g = np.zeros(len(fit.names))
+        for j, n in enumerate(fit.names):
+            moved = dict(fit.values)
+            moved[n] *= math.exp(_LOG_STEP)
+            g[j] = (simulate_quantity(with_values(fit.vehicle, moved), r, model) - q) / _LOG_STEP
+        if fit.at_bound:
+            out[r] = (q, math.nan)
+            continue
+        var = float(g @ np.where(np.isinf(fit.covariance), 0.0, fit.covariance) @ g)
+        if np.isinf(fit.covariance).any() and np.any(g[np.isinf(np.diag(fit.covariance))]):
+            var = math.inf
+        out[r] = (q, _Z95 * math.sqrt(max(var, 0.0)))
+    return out

@@ -30,7 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .friction import smooth_sign
 from .vehicle import ParameterError
+
+MOTOR_SPEED_BAND = 0.05
+"""Wheel speed, rad/s, over which :func:`motor_side_torque` smooths the sign of ``ω`` unless
+the caller passes its own band (0.05 rad/s is 5 mm/s of rim speed on the Pioneer 3-AT, half
+the preset contact band ε)."""
 
 
 def envelope_clip(command: float, v: float, tau_max: float, v0: float) -> float:
@@ -47,24 +53,74 @@ def envelope_clip(command: float, v: float, tau_max: float, v0: float) -> float:
     return command
 
 
-def motor_side_torque(command: float, omega: float, motor) -> tuple[float, float]:
-    """Side torque (N·m) and motor current (A) of a current-controlled DC drive.
+def motor_side_torque(command: float, omega: float, motor,
+                      band: float = MOTOR_SPEED_BAND) -> tuple[float, float]:
+    """Side torque at the wheels (N·m) and current per motor (A) of a current-controlled DC
+    drive with gear losses and motor friction.
 
-    The controller asks for ``i* = τ*/(n Kt G)`` in each of the side's ``n`` motors, clamped to
-    ``±i_max``; the battery can only drive ``i = (u − Kt G ω)/R`` with ``|u| ≤ V``, so the
-    current is further clipped to ``[(−V − e)/R, (V − e)/R]`` with back-EMF ``e = Kt G ω``
-    (``ω`` the wheel speed, rad/s; SI: back-EMF constant = ``Kt``). Winding inductance is
-    neglected (its L/R time constant is milliseconds). The speed plateau under constant torque
-    follows: it is where ``n Kt G (V − e)/R`` meets the load, lower uphill than on the flat.
+    Parameters
+    ----------
+    command : float
+        Commanded side torque ``τ*``, N·m.
+    omega : float
+        Wheel (side) angular speed ``ω``, rad/s; the motors turn at ``G ω``.
+    motor : Motor
+        The vehicle's ``[motor]`` table (:class:`skidsteer.vehicle.Motor`).
+    band : float
+        Wheel speed, rad/s, over which the sign of ``ω`` is smoothed for the motor friction and
+        for the direction of power through the gears (:func:`skidsteer.friction.smooth_sign`,
+        exact beyond ``band``). The slip model passes its contact band ``ε / r``; the default
+        :data:`MOTOR_SPEED_BAND` is used otherwise. With ``η = 1`` and no friction the result
+        does not depend on it.
+
+    Returns
+    -------
+    (float, float)
+        The side torque the drive applies to its wheels (N·m, friction and gear losses
+        included) and the current in each of the side's ``n`` motors (A).
+
+    Notes
+    -----
+    Electrical part (as before): the controller converts the command to a current with the
+    nominal constants, ``i* = τ*/(n Kt G)`` (thesis 1.5.1: "the input is torque (current)"; it
+    knows no losses), clamped to ``±i_max``; the voltage ``|u| ≤ V`` can only drive
+    ``i = (u − Kt G ω)/R``, so the current is further clipped to ``[(−V − e)/R, (V − e)/R]``
+    with back-EMF ``e = Kt G ω`` (SI: back-EMF constant = ``Kt``). Winding inductance is
+    neglected (its L/R time constant is milliseconds).
+
+    Mechanical part: each motor's shaft carries ``Kt i`` less a Coulomb friction torque
+    ``τ_f σ(ω)`` (brushes and bearings, opposing the rotation), so the gear input, reflected to
+    the wheel, is ``τ_g = n G (Kt i − τ_f σ(ω))``. The gears pass it with efficiency ``η`` in the
+    direction the power flows (the lossy gear of Pelchen, Schweiger & Otter, "Modeling and
+    simulating the efficiency of gearboxes and of planetary gearboxes", 2nd Modelica
+    Conference, 2002, with one mesh efficiency for both directions)::
+
+        τ = η τ_g        when τ_g ω > 0  (the motor drives the wheel)
+        τ = τ_g / η      when τ_g ω < 0  (the wheel back-drives the motor: braking)
+
+    written as ``τ = τ_g η^(sign(τ_g) σ(ω))``, continuous in ``τ_g`` and, through the smoothed
+    ``σ``, in ``ω``. The gear loss ``τ_g ω (1 − η^(sign(τ_g) σ(ω)))`` and the friction loss
+    ``n G τ_f σ(ω) ω`` are never negative, so neither does positive work. At standstill
+    (``|ω| ≪ band``) the factor is 1: the smoothing band, like the contact's, is numerical.
+
+    On the voltage limit, for ``ω`` beyond the band, the torque is the straight line
+    ``η (τ_s − n G τ_f) (1 − ω/ω₀')`` with stall torque ``τ_s = n Kt G V/R`` and
+    ``ω₀' = (V/(Kt G)) (1 − n G τ_f/τ_s)``: a lossy drive and a lossless one with a smaller
+    stall torque and no-load speed give the same speed plateaus, which is why the measured
+    runs determine only those two combinations (:mod:`skidsteer.calibrate`).
     """
+    n = motor.motors_per_side
     ktg = motor.torque_constant * motor.gear_ratio
-    i = command / (motor.motors_per_side * ktg)
+    i = command / (n * ktg)
     i = min(max(i, -motor.current_limit), motor.current_limit)
     e = ktg * omega
     hi = (motor.battery_voltage - e) / motor.winding_resistance
     lo = (-motor.battery_voltage - e) / motor.winding_resistance
     i = min(max(i, lo), hi)
-    return motor.motors_per_side * ktg * i, i
+    s = smooth_sign(omega, band)
+    tau_gear = n * motor.gear_ratio * (motor.torque_constant * i - motor.friction_torque * s)
+    flow = s if tau_gear >= 0.0 else -s  # +1 motor drives the wheel, −1 wheel drives motor
+    return tau_gear * motor.gear_efficiency ** flow, i
 
 
 def _check_finite(values, what: str) -> None:

@@ -164,13 +164,21 @@ class Motor:
     Attributes
     ----------
     battery_voltage : float
-        ``V``, volts (thesis 1.5.1: 12 V).
+        ``V``, volts: the largest voltage the controller applies to a motor (the battery's
+        12 V, thesis 1.5.1, less the driver's drop and duty-cycle limit; calibrated as an
+        effective value, :mod:`skidsteer.calibrate`).
     torque_constant : float
         ``Kt``, N·m/A, equal to the back-EMF constant in V·s/rad (thesis 1.5.1: 0.023).
     winding_resistance : float
         ``R``, ohm, of one motor.
     gear_ratio : float
         ``G``, motor turns per wheel turn (thesis 1.5: 38.3).
+    gear_efficiency : float
+        ``η``, 0 < η ≤ 1: fraction of the power the gears and chain pass on, in whichever
+        direction it flows (:func:`skidsteer.drive.motor_side_torque`); 1 is lossless.
+    friction_torque : float
+        ``τ_f``, N·m, ≥ 0: Coulomb friction torque at each motor shaft (brushes, bearings),
+        reflected to the wheel as ``n G τ_f``; 0 is none.
     current_limit : float
         ``i_max``, A, per motor (the controller's current clamp; ``inf`` allowed).
     motors_per_side : int
@@ -187,6 +195,8 @@ class Motor:
     torque_constant: float
     winding_resistance: float
     gear_ratio: float
+    gear_efficiency: float
+    friction_torque: float
     current_limit: float
     motors_per_side: int
     side_inertia: float
@@ -251,18 +261,33 @@ _RULES: dict[str, dict[str, str]] = {
         "cg_to_front_axle", "cg_to_rear_axle", "track", "cg_height", "wheel_radius",
         "wheel_width", "body_length", "body_width", "body_height")},
     "mass": {n: "positive" for n in ("mass", "ixx", "iyy", "izz")},
-    "tyre": {"friction_coefficient": "non-negative", "rolling_resistance": "non-negative"},
+    "tyre": {"friction_coefficient": "positive", "rolling_resistance": "non-negative"},
     "drive": {"max_side_torque": "positive or inf", "no_load_speed": "positive or inf"},
-    "contact": {"law": "law", "lateral_friction_coefficient": "non-negative",
+    "contact": {"law": "law", "lateral_friction_coefficient": "positive",
                 "shear_modulus": "positive", "patch_length": "positive",
                 "slip_velocity": "positive"},
     "motor": {"battery_voltage": "positive", "torque_constant": "positive",
               "winding_resistance": "positive", "gear_ratio": "positive",
+              "gear_efficiency": "fraction", "friction_torque": "non-negative",
               "current_limit": "positive or inf", "motors_per_side": "count",
               "side_inertia": "positive", "speed_kp": "non-negative",
               "speed_ki": "non-negative"},
 }
 """Rule of every field, by group."""
+
+
+_WHY_POSITIVE = {
+    "geometry.cg_to_rear_axle":
+        " (the CG must lie between the axles; negative is behind the rear axle)",
+    "geometry.cg_to_front_axle":
+        " (the CG must lie between the axles; negative is ahead of the front axle)",
+    "tyre.friction_coefficient": " (with µ = 0 the tyres transmit no force: no traction)",
+    "contact.lateral_friction_coefficient":
+        " (with µ_y = 0 nothing resists sideways sliding and the anisotropic law is singular)",
+    "contact.slip_velocity":
+        " (ε is the width of the band that smooths Coulomb's sign; it cannot be empty)",
+}
+"""Why a field must be positive, where the bare rule does not say it."""
 
 
 def _check(where: str, v: Any, rule: str) -> None:
@@ -281,14 +306,11 @@ def _check(where: str, v: Any, rule: str) -> None:
     if math.isinf(v) and rule != "positive or inf":
         raise ParameterError(f"{where} = {v}: must be finite")
     if rule.startswith("positive") and not v > 0:
-        extra = ""
-        if where == "geometry.cg_to_rear_axle":
-            extra = " (the CG must lie between the axles; negative is behind the rear axle)"
-        if where == "geometry.cg_to_front_axle":
-            extra = " (the CG must lie between the axles; negative is ahead of the front axle)"
-        raise ParameterError(f"{where} = {v}: must be positive{extra}")
+        raise ParameterError(f"{where} = {v}: must be positive{_WHY_POSITIVE.get(where, '')}")
     if rule == "non-negative" and v < 0:
         raise ParameterError(f"{where} = {v}: must be non-negative")
+    if rule == "fraction" and not 0 < v <= 1:
+        raise ParameterError(f"{where} = {v}: must be in (0, 1] (1 is lossless)")
 
 
 def validate(vehicle: Vehicle) -> None:
