@@ -45,15 +45,18 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
+import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from .scenarios import QUANTITIES, get
 from .simulate import SimulationError, simulate
-from .vehicle import ParameterError, Vehicle
+from .vehicle import ParameterError, Vehicle, atomic_write_text, from_dict, read_toml
 
 
 def _field(path: str) -> tuple[Callable, Callable]:
@@ -273,8 +276,8 @@ class Fit:
                 f"(model {self.model}, {law} law), {self.evaluations} simulation sets; "
                 f"{self.starts} starts screened, {self.local_fits} local fits, "
                 f"{self.starts_at_best} reached the best; {self.message}")
-        lines = [head, "", f"{'parameter':20s} {'start':>9s} {'fitted':>9s} "
-                 f"{'95% interval':>21s}  unit   bounds"]
+        lines = [head, "", (f"{'parameter':20s} {'start':>9s} {'fitted':>9s} "
+                            f"{'95% interval':>21s}  unit   bounds")]
         for n in self.names:
             p = PARAMETERS[n]
             lo, hi = self.interval[n]
@@ -472,3 +475,59 @@ def propagate(fit: Fit, runs, model: str | None = None) -> dict[str, tuple[float
             var = math.inf
         out[r] = (q, _Z95 * math.sqrt(max(var, 0.0)))
     return out
+
+
+PRESET_FITS = (("anisotropic", ("no_load_speed_motor", "stall_torque", "lateral_friction")),
+               ("shear-displacement", ("shear_modulus",)))
+"""How the preset's calibrated values are fitted, in order, each on all three measured runs:
+the motor and µ_y with the anisotropic law (the preset's), then the shear-displacement law's K
+with that motor (one parameter, three runs)."""
+
+
+def set_toml_values(text: str, changes: dict[str, float]) -> str:
+    """``text`` (a vehicle TOML file) with the values of the dotted keys ``changes`` replaced
+    in place, comments and layout kept; a key not found is a :class:`ParameterError`."""
+    pattern = re.compile(r"^(\s*)([A-Za-z_]+)(\s*=\s*)([^#\n]*?)(\s*)(#.*)?$")
+    table, done, out = "", set(), []
+    for line in text.splitlines(keepends=True):
+        body = line.rstrip("\n")
+        head = re.match(r"^\s*\[([A-Za-z_]+)\]\s*(#.*)?$", body)
+        if head:
+            table = head.group(1)
+        m = pattern.match(body)
+        key = f"{table}.{m.group(2)}" if m else None
+        if key in changes:
+            value = f"{changes[key]:.5g}"
+            if "." not in value and "e" not in value:
+                value += ".0"
+            pad = m.group(5)
+            if m.group(6):  # keep the comment's column where the new value allows
+                pad = " " * max(1, len(m.group(4)) + len(m.group(5)) - len(value))
+            body = f"{m.group(1)}{m.group(2)}{m.group(3)}{value}{pad}{m.group(6) or ''}"
+            line = body + ("\n" if line.endswith("\n") else "")
+            done.add(key)
+        out.append(line)
+    missing = sorted(set(changes) - done)
+    if missing:
+        raise ParameterError(f"{missing[0]}: not found in the vehicle file to update")
+    return "".join(out)
+
+
+def refit_preset(path, progress=None) -> list[Fit]:
+    """Re-fit the calibrated values of the vehicle file at ``path`` (:data:`PRESET_FITS`) and
+    write them into it in place (atomically, comments kept). Returns the fits."""
+    original = from_dict(read_toml(path, "vehicle"), source=str(path))
+    text = Path(path).read_text(encoding="utf-8")
+    if original.contact is None or original.motor is None:
+        raise ParameterError(f"{path}: needs [contact] and [motor] tables to re-fit")
+    vehicle, fits, changed = original, [], set()
+    for law, names in PRESET_FITS:
+        fit = calibrate(vehicle.with_changes(**{"contact.law": law}), names, tuple(MEASURED),
+                        progress=progress)
+        fits.append(fit)
+        vehicle = fit.vehicle.with_changes(**{"contact.law": original.contact.law})
+        changed |= {PARAMETERS[n].path for n in names}
+    new_text = set_toml_values(text, {k: _field(k)[0](vehicle) for k in sorted(changed)})
+    from_dict(tomllib.loads(new_text), source=str(path))  # the file stays valid
+    atomic_write_text(path, new_text)
+    return fits

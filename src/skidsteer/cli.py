@@ -122,17 +122,31 @@ def cmd_validate(args) -> int:
 def cmd_calibrate(args) -> int:
     from . import calibrate
 
+    def progress(k, res):
+        print(f"  simulation set {k}: residuals " + " ".join(f"{100 * v:+.2f}%" for v in res),
+              file=sys.stderr)
+
+    if args.refit_preset:
+        given = [o for o, v in (("--fit", args.fit), ("--on", args.on), ("--output", args.output),
+                                ("--vehicle", args.vehicle), ("--law", args.law)) if v]
+        if given:
+            raise ParameterError(f"--refit-preset: {given[0]} cannot be combined with it (it "
+                                 "fits what the file's comments say, in the file itself)")
+        for fit in calibrate.refit_preset(args.refit_preset, progress=progress):
+            print(fit.report())
+            print()
+        print(f"updated {args.refit_preset}")
+        return 0
+    for option, value in (("--fit", args.fit), ("--on", args.on), ("--output", args.output)):
+        if not value:
+            raise ParameterError(f"calibrate: {option} is required (or use --refit-preset)")
     check_output(args.output, "--output")
     vehicle = load_or_preset(args.vehicle)
     if args.law:
         vehicle = vehicle.with_changes(**{"contact.law": args.law})
     names = [n for n in args.fit.split(",") if n]
     runs = [r for r in args.on.split(",") if r]
-    fit = calibrate.calibrate(
-        vehicle, names, runs, model=args.model,
-        progress=lambda k, res: print(f"  simulation set {k}: residuals "
-                                      + " ".join(f"{100 * v:+.2f}%" for v in res),
-                                      file=sys.stderr))
+    fit = calibrate.calibrate(vehicle, names, runs, model=args.model, progress=progress)
     print(fit.report())
     save(fit.vehicle, args.output)
     print(f"wrote {args.output}")
@@ -173,14 +187,20 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--plots", help="directory (created if needed) to write path and summary figures into")
     v.set_defaults(func=cmd_validate)
 
-    c = sub.add_parser("calibrate", help="fit unmeasured parameters to the measured runs")
-    c.add_argument("--fit", required=True, help="comma-separated parameters, e.g. "
-                   "winding_resistance,torque_constant")
-    c.add_argument("--on", required=True, help="comma-separated runs: straight,curve,incline")
+    c = sub.add_parser("calibrate", help="fit unmeasured parameters to the measured runs",
+                       description="Multi-start least squares in ln p; prints each fitted value "
+                       "with its 95%% interval (from the assumed uncertainty of each run), the "
+                       "correlations and the sensitivities, and writes the fitted vehicle.")
+    c.add_argument("--fit", help="comma-separated parameters (at most one per run), e.g. "
+                   "no_load_speed_motor,stall_torque,lateral_friction")
+    c.add_argument("--on", help="comma-separated runs: straight,curve,incline")
     c.add_argument("--vehicle", help="starting vehicle TOML (default: the Pioneer 3-AT preset)")
     c.add_argument("--model", default="slip", choices=sorted(MODELS))
     c.add_argument("--law", help="contact law of the slip model (default: the vehicle's)")
-    c.add_argument("-o", "--output", required=True, help="vehicle TOML file to write")
+    c.add_argument("-o", "--output", help="vehicle TOML file to write")
+    c.add_argument("--refit-preset", metavar="FILE",
+                   help="re-fit the calibrated values of this vehicle file in place (the "
+                   "preset: src/skidsteer/data/pioneer3at.toml), keeping its comments")
     c.set_defaults(func=cmd_calibrate)
 
     from .compare import add_cli as add_compare

@@ -13,6 +13,17 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
+from .predict import (  # noqa: F401  (the predictive mode, re-exported for the CLI and report)
+    CALIBRATION_SETS,
+    PREDICTION_COLUMNS,
+    UNCALIBRATED,
+    Prediction,
+    fit_names,
+    format_predictions,
+    prediction_cells,
+    predictive,
+    uncalibrated,
+)
 from .scenarios import QUANTITIES, get
 from .simulate import MODELS, SimulationError, simulate
 from .vehicle import CONTACT_LAWS, ParameterError, Vehicle, pioneer3at
@@ -111,93 +122,6 @@ def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
                     row.models[m] = v if math.isfinite(v) else None
             rows.append(row)
     return rows
-
-
-# ---- predictive mode -------------------------------------------------------------------------
-
-CALIBRATION_SETS = (("straight", "incline"), ("straight", "curve"), ("curve", "incline"),
-                    ("straight",), ("straight", "curve", "incline"))
-"""Which measured runs to calibrate on; the others are predicted."""
-
-_LATERAL = {"friction-circle": (), "anisotropic": ("lateral_friction",),
-            "shear-displacement": ("shear_modulus",)}
-
-UNCALIBRATED = {"motor.winding_resistance": 1.0, "motor.torque_constant": 0.023,
-                "contact.shear_modulus": 0.01}
-"""Starting values of the unmeasured constants (thesis 1.5.1 gives Kt = 0.023 N·m/A); the
-lateral coefficient starts at the measured µ. Used so that a held-out run never leaks into
-its own prediction through the preset's calibrated values."""
-
-
-def fit_names(law: str, runs) -> tuple[str, ...]:
-    """Parameters fitted on ``runs``: one per run, motor first (R, then Kt), then the law's
-    lateral parameter, which only a turning run can determine."""
-    names = ("winding_resistance", "torque_constant")
-    if "curve" in runs:
-        names += _LATERAL[law]
-    return names[:len(runs)]
-
-
-def uncalibrated(vehicle: Vehicle) -> Vehicle:
-    """The vehicle with every unmeasured constant back at its starting value."""
-    return vehicle.with_changes(
-        **UNCALIBRATED,
-        **{"contact.lateral_friction_coefficient": vehicle.tyre.friction_coefficient})
-
-
-@dataclass
-class Prediction:
-    law: str
-    calibrated_on: tuple[str, ...]
-    fitted: dict[str, float]
-    fit_errors: dict[str, float]
-    predicted: dict[str, float]
-    predicted_errors: dict[str, float]
-    at_bound: list[str]
-
-
-def predictive(vehicle: Vehicle | None = None, laws=CONTACT_LAWS, sets=CALIBRATION_SETS,
-               progress=None) -> list[Prediction]:
-    """Calibrate the slip model on each set of runs, for each law, and predict the rest."""
-    from .calibrate import MEASURED, calibrate, measured_value, simulate_quantity
-
-    base = uncalibrated(vehicle or pioneer3at())
-    out = []
-    for law in laws:
-        veh = base.with_changes(**{"contact.law": law})
-        for runs in sets:
-            if progress:
-                progress(f"calibrating {law} on {'+'.join(runs)}")
-            fit = calibrate(veh, fit_names(law, runs), runs, model="slip")
-            held = [r for r in MEASURED if r not in runs]
-            pred = {r: simulate_quantity(fit.vehicle, r, "slip") for r in held}
-            out.append(Prediction(
-                law=law, calibrated_on=tuple(runs), fitted=fit.values,
-                fit_errors=fit.residuals_percent, predicted=pred,
-                predicted_errors={r: 100 * (v - measured_value(r)) / measured_value(r)
-                                  for r, v in pred.items()},
-                at_bound=fit.at_bound))
-    return out
-
-
-PREDICTION_COLUMNS = ("law", "calibrated on", "fitted", "fit error", "predicted (error)")
-
-
-def prediction_cells(p: Prediction) -> tuple[str, ...]:
-    """One prediction as the text of :data:`PREDICTION_COLUMNS`."""
-    fitted = ", ".join(f"{k} {v:.4g}" + (" (bound)" if k in p.at_bound else "")
-                       for k, v in p.fitted.items())
-    fit = ", ".join(f"{r} {e:+.1f}%" for r, e in p.fit_errors.items())
-    pred = ", ".join(f"{r} {p.predicted[r]:.3f} m ({e:+.1f}%)"
-                     for r, e in p.predicted_errors.items()) or "—"
-    return (p.law, " + ".join(p.calibrated_on), fitted, fit, pred)
-
-
-def format_predictions(preds: list[Prediction]) -> str:
-    """Markdown table: calibration set, fitted values, fit errors and held-out predictions."""
-    lines = ["| " + " | ".join(PREDICTION_COLUMNS) + " |", "|---|---|---|---|---|"]
-    lines += ["| " + " | ".join(prediction_cells(p)) + " |" for p in preds]
-    return "\n".join(lines)
 
 
 def failure_word(message: str) -> str:
