@@ -40,7 +40,29 @@ def edit(p3at, group, key, value):
     ("geometry", "cg_height", -0.2, r"geometry\.cg_height"),
     ("geometry", "cg_to_rear_axle", -0.05, r"cg_to_rear_axle = -0\.05.*behind the rear axle"),
     ("geometry", "cg_to_front_axle", -0.01, r"cg_to_front_axle.*ahead of the front axle"),
-    ("tyre", "friction_coefficient", -0.1, r"tyre\.friction_coefficient = -0\.1: must be non"),
+    ("tyre", "friction_coefficient", -0.1, r"tyre\.friction_coefficient = -0\.1: must be pos"),
+    ("tyre", "friction_coefficient", 0.0, r"tyre\.friction_coefficient = 0\.0: must be pos.*no "
+     "traction"),
+    ("tyre", "rolling_resistance", -0.01, r"tyre\.rolling_resistance = -0\.01: must be non"),
+    ("contact", "slip_velocity", 0.0, r"contact\.slip_velocity = 0\.0: must be positive"),
+    ("contact", "slip_velocity", -0.01, r"contact\.slip_velocity = -0\.01: must be positive"),
+    ("contact", "lateral_friction_coefficient", 0.0,
+     r"contact\.lateral_friction_coefficient = 0\.0: must be positive"),
+    ("contact", "shear_modulus", 0.0, r"contact\.shear_modulus = 0\.0: must be positive"),
+    ("contact", "patch_length", -0.04, r"contact\.patch_length = -0\.04: must be positive"),
+    ("contact", "law", "rubber", r"contact\.law = 'rubber': must be one of"),
+    ("motor", "gear_efficiency", 0.0, r"motor\.gear_efficiency = 0\.0: must be in \(0, 1\]"),
+    ("motor", "gear_efficiency", 1.2, r"motor\.gear_efficiency = 1\.2: must be in \(0, 1\]"),
+    ("motor", "friction_torque", -0.001, r"motor\.friction_torque = -0\.001: must be non"),
+    ("motor", "battery_voltage", 0.0, r"motor\.battery_voltage = 0\.0: must be positive"),
+    ("motor", "torque_constant", -0.023, r"motor\.torque_constant = -0\.023: must be pos"),
+    ("motor", "winding_resistance", 0.0, r"motor\.winding_resistance = 0\.0: must be pos"),
+    ("motor", "gear_ratio", 0.0, r"motor\.gear_ratio = 0\.0: must be positive"),
+    ("motor", "current_limit", 0.0, r"motor\.current_limit = 0\.0: must be positive"),
+    ("motor", "side_inertia", 0.0, r"motor\.side_inertia = 0\.0: must be positive"),
+    ("motor", "motors_per_side", 0, r"motor\.motors_per_side = 0: must be a whole number"),
+    ("motor", "speed_kp", -1.0, r"motor\.speed_kp = -1\.0: must be non-negative"),
+    ("drive", "max_side_torque", 0.0, r"drive\.max_side_torque = 0\.0: must be positive"),
     ("tyre", "rolling_resistance", float("nan"), r"tyre\.rolling_resistance = nan"),
     ("mass", "mass", "heavy", r"mass\.mass = 'heavy': must be a number"),
     ("mass", "mass", math.inf, r"mass\.mass = inf: must be finite"),
@@ -83,3 +105,21 @@ def test_wheel_positions_follow_the_thesis_numbering(p3at):
     (x1, y1), (x2, y2), (x3, y3), (x4, y4) = p3at.wheel_positions()
     assert x1 == x2 == 0.138 and x3 == x4 == -0.122
     assert y1 == y3 == 0.1975 and y2 == y4 == -0.1975  # REP-103: left is +y
+
+
+@pytest.mark.parametrize("key", ["gear_efficiency", "friction_torque"])
+def test_motor_losses_must_be_written_out(p3at, key):
+    """No silent defaults: a vehicle file without the motor's loss fields is rejected (η = 1
+    and τ_f = 0 are valid, but must be written)."""
+    d = vh.to_dict(p3at)
+    del d["motor"][key]
+    with pytest.raises(ss.ParameterError, match=rf"motor\.{key}: missing"):
+        vh.from_dict(d)
+
+
+def test_lossless_motor_values_are_valid_and_round_trip(tmp_path, p3at):
+    v = p3at.with_changes(**{"motor.gear_efficiency": 1.0, "motor.friction_torque": 0.0})
+    lossy = p3at.with_changes(**{"motor.gear_efficiency": 0.75, "motor.friction_torque": 0.01})
+    for veh in (v, lossy):
+        ss.save(veh, tmp_path / "v.toml")
+        assert ss.load(tmp_path / "v.toml") == veh
