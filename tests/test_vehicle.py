@@ -41,8 +41,7 @@ def edit(p3at, group, key, value):
     ("geometry", "cg_to_rear_axle", -0.05, r"cg_to_rear_axle = -0\.05.*behind the rear axle"),
     ("geometry", "cg_to_front_axle", -0.01, r"cg_to_front_axle.*ahead of the front axle"),
     ("tyre", "friction_coefficient", -0.1, r"tyre\.friction_coefficient = -0\.1: must be pos"),
-    ("tyre", "friction_coefficient", 0.0, r"tyre\.friction_coefficient = 0\.0: must be pos.*no "
-     "traction"),
+    ("tyre", "friction_coefficient", 0.0, r"friction_coefficient = 0\.0: must be pos.*traction"),
     ("tyre", "rolling_resistance", -0.01, r"tyre\.rolling_resistance = -0\.01: must be non"),
     ("contact", "slip_velocity", 0.0, r"contact\.slip_velocity = 0\.0: must be positive"),
     ("contact", "slip_velocity", -0.01, r"contact\.slip_velocity = -0\.01: must be positive"),

@@ -144,8 +144,8 @@ PARAMETERS: dict[str, Parameter] = {
                                "Coulomb friction torque at each motor shaft"),
     "current_limit": _direct("motor.current_limit", 0.5, 30.0, "A",
                              "controller current clamp per motor"),
-    "lateral_friction": _direct("contact.lateral_friction_coefficient", 0.05, 1.0, "1",
-                                "lateral friction coefficient µ_y"),
+    "lateral_friction": _direct("contact.lateral_friction_coefficient", 0.2, 1.5, "1",
+                                "lateral friction coefficient µ_y (rubber on a floor)"),
     "shear_modulus": _direct("contact.shear_modulus", 1e-4, 0.2, "m",
                              "shear deformation modulus K"),
     "max_side_torque": _direct("drive.max_side_torque", 1.0, 30.0, "N*m",
@@ -227,7 +227,8 @@ class Fit:
         Fitted values and the vehicle's own starting values, by parameter name.
     interval : dict
         95 % confidence interval ``(low, high)`` of each value; ``(nan, nan)`` at a bound,
-        ``(0, inf)`` where the runs do not determine it.
+        ``(0, inf)`` where the runs do not determine it (an interval wider than a factor 1e3
+        either way).
     correlation : ndarray
         (names, names) correlation matrix of the fitted ``ln p``.
     sigma, targets : dict
@@ -239,7 +240,7 @@ class Fit:
     covariance : ndarray
         (names, names) covariance of the fitted ``ln p``.
     at_bound : list of str
-        Parameters that ended within 0.1 % of a bound.
+        Parameters that ended on a bound (:func:`_pressed`).
     starts, local_fits, starts_at_best : int
         Starting points screened, local fits run from the best of them, and local fits that
         ended within 1 % of the kept solution.
@@ -281,7 +282,8 @@ class Fit:
         for n in self.names:
             p = PARAMETERS[n]
             lo, hi = self.interval[n]
-            ci = "at bound" if n in self.at_bound else f"[{lo:.4g}, {hi:.4g}]"
+            ci = ("at bound" if n in self.at_bound else "undetermined" if math.isinf(hi)
+                  else f"[{lo:.4g}, {hi:.4g}]")
             lines.append(f"{n:20s} {self.start[n]:9.4g} {self.values[n]:9.4g} {ci:>21s}  "
                          f"{p.unit:6s} [{p.lower:g}, {p.upper:g}]")
         sets = sorted({PARAMETERS[n].path for n in self.names})
@@ -328,6 +330,22 @@ def covariance_from(jac: np.ndarray) -> np.ndarray:
     cov[loose, :] = np.inf
     cov[:, loose] = np.inf
     return cov
+
+
+def _pressed(j: int, x, lo, hi, jac, res) -> bool:
+    """Whether parameter ``j`` ends on a bound: within 0.1 % of it, or within 5 % with the
+    cost still falling towards it (the gradient ``Jᵀr`` pointing outwards at an angle to the
+    residual of over 0.01 rad: at an interior minimum it is orthogonal). A fit that creeps
+    towards an open bound, where the runs stop depending on the parameter, stops short of it
+    by the step tolerance; this is the same bound, and is reported."""
+    if x[j] - lo[j] < 1e-3 or hi[j] - x[j] < 1e-3:
+        return True
+    g = float(jac[:, j] @ res)
+    size = float(np.linalg.norm(jac[:, j]) * np.linalg.norm(res))
+    if size == 0.0 or abs(g) < 0.01 * size:
+        return False
+    near = math.log(1.05)
+    return (x[j] - lo[j] < near and g > 0) or (hi[j] - x[j] < near and g < 0)
 
 
 def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluations: int = 40,
@@ -434,13 +452,13 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
     sd = np.sqrt(np.diag(cov))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sd, sd)
-    at_bound = [n for n, v, a, b in zip(names, x, lo, hi) if v - a < 1e-3 or b - v < 1e-3]
+    at_bound = [n for j, n in enumerate(names) if _pressed(j, x, lo, hi, J, best.fun)]
     interval = {}
     for n, v, s in zip(names, x, sd):
         if n in at_bound:
             interval[n] = (math.nan, math.nan)
-        elif math.isinf(s):
-            interval[n] = (0.0, math.inf)
+        elif math.isinf(s) or _Z95 * s > math.log(1e3):
+            interval[n] = (0.0, math.inf)  # the runs do not determine it (a factor 1e3 or more)
         else:
             interval[n] = (math.exp(v - _Z95 * s), math.exp(v + _Z95 * s))
     sens = J * (scale / sims)[:, None]  # ∂ln q/∂ln p = (σ/q) ∂r/∂ln p

@@ -121,7 +121,9 @@ def _fitted_cell(p: Prediction, name: str, value: float) -> str:
     lo, hi = p.interval.get(name, (None, None))
     if lo is None and hi is None:
         return f"{name} {value:.4g}"
-    return f"{name} {value:.4g} [{lo:.3g}, {'∞' if hi is None else f'{hi:.3g}'}]"
+    if hi is None:
+        return f"{name} {value:.4g} (undetermined)"
+    return f"{name} {value:.4g} [{lo:.3g}, {hi:.3g}]"
 
 
 def prediction_cells(p: Prediction) -> tuple[str, ...]:
