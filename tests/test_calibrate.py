@@ -136,8 +136,11 @@ def test_all_three_runs_fit_inside_the_bounds(p3at, law):
     """The all-runs fit of the predictive table (friction circle: the motor's two parameters
     on three runs; anisotropic: and µ_y) from the uncalibrated start ends strictly inside
     every bound, with a finite interval around each value."""
+    # a 3-point grid (28 starts screened): with 2 points per parameter the best-screened
+    # starts of the anisotropic law lie in the basin where µ_y runs to its lower bound and the
+    # robot spins in place; one local fit from the best of the 28 keeps the test short
     (pred,) = predict.predictive(p3at, laws=(law,), sets=(("straight", "curve", "incline"),),
-                                 **FAST)
+                                 starts_per_parameter=3, local_fits=1, xtol=1e-3)
     assert not pred.at_bound
     for name, value in pred.fitted.items():
         p = calibrate.PARAMETERS[name]
