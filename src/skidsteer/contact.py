@@ -76,7 +76,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .drive import envelope_clip, motor_side_torque
+from .drive import envelope_clip, motor_side_torque, pi_speed_torque
 from .friction import anisotropic, friction_circle, shear_displacement, smooth_sign
 from .loads import clip_liftoff, wheel_loads
 
@@ -146,6 +146,8 @@ class ContactParams(NamedTuple):
     gear_ratio: float
     current_limit: float
     motors_per_side: float
+    gear_efficiency: float
+    friction_torque: float
     speed_kp: float
     speed_ki: float
     n_iter: int
@@ -168,26 +170,24 @@ def drive_torque(cmd: float, integral: float, u: float, mode: int,
     """Side torque (N·m), motor current (A per motor, NaN for the envelope) and the PI
     integrator's rate (m/s) at rim speed ``u`` (m/s), for torque or PI modes.
 
-    PI on rim speed, ``τ* = kp (u* − u) + ki ∫(u* − u)``, then the actuator limit (envelope or
-    motor). Back-calculation anti-windup (Åström & Hägglund, *Advanced PID Control*, 2006,
-    3.5) with tracking time kp/ki: while the actuator saturates the integral is pulled back by
-    ``(τ − τ*)/kp``; continuous, so a stiff solver sees no switching.
+    The motor drive is :func:`skidsteer.drive.motor_side_torque` (its speed smoothing over
+    the contact's band ``ε/r``), under the PI loop :func:`skidsteer.drive.pi_speed_torque`.
+    The envelope drive (:func:`skidsteer.drive.envelope_clip`) takes the same PI law:
+    ``τ* = kp (u* − u) + ki ∫(u* − u)``, back-calculation anti-windup ``İ = e + (τ − τ*)/kp``.
     """
+    if p.drive == DRIVE_MOTOR:
+        band = p.eps / p.r
+        if mode == MODE_PID:
+            return pi_speed_torque(cmd, integral, u / p.r, p.r, p, band)
+        tau, current = motor_side_torque(cmd, u / p.r, p, band)
+        return tau, current, 0.0
     if mode == MODE_PID:
         err = cmd - u
         wanted = p.speed_kp * err + p.speed_ki * integral
-    else:
-        err = 0.0
-        wanted = cmd
-    if p.drive == DRIVE_ENVELOPE:
         tau = envelope_clip(wanted, u, p.tau_max, p.v0)
-        current = math.nan
-    else:
-        tau, current = motor_side_torque(wanted, u / p.r, p)
-    rate = 0.0
-    if mode == MODE_PID:
         rate = err + (tau - wanted) / p.speed_kp if p.speed_kp > 0.0 else err
-    return tau, current, rate
+        return tau, math.nan, rate
+    return envelope_clip(cmd, u, p.tau_max, p.v0), math.nan, 0.0
 
 
 def _side_force(u, vxs, vyf, vyr, nf, nr, p):

@@ -67,6 +67,7 @@ def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None) -> Co
         tau_max=vehicle.drive.max_side_torque, v0=vehicle.drive.no_load_speed,
         battery_voltage=nan, torque_constant=nan, winding_resistance=nan, gear_ratio=nan,
         current_limit=nan, motors_per_side=nan,
+        gear_efficiency=nan, friction_torque=nan,
         speed_kp=mo.speed_kp if mo is not None else nan,
         speed_ki=mo.speed_ki if mo is not None else nan, n_iter=int(o.load_iterations))
 
