@@ -950,7 +950,9 @@ class StepTooLarge(IntegrationError):
     Attributes
     ----------
     error_ratio : largest estimated local error over the tolerance (> 1).
-    max_step : the largest step the estimate accepts, ``h·ratio^(−1/p)``.
+    max_step : the largest step the estimate accepts, ``h·ratio^(−1/p)`` (the asymptotic
+        error law; extrapolated from a step far beyond the bound it is optimistic, so
+        re-check at the step it gives).
     """
 
     def __init__(self, message: str, error_ratio: float, max_step: float):

@@ -1,0 +1,235 @@
+"""Tests of skidsteer.integrate: each method against scipy, exact solutions or its own theory."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from skidsteer import integrate as I
+
+
+def vdp(t, y, out, ctx):
+    """Van der Pol, y1' = y2, y2' = µ (1 − y1²) y2 − y1 (MATLAB's vdp1000 at µ = 1000)."""
+    mu = ctx[0]
+    out[0] = y[1]
+    out[1] = mu * (1 - y[0] ** 2) * y[1] - y[0]
+    return True
+
+
+def vdp_scipy(mu):
+    return lambda t, y: [y[1], mu * (1 - y[0] ** 2) * y[1] - y[0]]
+
+
+def linear(t, y, out, ctx):
+    """y' = A y with A = ctx[0]."""
+    a = ctx[0]
+    for i in range(y.shape[0]):
+        s = 0.0
+        for j in range(y.shape[0]):
+            s += a[i, j] * y[j]
+        out[i] = s
+    return True
+
+
+def smoothed_sign_decay(t, y, out, ctx):
+    """y' = −g·tanh(y/ε): exact solution sinh(y/ε) = sinh(y0/ε)·exp(−g t/ε)."""
+    g, eps = ctx
+    out[0] = -g * math.tanh(y[0] / eps)
+    return True
+
+
+def exact_decay(t, y0, g, eps):
+    return eps * np.arcsinh(np.sinh(y0 / eps) * np.exp(-g * np.asarray(t) / eps))
+
+
+def switched(t, y, out, ctx):
+    """y' = u(t) − y with u = 1 before ctx[0], −2 after (a schedule switch)."""
+    u = 1.0 if t < ctx[0] else -2.0
+    out[0] = u - y[0]
+    out[1] = y[0]
+    return True
+
+
+def test_dp45_is_scipy_rk45_step_for_step():
+    ts = np.linspace(0, 3, 31)
+    sol = I.integrate(vdp, (1.0,), [2.0, 0.0], ts, method="dp45", rtol=1e-6, atol=1e-9)
+    ref = solve_ivp(vdp_scipy(1.0), (0, 3), [2.0, 0.0], rtol=1e-6, atol=1e-9, t_eval=ts)
+    assert sol.evaluations == ref.nfev  # same steps, rejections and initial step
+    # same arithmetic up to summation order: rounding-level agreement
+    np.testing.assert_allclose(sol.y, ref.y.T, rtol=0, atol=1e-12)
+
+
+def test_segments_restart_at_each_edge_like_simulate():
+    ts = np.linspace(0, 2, 21)
+    sol = I.integrate(switched, (0.7,), [0.0, 0.0], ts, edges=[0.0, 0.7, 2.0], method="dp45")
+    # reference: scipy per segment, restarted at the switch, as simulate() does
+    f = lambda t, y: [(1.0 if t < 0.7 else -2.0) - y[0], y[0]]  # noqa: E731
+    first = ts <= 0.7  # 0.7 itself is 0.7000000000000001 in ts: it falls after the switch
+    a = solve_ivp(f, (0, 0.7), [0, 0], rtol=1e-6, atol=1e-9, dense_output=True)
+    b = solve_ivp(f, (0.7, 2), a.y[:, -1], rtol=1e-6, atol=1e-9, dense_output=True)
+    ref = np.vstack([a.sol(ts[first]).T, b.sol(ts[~first]).T])
+    np.testing.assert_allclose(sol.y, ref, atol=1e-12)
+    # and the exact solution, to the tolerance (1e-6 relative, errors accumulate ~10×)
+    t = ts
+    y1 = np.where(t < 0.7, 1 - np.exp(-t), -2 + (3 - np.exp(-0.7)) * np.exp(-(t - 0.7)))
+    np.testing.assert_allclose(sol.y[:, 0], y1, atol=1e-5)
+
+
+def test_evaluation_cap_scales_with_the_run(monkeypatch):
+    ts = np.linspace(0, 1, 3)
+    with pytest.raises(I.IntegrationError, match="stalled"):
+        I.integrate(vdp, (1.0,), [2.0, 0.0], ts, max_evals=50)
+    # the default cap is per unit of integrated time: a long run gets a larger budget
+    monkeypatch.setattr(I, "EVALS_PER_UNIT_TIME", 20)
+    short = I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1], check=False)
+    long = I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1000], check=False)
+    assert short.status == I.OK  # 10,020 evaluations allowed, about 80 needed
+    assert long.status == I.STALLED and long.evaluations <= 20 * 1000 + 10_000 + 7
+
+
+def test_ode45_octave_reference_and_chattering_sign():
+    # Octave's own test value for ode45 (@fpol, [0 2], [2 0]) at its default tolerances
+    fref = [0.32331666704577, -1.83297456798624]
+    sol = I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 2], method="ode45", rtol=1e-3, atol=1e-6)
+    np.testing.assert_allclose(sol.y[-1], fref, atol=1e-2)  # Octave's assert tolerance
+
+    # Filippov sliding: y' = 1 − 3 sign(y) from y = −1 reaches 0 at t = 1/4 and stays there.
+    def chatter(t, y, out, ctx):
+        out[0] = 1.0 - 3.0 * np.sign(y[0])
+        return True
+
+    ts = np.linspace(0, 0.4, 9)
+    sol = I.integrate(chatter, (), [-1.0], ts, method="ode45", rtol=1e-3, atol=1e-6,
+                      max_evals=math.inf)
+    exact = np.minimum(-1 + 4 * ts, 0.0)
+    # the chatter stays within a few atol of the sliding surface
+    np.testing.assert_allclose(sol.y[:, 0], exact, atol=1e-5)
+
+
+def test_listing_runs_past_the_scipy_collapse_under_ode45():
+    from skidsteer import listing
+    from skidsteer.vehicle import pioneer3at
+
+    p = listing.make_params(pioneer3at())
+
+    def lderiv(t, y, out, ctx):
+        da = listing.diffa1a12(y, ctx[0], ctx[1], ctx[2])[0]
+        for i in range(12):
+            out[i] = da[i]
+        return all(math.isfinite(v) for v in da)
+
+    # The first 0.035 s of the flat straight run (where simulate()'s RK45 stalled at 0.03 s);
+    # the whole 5 s takes ~7 M evaluations in Python (benchmarks/bench_integrators.py).
+    ts = np.linspace(0, 0.035, 8)
+    sol = I.integrate(lderiv, (3.4362, 3.4362, p), np.zeros(12), ts, method="ode45",
+                      rtol=1e-3, atol=1e-6, max_evals=math.inf, max_step=0.5)
+    assert sol.status == I.OK and sol.t_reached == 0.035
+    # as printed, 3.44 N·m cannot beat the listing's rolling resistance 4·0.3·Z1 (~80 N
+    # against ~31 N of traction): the robot sticks, x stays within chatter of zero
+    assert abs(sol.y[-1, 6]) < 1e-6
+
+
+def test_rk4_guard_fires_beyond_the_bound_and_is_silent_within():
+    g, eps, y0 = 10.0, 0.01, 0.05  # sliding contact: τ = ε/g = 1 ms
+    ts = np.linspace(0, 0.1, 11)
+    exact = exact_decay(ts, y0, g, eps)
+    # within the bound: accurate, no complaint
+    good = I.integrate(smoothed_sign_decay, (g, eps), [y0], ts, method="rk4", h=1e-4,
+                       rtol=1e-6, atol=1e-9, check_every=1)
+    np.testing.assert_allclose(good.y[:, 0], exact, atol=1e-8)  # ~10 × atol
+    # 3.5 ms = 3.5 τ, past RK4's stability bound 2.785 τ: it chatters, bounded but wrong
+    with pytest.raises(I.StepTooLarge) as info:
+        I.integrate(smoothed_sign_decay, (g, eps), [y0], ts, method="rk4", h=3.5e-3,
+                    rtol=1e-6, atol=1e-9)
+    assert info.value.error_ratio > 1 and info.value.max_step < 3.5e-3
+    with pytest.warns(I.StepTooLargeWarning):
+        bad = I.integrate(smoothed_sign_decay, (g, eps), [y0], ts, method="rk4", h=3.5e-3,
+                          rtol=1e-6, atol=1e-9, on_inaccurate="warn")
+    assert np.max(np.abs(bad.y[:, 0] - exact)) > 1e-4  # the guard was right: it is wrong
+    # the step the guard proposes is accurate; extrapolated by h^5 from a chattering step it
+    # is optimistic (this run's own check asks for 10 % less again), hence the warn mode
+    ok = I.integrate(smoothed_sign_decay, (g, eps), [y0], ts, method="rk4",
+                     h=0.9 * info.value.max_step, rtol=1e-6, atol=1e-9, check_every=1,
+                     on_inaccurate="warn")
+    assert np.max(np.abs(ok.y[:, 0] - exact)) < 1e-7
+
+
+def test_ros_order_three_on_a_smooth_problem():
+    # fixed-step ROS34PW2 on Van der Pol µ = 1: the error falls as h³
+    ts = np.array([0.0, 1.0])
+    ref = solve_ivp(vdp_scipy(1.0), (0, 1), [2.0, 0.0], method="DOP853", rtol=1e-13,
+                    atol=1e-13).y[:, -1]
+    errs = []
+    hs = [0.04, 0.02, 0.01]
+    for h in hs:
+        s = I.integrate(vdp, (1.0,), [2.0, 0.0], ts, method="ros_fixed", h=h, rtol=1,
+                        atol=1, on_inaccurate="warn")
+        errs.append(np.max(np.abs(s.y[-1] - ref)))
+    orders = np.diff(np.log(errs)) / np.diff(np.log(hs))
+    assert np.all(np.abs(orders - 3) < 0.3), orders  # asymptotic order 3, ±10 %
+
+
+def test_ros_on_a_stiff_linear_problem_vs_exact():
+    # eigenvalues −1 and −10⁴: exact solution by the matrix exponential
+    lam = np.array([-1.0, -1e4])
+    q = np.array([[1.0, 1.0], [1.0, -1.0]]) / math.sqrt(2)
+    a = q @ np.diag(lam) @ q.T
+    y0 = np.array([1.0, 0.0])
+    ts = np.linspace(0, 2, 11)
+    exact = np.array([q @ (np.exp(lam * t) * (q.T @ y0)) for t in ts])
+    sol = I.integrate(linear, (a,), y0, ts, method="ros", rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(sol.y, exact, atol=1e-5)  # 1e-6 local, ~10 × accumulated
+    dp = I.integrate(linear, (a,), y0, ts, method="dp45", rtol=1e-6, atol=1e-9)
+    # dp45 is stability-bound (h ≲ 3.3/10⁴ over 2 s ≈ 6000 steps); ROS34PW2 is not
+    assert sol.steps * 20 < dp.steps
+
+
+def test_ros_van_der_pol_stiff_vs_radau():
+    mu = 1000.0
+    ts = np.linspace(0, 1000, 11)  # includes the fast jump near t ≈ 807
+    ref = solve_ivp(vdp_scipy(mu), (0, 1000), [2.0, 0.0], method="Radau", rtol=1e-10,
+                    atol=1e-10, t_eval=ts)
+    sol = I.integrate(vdp, (mu,), [2.0, 0.0], ts, method="ros", rtol=1e-6, atol=1e-6)
+    # y1 is O(1): rtol 1e-6 per step, accumulated over the run and the jump → 1e-3
+    np.testing.assert_allclose(sol.y[:, 0], ref.y[0], atol=1e-3)
+    # the Jacobian on the second state only (the stiff one) is a legitimate W-method
+    part = I.integrate(vdp, (mu,), [2.0, 0.0], ts, method="ros", rtol=1e-6, atol=1e-6,
+                       jac_range=(1, 2))
+    np.testing.assert_allclose(part.y[:, 0], ref.y[0], atol=1e-3)
+
+
+def test_lu_against_numpy():
+    rng = np.random.default_rng(1)
+    for n in (1, 3, 12):
+        a = rng.normal(size=(n, n))
+        b = rng.normal(size=n)
+        lu, piv, x = a.copy(), np.zeros(n, np.int64), b.copy()
+        assert I.lu_factor(lu, piv)
+        I.lu_solve(lu, piv, x)
+        np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-10)
+    assert not I.lu_factor(np.zeros((2, 2)), np.zeros(2, np.int64))
+
+
+def test_bad_input_is_named():
+    with pytest.raises(ValueError, match="method"):
+        I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1], method="euler")
+    with pytest.raises(ValueError, match="h = None"):
+        I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1], method="rk4")
+    with pytest.raises(ValueError, match="edges"):
+        I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1], edges=[0, 0.5])
+    with pytest.raises(ValueError, match="jac_range"):
+        I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1], method="ros", jac_range=(1, 5))
+
+
+def test_compiled_kernels_match_plain_python():
+    nb = pytest.importorskip("numba")
+    dv = nb.njit(cache=True)(vdp)
+    ts = np.linspace(0, 2, 5)
+    for method, kw in (("dp45", {}), ("ros", {}), ("rk4", {"h": 1e-3}), ("ode45", {})):
+        plain = I.integrate(vdp, (1.0,), [2.0, 0.0], ts, method=method, **kw)
+        fast = I.integrate(dv, (1.0,), [2.0, 0.0], ts, method=method, compiled=True, **kw)
+        assert fast.evaluations == plain.evaluations
+        np.testing.assert_allclose(fast.y, plain.y, atol=1e-12)  # same code, same steps
