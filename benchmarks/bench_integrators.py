@@ -24,6 +24,15 @@ def vdp(t, y, out, ctx):
     return True
 
 
+derivative = None
+"""Set in :func:`main` to :func:`skidsteer.fast.derivative`, compiled."""
+
+
+def coulomb(t, y, out, ctx):
+    """The Coulomb model's compiled derivative in the ``deriv(t, y, out, ctx)`` form."""
+    return derivative(t, y, out, ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5])
+
+
 def best_of(fn, n=3):
     fn()
     best = np.inf
@@ -66,13 +75,9 @@ def main():
     ctx = (times, left, right, linear, False, p)
     k = fast.kernels()
 
-    def coulomb(t, y, out, ctx):
-        return derivative(t, y, out, ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5])
-
-    g = dict(coulomb.__globals__)
-    g["derivative"] = k.derivative
-    import types
-    cd = numba.njit(cache=False)(types.FunctionType(coulomb.__code__, g, "coulomb"))
+    global derivative
+    derivative = k.derivative  # the compiled model derivative, resolved when coulomb compiles
+    cd = numba.njit(cache=False)(coulomb)
     y0 = np.zeros(6)
     ts = np.linspace(0, run.duration, 501)
     ref = None

@@ -66,7 +66,7 @@ def test_segments_restart_at_each_edge_like_simulate():
     ts = np.linspace(0, 2, 21)
     sol = I.integrate(switched, (0.7,), [0.0, 0.0], ts, edges=[0.0, 0.7, 2.0], method="dp45")
     # reference: scipy per segment, restarted at the switch, as simulate() does
-    f = lambda t, y: [(1.0 if t < 0.7 else -2.0) - y[0], y[0]]  # noqa: E731
+    f = lambda t, y: [(1.0 if t < 0.7 else -2.0) - y[0], y[0]]
     first = ts <= 0.7  # 0.7 itself is 0.7000000000000001 in ts: it falls after the switch
     a = solve_ivp(f, (0, 0.7), [0, 0], rtol=1e-6, atol=1e-9, dense_output=True)
     b = solve_ivp(f, (0.7, 2), a.y[:, -1], rtol=1e-6, atol=1e-9, dense_output=True)
