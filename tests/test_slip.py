@@ -130,9 +130,10 @@ def test_prescribed_speed_moves_the_robot_at_the_wheel_speed(p3at):
     assert tr.outputs["tau_left"][-1] > 0  # the wheels need torque against rolling resistance
 
 
-def test_speed_modes_are_rejected_by_the_no_slip_models(p3at):
-    with pytest.raises(ss.ParameterError, match="wheel speeds need the 'slip' model"):
-        ss.simulate(p3at, inputs=SpeedCommand.constant(0.3, 0.3), duration=1.0)
+def test_speed_modes_are_rejected_by_the_listing(p3at):
+    with pytest.raises(ss.ParameterError, match="not available in model 'thesis-listing'"):
+        ss.simulate(p3at, inputs=SpeedCommand.constant(0.3, 0.3), duration=1.0,
+                    model="thesis-listing")
 
 
 def test_slip_model_needs_its_tables(p3at):

@@ -493,22 +493,6 @@ def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p):
     return ok, (dvx, dvy, dwz), (xl, xr, yf, yb), n, _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p)
 
 
-def _wheel_rate(tau, x_side, rho, u, n_side, stick, p):
-    """``u̇`` (m/s²) of a side with inertia while its contacts slide.
-
-    ``j u̇ = τ/r − X_side − ρ`` with kinetic rolling resistance; inside the band ``|u| < ε``
-    the rotation sticks (Karnopp) if the static resistance that makes ``u`` decay,
-    ``ρ_s = τ/r − X_side + j k u``, is within ``fr N_side`` and does no positive work
-    (``ρ_s u ≥ 0``); tested where ``stick``: under torque commands while the side's
-    contacts slide faster than ε (module docstring).
-    """
-    if stick and abs(u) < p.eps:
-        rho_s = tau / p.r - x_side + p.j * p.k_stick * u
-        if abs(rho_s) <= p.fr * n_side and rho_s * u >= -_POWER_TOL * p.m * p.g * p.eps:
-            return -p.k_stick * u
-    return (tau / p.r - x_side - rho) / p.j
-
-
 def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactParams):
     """Accelerations and outputs of the skid-steer at one instant (module docstring).
 
@@ -549,8 +533,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
 
     slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
     tol = _POWER_TOL * p.g * eps
-    rolling = abs(ul) >= eps and abs(ur) >= eps
-    if slow and (massless or (mode == MODE_TORQUE and rolling)):
+    if slow and massless:
         k = p.k_stick
         ok, acc, sums, rho, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p)
         if ok and max(w) > tol:
@@ -622,13 +605,8 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
             tr, cur_r, dir_ = drive_torque(cmd_r, ir, ur, mode, p)
             dul = dur = 0.0
         else:
-            # rolling stick of a side whose contacts all slide faster than ε (torque commands)
-            st_l = (mode == MODE_TORQUE and math.hypot(vxl - ul, vyf) >= eps
-                    and math.hypot(vxl - ul, vyr) >= eps)
-            st_r = (mode == MODE_TORQUE and math.hypot(vxr - ur, vyf) >= eps
-                    and math.hypot(vxr - ur, vyr) >= eps)
-            dul = _wheel_rate(tl, xl, rho_l, ul, n[0] + n[2], st_l, p)
-            dur = _wheel_rate(tr, xr, rho_r, ur, n[1] + n[3], st_r, p)
+            dul = (tl / r - xl - rho_l) / p.j
+            dur = (tr / r - xr - rho_r) / p.j
     else:
         tl, tr = r * (xl + rho_l), r * (xr + rho_r)
         dul = dur = 0.0

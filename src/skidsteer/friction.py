@@ -23,8 +23,10 @@ Laws:
       F = µN (1/l) ∫₀ˡ (1 − e^(−|s| x/(K v_r))) dx = µN (1 − (1 − e^(−q))/q),  q = |s| l/(K v_r)
 
   so ``F → µN`` at large slip and ``F ≈ µN q/2 = µN l |s| / (2 K v_r)`` at small slip: linear,
-  with slope ``µ N l/(2 K v_r)``. The rolling speed is regularised as ``√(v_r² + ε²)`` so a
-  locked or barely rolling wheel still has a finite slope. Anisotropy as in
+  with slope ``µ N l/(2 K v_r)``. The rolling speed is regularised as ``√(v_r² + v_min²)``
+  (:data:`SHEAR_MIN_ROLLING_SPEED`, 1 cm/s) so a locked or barely rolling wheel still has a
+  finite slope: the law itself is undefined at ``v_r = 0`` (the slip distance over the patch
+  diverges), so this is a modelling choice, kept apart from the sign-smoothing band ``ε``. Anisotropy as in
   :func:`anisotropic`.
 
 ``σ`` is :func:`smooth_sign` of the slip speed: exactly 1 above ``ε``.
@@ -33,6 +35,11 @@ Laws:
 from __future__ import annotations
 
 import math
+
+
+SHEAR_MIN_ROLLING_SPEED = 0.01
+"""``v_min``, m/s: rolling speed below which the shear-displacement law's patch is treated as
+rolling at ``v_min`` (module docstring)."""
 
 
 def smooth_sign(v: float, eps: float) -> float:
@@ -89,6 +96,7 @@ def shear_displacement(sx: float, sy: float, rolling_speed: float, n: float, mux
     ms = math.hypot(mux * sx, muy * sy)
     if ms == 0.0:
         return 0.0, 0.0
-    q = speed * patch / (modulus * math.sqrt(rolling_speed * rolling_speed + eps * eps))
+    v_min = SHEAR_MIN_ROLLING_SPEED
+    q = speed * patch / (modulus * math.sqrt(rolling_speed * rolling_speed + v_min * v_min))
     k = -n * shear_saturation(q) / ms
     return k * mux * mux * sx, k * muy * muy * sy

@@ -38,7 +38,7 @@ state_names = ("x", "y", "yaw", "vx", "vy", "wz", "omega_left", "omega_right", "
 state_units = ("m", "m", "rad", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m", "m")
 output_names = contact.OUTPUT_NAMES
 modes = ("torque", "hold", "speed", "pid")
-method = "RK45"
+method = "LSODA"
 tolerances = (1e-6, 1e-9)
 
 
@@ -75,9 +75,11 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
 
 
 def method_for(mode: str) -> str:
-    """The default scipy method for input ``mode``: RK45; LSODA for the PI speed loop, whose
-    contacts are smoothed throughout (:mod:`skidsteer.contact`) and stiff inside the band."""
-    return "LSODA" if mode == "pid" else method
+    """The default scipy method for input ``mode``: LSODA where the wheels spin freely (torque
+    and PI modes; the contacts run on the smoothed law, whose wheel-spin mode is stiff inside
+    the band ``ε``); RK45 where the rims are held or prescribed, whose exact stick switches
+    (:mod:`skidsteer.contact`) LSODA's Jacobian reuse does not survive."""
+    return "LSODA" if mode in ("torque", "pid") else "RK45"
 
 
 def initial_state(initial, terrain, vehicle) -> np.ndarray:

@@ -202,7 +202,7 @@ def diffa1a12(a1a12, torque_left: float, torque_right: float, p: ListingParams):
     a12_dot = a3
     da = (a1_dot, a2_dot, a3_dot, a4_dot, a5_dot, a6_dot, a7_dot, a8_dot, a9_dot, a10_dot,
           a11_dot, a12_dot)
-    return da, (*Z, *Fx, *Fy)
+    return da, (Z1, Z2, Z3, Z4, Fx[0], Fx[1], Fx[2], Fx[3], Fy[0], Fy[1], Fy[2], Fy[3])
 
 
 # ---- the model interface (skidsteer.models.base.Model) ----------------------------------------

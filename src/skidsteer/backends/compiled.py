@@ -1,0 +1,247 @@
+"""The compiled backend: any model's own ``rhs``, compiled with numba, under compiled integrators.
+
+Nothing here restates the physics. :func:`jit` compiles a plain-Python function with
+``numba.njit`` after rebinding the physics functions it calls (:data:`PHYSICS`, the
+friction laws, drive, loads, contact mechanics and the listing's helpers) to their compiled
+versions, so the kernel is the reference model's own code; the model derivative
+:func:`derivative` (schedule lookup + the model's ``rhs``) is compiled once per model and bound
+into the integrators of :mod:`skidsteer.integrate` (:func:`skidsteer.integrate.bind`):
+
+* ``"RK45"``: Dormand–Prince 5(4) with scipy's RK45 control step for step (``dp45``);
+* ``"ode45"``: the same pair under GNU Octave's ode45 rules (the thesis listing as it ran);
+* ``"ROS"``: the adaptive Rosenbrock–W method ROS34PW2 (stiff-aware);
+* ``"RK4"``: fixed-step RK4 with an accuracy guard that refuses a step too large for the
+  tolerances (:class:`skidsteer.integrate.StepTooLarge`) instead of returning a silently
+  wrong run.
+
+numba is an optional extra (``pip install "skidsteer[fast]"``). Compiled code is cached on
+disk; the cache key includes a digest of every physics source file, so editing a helper in
+another module (which numba's own cache would not notice) recompiles.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import types
+from pathlib import Path
+
+import numpy as np
+
+from .. import contact as _contact
+from .. import drive as _drive
+from .. import friction as _friction
+from .. import integrate as _integrate
+from .. import loads as _loads
+from ..contact import MODE_CODES
+from ..drive import PiecewiseTorque, SampledTorque
+from ..models import thesis_listing as _listing
+from ..vehicle import ParameterError
+from . import SimulationError, build_trajectory, evaluation_cap, time_grid
+
+PHYSICS = (
+    (_friction, ("smooth_sign", "friction_circle", "anisotropic", "shear_saturation",
+                 "shear_displacement")),
+    (_drive, ("envelope_clip", "motor_side_torque", "pi_speed_torque")),
+    (_loads, ("wheel_loads", "clip_liftoff")),
+    (_contact, ("unit_force", "drive_torque", "_side_force", "_balance", "_side_rim_speed",
+                "_contact_ok", "_shares", "_feasible", "_powers", "_decay_rate",
+                "_stick_free", "_solve3", "_stick_prescribed", "dynamics")),
+    (_listing, ("_sign", "_mdiv", "sind", "cosd", "diffa1a12")),
+)
+"""Physics functions compiled, callees first, by module."""
+
+METHODS = {"RK45": "dp45", "ode45": "ode45", "ROS": "ros", "RK4": "rk4"}
+"""Methods of this backend and the :mod:`skidsteer.integrate` kernel each runs."""
+
+
+def _numba():
+    try:
+        import numba
+    except ImportError as e:
+        raise ImportError("backend 'compiled' needs numba: pip install 'skidsteer[fast]'") from e
+    return numba
+
+
+@functools.cache
+def digest() -> str:
+    """Digest of every source file the compiled kernels are built from (the cache key)."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for rel in ("friction.py", "drive.py", "loads.py", "contact.py", "integrate.py",
+                "models/coulomb.py", "models/slip.py", "models/thesis_listing.py",
+                "backends/compiled.py"):
+        h.update((root / rel).read_bytes())
+    return h.hexdigest()[:12]
+
+
+_compiled: dict[str, object] = {}
+
+
+def jit(fn, extra: dict | None = None, name: str | None = None, parallel: bool = False):
+    """``numba.njit(cache=True)`` of ``fn`` with the physics functions it calls compiled.
+
+    Parameters
+    ----------
+    fn : a plain-Python function whose globals name :data:`PHYSICS` functions.
+    extra : further global names to bind in the clone (e.g. a model's compiled ``rhs``).
+    name : cache name of the clone (default ``fn``'s); must be unique per ``extra``.
+    parallel : compile with ``parallel=True`` (``numba.prange`` loops run on all cores).
+    """
+    nb = _numba()
+    if not _compiled:
+        _compiled["prange"] = nb.prange
+        for module, names in PHYSICS:
+            for n in names:
+                _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n, False)
+    return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__, parallel)
+
+
+def _clone_and_jit(nb, fn, extra, name, parallel):
+    g = dict(fn.__globals__)
+    g.update(_compiled)
+    g.update(extra)
+    clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    clone.__module__ = fn.__module__
+    clone.__qualname__ = f"{name}_{digest()}{'_par' if parallel else ''}"
+    return nb.njit(cache=True, parallel=parallel, nogil=True)(clone)
+
+
+# ---- kernels (compiled by jit(); plain Python otherwise) -----------------------------------
+
+def model_rhs(y, cmd_left, cmd_right, mode, p):  # pragma: no cover - rebound per model
+    """Placeholder for the model's ``rhs``; :func:`kernels` binds this name per model."""
+    raise NotImplementedError
+
+
+def command_at(t, times, left, right, linear):
+    """Commanded side values at ``t``: piecewise constant (``times[k] ≤ t``) or linear."""
+    n = times.shape[0]
+    if linear:
+        if t <= times[0]:
+            return left[0], right[0]
+        if t >= times[n - 1]:
+            return left[n - 1], right[n - 1]
+        k = 0
+        while times[k + 1] <= t:
+            k += 1
+        f = (t - times[k]) / (times[k + 1] - times[k])
+        return left[k] + f * (left[k + 1] - left[k]), right[k] + f * (right[k + 1] - right[k])
+    k = 0
+    while k + 1 < n and times[k + 1] <= t:
+        k += 1
+    return left[k], right[k]
+
+
+def derivative(t, y, out, ctx):
+    """The integrators' ``deriv(t, y, out, ctx)``: ``ctx = (times, left, right, linear, mode,
+    p)``; writes the model's ``ẏ`` into ``out``, False where a component is not finite."""
+    times, left, right, linear, mode, p = ctx
+    cl, cr = command_at(t, times, left, right, linear)
+    xd = model_rhs(y, cl, cr, mode, p)[0]
+    ok = True
+    for i in range(len(xd)):
+        out[i] = xd[i]
+        if not math.isfinite(xd[i]):
+            ok = False
+    return ok
+
+
+def outputs_along(ts, states, ctx, out):
+    """Model outputs at every sample (rows of ``states`` at times ``ts``) into ``out``."""
+    times, left, right, linear, mode, p = ctx
+    for j in range(states.shape[0]):
+        cl, cr = command_at(ts[j], times, left, right, linear)
+        o = model_rhs(states[j], cl, cr, mode, p)[1]
+        for i in range(len(o)):
+            out[j, i] = o[i]
+
+
+@functools.cache
+def kernels(model) -> types.SimpleNamespace:
+    """The compiled derivative and output kernel of ``model`` (compiled or loaded from the
+    disk cache on first use)."""
+    tag = model.name.replace("-", "_")
+    rhs = jit(model.rhs, name=f"rhs_{tag}")
+    bound = {"model_rhs": rhs, "command_at": _command_at()}
+    ns = types.SimpleNamespace()
+    ns.derivative = jit(derivative, bound, name=f"derivative_{tag}")
+    ns.outputs_along = jit(outputs_along, bound, name=f"outputs_{tag}")
+    ns.rhs = rhs
+    return ns
+
+
+@functools.cache
+def _command_at():
+    return jit(command_at)
+
+
+def integrator(model, method: str):
+    """The compiled :mod:`skidsteer.integrate` kernel of ``method`` for ``model``."""
+    return _integrate.bind(METHODS[method], kernels(model).derivative, compiled=True,
+                           key=digest())
+
+
+def schedule_arrays(inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """``(times, left, right, linear)`` of any input schedule (:mod:`skidsteer.drive`)."""
+    if inputs.mode == "hold":
+        return np.zeros(1), np.zeros(1), np.zeros(1), False
+    if isinstance(inputs, (PiecewiseTorque, SampledTorque)):
+        return (np.asarray(inputs.times, float), np.asarray(inputs.left, float),
+                np.asarray(inputs.right, float), isinstance(inputs, SampledTorque))
+    left, right = inputs(0.0)
+    return np.zeros(1), np.array([float(left)]), np.array([float(right)]), False
+
+
+def flat_params(p):
+    """``p`` with every field a float, except the integer codes (one compiled signature)."""
+    return type(p)(*(v if isinstance(v, int) and not isinstance(v, bool) else float(v)
+                     for v in p))
+
+
+def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_liftoff,
+              stop, max_evaluations, options):
+    """Integrate ``model`` over the prepared ``run`` with compiled kernels."""
+    if stop is not None or stop_on_liftoff:
+        raise ParameterError("backend = 'compiled': stop and stop_on_liftoff apply to the "
+                             "scipy backend only (lift-off is reported as events)")
+    if method not in METHODS:
+        raise ParameterError(f"method = {method!r}: backend 'compiled' has {list(METHODS)}")
+    inputs, duration = run.inputs, float(run.duration)
+    ctx = (*schedule_arrays(inputs), MODE_CODES[inputs.mode], flat_params(params))
+    x0 = model.initial_state(run.initial, run.terrain, run.vehicle)
+    edges = np.array([0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [duration])
+    ts = np.unique(np.concatenate([time_grid(0.0, duration, output_dt), edges]))
+    cap = evaluation_cap(duration, max_evaluations)
+    kernel = integrator(model, method)
+    out = np.empty((len(ts), len(x0)))
+    stats = np.zeros(_integrate.N_STATS)
+    m = METHODS[method]
+    if m == "dp45":
+        status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol), cap)
+    elif m == "ode45":
+        status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol),
+                        0.1 * duration, cap)
+    elif m == "ros":
+        status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol), 0,
+                        len(x0), cap)
+    else:
+        status = kernel(ctx, x0, edges, ts, out, stats, float(dt), float(rtol), float(atol), 8)
+    if status != _integrate.OK:
+        t = stats[_integrate.T_REACHED]
+        raise SimulationError(f"solver {_integrate.STATUS_NAMES[status]} at t = {t:.6g} s of "
+                              f"{duration:g} s ({int(stats[_integrate.EVALS])} evaluations)")
+    if m == "rk4" and stats[_integrate.ERR_RATIO] > 1.0:
+        raise SimulationError(
+            f"dt = {dt:g} s is too large for rtol = {rtol:g}, atol = {atol:g}: estimated local "
+            f"error {stats[_integrate.ERR_RATIO]:.3g} times the tolerance; use dt <= "
+            f"{stats[_integrate.H_OK]:.3g} s or an adaptive method")
+    cmds = np.array([inputs(ti) for ti in ts], dtype=float).reshape(-1, 2)
+    outs = np.empty((len(ts), len(model.output_names)))
+    kernels(model).outputs_along(ts, out, ctx, outs)
+    settings = {"backend": "compiled", "method": method, "rtol": rtol, "atol": atol, "dt": dt,
+                "output_dt": output_dt, "evaluations": int(stats[_integrate.EVALS]),
+                "steps": int(stats[_integrate.STEPS]), "options": options,
+                "inputs": inputs.describe(), "kernel": "numba"}
+    return build_trajectory(model, run, ts, out, cmds, outs, [], settings)
