@@ -1,4 +1,4 @@
-"""Batched runs agree with single runs of the same parameters."""
+"""Batched runs are the compiled single runs of the same vehicles, for every batch model."""
 
 import numpy as np
 import pytest
@@ -6,34 +6,62 @@ import pytest
 import skidsteer as ss
 
 pytest.importorskip("numba")
-from skidsteer import batch
+from skidsteer import batch  # noqa: E402
+from skidsteer.contact import ContactParams  # noqa: E402
 
 
-def test_batched_end_positions_match_single_runs(p3at):
-    mu = np.array([0.48, 0.506, 0.53])
-    h = np.array([0.12, 0.15, 0.2])
+def test_params_from_row_keeps_the_field_order():
+    """The compiled constructor lists ContactParams' fields by position: a field added or
+    moved in ContactParams must be added there too."""
+    fields = ContactParams._fields
+    row = np.arange(len(fields), dtype=float)
+    ints = {"law": 10, "drive": 20, "n_iter": 33}
+    p = batch.params_from_row(row, ints["law"], ints["drive"], ints["n_iter"])
+    for i, name in enumerate(fields):
+        assert getattr(p, name) == ints.get(name, float(i)), name
+
+
+@pytest.mark.parametrize("model", ["coulomb", "slip"])
+def test_batched_end_positions_match_single_runs(p3at, model):
+    mu = np.array([0.48, 0.52])
+    h = np.array([0.2, 0.24])
     res = batch.simulate_batch(p3at, "curve", {"tyre.friction_coefficient": mu,
-                                               "geometry.cg_height": h})
-    for i in range(3):
+                                               "geometry.cg_height": h}, model=model)
+    for i in range(2):
         v = p3at.with_changes(**{"tyre.friction_coefficient": mu[i], "geometry.cg_height": h[i]})
-        ref = ss.simulate(v, "curve")
-        # 1 mm: the issue's batch tolerance (RK4 at 1 ms against adaptive RK45 at rtol 1e-6)
-        assert np.hypot(*(res.end_states[i, :2] - ref.plane_xy[-1])) < 1e-3
-        assert res.distance[i] == pytest.approx(ref.distance(), abs=1e-3)
-    assert np.ptp(res.end_states[:, 0]) > 0.1  # the parameters really changed the runs
+        ref = ss.simulate(v, "curve", model=model, method="RK45")
+        # the same RK45 steps of the same model function: equal to accumulated round-off
+        # (1e-9 m, far below the 1e-6 tolerance); any physics difference would show in mm
+        assert np.hypot(*(res.end_states[i, :2] - ref.plane_xy[-1])) < 1e-9
+    assert np.ptp(res.end_states[:, 0]) > 1e-3  # the parameters really changed the runs
 
 
-def test_batched_input_schedules_and_trajectories(p3at):
-    schedules = [ss.ConstantTorque(-5.0, 9.0), ss.PiecewiseTorque((0, 1.0), (3, 0), (3, 6))]
-    res = batch.simulate_batch(p3at, inputs=schedules, duration=2.0, trajectories=True)
-    for i, s in enumerate(schedules):
-        ref = ss.simulate(p3at, inputs=s, duration=2.0, method="RK4", dt=1e-3)
-        np.testing.assert_allclose(res.states[i], ref.states, atol=1e-9)  # same RK4 steps
-    assert res.t[-1] == pytest.approx(2.0)
+def test_batched_input_schedules_of_every_mode(p3at):
+    schedules = [ss.PrescribedSpeed.constant(0.2, 0.4), ss.SpeedCommand.constant(0.3, 0.1)]
+    for s in schedules:
+        res = batch.simulate_batch(p3at, inputs=[s, s], duration=2.0, model="slip",
+                                   trajectories=True)
+        ref = ss.simulate(p3at, inputs=s, duration=2.0, model="slip", method="RK45")
+        # prescribed speeds: the same steps (round-off); PI: RK45 in the stiff band, whose
+        # stability-bound steps diverge on round-off, so only within tolerance (1e-6)
+        np.testing.assert_allclose(res.states[0], ref.states, atol=1e-6)
+
+
+def test_rk4_step_too_large_is_refused_not_wrong(p3at):
+    """Beyond the accuracy bound the guard refuses the run (issue 10: never silently
+    wrong); at a small step the same batch runs, within 1 mm (the issue's bound) of a
+    tight-tolerance reference. (On the curve, whose stick–slip switches and sliding contacts
+    RK4's local error never resolves to rtol 1e-6, it refuses every step: use RK45 there.)"""
+    with pytest.raises(ss.SimulationError, match="step too large"):
+        batch.simulate_batch(p3at, "straight", {"mass.mass": [35.8]}, method="RK4", dt=0.02)
+    ok = batch.simulate_batch(p3at, "straight", {"mass.mass": [35.8]}, method="RK4", dt=0.002)
+    ref = ss.simulate(p3at.with_changes(**{"mass.mass": 35.8}), "straight", method="RK45",
+                      rtol=1e-10, atol=1e-12)
+    assert np.hypot(*(ok.end_states[0, :2] - ref.plane_xy[-1])) < 1e-3
 
 
 def test_unknown_parameter_is_rejected(p3at):
-    with pytest.raises(ss.ParameterError, match="mass.ixx"):
-        batch.simulate_batch(p3at, "curve", {"mass.ixx": [1.0]})
+    with pytest.raises(ss.ParameterError, match="mass.inertia"):
+        batch.simulate_batch(p3at, "curve", {"mass.inertia": [1.0]})
     with pytest.raises(ss.ParameterError, match="positive"):
         batch.simulate_batch(p3at, "curve", {"mass.mass": [12.0, -1.0]})

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
+from skidsteer.models import coulomb
 from skidsteer.loads import static_loads
 from skidsteer.vehicle import STANDARD_GRAVITY as G
 
@@ -36,7 +37,7 @@ def test_constant_traction_with_rolling_resistance(p3at):
     tau = 3.4362
     tr = ss.simulate(v, inputs=ss.ConstantTorque(tau, tau), duration=5.0)
     a = (2 * tau / v.geometry.wheel_radius - FR * v.mass.mass * G) / v.mass.mass
-    eps = ss.ModelOptions().slip_velocity
+    eps = coulomb.DEFAULT_SLIP_VELOCITY
     bound = FR * G * (eps / a) * tr.t + 1e-9
     err = tr.state("x") - a * tr.t**2 / 2
     assert np.all(np.abs(err) <= bound)

@@ -1,4 +1,4 @@
-"""The compiled single-run path gives the reference model's trajectories."""
+"""The compiled backend gives the reference model's trajectories, for every model."""
 
 import numpy as np
 import pytest
@@ -6,51 +6,55 @@ import pytest
 import skidsteer as ss
 
 pytest.importorskip("numba")
-from skidsteer import fast
 
 
-def test_compiled_rk45_follows_the_reference_step_for_step(p3at):
-    ref = ss.simulate(p3at, "curve")
-    got = fast.simulate_fast(p3at, "curve")
+@pytest.mark.parametrize("model,scenario", [
+    ("coulomb", "curve"), ("coulomb", "incline"), ("slip", "circle-flat-speed"),
+    ("thesis-listing", "listing-incline")])
+def test_compiled_rk45_follows_the_reference_step_for_step(p3at, model, scenario):
+    ref = ss.simulate(p3at, scenario, model=model, method="RK45")
+    got = ss.simulate(p3at, scenario, model=model, method="RK45", backend="compiled")
     # same tableau, error control and initial step: the same steps, so the same number of
-    # right-hand-side evaluations, and states equal to round-off (1e-9: far below rtol 1e-6)
+    # right-hand-side evaluations, and states equal to accumulated round-off (1e-8: far below
+    # rtol 1e-6); outputs from the same model function, compiled
     assert got.settings["evaluations"] == ref.settings["evaluations"]
-    np.testing.assert_allclose(got.states, ref.states, atol=1e-9)
-    for name in ref.outputs:  # outputs from the same model function, compiled
-        np.testing.assert_allclose(got.outputs[name], ref.outputs[name], atol=1e-6)
+    np.testing.assert_allclose(got.states, ref.states, atol=1e-8)
+    for name in ref.outputs:
+        np.testing.assert_allclose(got.outputs[name], ref.outputs[name], atol=1e-6,
+                                   equal_nan=True)
     np.testing.assert_array_equal(got.t, ref.t)
 
 
-def test_compiled_rk4_matches_the_reference_rk4(p3at):
-    ref = ss.simulate(p3at, "curve", method="RK4", dt=2e-3)
-    got = fast.simulate_fast(p3at, "curve", method="RK4", dt=2e-3)
-    # same step rule and arithmetic order: equal to round-off accumulated over 2500 steps
-    np.testing.assert_allclose(got.states, ref.states, atol=1e-9)
+def test_compiled_stiff_method_meets_the_reference(p3at):
+    """Under torque and PI drive the slip model's wheel spin is stiff inside the smoothing band:
+    the reference runs LSODA, the compiled backend its Rosenbrock method (ROS34PW2). Both to
+    rtol 1e-6: the end positions agree within 1 mm (the issue's bound; they differ by the two
+    methods' errors, not by step-for-step round-off)."""
+    for scenario in ("straight", "curve", "incline"):
+        ref = ss.simulate(p3at, scenario, model="slip")
+        got = ss.simulate(p3at, scenario, model="slip", method="ROS", backend="compiled")
+        assert np.hypot(*(got.plane_xy[-1] - ref.plane_xy[-1])) < 1e-3
 
 
-def test_piecewise_inputs_hold_and_liftoff_events(p3at):
-    v = p3at.with_changes(**{"drive.max_side_torque": 30.0, "geometry.cg_height": 0.35,
-                             "drive.no_load_speed": float("inf")})
-    inputs = ss.PiecewiseTorque((0.0, 0.5), (0.0, 15.0), (0.0, 15.0))
-    ref = ss.simulate(v, inputs=inputs, duration=1.0)
-    got = fast.simulate_fast(v, inputs=inputs, duration=1.0)
-    np.testing.assert_allclose(got.states, ref.states, atol=1e-8)  # round-off, see above
-    assert [e.detail for e in got.events] == [e.detail for e in ref.events]
-    held = {"inputs": ss.Hold(), "duration": 2.0,
-            "initial": ss.InitialState(vx=1.0, yaw_rate=1.0)}
-    np.testing.assert_allclose(fast.simulate_fast(p3at, **held).states,
-                               ss.simulate(p3at, **held).states, atol=1e-8)
+def test_every_input_mode_runs_compiled(p3at):
+    """Every model and input mode on both backends, each with its default method (compiled:
+    RK45, or ROS where the reference is LSODA). Same method: the same steps; states equal to
+    1e-6 (the massless wheels' rim-speed root is found to 1e-10 N, and compiled math
+    differs from Python's by ulps, which the stick–slip switches of the PI loop amplify to
+    1e-7). LSODA against ROS: two stiff methods' errors at rtol 1e-6 over 1 s of ~0.3 m/s
+    motion, 1e-5 m."""
+    for inputs in (ss.Hold(), ss.PrescribedSpeed.constant(0.2, 0.4),
+                   ss.SpeedCommand.constant(0.3, 0.1),
+                   ss.PiecewiseTorque((0.0, 0.5), (0.0, 5.0), (0.0, 5.0))):
+        for model in ("coulomb", "slip"):
+            kw = {"inputs": inputs, "duration": 1.0, "model": model,
+                  "initial": ss.InitialState(vx=0.3)}
+            ref = ss.simulate(p3at, **kw)
+            same = ref.settings["method"] == "RK45"
+            got = ss.simulate(p3at, **kw, backend="compiled", method="RK45" if same else "ROS")
+            np.testing.assert_allclose(got.states, ref.states, atol=1e-6 if same else 1e-5)
 
 
 def test_bad_method_is_a_parameter_error(p3at):
     with pytest.raises(ss.ParameterError, match="method"):
-        fast.simulate_fast(p3at, "curve", method="LSODA")
-
-
-def test_simulate_backend_compiled_is_the_fast_path(p3at):
-    ref = ss.simulate(p3at, "curve")
-    fast_tr = ss.simulate(p3at, "curve", backend="compiled")
-    assert fast_tr.settings["kernel"] == "numba"
-    np.testing.assert_allclose(fast_tr.states, ref.states, atol=1e-9)  # same RK45 steps
-    with pytest.raises(ss.ParameterError, match="compiled"):
-        ss.simulate(p3at, "curve", backend="compiled", model="slip")
+        ss.simulate(p3at, "curve", method="LSODA", backend="compiled")

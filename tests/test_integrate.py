@@ -110,7 +110,7 @@ def test_ode45_octave_reference_and_chattering_sign():
 
 
 def test_listing_runs_past_the_scipy_collapse_under_ode45():
-    from skidsteer import listing
+    from skidsteer.models import thesis_listing as listing
     from skidsteer.vehicle import pioneer3at
 
     p = listing.make_params(pioneer3at())

@@ -54,22 +54,18 @@ def test_incline_plateau_is_lower_than_on_the_flat(p3at):
     assert up.velocity[-1, 0] < 0.8 * flat.velocity[-1, 0]
 
 
-def test_curve_run_turns_left_but_wider_than_measured(p3at):
-    """The thesis's verdict, reproduced: the Coulomb model does not match curved motion. The
-    drive's yaw moment (t/2)(9+5)/r = 25.7 N·m is below the Coulomb moment of a full skid,
-    µ(a N_f + b N_r) + fr W t/2 = 26.0 N·m, so the robot cannot keep spinning and drives a
-    wide arc. This test pins that qualitative finding, not a number: the steady part of the
-    marker path is no circle at all, or one more than twice the measured 0.78 m."""
+def test_curve_run_predicts_the_measured_marker_circle(p3at):
+    """The thesis's verdict overturned: with one friction circle per contact, the traction a
+    side passes leaves less for the lateral force, so the robot's skid costs less than the
+    thesis's separate budgets made it, and the Coulomb model with the measured µ and fr (no
+    fitted parameter) turns on a marker circle of 0.726 m against the measured 0.78 m
+    (−6.9 %, the figure README publishes). ±2 % pins that figure: it moves by under 0.01 %
+    at ε/10 or tolerances/100 (tests/test_numerics.py), so 2 % catches any physics change
+    to the turn, while the thesis's own model drew 2.59 m."""
     tr = ss.simulate(p3at, "curve")
     assert tr.state("yaw")[-1] > 0.5  # turned left (right side pushes forward)
     marker = tr.circle(ss.MARKER)
-    assert marker.diameter is None or marker.diameter > 2 * 0.78
-    g, mu, fr = p3at.geometry, 0.506, 0.043
-    w = p3at.weight
-    nf, nr = w * g.cg_to_rear_axle / g.wheelbase, w * g.cg_to_front_axle / g.wheelbase
-    resist = mu * (g.cg_to_front_axle * nf + g.cg_to_rear_axle * nr) + fr * w * g.track / 2
-    drive = g.track / 2 * (9 + 5) / g.wheel_radius
-    assert drive < resist
+    assert marker.diameter == pytest.approx(0.726, rel=0.02)
 
 
 def test_validation_rows_cover_the_three_measured_runs(p3at):

@@ -196,7 +196,7 @@ def test_embedded_figures_are_real_pngs(page_text):
 def test_predictions_add_their_tables():
     pred = validate.Prediction(
         law="anisotropic", calibrated_on=("straight", "curve"),
-        fitted={"winding_resistance": 1.234567, "lateral_friction": 0.05},
+        fitted={"stall_torque": 1.234567, "lateral_friction": 0.05},
         fit_errors={"straight": 0.1, "curve": -0.2}, predicted={"incline": 2.6},
         predicted_errors={"incline": 2.362}, at_bound=["lateral_friction"])
     page = Page(report.build_html(ss.pioneer3at(), [], {}, [pred]))
@@ -204,7 +204,7 @@ def test_predictions_add_their_tables():
     assert "straight + curve" in preds and "incline 2.600 m (+2.4%)" in preds
     assert "lateral_friction 0.05 (bound)" in preds
     fitted = page.text_by_id["fitted"]
-    assert "1.23457" in fitted and "motor.winding_resistance" in fitted and "ohm" in fitted
+    assert "1.23457" in fitted and "motor.winding_resistance" in fitted and "N*m" in fitted
     assert "0.05 (at bound)" in fitted
 
 

@@ -131,6 +131,7 @@ def batch_kernel(x0s, prm, law, drive, n_iter, edges, n_edges, ts, n_ts, times, 
 
 
 _METHOD_CODES = {"RK45": 0, "ROS": 1, "RK4": 2}
+METHODS = tuple(_METHOD_CODES)
 
 
 @functools.cache

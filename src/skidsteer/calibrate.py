@@ -408,6 +408,8 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
             sims = np.array([simulate_quantity(with_x(x), r, model) for r in runs])
         except SimulationError:
             sims = np.full(len(runs), 1e3 * goal.max())  # push the solver away
+        # a run that draws no circle (turns too little) is an infinitely wide one: far away
+        sims = np.where(np.isfinite(sims), sims, 1e3 * goal.max())
         if progress:
             progress(count[0], sims / goal - 1)
         return sims

@@ -5,7 +5,9 @@ Spec (TOML)::
     scenario = "curve"             # built-in name or scenario TOML (relative to the spec)
     samples = 10000
     vehicle = "robot.toml"         # optional, relative to the spec; default the Pioneer 3-AT
-    dt = 0.001                     # optional RK4 step, s
+    model = "slip"                 # optional: "coulomb" (default) or "slip"
+    method = "RK45"                # optional: "RK45" (default, adaptive), "ROS" or "RK4"
+    dt = 0.001                     # optional RK4 step, s (RK4 refuses a step too large)
     seed = 1                       # optional; --seed overrides
     [parameters."tyre.friction_coefficient"]
     distribution = "normal"        # mean, std
@@ -54,7 +56,9 @@ def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     """Validate a spec table (layout in the module docstring); returns a normalised copy."""
     from .batch import PARAMETERS
 
-    allowed = {"scenario", "samples", "vehicle", "dt", "seed", "parameters"}
+    from .batch import BATCH_MODELS, METHODS
+
+    allowed = {"scenario", "samples", "vehicle", "model", "method", "dt", "seed", "parameters"}
     check_keys(data, "sweep", allowed, required=("scenario", "samples", "parameters"))
     n = data["samples"]
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
@@ -66,7 +70,7 @@ def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     for name, d in sorted(params.items()):
         where = f"parameters.{name!r}"
         if name not in PARAMETERS:
-            raise ParameterError(f"{where}: not a Coulomb-model parameter; allowed: "
+            raise ParameterError(f"{where}: not a numeric vehicle field; allowed: "
                                  f"{sorted(PARAMETERS)}")
         dist = d.get("distribution") if isinstance(d, dict) else None
         if dist not in DISTRIBUTIONS:
@@ -89,7 +93,14 @@ def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     dt = data.get("dt", 1e-3)
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not dt > 0:
         raise ParameterError(f"dt = {dt!r} s: must be positive")
-    spec = {"scenario": str(data["scenario"]), "samples": n, "dt": float(dt),
+    model = data.get("model", "coulomb")
+    if model not in BATCH_MODELS:
+        raise ParameterError(f"model = {model!r}: must be one of {list(BATCH_MODELS)}")
+    method = data.get("method", "RK45")
+    if method not in METHODS:
+        raise ParameterError(f"method = {method!r}: must be one of {list(METHODS)}")
+    spec = {"scenario": str(data["scenario"]), "samples": n, "dt": float(dt), "model": model,
+            "method": method,
             "parameters": out, "seed": data.get("seed"), "vehicle": data.get("vehicle")}
     base = Path(base_dir)
     if spec["scenario"].endswith(".toml"):
@@ -117,7 +128,8 @@ def run_chunk(spec: dict, samples: dict[str, np.ndarray], parallel: bool = True)
     from . import batch, vehicle
 
     v = vehicle.load_or_preset(spec["vehicle"])
-    res = batch.simulate_batch(v, spec["scenario"], samples, dt=spec["dt"], parallel=parallel)
+    res = batch.simulate_batch(v, spec["scenario"], samples, model=spec["model"],
+                               method=spec["method"], dt=spec["dt"], parallel=parallel)
     return res.columns()
 
 
