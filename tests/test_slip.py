@@ -38,14 +38,15 @@ def test_pi_speed_mode_settles_at_the_commanded_speed(p3at, law):
 @pytest.mark.parametrize("law", CONTACT_LAWS)
 def test_turning_radius_shrinks_as_the_speed_ratio_grows(p3at, law):
     """Right side k times the left's 0.1 m/s (slow enough that the motors track every
-    command; faster, the right side saturates and the ratio stops growing)."""
+    command; faster, the right side saturates and the ratio stops growing). 16 s: with the
+    shear law's stiff 1 mm patch the yaw builds up over ~10 s before the PI loop settles."""
     radii = []
     for k in (1.5, 2.0, 3.0, 4.0):
         tr = ss.simulate(with_law(p3at, law), inputs=SpeedCommand.constant(0.1, 0.1 * k),
-                         duration=8.0, model="slip")
+                         duration=16.0, model="slip")
         assert tr.state("omega_right")[-1] * p3at.geometry.wheel_radius == pytest.approx(
             0.1 * k, rel=1e-4)  # the PI loop tracks the command
-        late = tr.t > 5.0  # after the transient
+        late = tr.t > 12.0  # after the transient
         speed = np.hypot(tr.velocity[late, 0], tr.velocity[late, 1])
         radii.append(float(np.mean(speed / tr.velocity[late, 2])))
     assert all(r > 0 for r in radii)  # right side faster: left turns
