@@ -64,8 +64,9 @@ def main():
         sols[m] = s
         row("Van der Pol µ=1000", m, s, wall, None if m == "dp45" else sols["dp45"].y)
 
-    from skidsteer import fast
     from skidsteer.model import make_params
+
+    from skidsteer import fast
     from skidsteer.scenarios import prepare_run
     from skidsteer.vehicle import pioneer3at
 

@@ -6,8 +6,8 @@ import pytest
 import skidsteer as ss
 
 pytest.importorskip("numba")
-from skidsteer import batch  # noqa: E402
-from skidsteer.contact import ContactParams  # noqa: E402
+from skidsteer import batch
+from skidsteer.contact import ContactParams
 
 
 def test_params_from_row_keeps_the_field_order():

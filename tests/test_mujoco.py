@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
+from skidsteer import SimulationError
 from skidsteer.export import ContactSettings
 from skidsteer.loads import static_loads
-from skidsteer import SimulationError
 from skidsteer.vehicle import STANDARD_GRAVITY, ParameterError
 
 mujoco = pytest.importorskip("mujoco")

@@ -535,12 +535,12 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     tol = _POWER_TOL * p.g * eps
     if slow and massless:
         k = p.k_stick
-        ok, acc, sums, rho, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p)
+        ok, acc, sums, _, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p)
         if ok and max(w) > tol:
             w0 = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, 0.0, p)[5]
             k = _decay_rate(k, w0, w, p)
             if k > 0.0:
-                ok, acc, sums, rho, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz,
+                ok, acc, sums, _, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz,
                                                        k, p)
         if ok and max(w) <= tol:
             fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
@@ -586,9 +586,9 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
         x2, x4, y2, y4, rho_r = _side_force(ur, vxr, vyf, vyr, n[1], n[3], p)
         if mode == MODE_HOLD:
             rho_l = rho_r = 0.0  # locked wheels do not roll
-        if held_l == held_l:  # held still by static rolling resistance (not NaN)
+        if not math.isnan(held_l):  # held still by static rolling resistance
             rho_l = held_l
-        if held_r == held_r:
+        if not math.isnan(held_r):
             rho_r = held_r
         fx = (x1, x2, x3, x4)
         fy = (y1, y2, y3, y4)

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import math
 
-
 SHEAR_MIN_ROLLING_SPEED = 0.01
 """``v_min``, m/s: rolling speed below which the shear-displacement law's patch is treated as
 rolling at ``v_min`` (module docstring)."""

@@ -63,11 +63,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .backends import SimulationError, liftoff_intervals
 from .drive import envelope_clip, motor_side_torque, pi_speed_torque
 from .export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf, wheel_armature
 from .frames import rot_z, rpy_from_matrix
 from .friction import smooth_sign
-from .backends import SimulationError, liftoff_intervals
 from .scenarios import InitialState, Scenario, positive_seconds, prepare_run
 from .terrain import FLAT, Plane
 from .trajectory import Trajectory

@@ -98,9 +98,9 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     method = m.method_for(mode) if method is None else method
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol
-    kw = dict(method=method, rtol=rtol, atol=atol, dt=dt, output_dt=output_dt,
-              stop_on_liftoff=stop_on_liftoff, stop=stop, max_evaluations=max_evaluations,
-              options=options)
+    kw = {"method": method, "rtol": rtol, "atol": atol, "dt": dt, "output_dt": output_dt,
+          "stop_on_liftoff": stop_on_liftoff, "stop": stop, "max_evaluations": max_evaluations,
+          "options": options}
     if backend == "compiled":
         from .backends import compiled
 

@@ -54,9 +54,7 @@ def load_spec(path: str | os.PathLike) -> dict:
 
 def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     """Validate a spec table (layout in the module docstring); returns a normalised copy."""
-    from .batch import PARAMETERS
-
-    from .batch import BATCH_MODELS, METHODS
+    from .batch import BATCH_MODELS, METHODS, PARAMETERS
 
     allowed = {"scenario", "samples", "vehicle", "model", "method", "dt", "seed", "parameters"}
     check_keys(data, "sweep", allowed, required=("scenario", "samples", "parameters"))
