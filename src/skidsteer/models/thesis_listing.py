@@ -114,10 +114,9 @@ def diffa1a12(a1a12, torque_left: float, torque_right: float, p: ListingParams):
     fr, mu, tracmax = p.fr, p.mu, p.tracmax
     trac1 = torque_left / (2 * p.r)
     trac2 = torque_right / (2 * p.r)
-    a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12 = (a1a12[0], a1a12[1], a1a12[2], a1a12[3],
-                                                         a1a12[4], a1a12[5], a1a12[6], a1a12[7],
-                                                         a1a12[8], a1a12[9], a1a12[10],
-                                                         a1a12[11])
+    # a7..a9 (world position) are read by no equation, as printed
+    a1, a2, a3, a4, a5, a6 = a1a12[0], a1a12[1], a1a12[2], a1a12[3], a1a12[4], a1a12[5]
+    a10, a11, a12 = a1a12[9], a1a12[10], a1a12[11]
 
     # weight distribution
     gx = -cosd(a12) * sind(a11) * cosd(a10) + sind(a12) * sind(a10)
