@@ -13,7 +13,7 @@ from skidsteer.vehicle import STANDARD_GRAVITY, ParameterError
 
 mujoco = pytest.importorskip("mujoco")
 
-from skidsteer.mujoco_backend import STATE_NAMES, simulate_mujoco
+from skidsteer.backends.mujoco import STATE_NAMES, simulate_mujoco
 
 
 def _loads(traj, i=-1):
@@ -292,7 +292,7 @@ def test_sensitivity_band_brackets_the_documented_run(p3at):
 
 
 def test_rollout_baseline_runs_the_default_model_in_c(p3at):
-    from skidsteer.mujoco_backend import rollout_baseline
+    from skidsteer.backends.mujoco import rollout_baseline
 
     res = rollout_baseline(p3at, side_torques=(2.0, 2.0), n_steps=500, nbatch=2)
     assert res.timestep == pytest.approx(0.002)  # MuJoCo's default step

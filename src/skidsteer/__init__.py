@@ -16,12 +16,13 @@ from .drive import (
     SpeedCommand,
     read_torque_csv,
 )
+from .metrics import MARKER
 from .models import ModelOptions
 from .scenarios import REGISTRY as SCENARIOS
 from .scenarios import InitialState, Reference, Scenario
 from .simulate import MODELS, SimulationError, simulate
 from .terrain import FLAT, Plane
-from .trajectory import MARKER, Trajectory
+from .trajectory import Trajectory
 from .vehicle import ParameterError, Vehicle, load, pioneer3at, save
 
 __version__ = "0.1.0"

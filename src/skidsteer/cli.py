@@ -12,8 +12,8 @@ import sys
 from pathlib import Path
 
 from . import scenarios as _scenarios
+from .metrics import MARKER
 from .simulate import MODELS, SimulationError, simulate
-from .trajectory import MARKER
 from .vehicle import ParameterError, atomic_write_text, check_output, load_or_preset, save
 
 

@@ -1,7 +1,7 @@
 """Analytic models vs the MuJoCo multibody model, and the ``export`` / ``compare`` sub-commands.
 
 * :func:`compare` runs an analytic model (:func:`skidsteer.simulate.simulate`, ``coulomb`` or
-  ``slip``) and :func:`skidsteer.mujoco_backend.simulate_mujoco` with the matching drive law
+  ``slip``) and :func:`skidsteer.backends.mujoco.simulate_mujoco` with the matching drive law
   (:data:`DRIVE_FOR_MODEL`) on the same vehicle and scenario, and measures their differences
   in the terrain-plane frame (m, rad, N): end position, final heading, the distance between
   the two CG paths at equal times, and the wheel loads.
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import scenarios as _scenarios
+from .backends.mujoco import DRIVE_FOR_MODEL
 from .drive import PrescribedSpeed
-from .mujoco_backend import DRIVE_FOR_MODEL
 from .simulate import simulate
 from .terrain import Plane
 from .trajectory import Trajectory
@@ -152,7 +152,7 @@ def compare(vehicle: Vehicle | None, scenario: _scenarios.Scenario | str, *,
             model: str = "coulomb", output_dt: float = 0.01) -> ComparisonResult:
     """Run an analytic model and MuJoCo (its matching drive, :data:`DRIVE_FOR_MODEL`) on
     ``scenario`` and measure their differences."""
-    from .mujoco_backend import simulate_mujoco
+    from .backends.mujoco import simulate_mujoco
 
     if model not in DRIVE_FOR_MODEL:
         raise ParameterError(f"model = {model!r}: must be one of {list(DRIVE_FOR_MODEL)}")
@@ -238,7 +238,7 @@ def sensitivity_band(vehicle: Vehicle | None, scenario: _scenarios.Scenario | st
     """Rerun ``scenario`` in MuJoCo under each of :func:`band_variants` (six runs, about 3 s for
     a 5 s scenario) and collect its quantities: distance, path length, the circle diameters
     where the path turns, and the final heading."""
-    from .mujoco_backend import simulate_mujoco
+    from .backends.mujoco import simulate_mujoco
 
     vehicle, sc = _resolve(vehicle, scenario)
     runs = {name: simulate_mujoco(vehicle, sc, drive=drive, contact=cs, output_dt=0.01)
@@ -312,7 +312,7 @@ def steady_turns(vehicle: Vehicle | None = None, ratios=TURN_RATIOS, *, v_left: 
     ``slip`` with contact law ``friction-circle`` (the friction circle MuJoCo's elliptic cone
     is) against MuJoCo, both ideal speed sources, from rest; means over ``t ≥ discard``
     (:data:`TURN_DISCARD`). One command regenerates the table: ``skidsteer compare --turns``."""
-    from .mujoco_backend import simulate_mujoco
+    from .backends.mujoco import simulate_mujoco
 
     vehicle = vehicle or pioneer3at()
     if vehicle.contact is None:

@@ -242,7 +242,7 @@ def to_mjcf(vehicle: Vehicle, terrain: Plane = FLAT, *, mode: str = "torque",
         Drive: ``"torque"`` a motor per wheel (control = wheel torque, N·m), the two wheels of a
         side chained by a joint equality ``q_rear = q_front``; ``"hold"`` every wheel locked
         at angle 0 by a joint equality ``lock1..4``; ``"speed"`` the same locks, whose target
-        angles (``eq_data[0]``) :mod:`skidsteer.mujoco_backend` advances every step at the
+        angles (``eq_data[0]``) :mod:`skidsteer.backends.mujoco` advances every step at the
         prescribed wheel speed: an ideal speed source (:class:`~skidsteer.drive.
         PrescribedSpeed`) without a servo's steady tracking error or torque limit (loaded as
         it is, the model holds its wheels). The equalities use the stiffest time constant
@@ -253,7 +253,7 @@ def to_mjcf(vehicle: Vehicle, terrain: Plane = FLAT, *, mode: str = "torque",
         Leave every solver, integrator, time-step and contact-softness setting at MuJoCo's
         defaults (no ``option`` attributes but gravity, no ``solref``/``solimp``/``condim``, no
         equality time constants): the model's geometry, masses, armature and friction only,
-        for the baseline of :func:`skidsteer.mujoco_backend.rollout_baseline`.
+        for the baseline of :func:`skidsteer.backends.mujoco.rollout_baseline`.
 
     Returns
     -------
@@ -261,7 +261,7 @@ def to_mjcf(vehicle: Vehicle, terrain: Plane = FLAT, *, mode: str = "torque",
         The MJCF document. The wheel hinges carry :func:`wheel_armature`; MuJoCo's energy
         computation is enabled. Rolling resistance (a torque ``−fr Nᵢ r sign ω`` on each
         wheel) and the drive laws (torque envelope, DC motor, PI loop) are applied by
-        :mod:`skidsteer.mujoco_backend` at run time; MJCF cannot express them, so a model
+        :mod:`skidsteer.backends.mujoco` at run time; MJCF cannot express them, so a model
         loaded elsewhere rolls without them.
     """
     if mode not in ("torque", "speed", "hold"):

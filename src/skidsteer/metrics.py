@@ -13,6 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+MARKER = (-0.23, 0.0)
+"""The thesis's pen marker, body axes (m): 0.23 m behind the CG (thesis 3.3.1)."""
+
 
 def path_length(points: np.ndarray) -> float:
     """Sum of segment lengths of a polyline, shape (N, d), m."""

@@ -20,13 +20,18 @@ import matplotlib
 if os.environ.get("MPLBACKEND") is None:
     matplotlib.use("Agg")
 
+from typing import TYPE_CHECKING
+
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
 from . import metrics
-from .trajectory import MARKER, Trajectory
+from .metrics import MARKER
 from .vehicle import atomic_output
+
+if TYPE_CHECKING:
+    from .trajectory import Trajectory
 
 WHEEL_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 

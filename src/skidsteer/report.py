@@ -23,9 +23,10 @@ from matplotlib.patches import Circle
 
 from . import __version__, validate
 from .calibrate import MEASURED, PARAMETERS
+from .metrics import MARKER
 from .scenarios import QUANTITIES, get
 from .simulate import SimulationError
-from .trajectory import MARKER, Trajectory
+from .trajectory import Trajectory
 from .validate import Prediction, Row, cell
 from .vehicle import (
     Vehicle,

@@ -27,8 +27,9 @@ from .drive import (
     SpeedCommand,
     read_torque_csv,
 )
+from .metrics import MARKER
 from .terrain import FLAT, Plane, deg_to_rad
-from .trajectory import MARKER, Trajectory
+from .trajectory import Trajectory
 from .vehicle import ParameterError, check_keys, read_toml
 
 

@@ -85,7 +85,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         if bad:
             raise ParameterError(f"backend = 'mujoco': {bad[0]} applies to the scipy and "
                                  "compiled backends only")
-        from .mujoco_backend import DRIVE_FOR_MODEL, simulate_mujoco
+        from .backends.mujoco import DRIVE_FOR_MODEL, simulate_mujoco
 
         if model not in DRIVE_FOR_MODEL:
             raise ParameterError(f"backend = 'mujoco': model = {model!r} has no MuJoCo drive "

@@ -17,8 +17,6 @@ from .vehicle import Vehicle, atomic_write_text
 POSE_NAMES = ("X", "Y", "Z", "roll", "pitch", "yaw_world")
 """World pose of the CG, REP-103: position m (z up), fixed-axis roll/pitch/yaw rad."""
 
-MARKER = (-0.23, 0.0)
-"""The thesis's pen marker, body axes (m): 0.23 m behind the CG (thesis 3.3.1)."""
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ import math
 from dataclasses import asdict, dataclass, field
 
 from . import metrics
+from .metrics import MARKER
 from .predict import (  # noqa: F401  (the predictive mode, re-exported for the CLI and report)
     CALIBRATION_SETS,
     PREDICTION_COLUMNS,
@@ -35,7 +36,6 @@ from .predict import (  # noqa: F401  (the predictive mode, re-exported for the 
 )
 from .scenarios import BASES, CIRCLE_POINTS, QUANTITIES, get
 from .simulate import MODELS, SimulationError, simulate
-from .trajectory import MARKER
 from .vehicle import CONTACT_LAWS, ParameterError, Vehicle, pioneer3at
 
 RUNS = ("straight", "curve", "incline", "listing-incline")

@@ -4,7 +4,7 @@
   ``scipy.integrate.solve_ivp`` (or fixed-step RK4).
 * :mod:`.compiled` — the same ``rhs`` compiled with numba, with compiled integrators
   (optional extra ``skidsteer[fast]``).
-* MuJoCo (:mod:`skidsteer.mujoco_backend`) — a multibody model generated from the vehicle.
+* MuJoCo (:mod:`skidsteer.backends.mujoco`) — a multibody model generated from the vehicle.
 
 Shared here: the error type, the output time grid and the assembly of a
 :class:`~skidsteer.trajectory.Trajectory` from sampled states.

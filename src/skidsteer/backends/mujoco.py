@@ -63,15 +63,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .backends import SimulationError, liftoff_intervals
-from .drive import envelope_clip, motor_side_torque, pi_speed_torque
-from .export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf, wheel_armature
-from .frames import rot_z, rpy_from_matrix
-from .friction import smooth_sign
-from .scenarios import InitialState, Scenario, positive_seconds, prepare_run
-from .terrain import FLAT, Plane
-from .trajectory import Trajectory
-from .vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
+from ..drive import envelope_clip, motor_side_torque, pi_speed_torque
+from ..export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf, wheel_armature
+from ..frames import rot_z, rpy_from_matrix
+from ..friction import smooth_sign
+from ..scenarios import InitialState, Scenario, positive_seconds, prepare_run
+from ..terrain import FLAT, Plane
+from ..trajectory import Trajectory
+from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
+from . import SimulationError, liftoff_intervals
 
 STATE_NAMES = ("x", "y", "yaw", "vx", "vy", "wz")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
@@ -486,7 +486,7 @@ def rollout_baseline(vehicle: Vehicle | None = None, terrain: Plane = FLAT, *,
     mujoco = _import_mujoco()
     from mujoco import rollout
 
-    from .vehicle import pioneer3at
+    from ..vehicle import pioneer3at
 
     vehicle = vehicle or pioneer3at()
     for name, v in (("n_steps", n_steps), ("nbatch", nbatch)):

@@ -1,0 +1,109 @@
+"""The layering of docs/architecture.md holds in the code: no module imports one above it.
+
+Every relative import in every module of the package (lazy imports inside functions count
+too; imports under ``TYPE_CHECKING`` do not, they are never executed) goes to a module of
+the same or a lower layer. A module missing from :data:`LAYERS` fails the test, so the
+picture cannot fall behind the code.
+"""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent / "src" / "skidsteer"
+
+LAYERS = [
+    # 0: parameters, numerics and geometry with no physics dependencies
+    {"vehicle", "units", "frames", "friction", "integrate", "metrics", "identify"},
+    # 1: ground, loads, drive laws, robot description, figures of results
+    {"terrain", "loads", "drive", "export", "plots"},
+    # 2: contact mechanics; the result type
+    {"contact", "trajectory"},
+    # 3: the models (one file each) and the scenario registry
+    {"models", "models.base", "models.options", "models.coulomb", "models.slip",
+     "models.thesis_listing", "scenarios"},
+    # 4: backends, each consuming the Model protocol
+    {"backends", "backends.scipy", "backends.compiled", "backends.mujoco"},
+    # 5: the dispatcher and batches
+    {"simulate", "batch"},
+    # 6: workflows
+    {"calibrate", "predict", "validate", "compare", "sweep", "logs", "logs.drivelog",
+     "logs.readers", "logs.replay", "logs.fit", "logs.cli"},
+    # 7: views and entry points
+    {"report", "cli", "skidsteer", "__main__"},
+]
+
+
+def _layer(name):
+    for i, layer in enumerate(LAYERS):
+        if name in layer:
+            return i
+    raise AssertionError(f"module {name!r} is in no layer of LAYERS / docs/architecture.md")
+
+
+def _module_name(path):
+    rel = path.relative_to(ROOT).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts) or "skidsteer", parts
+
+
+def _type_checking_lines(tree):
+    lines = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            for sub in ast.walk(node):
+                if hasattr(sub, "lineno"):
+                    lines.add(sub.lineno)
+    return lines
+
+
+def _imports(path):
+    _, parts = _module_name(path)
+    package = parts if path.name == "__init__.py" else parts[:-1]
+    tree = ast.parse(path.read_text())
+    skip = _type_checking_lines(tree)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level and node.lineno not in skip:
+            base = package[:len(package) - (node.level - 1)] if node.level > 1 else package
+            if node.module:
+                yield node.lineno, ".".join([*base, node.module])
+            else:
+                for alias in node.names:
+                    yield node.lineno, ".".join([*base, alias.name])
+
+
+def _resolve(target):
+    """The module a dotted import target names (an attribute import resolves upwards)."""
+    parts = target.split(".")
+    while parts:
+        cand = ".".join(parts)
+        if (ROOT / Path(*parts)).with_suffix(".py").exists() or (ROOT / Path(*parts)).is_dir():
+            return cand
+        parts = parts[:-1]
+    return "skidsteer"
+
+
+def test_no_module_imports_one_above_it():
+    bad = []
+    for path in sorted(ROOT.rglob("*.py")):
+        name, _ = _module_name(path)
+        for line, target in _imports(path):
+            dep = _resolve(target)
+            if _layer(dep) > _layer(name):
+                bad.append(f"{path.relative_to(ROOT)}:{line}: {name} (layer {_layer(name)}) "
+                           f"imports {dep} (layer {_layer(dep)})")
+    assert not bad, "\n".join(bad)
+
+
+def test_every_layer_module_exists():
+    names = {_module_name(p)[0] for p in ROOT.rglob("*.py")}
+    missing = set().union(*LAYERS) - names - {"__main__"}
+    assert not missing, missing
+
+
+def test_the_document_lists_the_same_layers():
+    doc = (ROOT.parent.parent / "docs" / "architecture.md").read_text()
+    for layer in LAYERS:
+        for name in layer - {"skidsteer", "__main__"}:
+            assert f"`{name.split('.')[-1]}" in doc, name
