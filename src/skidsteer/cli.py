@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import scenarios as _scenarios
 from .metrics import MARKER
-from .simulate import MODELS, SimulationError, simulate
+from .simulate import BACKENDS, MODELS, SimulationError, simulate
 from .vehicle import ParameterError, atomic_write_text, check_output, load_or_preset, save
 
 
@@ -63,14 +63,8 @@ def cmd_run(args) -> int:
     check_output(args.plot, "--plot")
     sc = _scenarios.resolve(args.scenario)
     vehicle = load_or_preset(args.vehicle)
-    if args.backend == "mujoco":
-        traj = simulate(vehicle, sc, duration=args.duration, backend="mujoco")
-    elif args.backend == "compiled":
-        traj = simulate(vehicle, sc, method=args.method, duration=args.duration,
-                        backend="compiled")
-    else:
-        traj = simulate(vehicle, sc, model=args.model, method=args.method,
-                        duration=args.duration, stop_on_liftoff=args.stop_on_liftoff)
+    traj = simulate(vehicle, sc, model=args.model, method=args.method, duration=args.duration,
+                    stop_on_liftoff=args.stop_on_liftoff, backend=args.backend)
     print(_summary(traj, sc))
     if args.csv:
         traj.to_csv(args.csv)
@@ -164,10 +158,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="built-in scenario name or a scenario TOML file")
     r.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
     r.add_argument("--model", default="coulomb", choices=sorted(MODELS))
-    r.add_argument("--backend", default="analytic", choices=("analytic", "compiled", "mujoco"),
-                   help="analytic models (default), the compiled coulomb model, or the MuJoCo "
-                   "multibody cross-check")
-    r.add_argument("--method", help="RK45, DOP853, LSODA, ... or RK4 (default: the model's)")
+    r.add_argument("--backend", default="scipy", choices=BACKENDS,
+                   help="scipy (the reference, default), compiled (numba: any model) or mujoco "
+                   "(the multibody cross-check)")
+    r.add_argument("--method", help="scipy: RK45, DOP853, LSODA, Radau, ... or RK4; compiled: "
+                   "RK45, ROS, ode45 or RK4 (default: the model's)")
     r.add_argument("--duration", type=float, help="override the scenario's duration, s")
     r.add_argument("--csv", help="write the trajectory as CSV")
     r.add_argument("--plot", help="write a summary figure (PNG, PDF or SVG)")

@@ -46,8 +46,11 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     terrain : :class:`~skidsteer.terrain.Plane` (default flat).
     duration : s. initial : :class:`~skidsteer.scenarios.InitialState`.
     model : ``"coulomb"``, ``"slip"`` or ``"thesis-listing"`` (:mod:`skidsteer.models`).
-    method : solve_ivp method name or ``"RK4"`` (fixed step ``dt``, s); default per model
-        (``"RK45"``, ode45's pair, for ``coulomb`` and the listing; ``"LSODA"`` for ``slip``).
+    method : scipy backend: a solve_ivp method name or ``"RK4"`` (fixed step ``dt``, s);
+        compiled backend: ``"RK45"``, ``"ROS"`` (Rosenbrock, stiff), ``"ode45"`` (GNU Octave's
+        rules) or ``"RK4"`` (guarded fixed step). Default per model and input mode
+        (``Model.method_for``): RK45, ode45's pair; LSODA (compiled: ROS) for ``slip`` under
+        torque or PI drive, whose wheel spin is stiff inside the smoothing band.
     rtol, atol : adaptive tolerances (default per model).
     output_dt : spacing of the returned samples, s.
     stop_on_liftoff : end the run when a wheel's load reaches zero (tip-over onset); otherwise
@@ -95,7 +98,10 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
                                initial=run.initial, output_dt=output_dt,
                                drive=DRIVE_FOR_MODEL[model])
     params = m.params(run.vehicle, run.terrain, options)
-    method = m.method_for(mode) if method is None else method
+    if method is None:
+        method = m.method_for(mode)
+        if backend == "compiled":  # the compiled backend's counterpart of scipy's choice
+            method = "ROS" if method in ("LSODA", "Radau", "BDF") else "RK45"
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol
     kw = {"method": method, "rtol": rtol, "atol": atol, "dt": dt, "output_dt": output_dt,
