@@ -40,8 +40,12 @@ from .vehicle import CONTACT_LAWS, ParameterError, Vehicle, pioneer3at
 
 RUNS = ("straight", "curve", "incline", "listing-incline")
 
-# The listing stalls (sign chatter) on the flat runs; a few thousand steps show it.
-_LISTING_EVALUATIONS = 20_000
+LISTING = {"model": "thesis-listing", "backend": "compiled", "method": "ode45",
+           "max_evaluations": 20_000_000}
+"""How the listing runs: as MATLAB/Octave ran it, GNU Octave's ode45 rules (which step through
+the printed code's sign chatter on the flat runs, about 8 million evaluations, seconds
+compiled), on the compiled backend. Without numba the scipy backend stops at its evaluation
+cap on the flat runs and the table says so."""
 
 VARIANTS = ("coulomb", "thesis-listing", *(f"slip:{law}" for law in CONTACT_LAWS), "mujoco")
 """Model variants of the table: the thesis's two models, the slip model with each law, and the
@@ -73,11 +77,16 @@ def run_variants(vehicle: Vehicle, run: str, variants=VARIANTS) -> dict[str, obj
         if model == "mujoco":
             kw = {"backend": "mujoco"}
         elif model == "thesis-listing":
-            kw = {"model": model, "max_evaluations": _LISTING_EVALUATIONS}
+            kw = dict(LISTING)
         else:
             kw = {"model": model}
         try:
-            out[label] = simulate(veh, run, **kw)
+            try:
+                out[label] = simulate(veh, run, **kw)
+            except ImportError:
+                if model != "thesis-listing":
+                    raise
+                out[label] = simulate(veh, run, model=model)  # scipy: stalls on the flat runs
         except SimulationError as e:
             out[label] = e
         except ImportError as e:
