@@ -2,9 +2,12 @@
 
 Methods: any ``solve_ivp`` method (``"RK45"``, Dormand–Prince 5(4), is MATLAB ode45's pair;
 ``"DOP853"``, ``"LSODA"``, ``"Radau"``, ``"BDF"``), or ``"RK4"``: classic fixed-step RK4 with
-steps of at most ``dt`` landing on the output grid. Piecewise inputs are integrated segment by
-segment so that no step straddles a switch. Events: lift-off (terminal when
-``stop_on_liftoff``) and a user ``stop(t, named_state)`` falling through zero.
+steps of at most ``dt`` landing on the output grid, under the accuracy guard of
+:func:`skidsteer.integrate.rk4` (a step too large for ``rtol``/``atol`` is refused with the
+largest step the error estimate accepts, never returned silently wrong). Piecewise inputs are
+integrated segment by segment so that no step straddles a switch. Events: lift-off (terminal
+when ``stop_on_liftoff``) and a user ``stop(t, named_state)`` falling through zero (adaptive
+methods only).
 """
 
 from __future__ import annotations
@@ -68,12 +71,16 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
     else:
         edges = [0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [float(duration)]
         x = x0
-        for t0, t1 in itertools.pairwise(edges):
-            if method.upper() == "RK4":
-                seg_t, seg_x, hit = _rk4(rhs, events, t0, t1, x, dt, output_dt)
-            else:
-                seg_t, seg_x, hit = _adaptive(rhs, events, t0, t1, x, method, rtol, atol,
-                                              output_dt)
+        if method.upper() == "RK4":
+            if events:
+                raise ParameterError("method = 'RK4': stop and stop_on_liftoff need an adaptive "
+                                     "method (lift-off is still reported as events)")
+            seg_t, seg_x = _rk4(rhs, edges, x, dt, rtol, atol, output_dt)
+            ts.append(seg_t)
+            xs.append(seg_x)
+        for t0, t1 in ([] if method.upper() == "RK4" else itertools.pairwise(edges)):
+            seg_t, seg_x, hit = _adaptive(rhs, events, t0, t1, x, method, rtol, atol,
+                                          output_dt)
             ts.append(seg_t)
             xs.append(seg_x)
             x = seg_x[-1]
@@ -118,32 +125,28 @@ def _adaptive(rhs, events, t0, t1, x0, method, rtol, atol, output_dt):
     return t, y, hit
 
 
-def _rk4(rhs, events, t0, t1, x0, dt, output_dt):
-    """Classic RK4 with steps of at most ``dt`` that land on the output grid."""
-    grid = time_grid(t0, t1, output_dt)
-    x = np.asarray(x0, dtype=float)
-    t = t0
-    out_t, out_x = [], []
-    ev_prev = [e(t, x) for e in events]
-    for tg in grid[1:]:
-        n = max(1, math.ceil((tg - t) / dt - 1e-9))
-        h = (tg - t) / n
-        for _ in range(n):
-            k1 = np.asarray(rhs(t, x))
-            k2 = np.asarray(rhs(t + h / 2, x + h / 2 * k1))
-            k3 = np.asarray(rhs(t + h / 2, x + h / 2 * k2))
-            k4 = np.asarray(rhs(t + h, x + h * k3))
-            xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            tn = t + h
-            for i, e in enumerate(events):
-                v = e(tn, xn)
-                if ev_prev[i] > 0 >= v:  # falls through zero: interpolate the crossing
-                    f = ev_prev[i] / (ev_prev[i] - v)
-                    out_t.append(t + f * h)
-                    out_x.append(x + f * (xn - x))
-                    return np.array(out_t), np.array(out_x), (i, t + f * h)
-                ev_prev[i] = v
-            x, t = xn, tn
-        out_t.append(t)
-        out_x.append(x.copy())
-    return np.array(out_t), np.array(out_x).reshape(-1, len(x0)), None
+def _rk4(rhs, edges, x0, dt, rtol, atol, output_dt):
+    """Guarded fixed-step RK4 (:func:`skidsteer.integrate.rk4`, plain Python) over the
+    output grid and the schedule's switch times; the samples after the first."""
+    from .. import integrate as _integrate
+
+    duration = float(edges[-1])
+    ts = np.unique(np.concatenate([time_grid(0.0, duration, output_dt), edges]))
+
+    def deriv(t, y, out, ctx):
+        xd = rhs(t, y)
+        out[:] = xd
+        return True
+
+    try:
+        sol = _integrate.integrate(deriv, (), np.asarray(x0, float), ts, edges=np.asarray(edges),
+                                   method="rk4", h=float(dt), rtol=rtol, atol=atol)
+    except _integrate.StepTooLarge as e:
+        raise SimulationError(
+            f"dt = {dt:g} s is too large for rtol = {rtol:g}, atol = {atol:g}: estimated local "
+            f"error {e.error_ratio:.3g} times the tolerance; use dt <= {e.max_step:.3g} s or an "
+            "adaptive method") from None
+    except _integrate.IntegrationError as e:
+        raise SimulationError(str(e)) from None
+    keep = np.isin(sol.t, time_grid(0.0, duration, output_dt)) | np.isin(sol.t, edges)
+    return sol.t[1:][keep[1:]], sol.y[1:][keep[1:]]
