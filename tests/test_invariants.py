@@ -54,12 +54,15 @@ def test_halving_the_tolerance_moves_the_straight_distance_little(p3at):
     assert abs(b.distance() - a.distance()) < 0.005 * a.distance()
 
 
-def test_fixed_step_rk4_agrees_with_the_adaptive_path(p3at):
-    a = ss.simulate(p3at, "curve")
-    b = ss.simulate(p3at, "curve", method="RK4", dt=1e-3)
-    # RK4 at 1 ms: local error O(dt^5) but the smoothed friction has a 1.4 ms time
-    # constant; 1 mm over a 1.4 m path is what the two integrators must share
+def test_fixed_step_rk4_agrees_with_the_adaptive_path_or_refuses(p3at):
+    """RK4 at 1 ms on the straight run passes its accuracy guard and agrees with the adaptive
+    run within 1 mm (the issue's bound, far above either's error); at 50 ms the guard refuses
+    the run (issue 10: never silently wrong) and says which step it would accept."""
+    a = ss.simulate(p3at, "straight")
+    b = ss.simulate(p3at, "straight", method="RK4", dt=1e-3)
     np.testing.assert_allclose(b.plane_xy, a.plane_xy, atol=1e-3)
+    with pytest.raises(ss.SimulationError, match="too large.*use dt <="):
+        ss.simulate(p3at, "straight", method="RK4", dt=0.05)
 
 
 def _runs(scenario, model):
