@@ -134,20 +134,27 @@ _METHOD_CODES = {"RK45": 0, "ROS": 1, "RK4": 2}
 METHODS = tuple(_METHOD_CODES)
 
 
+def _not_selected(ctx, y0, edges, ts, out, stats, a, b, c, *rest):
+    """Stands in for the integrators a batch does not use, so that only the selected one is
+    compiled (each costs seconds of numba compilation)."""
+    return 3
+
+
+_KERNEL_NAMES = {"RK45": ("dp45_kernel", "dp45"), "ROS": ("ros_kernel", "ros"),
+                 "RK4": ("rk4_kernel", "rk4")}
+
+
 @functools.cache
-def _kernel(model_name: str, parallel: bool):
+def _kernel(model_name: str, method: str, parallel: bool):
     model = _models.get(model_name)
     k = _compiled.kernels(model)
-    bound = {
-        "dp45_kernel": _integrate.bind("dp45", k.derivative, compiled=True,
-                                       key=_compiled.digest()),
-        "ros_kernel": _integrate.bind("ros", k.derivative, compiled=True,
-                                      key=_compiled.digest()),
-        "rk4_kernel": _integrate.bind("rk4", k.derivative, compiled=True,
-                                      key=_compiled.digest()),
-        "params_from_row": _compiled.jit(params_from_row),
-    }
-    return _compiled.jit(batch_kernel, bound, name=f"batch_{model_name}", parallel=parallel)
+    stub = _compiled.jit(_not_selected)
+    bound = {name: stub for name, _ in _KERNEL_NAMES.values()}
+    name, kernel = _KERNEL_NAMES[method]
+    bound[name] = _integrate.bind(kernel, k.derivative, compiled=True, key=_compiled.digest())
+    bound["params_from_row"] = _compiled.jit(params_from_row)
+    return _compiled.jit(batch_kernel, bound, name=f"batch_{model_name}_{kernel}",
+                         parallel=parallel)
 
 
 def _pad(rows, dtype=float):
@@ -247,7 +254,7 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     evals = np.zeros(n)
     mt = ts.shape[1]
     traj = np.empty((n, mt, nx)) if trajectories else np.empty((n, 1, nx))
-    kernel = _kernel(model, parallel)
+    kernel = _kernel(model, method, parallel)
     kernel(x0, prm, int(first.law), int(first.drive), int(first.n_iter), edges, n_edges, ts,
            n_ts, times, lefts, rights, nss, linear, mode_arr, float(dt), float(rtol),
            float(atol), evaluation_cap(duration, max_evaluations), _METHOD_CODES[method], ends,
