@@ -76,7 +76,11 @@ class Replay:
     wheel_left: np.ndarray
     wheel_right: np.ndarray
 
-    def currents(self, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+    REPLAY_EVALUATIONS = 2_000_000
+"""Evaluation cap of one replayed window (a stalled window is an error, not a hang)."""
+
+
+def currents(self, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
         """Motor current magnitude per side, A: ``|τ| / (n K_t G)``."""
         mo = vehicle.motor
         k = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
@@ -134,8 +138,10 @@ def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed") -> Replay
         inputs = SampledTorque(tt, np.repeat(tl[1:], 2), np.repeat(tr[1:], 2), source=w.name)
     else:
         raise ParameterError(f"drive = {drive!r}: must be 'speed' or 'current'")
+    # a log's many speed steps restart the integrator at every tick, and on a slippery
+    # terrain the sliding body is stiff inside the smoothing band: allow for it
     tr_ = simulate(vehicle, inputs=inputs, duration=float(edges[-1]), initial=init,
-                   model="slip", output_dt=dt / SUBSTEPS)
+                   model="slip", output_dt=dt / SUBSTEPS, max_evaluations=REPLAY_EVALUATIONS)
     out = tr_.outputs
     need = m * SUBSTEPS + 1
     if len(tr_.t) < need:

@@ -76,7 +76,7 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
 
 def method_for(mode: str) -> str:
     """The default scipy method for input ``mode``: LSODA where the wheels spin freely (torque
-    and PI modes; the contacts run on the smoothed law, whose wheel-spin mode is stiff inside
+    and PI drive: the contacts run on the smoothed law, whose wheel-spin mode is stiff inside
     the band ``ε``); RK45 where the rims are held or prescribed, whose exact stick switches
     (:mod:`skidsteer.contact`) LSODA's Jacobian reuse does not survive."""
     return "LSODA" if mode in ("torque", "pid") else "RK45"
