@@ -45,6 +45,9 @@ from ..simulate import simulate
 from ..vehicle import ParameterError, Vehicle
 from .drivelog import DriveLog
 
+REPLAY_EVALUATIONS = 2_000_000
+"""Evaluation cap of one replayed window (a stalled window is an error, not a hang)."""
+
 SUBSTEPS = 4
 """Model output samples per log interval (their mean is compared with the log)."""
 
@@ -76,11 +79,7 @@ class Replay:
     wheel_left: np.ndarray
     wheel_right: np.ndarray
 
-    REPLAY_EVALUATIONS = 2_000_000
-"""Evaluation cap of one replayed window (a stalled window is an error, not a hang)."""
-
-
-def currents(self, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+    def currents(self, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
         """Motor current magnitude per side, A: ``|τ| / (n K_t G)``."""
         mo = vehicle.motor
         k = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
