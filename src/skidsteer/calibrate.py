@@ -52,7 +52,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .scenarios import QUANTITIES, get
 from .simulate import SimulationError, simulate
@@ -385,6 +384,8 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
     -------
     Fit
     """
+    from scipy.optimize import least_squares
+
     names, runs = tuple(names), tuple(runs)
     _check(names, runs)
     if starts_per_parameter < 1 or local_fits < 1:

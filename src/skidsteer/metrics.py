@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 
 def path_length(points: np.ndarray) -> float:
@@ -57,6 +56,8 @@ def fit_circle(points: np.ndarray) -> tuple[np.ndarray, float, float]:
 
     def resid(q):
         return np.hypot(x - q[0], y - q[1]) - q[2]
+
+    from scipy.optimize import least_squares
 
     res = least_squares(resid, np.array([*c0, r0 if r0 > 0 else scale]), x_scale=scale)
     c, r = res.x[:2], abs(float(res.x[2]))

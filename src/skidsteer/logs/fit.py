@@ -40,8 +40,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.optimize import least_squares, minimize_scalar
 
 from ..vehicle import ParameterError, Vehicle
 from .drivelog import DriveLog
@@ -198,6 +196,9 @@ class TerrainFit:
 def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
                 names: list[str] | None = None, polish: bool = False) -> TerrainFit:
     """Stages 1 and 2 (module docstring) on the ticks of runs ``train`` (default all)."""
+    from scipy.interpolate import CubicSpline
+    from scipy.optimize import least_squares, minimize_scalar
+
     vehicle = _base(vehicle)
     runs = sorted(set(s.run.tolist())) if train is None else list(train)
     mask = np.isin(s.run, runs)
