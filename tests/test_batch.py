@@ -65,3 +65,12 @@ def test_unknown_parameter_is_rejected(p3at):
         batch.simulate_batch(p3at, "curve", {"mass.inertia": [1.0]})
     with pytest.raises(ss.ParameterError, match="positive"):
         batch.simulate_batch(p3at, "curve", {"mass.mass": [12.0, -1.0]})
+
+
+def test_progress_counts_every_run_once(p3at):
+    calls: list[tuple[int, int]] = []
+    res = batch.simulate_batch(p3at, "curve", {"mass.mass": [11.5, 12.0, 12.5]}, duration=0.5,
+                               progress=lambda d, t: calls.append((d, t)), progress_every=1e-3)
+    assert calls[-1] == (3, 3) and res.end_states.shape[0] == 3
+    assert all(0 <= d <= 3 and t == 3 for d, t in calls)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)

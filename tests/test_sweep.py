@@ -60,6 +60,8 @@ def test_cli_sweep_writes_parquet_summary_and_plot(tmp_path, capsys):
 def test_bad_spec_is_a_parameter_error():
     with pytest.raises(ss.ParameterError, match="distribution"):
         sweep.check_spec({**SPEC, "parameters": {"mass.mass": {"distribution": "cauchy"}}})
+    with pytest.raises(ss.ParameterError, match="rtol = 0"):
+        sweep.check_spec({**SPEC, "rtol": 0})
 
 
 def test_dask_cluster_gives_the_local_results(tmp_path):
@@ -72,3 +74,35 @@ def test_dask_cluster_gives_the_local_results(tmp_path):
                                  scheduler=cluster.scheduler_address)
     for k in local:  # same samples, same compiled per-run code: bit-identical
         np.testing.assert_array_equal(remote[k], local[k])
+
+
+@pytest.mark.parametrize("model,method", [("coulomb", "RK45"), ("slip", "ROS")])
+def test_sweep_reports_progress_in_runs_for_every_batch_model(tmp_path, model, method):
+    spec = sweep.check_spec({**SPEC, "samples": 6, "model": model, "method": method,
+                             "rtol": 1e-4, "atol": 1e-7})
+    calls: list[tuple[int, int]] = []
+    cols = sweep.run_sweep(spec, tmp_path / "r.csv", chunk=4,
+                           progress=lambda d, t: calls.append((d, t)))
+    assert calls[0] == (0, 6) and calls[-1] == (6, 6)
+    assert {t for _, t in calls} == {6}  # counted in runs, not chunks
+    assert (4, 6) in calls  # the end of the first chunk (4 runs)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert np.all(np.isfinite(cols["end_x"]))
+
+
+def test_progress_bar_shows_rate_and_time_left():
+    import io
+
+    now = [100.0]
+    out = io.StringIO()
+    bar = sweep.ProgressBar(out, clock=lambda: now[0])
+    bar(200, 1000)  # resumed: 200 runs saved before, not counted in the rate
+    now[0] += 4.0
+    bar(600, 1000)  # 400 runs in 4 s: 100 runs/s, 400 left -> 4 s
+    line = out.getvalue().split("\r")[-1]
+    assert "600/1,000 runs" in line and "100 runs/s" in line and "4 s left" in line
+    now[0] += 4.0
+    bar(1000, 1000)
+    assert out.getvalue().endswith("\n")
+    assert sweep.format_seconds(185) == "3 min 05 s" and sweep.format_seconds(7620) == \
+        "2 h 07 min"

@@ -18,6 +18,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,8 +101,9 @@ def params_from_row(r, law, drive, n_iter):
 
 def batch_kernel(x0s, prm, law, drive, n_iter, edges, n_edges, ts, n_ts, times, lefts, rights,
                  nss, linear, modes, h, rtol, atol, cap, method, ends, status, evals, traj,
-                 store):
-    """Run ``prm.shape[0]`` runs in parallel (rows of 1-row tables are shared by all)."""
+                 store, done):
+    """Run ``prm.shape[0]`` runs in parallel (rows of 1-row tables are shared by all);
+    ``done[i]`` is set to 1 when run ``i`` has finished (read by a progress thread)."""
     n = prm.shape[0]
     nx = x0s.shape[1]
     for i in prange(n):
@@ -128,6 +131,7 @@ def batch_kernel(x0s, prm, law, drive, n_iter, edges, n_edges, ts, n_ts, times, 
         evals[i] = stats[0]
         if store:
             traj[i, :n_ts[si]] = out
+        done[i] = 1
 
 
 _METHOD_CODES = {"RK45": 0, "ROS": 1, "RK4": 2}
@@ -150,6 +154,24 @@ def _kernel(model_name: str, parallel: bool):
     return _compiled.jit(batch_kernel, bound, name=f"batch_{model_name}", parallel=parallel)
 
 
+def _with_progress(kernel, args, done, progress, every):
+    """Run ``kernel(*args)`` while a watcher thread reports ``progress(done.sum(), n)``."""
+    stop = threading.Event()
+
+    def watch():
+        while not stop.wait(every):
+            progress(int(done.sum()), done.shape[0])
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        kernel(*args)
+    finally:
+        stop.set()
+        watcher.join()
+    progress(int(done.sum()), done.shape[0])
+
+
 def _pad(rows, dtype=float):
     k = max(len(r) for r in rows)
     out = np.zeros((len(rows), k), dtype=dtype)
@@ -164,7 +186,9 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
                    initial: InitialState | None = None, method: str = "RK45",
                    rtol: float = 1e-6, atol: float = 1e-9, dt: float = 1e-3,
                    output_dt: float = 0.01, options=None, trajectories: bool = False,
-                   parallel: bool = True, max_evaluations: int | None = None) -> BatchResult:
+                   parallel: bool = True, max_evaluations: int | None = None,
+                   progress: Callable[[int, int], None] | None = None,
+                   progress_every: float = 0.5) -> BatchResult:
     """Run ``model`` for N parameter sets and/or N input schedules.
 
     Parameters
@@ -180,6 +204,9 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     trajectories : also return the sampled states, (N, M, n).
     parallel : spread the runs over all cores (``numba.prange``); False runs them in the
         calling thread (without the GIL), for callers that parallelise themselves.
+    progress : ``f(done, total)`` in runs, called from a watcher thread every
+        ``progress_every`` seconds while the runs go (the kernel releases the GIL), and once
+        at the end from the calling thread.
 
     Raises
     ------
@@ -248,10 +275,15 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     mt = ts.shape[1]
     traj = np.empty((n, mt, nx)) if trajectories else np.empty((n, 1, nx))
     kernel = _kernel(model, parallel)
-    kernel(x0, prm, int(first.law), int(first.drive), int(first.n_iter), edges, n_edges, ts,
-           n_ts, times, lefts, rights, nss, linear, mode_arr, float(dt), float(rtol),
-           float(atol), evaluation_cap(duration, max_evaluations), _METHOD_CODES[method], ends,
-           status, evals, traj, trajectories)
+    done = np.zeros(n, dtype=np.uint8)
+    args = (x0, prm, int(first.law), int(first.drive), int(first.n_iter), edges, n_edges, ts,
+            n_ts, times, lefts, rights, nss, linear, mode_arr, float(dt), float(rtol),
+            float(atol), evaluation_cap(duration, max_evaluations), _METHOD_CODES[method],
+            ends, status, evals, traj, trajectories, done)
+    if progress is None:
+        kernel(*args)
+    else:
+        _with_progress(kernel, args, done, progress, progress_every)
     bad = np.flatnonzero(status != _integrate.OK)
     if bad.size:
         i = int(bad[0])

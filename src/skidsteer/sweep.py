@@ -7,6 +7,8 @@ Spec (TOML)::
     vehicle = "robot.toml"         # optional, relative to the spec; default the Pioneer 3-AT
     model = "slip"                 # optional: "coulomb" (default) or "slip"
     method = "RK45"                # optional: "RK45" (default, adaptive), "ROS" or "RK4"
+    rtol = 1e-6                    # optional tolerances (default 1e-6, 1e-9; RK4's guard too)
+    atol = 1e-9
     dt = 0.001                     # optional RK4 step, s (RK4 refuses a step too large)
     seed = 1                       # optional; --seed overrides
     [parameters."tyre.friction_coefficient"]
@@ -36,6 +38,7 @@ import math
 import os
 import shutil
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -56,7 +59,8 @@ def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     """Validate a spec table (layout in the module docstring); returns a normalised copy."""
     from .batch import BATCH_MODELS, METHODS, PARAMETERS
 
-    allowed = {"scenario", "samples", "vehicle", "model", "method", "dt", "seed", "parameters"}
+    allowed = {"scenario", "samples", "vehicle", "model", "method", "dt", "rtol", "atol", "seed",
+               "parameters"}
     check_keys(data, "sweep", allowed, required=("scenario", "samples", "parameters"))
     n = data["samples"]
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
@@ -91,6 +95,12 @@ def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     dt = data.get("dt", 1e-3)
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not dt > 0:
         raise ParameterError(f"dt = {dt!r} s: must be positive")
+    tols = {}
+    for name, default in (("rtol", 1e-6), ("atol", 1e-9)):
+        v = data.get(name, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0 < v < math.inf):
+            raise ParameterError(f"{name} = {v!r}: must be a positive finite number")
+        tols[name] = float(v)
     model = data.get("model", "coulomb")
     if model not in BATCH_MODELS:
         raise ParameterError(f"model = {model!r}: must be one of {list(BATCH_MODELS)}")
@@ -98,7 +108,7 @@ def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     if method not in METHODS:
         raise ParameterError(f"method = {method!r}: must be one of {list(METHODS)}")
     spec = {"scenario": str(data["scenario"]), "samples": n, "dt": float(dt), "model": model,
-            "method": method,
+            "method": method, **tols,
             "parameters": out, "seed": data.get("seed"), "vehicle": data.get("vehicle")}
     base = Path(base_dir)
     if spec["scenario"].endswith(".toml"):
@@ -121,13 +131,17 @@ def draw(spec: dict, seed: int | None) -> dict[str, np.ndarray]:
     return out
 
 
-def run_chunk(spec: dict, samples: dict[str, np.ndarray], parallel: bool = True) -> dict:
-    """One chunk's result columns (the unit of work, local or a Dask task)."""
+def run_chunk(spec: dict, samples: dict[str, np.ndarray], parallel: bool = True,
+              progress: Callable[[int, int], None] | None = None) -> dict:
+    """One chunk's result columns (the unit of work, local or a Dask task); ``progress(done,
+    total)`` in runs of this chunk while it goes (:func:`skidsteer.batch.simulate_batch`)."""
     from . import batch, vehicle
 
     v = vehicle.load_or_preset(spec["vehicle"])
     res = batch.simulate_batch(v, spec["scenario"], samples, model=spec["model"],
-                               method=spec["method"], dt=spec["dt"], parallel=parallel)
+                               method=spec["method"], dt=spec["dt"],
+                               rtol=spec.get("rtol", 1e-6), atol=spec.get("atol", 1e-9),
+                               parallel=parallel, progress=progress)
     return res.columns()
 
 
@@ -156,7 +170,9 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
     chunk : samples per chunk (unit of resumption and of Dask tasks).
     seed : overrides the spec's seed.
     scheduler : Dask scheduler address (``tcp://...``); None runs in-process on all cores.
-    progress : ``f(done, total)`` after each chunk, in chunks.
+    progress : ``f(done, total)`` in runs (samples): while a local chunk runs (about every
+        0.5 s) and after each chunk; with Dask, after each chunk. Runs of chunks saved by an
+        earlier, interrupted sweep count as done from the start.
     on_chunk : ``f(index)`` after chunk ``index`` has been computed and saved.
     """
     out = Path(output)
@@ -179,18 +195,18 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
     atomic_write_text(stamp, fp)
     path = [parts / f"chunk-{k:06d}.npz" for k in range(len(bounds))]
     todo = [k for k in range(len(bounds)) if not path[k].exists()]
-    done = len(bounds) - len(todo)
+    done = n - sum(bounds[k][1] - bounds[k][0] for k in todo)
     if progress:
-        progress(done, len(bounds))
+        progress(done, n)
 
     def finish(k, cols):
         nonlocal done
         _save_part(path[k], cols)
-        done += 1
+        done += bounds[k][1] - bounds[k][0]
         if on_chunk:
             on_chunk(k)
         if progress:
-            progress(done, len(bounds))
+            progress(done, n)
 
     def piece(k):
         a, b = bounds[k]
@@ -198,7 +214,8 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
 
     if scheduler is None:
         for k in todo:
-            finish(k, run_chunk(spec, piece(k)))
+            inner = None if progress is None else (lambda d, _t, base=done: progress(base + d, n))
+            finish(k, run_chunk(spec, piece(k), progress=inner))
     else:
         _run_dask(scheduler, spec, todo, piece, finish)
     loaded = []
@@ -275,12 +292,37 @@ def scatter(cols: dict[str, np.ndarray], path: str | os.PathLike) -> None:
     plt.close(fig)
 
 
-def _bar(done: int, total: int) -> None:
-    width = 30
-    fill = width * done // max(total, 1)
-    end = "\n" if done == total else ""
-    print(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {done}/{total} chunks", end=end,
-          file=sys.stderr, flush=True)
+class ProgressBar:
+    """``f(done, total)`` progress in runs on stderr: a bar, runs done, the rate (runs/s, over
+    this session's runs) and the time left at that rate."""
+
+    def __init__(self, stream=None, clock: Callable[[], float] = time.monotonic):
+        self.stream, self.clock = stream, clock
+        self.start: tuple[float, int] | None = None
+
+    def __call__(self, done: int, total: int) -> None:
+        now = self.clock()
+        if self.start is None:
+            self.start = (now, done)
+        t0, d0 = self.start
+        rate = (done - d0) / (now - t0) if now > t0 and done > d0 else None
+        left = ("" if rate is None else f", {rate:,.0f} runs/s, "
+                f"{format_seconds((total - done) / rate)} left")
+        width = 30
+        fill = width * done // max(total, 1)
+        end = "\n" if done == total else ""
+        print(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {done:,}/{total:,} runs{left}   ",
+              end=end, file=self.stream or sys.stderr, flush=True)
+
+
+def format_seconds(s: float) -> str:
+    """``"42 s"``, ``"3 min 05 s"``, ``"2 h 07 min"``."""
+    s = max(0, round(s))
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {s % 3600 // 60:02d} min"
 
 
 def cmd_sweep(args) -> int:
@@ -288,7 +330,7 @@ def cmd_sweep(args) -> int:
     spec = load_spec(args.spec)
     check_output(args.plot, "--plot")
     cols = run_sweep(spec, args.output, chunk=args.chunk, seed=args.seed,
-                     scheduler=args.scheduler, progress=_bar)
+                     scheduler=args.scheduler, progress=ProgressBar())
     print(summary(cols))
     print(f"wrote {args.output}")
     if args.plot:
