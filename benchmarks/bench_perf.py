@@ -139,7 +139,10 @@ def single(args) -> dict:
             r["scipy best"] = dict(r[f"scipy {best}"], method=best)
             for m in ("RK45", "ROS"):
                 t0 = time.perf_counter()
-                ss.simulate(v, scen, model=model, backend="compiled", method=m)
+                try:
+                    ss.simulate(v, scen, model=model, backend="compiled", method=m)
+                except ss.SimulationError:
+                    pass  # recorded by timed() below
                 r[f"first call compiled {m}_s"] = time.perf_counter() - t0
                 timed(f"compiled {m}", lambda m=m, scen=scen, model=model: ss.simulate(
                     v, scen, model=model, backend="compiled", method=m))
@@ -165,7 +168,8 @@ def single(args) -> dict:
             r["mujoco backend"] = {"wall_s": wall, "model_difference_m":
                                    dist(tr.plane_xy[-1], ref_xy)}
             print(f"  {key:16s} {'mujoco backend':22s} {wall * 1e3:10.2f} ms", flush=True)
-            fastest = min(("compiled RK45", "compiled ROS"), key=lambda k: r[k]["wall_s"])
+            fastest = min((k for k in ("compiled RK45", "compiled ROS") if "wall_s" in r[k]),
+                          key=lambda k: r[k]["wall_s"])
             r["ratios"] = {
                 "fastest compiled": fastest,
                 "best_scipy_over_compiled": r["scipy best"]["wall_s"] / r[fastest]["wall_s"],

@@ -122,7 +122,7 @@ def test_listing_runs_past_the_scipy_collapse_under_ode45():
         return all(math.isfinite(v) for v in da)
 
     # The first 0.035 s of the flat straight run (where simulate()'s RK45 stalled at 0.03 s);
-    # the whole 5 s takes ~7 M evaluations in Python (benchmarks/bench_integrators.py).
+    # the whole 5 s takes ~7 M evaluations in Python (measured when this test was written).
     ts = np.linspace(0, 0.035, 8)
     sol = I.integrate(lderiv, (3.4362, 3.4362, p), np.zeros(12), ts, method="ode45",
                       rtol=1e-3, atol=1e-6, max_evals=math.inf, max_step=0.5)
