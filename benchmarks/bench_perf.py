@@ -69,8 +69,8 @@ TIGHT = {"rtol": 1e-9, "atol": 1e-12}
 """The tight reference's tolerances (compiled RK45, i.e. scipy's RK45 step for step)."""
 AGREE_M = 1e-3
 """Agreement required of a "best" method with the tight reference, m (issue 10: 1 mm)."""
-BIG_EVALS = 10**8
-"""Evaluation cap of the tight references (stiff inputs take ~1e6 evaluations per 5 s)."""
+BIG_EVALS = 5 * 10**6
+"""Evaluation cap of the tight references (stiff slip inputs take up to ~1e6 per 5 s)."""
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -207,6 +207,17 @@ def schedule(c):
     return cls(c["left"], c["right"])
 
 
+def _reference(c, model):
+    """Tight reference: RK45 at rtol 1e-9; where it stalls, ROS at the same tolerances; NaN
+    (counted as a missing reference) where both stall."""
+    for method in ("RK45", "ROS"):
+        try:
+            return _batch_one(c, model, method, TIGHT["rtol"], TIGHT["atol"])
+        except ss.SimulationError:
+            continue
+    return np.full(2, np.nan), "no reference"
+
+
 def _batch_one(c, model, method, rtol, atol):
     r = batch.simulate_batch(ss.pioneer3at(), None, inputs=[schedule(c)], model=model,
                              terrain=c["terrain"], duration=5.0, output_dt=5.0, method=method,
@@ -248,11 +259,11 @@ def accuracy(args) -> dict:
     out = {"cases": len(cases), "seed": args.seed, "settings": {}}
     for model in MODELS:
         t0 = time.perf_counter()
-        refs = pooled(lambda c, model=model: _batch_one(c, model, "RK45", TIGHT["rtol"],
-                                                        TIGHT["atol"]), cases, args.workers)
+        refs = pooled(lambda c, model=model: _reference(c, model), cases, args.workers)
         print(f"  {model}: {len(cases)} tight references in {time.perf_counter() - t0:.0f} s",
               flush=True)
         ref_xy = np.array([r[0] for r in refs])
+        out[f"references missing ({model})"] = int(np.isnan(ref_xy[:, 0]).sum())
         runs = {f"compiled {m} ({model})": lambda c, m=m, model=model: _single_one(c, model, m)
                 for m in ("RK45", "ROS")}
         if model == "slip":
