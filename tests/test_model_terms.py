@@ -1,0 +1,514 @@
+"""Issue 15: each term of the ``coulomb`` and ``slip`` models pinned by a closed form.
+
+Every test evaluates a model's right-hand side ``rhs(y, cmd_left, cmd_right, mode, p)`` at one
+state (no integration: milliseconds, so the mutation run can afford them) and compares the
+accelerations and outputs with values derived in its docstring from the physics, written out
+here again and not taken from the code:
+
+* body axes REP-103 at the CG; wheels 1 FL, 2 FR, 3 RL, 4 RR at ``(xᵢ, yᵢ) = (a, t/2),
+  (a, −t/2), (−b, t/2), (−b, −t/2)``;
+* slip of contact i (contact point relative to the rim), ``sᵢ = (vx − wz yᵢ − u_side,
+  vy + wz xᵢ)``, u the side's rim speed (0 for held wheels);
+* a sliding contact (|sᵢ| beyond the smoothing band ε) carries the Coulomb force on the ellipse
+  ``Fᵢ = −Nᵢ M² sᵢ/|M sᵢ|``, ``M = diag(µx, µy)`` (the circle for µx = µy);
+* equations of motion of the planar body, ``m (v̇x − wz vy) = ΣFx + m gx``,
+  ``m (v̇y + wz vx) = ΣFy + m gy``, ``Izz ẇz = Σ (xᵢ Fyᵢ − yᵢ Fxᵢ)``;
+* a side's wheels, ``j u̇ = τ/r − X_side − fr N_side sign(u)``, ``j = J/r²`` (0 for coulomb);
+* gravity in body axes on a plane of slope α rising towards azimuth β, at heading ψ
+  (δ = ψ − β): ``g_B = (−g sin α cos δ, g sin α sin δ, −g cos α)``;
+* loads: the thesis's product split (3.1.1) with load transfer from the tyre force per unit
+  mass ``A = ΣF/m``: ``N_f = (b W_n − h m A_x)/L``, ``N_r = (a W_n + h m A_x)/L``,
+  ``f_L = ½ − h m A_y/(t W_n)``, ``W_n = −m g_z``; ``N₁ = N_f f_L`` and so on.
+
+Tolerances: the sliding loads and forces are a fixed point solved to 1e-12 g, the rim-speed
+root to 1e-12 m/s; every comparison below is relative 1e-9 (or absolute 1e-9 of the quantity's
+scale, 100 N and 10 m/s²), a thousand times that and a millionth of any planted bug's effect
+(the smallest, Ixx for Izz or the lateral µ for µ, move their terms by 16 % or more).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import skidsteer as ss
+from skidsteer.contact import MODE_CODES, OUTPUT_NAMES
+from skidsteer.models import coulomb, slip
+from skidsteer.vehicle import STANDARD_GRAVITY as G
+
+TORQUE, HOLD, SPEED, PID = (MODE_CODES[k] for k in ("torque", "hold", "speed", "pid"))
+REL = 1e-9  # module docstring
+ABS_N = 1e-7  # N: 1e-9 of the forces' scale (100 N)
+ABS_A = 1e-8  # m/s², rad/s²: 1e-9 of 10
+
+
+# ---- the physics written out again (module docstring) ---------------------------------------
+
+def geometry(v):
+    g = v.geometry
+    a, b, ht = g.cg_to_front_axle, g.cg_to_rear_axle, g.track / 2
+    return np.array([a, a, -b, -b]), np.array([ht, -ht, ht, -ht])
+
+
+def gravity_body(plane, heading):
+    d = heading - plane.uphill
+    return np.array([-G * math.sin(plane.slope) * math.cos(d),
+                     G * math.sin(plane.slope) * math.sin(d), -G * math.cos(plane.slope)])
+
+
+def loads(v, gb, ax, ay):
+    """The product split with load transfer (module docstring), wheels 1..4."""
+    m, g = v.mass.mass, v.geometry
+    a, b, t, h = g.cg_to_front_axle, g.cg_to_rear_axle, g.track, g.cg_height
+    wn = -m * gb[2]
+    nf = (b * wn - h * m * ax) / (a + b)
+    nr = (a * wn + h * m * ax) / (a + b)
+    fl = 0.5 - h * m * ay / (t * wn)
+    return np.array([nf * fl, nf * (1 - fl), nr * fl, nr * (1 - fl)])
+
+
+def sliding(v, gb, vx, vy, wz, rims, mux, muy):
+    """Loads and Coulomb forces of four sliding contacts, the loads' dependence on the forces
+    (through A) solved by plain iteration (a contraction: h µ/L < 1 here)."""
+    x, y = geometry(v)
+    u = np.array([rims[0], rims[1], rims[0], rims[1]])
+    sx, sy = vx - wz * y - u, vy + wz * x
+    assert np.all(np.hypot(sx, sy) > 0.05)  # every contact slides, far beyond ε
+    unit = -np.array([mux**2 * sx, muy**2 * sy]) / np.hypot(mux * sx, muy * sy)
+    m = v.mass.mass
+    n = loads(v, gb, 0.0, 0.0)
+    for _ in range(200):
+        f = unit * n
+        n = loads(v, gb, f[0].sum() / m, f[1].sum() / m)
+    return n, unit * n
+
+
+def accelerations(v, gb, vx, vy, wz, fx, fy):
+    """Equations of motion of the planar body (module docstring)."""
+    x, y = geometry(v)
+    m = v.mass.mass
+    return (fx.sum() / m + gb[0] + wz * vy, fy.sum() / m + gb[1] - wz * vx,
+            (x * fy - y * fx).sum() / v.mass.izz)
+
+
+def named(out):
+    return dict(zip(OUTPUT_NAMES, out))
+
+
+def wheel(o, key):
+    return np.array([o[f"{key}{i}"] for i in range(1, 5)])
+
+
+def close(actual, expected, abs_tol):
+    np.testing.assert_allclose(actual, expected, rtol=REL, atol=abs_tol)
+
+
+# ---- the variants: model, vehicle, (µx, µy) ---------------------------------------------------
+
+def low_cg(v):
+    """The CG lowered to 0.12 m so that full traction (A_x = µg) keeps the front wheels down
+    (the preset's h µ = 0.1221 m exceeds b = 0.122 m: its front axle lifts off)."""
+    return v.with_changes(**{"geometry.cg_height": 0.12})
+
+
+VARIANTS = ["coulomb", "slip-circle", "slip-anisotropic"]
+
+
+CONVERGED = ss.ModelOptions(load_iterations=200)
+"""Enough fixed-point passes for the sliding loads to converge to the code's own 1e-12 g stop:
+the default 6 passes leave up to 2e-4 of the load in a held-wheel spin (contraction ≈ 0.3 a
+pass; :func:`test_default_load_iterations_are_within_a_thousandth`)."""
+
+
+def variant(p3at, name, plane=ss.FLAT):
+    """``(model module, vehicle, params, µx, µy)``, the sliding loads converged."""
+    mu = p3at.tyre.friction_coefficient
+    if name == "coulomb":
+        return coulomb, p3at, coulomb.params(p3at, plane, CONVERGED), mu, mu
+    law = name.split("-", 1)[1]
+    v = p3at.with_changes(**{"contact.law": "friction-circle" if law == "circle" else law})
+    muy = mu if law == "circle" else v.contact.lateral_friction_coefficient
+    assert muy != mu or law == "circle"  # the preset's lateral µ differs (0.588 vs 0.506)
+    return slip, v, slip.params(v, plane, CONVERGED), mu, muy
+
+
+def state(model, v, heading, vx, vy, wz, rims=(0.0, 0.0), integrals=(0.0, 0.0)):
+    r = v.geometry.wheel_radius
+    if model is coulomb:
+        return [0.0, 0.0, heading, vx, vy, wz, *integrals]
+    return [0.0, 0.0, heading, vx, vy, wz, rims[0] / r, rims[1] / r, *integrals]
+
+
+# ---- held wheels: sliding contacts, the EOM, the contact velocities, yaw --------------------
+
+SLOPED = ss.Plane.from_degrees(12.0, 40.0)
+
+
+@pytest.mark.parametrize("name", VARIANTS)
+@pytest.mark.parametrize("plane,heading", [(ss.FLAT, 0.0), (SLOPED, 1.0), (SLOPED, -2.3)])
+@pytest.mark.parametrize("vel", [(0.0, 0.0, 2.0), (0.4, -0.3, 1.2), (-0.5, 0.35, -0.8)])
+def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plane, heading,
+                                                                 vel):
+    """Wheels held (u = 0), the body sliding and spinning: every contact's slip is
+    ``(vx − wz yᵢ, vy + wz xᵢ)`` (a ≠ b on the preset: 0.138 vs 0.122 m, so front and rear
+    slide at different lateral speeds), its force the Coulomb force on the friction ellipse
+    (lengthwise µx = µ of the tyre, sideways µy, the lateral µ of ``[contact]`` for the
+    anisotropic law), its load the product split with the transfer the forces cause, on a
+    plane at a general uphill azimuth and heading (normal load ``m g cos α``). The
+    accelerations are the planar body's equations of motion with Izz (0.4101 kg m², not Ixx
+    0.1961); ``(0, 0, 2)`` is a held-wheel spin, which decays at the Coulomb moment
+    ``Σ µNᵢ |rᵢ|`` over Izz on flat ground (isotropic friction). Locked wheels do not roll, so the brakes' torque
+    is ``r X_side`` (no rolling resistance)."""
+    model, v, p, mux, muy = variant(p3at, name, plane)
+    gb = gravity_body(plane, heading)
+    n, f = sliding(v, gb, *vel, (0.0, 0.0), mux, muy)
+    dy, out = model.rhs(state(model, v, heading, *vel), 0.0, 0.0, HOLD, p)
+    o = named(out)
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), f[0], ABS_N)
+    close(wheel(o, "Fy"), f[1], ABS_N)
+    assert sum(wheel(o, "N")) == pytest.approx(v.mass.mass * G * math.cos(plane.slope), rel=REL)
+    close(dy[3:6], accelerations(v, gb, *vel, f[0], f[1]), ABS_A)
+    if vel[:2] == (0.0, 0.0) and plane is ss.FLAT and mux == muy:
+        x, y = geometry(v)
+        moment = -math.copysign(1.0, vel[2]) * mux * (n * np.hypot(x, y)).sum()
+        assert dy[5] == pytest.approx(moment / v.mass.izz, rel=REL)
+    r = v.geometry.wheel_radius
+    assert o["tau_left"] == pytest.approx(r * (f[0][0] + f[0][2]), rel=REL, abs=ABS_N)
+    assert o["tau_right"] == pytest.approx(r * (f[0][1] + f[0][3]), rel=REL, abs=ABS_N)
+    assert o["stuck"] == 0.0
+    if model is slip:
+        assert dy[6:8] == (0.0, 0.0)  # held: the rims do not accelerate
+
+
+@pytest.mark.xfail(strict=True, reason="found by this test: the default 6 load passes stop "
+                   "0.9-1.7 % short of the fixed point in a held spin on 12 deg (contraction "
+                   "0.55-0.7 a pass, 30-50 passes to the 1e-12 g stop); the published "
+                   "figures move under 5e-4 (slip curve) when it is raised to 60")
+@pytest.mark.parametrize("name", VARIANTS)
+def test_default_load_iterations_are_within_a_thousandth(p3at, name):
+    """The default 6 fixed-point passes of the sliding loads (a numerical setting) should
+    leave the loads of a held-wheel spin on the 12° plane within 1e-3 of the converged ones
+    (``contact`` promises a stop at 1e-12 g)."""
+    model, v, p, _, _ = variant(p3at, name, SLOPED)
+    y = state(model, v, 1.0, 0.0, 0.0, 2.0)
+    default = model.params(v, SLOPED)
+    n = wheel(named(model.rhs(y, 0.0, 0.0, HOLD, p)[1]), "N")
+    n6 = wheel(named(model.rhs(y, 0.0, 0.0, HOLD, default)[1]), "N")
+    np.testing.assert_allclose(n6, n, rtol=1e-3)
+    assert np.max(np.abs(n6 / n - 1)) > 1e-9  # the default really stops short
+
+
+@pytest.mark.parametrize("name", VARIANTS)
+@pytest.mark.parametrize("heading", [0.0, 1.0, 2.0, -2.6])
+def test_held_wheels_hold_a_robot_at_rest_on_a_slope(p3at, name, heading):
+    """Wheels held, at rest on 10° rising towards azimuth 0.7 rad, below every friction angle
+    (tan 10° = 0.18 < µ): static friction holds, so the accelerations vanish, the tyre forces
+    cancel the in-plane gravity (ΣFx = −m g_x, ΣFy = −m g_y) with no net moment about the CG,
+    the loads are the static split (A = −g_B: m g cos α in total, front/rear and left/right
+    shifted by the slope's components), and each side's and axle's force sums are shared by
+    their two contacts in proportion to the loads (thesis 3.1.1)."""
+    plane = ss.Plane.from_degrees(10.0, math.degrees(0.7))
+    model, v, p, mux, muy = variant(p3at, name, plane)
+    gb = gravity_body(plane, heading)
+    dy, out = model.rhs(state(model, v, heading, 0.0, 0.0, 0.0), 0.0, 0.0, HOLD, p)
+    o = named(out)
+    m = v.mass.mass
+    n, fx, fy = wheel(o, "N"), wheel(o, "Fx"), wheel(o, "Fy")
+    assert o["stuck"] == 1.0
+    close(dy[3:6], (0.0, 0.0, 0.0), ABS_A)
+    close(n, loads(v, gb, -gb[0], -gb[1]), ABS_N)
+    assert fx.sum() == pytest.approx(-m * gb[0], rel=REL)
+    assert fy.sum() == pytest.approx(-m * gb[1], rel=REL)
+    x, y = geometry(v)
+    assert (x * fy - y * fx).sum() == pytest.approx(0.0, abs=ABS_N)
+    assert fx[0] / fx[2] == pytest.approx(n[0] / n[2], rel=REL)  # left side, like the loads
+    assert fx[1] / fx[3] == pytest.approx(n[1] / n[3], rel=REL)
+    assert fy[0] / fy[1] == pytest.approx(n[0] / n[1], rel=REL)  # front axle
+    assert fy[2] / fy[3] == pytest.approx(n[2] / n[3], rel=REL)
+    assert np.all(np.hypot(fx / mux, fy / muy) <= n)  # within each friction set
+
+
+# ---- free wheels on a slope (coulomb: massless wheels, exact stick) -------------------------
+
+@pytest.mark.parametrize("slope_deg,delta,holds", [
+    (20.0, 1.5, True),     # |g_x| = g sin 20° cos 1.5 = 0.024 g < fr g cos 20° = 0.040 g
+    (20.0, 1.0, False),    # g_x = −0.18 g: rolls backwards against fr g cos α
+    (15.0, -2.2, False),   # g_x = +0.15 g: rolls forwards, across a roll slope
+])
+def test_free_wheels_parked_on_a_slope_hold_or_roll_against_rolling_resistance(
+        p3at, slope_deg, delta, holds):
+    """Coulomb model, free wheels, no torque, at rest on a plane at a general azimuth (0.4 rad)
+    and heading (δ from uphill): the contacts stick laterally (|g_y| < µ g cos α), so
+    ``v̇y = ẇz = 0``; lengthwise the wheels stand still while the downhill component g_x is
+    within the static rolling resistance ``fr g cos α``, otherwise they roll at
+    ``v̇x = g_x − sign(g_x) fr g cos α``, each side resisted by ``fr N_side`` of its own
+    load (``X_side = −sign(g_x) fr N_side``, massless wheels, no torque). Loads: the split
+    with ``A = (v̇x − g_x, −g_y)``."""
+    plane = ss.Plane(math.radians(slope_deg), 0.4)
+    heading = 0.4 + delta
+    v, fr = p3at, p3at.tyre.rolling_resistance
+    p = coulomb.params(v, plane)
+    gb = gravity_body(plane, heading)
+    dy, out = coulomb.rhs(state(coulomb, v, heading, 0.0, 0.0, 0.0), 0.0, 0.0, TORQUE, p)
+    o = named(out)
+    n, fx, fy = wheel(o, "N"), wheel(o, "Fx"), wheel(o, "Fy")
+    m = v.mass.mass
+    assert o["stuck"] == 1.0
+    assert abs(gb[1]) < v.tyre.friction_coefficient * -gb[2]  # laterally within friction
+    dvx = 0.0 if holds else gb[0] - math.copysign(fr * -gb[2], gb[0])
+    close(dy[3:6], (dvx, 0.0, 0.0), ABS_A)
+    close(n, loads(v, gb, dvx - gb[0], -gb[1]), ABS_N)
+    assert fy.sum() == pytest.approx(-m * gb[1], rel=REL)
+    x, y = geometry(v)
+    assert (x * fy - y * fx).sum() == pytest.approx(0.0, abs=ABS_N)
+    if holds:
+        assert fx.sum() == pytest.approx(-m * gb[0], rel=REL)
+        assert abs(fx[0] + fx[2]) <= fr * (n[0] + n[2])  # static rolling resistance
+        assert abs(fx[1] + fx[3]) <= fr * (n[1] + n[3])
+    else:
+        s = -math.copysign(fr, gb[0])
+        assert fx[0] + fx[2] == pytest.approx(s * (n[0] + n[2]), rel=REL)
+        assert fx[1] + fx[3] == pytest.approx(s * (n[1] + n[3]), rel=REL)
+        assert n[0] + n[2] != pytest.approx(n[1] + n[3], rel=0.05)  # the sides' loads differ
+
+
+@pytest.mark.parametrize("plane,heading,tau", [
+    (ss.FLAT, 0.0, 3.0),
+    (ss.FLAT, 0.0, -2.0),
+    (ss.Plane.from_degrees(8.0, 30.0), 2.0, 3.0),   # climbing obliquely, left side downhill
+    (ss.Plane.from_degrees(8.0, 30.0), -0.6, 1.0),  # descending obliquely, right downhill
+])
+def test_coulomb_rolls_under_torque_with_each_sides_rolling_resistance(p3at, plane, heading,
+                                                                       tau):
+    """Coulomb model rolling straight at 0.5 m/s with τ per side, far below the friction
+    limit: no slip (the thesis's rolling, rim speed = vx), lateral stick (``v̇y = ẇz = 0``,
+    ``ΣFy = −m g_y``, no net moment), ``m v̇x = 2τ/r − fr W_n + m g_x``; each side's tyre
+    force is its torque less the rolling resistance on its own load,
+    ``X_side = τ/r − fr N_side`` (on the roll slope the two sides' loads differ by 10 % and
+    more); loads from ``A = (v̇x − g_x, −g_y)``: longitudinal transfer ``h m A_x/L``."""
+    v = p3at
+    p = coulomb.params(v, plane)
+    gb = gravity_body(plane, heading)
+    m, r, fr = v.mass.mass, v.geometry.wheel_radius, v.tyre.rolling_resistance
+    dy, out = coulomb.rhs(state(coulomb, v, heading, 0.5, 0.0, 0.0), tau, tau, TORQUE, p)
+    o = named(out)
+    n, fx, fy = wheel(o, "N"), wheel(o, "Fx"), wheel(o, "Fy")
+    wn = -m * gb[2]
+    dvx = (2 * tau / r - fr * wn) / m + gb[0]
+    assert o["stuck"] == 1.0 and o["rim_left"] == o["rim_right"] == 0.5
+    assert (o["tau_left"], o["tau_right"]) == (tau, tau)  # within the envelope τ_max (1 − v/v₀)
+    close(dy[3:6], (dvx, 0.0, 0.0), ABS_A)
+    close(n, loads(v, gb, dvx - gb[0], -gb[1]), ABS_N)
+    assert fx[0] + fx[2] == pytest.approx(tau / r - fr * (n[0] + n[2]), rel=REL)
+    assert fx[1] + fx[3] == pytest.approx(tau / r - fr * (n[1] + n[3]), rel=REL)
+    assert fy.sum() == pytest.approx(-m * gb[1], rel=REL, abs=ABS_N)
+    x, y = geometry(v)
+    assert (x * fy - y * fx).sum() == pytest.approx(0.0, abs=ABS_N)
+    if plane is not ss.FLAT:
+        assert abs(n[0] + n[2] - n[1] - n[3]) > 0.1 * (n[0] + n[2])
+
+
+@pytest.mark.parametrize("vx,expected", [(0.0, 10.0), (0.5, 5.0), (1.0, 0.0), (1.2, -2.0)])
+def test_coulomb_drive_is_the_thesis_envelope(p3at, vx, expected):
+    """The thesis's torque controller (1.5.1): a command above the envelope delivers
+    ``τ_max (1 − v/v₀)`` (τ_max = 10 N·m, v₀ = 1 m/s): the stall torque at rest, half at
+    0.5 m/s, none at the no-load speed, braking beyond it. The wheels roll (stuck: at rest
+    10 N·m a side puts the front axle almost off the ground, 3 N each, and the rear side's
+    85.5 N stays within µ N_rear-side = 87 N), so the envelope is read at ``u = vx``."""
+    p = coulomb.params(p3at, ss.FLAT)
+    _dy, out = coulomb.rhs(state(coulomb, p3at, 0.0, vx, 0.0, 0.0), 100.0, 100.0, TORQUE, p)
+    o = named(out)
+    assert o["stuck"] == 1.0 and o["rim_left"] == vx
+    assert o["tau_left"] == pytest.approx(expected, rel=REL, abs=1e-12)
+    assert o["tau_right"] == pytest.approx(expected, rel=REL, abs=1e-12)
+
+
+# ---- traction saturation: friction-limited acceleration --------------------------------------
+
+def test_coulomb_traction_saturates_at_mu_g(p3at):
+    """Coulomb model, CG lowered (:func:`low_cg`), a 30 N·m envelope with v₀ = 5 m/s and the
+    full command, robot rolling at 0.2 m/s on flat ground: 30 N·m/r = 279 N a side exceeds
+    µ N_side (89 N), so the massless wheels spin until the envelope passes what the side can:
+    ``τ_max (1 − u/v₀)/r = (µ + fr) N_side``, ``N_side = W/2``, hence
+    ``u = v₀ (1 − r (µ + fr) W/(2 τ_max))``. Every contact slides lengthwise at its full
+    ``µ Nᵢ``, so ``v̇x = µ g`` (traction limited by friction; rolling resistance acts on the
+    wheels, not the body) and the loads shift rearwards by ``h m µ g/L``."""
+    v = low_cg(p3at).with_changes(**{"drive.max_side_torque": 30.0, "drive.no_load_speed": 5.0})
+    p = coulomb.params(v, ss.FLAT)
+    mu, fr, r = v.tyre.friction_coefficient, v.tyre.rolling_resistance, v.geometry.wheel_radius
+    w = v.mass.mass * G
+    dy, out = coulomb.rhs(state(coulomb, v, 0.0, 0.2, 0.0, 0.0), 30.0, 30.0, TORQUE, p)
+    o = named(out)
+    n = loads(v, gravity_body(ss.FLAT, 0.0), mu * G, 0.0)
+    u = 5.0 * (1 - r * (mu + fr) * w / (2 * 30.0))
+    assert o["stuck"] == 0.0
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), mu * n, ABS_N)
+    close(dy[3:6], (mu * G, 0.0, 0.0), ABS_A)
+    assert o["rim_left"] == pytest.approx(u, rel=REL) and o["rim_right"] == pytest.approx(u,
+                                                                                        rel=REL)
+    assert o["tau_left"] == pytest.approx(r * (mu + fr) * w / 2, rel=REL)
+
+
+def motor_line(mo, r, rim):
+    """Current (A) and side torque (N·m) of the drive on its voltage line at rim speed ``rim``
+    (m/s): ``i = (V − Kt G ω)/R``, ``τ = n Kt G i``, ``ω = rim/r``."""
+    ktg = mo.torque_constant * mo.gear_ratio
+    current = (mo.battery_voltage - ktg * rim / r) / mo.winding_resistance
+    return current, mo.motors_per_side * ktg * current
+
+
+@pytest.mark.parametrize("name", ["slip-circle", "slip-anisotropic"])
+def test_slip_spinning_wheels_pull_at_mu_g(p3at, name):
+    """Slip model, flat ground, CG lowered (:func:`low_cg`), wheels spinning at 1 m/s under
+    a 5 N·m command with the body at 0.5 m/s: every contact slides lengthwise only, at its
+    full ``µ Nᵢ`` with the tyre's µ (0.506) whatever the law (the lateral µ acts sideways
+    only), so ``v̇x = µ g`` (traction limited by friction) and the loads shift rearwards by
+    ``h m µ g/L``. The motor is on its voltage line at ω = 1/r: current
+    ``(V − Kt G ω)/R`` (0.56 A, under the controller's 2.8 A), torque ``n Kt G`` times it.
+    The wheels: ``j u̇ = τ/r − µ N_side − fr N_side``, ``j = J/r²``."""
+    model, v, p, _mux, _muy = variant(low_cg(p3at), name)
+    mo, r, fr = v.motor, v.geometry.wheel_radius, v.tyre.rolling_resistance
+    mu = v.tyre.friction_coefficient
+    dy, out = model.rhs(state(model, v, 0.0, 0.5, 0.0, 0.0, rims=(1.0, 1.0)), 5.0, 5.0,
+                        TORQUE, p)
+    o = named(out)
+    n = loads(v, gravity_body(ss.FLAT, 0.0), mu * G, 0.0)
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), mu * n, ABS_N)
+    close(wheel(o, "Fy"), 0.0, ABS_N)
+    close(dy[3:6], (mu * G, 0.0, 0.0), ABS_A)
+    current, tau = motor_line(mo, r, 1.0)
+    assert o["current_left"] == pytest.approx(current, rel=REL)
+    assert o["tau_left"] == pytest.approx(tau, rel=REL)
+    j = mo.side_inertia / r**2
+    du = (tau / r - (mu + fr) * (n[0] + n[2])) / j
+    assert dy[6] * r == pytest.approx(du, rel=REL)
+    assert dy[7] * r == pytest.approx(du, rel=REL)
+
+
+@pytest.mark.parametrize("name", ["slip-circle", "slip-anisotropic"])
+@pytest.mark.parametrize("heading,vel", [(1.9, (0.5, 0.3, 0.4)), (-1.2, (0.2, -0.25, -0.6))])
+def test_slip_wheels_spin_against_their_own_sides_load(p3at, name, heading, vel):
+    """Slip model on a 15° plane (uphill azimuth 0), the body sliding sideways and turning
+    while the rims spin (left 1.2 m/s under 4 N·m, right 0.9 m/s under 2 N·m): the contacts
+    slide (forces and loads as in the held-wheel test, with the rims' speeds in the slip),
+    the lateral forces shift load to one side, and each side's wheels obey
+    ``j u̇ = τ_side/r − X_side − fr N_side`` with its own side's tyre forces and load
+    (the two sides' loads differ by 10 % and more); the drive torque on the voltage line or
+    the command, whichever is less."""
+    plane = ss.Plane.from_degrees(15.0, 0.0)
+    model, v, p, mux, muy = variant(p3at, name, plane)
+    gb = gravity_body(plane, heading)
+    mo, r, fr = v.motor, v.geometry.wheel_radius, v.tyre.rolling_resistance
+    rims, cmds = (1.2, 0.9), (4.0, 2.0)
+    n, f = sliding(v, gb, *vel, rims, mux, muy)
+    dy, out = model.rhs(state(model, v, heading, *vel, rims=rims), *cmds, TORQUE, p)
+    o = named(out)
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), f[0], ABS_N)
+    close(wheel(o, "Fy"), f[1], ABS_N)
+    close(dy[3:6], accelerations(v, gb, *vel, f[0], f[1]), ABS_A)
+    j = mo.side_inertia / r**2
+    for k, (w1, w2) in ((0, (0, 2)), (1, (1, 3))):
+        tau = min(cmds[k], motor_line(mo, r, rims[k])[1])
+        assert o[("tau_left", "tau_right")[k]] == pytest.approx(tau, rel=REL)
+        du = (tau / r - f[0][w1] - f[0][w2] - fr * (n[w1] + n[w2])) / j
+        assert dy[6 + k] * r == pytest.approx(du, rel=REL)
+    assert abs(n[0] + n[2] - n[1] - n[3]) > 0.1 * min(n[0] + n[2], n[1] + n[3])
+
+
+# ---- prescribed rim speeds: the torque the wheels need ---------------------------------------
+
+@pytest.mark.parametrize("name", VARIANTS)
+def test_prescribed_speed_needs_each_sides_rolling_resistance(p3at, name):
+    """Rims prescribed at 0.4 m/s, the robot rolling with them across a 15° roll slope at a
+    general heading: the contacts stick (ΣF = −m g_B in plane, no moment, v̇ = 0), and each
+    side's wheels need ``τ_side = r (X_side + fr N_side)``, the rolling resistance on the
+    side's own load (the downhill side carries 30 % more)."""
+    plane = ss.Plane.from_degrees(15.0, 10.0)
+    heading = math.radians(10.0) + 1.4
+    model, v, p, _mux, _muy = variant(p3at, name, plane)
+    gb = gravity_body(plane, heading)
+    m, r, fr = v.mass.mass, v.geometry.wheel_radius, v.tyre.rolling_resistance
+    dy, out = model.rhs(state(model, v, heading, 0.4, 0.0, 0.0, rims=(0.4, 0.4)), 0.4, 0.4,
+                        SPEED, p)
+    o = named(out)
+    n, fx, fy = wheel(o, "N"), wheel(o, "Fx"), wheel(o, "Fy")
+    assert o["stuck"] == 1.0
+    close(dy[3:6], (0.0, 0.0, 0.0), ABS_A)
+    close(n, loads(v, gb, -gb[0], -gb[1]), ABS_N)
+    assert fx.sum() == pytest.approx(-m * gb[0], rel=REL)
+    assert fy.sum() == pytest.approx(-m * gb[1], rel=REL)
+    assert o["tau_left"] == pytest.approx(r * (fx[0] + fx[2] + fr * (n[0] + n[2])), rel=REL)
+    assert o["tau_right"] == pytest.approx(r * (fx[1] + fx[3] + fr * (n[1] + n[3])), rel=REL)
+    assert (n[0] + n[2]) / (n[1] + n[3]) > 1.3  # heading 1.4 rad from uphill: left downhill
+
+
+# ---- the motor and the PI loop ----------------------------------------------------------------
+
+def test_slip_motor_stall_torque_and_no_load_speed(p3at):
+    """The DC drive on its voltage limit (current limit lifted to 100 A): at rest the side
+    torque is the stall torque ``τ_s = n Kt G V/R`` (11.4 N·m), at rim speed ``u`` it falls
+    on the line ``τ_s (1 − ω/ω₀)``, and at the no-load speed ``ω₀ = V/(Kt G)`` (10.3 rad/s,
+    1.1 m/s of rim) no current flows and no torque is delivered."""
+    v = p3at.with_changes(**{"motor.current_limit": 100.0})
+    p = slip.params(v, ss.FLAT)
+    mo, r = v.motor, v.geometry.wheel_radius
+    ktg = mo.torque_constant * mo.gear_ratio
+    stall = mo.motors_per_side * ktg * mo.battery_voltage / mo.winding_resistance
+    w0 = mo.battery_voltage / ktg
+    for omega in (0.0, 0.3 * w0, w0):
+        y = state(slip, v, 0.0, omega * r, 0.0, 0.0, rims=(omega * r, omega * r))
+        o = named(slip.rhs(y, 1000.0, 1000.0, TORQUE, p)[1])
+        assert o["tau_left"] == pytest.approx(stall * (1 - omega / w0), rel=REL, abs=1e-12)
+        assert o["current_left"] == pytest.approx(
+            mo.battery_voltage / mo.winding_resistance * (1 - omega / w0), rel=REL, abs=1e-12)
+
+
+@pytest.mark.parametrize("cmd,integral,rim,saturated", [
+    (0.1, 0.0, 0.0, False),    # τ* = 2 N·m: passes
+    (0.35, 0.004, 0.3, False),  # τ* = 1.24 N·m: passes at speed
+    (2.0, 0.01, 0.0, True),    # τ* = 40.6 N·m: the 5.7 A current limit, 10.04 N·m
+    (-2.0, -0.2, 0.3, True),   # τ* = −52 N·m: the current limit backwards
+])
+def test_slip_pi_law_and_its_back_calculation_anti_windup(p3at, cmd, integral, rim, saturated):
+    """The PI wheel-speed loop (Yu et al. 2010) with back-calculation anti-windup (Åström &
+    Hägglund 2006, 3.5): error ``e = u* − u``, wanted ``τ* = kp e + ki I``, delivered τ (the
+    motor's limits: ``n Kt G min(i_max, (V − Kt G ω)/R)`` forwards, ``−n Kt G i_max``
+    backwards here), integral rate ``İ = e + (τ − τ*)/kp``: ``e`` exactly while the drive
+    passes the command, pulled back by the saturation's excess otherwise. Robot rolling with
+    its rims (u = vx)."""
+    p = slip.params(p3at, ss.FLAT)
+    mo, r = p3at.motor, p3at.geometry.wheel_radius
+    y = state(slip, p3at, 0.0, rim, 0.0, 0.0, rims=(rim, rim), integrals=(integral, integral))
+    dy, out = slip.rhs(y, cmd, cmd, PID, p)
+    o = named(out)
+    e = cmd - rim
+    wanted = mo.speed_kp * e + mo.speed_ki * integral
+    ktg = mo.torque_constant * mo.gear_ratio
+    if saturated:
+        i = mo.current_limit if wanted > 0 else -mo.current_limit
+        i = min(i, (mo.battery_voltage - ktg * rim / r) / mo.winding_resistance)
+        tau = mo.motors_per_side * ktg * i
+    else:
+        tau = wanted
+    assert o["tau_left"] == pytest.approx(tau, rel=REL)
+    assert dy[8] == pytest.approx(e + (tau - wanted) / mo.speed_kp, rel=REL)
+    assert dy[9] == dy[8]
+    if not saturated:
+        assert dy[8] == pytest.approx(e, rel=1e-12)
+
+
+def test_coulomb_pi_law_through_the_envelope(p3at):
+    """The same PI law drives the coulomb model's envelope: rolling at 0.5 m/s, command
+    0.6 m/s, integral 0.2 m: ``τ* = 20·0.1 + 60·0.2 = 14`` N·m above the envelope's
+    ``10 (1 − 0.5) = 5`` N·m, so τ = 5 N·m (within the friction limit: the wheels roll) and
+    ``İ = 0.1 + (5 − 14)/20 = −0.35`` m/s."""
+    p = coulomb.params(p3at, ss.FLAT)
+    y = state(coulomb, p3at, 0.0, 0.5, 0.0, 0.0, integrals=(0.2, 0.2))
+    dy, out = coulomb.rhs(y, 0.6, 0.6, PID, p)
+    o = named(out)
+    assert o["stuck"] == 1.0 and o["tau_left"] == pytest.approx(5.0, rel=REL)
+    assert dy[6] == pytest.approx(0.1 + (5.0 - 14.0) / 20.0, rel=REL)
