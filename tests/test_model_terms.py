@@ -184,7 +184,8 @@ def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plan
 @pytest.mark.xfail(strict=True, reason="found by this test: the default 6 load passes stop "
                    "0.9-1.7 % short of the fixed point in a held spin on 12 deg (contraction "
                    "0.55-0.7 a pass, 30-50 passes to the 1e-12 g stop); the published "
-                   "figures move under 5e-4 (slip curve) when it is raised to 60")
+                   "figures move under 5e-4 (slip curve) when it is raised to 60, but the slip "
+                   "model's steady-turn lateral load transfer is 3.4 % short")
 @pytest.mark.parametrize("name", VARIANTS)
 def test_default_load_iterations_are_within_a_thousandth(p3at, name):
     """The default 6 fixed-point passes of the sliding loads (a numerical setting) should
