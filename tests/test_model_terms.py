@@ -114,10 +114,11 @@ def low_cg(v):
 VARIANTS = ["coulomb", "slip-circle", "slip-anisotropic"]
 
 
-CONVERGED = ss.ModelOptions(load_iterations=200)
-"""Enough fixed-point passes for the sliding loads to converge to the code's own 1e-12 g stop:
-the default 6 passes leave up to 2e-4 of the load in a held-wheel spin (contraction ≈ 0.3 a
-pass; :func:`test_default_load_iterations_are_within_a_thousandth`)."""
+CONVERGED = ss.ModelOptions(load_iterations=40)
+"""Enough fixed-point passes for the sliding loads to converge within 1e-10 relative (the
+slowest case here, a held spin on 12°, contracts by 0.55–0.7 a pass: 30 passes leave 1e-9,
+40 under 1e-11); the default 6 stop short (:func:`test_default_load_iterations_are_within_a_thousandth`).
+Not more: a mutant that breaks the stop runs every pass."""
 
 
 def variant(p3at, name, plane=ss.FLAT):
@@ -513,3 +514,76 @@ def test_coulomb_pi_law_through_the_envelope(p3at):
     o = named(out)
     assert o["stuck"] == 1.0 and o["tau_left"] == pytest.approx(5.0, rel=REL)
     assert dy[6] == pytest.approx(0.1 + (5.0 - 14.0) / 20.0, rel=REL)
+
+
+# ---- coulomb: the massless wheels' rim speed while the contacts slide ------------------------
+
+def circle_side(u, vxs, vyf, vyr, nf, nr, mu):
+    """Lengthwise Coulomb forces of a side's two sliding contacts at rim speed ``u``
+    (``−µN (vxs − u)/|s|``) and their lateral ones, front then rear."""
+    sf, sr = np.hypot(vxs - u, vyf), np.hypot(vxs - u, vyr)
+    return (-mu * nf * (vxs - u) / sf, -mu * nr * (vxs - u) / sr, -mu * nf * vyf / sf,
+            -mu * nr * vyr / sr)
+
+
+@pytest.mark.parametrize("vel,cmds", [((0.0, 0.0, 2.0), (0.0, 0.0)),
+                                      ((0.4, -0.3, 1.2), (2.0, 6.0)),
+                                      ((-0.3, 0.25, -1.5), (-3.0, 1.0))])
+def test_coulomb_rim_speed_balances_each_sides_torque_while_sliding(p3at, vel, cmds):
+    """Coulomb model, free massless wheels, the contacts sliding sideways (a spin or a skid):
+    each side's rim speed ``u`` is where the drive balances its tyre forces and rolling
+    resistance, ``τ_env(u)/r = Σ_side Fxᵢ(u) + fr N_side sign(u)`` with the friction circle's
+    ``Fxᵢ = −µNᵢ (v_side − u)/|sᵢ|`` (v_side = vx ∓ wz t/2) and the envelope
+    ``min(cmd, τ_max (1 − u/v₀))`` for a positive command (``max(cmd, −τ_max (1 + u/v₀))``
+    for a negative one). The forces at that ``u``, the loads (product split with the
+    transfer) and the body's equations of motion follow. Residual tolerance 1e-8 N: the
+    root is found to 1e-10 N or 1e-12 m/s."""
+    model, v, p, mu, _ = variant(p3at, "coulomb")
+    gb = gravity_body(ss.FLAT, 0.0)
+    vx, vy, wz = vel
+    dy, out = model.rhs(state(model, v, 0.0, *vel), *cmds, TORQUE, p)
+    o = named(out)
+    n, fx, fy = wheel(o, "N"), wheel(o, "Fx"), wheel(o, "Fy")
+    x, y = geometry(v)
+    r, fr = v.geometry.wheel_radius, v.tyre.rolling_resistance
+    tmax, v0 = v.drive.max_side_torque, v.drive.no_load_speed
+    for k, (w1, w2) in ((0, (0, 2)), (1, (1, 3))):
+        u = o[("rim_left", "rim_right")[k]]
+        vxs = vx - wz * y[w1]
+        env = (min(cmds[k], tmax * (1 - u / v0)) if cmds[k] >= 0
+               else max(cmds[k], -tmax * (1 + u / v0)))
+        f1, f2, g1, g2 = circle_side(u, vxs, vy + wz * x[w1], vy + wz * x[w2], n[w1], n[w2],
+                                     mu)
+        assert env / r - f1 - f2 - fr * (n[w1] + n[w2]) * math.copysign(1.0, u) == (
+            pytest.approx(0.0, abs=1e-8))
+        assert o[("tau_left", "tau_right")[k]] == pytest.approx(env, rel=REL, abs=1e-12)
+        close((fx[w1], fx[w2], fy[w1], fy[w2]), (f1, f2, g1, g2), ABS_N)
+        assert abs(u) > 1e-3  # the wheels turn
+    m = v.mass.mass
+    close(n, loads(v, gb, fx.sum() / m, fy.sum() / m), ABS_N)
+    close(dy[3:6], accelerations(v, gb, *vel, fx, fy), ABS_A)
+
+
+@pytest.mark.parametrize("vx", [0.0, 0.02, -0.015])
+def test_coulomb_free_wheels_stand_still_while_their_contacts_skid_sideways(p3at, vx):
+    """Coulomb model, no torque, the body skidding sideways at 0.3 m/s with a small lengthwise
+    speed: at rest the wheels' rolling resistance is static, up to ``fr N_side``; the contacts'
+    lengthwise pull ``µ N vx/|s|`` (at most 0.067 µN = 0.034 N per newton, under fr = 0.043)
+    cannot turn them, so the rims stand still (Karnopp on the rotation), each contact's slip
+    is the body's velocity and its force the full ``−µ N s/|s|``."""
+    model, v, p, mu, _ = variant(p3at, "coulomb")
+    gb = gravity_body(ss.FLAT, 0.0)
+    vel = (vx, 0.3, 0.0)
+    dy, out = model.rhs(state(model, v, 0.0, *vel), 0.0, 0.0, TORQUE, p)
+    o = named(out)
+    n, f = sliding(v, gb, *vel, (0.0, 0.0), mu, mu) if vx else (None, None)
+    assert o["rim_left"] == 0.0 and o["rim_right"] == 0.0
+    assert o["stuck"] == 0.0
+    if vx:
+        close(wheel(o, "N"), n, ABS_N)
+        close(wheel(o, "Fx"), f[0], ABS_N)
+        close(wheel(o, "Fy"), f[1], ABS_N)
+        close(dy[3:6], accelerations(v, gb, *vel, f[0], f[1]), ABS_A)
+    else:
+        close(wheel(o, "Fx"), 0.0, ABS_N)
+        close(wheel(o, "Fy"), -mu * wheel(o, "N"), ABS_N)
