@@ -60,7 +60,7 @@ def test_curve_run_predicts_the_measured_marker_circle(p3at):
     thesis's separate budgets made it, and the Coulomb model with the measured µ and fr (no
     fitted parameter) turns on a marker circle of 0.726 m against the measured 0.78 m
     (−6.9 %, the figure README publishes). ±2 % pins that figure: it moves by under 0.01 %
-    at ε/10 or tolerances/100 (tests/test_numerics.py), so 2 % catches any physics change
+    at ε/10 or tolerances/100 (tests/test_contact_physics.py), so 2 % catches any physics change
     to the turn, while the thesis's own model drew 2.59 m."""
     tr = ss.simulate(p3at, "curve")
     assert tr.state("yaw")[-1] > 0.5  # turned left (right side pushes forward)

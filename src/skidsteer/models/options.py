@@ -18,7 +18,7 @@ class ModelOptions:
         ``ε``, m/s: below it Coulomb's sign is smoothed and the stick test applies
         (:mod:`skidsteer.contact`). None takes the model's default: 1 cm/s for ``coulomb``,
         the vehicle's ``[contact] slip_velocity`` for ``slip``. Published results must not move
-        when it is divided by 10 (``tests/test_numerics.py``).
+        when it is divided by 10 (``tests/test_contact_physics.py``).
     stick_time_constant : float
         ``τ_s``, s: while stuck, residual slip decays as ``e^(−t/τ_s)``.
     load_iterations : int
