@@ -182,23 +182,19 @@ def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plan
         assert dy[6:8] == (0.0, 0.0)  # held: the rims do not accelerate
 
 
-@pytest.mark.xfail(strict=True, reason="found by this test: the default 6 load passes stop "
-                   "0.9-1.7 % short of the fixed point in a held spin on 12 deg (contraction "
-                   "0.55-0.7 a pass, 30-50 passes to the 1e-12 g stop); the published "
-                   "figures move under 5e-4 (slip curve) when it is raised to 60, but the slip "
-                   "model's steady-turn lateral load transfer is 3.4 % short")
 @pytest.mark.parametrize("name", VARIANTS)
 def test_default_load_iterations_are_within_a_thousandth(p3at, name):
-    """The default 6 fixed-point passes of the sliding loads (a numerical setting) should
-    leave the loads of a held-wheel spin on the 12° plane within 1e-3 of the converged ones
-    (``contact`` promises a stop at 1e-12 g)."""
+    """The default fixed-point passes of the sliding loads (a numerical setting) leave the
+    loads of a held-wheel spin on the 12° plane within 1e-3 of the converged ones (``contact``
+    promises a stop at 1e-12 g). Found by this test: the former default of 6 passes stopped
+    0.9-1.7 % short there (contraction 0.55-0.7 a pass, 30-50 passes to the stop); 60 passes
+    reach it, and the published figures move under 5e-4."""
     model, v, p, _, _ = variant(p3at, name, SLOPED)
     y = state(model, v, 1.0, 0.0, 0.0, 2.0)
     default = model.params(v, SLOPED)
     n = wheel(named(model.rhs(y, 0.0, 0.0, HOLD, p)[1]), "N")
     n6 = wheel(named(model.rhs(y, 0.0, 0.0, HOLD, default)[1]), "N")
     np.testing.assert_allclose(n6, n, rtol=1e-3)
-    assert np.max(np.abs(n6 / n - 1)) > 1e-9  # the default really stops short
 
 
 @pytest.mark.parametrize("name", VARIANTS)

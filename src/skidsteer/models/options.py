@@ -28,7 +28,7 @@ class ModelOptions:
 
     slip_velocity: float | None = None
     stick_time_constant: float = 0.02
-    load_iterations: int = 6
+    load_iterations: int = 60
 
     def __post_init__(self) -> None:
         names = ("stick_time_constant",) + (("slip_velocity",) if self.slip_velocity is not None
