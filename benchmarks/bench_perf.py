@@ -13,7 +13,7 @@ Parts (``--parts``, default all):
     LSODA, Radau, BDF, DOP853 at the model's tolerances (rtol 1e-6, atol 1e-9) and the fastest
     of them that is within 1 mm of the tight reference ("best scipy"), the compiled backend
     (RK45 and ROS at the same tolerances), MuJoCo at its defaults stepped in C
-    (:func:`skidsteer.mujoco_backend.rollout_baseline`, the rollout call alone) and MuJoCo as
+    (:func:`skidsteer.backends.mujoco.rollout_baseline`, the rollout call alone) and MuJoCo as
     the backend is used (``simulate(..., backend="mujoco")``). Accuracy: end-position distance
     from the tight reference, the compiled RK45 (scipy's RK45 step for step) at rtol 1e-9,
     atol 1e-12, itself checked against scipy Radau at the same tolerances. MuJoCo is another
@@ -98,7 +98,7 @@ def dist(a, b) -> float:
 # ---- single runs --------------------------------------------------------------------------
 
 def single(args) -> dict:
-    from skidsteer.mujoco_backend import rollout_baseline
+    from skidsteer.backends.mujoco import rollout_baseline
 
     v = ss.pioneer3at()
     rows = {}
