@@ -166,6 +166,8 @@ def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plan
     dy, out = model.rhs(state(model, v, heading, *vel), 0.0, 0.0, HOLD, p)
     o = named(out)
     close(wheel(o, "N"), n, ABS_N)
+    assert o["min_load_ratio"] == pytest.approx(min(wheel(o, "N")) / -(v.mass.mass * gb[2]),
+                                              rel=REL)  # nothing lifts: raw = clipped
     close(wheel(o, "Fx"), f[0], ABS_N)
     close(wheel(o, "Fy"), f[1], ABS_N)
     assert sum(wheel(o, "N")) == pytest.approx(v.mass.mass * G * math.cos(plane.slope), rel=REL)
@@ -220,6 +222,8 @@ def test_held_wheels_hold_a_robot_at_rest_on_a_slope(p3at, name, heading):
     assert o["stuck"] == 1.0
     close(dy[3:6], (0.0, 0.0, 0.0), ABS_A)
     close(n, loads(v, gb, -gb[0], -gb[1]), ABS_N)
+    assert o["min_load_ratio"] == pytest.approx(min(wheel(o, "N")) / -(v.mass.mass * gb[2]),
+                                              rel=REL)  # nothing lifts: raw = clipped
     assert fx.sum() == pytest.approx(-m * gb[0], rel=REL)
     assert fy.sum() == pytest.approx(-m * gb[1], rel=REL)
     x, y = geometry(v)
@@ -261,6 +265,8 @@ def test_free_wheels_parked_on_a_slope_hold_or_roll_against_rolling_resistance(
     dvx = 0.0 if holds else gb[0] - math.copysign(fr * -gb[2], gb[0])
     close(dy[3:6], (dvx, 0.0, 0.0), ABS_A)
     close(n, loads(v, gb, dvx - gb[0], -gb[1]), ABS_N)
+    assert o["min_load_ratio"] == pytest.approx(min(wheel(o, "N")) / -(v.mass.mass * gb[2]),
+                                              rel=REL)  # nothing lifts: raw = clipped
     assert fy.sum() == pytest.approx(-m * gb[1], rel=REL)
     x, y = geometry(v)
     assert (x * fy - y * fx).sum() == pytest.approx(0.0, abs=ABS_N)
@@ -302,6 +308,8 @@ def test_coulomb_rolls_under_torque_with_each_sides_rolling_resistance(p3at, pla
     assert (o["tau_left"], o["tau_right"]) == (tau, tau)  # within the envelope τ_max (1 − v/v₀)
     close(dy[3:6], (dvx, 0.0, 0.0), ABS_A)
     close(n, loads(v, gb, dvx - gb[0], -gb[1]), ABS_N)
+    assert o["min_load_ratio"] == pytest.approx(min(wheel(o, "N")) / -(v.mass.mass * gb[2]),
+                                              rel=REL)  # nothing lifts: raw = clipped
     assert fx[0] + fx[2] == pytest.approx(tau / r - fr * (n[0] + n[2]), rel=REL)
     assert fx[1] + fx[3] == pytest.approx(tau / r - fr * (n[1] + n[3]), rel=REL)
     assert fy.sum() == pytest.approx(-m * gb[1], rel=REL, abs=ABS_N)
@@ -441,6 +449,8 @@ def test_prescribed_speed_needs_each_sides_rolling_resistance(p3at, name):
     assert o["stuck"] == 1.0
     close(dy[3:6], (0.0, 0.0, 0.0), ABS_A)
     close(n, loads(v, gb, -gb[0], -gb[1]), ABS_N)
+    assert o["min_load_ratio"] == pytest.approx(min(wheel(o, "N")) / -(v.mass.mass * gb[2]),
+                                              rel=REL)  # nothing lifts: raw = clipped
     assert fx.sum() == pytest.approx(-m * gb[0], rel=REL)
     assert fy.sum() == pytest.approx(-m * gb[1], rel=REL)
     assert o["tau_left"] == pytest.approx(r * (fx[0] + fx[2] + fr * (n[0] + n[2])), rel=REL)
@@ -587,3 +597,145 @@ def test_coulomb_free_wheels_stand_still_while_their_contacts_skid_sideways(p3at
     else:
         close(wheel(o, "Fx"), 0.0, ABS_N)
         close(wheel(o, "Fy"), -mu * wheel(o, "N"), ABS_N)
+
+
+# ---- stick with a residual slip that the holding force would push ----------------------------
+
+@pytest.mark.parametrize("name", VARIANTS)
+@pytest.mark.parametrize("heading", [0.0, 2.0])
+def test_held_creep_up_a_slope_is_stopped_without_positive_work(p3at, name, heading):
+    """Wheels held on 10°, the body creeping at ε/2 along its heading (uphill at heading 0):
+    the holding force (up the slope) would push the creep where it points uphill, i.e. do
+    positive work; static friction never adds energy, so the stick model takes the least
+    decay rate ``k`` of the creep, ``v̇ = −k σ``, at which no contact does: the holding
+    force along the creep then vanishes and the creep decays at the slope's own
+    ``−g sin α cos δ`` (times 1 + 1e-9, the margin the code keeps; the lateral stuck force
+    still holds the cross-slope part). Where the creep points downhill (heading 2.0: cos δ
+    < 0) friction opposes it and the default decay ``k₀ = 1/τ_s`` applies,
+    ``v̇ = −k₀ ε/2``."""
+    plane = ss.Plane.from_degrees(10.0)
+    model, v, p, _, _ = variant(p3at, name, plane)
+    gb = gravity_body(plane, heading)
+    creep = 0.5 * p.eps
+    dy, out = model.rhs(state(model, v, heading, creep, 0.0, 0.0), 0.0, 0.0, HOLD, p)
+    o = named(out)
+    n, fx, fy = wheel(o, "N"), wheel(o, "Fx"), wheel(o, "Fy")
+    assert o["stuck"] == 1.0
+    assert np.all(fx * creep <= 0.0)  # no contact pushes along its slip
+    if gb[0] < 0.0:  # creeping uphill
+        assert dy[3] == pytest.approx(gb[0] * (1 + 1e-9), rel=1e-12)
+        assert np.abs(fx).max() < 1e-8 * v.mass.mass * G
+    else:
+        assert dy[3] == pytest.approx(-p.k_stick * creep, rel=REL)
+    m = v.mass.mass
+    assert fy.sum() == pytest.approx(-m * gb[1], rel=REL, abs=ABS_N)
+    wn = -m * gb[2]
+    assert o["min_load_ratio"] == pytest.approx(n.min() / wn, rel=REL)
+
+
+@pytest.mark.parametrize("lowered", [False, True])
+def test_min_load_ratio_is_the_lightest_raw_load_over_the_normal_weight(p3at, lowered):
+    """``min_load_ratio`` is the smallest raw (unclipped) load over ``m g cos α``, negative
+    once a wheel would lift off. Slip model, wheels spinning on flat ground (the state of
+    :func:`test_slip_spinning_wheels_pull_at_mu_g`): ``A_x = µ g``, so the raw front loads
+    are ``(b − h µ) W/(2L)``, which for the preset (h µ = 0.12210 m > b = 0.122 m) is just
+    below zero: the front wheels are clipped to 0, the rear carry all ``W`` and still pull
+    ``µ N``, and the ratio is ``(b − h µ)/(2L) = −1.9e-4``; with the CG lowered it is
+    ``(b − h µ)/(2L) > 0`` and nothing is clipped."""
+    v = low_cg(p3at) if lowered else p3at
+    model, v, p, _, _ = variant(v, "slip-anisotropic")
+    g = v.geometry
+    mu, w = v.tyre.friction_coefficient, v.mass.mass * G
+    dy, out = model.rhs(state(model, v, 0.0, 0.5, 0.0, 0.0, rims=(1.0, 1.0)), 5.0, 5.0,
+                        TORQUE, p)
+    o = named(out)
+    a, b, h = g.cg_to_front_axle, g.cg_to_rear_axle, g.cg_height
+    ratio = (b - h * mu) / (2 * (a + b))
+    assert o["min_load_ratio"] == pytest.approx(ratio, rel=1e-6)
+    assert (ratio < 0) != lowered
+    n = wheel(o, "N")
+    assert n.sum() == pytest.approx(w, rel=REL)
+    if not lowered:
+        assert (n[0], n[1]) == (0.0, 0.0)
+        assert n[2] == pytest.approx(w / 2, rel=REL)
+    close(wheel(o, "Fx"), mu * n, ABS_N)
+    assert dy[3] == pytest.approx(mu * G, rel=REL)
+
+
+# ---- the models' plumbing: parameters, start state, modes -------------------------------------
+
+@pytest.mark.parametrize("model", [coulomb, slip])
+def test_params_carry_the_vehicle_terrain_and_options(p3at, model):
+    """Every physical parameter reaches :class:`ContactParams` in SI from its table (half
+    track t/2, slope as sin/cos, wheel inertia j = J/r² for slip and 0 for the massless
+    coulomb wheels, stick rate 1/τ_s); coulomb's friction set is the isotropic circle on the
+    tyre's µ, its ε 1 cm/s unless the options say; slip's ε is the vehicle's."""
+    plane = ss.Plane(0.2, 0.7)
+    opts = ss.ModelOptions(slip_velocity=0.004, stick_time_constant=0.05, load_iterations=9)
+    v = p3at
+    g, mo = v.geometry, v.motor
+    p = model.params(v, plane, opts)
+    assert (p.m, p.izz, p.a, p.b) == (v.mass.mass, v.mass.izz, g.cg_to_front_axle,
+                                      g.cg_to_rear_axle)
+    assert (p.half_track, p.h, p.r) == (g.track / 2, g.cg_height, g.wheel_radius)
+    assert (p.mu, p.fr, p.g) == (v.tyre.friction_coefficient, v.tyre.rolling_resistance, G)
+    assert (p.sin_slope, p.cos_slope, p.uphill) == (math.sin(0.2), math.cos(0.2), 0.7)
+    assert (p.eps, p.k_stick, p.n_iter) == (0.004, 1 / 0.05, 9)
+    assert (p.tau_max, p.v0) == (v.drive.max_side_torque, v.drive.no_load_speed)
+    assert (p.speed_kp, p.speed_ki) == (mo.speed_kp, mo.speed_ki)
+    default = model.params(v, ss.FLAT)
+    assert (default.sin_slope, default.cos_slope, default.k_stick, default.n_iter) == (
+        0.0, 1.0, 1 / 0.02, 6)
+    if model is coulomb:
+        assert (p.mu_y, p.law, p.j, p.drive) == (p.mu, 0, 0.0, 0)  # circle, envelope
+        assert default.eps == 0.01
+        assert math.isnan(p.battery_voltage) and math.isnan(p.shear_modulus)
+    else:
+        c = v.contact
+        assert (p.mu_y, p.law, p.drive) == (c.lateral_friction_coefficient, 1, 1)
+        assert p.j == pytest.approx(mo.side_inertia / g.wheel_radius**2, rel=1e-15)
+        assert (p.shear_modulus, p.patch_length) == (c.shear_modulus, c.patch_length)
+        assert default.eps == c.slip_velocity
+        assert (p.battery_voltage, p.torque_constant, p.winding_resistance, p.gear_ratio) == (
+            mo.battery_voltage, mo.torque_constant, mo.winding_resistance, mo.gear_ratio)
+        assert (p.current_limit, p.motors_per_side, p.gear_efficiency, p.friction_torque) == (
+            mo.current_limit, mo.motors_per_side, mo.gear_efficiency, mo.friction_torque)
+
+
+def test_start_states_methods_modes_and_liftoff(p3at):
+    """Coulomb starts with empty PI integrals; slip's wheels start rolling without slip,
+    ``ω = (vx ∓ wz t/2)/r``; slip integrates torque and PI runs with LSODA (stiff creep),
+    held and prescribed ones with RK45; coulomb always RK45; only the PI mode needs the
+    motor's gains on coulomb; lift-off is the last output."""
+    init = ss.InitialState(x=1.0, y=-2.0, heading=0.3, vx=0.5, vy=0.1, yaw_rate=0.8)
+    np.testing.assert_array_equal(coulomb.initial_state(init, ss.FLAT, p3at),
+                                  [1.0, -2.0, 0.3, 0.5, 0.1, 0.8, 0.0, 0.0])
+    ht, r = p3at.geometry.track / 2, p3at.geometry.wheel_radius
+    np.testing.assert_allclose(slip.initial_state(init, ss.FLAT, p3at),
+                               [1.0, -2.0, 0.3, 0.5, 0.1, 0.8, (0.5 - 0.8 * ht) / r,
+                                (0.5 + 0.8 * ht) / r, 0.0, 0.0], rtol=1e-15)
+    assert [slip.method_for(m) for m in ("torque", "pid", "hold", "speed")] == [
+        "LSODA", "LSODA", "RK45", "RK45"]
+    assert {coulomb.method_for(m) for m in coulomb.modes} == {"RK45"}
+    bare = ss.vehicle.from_dict({k: val for k, val in ss.vehicle.to_dict(p3at).items()
+                                 if k != "motor"})
+    with pytest.raises(ss.ParameterError, match=r"^vehicle 'pioneer3at': has no \[motor\] "
+                                                r"table, whose speed_kp and speed_ki the PI"):
+        coulomb.check_mode(bare, "pid")
+    for mode in ("torque", "hold", "speed"):
+        coulomb.check_mode(bare, mode)
+    slip.check_mode(p3at, "pid")
+    out = tuple(range(len(OUTPUT_NAMES)))
+    assert coulomb.liftoff(out) == slip.liftoff(out) == len(OUTPUT_NAMES) - 1
+    assert OUTPUT_NAMES[-1] == "min_load_ratio"
+
+
+@pytest.mark.parametrize("model", [coulomb, slip])
+def test_rhs_kinematics_on_the_plane(p3at, model):
+    """``ẋ = vx cos ψ − vy sin ψ``, ``ẏ = vx sin ψ + vy cos ψ``, ``ψ̇ = wz`` (plane frame)."""
+    p = model.params(p3at, ss.FLAT)
+    y = state(model, p3at, 0.9, 0.4, -0.2, 0.3, rims=(0.2, 0.6))
+    dy, _ = model.rhs(y, 0.0, 0.0, HOLD, p)
+    assert dy[0] == pytest.approx(0.4 * math.cos(0.9) + 0.2 * math.sin(0.9), rel=1e-15)
+    assert dy[1] == pytest.approx(0.4 * math.sin(0.9) - 0.2 * math.cos(0.9), rel=1e-15)
+    assert dy[2] == 0.3
