@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.drive import (ConstantTorque, Hold, PiecewiseTorque, PrescribedSpeed,
-                             SampledTorque, SpeedCommand, envelope_clip, read_torque_csv)
+from skidsteer.drive import (
+    ConstantTorque,
+    Hold,
+    PiecewiseTorque,
+    PrescribedSpeed,
+    SampledTorque,
+    SpeedCommand,
+    envelope_clip,
+    read_torque_csv,
+)
 
 
 def test_constant_torque_holds_its_values_and_names_bad_ones():
