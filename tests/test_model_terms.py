@@ -117,7 +117,7 @@ VARIANTS = ["coulomb", "slip-circle", "slip-anisotropic"]
 CONVERGED = ss.ModelOptions(load_iterations=40)
 """Enough fixed-point passes for the sliding loads to converge within 1e-10 relative (the
 slowest case here, a held spin on 12°, contracts by 0.55–0.7 a pass: 30 passes leave 1e-9,
-40 under 1e-11); the default 6 stop short (:func:`test_default_load_iterations_are_within_a_thousandth`).
+40 under 1e-11); the former default of 6 stopped short (:func:`test_default_load_iterations_are_within_a_thousandth`).
 Not more: a mutant that breaks the stop runs every pass."""
 
 
@@ -681,7 +681,7 @@ def test_params_carry_the_vehicle_terrain_and_options(p3at, model):
     assert (p.speed_kp, p.speed_ki) == (mo.speed_kp, mo.speed_ki)
     default = model.params(v, ss.FLAT)
     assert (default.sin_slope, default.cos_slope, default.k_stick, default.n_iter) == (
-        0.0, 1.0, 1 / 0.02, 6)
+        0.0, 1.0, 1 / 0.02, 60)
     if model is coulomb:
         assert (p.mu_y, p.law, p.j, p.drive) == (p.mu, 0, 0.0, 0)  # circle, envelope
         assert default.eps == 0.01
