@@ -57,18 +57,18 @@ rotation of a side whose contacts slide sticks the same way (:func:`_wheel_rate`
 :func:`_side_rim_speed`): in the thesis's curve the inner wheels stand still while their
 contacts skid.
 
-Where the stick test applies: always with massless wheels or prescribed rim speeds, and with
-wheel inertia under torque commands; not under the PI speed loop with wheel inertia. There the
-controller winds the torque up slowly against a stuck contact until it breaks away at
-utilisation exactly 1, a marginal breakaway that a memoryless switch between stick and slip
-turns into chattering on the switching surface (the solver stalls; an event-driven hybrid
-integrator would be needed). Those runs use the smoothed law throughout, whose creep inside
-the band is the regularisation's (a stiff mode, so the slip model picks LSODA for them).
+Where the stick test applies: with massless wheels (the ``coulomb`` model) in every mode, and
+with held or prescribed rim speeds in both models; not with wheel inertia under torque or PI
+drive. There a memoryless switch between stick and slip on a spinning wheel chatters on the
+switching surface (e.g. the PI controller winds the torque up against a stuck contact until it
+breaks away at utilisation exactly 1; the solver stalls; an event-driven hybrid integrator
+would be needed). Those runs use the smoothed law throughout, whose creep inside the band is
+the regularisation's (a stiff mode, so the slip model picks LSODA for them).
 
 Loads: the static split plus load transfer of :mod:`skidsteer.loads` with the tyre force per
 unit mass ``A = ΣF/m``; in sliding the loads and forces are solved together by fixed-point
-iteration (stopping once ``A`` changes by under 1e-12 g), in stick ``A`` follows from the
-accelerations.
+iteration (a Newton step on the product split, :func:`_load_step`, stopping once ``A`` is
+consistent to 1e-12 g), in stick ``A`` follows from the accelerations.
 """
 
 from __future__ import annotations
@@ -493,6 +493,44 @@ def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p):
     return ok, (dvx, dvy, dwz), (xl, xr, yf, yb), n, _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p)
 
 
+def _load_step(ax, ay, res_x, res_y, raw, u1, u2, u3, u4, gz, p):
+    """Next iterate of the sliding loads' fixed point ``A = Σ Nᵢ(A) fᵢ / m``.
+
+    With the contact's force per newton ``fᵢ`` frozen (exact for the slip model, whose rim
+    speeds are states; for massless wheels the rims are re-solved each pass), the map is the
+    thesis's product split, bilinear in ``(A_x, A_y)`` (:func:`skidsteer.loads.wheel_loads`:
+    ``N₁ = N_f(A_x) f_L(A_y)``…), so a Newton step with its exact 2×2 Jacobian converges
+    quadratically where plain substitution contracts by only 0.55–0.7 a pass (both sides
+    friction-limited). Where a wheel has lifted off (clipped loads) or the Jacobian is
+    singular, the plain substitution step is taken.
+    """
+    if min(raw[0], raw[1], raw[2], raw[3]) <= 0.0:
+        return ax + res_x, ay + res_y
+    m, h, length, track = p.m, p.h, p.a + p.b, 2 * p.half_track
+    wn = -m * gz
+    nf = (p.b * wn - h * m * ax) / length
+    nr = (p.a * wn + h * m * ax) / length
+    d = h * m * ay / (track * wn)
+    fl, frr = 0.5 - d, 0.5 + d
+    dnf, dnr = -h * m / length, h * m / length  # ∂N_f/∂A_x, ∂N_r/∂A_x
+    dfl, dfr = -h * m / (track * wn), h * m / (track * wn)  # ∂f_L/∂A_y, ∂f_R/∂A_y
+    # ∂Nᵢ/∂A_x and ∂Nᵢ/∂A_y for wheels 1..4 (FL, FR, RL, RR)
+    jx = (dnf * fl, dnf * frr, dnr * fl, dnr * frr)
+    jy = (nf * dfl, nf * dfr, nr * dfl, nr * dfr)
+    u = (u1, u2, u3, u4)
+    j11 = j12 = j21 = j22 = 0.0
+    for i in range(4):
+        j11 += jx[i] * u[i][0]
+        j12 += jy[i] * u[i][0]
+        j21 += jx[i] * u[i][1]
+        j22 += jy[i] * u[i][1]
+    j11, j12, j21, j22 = j11 / m - 1.0, j12 / m, j21 / m, j22 / m - 1.0
+    det = j11 * j22 - j12 * j21
+    if abs(det) < 1e-12:
+        return ax + res_x, ay + res_y
+    return (ax - (j22 * res_x - j12 * res_y) / det, ay - (-j21 * res_x + j11 * res_y) / det)
+
+
 def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactParams):
     """Accelerations and outputs of the skid-steer at one instant (module docstring).
 
@@ -570,7 +608,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
             return (acc[0], acc[1], acc[2], 0.0, 0.0, 0.0, 0.0), out
 
-    # ---- sliding: forces from the friction law, loads and forces by fixed-point iteration
+    # ---- sliding: forces from the friction law, loads and forces solved together
     ax, ay = -gx, -gy
     fx = fy = (0.0, 0.0, 0.0, 0.0)
     raw = n = (0.0, 0.0, 0.0, 0.0)
@@ -582,22 +620,26 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
         if massless:
             ul, held_l = _side_rim_speed(cmd_l, il, mode, vxl, vyf, vyr, n[0], n[2], p)
             ur, held_r = _side_rim_speed(cmd_r, ir, mode, vxr, vyf, vyr, n[1], n[3], p)
-        x1, x3, y1, y3, rho_l = _side_force(ul, vxl, vyf, vyr, n[0], n[2], p)
-        x2, x4, y2, y4, rho_r = _side_force(ur, vxr, vyf, vyr, n[1], n[3], p)
+        u1 = unit_force(vxl - ul, vyf, ul, eps, p)
+        u2 = unit_force(vxr - ur, vyf, ur, eps, p)
+        u3 = unit_force(vxl - ul, vyr, ul, eps, p)
+        u4 = unit_force(vxr - ur, vyr, ur, eps, p)
+        fx = (n[0] * u1[0], n[1] * u2[0], n[2] * u3[0], n[3] * u4[0])
+        fy = (n[0] * u1[1], n[1] * u2[1], n[2] * u3[1], n[3] * u4[1])
+        rho_l = p.fr * (n[0] + n[2]) * smooth_sign(ul, eps)
+        rho_r = p.fr * (n[1] + n[3]) * smooth_sign(ur, eps)
         if mode == MODE_HOLD:
             rho_l = rho_r = 0.0  # locked wheels do not roll
         if not math.isnan(held_l):  # held still by static rolling resistance
             rho_l = held_l
         if not math.isnan(held_r):
             rho_r = held_r
-        fx = (x1, x2, x3, x4)
-        fy = (y1, y2, y3, y4)
-        ax_new = (fx[0] + fx[1] + fx[2] + fx[3]) / m
-        ay_new = (fy[0] + fy[1] + fy[2] + fy[3]) / m
-        converged = abs(ax_new - ax) + abs(ay_new - ay) <= 1e-12 * p.g
-        ax, ay = ax_new, ay_new
-        if converged or it == p.n_iter:
+        res_x = (fx[0] + fx[1] + fx[2] + fx[3]) / m - ax
+        res_y = (fy[0] + fy[1] + fy[2] + fy[3]) / m - ay
+        if abs(res_x) + abs(res_y) <= 1e-12 * p.g or it == p.n_iter:
+            ax, ay = ax + res_x, ay + res_y
             break
+        ax, ay = _load_step(ax, ay, res_x, res_y, raw, u1, u2, u3, u4, gz, p)
     xl, xr = fx[0] + fx[2], fx[1] + fx[3]
     if free:
         if massless:
