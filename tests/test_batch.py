@@ -31,8 +31,10 @@ def test_batched_end_positions_match_single_runs(p3at, model):
         v = p3at.with_changes(**{"tyre.friction_coefficient": mu[i], "geometry.cg_height": h[i]})
         ref = ss.simulate(v, "curve", model=model, method="RK45")
         # the same RK45 steps of the same model function: equal to accumulated round-off
-        # (1e-9 m, far below the 1e-6 tolerance); any physics difference would show in mm
-        assert np.hypot(*(res.end_states[i, :2] - ref.plane_xy[-1])) < 1e-9
+        # (compiled math differs from Python's by ulps, which the slip curve's stiff,
+        # stability-bound RK45 steps amplify to 1e-8 m; 1e-7 m is far below the 1e-6
+        # tolerance, and any physics difference would show in mm)
+        assert np.hypot(*(res.end_states[i, :2] - ref.plane_xy[-1])) < 1e-7
     assert np.ptp(res.end_states[:, 0]) > 1e-3  # the parameters really changed the runs
 
 

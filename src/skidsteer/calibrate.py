@@ -146,9 +146,9 @@ PARAMETERS: dict[str, Parameter] = {
     "lateral_friction": _direct("contact.lateral_friction_coefficient", 0.2, 1.5, "1",
                                 "lateral friction coefficient µ_y (rubber on a floor)"),
     "shear_modulus": _direct("contact.shear_modulus", 1e-3, 0.2, "m",
-                             "shear deformation modulus K (below 1 mm the contact is so "
-                             "stiff that the integrator stalls, and the runs no longer depend "
-                             "on K)"),
+                             "shear deformation modulus K (below 1 mm the law is within "
+                             "1.3 % of its Coulomb limit on the curve: 0.768 m at 1 mm, 0.777 "
+                             "m at 0.1 mm, so the runs no longer determine K)"),
     "max_side_torque": _direct("drive.max_side_torque", 1.0, 30.0, "N*m",
                                "Coulomb model: side torque limit (envelope stall torque)"),
     "no_load_speed": _direct("drive.no_load_speed", 0.3, 3.0, "m/s",

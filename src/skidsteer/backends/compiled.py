@@ -47,7 +47,7 @@ PHYSICS = (
     (_loads, ("wheel_loads", "clip_liftoff")),
     (_contact, ("unit_force", "drive_torque", "_side_force", "_balance", "_side_rim_speed",
                 "_contact_ok", "_shares", "_feasible", "_powers", "_decay_rate",
-                "_stick_free", "_solve3", "_stick_prescribed", "dynamics")),
+                "_stick_free", "_solve3", "_stick_prescribed", "_load_step", "dynamics")),
     (_listing, ("_sign", "_mdiv", "sind", "cosd", "diffa1a12")),
 )
 """Physics functions compiled, callees first, by module."""
