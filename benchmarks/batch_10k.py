@@ -1,0 +1,44 @@
+"""10,000 × 5 s `slip` runs with random inputs, timed on all cores, a random sample checked.
+
+Five groups of 2000 runs, each group on its own random slope (0–15°) and heading, each run
+its own random constant side torques in ±8 N·m, the compiled batch with the Rosenbrock method
+(ROS34PW2) at the given tolerances. 20 runs of each group are checked against single compiled
+runs at rtol 1e-10 (the end-position error, m). Usage::
+
+    PYTHONPATH=src python benchmarks/batch_10k.py 2e-5 1e-9     # rtol atol
+
+Prints the wall time of the 10,000 runs (batches only, after a warm-up compile), the largest
+and 99th-percentile error of the checked runs and the peak resident memory.
+"""
+import resource
+import sys
+import time
+
+import numpy as np
+
+import skidsteer as ss
+from skidsteer import batch
+
+RT, AT = float(sys.argv[1]), float(sys.argv[2])
+rng = np.random.default_rng(7)
+v = ss.pioneer3at()
+batch.simulate_batch(v, inputs=[ss.ConstantTorque(1.0, 2.0)] * 2, duration=0.5, model="slip",
+                     method="ROS", rtol=RT, atol=AT)  # compile or load the cache
+total = 0.0
+errs = []
+for g in range(5):
+    slope = float(rng.uniform(0, 15)); head = float(rng.uniform(-np.pi, np.pi))
+    n = 2000
+    tq = rng.uniform(-8, 8, (n, 2))
+    sched = [ss.ConstantTorque(float(a), float(b)) for a, b in tq]
+    terr = ss.Plane.from_degrees(slope)
+    init = ss.InitialState(heading=head)
+    t = time.time()
+    r = batch.simulate_batch(v, inputs=sched, duration=5.0, model="slip", method="ROS", rtol=RT, atol=AT, terrain=terr, initial=init)
+    total += time.time() - t
+    for i in rng.choice(n, 20, replace=False):
+        ref = ss.simulate(v, inputs=sched[i], duration=5.0, model="slip", terrain=terr, initial=init, backend="compiled", method="ROS", rtol=1e-10, atol=1e-12, max_evaluations=5_000_000)
+        errs.append(float(np.hypot(*(r.end_states[i, :2] - ref.plane_xy[-1]))))
+print(f"10,000 slip runs (5 groups x 2000, random torques, slopes 0-15 deg, random headings): {total:.2f} s")
+print(f"checked {len(errs)}: max error {1e3*max(errs):.3f} mm, 99th pct {1e3*np.percentile(errs, 99):.3f} mm")
+print("peak RSS MiB", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
