@@ -53,8 +53,8 @@ work on the residual slip (``Fᵢ·sᵢ ≤ 0`` at every contact and ``ρ u ≥ 
 static friction never adds energy);
 otherwise the contacts slide. A parked robot with free wheels also sticks in rolling: its
 rolling resistance is then static, ``|ρ| ≤ fr N_side``, and the body's velocity decays. The
-rotation of a side whose contacts slide sticks the same way (:func:`_wheel_rate`,
-:func:`_side_rim_speed`): in the thesis's curve the inner wheels stand still while their
+rotation of a massless side whose contacts slide sticks the same way
+(:func:`_side_rim_speed`): in the thesis's curve the inner wheels stand still while their
 contacts skid.
 
 Where the stick test applies: with massless wheels (the ``coulomb`` model) in every mode, and

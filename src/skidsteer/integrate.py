@@ -77,7 +77,7 @@ compiled with ``numba.njit(cache=True)``. numba can take a jitted function as an
 to a jitted function, but such kernels do not load from the disk cache: the cache key holds
 the argument's dispatcher type, which is new in every process (measured with numba 0.61:
 every process misses and appends a new cache entry). So :func:`bind` uses the pattern of
-:mod:`skidsteer.fast`: the kernel's code object is cloned with the global name ``deriv``
+:mod:`skidsteer.backends.compiled`: the kernel's code object is cloned with the global name ``deriv``
 bound to the compiled derivative, and the clone's qualified name (the cache key) carries the
 derivative's name, a digest of this file and of the derivative's source file, and the
 caller's ``key`` (for code the derivative calls in other files).

@@ -8,7 +8,7 @@ returns the same :class:`~skidsteer.trajectory.Trajectory`, ``model="mujoco"``.
 Frames and states (REP-103, SI). MuJoCo's world is the package's world W (z against gravity);
 the ground plane is tilted by ``R_WP`` (:meth:`Plane.rotation`) rather than gravity rotated, so
 the reported world pose needs no conversion. The states are defined as the analytic model's
-(:mod:`skidsteer.model`): ``x, y`` the CG in plane axes, ``(x, y, ·) = R_WPᵀ p_W``; ``yaw`` the
+(:mod:`skidsteer.models.coulomb`): ``x, y`` the CG in plane axes, ``(x, y, ·) = R_WPᵀ p_W``; ``yaw`` the
 heading of body x projected on the plane, ``atan2(e_y·R_WPᵀ R_WB e_x, e_x·R_WPᵀ R_WB e_x)``,
 unwrapped; ``vx, vy`` the CG velocity ``R_WPᵀ v_W`` resolved along and across that heading; ``wz``
 the angular velocity about the plane normal. The chassis may pitch and roll a little on its
