@@ -59,3 +59,21 @@ def test_every_input_mode_runs_compiled(p3at):
 def test_bad_method_is_a_parameter_error(p3at):
     with pytest.raises(ss.ParameterError, match="method"):
         ss.simulate(p3at, "curve", method="LSODA", backend="compiled")
+
+
+@pytest.mark.parametrize("name", sorted(ss.SCENARIOS))
+def test_compiled_and_reference_agree_on_every_built_in_scenario(p3at, name):
+    """Issue 10: on every built-in scenario, for every model that takes its inputs, the
+    compiled backend (its default method: RK45, or ROS where scipy's default is LSODA) and
+    the scipy reference end within 1 mm of each other (the issue's bound; where the methods
+    are the same they agree to round-off)."""
+    sc = ss.SCENARIOS[name]
+    for model in ss.MODELS:
+        if sc.inputs.mode not in ss.MODELS[model].modes:
+            continue
+        if model == "thesis-listing" and name in ("straight", "curve"):
+            continue  # 8 million evaluations of sign chatter (tests/test_integrate.py)
+        ref = ss.simulate(p3at, name, model=model, max_evaluations=2_000_000)
+        got = ss.simulate(p3at, name, model=model, backend="compiled",
+                          max_evaluations=2_000_000)
+        assert np.hypot(*(got.plane_xy[-1] - ref.plane_xy[-1])) < 1e-3, (model, name)
