@@ -112,6 +112,12 @@ N_STATS = 8
 
 METHODS = ("dp45", "ode45", "rk4", "ros", "ros_fixed")
 
+JAC_REUSE = 10
+"""Accepted ``"ros"`` steps between Jacobian refreshes (and after any rejection on a reused
+one). ROS34PW2 is a W-method: it keeps order 3 with any Jacobian approximation, so a Jacobian
+a few steps old costs accuracy only through the error estimate, which still controls the
+step; refreshing it every step spends most evaluations on finite differences."""
+
 EVALS_PER_UNIT_TIME = 100_000
 """Default evaluation cap per unit of integrated time (per simulated second): the cap of a
 run scales with its length, ``cap = EVALS_PER_UNIT_TIME · (t_end − t0) + 10_000``."""
@@ -736,6 +742,7 @@ def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, max_evals):
         h_abs = min(100 * h0, h1, interval)
         fresh = True
         rejected = False
+        since_jac = 0
         while t < t1:
             if fresh:
                 if stats[EVALS] >= max_evals:
@@ -746,6 +753,7 @@ def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, max_evals):
                 if not ok:
                     return NON_FINITE
                 fresh = False
+                since_jac = 0
             if h_abs < 10 * spacing(t):
                 return TOO_SMALL
             t_new = t + h_abs
@@ -777,11 +785,13 @@ def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, max_evals):
                 t = t_new
                 y[:] = y_new
                 f[:] = f_new
-                fresh = True
+                since_jac += 1
+                fresh = since_jac >= JAC_REUSE
                 stats[T_REACHED] = t
             else:
                 stats[REJECTED] += 1
                 rejected = True
+                fresh = since_jac > 0  # a rejection on a reused Jacobian: refresh it
                 if math.isfinite(error_norm):
                     h_abs = h * max(0.2, 0.9 * error_norm ** (-1 / 3))
                 else:
