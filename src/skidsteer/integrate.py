@@ -55,7 +55,9 @@ Methods (:data:`METHODS`)
         c_i = Σ_j α_ij,   γ_i = γ + Σ_j γ_ij.
 
     ``J`` is a forward-difference Jacobian of the columns ``jac_lo ≤ j < jac_hi`` (others
-    zero), step ``√eps·max(|y_j|, 1)``, refreshed at every new ``(t, y)``; ``∂f/∂t`` by a
+    zero), step ``√eps·max(|y_j|, 1)``, refreshed every :data:`JAC_REUSE` accepted steps
+    and after a rejection on a reused one (``"ros"``; every step in ``"ros_fixed"``);
+    ``∂f/∂t`` by a
     forward difference in t. ``W`` is factored by Gaussian elimination with partial
     pivoting (:func:`lu_factor`, small dense n). Step control as ``"dp45"`` with the
     embedded order 2: factor ``0.9·err^(−1/3)`` in [0.2, 10]. Samples by cubic Hermite
