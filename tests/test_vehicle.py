@@ -122,3 +122,29 @@ def test_lossless_motor_values_are_valid_and_round_trip(tmp_path, p3at):
     for veh in (v, lossy):
         ss.save(veh, tmp_path / "v.toml")
         assert ss.load(tmp_path / "v.toml") == veh
+
+
+def test_outputs_never_replace_special_files(tmp_path):
+    """Issue 14, item 1: an atomic rename onto a device or FIFO would replace the special
+    file itself (run as root, `--csv /dev/null` made /dev/null a regular file). A FIFO stands
+    in for the device here: it is refused, before any work and at the write, and stays a
+    FIFO; a directory is refused too; a regular file is still replaced atomically."""
+    import os
+    import stat
+
+    from skidsteer.vehicle import ParameterError, atomic_write_text, check_output
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(ParameterError, match="special file"):
+        check_output(fifo, "--csv")
+    with pytest.raises(ParameterError, match="special file"):
+        atomic_write_text(fifo, "x")
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    with pytest.raises(ParameterError, match="a directory"):
+        check_output(tmp_path, "--csv")
+    f = tmp_path / "out.txt"
+    f.write_text("old")
+    atomic_write_text(f, "new")
+    assert f.read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "out.txt", "pipe"]

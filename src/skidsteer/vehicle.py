@@ -413,15 +413,20 @@ def dumps(vehicle: Vehicle) -> str:
 
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike, suffix: str = ".tmp"):
-    """Yield a temporary path beside ``path``; on success it replaces ``path``, on any error
-    it is removed, so ``path`` is never half-written. The file gets the usual permissions
-    (0666 less the umask), not the temporary file's 0600."""
+    """Yield a temporary path beside ``path``; on success it is flushed to disk (fsync) and
+    replaces ``path``, on any error it is removed, so ``path`` is never half-written. The file
+    gets the usual permissions (0666 less the umask), not the temporary file's 0600. Only a
+    regular file (or a new one) is replaced: a device, FIFO or other special file at ``path``
+    is refused (a rename would replace ``/dev/null`` itself when run as root)."""
     p = Path(path)
+    _check_regular(p, "output")
     fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.",
                                suffix=suffix)
     os.close(fd)
     try:
         yield tmp
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
@@ -432,14 +437,22 @@ def atomic_output(path: str | os.PathLike, suffix: str = ".tmp"):
         raise
 
 
+def _check_regular(path: Path, what: str) -> None:
+    if path.exists() and not path.is_file():
+        kind = "a directory" if path.is_dir() else "a special file (device, FIFO or socket)"
+        raise ParameterError(f"{what} = {str(path)!r}: is {kind}; outputs are written to "
+                             "regular files only")
+
+
 def check_output(path: str | os.PathLike | None, what: str) -> None:
     """Fail before any work if ``path`` (an output file; ``None`` or ``"-"``: none) could not be
-    written because its directory does not exist."""
+    written: its directory does not exist, or it is a directory or a special file."""
     if path is None or str(path) == "-":
         return
     parent = Path(path).resolve().parent
     if not parent.is_dir():
         raise ParameterError(f"{what} = {str(path)!r}: directory {str(parent)!r} does not exist")
+    _check_regular(Path(path), what)
 
 
 def load_or_preset(path: str | os.PathLike | None) -> Vehicle:
