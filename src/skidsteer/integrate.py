@@ -376,6 +376,32 @@ def rk4_step(ctx, t, y, f0, h, k2, k3, k4, ytmp, y_new):
 
 # ---- kernels -------------------------------------------------------------------------------
 
+def initial_step(ctx, t0, t1, y, f, rtol, atol, order, scale, ytmp, ftmp, stats):
+    """scipy's ``select_initial_step`` for a method whose error estimate has order ``order``
+    (``f = f(t0, y)`` given; one more evaluation, counted in ``stats``). Returns the step, or
+    ``-1.0`` where that evaluation is not finite. ``scale``, ``ytmp``, ``ftmp``: work arrays."""
+    n = y.shape[0]
+    interval = t1 - t0
+    for i in range(n):
+        scale[i] = atol + abs(y[i]) * rtol
+    d0, d1 = rms_scaled(y, scale), rms_scaled(f, scale)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    for i in range(n):
+        ytmp[i] = y[i] + h0 * f[i]
+    stats[EVALS] += 1
+    if not deriv(t0 + h0, ytmp, ftmp, ctx):
+        return -1.0
+    for i in range(n):
+        ftmp[i] -= f[i]
+    d2 = rms_scaled(ftmp, scale) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1 / (order + 1))
+    return min(100 * h0, h1, interval)
+
+
 def dp45(ctx, y0, edges, ts, out, stats, rtol, atol, max_evals):
     """Dormand–Prince 5(4) with scipy ``RK45``'s control, segment by segment.
 
@@ -409,25 +435,9 @@ def dp45(ctx, y0, edges, ts, out, stats, rtol, atol, max_evals):
         if not deriv(t, y, f, ctx):
             return NON_FINITE
         # initial step: scipy.integrate._ivp.common.select_initial_step (error order 4)
-        interval = t1 - t0
-        for i in range(n):
-            scale[i] = atol + abs(y[i]) * rtol
-        d0, d1 = rms_scaled(y, scale), rms_scaled(f, scale)
-        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-        h0 = min(h0, interval)
-        for i in range(n):
-            ytmp[i] = y[i] + h0 * f[i]
-        stats[EVALS] += 1
-        if not deriv(t0 + h0, ytmp, k[1], ctx):
+        h_abs = initial_step(ctx, t0, t1, y, f, rtol, atol, 4, scale, ytmp, k[1], stats)
+        if h_abs < 0.0:
             return NON_FINITE
-        for i in range(n):
-            k[1, i] -= f[i]
-        d2 = rms_scaled(k[1], scale) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1 / 5)
-        h_abs = min(100 * h0, h1, interval)
         while t < t1:
             min_step = 10 * spacing(t)
             h_abs = max(h_abs, min_step)
@@ -723,25 +733,9 @@ def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, max_evals):
         if not deriv(t, y, f, ctx):
             return NON_FINITE
         # initial step: select_initial_step with the embedded order 2
-        interval = t1 - t0
-        for i in range(n):
-            scale[i] = atol + abs(y[i]) * rtol
-        d0, d1 = rms_scaled(y, scale), rms_scaled(f, scale)
-        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-        h0 = min(h0, interval)
-        for i in range(n):
-            ytmp[i] = y[i] + h0 * f[i]
-        stats[EVALS] += 1
-        if not deriv(t0 + h0, ytmp, ftmp, ctx):
+        h_abs = initial_step(ctx, t0, t1, y, f, rtol, atol, 2, scale, ytmp, ftmp, stats)
+        if h_abs < 0.0:
             return NON_FINITE
-        for i in range(n):
-            ftmp[i] -= f[i]
-        d2 = rms_scaled(ftmp, scale) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1 / 3)
-        h_abs = min(100 * h0, h1, interval)
         fresh = True
         rejected = False
         since_jac = 0
@@ -866,7 +860,7 @@ def ros_fixed(ctx, y0, edges, ts, out, stats, h, rtol, atol, jac_lo, jac_hi):
 
 _KERNELS = {"dp45": dp45, "ode45": ode45, "rk4": rk4, "ros": ros, "ros_fixed": ros_fixed}
 _PLAIN_HELPERS = (rms_scaled, lu_factor, lu_solve, hermite, first_sample, spacing)
-_DERIV_HELPERS = (jacobian_fd, ros_prepare, ros_step, rk4_step)
+_DERIV_HELPERS = (initial_step, jacobian_fd, ros_prepare, ros_step, rk4_step)
 """Helpers that call ``deriv`` (cloned per derivative, callees first) and those that do not."""
 
 
