@@ -74,6 +74,12 @@ def plane_pose(terrain, xy: np.ndarray, heading: np.ndarray, h: float) -> np.nda
     return np.column_stack([pos, rpy_from_matrix(r_wb)])
 
 
+def contact_liftoff(outputs) -> float:
+    """:meth:`Model.liftoff` of a model whose outputs are :data:`skidsteer.contact.OUTPUT_NAMES`
+    (the smallest raw load over weight comes last)."""
+    return outputs[-1]
+
+
 def planar_geometry(states: np.ndarray, terrain, vehicle) -> tuple:
     """:meth:`Model.geometry` of a model whose states start ``x, y, yaw, vx, vy, wz``."""
     xy, heading = states[:, :2], states[:, 2]

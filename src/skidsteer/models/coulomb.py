@@ -34,7 +34,7 @@ import numpy as np
 from .. import contact
 from ..contact import ContactParams, dynamics
 from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
-from .base import planar_geometry
+from .base import contact_liftoff, planar_geometry
 from .options import ModelOptions
 
 name = "coulomb"
@@ -97,8 +97,5 @@ def rhs(y, cmd_left, cmd_right, mode, p):
     return (vx * c - vy * s, vx * s + vy * c, wz, acc[0], acc[1], acc[2], acc[5], acc[6]), out
 
 
-def liftoff(outputs) -> float:
-    return outputs[-1]
-
-
+liftoff = contact_liftoff
 geometry = planar_geometry

@@ -22,8 +22,9 @@ class ModelOptions:
     stick_time_constant : float
         ``τ_s``, s: while stuck, residual slip decays as ``e^(−t/τ_s)``.
     load_iterations : int
-        Most fixed-point passes of the load ↔ force loop while sliding; it stops once the tyre
-        force per unit mass changes by under 1e-12 g.
+        Most passes of the load ↔ force solve while sliding (Newton steps on the product
+        split, :func:`skidsteer.contact.dynamics`); it stops once the tyre force per unit mass
+        is consistent to 1e-12 g.
     """
 
     slip_velocity: float | None = None

@@ -29,7 +29,7 @@ import numpy as np
 from .. import contact
 from ..contact import ContactParams, dynamics
 from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
-from .base import planar_geometry
+from .base import contact_liftoff, planar_geometry
 from .options import ModelOptions
 
 name = "slip"
@@ -100,8 +100,5 @@ def rhs(y, cmd_left, cmd_right, mode, p):
             acc[4] / r, acc[5], acc[6]), out
 
 
-def liftoff(outputs) -> float:
-    return outputs[-1]
-
-
+liftoff = contact_liftoff
 geometry = planar_geometry
