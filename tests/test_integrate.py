@@ -201,6 +201,19 @@ def test_ros_van_der_pol_stiff_vs_radau():
     np.testing.assert_allclose(part.y[:, 0], ref.y[0], atol=1e-3)
 
 
+def test_ros_autonomous_skips_only_the_time_derivative():
+    """van der Pol does not depend on t: its forward-difference ∂f/∂t is zero to round-off,
+    so ``autonomous=True`` must take the same steps and save exactly one evaluation per
+    Jacobian (the one the time difference costs), with the same solution to round-off."""
+    ts = np.linspace(0, 2, 5)
+    full = I.integrate(vdp, (1.0,), [2.0, 0.0], ts, method="ros", rtol=1e-6, atol=1e-9)
+    auto = I.integrate(vdp, (1.0,), [2.0, 0.0], ts, method="ros", rtol=1e-6, atol=1e-9,
+                       autonomous=True)
+    assert auto.steps == full.steps and auto.jacobians == full.jacobians
+    assert full.evaluations - auto.evaluations == full.jacobians
+    np.testing.assert_allclose(auto.y, full.y, atol=1e-9)  # ∂f/∂t differs by FD round-off
+
+
 def test_lu_against_numpy():
     rng = np.random.default_rng(1)
     for n in (1, 3, 12):

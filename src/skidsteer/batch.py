@@ -100,8 +100,8 @@ def params_from_row(r, law, drive, n_iter):
 
 
 def batch_kernel(x0s, prm, law, drive, n_iter, edges, n_edges, ts, n_ts, times, lefts, rights,
-                 nss, linear, modes, h, rtol, atol, cap, method, ends, status, evals, traj,
-                 store, done):
+                 nss, linear, modes, h, rtol, atol, cap, method, jlo, jhi, ends, status, evals,
+                 traj, store, done):
     """Run ``prm.shape[0]`` runs in parallel (rows of 1-row tables are shared by all);
     ``done[i]`` is set to 1 when run ``i`` has finished (read by a progress thread)."""
     n = prm.shape[0]
@@ -120,7 +120,7 @@ def batch_kernel(x0s, prm, law, drive, n_iter, edges, n_edges, ts, n_ts, times, 
                              stats, rtol, atol, cap)
         elif method == 1:
             st = ros_kernel(ctx, x0s[xi], edges[si, :n_edges[si]], ts[si, :n_ts[si]], out,  # noqa: F821
-                            stats, rtol, atol, 3, 8 if nx > 8 else 6, cap)
+                            stats, rtol, atol, jlo, jhi, not linear[si], cap)
         else:
             st = rk4_kernel(ctx, x0s[xi], edges[si, :n_edges[si]], ts[si, :n_ts[si]], out,  # noqa: F821
                             stats, h, rtol, atol, 8)
@@ -286,7 +286,7 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     args = (x0, prm, int(first.law), int(first.drive), int(first.n_iter), edges, n_edges, ts,
             n_ts, times, lefts, rights, nss, linear, mode_arr, float(dt), float(rtol),
             float(atol), evaluation_cap(duration, max_evaluations), _METHOD_CODES[method],
-            ends, status, evals, traj, trajectories, done)
+            *_compiled.jacobian_columns(m), ends, status, evals, traj, trajectories, done)
     if progress is None:
         kernel(*args)
     else:

@@ -613,17 +613,26 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     fx = fy = (0.0, 0.0, 0.0, 0.0)
     raw = n = (0.0, 0.0, 0.0, 0.0)
     rho_l = rho_r = 0.0
-    for it in range(p.n_iter + 1):
-        raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay)
-        n = clip_liftoff(raw)
-        held_l = held_r = math.nan
-        if massless:
-            ul, held_l = _side_rim_speed(cmd_l, il, mode, vxl, vyf, vyr, n[0], n[2], p)
-            ur, held_r = _side_rim_speed(cmd_r, ir, mode, vxr, vyf, vyr, n[1], n[3], p)
+    held_l = held_r = math.nan
+    # the force per newton of each contact: with the rims given (states, held or prescribed)
+    # it does not depend on the loads, so it is computed once; massless rims are re-solved
+    # on every pass below
+    u1 = u2 = u3 = u4 = (0.0, 0.0)
+    if not massless:
         u1 = unit_force(vxl - ul, vyf, ul, eps, p)
         u2 = unit_force(vxr - ur, vyf, ur, eps, p)
         u3 = unit_force(vxl - ul, vyr, ul, eps, p)
         u4 = unit_force(vxr - ur, vyr, ur, eps, p)
+    for it in range(p.n_iter + 1):
+        raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay)
+        n = clip_liftoff(raw)
+        if massless:
+            ul, held_l = _side_rim_speed(cmd_l, il, mode, vxl, vyf, vyr, n[0], n[2], p)
+            ur, held_r = _side_rim_speed(cmd_r, ir, mode, vxr, vyf, vyr, n[1], n[3], p)
+            u1 = unit_force(vxl - ul, vyf, ul, eps, p)
+            u2 = unit_force(vxr - ur, vyf, ur, eps, p)
+            u3 = unit_force(vxl - ul, vyr, ul, eps, p)
+            u4 = unit_force(vxr - ur, vyr, ur, eps, p)
         fx = (n[0] * u1[0], n[1] * u2[0], n[2] * u3[0], n[3] * u4[0])
         fy = (n[0] * u1[1], n[1] * u2[1], n[2] * u3[1], n[3] * u4[1])
         rho_l = p.fr * (n[0] + n[2]) * smooth_sign(ul, eps)

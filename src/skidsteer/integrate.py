@@ -294,11 +294,15 @@ def jacobian_fd(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp):
     return True, jhi - jlo
 
 
-def ros_prepare(ctx, t, y, f, h_hint, jac, ft, jlo, jhi, ytmp, ftmp):
-    """Jacobian and ``∂f/∂t`` at ``(t, y)`` for ROS34PW2. Returns ``(ok, evaluations)``."""
+def ros_prepare(ctx, t, y, f, h_hint, jac, ft, jlo, jhi, autonomous, ytmp, ftmp):
+    """Jacobian and ``∂f/∂t`` at ``(t, y)`` for ROS34PW2 (``∂f/∂t = 0`` without an evaluation
+    where ``autonomous``). Returns ``(ok, evaluations)``."""
     ok, ev = jacobian_fd(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp)
     if not ok:
         return False, ev
+    if autonomous:
+        ft[:] = 0.0
+        return True, ev
     dt = _SQRT_EPS * max(abs(t), abs(h_hint), 1e-3)
     if not deriv(t + dt, y, ftmp, ctx):
         return False, ev + 1
@@ -708,11 +712,13 @@ def rk4(ctx, y0, edges, ts, out, stats, h, rtol, atol, check_every):
     return OK
 
 
-def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, max_evals):
+def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, autonomous, max_evals):
     """Adaptive ROS34PW2 (see the module docstring), segment by segment.
 
     Parameters as :func:`dp45`, plus ``jac_lo``, ``jac_hi``: the state columns
-    ``jac_lo ≤ j < jac_hi`` of the finite-difference Jacobian (the others are taken as zero).
+    ``jac_lo ≤ j < jac_hi`` of the finite-difference Jacobian (the others are taken as zero),
+    and ``autonomous``: the derivative does not depend on ``t`` inside a segment (a
+    piecewise-constant schedule), so ``∂f/∂t = 0`` exactly and costs no evaluation.
     """
     n = y0.shape[0]
     y = y0.copy()
@@ -743,7 +749,8 @@ def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, max_evals):
             if fresh:
                 if stats[EVALS] >= max_evals:
                     return STALLED
-                ok, ev = ros_prepare(ctx, t, y, f, h_abs, jac, ft, jac_lo, jac_hi, ytmp, ftmp)
+                ok, ev = ros_prepare(ctx, t, y, f, h_abs, jac, ft, jac_lo, jac_hi, autonomous,
+                                     ytmp, ftmp)
                 stats[EVALS] += ev
                 stats[JACOBIANS] += 1
                 if not ok:
@@ -795,8 +802,9 @@ def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, max_evals):
     return OK
 
 
-def ros_fixed(ctx, y0, edges, ts, out, stats, h, rtol, atol, jac_lo, jac_hi):
-    """Fixed-step ROS34PW2 (steps of at most ``h`` landing on samples and edges) with a guard.
+def ros_fixed(ctx, y0, edges, ts, out, stats, h, rtol, atol, jac_lo, jac_hi, autonomous):
+    """Fixed-step ROS34PW2 (steps of at most ``h`` landing on samples and edges) with a guard;
+    ``jac_lo``, ``jac_hi``, ``autonomous`` as :func:`ros`.
 
     The embedded estimate of every step gives ``stats[ERR_RATIO]`` (largest RMS of
     ``err / (atol + rtol·max(|y|, |y_new|))``) and ``stats[H_OK]`` (smallest
@@ -825,7 +833,8 @@ def ros_fixed(ctx, y0, edges, ts, out, stats, h, rtol, atol, jac_lo, jac_hi):
                 stats[EVALS] += 1
                 if not deriv(t, y, f, ctx):
                     return NON_FINITE
-                ok, ev = ros_prepare(ctx, t, y, f, hs, jac, ft, jac_lo, jac_hi, ytmp, ftmp)
+                ok, ev = ros_prepare(ctx, t, y, f, hs, jac, ft, jac_lo, jac_hi, autonomous,
+                                     ytmp, ftmp)
                 stats[EVALS] += ev
                 stats[JACOBIANS] += 1
                 if not ok:
@@ -1003,7 +1012,8 @@ _ORDER = {"rk4": 5, "ros_fixed": 3}
 def integrate(deriv_fn, ctx, y0, t, *, edges=None, method: str = "dp45",
               rtol: float = 1e-6, atol: float = 1e-9, h: float | None = None,
               max_step: float | None = None, max_evals: int | None = None,
-              jac_range: tuple[int, int] | None = None, check_every: int = 8,
+              jac_range: tuple[int, int] | None = None, autonomous: bool = False,
+              check_every: int = 8,
               on_inaccurate: str = "raise", compiled: bool = False, key: str = "",
               check: bool = True) -> Solution:
     """Integrate ``dy/dt = f(t, y)`` and return samples at the times ``t``.
@@ -1023,6 +1033,8 @@ def integrate(deriv_fn, ctx, y0, t, *, edges=None, method: str = "dp45",
     max_step : ``"ode45"`` only: Octave's ``MaxStep``, default ``0.1·(t_end − t0)``.
     max_evals : evaluation cap, default ``EVALS_PER_UNIT_TIME·(t_end − t0) + 10_000``.
     jac_range : ``(lo, hi)``: Jacobian columns for ``"ros"``/``"ros_fixed"``, default all.
+    autonomous : ``"ros"``/``"ros_fixed"``: ``deriv_fn`` does not depend on ``t`` between
+        edges, so ``∂f/∂t`` is taken as exactly zero (one evaluation fewer per Jacobian).
     check_every : ``"rk4"``: guard every this many steps (≥ 1); each check costs 7 extra
         evaluations (``1/check_every·7/4`` of the run).
     on_inaccurate : ``"raise"`` (:class:`StepTooLarge`) or ``"warn"``
@@ -1074,11 +1086,11 @@ def integrate(deriv_fn, ctx, y0, t, *, edges=None, method: str = "dp45",
         ms = 0.1 * span if max_step is None else float(max_step)
         status = kernel(ctx, y0, ed, ts, out, stats, rt, at, ms, cap)
     elif method == "ros":
-        status = kernel(ctx, y0, ed, ts, out, stats, rt, at, lo, hi, cap)
+        status = kernel(ctx, y0, ed, ts, out, stats, rt, at, lo, hi, bool(autonomous), cap)
     elif method == "rk4":
         status = kernel(ctx, y0, ed, ts, out, stats, float(h), rt, at, int(check_every))
     else:
-        status = kernel(ctx, y0, ed, ts, out, stats, float(h), rt, at, lo, hi)
+        status = kernel(ctx, y0, ed, ts, out, stats, float(h), rt, at, lo, hi, bool(autonomous))
     status = int(status)
     sol = Solution(t=ts, y=out, status=status, evaluations=int(stats[EVALS]),
                    steps=int(stats[STEPS]), rejected=int(stats[REJECTED]),

@@ -183,6 +183,27 @@ def integrator(model, method: str):
                            key=digest())
 
 
+def jacobian_columns(model) -> tuple[int, int]:
+    """The state columns ``[lo, hi)`` of the Rosenbrock method's finite-difference Jacobian.
+
+    The velocity states and the wheels' rim speeds: the friction smoothing's fast modes live
+    there (:mod:`skidsteer.integrate`, ``"ros"``). The plane position never enters ``rhs``
+    (its columns are exactly zero); the heading enters only through gravity's direction on a
+    slope and the PI integrals only through the drive law, both at the motion's own slow
+    rates, so ROS34PW2, a W-method, keeps its order with those columns left out (each
+    left-out column saves one evaluation a Jacobian). A model without these state names
+    (the thesis listing) gets every column.
+    """
+    names = model.state_names
+    if "vx" not in names:
+        return 0, len(names)
+    lo = names.index("vx")
+    hi = lo
+    while hi < len(names) and not names[hi].startswith("int_"):
+        hi += 1
+    return lo, hi
+
+
 def schedule_arrays(inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
     """``(times, left, right, linear)`` of any input schedule (:mod:`skidsteer.drive`)."""
     if inputs.mode == "hold":
@@ -224,8 +245,8 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
         status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol),
                         0.1 * duration, cap)
     elif m == "ros":
-        status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol), 0,
-                        len(x0), cap)
+        status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol),
+                        *jacobian_columns(model), not ctx[3], cap)
     else:
         status = kernel(ctx, x0, edges, ts, out, stats, float(dt), float(rtol), float(atol), 8)
     if status != _integrate.OK:
@@ -242,6 +263,8 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
     kernels(model).outputs_along(ts, out, ctx, outs)
     settings = {"backend": "compiled", "method": method, "rtol": rtol, "atol": atol, "dt": dt,
                 "output_dt": output_dt, "evaluations": int(stats[_integrate.EVALS]),
-                "steps": int(stats[_integrate.STEPS]), "options": options,
+                "steps": int(stats[_integrate.STEPS]),
+                "rejected": int(stats[_integrate.REJECTED]),
+                "jacobians": int(stats[_integrate.JACOBIANS]), "options": options,
                 "inputs": inputs.describe(), "kernel": "numba"}
     return build_trajectory(model, run, ts, out, cmds, outs, [], settings)
