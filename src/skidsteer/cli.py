@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from . import scenarios as _scenarios
+from . import vehicle as vehicle_mod
 from .metrics import MARKER
 from .simulate import BACKENDS, MODELS, SimulationError, simulate
 from .vehicle import ParameterError, atomic_write_text, check_output, load_or_preset, save
@@ -26,7 +27,9 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
-def _summary(traj, sc) -> str:
+def _summary(traj, sc, thesis_robot: bool) -> str:
+    """The run's summary; the thesis's reference figures only where the vehicle is the thesis
+    robot (the Pioneer 3-AT preset), never for another robot."""
     f = traj.final
     lines = [
         f"scenario   {traj.scenario}  ({sc.description})",
@@ -50,7 +53,10 @@ def _summary(traj, sc) -> str:
                      f"CG ⌀ {traj.circle_diameter():.4f} m")
     for e in traj.events:
         lines.append(f"event      {e.kind} at {e.time:.3f} s: {e.detail}")
-    for ref in sc.references:
+    if sc.references and not thesis_robot:
+        lines.append(f"reference  none: the thesis's figures are for the Pioneer 3-AT preset, "
+                     f"not {traj.vehicle.name!r}")
+    for ref in sc.references if thesis_robot else ():
         val = _scenarios.QUANTITIES[ref.quantity][1](traj)
         parts = [f"{k} {v:.3f}" for k, v in (("measured", ref.measured), ("MATLAB", ref.matlab),
                                              ("ADAMS", ref.adams)) if v is not None]
@@ -65,7 +71,7 @@ def cmd_run(args) -> int:
     vehicle = load_or_preset(args.vehicle)
     traj = simulate(vehicle, sc, model=args.model, method=args.method, duration=args.duration,
                     stop_on_liftoff=args.stop_on_liftoff, backend=args.backend)
-    print(_summary(traj, sc))
+    print(_summary(traj, sc, vehicle == vehicle_mod.pioneer3at()))
     if args.csv:
         traj.to_csv(args.csv)
         print(f"wrote {args.csv}")
@@ -147,6 +153,50 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+def cmd_vehicle_template(args) -> int:
+    check_output(args.output, "--output")
+    like = load_or_preset(args.like)
+    atomic_write_text(args.output, vehicle_mod.template(like))
+    print(f"wrote {args.output} (the values of {like.name!r}: replace each with your robot's, "
+          f"then `skidsteer vehicle check {args.output}`)")
+    return 0
+
+
+def cmd_vehicle_check(args) -> int:
+    vehicle, problems, filled = vehicle_mod.check(args.file)
+    if problems:
+        print(f"{args.file}: {len(problems)} problem{'s' * (len(problems) > 1)}")
+        for p in problems:
+            print(f"  {p}")
+        raise ParameterError(f"{args.file}: {len(problems)} problem"
+                             f"{'s' * (len(problems) > 1)} (listed above)")
+    print(f"{args.file}: ok, vehicle {vehicle.name!r}")
+    for f in filled:
+        print(f"  {f}")
+    missing = [t for t in ("contact", "motor") if getattr(vehicle, t) is None]
+    if missing:
+        print(f"  no [{'], ['.join(missing)}]: the slip model cannot run it (coulomb can)")
+    return 0
+
+
+def cmd_vehicle_inertia(args) -> int:
+    out = args.output or args.file
+    check_output(out, "--output")
+    data = vehicle_mod.read_toml(args.file, "vehicle")
+    if isinstance(data.get("mass"), dict):  # the moments to estimate may be absent or bad
+        data["mass"] = {**data["mass"], "ixx": 1.0, "iyy": 1.0, "izz": 1.0}
+    vehicle = vehicle_mod.from_dict(data, source=args.file)
+    values = vehicle_mod.estimate_inertia(vehicle.mass.mass, vehicle.geometry, args.wheel_mass)
+    text = Path(args.file).read_text(encoding="utf-8")
+    new = vehicle_mod.write_inertia(text, values, args.wheel_mass)
+    vehicle_mod.from_dict(vehicle_mod.tomllib.loads(new), source=out)  # stays valid
+    for n, v in zip(("ixx", "iyy", "izz"), values):
+        print(f"mass.{n} = {v:.4g} kg*m^2 (estimate)")
+    atomic_write_text(out, new)
+    print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="skidsteer", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -198,6 +248,28 @@ def build_parser() -> argparse.ArgumentParser:
                    help="re-fit the calibrated values of this vehicle file in place (the "
                    "preset: src/skidsteer/data/pioneer3at.toml), keeping its comments")
     c.set_defaults(func=cmd_calibrate)
+
+    ve = sub.add_parser("vehicle", help="write, check and complete a vehicle file "
+                        "(docs/vehicle.md)")
+    vsub = ve.add_subparsers(dest="vehicle_command", required=True)
+    t = vsub.add_parser("template", help="write a vehicle file with every key, its unit and a "
+                        "comment, filled with a preset's values")
+    t.add_argument("--like", default="pioneer3at",
+                   help="preset (" + ", ".join(vehicle_mod.PRESETS) + ") or vehicle file whose "
+                   "values fill the template (default pioneer3at)")
+    t.add_argument("-o", "--output", required=True, help="vehicle TOML file to write")
+    t.set_defaults(func=cmd_vehicle_template)
+    k = vsub.add_parser("check", help="list every problem of a vehicle file at once, and the "
+                        "defaults it would get")
+    k.add_argument("file", help="vehicle TOML file")
+    k.set_defaults(func=cmd_vehicle_check)
+    i = vsub.add_parser("inertia", help="estimate ixx, iyy, izz as a box plus four wheels and "
+                        "write them into the file, marked as estimates")
+    i.add_argument("file", help="vehicle TOML file (mass, geometry and body box read from it)")
+    i.add_argument("--wheel-mass", type=float, required=True, metavar="KG",
+                   help="mass of one wheel, kg (the rest of the mass is the body box)")
+    i.add_argument("-o", "--output", help="vehicle TOML file to write (default: FILE itself)")
+    i.set_defaults(func=cmd_vehicle_inertia)
 
     from .compare import add_cli as add_compare
     from .identify import add_cli as add_identify
