@@ -38,7 +38,8 @@ def test_run_prints_a_summary_and_writes_csv_and_plot(capsys, tmp_path):
     assert rc == 0
     assert "distance" in out and "measured 4.620" in out
     header = csv_path.read_text().splitlines()[0].split(",")
-    assert header[:7] == ["t", "x", "y", "yaw", "vx", "vy", "wz"]
+    assert header[:7] == ["t [s]", "x [m]", "y [m]", "yaw [rad]", "vx [m/s]", "vy [m/s]",
+                          "wz [rad/s]"]
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

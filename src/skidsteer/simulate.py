@@ -40,12 +40,30 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     vehicle : Vehicle, default the Pioneer 3-AT preset.
     scenario : Scenario or its registered name; its inputs, terrain, duration, initial state
         and drive overrides are used unless given explicitly below.
-    inputs : side commands (:mod:`skidsteer.drive`): torque schedules (N·m; ConstantTorque,
-        PiecewiseTorque, SampledTorque), Hold (wheels locked), PrescribedSpeed (rim speeds,
-        m/s, imposed) or SpeedCommand (rim speeds, m/s, tracked by the PI loop).
+    inputs : side commands (:mod:`skidsteer.drive`), one of four input modes:
+
+        * ``"torque"``: side torques, N·m: ConstantTorque, PiecewiseTorque, SampledTorque
+          (a CSV time series, :func:`~skidsteer.drive.read_torque_csv`);
+        * ``"hold"``: Hold, the wheels locked (no command);
+        * ``"speed"``: PrescribedSpeed, rim speeds ``ω r`` in m/s imposed by an ideal source
+          (how the thesis drove ADAMS);
+        * ``"pid"``: SpeedCommand, rim speeds in m/s tracked by the PI wheel-speed loop
+          through the motor limits.
+
+        The trajectory's command columns are named by mode (``tau_left_cmd`` N·m;
+        ``rim_left_cmd`` m/s; none under ``"hold"``: :data:`skidsteer.trajectory.
+        COMMAND_COLUMNS`), and ``current_left``/``current_right`` are NaN where no motor
+        model runs (``coulomb``; ``"hold"``, ``"speed"``).
     terrain : :class:`~skidsteer.terrain.Plane` (default flat).
     duration : s. initial : :class:`~skidsteer.scenarios.InitialState`.
-    model : ``"coulomb"``, ``"slip"`` or ``"thesis-listing"`` (:mod:`skidsteer.models`).
+    model : one of three (:mod:`skidsteer.models`):
+
+        * ``"coulomb"``: the thesis's chapter 3 made Coulomb-consistent (massless wheels, the
+          torque envelope); modes ``"torque"``, ``"hold"``, ``"speed"``, ``"pid"``;
+        * ``"slip"``: wheel inertia and spin, the ``[contact]`` friction law, the DC motor
+          and PI loop (needs ``[contact]`` and ``[motor]``); modes ``"torque"``,
+          ``"hold"``, ``"speed"``, ``"pid"``;
+        * ``"thesis-listing"``: the appendix MATLAB listing as printed; ``"torque"`` only.
     method : scipy backend: a solve_ivp method name or ``"RK4"`` (fixed step ``dt``, s);
         compiled backend: ``"RK45"``, ``"ROS"`` (Rosenbrock, stiff), ``"ode45"`` (GNU Octave's
         rules) or ``"RK4"`` (guarded fixed step). Default per model and input mode

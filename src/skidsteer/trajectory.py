@@ -16,6 +16,32 @@ from .vehicle import Vehicle, atomic_write_text
 
 POSE_NAMES = ("X", "Y", "Z", "roll", "pitch", "yaw_world")
 """World pose of the CG, REP-103: position m (z up), fixed-axis roll/pitch/yaw rad."""
+POSE_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+
+COMMAND_COLUMNS: dict[str, tuple[tuple[str, ...], str]] = {
+    "torque": (("tau_left_cmd", "tau_right_cmd"), "N*m"),
+    "hold": ((), ""),
+    "speed": (("rim_left_cmd", "rim_right_cmd"), "m/s"),
+    "pid": (("rim_left_cmd", "rim_right_cmd"), "m/s"),
+}
+"""The command columns of each input mode (:mod:`skidsteer.drive`) and their unit: commanded
+side torques; none with the wheels held; prescribed rim speeds (``speed``) or the PI loop's
+rim-speed set-points (``pid``)."""
+
+_OUTPUT_UNITS = (("N", "N"), ("Z", "N"), ("Fx", "N"), ("Fy", "N"), ("tau_", "N*m"),
+                 ("current_", "A"), ("rim_", "m/s"), ("slip_", "m/s"), ("stuck", "1"),
+                 ("min_load_ratio", "1"), ("w", "rad/s"), ("kinetic_energy", "J"),
+                 ("potential_energy", "J"), ("contact_energy", "J"))
+
+
+def output_unit(name: str) -> str:
+    """Unit of a model output by its name (:data:`skidsteer.contact.OUTPUT_NAMES`, the
+    listing's and the MuJoCo backend's outputs); ``"1"`` is dimensionless."""
+    for prefix, unit in _OUTPUT_UNITS:
+        if name.startswith(prefix) and (prefix.endswith("_") or len(prefix) > 2
+                                        or name[len(prefix):].isdigit()):
+            return unit
+    raise KeyError(f"output {name!r}: no unit known")
 
 
 
@@ -36,8 +62,15 @@ class Trajectory:
     ----------
     t : (N,) s.
     states : (N, k) in the model's own state layout, named by ``state_names``.
-    inputs : (N, 2) commanded side torques (left, right), N·m.
+    inputs : (N, 2) the side commands (left, right) of ``input_mode``: torques (N·m) under
+        ``"torque"``, rim speeds (m/s) under ``"speed"`` and ``"pid"``, zeros under
+        ``"hold"``; their columns are named by mode (:data:`COMMAND_COLUMNS`).
     outputs : dict of (N,) arrays, e.g. wheel loads ``N1..N4`` (N); see the model's docs.
+        ``current_left``/``current_right`` (A per motor) are the motor model's currents: NaN
+        wherever no motor model runs, that is under the ``coulomb`` model (its drive is the
+        torque envelope) and under ``"hold"`` and ``"speed"`` (the rims are locked or imposed
+        by an ideal source); numbers for ``slip`` (and MuJoCo's motor drive) under
+        ``"torque"`` and ``"pid"``.
     pose : (N, 6) world pose of the CG, :data:`POSE_NAMES`.
     plane_xy : (N, 2) CG position in terrain-plane coordinates, m.
     heading : (N,) in-plane heading, rad.
@@ -61,6 +94,8 @@ class Trajectory:
     scenario: str | None = None
     events: list[Event] = field(default_factory=list)
     settings: dict[str, Any] = field(default_factory=dict)
+    input_mode: str = "torque"
+    """The inputs' mode: ``"torque"``, ``"hold"``, ``"speed"`` or ``"pid"``."""
 
     # ---- access -------------------------------------------------------------------------
     def state(self, name: str) -> np.ndarray:
@@ -71,13 +106,23 @@ class Trajectory:
             raise KeyError(f"no state {name!r}; states are {self.state_names}") from None
 
     def to_named(self) -> dict[str, np.ndarray]:
-        """All columns by name: time, states, inputs, outputs, pose."""
+        """All columns by name: time, states, commands (named by :attr:`input_mode`,
+        :data:`COMMAND_COLUMNS`), outputs, pose; units in :meth:`units`."""
         cols: dict[str, np.ndarray] = {"t": self.t}
         cols.update({n: self.states[:, i] for i, n in enumerate(self.state_names)})
-        cols["tau_left_cmd"], cols["tau_right_cmd"] = self.inputs[:, 0], self.inputs[:, 1]
+        names, _ = COMMAND_COLUMNS[self.input_mode]
+        cols.update({n: self.inputs[:, i] for i, n in enumerate(names)})
         cols.update(self.outputs)
         cols.update({n: self.pose[:, i] for i, n in enumerate(POSE_NAMES)})
         return cols
+
+    def units(self) -> dict[str, str]:
+        """The unit of every column of :meth:`to_named` (``"1"``: dimensionless)."""
+        names, cmd_unit = COMMAND_COLUMNS[self.input_mode]
+        units = {"t": "s", **dict(zip(self.state_names, self.state_units)),
+                 **{n: cmd_unit for n in names}, **{n: output_unit(n) for n in self.outputs},
+                 **dict(zip(POSE_NAMES, POSE_UNITS))}
+        return {n: units[n] for n in self.to_named()}
 
     @property
     def final(self) -> dict[str, float]:
@@ -137,11 +182,14 @@ class Trajectory:
 
     # ---- export -------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
-        """All columns as CSV (header = names); written atomically if ``path`` is given."""
+        """All columns as CSV, written atomically if ``path`` is given. The header row names
+        each column with its unit, ``name [unit]`` (``[1]``: dimensionless), e.g. ``t [s]``,
+        ``tau_left_cmd [N*m]``; a NaN cell is ``nan``."""
         cols = self.to_named()
+        units = self.units()
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(cols.keys())
+        w.writerow([f"{n} [{units[n]}]" for n in cols])
         data = np.column_stack(list(cols.values()))
         for row in data:
             w.writerow([f"{v:.10g}" for v in row])
@@ -151,12 +199,18 @@ class Trajectory:
         return text
 
     def to_pandas(self):
-        """A ``pandas.DataFrame`` indexed by time (needs the optional ``pandas``)."""
+        """A ``pandas.DataFrame`` indexed by time ``t`` (s), columns as :meth:`to_named`;
+        ``df.attrs["units"]`` maps every column (and ``t``) to its unit, and ``attrs`` also
+        hold ``input_mode``, ``model``, ``scenario`` and ``vehicle`` (needs ``pandas``)."""
         try:
             import pandas as pd
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("to_pandas() needs pandas: pip install 'skidsteer[pandas]'") from e
-        return pd.DataFrame(self.to_named()).set_index("t")
+        df = pd.DataFrame(self.to_named()).set_index("t")
+        df.attrs.update({"units": self.units(), "input_mode": self.input_mode,
+                         "model": self.model, "scenario": self.scenario,
+                         "vehicle": self.vehicle.name})
+        return df
 
     def plot(self, path: str | os.PathLike | None = None, **kwargs):
         """Summary figure (:func:`skidsteer.plots.summary`); saved if ``path`` is given."""

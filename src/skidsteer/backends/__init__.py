@@ -75,4 +75,5 @@ def build_trajectory(model, run, t, states, cmds, outs, events, settings) -> Tra
         t=t, states=states, state_names=model.state_names, state_units=model.state_units,
         inputs=cmds, outputs=outputs, pose=pose, plane_xy=xy, heading=heading,
         velocity=velocity, vehicle=run.vehicle, terrain=run.terrain, model=model.name,
-        scenario=run.scenario.name if run.scenario else None, events=log, settings=settings)
+        scenario=run.scenario.name if run.scenario else None, events=log, settings=settings,
+        input_mode=run.inputs.mode)

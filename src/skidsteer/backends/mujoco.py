@@ -430,7 +430,7 @@ def _run(mujoco, model, data, messages, vehicle, terrain, inputs, mode, drive, s
         t=t, states=states, state_names=STATE_NAMES, state_units=STATE_UNITS,
         inputs=np.array(rec_cmd), outputs=outputs, pose=pose, plane_xy=states[:, :2],
         heading=heading, velocity=velocity, vehicle=vehicle, terrain=terrain, model="mujoco",
-        scenario=None, events=liftoff_intervals(t, outputs), settings={})
+        scenario=None, events=liftoff_intervals(t, outputs), settings={}, input_mode=mode)
 
 
 @dataclass(frozen=True)
