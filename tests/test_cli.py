@@ -34,7 +34,7 @@ def test_scenarios_lists_the_registry(capsys):
 
 def test_run_prints_a_summary_and_writes_csv_and_plot(capsys, tmp_path):
     csv_path, png = tmp_path / "s.csv", tmp_path / "s.png"
-    rc, out, _ = run_cli(capsys, "run", "straight", "--csv", str(csv_path), "--plot", str(png))
+    rc, out, _ = run_cli(capsys, "run", "straight", "-o", str(csv_path), "--plot", str(png))
     assert rc == 0
     assert "distance" in out and "measured 4.620" in out
     header = csv_path.read_text().splitlines()[0].split(",")
@@ -52,7 +52,7 @@ def test_bad_vehicle_file_fails_cleanly(capsys, tmp_path, p3at, case):
                                                 -0.03),
     }[case]()
     out_csv = tmp_path / "out.csv"
-    rc, _out, err = run_cli(capsys, "run", "straight", "--vehicle", str(path), "--csv",
+    rc, _out, err = run_cli(capsys, "run", "straight", "--vehicle", str(path), "-o",
                            str(out_csv))
     assert rc == 2
     assert err.startswith("error: ") and err.count("\n") == 1
@@ -67,7 +67,7 @@ def test_nan_torque_in_a_scenario_file_fails_cleanly(capsys, tmp_path):
     sc.write_text('name = "bad"\nduration = 1.0\n[inputs]\ntype = "constant"\n'
                   "left = nan\nright = 1.0\n")
     out_csv = tmp_path / "out.csv"
-    rc, _, err = run_cli(capsys, "run", str(sc), "--csv", str(out_csv))
+    rc, _, err = run_cli(capsys, "run", str(sc), "-o", str(out_csv))
     assert rc == 2 and "inputs.left = nan" in err
     assert not out_csv.exists()
 
@@ -84,13 +84,13 @@ def test_missing_torque_csv_fails_cleanly(capsys, tmp_path):
 def test_unknown_scenario_and_missing_output_directory(capsys, tmp_path):
     rc, _, err = run_cli(capsys, "run", "figure-eight")
     assert rc == 2 and "unknown" in err
-    rc, _, err = run_cli(capsys, "run", "straight", "--csv", str(tmp_path / "no" / "x.csv"))
+    rc, _, err = run_cli(capsys, "run", "straight", "-o", str(tmp_path / "no" / "x.csv"))
     assert rc == 2 and "does not exist" in err
 
 
 def test_validate_table_and_json(capsys, tmp_path):
     out_json = tmp_path / "v.json"
-    rc, out, _ = run_cli(capsys, "validate", "--models", "coulomb", "--json", str(out_json))
+    rc, out, _ = run_cli(capsys, "validate", "--models", "coulomb", "-o", str(out_json))
     assert rc == 0
     assert "| straight | distance | 4.620" in out
     rows = json.loads(out_json.read_text())["rows"]

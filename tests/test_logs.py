@@ -286,14 +286,14 @@ def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
     assert v.tyre.friction_coefficient != husky().tyre.friction_coefficient
     assert (tmp_path / "ice.fit.json").is_file()
     js = tmp_path / "pred.json"
-    assert main(["logs", "predict", str(out), runs[0], "--json", str(js),
+    assert main(["logs", "predict", str(out), runs[0], "-o", str(js),
                  "--plot", str(tmp_path / "p.png")]) == 0
     row = json.loads(js.read_text())["runs"][0]
     assert set(row["yaw_rate_rmse"]) == {"model", "differential_drive", "constant_icr"}
     assert "current_rmse" in row and (tmp_path / "p.png").stat().st_size > 0
     cj = tmp_path / "cv.json"
     assert main(["logs", "crossval", str(DATA / "ICE"), "--max-windows", "1",
-                 "--json", str(cj)]) == 0
+                 "-o", str(cj)]) == 0
     t = json.loads(cj.read_text())["terrains"][0]
     assert len(t["folds"]) == 3 and "constant_icr" in t["pooled"]
     assert "| ICE |" in capsys.readouterr().out

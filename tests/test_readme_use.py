@@ -5,7 +5,8 @@ the test breaks when README drifts from the CLI or from the shipped example file
 directory holds only a copy of ``examples/`` (what a fresh clone has besides the package), so
 every file a line reads must either ship there or be written by an earlier line.
 
-Cost: runs are shortened with ``--duration`` (the command's own option); the MuJoCo line is
+Cost: runs are shortened with ``--duration`` (the command's own option, added or its value
+replaced); the MuJoCo line is
 skipped without MuJoCo. The lines that take minutes (their own tests run them) and the compiled
 line (a minute of cold numba compilation; tests/test_fast.py runs the compiled backend) are
 parsed by the CLI's own parser and their input files checked, not run.
@@ -72,8 +73,10 @@ def test_readme_use_section_runs_as_written(tmp_path, monkeypatch):
         if backend == "mujoco" and importlib.util.find_spec("mujoco") is None:
             skipped.append(argv)
             continue
-        if argv[0] == "run" and "--duration" not in argv:
-            argv = [*argv, "--duration", SHORT_RUN]
+        if argv[0] == "run":  # the same run, shortened
+            argv = ([*argv[:argv.index("--duration") + 1], SHORT_RUN,
+                     *argv[argv.index("--duration") + 2:]] if "--duration" in argv
+                    else [*argv, "--duration", SHORT_RUN])
         out = io.StringIO()
         with contextlib.redirect_stdout(out):
             rc = main(argv)

@@ -90,19 +90,3 @@ def test_sweep_reports_progress_in_runs_for_every_batch_model(tmp_path, model, m
     assert np.all(np.isfinite(cols["end_x"]))
 
 
-def test_progress_bar_shows_rate_and_time_left():
-    import io
-
-    now = [100.0]
-    out = io.StringIO()
-    bar = sweep.ProgressBar(out, clock=lambda: now[0])
-    bar(200, 1000)  # resumed: 200 runs saved before, not counted in the rate
-    now[0] += 4.0
-    bar(600, 1000)  # 400 runs in 4 s: 100 runs/s, 400 left -> 4 s
-    line = out.getvalue().split("\r")[-1]
-    assert "600/1,000 runs" in line and "100 runs/s" in line and "4 s left" in line
-    now[0] += 4.0
-    bar(1000, 1000)
-    assert out.getvalue().endswith("\n")
-    assert sweep.format_seconds(185) == "3 min 05 s" and sweep.format_seconds(7620) == \
-        "2 h 07 min"

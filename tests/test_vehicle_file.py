@@ -183,9 +183,8 @@ def test_docs_table_lists_every_key_with_its_unit():
 
 
 def test_summary_compares_only_the_thesis_robot_with_the_thesis(capsys):
-    rc, out, _ = run_cli(capsys, "run", "straight", "--duration", "0.2")
+    rc, out, _ = run_cli(capsys, "run", "straight")  # the thesis's run, as the thesis ran it
     assert rc == 0 and "measured 4.620" in out
-    rc, out, _ = run_cli(capsys, "run", "straight", "--duration", "0.2", "--vehicle",
-                         "husky_a200")
+    rc, out, _ = run_cli(capsys, "run", "straight", "--vehicle", "husky_a200")
     assert rc == 0 and "measured" not in out and "reference  none" in out
     assert tomllib.loads((ROOT / "examples" / "my_robot.toml").read_text())["name"]

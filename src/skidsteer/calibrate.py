@@ -43,8 +43,10 @@ did not measure.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
+import os
 import re
 import tomllib
 from collections.abc import Callable
@@ -54,6 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from .scenarios import QUANTITIES, get
+from .scenarios import load as load_scenario
 from .simulate import SimulationError, simulate
 from .vehicle import ParameterError, Vehicle, atomic_write_text, from_dict, read_toml
 
@@ -175,14 +178,46 @@ them by about 0.04 m, plus a tape reading of about 1 cm; the marker circle's dia
 off a drawn, not quite closed, circle, taken as ±2 cm."""
 
 
+def is_scenario_file(run: str) -> bool:
+    """Whether ``run`` names a scenario TOML file rather than a built-in measured run."""
+    return run not in MEASURED and (run.endswith(".toml") or os.path.sep in run)
+
+
+@functools.lru_cache(maxsize=64)
+def _file_run(path: str):
+    """(scenario, its measured reference) of a scenario file used as a calibration run."""
+    sc = load_scenario(path)
+    refs = [r for r in sc.references if r.measured is not None]
+    if len(refs) != 1:
+        raise ParameterError(
+            f"--on: scenario file {path!r} has {len(refs)} measured references; a calibration "
+            "run needs exactly one [[reference]] with quantity, measured and sigma")
+    if refs[0].sigma is None:
+        raise ParameterError(f"--on: scenario file {path!r}: its [[reference]] "
+                             f"{refs[0].quantity!r} needs sigma (the measurement's standard "
+                             "uncertainty, in the quantity's unit), which weighs the run")
+    return sc, refs[0]
+
+
 def measured_value(run: str) -> float:
-    """The thesis's measured figure of ``run`` (m)."""
+    """The measured figure of ``run`` (m): the thesis's for a built-in run, the file's
+    ``[[reference]] measured`` for a scenario file."""
+    if is_scenario_file(run):
+        return float(_file_run(run)[1].measured)
     q = MEASURED[run]
     return next(r.measured for r in get(run).references if r.quantity == q)
 
 
+def run_sigma(run: str) -> float:
+    """The standard uncertainty of ``run``'s figure: :data:`SIGMA`, or the file's ``sigma``."""
+    return float(_file_run(run)[1].sigma) if is_scenario_file(run) else SIGMA[run]
+
+
 def simulate_quantity(vehicle: Vehicle, run: str, model: str) -> float:
     """The run's measured quantity as simulated (m)."""
+    if is_scenario_file(run):
+        sc, ref = _file_run(run)
+        return float(QUANTITIES[ref.quantity][1](simulate(vehicle, sc, model=model)))
     tr = simulate(vehicle, run, model=model)
     return float(QUANTITIES[MEASURED[run]][1](tr))
 
@@ -202,9 +237,12 @@ def _check(names, runs):
             raise ParameterError(f"--fit: {n!r} is not a calibratable parameter; "
                                  f"choose from {sorted(PARAMETERS)}")
     for r in runs:
-        if r not in MEASURED:
+        if is_scenario_file(r):
+            _file_run(r)  # readable, with one measured reference and its sigma
+        elif r not in MEASURED:
             raise ParameterError(f"--on: {r!r} is not a measured run; choose from "
-                                 f"{sorted(MEASURED)}")
+                                 f"{sorted(MEASURED)} or give a scenario TOML file with a "
+                                 "measured [[reference]]")
     if not names or not runs:
         raise ParameterError("calibration needs at least one parameter and one run")
     if len(set(names)) != len(names) or len(set(runs)) != len(runs):
@@ -360,7 +398,9 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
     vehicle : Vehicle
         Starting vehicle; everything not named keeps its value.
     names, runs : sequence of str
-        Parameters to fit (at most as many as runs) and measured runs (:data:`MEASURED`).
+        Parameters to fit (at most as many as runs) and measured runs: built-in
+        (:data:`MEASURED`) or scenario TOML files, each with one ``[[reference]]`` giving
+        ``quantity``, ``measured`` and ``sigma``.
     model : str
         ``"slip"`` (default) or ``"coulomb"``.
     max_evaluations : int
@@ -391,7 +431,7 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
     if starts_per_parameter < 1 or local_fits < 1:
         raise ParameterError("starts_per_parameter and local_fits must be at least 1")
     targets = targets or {}
-    sig = {r: float((sigma or SIGMA)[r]) for r in runs}
+    sig = {r: float((sigma or {}).get(r, run_sigma(r))) for r in runs}
     params = [PARAMETERS[n] for n in names]
     start = {n: p.value(vehicle) for n, p in zip(names, params)}
     lo = np.log([p.lower for p in params])

@@ -7,9 +7,12 @@ Exit codes: 0 success; 2 bad input (a one-line ``error: ...`` on stderr, nothing
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from . import scenarios as _scenarios
 from . import vehicle as vehicle_mod
@@ -64,17 +67,75 @@ def _summary(traj, sc, thesis_robot: bool) -> str:
     return "\n".join(lines)
 
 
+def _run_scenario(args) -> _scenarios.Scenario:
+    """The scenario ``run`` simulates: the named or file scenario with the command line's
+    inputs, terrain and duration in place of its own, or one built from them alone. The
+    thesis's references stay only where nothing of the scenario was replaced."""
+    from .drive import ConstantTorque, PrescribedSpeed, SpeedCommand
+    from .terrain import Plane
+
+    inputs = (ConstantTorque(*args.torque) if args.torque else
+              PrescribedSpeed.constant(*args.speed) if args.speed else
+              SpeedCommand.constant(*args.pid) if args.pid else None)
+    if args.scenario is None:
+        if inputs is None:
+            raise ParameterError("run: give a scenario, or inputs (--torque, --speed or --pid) "
+                                 "and --duration")
+        if args.duration is None:
+            raise ParameterError("run: --duration is required without a scenario")
+        sc = _scenarios.Scenario("command-line", "inputs from the command line", inputs,
+                                 args.duration)
+    else:
+        sc = _scenarios.resolve(args.scenario)
+    changes = {}
+    if inputs is not None:
+        changes["inputs"] = inputs
+    if args.slope_deg is not None or args.uphill_deg is not None:
+        changes["terrain"] = Plane.from_degrees(
+            sc.terrain.slope_deg if args.slope_deg is None else args.slope_deg,
+            math.degrees(sc.terrain.uphill) if args.uphill_deg is None else args.uphill_deg)
+    if args.duration is not None:
+        changes["duration"] = args.duration
+    if changes:
+        what = ", ".join(changes)
+        sc = dataclasses.replace(sc, references=(), description=(
+            f"{sc.description} ({what} from the command line)" if args.scenario else
+            f"{sc.inputs.describe() if 'inputs' not in changes else inputs.describe()}"),
+            **changes)
+    return sc
+
+
+def saturation_warnings(traj) -> list[str]:
+    """One warning per side whose drive limit cut the command (:meth:`Trajectory.saturation`)."""
+    out = []
+    v = traj.vehicle
+    motor = "current_left" in traj.outputs and np.isfinite(traj.outputs["current_left"]).any()
+    for side, sat in traj.saturation().items():
+        if not sat.any():
+            continue
+        first = float(traj.t[np.argmax(sat)])
+        limit = (f"the DC motor (current limit {v.motor.current_limit:g} A, battery "
+                 f"{v.motor.battery_voltage:g} V)" if motor else
+                 f"the torque envelope (max_side_torque {v.drive.max_side_torque:g} N*m, "
+                 f"no_load_speed {v.drive.no_load_speed:g} m/s)")
+        out.append(f"warning: the {side} side's command saturated {limit} from {first:.2f} s, "
+                   f"{100 * sat.mean():.0f} % of the run: it got less than it asked for")
+    return out
+
+
 def cmd_run(args) -> int:
-    check_output(args.csv, "--csv")
+    check_output(args.output, "--output")
     check_output(args.plot, "--plot")
-    sc = _scenarios.resolve(args.scenario)
+    sc = _run_scenario(args)
     vehicle = load_or_preset(args.vehicle)
-    traj = simulate(vehicle, sc, model=args.model, method=args.method, duration=args.duration,
+    traj = simulate(vehicle, sc, model=args.model, method=args.method,
                     stop_on_liftoff=args.stop_on_liftoff, backend=args.backend)
     print(_summary(traj, sc, vehicle == vehicle_mod.pioneer3at()))
-    if args.csv:
-        traj.to_csv(args.csv)
-        print(f"wrote {args.csv}")
+    for w in saturation_warnings(traj):
+        print(w, file=sys.stderr)
+    if args.output:
+        traj.to_csv(args.output)
+        print(f"wrote {args.output}")
     if args.plot:
         traj.plot(args.plot)
         print(f"wrote {args.plot}")
@@ -83,39 +144,40 @@ def cmd_run(args) -> int:
 
 def cmd_validate(args) -> int:
     from . import validate
+    from .progress import Steps
 
-    check_output(args.json, "--json")
+    check_output(args.output, "--output")
     vehicle = load_or_preset(args.vehicle)
     variants = args.models.split(",") if args.models else list(validate.VARIANTS)
     for label in variants:
         validate.variant(vehicle, label)  # rejects unknown labels before any work
-    if args.plots:
-        Path(args.plots).mkdir(parents=True, exist_ok=True)
+    if args.plot:
+        Path(args.plot).mkdir(parents=True, exist_ok=True)
     trajectories: dict = {}
-    rows = validate.validation_rows(vehicle, models=variants, trajectories=trajectories)
-    preds = None
-    if args.predict:
-        preds = validate.predictive(vehicle, progress=lambda msg: print(msg, file=sys.stderr))
-    if args.json == "-":
+    with Steps("validation") as steps:
+        rows = validate.validation_rows(vehicle, models=variants, trajectories=trajectories,
+                                        progress=steps)
+        preds = validate.predictive(vehicle, progress=steps) if args.predict else None
+    if args.output == "-":
         print(validate.to_json(rows, preds))
     else:
         print(validate.format_table(rows))
         if preds is not None:
             print()
             print(validate.format_predictions(preds))
-        if args.json:
-            atomic_write_text(args.json, validate.to_json(rows, preds) + "\n")
-            print(f"wrote {args.json}")
-    if args.plots:
+        if args.output:
+            atomic_write_text(args.output, validate.to_json(rows, preds) + "\n")
+            print(f"wrote {args.output}")
+    if args.plot:
         from . import plots
 
         for run, results in trajectories.items():
             trajs = {k: t for k, t in results.items() if not isinstance(t, SimulationError)}
-            out = Path(args.plots) / f"{run}.png"
+            out = Path(args.plot) / f"{run}.png"
             plots.compare_paths(trajs, out, title=_scenarios.get(run).description)
             print(f"wrote {out}")
             for label, t in trajs.items():
-                plots.summary(t, Path(args.plots) / f"{run}-{label.replace(':', '-')}.png")
+                plots.summary(t, Path(args.plot) / f"{run}-{label.replace(':', '-')}.png")
     return 0
 
 
@@ -197,40 +259,73 @@ def cmd_vehicle_inertia(args) -> int:
     return 0
 
 
+VEHICLE_HELP = ("vehicle TOML file or preset name (" + ", ".join(vehicle_mod.PRESETS)
+                + "; default pioneer3at)")
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     p = argparse.ArgumentParser(prog="skidsteer", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"skidsteer {__version__}",
+                   help="print the version and exit")
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("scenarios", help="list the built-in scenarios")
     s.set_defaults(func=cmd_scenarios)
 
-    r = sub.add_parser("run", help="simulate a scenario and print a summary")
-    r.add_argument("scenario", help="built-in scenario name or a scenario TOML file")
-    r.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
-    r.add_argument("--model", default="coulomb", choices=sorted(MODELS))
+    r = sub.add_parser("run", help="simulate a scenario and print a summary",
+                       description="Simulate a built-in or file scenario, or inputs given "
+                       "here; print a summary, warn where a drive limit cut the command.")
+    r.add_argument("scenario", nargs="?", help="built-in scenario name or a scenario TOML "
+                   "file (optional with --torque/--speed/--pid and --duration)")
+    r.add_argument("--vehicle", help=VEHICLE_HELP)
+    r.add_argument("--model", default="coulomb", choices=sorted(MODELS),
+                   help="coulomb (the thesis's chapter 3, default), slip (wheel spin, friction "
+                   "laws, DC motor) or thesis-listing (the appendix code as printed)")
     r.add_argument("--backend", default="scipy", choices=BACKENDS,
                    help="scipy (the reference, default), compiled (numba: any model) or mujoco "
                    "(the multibody cross-check)")
     r.add_argument("--method", help="scipy: RK45, DOP853, LSODA, Radau, ... or RK4; compiled: "
                    "RK45, ROS, ode45 or RK4 (default: the model's)")
-    r.add_argument("--duration", type=float, help="override the scenario's duration, s")
-    r.add_argument("--csv", help="write the trajectory as CSV")
-    r.add_argument("--plot", help="write a summary figure (PNG, PDF or SVG)")
+    r.add_argument("--duration", type=float, metavar="S",
+                   help="simulated time, s (default: the scenario's)")
+    r.add_argument("--slope-deg", type=float, metavar="DEG",
+                   help="terrain slope, degrees (default: the scenario's, else flat)")
+    r.add_argument("--uphill-deg", type=float, metavar="DEG",
+                   help="azimuth of the uphill direction from plane x, degrees (default: the "
+                   "scenario's, else 0)")
+    inputs = r.add_mutually_exclusive_group()
+    inputs.add_argument("--torque", type=float, nargs=2, metavar=("L", "R"),
+                        help="constant side torques left, right, N*m")
+    inputs.add_argument("--speed", type=float, nargs=2, metavar=("L", "R"),
+                        help="prescribed rim speeds left, right, m/s (an ideal speed source, "
+                        "as the thesis drove ADAMS)")
+    inputs.add_argument("--pid", type=float, nargs=2, metavar=("L", "R"),
+                        help="rim speeds left, right, m/s, tracked by the PI wheel-speed loop "
+                        "through the motor limits")
+    r.add_argument("-o", "--output", help="trajectory CSV to write (header: name [unit])")
+    r.add_argument("--csv", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
+    r.add_argument("--plot", help="summary figure to write (PNG, PDF or SVG)")
     r.add_argument("--stop-on-liftoff", action="store_true",
                    help="end the run when a wheel's load reaches zero")
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("validate", help="our models against what the thesis measured (each "
                        "target with its basis; docs/validation.md)")
-    v.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
+    v.add_argument("--vehicle", help=VEHICLE_HELP)
     v.add_argument("--models", help="comma-separated model variants (default all: coulomb, "
                    "thesis-listing, slip:friction-circle, slip:anisotropic, "
                    "slip:shear-displacement)")
     v.add_argument("--predict", action="store_true",
                    help="also calibrate the slip model on each subset of the measured runs "
                    "and predict the held-out ones (a few minutes)")
-    v.add_argument("--json", help="also write the table as JSON to this file ('-': stdout only)")
-    v.add_argument("--plots", help="directory (created if needed) to write path and summary figures into")
+    v.add_argument("-o", "--output", help="the table as JSON to write ('-': JSON on stdout, "
+                   "no table)")
+    v.add_argument("--json", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
+    v.add_argument("--plot", metavar="DIR", help="directory (created if needed) to write the "
+                   "path and summary figures into")
+    v.add_argument("--plots", dest="plot", help=argparse.SUPPRESS)  # old spelling of --plot
     v.set_defaults(func=cmd_validate)
 
     c = sub.add_parser("calibrate", help="fit unmeasured parameters to the measured runs",
@@ -239,11 +334,15 @@ def build_parser() -> argparse.ArgumentParser:
                        "correlations and the sensitivities, and writes the fitted vehicle.")
     c.add_argument("--fit", help="comma-separated parameters (at most one per run), e.g. "
                    "no_load_speed_motor,stall_torque,lateral_friction")
-    c.add_argument("--on", help="comma-separated runs: straight,curve,incline")
-    c.add_argument("--vehicle", help="starting vehicle TOML (default: the Pioneer 3-AT preset)")
-    c.add_argument("--model", default="slip", choices=sorted(MODELS))
-    c.add_argument("--law", help="contact law of the slip model (default: the vehicle's)")
-    c.add_argument("-o", "--output", help="vehicle TOML file to write")
+    c.add_argument("--on", help="comma-separated runs: built-in measured runs (straight, "
+                   "curve, incline) or scenario TOML files, each with one [[reference]] giving "
+                   "quantity, measured and sigma")
+    c.add_argument("--vehicle", help="starting vehicle: " + VEHICLE_HELP)
+    c.add_argument("--model", default="slip", choices=sorted(MODELS),
+                   help="model the fit simulates (default slip)")
+    c.add_argument("--law", choices=vehicle_mod.CONTACT_LAWS,
+                   help="contact law of the slip model (default: the vehicle's)")
+    c.add_argument("-o", "--output", help="fitted vehicle TOML to write")
     c.add_argument("--refit-preset", metavar="FILE",
                    help="re-fit the calibrated values of this vehicle file in place (the "
                    "preset: src/skidsteer/data/pioneer3at.toml), keeping its comments")

@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 from dataclasses import dataclass
@@ -365,7 +366,7 @@ def cmd_export(args) -> int:
     """``skidsteer export``: write the vehicle as MJCF or URDF."""
     from . import export
 
-    check_output(args.output, "-o")
+    check_output(args.output, "--output")
     terrain = Plane.from_degrees(args.slope_deg)
     export.write(load_or_preset(args.vehicle), args.format, args.output, terrain=terrain)
     print(f"wrote {args.output}")
@@ -377,35 +378,35 @@ def cmd_compare(args) -> int:
     band; ``--turns``: the steady-turn table."""
     vehicle = load_or_preset(args.vehicle)
     if args.turns:
-        if args.scenario or args.plot:
-            raise ParameterError("--turns: runs its own turns; give no scenario or --plot")
+        if args.scenario or args.output:
+            raise ParameterError("--turns: runs its own turns; give no scenario or --output")
         print(f"steady turns at prescribed wheel speeds, v_L = 0.3 m/s, {TURN_DURATION:g} s "
               f"runs, means over t >= {TURN_DISCARD:g} s: slip (friction-circle) vs MuJoCo")
         print(format_turns(steady_turns(vehicle)))
         return 0
     if not args.scenario:
         raise ParameterError("compare: give a scenario name (or --turns)")
-    if args.plot:
-        check_output(args.plot, "--plot")
+    check_output(args.output, "--output")
     result = compare(vehicle, args.scenario, model=args.model)
     print(result.format_report())
     if not args.no_band:
         print(sensitivity_band(vehicle, args.scenario,
                                drive=DRIVE_FOR_MODEL[args.model]).format_report())
-    if args.plot:
-        result.plot(args.plot)
-        print(f"wrote {args.plot}")
+    if args.output:
+        result.plot(args.output)
+        print(f"wrote {args.output}")
     return 0
 
 
 def add_cli(subparsers) -> None:
     """Register the ``export`` and ``compare`` sub-commands on an argparse sub-parser set."""
     e = subparsers.add_parser("export", help="write the vehicle as MJCF (MuJoCo) or URDF")
-    e.add_argument("--format", required=True, choices=("mjcf", "urdf"))
-    e.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
+    e.add_argument("--format", required=True, choices=("mjcf", "urdf"),
+                   help="mjcf (MuJoCo) or urdf (Gazebo, ROS)")
+    e.add_argument("--vehicle", help="vehicle TOML file or preset name (default pioneer3at)")
     e.add_argument("--slope-deg", type=float, default=0.0,
                    help="tilt the MJCF ground plane by this slope, degrees (uphill along x)")
-    e.add_argument("-o", "--output", required=True, help="output file")
+    e.add_argument("-o", "--output", required=True, help="MJCF or URDF file to write")
     e.set_defaults(func=cmd_export)
 
     c = subparsers.add_parser("compare", help="analytic model vs MuJoCo on one scenario "
@@ -417,8 +418,9 @@ def add_cli(subparsers) -> None:
                    help="steady turns over speed ratios: slip (friction circle) vs MuJoCo")
     c.add_argument("--no-band", action="store_true",
                    help="skip the sensitivity band (five extra MuJoCo runs)")
-    c.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
-    c.add_argument("--plot", help="write a comparison figure (PNG, PDF or SVG)")
+    c.add_argument("--vehicle", help="vehicle TOML file or preset name (default pioneer3at)")
+    c.add_argument("-o", "--output", help="comparison figure to write (PNG, PDF or SVG)")
+    c.add_argument("--plot", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
     c.set_defaults(func=cmd_compare)
 
 

@@ -85,15 +85,16 @@ def predictive(vehicle: Vehicle | None = None, laws=CONTACT_LAWS, sets=CALIBRATI
     """Calibrate the slip model on each set of runs, for each law, and predict the rest.
 
     ``fit_options`` go to :func:`skidsteer.calibrate.calibrate` (e.g. ``starts_per_parameter``);
-    ``progress(message)`` is called before each calibration.
+    ``progress(done, total, what)`` is called before each calibration and at the end.
     """
     base = uncalibrated(vehicle or pioneer3at())
     out = []
+    total = len(laws) * len(sets)
     for law in laws:
         veh = base.with_changes(**{"contact.law": law})
         for runs in sets:
             if progress:
-                progress(f"calibrating {law} on {'+'.join(runs)}")
+                progress(len(out), total, f"calibrating {law} on {'+'.join(runs)}")
             fit = calibrate(veh, fit_names(law, runs), runs, model="slip", **fit_options)
             held = [r for r in MEASURED if r not in runs]
             pred = propagate(fit, held)
@@ -108,6 +109,8 @@ def predictive(vehicle: Vehicle | None = None, laws=CONTACT_LAWS, sets=CALIBRATI
                 correlation=[[_finite(v) for v in row] for row in fit.correlation],
                 predicted_halfwidth={r: _finite(h) for r, (_, h) in pred.items()},
                 starts=fit.local_fits, starts_at_best=fit.starts_at_best))
+    if progress:
+        progress(total, total, "predictions done")
     return out
 
 

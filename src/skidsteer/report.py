@@ -14,7 +14,6 @@ import base64
 import html
 import io
 import os
-import sys
 from collections.abc import Callable
 
 import numpy as np
@@ -393,7 +392,8 @@ def write_report(path: str | os.PathLike, vehicle: Vehicle | None = None, predic
     predict : bool
         Also calibrate on each subset of the measured runs and predict the rest (a few minutes).
     progress : callable, optional
-        Called with a one-line message before each slow step.
+        ``progress(done, total, what)`` before each slow step (the validation runs, the
+        predictive calibrations, the figures), e.g. :class:`skidsteer.progress.Steps`.
 
     Raises
     ------
@@ -402,21 +402,23 @@ def write_report(path: str | os.PathLike, vehicle: Vehicle | None = None, predic
     """
     check_output(path, "report path")
     vehicle = vehicle or pioneer3at()
-    if progress:
-        progress("simulating the validation runs")
     trajectories: dict = {}
-    rows = validate.validation_rows(vehicle, trajectories=trajectories)
+    rows = validate.validation_rows(vehicle, trajectories=trajectories, progress=progress)
     predictions = validate.predictive(vehicle, progress=progress) if predict else None
     if progress:
-        progress("drawing the figures")
+        progress(0, 1, "drawing the figures")
     atomic_write_text(path, build_html(vehicle, rows, trajectories, predictions))
+    if progress:
+        progress(1, 1, "figures drawn")
 
 
 def run_cli(args: argparse.Namespace) -> int:
     """Run the ``report`` sub-command; returns the exit code 0 (errors raise ParameterError)."""
     vehicle = load_or_preset(args.vehicle)
-    write_report(args.output, vehicle, predict=args.predict,
-                 progress=lambda msg: print(msg, file=sys.stderr))
+    from .progress import Steps
+
+    with Steps("report") as steps:
+        write_report(args.output, vehicle, predict=args.predict, progress=steps)
     print(f"wrote {args.output}")
     return 0
 
@@ -439,7 +441,7 @@ def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Validation table, predictive table, path and velocity figures and the "
                     "parameters used, as one HTML file with the figures embedded.")
     p.add_argument("-o", "--output", required=True, help="HTML file to write")
-    p.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
+    p.add_argument("--vehicle", help="vehicle TOML file or preset name (default pioneer3at)")
     p.add_argument("--no-predict", dest="predict", action="store_false",
                    help="skip the predictive mode (which takes a few minutes)")
     p.set_defaults(func=run_cli)

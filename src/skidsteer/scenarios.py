@@ -99,11 +99,17 @@ class Reference:
     note: str = ""
     inferred: float | None = None
     inference: str = ""
+    sigma: float | None = None
+    """Standard uncertainty of ``measured`` (its unit); weighs the run in a calibration."""
 
     def __post_init__(self) -> None:
         if self.quantity not in QUANTITIES:
             raise ParameterError(
                 f"reference.quantity = {self.quantity!r}: must be one of {sorted(QUANTITIES)}")
+        if self.sigma is not None and (isinstance(self.sigma, bool) or not isinstance(
+                self.sigma, (int, float)) or not math.isfinite(self.sigma) or self.sigma <= 0):
+            raise ParameterError(f"reference.sigma = {self.sigma!r}: must be a positive "
+                                 "finite number")
         for k in ("measured", "matlab", "adams", "inferred"):
             v = getattr(self, k)
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
@@ -279,6 +285,7 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
         [[reference]]                # optional
         quantity = "distance"
         measured = 4.62              # or inferred = .. with inference = "how, assuming what"
+        sigma = 0.05                 # optional: its standard uncertainty (calibrate --on FILE)
     """
     allowed = {"name", "description", "duration", "terrain", "initial", "inputs", "drive",
                "reference"}
@@ -321,7 +328,7 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
     references = []
     for i, r in enumerate(refs):
         bad = sorted(set(r) - {"quantity", "measured", "matlab", "adams", "note", "inferred",
-                               "inference"})
+                               "inference", "sigma"})
         if bad:
             raise ParameterError(f"reference[{i}].{bad[0]}: unknown key")
         references.append(Reference(**r))

@@ -37,8 +37,6 @@ import json
 import math
 import os
 import shutil
-import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -292,45 +290,15 @@ def scatter(cols: dict[str, np.ndarray], path: str | os.PathLike) -> None:
     plt.close(fig)
 
 
-class ProgressBar:
-    """``f(done, total)`` progress in runs on stderr: a bar, runs done, the rate (runs/s, over
-    this session's runs) and the time left at that rate."""
-
-    def __init__(self, stream=None, clock: Callable[[], float] = time.monotonic):
-        self.stream, self.clock = stream, clock
-        self.start: tuple[float, int] | None = None
-
-    def __call__(self, done: int, total: int) -> None:
-        now = self.clock()
-        if self.start is None:
-            self.start = (now, done)
-        t0, d0 = self.start
-        rate = (done - d0) / (now - t0) if now > t0 and done > d0 else None
-        left = ("" if rate is None else f", {rate:,.0f} runs/s, "
-                f"{format_seconds((total - done) / rate)} left")
-        width = 30
-        fill = width * done // max(total, 1)
-        end = "\n" if done == total else ""
-        print(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {done:,}/{total:,} runs{left}   ",
-              end=end, file=self.stream or sys.stderr, flush=True)
-
-
-def format_seconds(s: float) -> str:
-    """``"42 s"``, ``"3 min 05 s"``, ``"2 h 07 min"``."""
-    s = max(0, round(s))
-    if s < 60:
-        return f"{s} s"
-    if s < 3600:
-        return f"{s // 60} min {s % 60:02d} s"
-    return f"{s // 3600} h {s % 3600 // 60:02d} min"
-
-
 def cmd_sweep(args) -> int:
     """``skidsteer sweep``: run, print the summary, optionally plot."""
     spec = load_spec(args.spec)
     check_output(args.plot, "--plot")
-    cols = run_sweep(spec, args.output, chunk=args.chunk, seed=args.seed,
-                     scheduler=args.scheduler, progress=ProgressBar())
+    from .progress import Steps
+
+    with Steps("sweep runs") as steps:
+        cols = run_sweep(spec, args.output, chunk=args.chunk, seed=args.seed,
+                         scheduler=args.scheduler, progress=steps)
     print(summary(cols))
     print(f"wrote {args.output}")
     if args.plot:

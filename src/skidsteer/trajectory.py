@@ -180,6 +180,49 @@ class Trajectory:
         d = self.circle(point, t_from).diameter
         return float("nan") if d is None else d
 
+    def saturation(self, tol: float = 1e-6) -> dict[str, np.ndarray]:
+        """Where the drive's limit cut each side's command: ``{"left": (N,) bool, "right":
+        ...}``; empty where no drive limit applies (held or prescribed wheels, the listing).
+
+        The torque envelope (``coulomb``, MuJoCo's ``envelope`` drive) is at its limit when
+        the delivered torque sits on ``τ_hi(u) = min(τ_max, τ_max (1 − u/v₀))`` or
+        ``τ_lo(u)`` (:mod:`skidsteer.drive`) at the side's rim speed ``u``; the DC motor
+        (``slip``, MuJoCo's ``motor`` drive) when its current sits on the current limit or
+        on what the battery can drive against the back-EMF, ``(±V − Kt G ω)/R``
+        (:func:`skidsteer.drive.motor_side_torque`). ``tol`` is relative to the limit.
+        """
+        if self.input_mode not in ("torque", "pid") or self.model == "thesis-listing":
+            return {}
+        v, out = self.vehicle, self.outputs
+        r = v.geometry.wheel_radius
+        motor = self.model == "slip" or (self.model == "mujoco" and str(
+            self.settings.get("drive", "")).startswith("DC motor"))
+        res = {}
+        for side, wheels in (("left", (1, 3)), ("right", (2, 4))):
+            if f"rim_{side}" in out:
+                u = out[f"rim_{side}"]
+            else:  # MuJoCo: the side's wheel speeds
+                u = r * (out[f"w{wheels[0]}"] + out[f"w{wheels[1]}"]) / 2
+            if motor:
+                mo, i = v.motor, out[f"current_{side}"]
+                ktg = mo.torque_constant * mo.gear_ratio
+                e = ktg * u / r
+                lim = tol * max(mo.current_limit if np.isfinite(mo.current_limit) else 0.0,
+                                mo.battery_voltage / mo.winding_resistance)
+                hi = (mo.battery_voltage - e) / mo.winding_resistance
+                lo = (-mo.battery_voltage - e) / mo.winding_resistance
+                res[side] = ((np.abs(i) >= mo.current_limit - lim) | (i >= hi - lim)
+                             | (i <= lo + lim))
+            else:
+                tau_max, v0 = v.drive.max_side_torque, v.drive.no_load_speed
+                if not np.isfinite(tau_max):
+                    continue
+                hi = np.minimum(tau_max, tau_max * (1 - u / v0))
+                lo = np.maximum(-tau_max, -tau_max * (1 + u / v0))
+                tau = out[f"tau_{side}"]
+                res[side] = (tau >= hi - tol * tau_max) | (tau <= lo + tol * tau_max)
+        return res
+
     # ---- export -------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
         """All columns as CSV, written atomically if ``path`` is given. The header row names

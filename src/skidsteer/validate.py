@@ -168,7 +168,7 @@ _SOURCES = {"measured": "measured on the robot",
 
 
 def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
-                    trajectories: dict | None = None) -> list[Row]:
+                    trajectories: dict | None = None, progress=None) -> list[Row]:
     """Simulate each run with each model variant and collect the table rows.
 
     Each of a run's references gives one row whose target is its measured figure, else its
@@ -176,11 +176,14 @@ def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
     quantities are fitted to the steady part of each path (:meth:`Trajectory.circle`); a
     variant whose path is no circle there has value None and its reason in ``no_circle``.
 
-    ``trajectories``, if given, is filled with ``{run: {variant: Trajectory or error}}``.
+    ``trajectories``, if given, is filled with ``{run: {variant: Trajectory or error}}``;
+    ``progress(done, total, what)``, if given, is called before each run and at the end.
     """
     vehicle = vehicle or pioneer3at()
     rows = []
-    for run in runs:
+    for k, run in enumerate(runs):
+        if progress:
+            progress(k, len(runs), f"simulating {run} ({len(models)} models)")
         sc = get(run)
         results = run_variants(vehicle, run, models)
         if trajectories is not None:
@@ -210,6 +213,8 @@ def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
                     v = QUANTITIES[ref.quantity][1](res)
                     row.models[m] = v if math.isfinite(v) else None
             rows.append(row)
+    if progress:
+        progress(len(runs), len(runs), "validation runs done")
     return rows
 
 

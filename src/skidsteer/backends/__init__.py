@@ -40,12 +40,18 @@ def evaluation_cap(duration: float, max_evaluations: int | None) -> int:
     return max(100_000, math.ceil(20_000 * duration))
 
 
-def liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray]) -> list[Event]:
-    """Events for each sampled interval of non-zero length during which a wheel carried no
-    load."""
+LIFTOFF_MERGE_GAP = 0.05
+"""s: lift-off intervals closer than this are one event (a wheel chattering on and off the
+ground at a start is one lift-off, not a dozen)."""
+
+
+def liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray],
+                      merge_gap: float = LIFTOFF_MERGE_GAP) -> list[Event]:
+    """One event for each lift-off: a sampled interval of non-zero length during which a
+    wheel carried no load, intervals less than ``merge_gap`` (s) apart merged into one."""
     off = outputs["min_load_ratio"] <= 0
     loads = np.column_stack([outputs[f"N{i}"] for i in range(1, 5)])
-    events, i = [], 0
+    spans, i = [], 0
     while i < len(t):
         if not off[i]:
             i += 1
@@ -54,11 +60,18 @@ def liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray]) -> list[Eve
         while j + 1 < len(t) and off[j + 1]:
             j += 1
         if j > i:
-            wheels = sorted({int(k) + 1 for r in range(i, j + 1)
-                             for k in np.flatnonzero(loads[r] <= 0)})
-            events.append(Event("liftoff", float(t[i]), f"wheel(s) {wheels} off the ground "
-                                f"from {t[i]:.3g} s to {t[j]:.3g} s"))
+            if spans and t[i] - t[spans[-1][1]] < merge_gap:
+                spans[-1] = (spans[-1][0], j, spans[-1][2] + 1)
+            else:
+                spans.append((i, j, 1))
         i = j + 1
+    events = []
+    for i, j, n in spans:
+        wheels = sorted({int(k) + 1 for r in range(i, j + 1)
+                         for k in np.flatnonzero(loads[r] <= 0)})
+        times = f" ({n} times)" if n > 1 else ""
+        events.append(Event("liftoff", float(t[i]), f"wheel(s) {wheels} off the ground{times} "
+                            f"from {t[i]:.3f} s to {t[j]:.3f} s"))
     return events
 
 

@@ -7,6 +7,7 @@ baseline.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 from pathlib import Path
@@ -60,7 +61,7 @@ def cmd_fit(args) -> int:
 
 
 def cmd_predict(args) -> int:
-    check_output(args.json, "--json")
+    check_output(args.output, "--output")
     check_output(args.plot, "--plot")
     vehicle = load(args.vehicle)
     chi = args.chi
@@ -81,10 +82,10 @@ def cmd_predict(args) -> int:
         print(f"{r['run']:24s} yaw-rate RMSE (rad/s): model {y['model']:.4f}, differential "
               f"drive {y['differential_drive']:.4f}"
               + (f", constant χ {y['constant_icr']:.4f}" if "constant_icr" in y else "") + cur)
-    if args.json:
-        atomic_write_text(args.json, json.dumps({"vehicle": vehicle.name, "chi": chi,
+    if args.output:
+        atomic_write_text(args.output, json.dumps({"vehicle": vehicle.name, "chi": chi,
                                                  "runs": rows}, indent=2) + "\n")
-        print(f"wrote {args.json}")
+        print(f"wrote {args.output}")
     if args.plot:
         plot_predictions(preds, args.plot)
         print(f"wrote {args.plot}")
@@ -127,14 +128,14 @@ def format_table(results) -> str:
 
 
 def cmd_crossval(args) -> int:
-    check_output(args.json, "--json")
+    check_output(args.output, "--output")
     results = crossval_dirs(_vehicle(args.vehicle), args.dirs, args.format, args.map,
                             args.window, args.max_windows)
     print(format_table(results))
-    if args.json:
-        atomic_write_text(args.json, json.dumps({"terrains": [cv.to_dict() for cv in results]},
+    if args.output:
+        atomic_write_text(args.output, json.dumps({"terrains": [cv.to_dict() for cv in results]},
                                                 indent=2) + "\n")
-        print(f"wrote {args.json}")
+        print(f"wrote {args.output}")
     return 0
 
 
@@ -219,11 +220,12 @@ def add_cli(subparsers) -> None:
 
     p = sub.add_parser("predict", help="replay runs with a fitted vehicle and score them")
     p.add_argument("vehicle", help="vehicle TOML (from logs fit)")
-    p.add_argument("runs", nargs="+")
+    p.add_argument("runs", nargs="+", help="runs to replay (BorealTC: the pro_NN.csv files)")
     p.add_argument("--chi", type=float, help="steering efficiency of the constant-ICR "
                    "baseline (default: from the vehicle's .fit.json)")
-    p.add_argument("--plot", help="write a figure (PNG, PDF or SVG)")
-    p.add_argument("--json", help="write the scores as JSON")
+    p.add_argument("-o", "--output", help="the scores as JSON to write")
+    p.add_argument("--json", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
+    p.add_argument("--plot", help="figure to write (PNG, PDF or SVG)")
     common(p)
     p.set_defaults(func=cmd_predict)
 
@@ -232,7 +234,8 @@ def add_cli(subparsers) -> None:
     c.add_argument("--vehicle", help=f"starting vehicle (default: the {PRESET} preset)")
     c.add_argument("--max-windows", type=int, default=DEFAULT_MAX_WINDOWS,
                    help=f"windows per run (default {DEFAULT_MAX_WINDOWS})")
-    c.add_argument("--json", help="write the results as JSON")
+    c.add_argument("-o", "--output", help="the results as JSON to write")
+    c.add_argument("--json", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
     common(c)
     c.set_defaults(func=cmd_crossval)
 

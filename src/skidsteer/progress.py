@@ -1,0 +1,72 @@
+"""Progress of the long commands on stderr: ``[i/n] what ━━━━ elapsed 0:00:12 left 0:01:30``.
+
+A thin adapter over :mod:`rich.progress` (elapsed time, and the time left from rich's speed
+estimate over the steps done so far). The library's long functions take a plain callback
+``progress(done, total, what)`` (:class:`Steps` is one), so they depend on nothing here; on a
+terminal the line is redrawn in place, elsewhere (a log, a pipe) each update is printed as a
+line of its own.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+
+class Steps:
+    """A ``progress(done, total, what)`` callback that shows ``[done/total] what``, a bar, the
+    elapsed time and the time left. Use as a context manager (the display stops on exit).
+
+    Parameters
+    ----------
+    description : str
+        What is counted, shown until the first update names the step.
+    file : file-like, optional
+        Where to write (default ``sys.stderr``).
+    clock : callable, optional
+        Seconds, monotonic (default rich's ``time.monotonic``); for tests.
+    """
+
+    def __init__(self, description: str = "", file=None,
+                 clock: Callable[[], float] | None = None):
+        self.console = Console(file=file or sys.stderr, highlight=False, soft_wrap=True)
+        kw = {"get_time": clock} if clock is not None else {}
+        self.progress = Progress(
+            TextColumn("[{task.completed}/{task.total}]", markup=False),
+            TextColumn("{task.description}", markup=False), BarColumn(bar_width=20),
+            TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"),
+            TimeRemainingColumn(), console=self.console, **kw)
+        self.description = description
+        self.task = None
+
+    def __enter__(self) -> Steps:  # noqa: PYI034 (a plain class, not subclassed)
+        if self.console.is_terminal:  # elsewhere each update prints its own line
+            self.progress.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.console.is_terminal:
+            self.progress.stop()
+
+    def __call__(self, done: int, total: int, what: str | None = None) -> None:
+        """``done`` of ``total`` steps finished; ``what`` is the step now under way."""
+        desc = self.description if what is None else what
+        if self.task is None:
+            self.task = self.progress.add_task(desc, total=total, completed=done)
+        else:
+            self.progress.update(self.task, total=total, completed=done, description=desc)
+        if not self.console.is_terminal:
+            self.console.print(self.progress.make_tasks_table(
+                [self.progress.tasks[self.task]]))
+
+
+__all__ = ["Steps"]
