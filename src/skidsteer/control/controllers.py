@@ -1,0 +1,176 @@
+"""Tracking controllers. Each is called at its own rate with an
+:class:`~skidsteer.control.observe.Observation` and the
+:class:`~skidsteer.control.paths.Reference`, and returns two numbers whose meaning its
+``command`` attribute names: ``"cmd_vel"`` (body speed v m/s, yaw rate ω rad/s, as a ROS
+``geometry_msgs/Twist``), ``"wheel_speed"`` (rim speeds left, right, m/s, for the vehicle's PI
+loop) or ``"torque"`` (side torques, N·m).
+
+Tracking error in the robot frame (Kanayama et al. 1990, eq. 6), plane frame of
+:mod:`skidsteer.terrain`::
+
+    e_x =  cos θ (x_r − x) + sin θ (y_r − y)
+    e_y = −sin θ (x_r − x) + cos θ (y_r − y)
+    e_θ =  θ_r − θ   (wrapped to (−π, π])
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..vehicle import ParameterError
+from .observe import Observation
+from .paths import Reference
+
+CONTROLLERS = ("pure-pursuit", "kanayama", "kozlowski", "mpc")
+"""Controller names of :func:`make` (and the CLI's ``--controller``)."""
+
+
+def wrap(angle: float) -> float:
+    """Angle wrapped to (−π, π] rad."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def frame_error(obs_x, obs_y, obs_yaw, ref_x, ref_y, ref_yaw):
+    """``(e_x, e_y, e_θ)`` of the module docstring (m, m, rad)."""
+    dx, dy = ref_x - obs_x, ref_y - obs_y
+    c, s = math.cos(obs_yaw), math.sin(obs_yaw)
+    return c * dx + s * dy, -s * dx + c * dy, wrap(ref_yaw - obs_yaw)
+
+
+def _gain(value, name, unit):
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
+                                       and value >= 0):
+        raise ParameterError(f"{name} = {value!r} {unit}: must be a finite number >= 0")
+    return float(value)
+
+
+class Kanayama:
+    """Kanayama, Kimura, Miyazaki & Noguchi, "A stable tracking control method for an
+    autonomous mobile robot", IEEE ICRA 1990, 384–389, eq. (11)::
+
+        v = v_r cos e_θ + K_x e_x
+        ω = ω_r + v_r (K_y e_y + K_θ sin e_θ)
+
+    Lyapunov-stable for the unicycle with ``K_x, K_y, K_θ > 0`` and ``v_r > 0``. Linearised
+    about zero error, ``ë_y + v_r K_θ ė_y + v_r² K_y e_y = 0``: natural frequency
+    ``v_r √K_y`` and damping ``K_θ / (2 √K_y)``. Defaults: ``K_x = 1.5`` 1/s, ``K_y = 8``
+    1/m², ``K_θ = 5`` 1/m (damping 0.88; 1.4 rad/s at 0.5 m/s, well under the 10 Hz loop's
+    Nyquist rate and the PI wheel loop's 10 rad/s bandwidth).
+    """
+
+    command = "cmd_vel"
+    name = "kanayama"
+
+    def __init__(self, kx: float = 1.5, ky: float = 8.0, ktheta: float = 5.0):
+        self.kx = _gain(kx, "kanayama.kx", "1/s")
+        self.ky = _gain(ky, "kanayama.ky", "1/m²")
+        self.ktheta = _gain(ktheta, "kanayama.ktheta", "1/m")
+
+    def reset(self, reference: Reference, vehicle) -> None:
+        pass
+
+    def law(self, ex, ey, eth, vr, wr):
+        v = vr * math.cos(eth) + self.kx * ex
+        w = wr + vr * (self.ky * ey + self.ktheta * math.sin(eth))
+        return v, w
+
+    def __call__(self, obs: Observation, ref: Reference):
+        r = ref.at(obs.t)
+        ex, ey, eth = frame_error(obs.x, obs.y, obs.yaw, r.x, r.y, r.yaw)
+        return self.law(ex, ey, eth, r.v, r.w)
+
+
+class PurePursuit:
+    """Pure pursuit (Coulter, "Implementation of the pure pursuit path tracking algorithm",
+    CMU-RI-TR-92-01, 1992): steer on the circular arc through the goal point ``L`` ahead::
+
+        κ = 2 y_g / L_g²,    ω = v κ
+
+    with ``(x_g, y_g)`` the goal point in the robot frame and ``L_g`` its distance. The goal
+    is the reference point ``L = L₀ + T_L v_r`` of arc length ahead of the reference's point
+    at the current time, so it runs to the trajectory's timing; the speed is the reference's
+    with a proportional along-track correction, ``v = v_r + K_x e_x`` (the navigation stack's
+    regulated pure pursuit scales speed instead; here timing matters for the error measure).
+    Defaults ``L₀ = 0.3`` m, ``T_L = 0.5`` s, ``K_x = 1.5`` 1/s.
+    """
+
+    command = "cmd_vel"
+    name = "pure-pursuit"
+
+    def __init__(self, lookahead: float = 0.3, lookahead_time: float = 0.5, kx: float = 1.5):
+        self.lookahead = _gain(lookahead, "pure_pursuit.lookahead", "m")
+        self.lookahead_time = _gain(lookahead_time, "pure_pursuit.lookahead_time", "s")
+        self.kx = _gain(kx, "pure_pursuit.kx", "1/s")
+
+    def reset(self, reference: Reference, vehicle) -> None:
+        pass
+
+    def __call__(self, obs: Observation, ref: Reference):
+        r = ref.at(obs.t)
+        g = ref.at_arclength(r.s + self.lookahead + self.lookahead_time * r.v)
+        ex, _, _ = frame_error(obs.x, obs.y, obs.yaw, r.x, r.y, r.yaw)
+        xg, yg, _ = frame_error(obs.x, obs.y, obs.yaw, g.x, g.y, g.yaw)
+        lg2 = xg * xg + yg * yg
+        v = r.v + self.kx * ex
+        kappa = 2.0 * yg / lg2 if lg2 > 1e-9 else 0.0
+        return v, v * kappa
+
+
+class Kozlowski(Kanayama):
+    """The kinematic level of Kozłowski & Pazderski, "Modeling and control of a 4-wheel
+    skid-steering mobile robot", Int. J. Appl. Math. Comput. Sci. 14(4), 2004, 477–496.
+
+    Their skid-steer constraint fixes the instantaneous centre of rotation's longitudinal
+    coordinate: ``v_y + x₀ ω = 0`` (body axes, ``x₀`` m ahead of the CG, ``|x₀|`` within the
+    wheelbase). The body point ``P = (x₀, 0)`` then has no lateral velocity
+    (``v_y + ω x₀ = 0``): it moves as a unicycle with speed ``v_x`` and turn rate ``ω``, which
+    is the transformation K&P build their kinematic controller on. The reference for P follows
+    from the CG reference under the same constraint: in steady turning at curvature ``κ`` the
+    CG's velocity is ``β = atan(v_y/v_x) = −x₀ κ`` off the heading, so the reference heading is
+    ``θ_r + x₀ κ`` and P's reference point is ``p_r + x₀ (cos, sin)(θ_r + x₀ κ)``.
+
+    Simplification (said so): P is steered with Kanayama's law (:class:`Kanayama`, same
+    gains) rather than K&P's Dixon-style law; the dynamic (torque) level of their paper is not
+    used, the vehicle's PI loop stands in for it. ``x₀`` (m, default 0.017: the slip model's
+    steady-turn ICR offset ``−v_y/ω`` of the P3-AT preset at 0.25/0.75 m/s prescribed rim
+    speeds) is a design constant, as in K&P.
+    """
+
+    name = "kozlowski"
+
+    def __init__(self, x0: float = 0.017, **gains):
+        super().__init__(**gains)
+        if isinstance(x0, bool) or not (isinstance(x0, (int, float)) and math.isfinite(x0)):
+            raise ParameterError(f"kozlowski.x0 = {x0!r} m: must be a finite number")
+        self.x0 = float(x0)
+
+    def reset(self, reference: Reference, vehicle) -> None:
+        wb = vehicle.geometry.cg_to_front_axle
+        if not -vehicle.geometry.cg_to_rear_axle < self.x0 < wb:
+            raise ParameterError(f"kozlowski.x0 = {self.x0:g} m: must lie within the wheelbase "
+                                 f"(-{vehicle.geometry.cg_to_rear_axle:g}, {wb:g}) m")
+
+    def __call__(self, obs: Observation, ref: Reference):
+        r = ref.at(obs.t)
+        x0 = self.x0
+        th_r = r.yaw + x0 * r.kappa
+        px_r, py_r = r.x + x0 * math.cos(th_r), r.y + x0 * math.sin(th_r)
+        px, py = obs.x + x0 * math.cos(obs.yaw), obs.y + x0 * math.sin(obs.yaw)
+        ex, ey, eth = frame_error(px, py, obs.yaw, px_r, py_r, th_r)
+        return self.law(ex, ey, eth, r.v, r.w)
+
+
+def make(name: str, **kw):
+    """A controller by name (:data:`CONTROLLERS`); ``mpc`` takes ``internal_model`` and the
+    vehicle/terrain (:class:`skidsteer.control.mpc.MPC`)."""
+    if name == "kanayama":
+        return Kanayama(**kw)
+    if name == "pure-pursuit":
+        return PurePursuit(**kw)
+    if name == "kozlowski":
+        return Kozlowski(**kw)
+    if name == "mpc":
+        from .mpc import MPC
+
+        return MPC(**kw)
+    raise ParameterError(f"controller = {name!r}: must be one of {list(CONTROLLERS)}")

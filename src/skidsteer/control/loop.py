@@ -1,0 +1,273 @@
+"""The closed loop: a controller called at its own rate under zero-order hold
+(:func:`run_closed_loop`), and the tracking figures of the result (:class:`TrackingResult`).
+
+Timing: the controller is called at ``t_k = k / rate`` (s); it sees the observation of
+:mod:`skidsteer.control.observe` at ``t_k`` (after the sensor's latency, noise and
+quantisation) and its output is held until ``t_{k+1}`` (zero-order hold, as the P3-AT's
+firmware holds a command over its 10 Hz cycle). The plant (:class:`~skidsteer.control.plant.Plant`)
+integrates its model over each hold with its full state carried across; samples come every
+``output_dt`` s, which must divide the control period (a controller faster than the output
+rate is refused).
+
+Command mapping (``controller.command``):
+
+* ``"cmd_vel"``: ``(v, ω)`` onto rim speeds ``u_l = v − ω t/2``, ``u_r = v + ω t/2`` (track
+  ``t``; the ROS ``diff_drive_controller`` mapping), tracked by the vehicle's PI loop (model
+  mode ``"pid"``; ``wheel_mode="speed"`` imposes them instead, as the thesis drove ADAMS);
+* ``"wheel_speed"``: rim speeds (m/s) straight to the PI loop (or imposed);
+* ``"torque"``: side torques (N·m) through the model's motor / torque envelope.
+
+Tracking errors at every output sample: position error ``|p − p_r(t)|`` (m, CG in the plane),
+heading error ``wrap(θ − θ_r(t))`` (rad). **Steady-state rule**: the figures named
+``steady`` use the samples after the reference has completed its first lap (closed paths), or
+after the first third of the run (open paths); the first pass's convergence is excluded.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..backends import SimulationError
+from ..scenarios import InitialState
+from ..vehicle import ParameterError
+from .controllers import wrap
+from .observe import Observation, Sensor
+from .paths import Reference
+from .plant import Plant
+
+COMMANDS = ("cmd_vel", "wheel_speed", "torque")
+
+
+@dataclass
+class TrackingResult:
+    """A closed-loop run (SI, plane frame).
+
+    Attributes
+    ----------
+    t : (N,) s. states : (N, k) the plant model's states. xy : (N, 2) CG in the plane, m.
+    heading : (N,) rad. velocity : (N, 3) vx, vy m/s, wz rad/s, body axes.
+    wheel_speeds : (N, 2) rad/s. inputs : (N, 2) what the plant held: rim speeds m/s
+        (``pid``/``speed``) or side torques N·m. controls : (N, 2) the controller's output
+        (``command`` units). reference : (N, 5) x, y, yaw, v, w of the reference at ``t``.
+    control_times : (K,) s, when the controller ran. solve_times : (K,) s of wall time per
+        call (the controller's computation; for MPC its solve).
+    torques : (N, 2) delivered side torques N·m (model output ``tau_*``; NaN for the unicycle).
+    """
+
+    t: np.ndarray
+    states: np.ndarray
+    xy: np.ndarray
+    heading: np.ndarray
+    velocity: np.ndarray
+    wheel_speeds: np.ndarray
+    inputs: np.ndarray
+    controls: np.ndarray
+    reference: np.ndarray
+    control_times: np.ndarray
+    solve_times: np.ndarray
+    torques: np.ndarray
+    steady_from: float
+    controller: str
+    command: str
+    mode: str
+    model: str
+    path: str
+    vehicle: object = None
+    terrain: object = None
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """(N,) m."""
+        return np.hypot(*(self.xy - self.reference[:, :2]).T)
+
+    @property
+    def heading_error(self) -> np.ndarray:
+        """(N,) rad, ``wrap(θ − θ_r)``."""
+        return np.angle(np.exp(1j * (self.heading - self.reference[:, 2])))
+
+    def steady(self) -> np.ndarray:
+        """Mask of the steady-state samples (rule in the module docstring)."""
+        return self.t >= self.steady_from
+
+    def metrics(self) -> dict:
+        """The figures the CLI prints and writes (keys with units in their names)."""
+        m = self.steady()
+        if not m.any():
+            raise ParameterError(f"duration = {self.t[-1]:g} s: ends before the steady-state "
+                                 f"part begins at {self.steady_from:.3g} s (first lap); run "
+                                 "longer")
+        pe, he = self.position_error[m], self.heading_error[m]
+        dt = np.gradient(self.t)
+        effort = float(np.sqrt(np.sum(self.controls[m] ** 2 * dt[m, None]) / np.sum(dt[m])))
+        out = {
+            "rms_position_error_m": float(np.sqrt(np.mean(pe ** 2))),
+            "max_position_error_m": float(np.max(pe)),
+            "rms_heading_error_rad": float(np.sqrt(np.mean(he ** 2))),
+            "max_heading_error_rad": float(np.max(np.abs(he))),
+            "control_effort_rms": effort,
+            "control_effort_unit": {"cmd_vel": "m/s, rad/s", "wheel_speed": "m/s",
+                                    "torque": "N·m"}[self.command],
+            "steady_state_from_s": float(self.steady_from),
+            "steady_state_rule": STEADY_RULE,
+            "whole_run_rms_position_error_m": float(np.sqrt(np.mean(self.position_error ** 2))),
+        }
+        if self.controller == "mpc" and len(self.solve_times):
+            ms = 1e3 * self.solve_times
+            out["solve_time_ms"] = {"median": float(np.median(ms)), "max": float(np.max(ms)),
+                                    "mean": float(np.mean(ms))}
+        return out
+
+
+STEADY_RULE = ("samples after the reference completes its first lap (closed path) or after "
+               "the first third of the run (open path)")
+
+
+def _steady_from(ref: Reference, duration: float) -> float:
+    if ref.path.closed:
+        return float(np.interp(ref.path.length, ref.s, ref.t))
+    return duration / 3.0
+
+
+def run_closed_loop(controller, reference: Reference, plant: Plant | None = None, *,
+                    duration: float | None = None, rate: float = 10.0, output_dt: float = 0.01,
+                    sensor: Sensor | None = None, initial: InitialState | None = None,
+                    wheel_mode: str = "pid") -> TrackingResult:
+    """Run ``controller`` on ``plant`` along ``reference`` (module docstring).
+
+    Parameters
+    ----------
+    controller : an object with ``command`` (:data:`COMMANDS`), ``name``,
+        ``reset(reference, vehicle)`` and ``__call__(obs, reference) -> (a, b)``
+        (:mod:`skidsteer.control.controllers`).
+    reference : :class:`~skidsteer.control.paths.Reference`.
+    plant : default the slip model of the Pioneer 3-AT on flat ground, scipy backend.
+    duration : s, default the reference's. rate : controller calls per second, Hz.
+    output_dt : sample spacing, s; must divide ``1 / rate``.
+    sensor : :class:`~skidsteer.control.observe.Sensor` (default perfect).
+    initial : default at rest on the reference's start, heading along it.
+    wheel_mode : ``"pid"`` (the vehicle's PI loop) or ``"speed"`` (rim speeds imposed) for
+        speed commands.
+    """
+    plant = plant or Plant()
+    sensor = sensor or Sensor()
+    duration = reference.duration if duration is None else duration
+    for nm, v, unit in (("rate", rate, "Hz"), ("output_dt", output_dt, "s"),
+                        ("duration", duration, "s")):
+        if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)
+                                       and v > 0):
+            raise ParameterError(f"{nm} = {v!r} {unit}: must be positive and finite")
+    if rate * output_dt > 1.0 + 1e-9:
+        raise ParameterError(f"rate = {rate:g} Hz: above the output rate 1/output_dt = "
+                             f"{1 / output_dt:g} Hz; the controller cannot run faster than the "
+                             "simulation samples (lower rate or output_dt)")
+    period = 1.0 / rate
+    n_sub = period / output_dt
+    if abs(n_sub - round(n_sub)) > 1e-6:
+        raise ParameterError(f"output_dt = {output_dt:g} s: must divide the control period "
+                             f"1/rate = {period:g} s")
+    if controller.command not in COMMANDS:
+        raise ParameterError(f"controller.command = {controller.command!r}: must be one of "
+                             f"{list(COMMANDS)}")
+    if wheel_mode not in ("pid", "speed"):
+        raise ParameterError(f"wheel_mode = {wheel_mode!r}: must be 'pid' or 'speed'")
+    mode = "torque" if controller.command == "torque" else wheel_mode
+    if plant.model.name == "unicycle" and mode == "pid":
+        mode = "speed"
+    plant.check_mode(mode)
+    vehicle = plant.vehicle
+    ht = vehicle.geometry.track / 2
+    r0 = reference.at(0.0)
+    if initial is None:
+        initial = InitialState(x=r0.x, y=r0.y, heading=r0.yaw)
+    controller.reset(reference, vehicle)
+    rng = sensor.rng()
+    lag = int(round(sensor.latency / output_dt))
+
+    x = plant.initial_state(initial)
+    n_steps = int(math.ceil(duration / period - 1e-9))
+    ts, xs, outs, ins, ctl = [], [], [], [], []
+    ctimes, solve = [], []
+    hist_t, hist_x, hist_o = [0.0], [x], [None]
+    last_cmd = (0.0, 0.0)
+    for k in range(n_steps):
+        t0 = k * period
+        t1 = min((k + 1) * period, duration)
+        j = max(len(hist_t) - 1 - lag, 0)
+        obs = _observe(plant, hist_t[j], hist_x[j], hist_o[j], last_cmd, t0, mode)
+        obs = sensor.corrupt(obs, rng)
+        w0 = time.perf_counter()
+        a, b = controller(obs, reference)
+        solve.append(time.perf_counter() - w0)
+        ctimes.append(t0)
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise SimulationError(f"controller {controller.name!r} returned ({a}, {b}) at "
+                                  f"t = {t0:.6g} s")
+        if controller.command == "cmd_vel":
+            cmd = (a - b * ht, a + b * ht)
+        else:
+            cmd = (a, b)
+        last_cmd = cmd
+        tt, st, oo = plant.advance(x, cmd, mode, t0, t1, output_dt)
+        first = 0 if k == 0 else 1
+        ts.append(tt[first:])
+        xs.append(st[first:])
+        outs.append(oo[first:])
+        ins.append(np.tile(cmd, (len(tt) - first, 1)))
+        ctl.append(np.tile((a, b), (len(tt) - first, 1)))
+        hist_t.extend(tt[1:])
+        hist_x.extend(st[1:])
+        hist_o.extend(oo[1:])
+        if hist_o[0] is None:
+            hist_o[0] = oo[0]
+        x = st[-1]
+    t = np.concatenate(ts)
+    states = np.vstack(xs)
+    outputs = np.vstack(outs)
+    inputs = np.vstack(ins)
+    controls = np.vstack(ctl)
+    m = plant.model
+    xy, heading = states[:, :2], states[:, 2]
+    vel = plant.body_velocity(states, inputs)
+    wheels = np.array([plant.wheel_speeds(s, o, c) for s, o, c in zip(states, outputs, inputs)])
+    if m.name == "unicycle":
+        wheels = inputs / vehicle.geometry.wheel_radius
+        torques = np.full_like(inputs, np.nan)
+    else:
+        on = m.output_names
+        torques = outputs[:, [on.index("tau_left"), on.index("tau_right")]]
+    ref = reference.sample(t)
+    return TrackingResult(
+        t=t, states=states, xy=xy, heading=heading, velocity=vel, wheel_speeds=wheels,
+        inputs=inputs, controls=controls, reference=ref, control_times=np.array(ctimes),
+        solve_times=np.array(solve), torques=torques,
+        steady_from=_steady_from(reference, duration), controller=controller.name,
+        command=controller.command, mode=mode, model=m.name, path=reference.path.name,
+        vehicle=vehicle, terrain=plant.terrain,
+        settings={"rate_hz": rate, "output_dt_s": output_dt, "backend": plant.backend,
+                  "latency_s": lag * output_dt, "speed_mps": reference.speed,
+                  "acceleration_mps2": reference.acceleration})
+
+
+def _observe(plant, t_meas, x, out, last_cmd, t, mode) -> Observation:
+    m = plant.model
+    if out is None:  # the very first call: outputs of the initial state under no command
+        from ..contact import MODE_CODES
+
+        out = m.rhs(list(map(float, x)), 0.0, 0.0, MODE_CODES[mode], plant.params)[1]
+    vel = plant.body_velocity(np.atleast_2d(x), np.atleast_2d(last_cmd))[0]
+    wl, wr = plant.wheel_speeds(x, out, last_cmd)
+    if m.name == "unicycle":
+        r = plant.vehicle.geometry.wheel_radius
+        wl, wr = last_cmd[0] / r, last_cmd[1] / r
+    _, _, pose, _ = m.geometry(np.atleast_2d(x), plant.terrain, plant.vehicle)
+    return Observation(t=t, x=float(x[0]), y=float(x[1]), yaw=float(x[2]), vx=float(vel[0]),
+                       vy=float(vel[1]), wz=float(vel[2]), omega_left=float(wl),
+                       omega_right=float(wr), pose=tuple(map(float, pose[0])))
+
+
+__all__ = ["COMMANDS", "STEADY_RULE", "TrackingResult", "run_closed_loop", "wrap"]

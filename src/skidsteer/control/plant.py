@@ -1,0 +1,180 @@
+"""Plants for closed-loop runs: any registered model on the scipy or compiled backend, or the
+perfect-rolling unicycle, integrated one zero-order-hold interval at a time.
+
+:class:`Plant` carries the model's full state from one controller interval to the next
+(wheel spin and PI integrals included), so a closed loop is the same physics as
+:func:`skidsteer.simulate.simulate` with a piecewise-constant input that is decided on line.
+Input modes are the models' own (:data:`skidsteer.contact.MODE_CODES`): ``"pid"`` (rim speeds,
+m/s, tracked by the vehicle's PI loop, :func:`skidsteer.drive.pi_speed_torque`), ``"speed"``
+(rim speeds imposed) and ``"torque"`` (side torques, N·m, through the motor model).
+
+The unicycle (:data:`UNICYCLE`) is the kinematic reference plant: no slip, the body moves at
+``v = (u_l + u_r)/2`` and turns at ``ω = (u_r − u_l)/t`` for rim speeds ``u`` (m/s) and track
+``t`` (m), whatever the input mode of the speed kind (the rolling constraint of a differential
+drive; Siciliano et al., *Robotics*, 2009, 11.2).
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+from typing import NamedTuple
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..backends import SimulationError, time_grid
+from ..contact import MODE_CODES
+from ..models import get as get_model
+from ..models.base import plane_pose
+from ..scenarios import InitialState
+from ..terrain import FLAT, Plane
+from ..vehicle import ParameterError, Vehicle, pioneer3at
+
+
+class UnicycleParams(NamedTuple):
+    half_track: float
+    """``t/2``, m."""
+
+
+def _unicycle_rhs(y, cmd_left, cmd_right, mode, p):
+    """``(ẏ, outputs)`` of the rolling unicycle: rim speeds in, no slip (module docstring)."""
+    v = 0.5 * (cmd_left + cmd_right)
+    w = (cmd_right - cmd_left) / (2.0 * p.half_track)
+    c, s = math.cos(y[2]), math.sin(y[2])
+    return (v * c, v * s, w), (cmd_left, cmd_right)
+
+
+def _unicycle_geometry(states, terrain, vehicle):
+    xy, heading = states[:, :2], states[:, 2]
+    pose = plane_pose(terrain, xy, heading, vehicle.geometry.cg_height)
+    vel = np.full((len(states), 3), np.nan)  # filled from the commands by the loop
+    return xy, heading, pose, vel
+
+
+UNICYCLE = SimpleNamespace(
+    name="unicycle", state_names=("x", "y", "yaw"), state_units=("m", "m", "rad"),
+    output_names=("rim_left", "rim_right"), modes=("speed", "pid"), tolerances=(1e-8, 1e-10),
+    params=lambda vehicle, terrain, options=None: UnicycleParams(vehicle.geometry.track / 2),
+    method_for=lambda mode: "RK45", check_mode=lambda vehicle, mode: None,
+    initial_state=lambda initial, terrain, vehicle: np.array(
+        [initial.x, initial.y, initial.heading]),
+    rhs=_unicycle_rhs, liftoff=lambda outputs: 1.0, geometry=_unicycle_geometry)
+"""The perfect-rolling plant, with the attributes of :class:`skidsteer.models.base.Model`."""
+
+PLANT_BACKENDS = ("scipy", "compiled")
+
+
+class Plant:
+    """A model of a vehicle on a terrain, advanced interval by interval.
+
+    Parameters
+    ----------
+    vehicle : default the Pioneer 3-AT preset. terrain : default flat.
+    model : a name of :data:`skidsteer.models.MODELS` or ``"unicycle"``.
+    backend : ``"scipy"`` (solve_ivp, the model's default method) or ``"compiled"`` (numba,
+        Rosenbrock ROS34PW2 or RK45 as :func:`skidsteer.simulate.simulate` picks them).
+    options : :class:`skidsteer.models.ModelOptions`.
+    """
+
+    def __init__(self, vehicle: Vehicle | None = None, terrain: Plane | None = None,
+                 model: str = "slip", backend: str = "scipy", options=None):
+        self.vehicle = vehicle or pioneer3at()
+        self.terrain = terrain or FLAT
+        if backend not in PLANT_BACKENDS:
+            raise ParameterError(f"backend = {backend!r}: closed-loop runs take "
+                                 f"{list(PLANT_BACKENDS)} (the MuJoCo backend cannot be "
+                                 "restarted from a full model state)")
+        self.model = UNICYCLE if model == "unicycle" else get_model(model)
+        self.backend = backend
+        self.params = self.model.params(self.vehicle, self.terrain, options)
+        self.options = options
+        self._kernel = {}
+
+    @property
+    def name(self) -> str:
+        return self.model.name
+
+    def initial_state(self, initial: InitialState) -> np.ndarray:
+        return np.asarray(self.model.initial_state(initial, self.terrain, self.vehicle), float)
+
+    def check_mode(self, mode: str) -> None:
+        if mode not in self.model.modes:
+            raise ParameterError(f"command mode {mode!r}: model {self.name!r} takes "
+                                 f"{list(self.model.modes)}")
+        self.model.check_mode(self.vehicle, mode)
+
+    def advance(self, x0, cmd, mode: str, t0: float, t1: float, output_dt: float):
+        """Hold ``cmd = (left, right)`` from ``t0`` to ``t1`` (s) starting at state ``x0``:
+        ``(times, states, outputs)`` on the grid ``time_grid(t0, t1, output_dt)`` (``t0``
+        included)."""
+        grid = np.clip(time_grid(t0, t1, output_dt), t0, t1)
+        code = MODE_CODES[mode]
+        cl, cr = float(cmd[0]), float(cmd[1])
+        if not (math.isfinite(cl) and math.isfinite(cr)):
+            raise SimulationError(f"non-finite command ({cl}, {cr}) at t = {t0:.6g} s")
+        m, p = self.model, self.params
+        rtol, atol = m.tolerances
+        if self.backend == "compiled" and m is not UNICYCLE:
+            states = self._advance_compiled(x0, cl, cr, code, mode, grid, rtol, atol)
+        else:
+            def f(t, y):
+                return m.rhs(y.tolist(), cl, cr, code, p)[0]
+
+            sol = solve_ivp(f, (t0, t1), np.asarray(x0, float), method=m.method_for(mode),
+                            rtol=rtol, atol=atol, t_eval=grid)
+            if sol.status != 0:
+                raise SimulationError(f"solver failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+            states = sol.y.T
+        if not np.all(np.isfinite(states)):
+            raise SimulationError(f"non-finite state between {t0:.6g} s and {t1:.6g} s")
+        outs = np.array([m.rhs(list(map(float, s)), cl, cr, code, p)[1] for s in states])
+        return grid, states, outs
+
+    def _advance_compiled(self, x0, cl, cr, code, mode, grid, rtol, atol):
+        from .. import integrate as _integrate
+        from ..backends import compiled
+
+        method = "ROS" if self.model.method_for(mode) in ("LSODA", "Radau", "BDF") else "RK45"
+        key = (method,)
+        if key not in self._kernel:
+            self._kernel[key] = compiled.integrator(self.model, method)
+        kernel = self._kernel[key]
+        ctx = (np.zeros(1), np.array([cl]), np.array([cr]), False, code,
+               compiled.flat_params(self.params))
+        edges = np.array([grid[0], grid[-1]])
+        out = np.empty((len(grid), len(x0)))
+        stats = np.zeros(_integrate.N_STATS)
+        cap = 200_000
+        x0 = np.asarray(x0, float)
+        if method == "ROS":
+            status = kernel(ctx, x0, edges, grid, out, stats, rtol, atol, 0, len(x0), cap)
+        else:
+            status = kernel(ctx, x0, edges, grid, out, stats, rtol, atol, cap)
+        if status != _integrate.OK:
+            raise SimulationError(f"solver {_integrate.STATUS_NAMES[status]} at t = "
+                                  f"{stats[_integrate.T_REACHED]:.6g} s")
+        return out
+
+    def wheel_speeds(self, states, outputs, cmd) -> tuple[float, float]:
+        """Wheel angular speeds (rad/s) of one sample: the slip model's states, the massless
+        wheels' rim speed over r (coulomb, listing: output ``rim_*``), or the unicycle's."""
+        r = self.vehicle.geometry.wheel_radius
+        names = self.model.state_names
+        if "omega_left" in names:
+            return (float(states[names.index("omega_left")]),
+                    float(states[names.index("omega_right")]))
+        onames = self.model.output_names
+        if "rim_left" in onames:
+            return (float(outputs[onames.index("rim_left")]) / r,
+                    float(outputs[onames.index("rim_right")]) / r)
+        return (math.nan, math.nan)
+
+    def body_velocity(self, states: np.ndarray, cmds: np.ndarray) -> np.ndarray:
+        """(N, 3) ``vx, vy`` (m/s), ``wz`` (rad/s), body axes; the unicycle's from its
+        commanded rim speeds."""
+        if self.model is UNICYCLE:
+            ht = self.params.half_track
+            return np.column_stack([(cmds[:, 0] + cmds[:, 1]) / 2, np.zeros(len(cmds)),
+                                    (cmds[:, 1] - cmds[:, 0]) / (2 * ht)])
+        return self.model.geometry(np.atleast_2d(states), self.terrain, self.vehicle)[3]
