@@ -136,7 +136,9 @@ def _steady_from(ref: Reference, duration: float) -> float:
 def run_closed_loop(controller, reference: Reference, plant: Plant | None = None, *,
                     duration: float | None = None, rate: float = 10.0, output_dt: float = 0.01,
                     sensor: Sensor | None = None, initial: InitialState | None = None,
-                    wheel_mode: str = "pid") -> TrackingResult:
+                    wheel_mode: str = "pid",
+                    wheel_separation_multiplier: float = 1.0,
+                    rim_speed_limit: float | None = None) -> TrackingResult:
     """Run ``controller`` on ``plant`` along ``reference`` (module docstring).
 
     Parameters
@@ -152,6 +154,12 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
     initial : default at rest on the reference's start, heading along it.
     wheel_mode : ``"pid"`` (the vehicle's PI loop) or ``"speed"`` (rim speeds imposed) for
         speed commands.
+    wheel_separation_multiplier : ``χ`` in the cmd_vel mapping ``u = v ∓ χ ω t/2`` (the ROS
+        ``diff_drive_controller`` parameter of that name; a skid-steer's ICR expansion factor,
+        :func:`skidsteer.control.plant.steady_turn`); 1 for perfect rolling.
+    rim_speed_limit : m/s; a cmd_vel whose faster wheel would exceed it keeps its yaw rate and
+        gives up speed: both rim speeds shift by the excess (turn priority, so a saturated
+        outer wheel cannot stop the robot turning). None: no limit.
     """
     plant = plant or Plant()
     sensor = sensor or Sensor()
@@ -180,7 +188,13 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
         mode = "speed"
     plant.check_mode(mode)
     vehicle = plant.vehicle
+    if isinstance(wheel_separation_multiplier, bool) or not (
+            isinstance(wheel_separation_multiplier, (int, float))
+            and math.isfinite(wheel_separation_multiplier) and wheel_separation_multiplier > 0):
+        raise ParameterError(f"wheel_separation_multiplier = {wheel_separation_multiplier!r}: "
+                             "must be positive and finite")
     ht = vehicle.geometry.track / 2
+    hte = ht * wheel_separation_multiplier
     r0 = reference.at(0.0)
     if initial is None:
         initial = InitialState(x=r0.x, y=r0.y, heading=r0.yaw)
@@ -208,7 +222,9 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
             raise SimulationError(f"controller {controller.name!r} returned ({a}, {b}) at "
                                   f"t = {t0:.6g} s")
         if controller.command == "cmd_vel":
-            cmd = (a - b * ht, a + b * ht)
+            cmd = (a - b * hte, a + b * hte)
+            if rim_speed_limit is not None:
+                cmd = _turn_priority(cmd, rim_speed_limit)
         else:
             cmd = (a, b)
         last_cmd = cmd
@@ -250,7 +266,21 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
         vehicle=vehicle, terrain=plant.terrain,
         settings={"rate_hz": rate, "output_dt_s": output_dt, "backend": plant.backend,
                   "latency_s": lag * output_dt, "speed_mps": reference.speed,
+                  "wheel_separation_multiplier": wheel_separation_multiplier,
                   "acceleration_mps2": reference.acceleration})
+
+
+def _turn_priority(cmd, limit):
+    """Shift both rim speeds so that neither exceeds ``limit`` in magnitude, keeping their
+    difference (the yaw rate) where the limit allows it (``|u_r − u_l| ≤ 2 limit``)."""
+    ul, ur = cmd
+    hi = max(ul, ur)
+    if hi > limit:
+        ul, ur = ul - (hi - limit), ur - (hi - limit)
+    lo = min(ul, ur)
+    if lo < -limit:
+        ul, ur = ul + (-limit - lo), ur + (-limit - lo)
+    return (min(max(ul, -limit), limit), min(max(ur, -limit), limit))
 
 
 def _observe(plant, t_meas, x, out, last_cmd, t, mode) -> Observation:

@@ -12,8 +12,12 @@ spline in chord length, :class:`scipy.interpolate.CubicSpline`, so the curvature
 continuous).
 
 :func:`time_parametrise` gives the speed profile ``v(s)``: the largest speed under (1) the
-requested cruise speed, (2) the outer wheel's rim speed ``v (1 + |κ| t/2) ≤ u_max`` (a
-differential drive's wheel speeds ``v ∓ ω t/2`` with ``ω = v κ``), (3) the lateral
+requested cruise speed, (2) the outer wheel's rim speed ``v (1 + χ |κ| t/2) ≤ u_max`` (a
+differential drive's wheel speeds ``v ∓ χ ω t/2`` with ``ω = v κ``; ``χ ≥ 1`` the ICR
+expansion factor of a skid-steer, Mandow et al., "Experimental kinematics for wheeled
+skid-steer mobile robots", IROS 2007, 1 for perfect rolling; ``u_max`` the rim-speed limit,
+by default :func:`speed_limit`, lower where the drive cannot turn faster:
+:func:`skidsteer.control.plant.steady_turn`), (3) the lateral
 acceleration ``v² |κ| ≤ a_lat`` and (4) the along-track acceleration ``|dv/dt| ≤ a_max``,
 imposed by the usual forward–backward pass over ``v² ≤ v_prev² + 2 a Δs`` (e.g. Lipp & Boyd,
 "Minimum-time speed optimisation over a fixed path", IJC 2014, whose convex problem this
@@ -262,6 +266,8 @@ class Reference:
     a: np.ndarray
     speed: float
     acceleration: float
+    chi: float = 1.0
+    rim_speed_limit: float = float("inf")
 
     @property
     def duration(self) -> float:
@@ -287,7 +293,8 @@ class Reference:
 
 def time_parametrise(path: Path, vehicle: Vehicle, speed: float, duration: float, *,
                      acceleration: float | None = None,
-                     lateral_acceleration: float | None = None) -> Reference:
+                     lateral_acceleration: float | None = None, chi: float = 1.0,
+                     rim_speed_limit: float | None = None) -> Reference:
     """The speed profile of the module docstring over ``duration`` s (laps of a closed path
     repeat; an open one ends at rest and its end is held).
 
@@ -295,6 +302,11 @@ def time_parametrise(path: Path, vehicle: Vehicle, speed: float, duration: float
     (:func:`speed_limit`), or an acceleration (m/s²) is not positive.
     """
     u_max = speed_limit(vehicle)
+    u_rim = u_max if rim_speed_limit is None else rim_speed_limit
+    for nm, v in (("chi", chi), ("rim_speed_limit", u_rim)):
+        if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)
+                                       and v > 0):
+            raise ParameterError(f"{nm} = {v!r}: must be positive and finite")
     if isinstance(speed, bool) or not (isinstance(speed, (int, float)) and math.isfinite(speed)
                                        and speed > 0):
         raise ParameterError(f"speed = {speed!r} m/s: must be positive and finite")
@@ -318,14 +330,14 @@ def time_parametrise(path: Path, vehicle: Vehicle, speed: float, duration: float
         while True:
             s = np.concatenate([path.s[:-1] + k * path.length for k in range(laps)]
                                + [[laps * path.length]])
-            prof = _profile(path, s, speed, u_max, ht, a_lat, a_max, end_at_rest=False)
+            prof = _profile(path, s, speed, u_rim, chi * ht, a_lat, a_max, end_at_rest=False)
             t = _times(s, prof)
             if t[-1] >= duration or laps > 10_000:
                 break
             laps = max(laps + 1, int(math.ceil(laps * duration / max(t[-1], 1e-9))) + 1)
     else:
         s = path.s.copy()
-        prof = _profile(path, s, speed, u_max, ht, a_lat, a_max, end_at_rest=True)
+        prof = _profile(path, s, speed, u_rim, chi * ht, a_lat, a_max, end_at_rest=True)
         t = _times(s, prof)
         if t[-1] < duration:  # hold the end
             t = np.append(t, duration)
@@ -333,7 +345,8 @@ def time_parametrise(path: Path, vehicle: Vehicle, speed: float, duration: float
             prof = np.append(prof, 0.0)
     acc = np.gradient(prof, t, edge_order=1) if len(t) > 2 else np.zeros_like(t)
     acc = np.clip(acc, -a_max, a_max)
-    return Reference(path, t, s, prof, acc, float(speed), float(a_max))
+    return Reference(path, t, s, prof, acc, float(speed), float(a_max), float(chi),
+                     float(u_rim))
 
 
 def _profile(path, s, speed, u_max, ht, a_lat, a_max, end_at_rest):

@@ -75,10 +75,12 @@ class Plant:
     backend : ``"scipy"`` (solve_ivp, the model's default method) or ``"compiled"`` (numba,
         Rosenbrock ROS34PW2 or RK45 as :func:`skidsteer.simulate.simulate` picks them).
     options : :class:`skidsteer.models.ModelOptions`.
+    rtol, atol : integration tolerances (default the model's, :attr:`Model.tolerances`).
     """
 
     def __init__(self, vehicle: Vehicle | None = None, terrain: Plane | None = None,
-                 model: str = "slip", backend: str = "scipy", options=None):
+                 model: str = "slip", backend: str = "scipy", options=None,
+                 rtol: float | None = None, atol: float | None = None):
         self.vehicle = vehicle or pioneer3at()
         self.terrain = terrain or FLAT
         if backend not in PLANT_BACKENDS:
@@ -89,6 +91,8 @@ class Plant:
         self.backend = backend
         self.params = self.model.params(self.vehicle, self.terrain, options)
         self.options = options
+        self.rtol = self.model.tolerances[0] if rtol is None else float(rtol)
+        self.atol = self.model.tolerances[1] if atol is None else float(atol)
         self._kernel = {}
 
     @property
@@ -114,7 +118,7 @@ class Plant:
         if not (math.isfinite(cl) and math.isfinite(cr)):
             raise SimulationError(f"non-finite command ({cl}, {cr}) at t = {t0:.6g} s")
         m, p = self.model, self.params
-        rtol, atol = m.tolerances
+        rtol, atol = self.rtol, self.atol
         if self.backend == "compiled" and m is not UNICYCLE:
             states = self._advance_compiled(x0, cl, cr, code, mode, grid, rtol, atol)
         else:
@@ -178,3 +182,47 @@ class Plant:
             return np.column_stack([(cmds[:, 0] + cmds[:, 1]) / 2, np.zeros(len(cmds)),
                                     (cmds[:, 1] - cmds[:, 0]) / (2 * ht)])
         return self.model.geometry(np.atleast_2d(states), self.terrain, self.vehicle)[3]
+
+
+class SteadyTurn(NamedTuple):
+    """What :func:`steady_turn` measured (SI): ICR expansion factor ``chi``, ICR longitudinal
+    coordinate ``x_icr`` (m, body x; ``v_y = −x_icr ω``), and the lowest outer-wheel rim speed
+    ``outer_rim_speed`` (m/s) the drive held while turning."""
+
+    chi: float
+    x_icr: float
+    outer_rim_speed: float
+
+
+def steady_turn(plant: Plant, inner: float = 0.1, outer: float = 1.0,
+                duration: float = 12.0) -> SteadyTurn:
+    """Turn the plant under its PI loop with rim speeds ``inner``, ``outer`` (m/s; the outer
+    one beyond reach) for ``duration`` s and measure, over the samples after 2 s:
+
+    * ``χ = (u_r − u_l) / (ω t)``, the ICR expansion factor of Mandow et al. (IROS 2007), the
+      median over the samples (rim speeds ``u`` and yaw rate ``ω`` from the model);
+    * ``x_icr = −v_y / ω`` (median), the ICR offset of Kozłowski & Pazderski's constraint;
+    * the smallest outer rim speed held: where the motor's voltage limit caps the side that
+      must deliver the turning torque (on a slope, lowest where the turn climbs).
+
+    A unicycle returns ``χ = 1``, ``x_icr = 0`` and the vehicle's rim-speed limit.
+    """
+    from ..drive import SpeedCommand
+    from ..simulate import simulate
+    from .paths import speed_limit
+
+    if plant.model is UNICYCLE:
+        return SteadyTurn(1.0, 0.0, speed_limit(plant.vehicle))
+    tr = simulate(plant.vehicle, inputs=SpeedCommand.constant(inner, outer), duration=duration,
+                  terrain=plant.terrain, model=plant.name, output_dt=0.05,
+                  options=plant.options, backend=plant.backend)
+    keep = tr.t > 2.0
+    ul, ur = tr.outputs["rim_left"][keep], tr.outputs["rim_right"][keep]
+    vy, w = tr.velocity[keep, 1], tr.velocity[keep, 2]
+    turning = np.abs(w) > 1e-3
+    if not turning.any():
+        raise SimulationError(f"steady_turn: the plant did not turn with rim speeds {inner:g}, "
+                              f"{outer:g} m/s (it cannot turn on this terrain)")
+    t = plant.vehicle.geometry.track
+    return SteadyTurn(float(np.median((ur - ul)[turning] / (w[turning] * t))),
+                      float(np.median(-vy[turning] / w[turning])), float(np.min(ur)))
