@@ -54,7 +54,7 @@ def _unicycle_geometry(states, terrain, vehicle):
 
 UNICYCLE = SimpleNamespace(
     name="unicycle", state_names=("x", "y", "yaw"), state_units=("m", "m", "rad"),
-    output_names=("rim_left", "rim_right"), modes=("speed", "pid"), tolerances=(1e-8, 1e-10),
+    output_names=("rim_left", "rim_right"), modes=("speed", "pid"), tolerances=(1e-6, 1e-9),
     params=lambda vehicle, terrain, options=None: UnicycleParams(vehicle.geometry.track / 2),
     method_for=lambda mode: "RK45", check_mode=lambda vehicle, mode: None,
     initial_state=lambda initial, terrain, vehicle: np.array(
