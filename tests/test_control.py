@@ -6,8 +6,16 @@ import math
 import numpy as np
 import pytest
 
-from skidsteer.control import (Kanayama, Kozlowski, Plant, PurePursuit, Sensor, make,
-                               run_closed_loop, time_parametrise)
+from skidsteer.control import (
+    Kanayama,
+    Kozlowski,
+    Plant,
+    PurePursuit,
+    Sensor,
+    make,
+    run_closed_loop,
+    time_parametrise,
+)
 from skidsteer.control import paths as P
 from skidsteer.drive import ConstantTorque, SpeedCommand
 from skidsteer.scenarios import InitialState

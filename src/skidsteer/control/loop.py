@@ -200,10 +200,10 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
         initial = InitialState(x=r0.x, y=r0.y, heading=r0.yaw)
     controller.reset(reference, vehicle)
     rng = sensor.rng()
-    lag = int(round(sensor.latency / output_dt))
+    lag = round(sensor.latency / output_dt)
 
     x = plant.initial_state(initial)
-    n_steps = int(math.ceil(duration / period - 1e-9))
+    n_steps = math.ceil(duration / period - 1e-9)
     ts, xs, outs, ins, ctl = [], [], [], [], []
     ctimes, solve = [], []
     hist_t, hist_x, hist_o = [0.0], [x], [None]

@@ -334,7 +334,7 @@ def time_parametrise(path: Path, vehicle: Vehicle, speed: float, duration: float
             t = _times(s, prof)
             if t[-1] >= duration or laps > 10_000:
                 break
-            laps = max(laps + 1, int(math.ceil(laps * duration / max(t[-1], 1e-9))) + 1)
+            laps = max(laps + 1, math.ceil(laps * duration / max(t[-1], 1e-9)) + 1)
     else:
         s = path.s.copy()
         prof = _profile(path, s, speed, u_rim, chi * ht, a_lat, a_max, end_at_rest=True)

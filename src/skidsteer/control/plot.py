@@ -32,7 +32,7 @@ def tracking(res, path: str | os.PathLike | None = None, every: float = 2.0, tit
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x, plane (m)")
     ax.set_ylabel("y, plane (m)")
-    ax.set_title("path (outlines every %g s; red: error to the reference point)" % every,
+    ax.set_title(f"path (outlines every {every:g} s; red: error to the reference point)",
                  fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
