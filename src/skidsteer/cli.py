@@ -147,6 +147,47 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+def cmd_track(args) -> int:
+    """``skidsteer track``: one closed-loop tracking run (:func:`skidsteer.control.track`)."""
+    import json
+
+    from .control.track import track
+
+    check_output(args.json, "--json")
+    check_output(args.plot, "--plot")
+    res = track(args.path, args.controller, internal_model=args.internal_model,
+                model=args.model, slope_deg=args.slope_deg, uphill_deg=args.uphill_deg,
+                speed=args.speed, duration=args.duration, vehicle=load_or_preset(args.vehicle),
+                backend=args.backend, rate=args.rate)
+    m = res.metrics()
+    s = res.settings
+    print(f"track      {res.path} with {res.controller}"
+          + (f" (internal model {s['internal_model']})" if s["internal_model"] else "")
+          + f" on {res.model}, {res.terrain.slope_deg:g}° slope, {s['rate_hz']:g} Hz")
+    print(f"profile    requested {args.speed:g} m/s; outer rim speed while turning "
+          f"{s['turning_rim_speed_mps']:.3f} m/s, chi {s['chi']:.3f}")
+    print(f"steady     from {m['steady_state_from_s']:.1f} s ({m['steady_state_rule']})")
+    print(f"position   RMS {100 * m['rms_position_error_m']:.2f} cm   max "
+          f"{100 * m['max_position_error_m']:.2f} cm")
+    print(f"heading    RMS {math.degrees(m['rms_heading_error_rad']):.2f}°   max "
+          f"{math.degrees(m['max_heading_error_rad']):.2f}°")
+    print(f"effort     RMS {m['control_effort_rms']:.3f} ({m['control_effort_unit']})")
+    if "solve_time_ms" in m:
+        st = m["solve_time_ms"]
+        print(f"MPC solve  median {st['median']:.2f} ms   max {st['max']:.2f} ms per step")
+    if args.json:
+        atomic_write_text(args.json, json.dumps({**m, "settings": {
+            k: v for k, v in s.items() if isinstance(v, (int, float, str, type(None)))}},
+            indent=2) + "\n")
+        print(f"wrote {args.json}")
+    if args.plot:
+        from .control.plot import tracking
+
+        tracking(res, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="skidsteer", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -198,6 +239,28 @@ def build_parser() -> argparse.ArgumentParser:
                    help="re-fit the calibrated values of this vehicle file in place (the "
                    "preset: src/skidsteer/data/pioneer3at.toml), keeping its comments")
     c.set_defaults(func=cmd_calibrate)
+
+    from .control.controllers import CONTROLLERS
+    from .control.mpc import INTERNAL_MODELS
+
+    k = sub.add_parser("track", help="closed-loop path tracking: a controller drives a model "
+                       "along a reference path (docs/control.md)")
+    k.add_argument("path", help="line, circle, lemniscate, square, or a waypoint CSV (x,y in m)")
+    k.add_argument("--controller", default="kanayama", choices=CONTROLLERS)
+    k.add_argument("--internal-model", choices=INTERNAL_MODELS,
+                   help="the MPC's internal model (default dynamic)")
+    k.add_argument("--model", default="slip", choices=sorted(MODELS) + ["unicycle"])
+    k.add_argument("--slope-deg", type=float, default=0.0, help="terrain slope, degrees")
+    k.add_argument("--uphill-deg", type=float, default=90.0,
+                   help="uphill azimuth, degrees from plane x (default 90: across the paths)")
+    k.add_argument("--speed", type=float, default=0.5, help="requested cruise speed, m/s")
+    k.add_argument("--duration", type=float, help="s (default 1.5 laps, or the open path's end)")
+    k.add_argument("--rate", type=float, default=10.0, help="controller rate, Hz")
+    k.add_argument("--backend", default="scipy", choices=("scipy", "compiled"))
+    k.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
+    k.add_argument("--plot", help="write the tracking figure (PNG, PDF or SVG)")
+    k.add_argument("--json", help="write the figures as JSON")
+    k.set_defaults(func=cmd_track)
 
     from .compare import add_cli as add_compare
     from .identify import add_cli as add_identify

@@ -1,0 +1,288 @@
+"""Nonlinear model-predictive tracking with CasADi (:class:`MPC`; extra ``skidsteer[control]``).
+
+At every controller call (default 10 Hz) it solves, over a horizon of ``N = horizon · rate``
+intervals of ``Δ = 1/rate`` s (default 2 s, N = 20), with IPOPT (shipped with CasADi)::
+
+    min  Σ_k  q_p |p_k − p_r(t_k)|² + q_θ 2 (1 − cos(θ_k − θ_r(t_k))) + r_Δ |u_k − u_{k−1}|²
+    s.t. x_{k+1} = Φ(x_k, u_k),  x_0 = the observation,  |u_k| ≤ u_max (rim speeds, m/s)
+         (dynamic model) the side torque it needs within the motor's envelope
+
+and sends ``u_0``, the rim speeds for the vehicle's PI loop (``command = "wheel_speed"``); the
+solution, shifted by one interval, warm-starts the next call. Internal models
+(:data:`INTERNAL_MODELS`, all with inputs ``u = (u_l, u_r)``, rim speeds, m/s):
+
+* ``unicycle``: ``v = (u_l + u_r)/2``, ``ω = (u_r − u_l)/t``, no slip;
+* ``icr``: the constant-ICR kinematics of a skid-steer (Mandow et al., "Experimental
+  kinematics for wheeled skid-steer mobile robots", IROS 2007): ``ω = (u_r − u_l)/(χ t)``
+  and lateral velocity ``v_y = −x_ICR ω`` (Kozłowski & Pazderski 2004's constraint), ``χ`` and
+  ``x_ICR`` measured on the plant (:func:`skidsteer.control.plant.steady_turn`);
+* ``dynamic``: a smooth version of the slip model's equations (:mod:`skidsteer.models.slip`,
+  :func:`skidsteer.contact.dynamics`), written in CasADi: planar rigid body in body axes,
+  ``m (v̇_x − ω v_y) = ΣF_x + m g_x``, ``m (v̇_y + ω v_x) = ΣF_y + m g_y``,
+  ``I_z ω̇ = Σ (x_i F_{y,i} − y_i F_{x,i})``; gravity in body axes as
+  :mod:`skidsteer.terrain`; loads from the static product split of :mod:`skidsteer.loads`
+  (no load transfer from acceleration); the anisotropic Coulomb law of
+  :func:`skidsteer.friction.anisotropic` with the sign smoothed as ``s/√(|Ms|² + (µ ε)²)``
+  over ``ε`` = :data:`EPS` (wider than the plant's 1 mm/s so the optimiser sees a smooth
+  problem), rolling resistance ``f_r N tanh(u/ε)``; the rims follow their commands with the PI
+  loop's 0.1 s time constant (``[motor]`` gains, pioneer3at.toml), and the side torque they
+  need, ``τ = r (ΣF_x,side + rolling) + J u̇ / r``, is kept inside the DC motor's envelope
+  ``−τ_s (1 + u/u₀) ≤ τ ≤ τ_s (1 − u/u₀)``, ``|τ| ≤ n K_t G i_max`` (:mod:`skidsteer.drive`).
+  Not modelled: stick (exact static friction), load transfer, wheel spin beyond the lag.
+  Integrated by backward Euler in :data:`SUBSTEPS` substeps per interval (the friction's
+  lateral mode, rate ``µ g/ε`` ≈ 100 /s, is stiff for an explicit step of 0.1 s).
+
+The kinematic models are integrated by RK4, one step per interval.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..terrain import FLAT
+from ..vehicle import STANDARD_GRAVITY, ParameterError
+from .paths import speed_limit
+
+INTERNAL_MODELS = ("unicycle", "icr", "dynamic")
+EPS = 0.02
+"""Slip-speed smoothing of the dynamic internal model, m/s."""
+SUBSTEPS = 2
+"""Backward-Euler substeps per control interval of the dynamic internal model."""
+WHEEL_LAG = 0.1
+"""Time constant of the rims following their commands (the PI loop's, pioneer3at.toml), s."""
+
+
+def _casadi():
+    try:
+        import casadi
+    except ImportError as e:  # pragma: no cover - optional dependency
+        raise ImportError("the MPC needs CasADi: pip install 'skidsteer[control]'") from e
+    return casadi
+
+
+def build_internal_model(name: str, vehicle, terrain=None, chi: float = 1.0, x_icr: float = 0.0):
+    """``(f, nx, state_names, torque)``: the continuous-time CasADi ``Function``
+    ``f(x, u) -> ẋ`` of internal model ``name`` and, for ``dynamic``, the Function
+    ``torque(x, u) -> (τ_l, τ_r)`` of the side torques it needs (N·m)."""
+    ca = _casadi()
+    if name not in INTERNAL_MODELS:
+        raise ParameterError(f"internal_model = {name!r}: must be one of {list(INTERNAL_MODELS)}")
+    terrain = terrain or FLAT
+    g = vehicle.geometry
+    t = g.track
+    u = ca.SX.sym("u", 2)
+    if name in ("unicycle", "icr"):
+        x = ca.SX.sym("x", 3)
+        c = 1.0 if name == "unicycle" else chi
+        x0 = 0.0 if name == "unicycle" else x_icr
+        v = 0.5 * (u[0] + u[1])
+        w = (u[1] - u[0]) / (c * t)
+        vy = -x0 * w
+        th = x[2]
+        xdot = ca.vertcat(v * ca.cos(th) - vy * ca.sin(th), v * ca.sin(th) + vy * ca.cos(th), w)
+        return ca.Function("f", [x, u], [xdot]), 3, ("x", "y", "yaw"), None
+    x = ca.SX.sym("x", 8)
+    th, vx, vy, w, ul, ur = x[2], x[3], x[4], x[5], x[6], x[7]
+    m, izz = vehicle.mass.mass, vehicle.mass.izz
+    mux = vehicle.tyre.friction_coefficient
+    muy = vehicle.contact.lateral_friction_coefficient if vehicle.contact else mux
+    fr = vehicle.tyre.rolling_resistance
+    r = g.wheel_radius
+    sa, ca_ = math.sin(terrain.slope), math.cos(terrain.slope)
+    d = th - terrain.uphill
+    gx = -STANDARD_GRAVITY * sa * ca.cos(d)
+    gy = STANDARD_GRAVITY * sa * ca.sin(d)
+    gz = -STANDARD_GRAVITY * ca_
+    from ..loads import wheel_loads
+
+    loads = wheel_loads(m, g.cg_to_front_axle, g.cg_to_rear_axle, t, g.cg_height, gz, -gx, -gy)
+    fx_sum, fy_sum, mz = 0, 0, 0
+    side = [0, 0]  # traction + rolling resistance on each side's rims, N (left, right)
+    for i, ((xi, yi), n) in enumerate(zip(vehicle.wheel_positions(), loads)):
+        ui = ul if yi > 0 else ur
+        sx = vx - w * yi - ui
+        sy = vy + w * xi
+        den = ca.sqrt((mux * sx) ** 2 + (muy * sy) ** 2 + (mux * EPS) ** 2)
+        fx = -n * mux * mux * sx / den
+        fy = -n * muy * muy * sy / den
+        frr = -fr * n * ca.tanh(ui / EPS)
+        fx_sum += fx + frr
+        fy_sum += fy
+        mz += xi * fy - yi * (fx + frr)
+        side[0 if yi > 0 else 1] += fx + frr
+    u_dot_l = (u[0] - ul) / WHEEL_LAG
+    u_dot_r = (u[1] - ur) / WHEEL_LAG
+    xdot = ca.vertcat(vx * ca.cos(th) - vy * ca.sin(th), vx * ca.sin(th) + vy * ca.cos(th), w,
+                      fx_sum / m + gx + w * vy, fy_sum / m + gy - w * vx, mz / izz,
+                      u_dot_l, u_dot_r)
+    j = vehicle.motor.side_inertia / r ** 2 if vehicle.motor else 0.0  # kg, J / r²
+    tau = ca.vertcat(r * (side[0] + j * u_dot_l), r * (side[1] + j * u_dot_r))
+    names = ("x", "y", "yaw", "vx", "vy", "wz", "rim_left", "rim_right")
+    return (ca.Function("f", [x, u], [xdot]), 8, names, ca.Function("torque", [x, u], [tau]))
+
+
+def motor_envelope(vehicle):
+    """``(τ_s, u₀, τ_i)``: stall side torque ``n K_t G V / R`` (N·m), no-load rim speed
+    ``V r / (K_t G)`` (m/s) and current-limited side torque ``n K_t G i_max`` (N·m) of the
+    ``[motor]`` table (:func:`skidsteer.drive.motor_side_torque`, lossless form); the
+    ``[drive]`` envelope where there is no motor table."""
+    mo = vehicle.motor
+    if mo is None:
+        return vehicle.drive.max_side_torque, vehicle.drive.no_load_speed, \
+            vehicle.drive.max_side_torque
+    ktg = mo.torque_constant * mo.gear_ratio
+    n = mo.motors_per_side
+    return (n * ktg * mo.battery_voltage / mo.winding_resistance,
+            mo.battery_voltage * vehicle.geometry.wheel_radius / ktg, n * ktg * mo.current_limit)
+
+
+class MPC:
+    """The controller of the module docstring.
+
+    Parameters
+    ----------
+    vehicle, terrain : what the internal model knows (the plant's, by default the preset
+        on flat ground). internal_model : :data:`INTERNAL_MODELS`. rate : Hz (must equal the
+        loop's). horizon : s. chi, x_icr : the ``icr`` model's constants.
+    rim_speed_limit : m/s bound on the commanded rim speeds (default the vehicle's).
+    weights : ``q_p`` (1/m²), ``q_θ`` (1/rad²), ``r_Δ`` (s²/m²), defaults 10, 1, 2.
+    """
+
+    command = "wheel_speed"
+    name = "mpc"
+
+    def __init__(self, vehicle=None, terrain=None, internal_model: str = "dynamic",
+                 rate: float = 10.0, horizon: float = 2.0, chi: float = 1.0,
+                 x_icr: float = 0.0, rim_speed_limit: float | None = None,
+                 q_position: float = 10.0, q_heading: float = 1.0, r_rate: float = 2.0,
+                 max_iter: int = 30):
+        from ..vehicle import pioneer3at
+
+        ca = _casadi()
+        self.vehicle = vehicle or pioneer3at()
+        self.terrain = terrain or FLAT
+        self.internal = internal_model
+        self.dt = 1.0 / rate
+        self.n = int(round(horizon * rate))
+        if self.n < 1:
+            raise ParameterError(f"horizon = {horizon!r} s: must hold at least one interval")
+        self.u_max = rim_speed_limit or speed_limit(self.vehicle)
+        f, nx, self.state_names, torque = build_internal_model(
+            internal_model, self.vehicle, self.terrain, chi, x_icr)
+        self.nx = nx
+        n, dt = self.n, self.dt
+        X = ca.SX.sym("X", nx, n + 1)
+        U = ca.SX.sym("U", 2, n)
+        P = ca.SX.sym("P", nx + 2 + 3 * n)  # x0, u_prev, then (x_r, y_r, θ_r) per step
+        x0, u_prev = P[:nx], P[nx:nx + 2]
+        cost, g, lbg, ubg = 0, [X[:, 0] - x0], [0.0] * nx, [0.0] * nx
+        Z = []  # backward-Euler substep states (dynamic model)
+        tau_s, u0, tau_i = motor_envelope(self.vehicle)
+        for k in range(n):
+            xk, uk = X[:, k], U[:, k]
+            if torque is None:
+                k1 = f(xk, uk)
+                k2 = f(xk + dt / 2 * k1, uk)
+                k3 = f(xk + dt / 2 * k2, uk)
+                k4 = f(xk + dt * k3, uk)
+                g.append(X[:, k + 1] - (xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)))
+                lbg += [0.0] * nx
+                ubg += [0.0] * nx
+            else:
+                h = dt / SUBSTEPS
+                prev = xk
+                for j in range(SUBSTEPS):
+                    nxt = X[:, k + 1] if j == SUBSTEPS - 1 else ca.SX.sym(f"z{k}_{j}", nx)
+                    if j < SUBSTEPS - 1:
+                        Z.append(nxt)
+                    g.append(nxt - prev - h * f(nxt, uk))
+                    lbg += [0.0] * nx
+                    ubg += [0.0] * nx
+                    prev = nxt
+                tq = torque(X[:, k + 1], uk)
+                for s_ in range(2):
+                    rim = X[6 + s_, k + 1]
+                    g += [tq[s_] - tau_s * (1 - rim / u0), tq[s_] + tau_s * (1 + rim / u0)]
+                    lbg += [-ca.inf, 0.0]
+                    ubg += [0.0, ca.inf]
+                    g.append(tq[s_])
+                    lbg.append(-tau_i)
+                    ubg.append(tau_i)
+            ref = P[nx + 2 + 3 * k: nx + 5 + 3 * k]
+            xn = X[:, k + 1]
+            cost += q_position * ((xn[0] - ref[0]) ** 2 + (xn[1] - ref[1]) ** 2)
+            cost += q_heading * 2 * (1 - ca.cos(xn[2] - ref[2]))
+            du = uk - (u_prev if k == 0 else U[:, k - 1])
+            cost += r_rate * ca.sumsqr(du)
+        w = ca.vertcat(ca.vec(X), ca.vec(U), *[ca.vec(z) for z in Z])
+        self._nz = sum(z.numel() for z in Z)
+        nlp = {"x": w, "f": cost, "g": ca.vertcat(*g), "p": P}
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.max_iter": max_iter, "ipopt.tol": 1e-6,
+                "ipopt.acceptable_tol": 1e-4, "ipopt.warm_start_init_point": "yes",
+                "ipopt.mu_init": 1e-3}
+        self.solver = ca.nlpsol("mpc", "ipopt", nlp, opts)
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        nw = w.numel()
+        self.lbw, self.ubw = -np.inf * np.ones(nw), np.inf * np.ones(nw)
+        iu = nx * (n + 1)
+        self.lbw[iu:iu + 2 * n] = -self.u_max
+        self.ubw[iu:iu + 2 * n] = self.u_max
+        self._iu = iu
+        self.solve_times: list[float] = []
+        self.statuses: list[str] = []
+        self.reset(None, self.vehicle)
+
+    def reset(self, reference, vehicle) -> None:
+        self._w0 = None
+        self._lam_x = self._lam_g = None
+        self._u_prev = np.zeros(2)
+        self.solve_times, self.statuses = [], []
+
+    def _x0(self, obs):
+        r = self.vehicle.geometry.wheel_radius
+        base = [obs.x, obs.y, obs.yaw]
+        if self.nx == 3:
+            return np.array(base)
+        return np.array(base + [obs.vx, obs.vy, obs.wz, obs.omega_left * r,
+                                obs.omega_right * r])
+
+    def __call__(self, obs, ref):
+        n, nx = self.n, self.nx
+        x0 = self._x0(obs)
+        rp = np.array([ref.at(obs.t + (k + 1) * self.dt)[:3] for k in range(n)])
+        # unwrap the reference heading next to the observed one
+        rp[:, 2] = obs.yaw + np.unwrap(rp[:, 2] - obs.yaw
+                                       - 2 * math.pi * np.round((rp[0, 2] - obs.yaw)
+                                                                / (2 * math.pi)))
+        p = np.concatenate([x0, self._u_prev, rp.ravel()])
+        if self._w0 is None:
+            xs = np.tile(x0, (n + 1, 1))
+            xs[1:, :3] = rp
+            w0 = np.concatenate([xs.ravel(), np.tile(self._u_prev, n),
+                                 np.tile(x0, self._nz // nx if nx else 0)])
+            kw = {}
+        else:
+            w0, kw = self._w0, {"lam_x0": self._lam_x, "lam_g0": self._lam_g}
+        t0 = time.perf_counter()
+        sol = self.solver(x0=w0, p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg,
+                          **kw)
+        self.solve_times.append(time.perf_counter() - t0)
+        self.statuses.append(self.solver.stats()["return_status"])
+        w = np.array(sol["x"]).ravel()
+        iu = self._iu
+        X = w[:iu].reshape(n + 1, nx)
+        U = w[iu:iu + 2 * n].reshape(n, 2)
+        Z = w[iu + 2 * n:]
+        # shift by one interval for the next call's warm start
+        Xs = np.vstack([X[1:], X[-1:]])
+        Us = np.vstack([U[1:], U[-1:]])
+        self._w0 = np.concatenate([Xs.ravel(), Us.ravel(), Z])
+        self._lam_x = np.array(sol["lam_x"]).ravel()
+        self._lam_g = np.array(sol["lam_g"]).ravel()
+        self._u_prev = U[0].copy()
+        return float(U[0, 0]), float(U[0, 1])
+

@@ -1,0 +1,68 @@
+"""One tracking run as the CLI and the benchmark run it (:func:`track`): a plant, its
+measured turning limits, a speed profile under them, a controller, the closed loop.
+
+Choices (stated once, here): on a plant other than the unicycle, :func:`steady_turn` measures
+the ICR expansion factor χ, the ICR offset and the outer rim speed the drive holds while
+turning; the cmd_vel mapping uses χ as its wheel-separation multiplier and the measured rim
+speed as its turn-priority limit, and the speed profile keeps the outer wheel under
+:data:`HEADROOM` of that rim speed (the rest is the feedback's), so a requested speed becomes
+a cruise speed that the profile lowers wherever the vehicle cannot turn that fast.
+"""
+
+from __future__ import annotations
+
+from ..terrain import Plane
+from ..vehicle import Vehicle, pioneer3at
+from .controllers import make
+from .loop import TrackingResult, run_closed_loop
+from .paths import named, time_parametrise
+from .plant import Plant, steady_turn
+
+HEADROOM = 0.8
+"""Fraction of the measured turning rim speed the speed profile may use."""
+
+def track(path: str = "lemniscate", controller: str = "kanayama", *,
+          internal_model: str | None = None, model: str = "slip", slope_deg: float = 0.0,
+          uphill_deg: float = 90.0, speed: float = 0.5, duration: float | None = None,
+          vehicle: Vehicle | None = None, backend: str = "scipy", rate: float = 10.0,
+          output_dt: float = 0.05, wheel_mode: str = "pid") -> TrackingResult:
+    """Run ``controller`` along ``path`` (a built-in shape or a waypoint CSV) on ``model``.
+
+    ``duration`` defaults to 1.5 laps of a closed path (so the steady state, after the first
+    lap, is half a lap) or the profile's end for an open one. ``internal_model`` is the MPC's
+    (``unicycle``, ``icr``, ``dynamic``). Other arguments as
+    :func:`~skidsteer.control.loop.run_closed_loop` and
+    :func:`~skidsteer.control.paths.time_parametrise`.
+    """
+    from ..vehicle import ParameterError
+
+    vehicle = vehicle or pioneer3at()
+    if internal_model is not None and controller != "mpc":
+        raise ParameterError(f"internal_model = {internal_model!r}: applies to controller "
+                             f"'mpc' only, not {controller!r}")
+    terrain = Plane.from_degrees(slope_deg, uphill_deg)
+    plant = Plant(vehicle, terrain, model=model, backend=backend)
+    geom = named(path)
+    turn = steady_turn(plant)
+    limit = None if model == "unicycle" or wheel_mode == "speed" else turn.outer_rim_speed
+    kw = {}
+    if limit is not None:
+        kw["rim_speed_limit"] = HEADROOM * limit
+    if duration is None:  # one lap (closed) or the whole path (open), from rest
+        first = time_parametrise(geom, vehicle, speed, 1.0, chi=turn.chi, **kw).duration
+        duration = 1.5 * first if geom.closed else first
+    ref = time_parametrise(geom, vehicle, speed, duration, chi=turn.chi, **kw)
+    ckw = {}
+    if controller == "kozlowski":
+        ckw["x0"] = turn.x_icr
+    if controller == "mpc":
+        ckw.update(vehicle=vehicle, terrain=terrain, internal_model=internal_model or "dynamic",
+                   rate=rate, chi=turn.chi, x_icr=turn.x_icr, rim_speed_limit=limit)
+    ctl = make(controller, **ckw)
+    res = run_closed_loop(ctl, ref, plant, duration=duration, rate=rate, output_dt=output_dt,
+                          wheel_mode=wheel_mode, wheel_separation_multiplier=turn.chi,
+                          rim_speed_limit=limit)
+    res.settings.update({"chi": turn.chi, "x_icr_m": turn.x_icr,
+                         "turning_rim_speed_mps": turn.outer_rim_speed,
+                         "internal_model": internal_model if controller == "mpc" else None})
+    return res
