@@ -30,7 +30,8 @@ LAYERS = [
      "logs.readers", "logs.replay", "logs.fit", "logs.cli",
      # closed-loop control above simulate (it runs the models through the backends)
      "control", "control.plant", "control.observe", "control.paths", "control.controllers",
-     "control.loop", "control.plot"},
+     "control.loop", "control.plot", "control.track", "control.mpc", "control.linearize",
+     "control.interfaces", "control.env"},
     # 7: views and entry points
     {"report", "cli", "skidsteer", "__main__"},
 ]

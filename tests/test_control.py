@@ -106,15 +106,15 @@ def test_sensor_latency_noise_and_quantisation():
 @pytest.mark.parametrize("name", ["pure-pursuit", "kanayama", "kozlowski"])
 def test_every_controller_converges_on_a_rolling_plant(name):
     """From 0.3 m behind, 0.2 m beside and 0.3 rad off the start of a circle, on the perfect
-    rolling unicycle at 10 Hz: the error falls below 3 cm over the last 5 s (pure pursuit
+    rolling unicycle at 10 Hz: the error falls below 3 cm over the last 3 s (pure pursuit
     cuts inside the arc by about L²/(2R) ≈ 1 cm with its 0.3 + 0.25 m look-ahead on R = 1.5 m;
     the zero-order hold adds millimetres) from 0.36 m at the start."""
-    ref = _ref(20.0)
+    ref = _ref(12.0)
     res = run_closed_loop(make(name), ref, Plant(model="unicycle"), output_dt=0.05,
                           initial=InitialState(x=-0.3, y=0.2, heading=0.3))
     err = res.position_error
     assert err[0] > 0.3
-    assert err[res.t > 15.0].max() < 0.03
+    assert err[res.t > 9.0].max() < 0.03
 
 
 def test_paths_geometry():

@@ -53,8 +53,10 @@ class TrackingResult:
     wheel_speeds : (N, 2) rad/s. inputs : (N, 2) what the plant held: rim speeds m/s
         (``pid``/``speed``) or side torques N·m. controls : (N, 2) the controller's output
         (``command`` units). reference : (N, 5) x, y, yaw, v, w of the reference at ``t``.
-    control_times : (K,) s, when the controller ran. solve_times : (K,) s of wall time per
-        call (the controller's computation; for MPC its solve).
+    control_times : (K,) s, when the controller ran. solve_times : (K,) s of CPU time of this
+        process per call (the controller's computation; for MPC its solve; single-threaded
+        with ``OMP_NUM_THREADS=1``, so this is its time on one core, which other processes on
+        a shared machine do not inflate). wall_times : (K,) s of wall-clock time per call.
     torques : (N, 2) delivered side torques N·m (model output ``tau_*``; NaN for the unicycle).
     """
 
@@ -69,6 +71,7 @@ class TrackingResult:
     reference: np.ndarray
     control_times: np.ndarray
     solve_times: np.ndarray
+    wall_times: np.ndarray
     torques: np.ndarray
     steady_from: float
     controller: str
@@ -118,8 +121,12 @@ class TrackingResult:
         }
         if self.controller == "mpc" and len(self.solve_times):
             ms = 1e3 * self.solve_times
+            wall = 1e3 * self.wall_times
             out["solve_time_ms"] = {"median": float(np.median(ms)), "max": float(np.max(ms)),
-                                    "mean": float(np.mean(ms))}
+                                    "mean": float(np.mean(ms)),
+                                    "wall_median": float(np.median(wall)),
+                                    "wall_max": float(np.max(wall)),
+                                    "clock": "CPU time of the process (one core)"}
         return out
 
 
@@ -205,7 +212,7 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
     x = plant.initial_state(initial)
     n_steps = math.ceil(duration / period - 1e-9)
     ts, xs, outs, ins, ctl = [], [], [], [], []
-    ctimes, solve = [], []
+    ctimes, solve, wall = [], [], []
     hist_t, hist_x, hist_o = [0.0], [x], [None]
     last_cmd = (0.0, 0.0)
     for k in range(n_steps):
@@ -214,9 +221,10 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
         j = max(len(hist_t) - 1 - lag, 0)
         obs = _observe(plant, hist_t[j], hist_x[j], hist_o[j], last_cmd, t0, mode)
         obs = sensor.corrupt(obs, rng)
-        w0 = time.perf_counter()
+        c0, w0 = time.process_time(), time.perf_counter()
         a, b = controller(obs, reference)
-        solve.append(time.perf_counter() - w0)
+        solve.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - w0)
         ctimes.append(t0)
         if not (math.isfinite(a) and math.isfinite(b)):
             raise SimulationError(f"controller {controller.name!r} returned ({a}, {b}) at "
@@ -260,7 +268,7 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
     return TrackingResult(
         t=t, states=states, xy=xy, heading=heading, velocity=vel, wheel_speeds=wheels,
         inputs=inputs, controls=controls, reference=ref, control_times=np.array(ctimes),
-        solve_times=np.array(solve), torques=torques,
+        solve_times=np.array(solve), wall_times=np.array(wall), torques=torques,
         steady_from=_steady_from(reference, duration), controller=controller.name,
         command=controller.command, mode=mode, model=m.name, path=reference.path.name,
         vehicle=vehicle, terrain=plant.terrain,

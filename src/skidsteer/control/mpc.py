@@ -29,7 +29,7 @@ solution, shifted by one interval, warm-starts the next call. Internal models
   need, ``τ = r (ΣF_x,side + rolling) + J u̇ / r``, is kept inside the DC motor's envelope
   ``−τ_s (1 + u/u₀) ≤ τ ≤ τ_s (1 − u/u₀)``, ``|τ| ≤ n K_t G i_max`` (:mod:`skidsteer.drive`).
   Not modelled: stick (exact static friction), load transfer, wheel spin beyond the lag.
-  Integrated by backward Euler in :data:`SUBSTEPS` substeps per interval (the friction's
+  Integrated by backward Euler in :data:`SUBSTEPS` step(s) per interval (the friction's
   lateral mode, rate ``µ g/ε`` ≈ 100 /s, is stiff for an explicit step of 0.1 s).
 
 The kinematic models are integrated by RK4, one step per interval.
@@ -38,7 +38,6 @@ The kinematic models are integrated by RK4, one step per interval.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
@@ -49,7 +48,7 @@ from .paths import speed_limit
 INTERNAL_MODELS = ("unicycle", "icr", "dynamic")
 EPS = 0.02
 """Slip-speed smoothing of the dynamic internal model, m/s."""
-SUBSTEPS = 2
+SUBSTEPS = 1
 """Backward-Euler substeps per control interval of the dynamic internal model."""
 WHEEL_LAG = 0.1
 """Time constant of the rims following their commands (the PI loop's, pioneer3at.toml), s."""
@@ -232,7 +231,6 @@ class MPC:
         self.lbw[iu:iu + 2 * n] = -self.u_max
         self.ubw[iu:iu + 2 * n] = self.u_max
         self._iu = iu
-        self.solve_times: list[float] = []
         self.statuses: list[str] = []
         self.reset(None, self.vehicle)
 
@@ -240,7 +238,7 @@ class MPC:
         self._w0 = None
         self._lam_x = self._lam_g = None
         self._u_prev = np.zeros(2)
-        self.solve_times, self.statuses = [], []
+        self.statuses = []
 
     def _x0(self, obs):
         r = self.vehicle.geometry.wheel_radius
@@ -267,10 +265,8 @@ class MPC:
             kw = {}
         else:
             w0, kw = self._w0, {"lam_x0": self._lam_x, "lam_g0": self._lam_g}
-        t0 = time.perf_counter()
         sol = self.solver(x0=w0, p=p, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg,
                           **kw)
-        self.solve_times.append(time.perf_counter() - t0)
         self.statuses.append(self.solver.stats()["return_status"])
         w = np.array(sol["x"]).ravel()
         iu = self._iu
