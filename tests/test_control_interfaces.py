@@ -145,6 +145,6 @@ def test_gymnasium_env_passes_the_checker():
     assert np.array_equal(a, b) and not np.array_equal(a, c)
     total, steps, done = 0.0, 0, False
     while not done:
-        _, r, term, trunc, info = env.step(np.array([0.3, 0.3], dtype=np.float32))
+        _, r, term, trunc, _ = env.step(np.array([0.3, 0.3], dtype=np.float32))
         total, steps, done = total + r, steps + 1, term or trunc
     assert steps == 20 and total < 0  # 2 s at 10 Hz; the reward penalises error

@@ -39,7 +39,7 @@ ENV_ID = "skidsteer/SkidSteer-v0"
 class SkidSteerEnv(gym.Env):
     """The environment of the module docstring."""
 
-    metadata = {"render_modes": []}
+    metadata: dict = {"render_modes": ()}  # noqa: RUF012 (gymnasium reads a class dict)
 
     def __init__(self, path: str = "lemniscate", model: str = "slip", speed: float = 0.3,
                  duration: float = 20.0, rate: float = 10.0, terrain=None, vehicle=None,

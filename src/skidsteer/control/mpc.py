@@ -165,7 +165,7 @@ class MPC:
         self.terrain = terrain or FLAT
         self.internal = internal_model
         self.dt = 1.0 / rate
-        self.n = int(round(horizon * rate))
+        self.n = round(horizon * rate)
         if self.n < 1:
             raise ParameterError(f"horizon = {horizon!r} s: must hold at least one interval")
         self.u_max = rim_speed_limit or speed_limit(self.vehicle)
