@@ -165,3 +165,24 @@ def test_bad_input(tmp_path):
     with pytest.raises(ParameterError, match="backend = 'mujoco'"):
         Plant(backend="mujoco")
     assert isinstance(make("pure-pursuit"), PurePursuit)
+
+
+def test_cli_track_writes_the_figures(tmp_path, capsys):
+    import json
+
+    from skidsteer.cli import main
+
+    out, fig = tmp_path / "t.json", tmp_path / "t.png"
+    assert main(["track", "circle", "--model", "unicycle", "--controller", "pure-pursuit",
+                 "--duration", "24", "--json", str(out), "--plot", str(fig)]) == 0
+    m = json.loads(out.read_text())
+    for k in ("rms_position_error_m", "max_position_error_m", "rms_heading_error_rad"):
+        assert 0 <= m[k] < 0.05  # pure pursuit on a rolling plant: centimetres (see above)
+    assert m["steady_state_from_s"] > 15.0  # the first lap, 9.4 m at 0.5 m/s from rest
+    assert fig.stat().st_size > 10_000
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x,y\n0,0\nnan,1\n")
+    assert main(["track", str(bad), "--model", "unicycle"]) == 2
+    assert "line 3: x = 'nan'" in capsys.readouterr().err
+    assert main(["track", "circle", "--controller", "kanayama", "--internal-model", "icr",
+                 "--model", "unicycle"]) == 2

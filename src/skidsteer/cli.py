@@ -254,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--uphill-deg", type=float, default=90.0,
                    help="uphill azimuth, degrees from plane x (default 90: across the paths)")
     k.add_argument("--speed", type=float, default=0.5, help="requested cruise speed, m/s")
-    k.add_argument("--duration", type=float, help="s (default 1.5 laps, or the open path's end)")
+    k.add_argument("--duration", type=float, help="s (default two laps' time, or the open path's end)")
     k.add_argument("--rate", type=float, default=10.0, help="controller rate, Hz")
     k.add_argument("--backend", default="scipy", choices=("scipy", "compiled"))
     k.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")

@@ -28,8 +28,9 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
           output_dt: float = 0.05, wheel_mode: str = "pid") -> TrackingResult:
     """Run ``controller`` along ``path`` (a built-in shape or a waypoint CSV) on ``model``.
 
-    ``duration`` defaults to 1.5 laps of a closed path (so the steady state, after the first
-    lap, is half a lap) or the profile's end for an open one. ``internal_model`` is the MPC's
+    ``duration`` defaults to two laps' time of a closed path (the second lap is faster, with
+    no start from rest, so the steady state, after the first lap, covers a little more than
+    a whole lap) or the profile's end for an open one. ``internal_model`` is the MPC's
     (``unicycle``, ``icr``, ``dynamic``). Other arguments as
     :func:`~skidsteer.control.loop.run_closed_loop` and
     :func:`~skidsteer.control.paths.time_parametrise`.
@@ -50,7 +51,7 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
         kw["rim_speed_limit"] = HEADROOM * limit
     if duration is None:  # one lap (closed) or the whole path (open), from rest
         first = time_parametrise(geom, vehicle, speed, 1.0, chi=turn.chi, **kw).duration
-        duration = 1.5 * first if geom.closed else first
+        duration = 2.0 * first if geom.closed else first
     ref = time_parametrise(geom, vehicle, speed, duration, chi=turn.chi, **kw)
     ckw = {}
     if controller == "kozlowski":

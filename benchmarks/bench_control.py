@@ -1,0 +1,59 @@
+"""Controllers × MPC internal models × flat / 10° slope on the slip model of the Pioneer 3-AT.
+
+Each row is one :func:`skidsteer.control.track.track` run: Gerono lemniscate (A = 2 m),
+requested 0.5 m/s, 10 Hz controller, the slip model under its PI wheel loop on the compiled
+backend, two laps' time (steady state: everything after the first lap), slope uphill
+across the figure-eight (azimuth 90°). The profile's speed is capped where the motor cannot
+turn faster (docs/control.md). MPC: 2 s horizon (N = 20), IPOPT; solve time per step is the
+process's CPU time (one core; OMP_NUM_THREADS=1), wall time beside it. Usage::
+
+    OMP_NUM_THREADS=1 PYTHONPATH=src python benchmarks/bench_control.py [out.json] [--plots DIR]
+
+Prints a Markdown table (the one in docs/control.md) and writes the figures as JSON.
+"""
+import json
+import os
+import sys
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from skidsteer.control.plot import tracking  # noqa: E402
+from skidsteer.control.track import track  # noqa: E402
+
+ROWS = [("pure-pursuit", None), ("kanayama", None), ("kozlowski", None), ("mpc", "unicycle"),
+        ("mpc", "icr"), ("mpc", "dynamic")]
+args = [a for a in sys.argv[1:] if not a.startswith("--")]
+plots = sys.argv[sys.argv.index("--plots") + 1] if "--plots" in sys.argv else None
+if plots:
+    args = [a for a in args if a != plots]
+    os.makedirs(plots, exist_ok=True)
+out = {}
+lines = ["| controller | internal model | slope | steady RMS (cm) | max (cm) | RMS heading (°) | "
+         "MPC solve median / max (ms CPU) | wall median (ms) | run (s) |",
+         "|---|---|---|---|---|---|---|---|---|"]
+for slope in (0.0, 10.0):
+    for ctl, im in ROWS:
+        t0 = time.perf_counter()
+        res = track("lemniscate", ctl, internal_model=im, model="slip", slope_deg=slope,
+                    speed=0.5, backend="compiled")
+        m = res.metrics()
+        wall = time.perf_counter() - t0
+        key = f"{ctl}{'/' + im if im else ''}@{slope:g}deg"
+        out[key] = {**m, "run_wall_s": wall, "duration_s": float(res.t[-1])}
+        st = m.get("solve_time_ms")
+        solve = f"{st['median']:.1f} / {st['max']:.1f}" if st else "–"
+        wmed = f"{st['wall_median']:.1f}" if st else "–"
+        lines.append(f"| {ctl} | {im or '–'} | {slope:g}° | "
+                     f"{100 * m['rms_position_error_m']:.2f} | "
+                     f"{100 * m['max_position_error_m']:.2f} | "
+                     f"{m['rms_heading_error_rad'] * 57.29578:.2f} | {solve} | {wmed} | "
+                     f"{wall:.0f} |")
+        print(lines[-1], flush=True)
+        if plots:
+            tracking(res, os.path.join(plots, key.replace("/", "-") + ".png"))
+print()
+print("\n".join(lines))
+if args:
+    with open(args[0], "w") as f:
+        json.dump(out, f, indent=2)
