@@ -8,8 +8,12 @@ turn faster (docs/control.md). MPC: 2 s horizon (N = 20), IPOPT; solve time per 
 process's CPU time (one core; OMP_NUM_THREADS=1), wall time beside it. Usage::
 
     OMP_NUM_THREADS=1 PYTHONPATH=src python benchmarks/bench_control.py [out.json] [--plots DIR]
+        [--imposed]
 
 Prints a Markdown table (the one in docs/control.md) and writes the figures as JSON.
+``--imposed`` instead imposes the commanded rim speeds (``wheel_mode="speed"``, the thesis's
+ADAMS drive: no motor limit), where the requested 0.5 m/s is drivable, for the kinematic laws
+and the constant-ICR MPC.
 """
 import json
 import os
@@ -23,6 +27,9 @@ from skidsteer.control.track import track  # noqa: E402
 
 ROWS = [("pure-pursuit", None), ("kanayama", None), ("kozlowski", None), ("mpc", "unicycle"),
         ("mpc", "icr"), ("mpc", "dynamic")]
+imposed = "--imposed" in sys.argv
+if imposed:
+    ROWS = [("pure-pursuit", None), ("kanayama", None), ("kozlowski", None), ("mpc", "icr")]
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
 plots = sys.argv[sys.argv.index("--plots") + 1] if "--plots" in sys.argv else None
 if plots:
@@ -36,7 +43,7 @@ for slope in (0.0, 10.0):
     for ctl, im in ROWS:
         t0 = time.perf_counter()
         res = track("lemniscate", ctl, internal_model=im, model="slip", slope_deg=slope,
-                    speed=0.5, backend="compiled")
+                    speed=0.5, backend="compiled", wheel_mode="speed" if imposed else "pid")
         m = res.metrics()
         wall = time.perf_counter() - t0
         key = f"{ctl}{'/' + im if im else ''}@{slope:g}deg"

@@ -118,7 +118,7 @@ def test_mpc_converges_on_a_rolling_plant(internal):
     assert len(res.solve_times) == 60 and np.all(res.solve_times >= 0)
 
 
-def test_casadi_export_is_the_mpc_model():
+def test_casadi_export_rests_and_drives_straight():
     from skidsteer.control.interfaces import casadi_function
 
     f = casadi_function(V, "dynamic")

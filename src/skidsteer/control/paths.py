@@ -184,11 +184,8 @@ def from_waypoints(points, name: str = "waypoints", closed: bool = False,
         i = int(np.flatnonzero(chord <= 0)[0])
         raise ParameterError(f"{name}: waypoints {i} and {i + 1} coincide at {pts[i].tolist()}")
     u = np.concatenate([[0.0], np.cumsum(chord)])
-    if len(pts) == 2:
-        bc = "natural"
-    else:
-        bc = "not-a-knot" if len(pts) > 3 else "natural"
-    spl = CubicSpline(u, pts, bc_type=bc)
+    # not-a-knot needs 4 points; with 2 or 3 the natural spline (zero end curvature)
+    spl = CubicSpline(u, pts, bc_type="not-a-knot" if len(pts) > 3 else "natural")
     uu = np.linspace(0.0, u[-1], max(int(u[-1] * n_per_m), 200) + 1)
     p, d1, d2 = spl(uu), spl(uu, 1), spl(uu, 2)
     return _from_parametric(name, uu, p[:, 0], p[:, 1], d1[:, 0], d1[:, 1], d2[:, 0],
