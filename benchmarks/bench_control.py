@@ -22,8 +22,8 @@ import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from skidsteer.control.plot import tracking  # noqa: E402
-from skidsteer.control.track import track  # noqa: E402
+from skidsteer.control.plot import tracking
+from skidsteer.control.track import track
 
 ROWS = [("pure-pursuit", None), ("kanayama", None), ("kozlowski", None), ("mpc", "unicycle"),
         ("mpc", "icr"), ("mpc", "dynamic")]
@@ -36,8 +36,8 @@ if plots:
     args = [a for a in args if a != plots]
     os.makedirs(plots, exist_ok=True)
 out = {}
-lines = ["| controller | internal model | slope | steady RMS (cm) | max (cm) | RMS heading (°) | "
-         "MPC solve median / max (ms CPU) | wall median (ms) | run (s) |",
+lines = [("| controller | internal model | slope | steady RMS (cm) | max (cm) | RMS heading (°) | "
+          "MPC solve median / max (ms CPU) | wall median (ms) | run (s) |"),
          "|---|---|---|---|---|---|---|---|---|"]
 for slope in (0.0, 10.0):
     for ctl, im in ROWS:
