@@ -72,15 +72,18 @@ def test_held_wheel_speed_command_matches_the_open_loop_run():
 
 
 def test_held_torque_command_matches_the_open_loop_run():
-    """Torque mode goes through the model's motor as an open-loop torque run does (1 mm as
+    """Torque mode goes through the model's drive as an open-loop torque run does (1 mm as
     above)."""
+    model = "coulomb"
     c = Constant("torque", 4.0, 6.0)
-    res = run_closed_loop(c, _ref(2.0), Plant(V, model="coulomb"), duration=2.0,
+    res = run_closed_loop(c, _ref(2.0), Plant(V, model=model), duration=2.0,
                           output_dt=0.05, initial=InitialState())
-    tr = simulate(V, inputs=ConstantTorque(4.0, 6.0), duration=2.0, model="coulomb",
+    tr = simulate(V, inputs=ConstantTorque(4.0, 6.0), duration=2.0, model=model,
                   output_dt=0.05)
     assert res.mode == "torque"
+    assert tr.distance() > 0.01  # it moved
     assert np.abs(res.xy[-1] - tr.plane_xy[-1]).max() < 1e-3
+    assert abs(res.heading[-1] - tr.heading[-1]) < 1e-3
 
 
 def test_sensor_latency_noise_and_quantisation():

@@ -255,7 +255,8 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
     inputs = np.vstack(ins)
     controls = np.vstack(ctl)
     m = plant.model
-    xy, heading = states[:, :2], states[:, 2]
+    xy, heading, _, _ = m.geometry(states, plant.terrain, vehicle)
+    heading = np.unwrap(heading)
     vel = plant.body_velocity(states, inputs)
     wheels = np.array([plant.wheel_speeds(s, o, c) for s, o, c in zip(states, outputs, inputs)])
     if m.name == "unicycle":
@@ -263,7 +264,8 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
         torques = np.full_like(inputs, np.nan)
     else:
         on = m.output_names
-        torques = outputs[:, [on.index("tau_left"), on.index("tau_right")]]
+        torques = (outputs[:, [on.index("tau_left"), on.index("tau_right")]]
+                   if "tau_left" in on else np.full_like(inputs, np.nan))
     ref = reference.sample(t)
     return TrackingResult(
         t=t, states=states, xy=xy, heading=heading, velocity=vel, wheel_speeds=wheels,
@@ -302,8 +304,9 @@ def _observe(plant, t_meas, x, out, last_cmd, t, mode) -> Observation:
     if m.name == "unicycle":
         r = plant.vehicle.geometry.wheel_radius
         wl, wr = last_cmd[0] / r, last_cmd[1] / r
-    _, _, pose, _ = m.geometry(np.atleast_2d(x), plant.terrain, plant.vehicle)
-    return Observation(t=t, x=float(x[0]), y=float(x[1]), yaw=float(x[2]), vx=float(vel[0]),
+    xy, heading, pose, _ = m.geometry(np.atleast_2d(x), plant.terrain, plant.vehicle)
+    return Observation(t=t, x=float(xy[0, 0]), y=float(xy[0, 1]), yaw=float(heading[0]),
+                       vx=float(vel[0]),
                        vy=float(vel[1]), wz=float(vel[2]), omega_left=float(wl),
                        omega_right=float(wr), pose=tuple(map(float, pose[0])))
 
