@@ -4,7 +4,8 @@ linearisation and the interfaces planners and learners use (issue 12; docs/contr
 One file per concern: :mod:`.plant` (models advanced per hold interval), :mod:`.observe`
 (what a controller sees), :mod:`.paths` (shapes and speed profiles), :mod:`.controllers`
 (pure pursuit, Kanayama, Kozłowski–Pazderski), :mod:`.mpc` (CasADi), :mod:`.loop` (the
-zero-order-hold loop and tracking figures), :mod:`.linearize`, :mod:`.interfaces`
+zero-order-hold loop and tracking figures), :mod:`.track` (one run as the CLI does it),
+:mod:`.linearize`, :mod:`.interfaces`
 (python-control and CasADi exports), :mod:`.env` (Gymnasium), :mod:`.plot`.
 """
 
