@@ -1,0 +1,30 @@
+"""Issue 12's tracking figure on the slip model of the Pioneer 3-AT: a lemniscate requested
+at 0.5 m/s, steady-state RMS position error under 5 cm on flat ground and on a 10° slope
+(uphill across the figure-eight) with the best controller that runs fast enough for a test
+(the table of docs/control.md has them all). Runs exactly as ``skidsteer track`` and
+benchmarks/bench_control.py do (:func:`skidsteer.control.track.track`): two laps' time,
+steady state everything after the first lap (the rule of :mod:`skidsteer.control.loop`).
+
+What the requested 0.5 m/s becomes: the slip model's motor cannot hold 0.5 m/s on the outer
+wheel while the robot turns (turning takes about 6.6 N·m on the outer side on the lab floor,
+and the DC motor's voltage limit leaves that torque only up to a rim speed of 0.41 m/s; on
+10°, turning while climbing, 0.16 m/s), so the speed profile keeps the outer wheel under 80 %
+of what :func:`~skidsteer.control.plant.steady_turn` measured and the robot runs slower than
+requested wherever it turns. The compiled backend keeps these 90 s and 240 s runs to a few
+seconds.
+"""
+
+import pytest
+
+from skidsteer.control.track import track
+
+pytest.importorskip("numba")
+
+
+@pytest.mark.parametrize("slope_deg, controller", [(0.0, "kanayama"), (10.0, "pure-pursuit")])
+def test_slip_lemniscate_steady_rms_under_5_cm(slope_deg, controller):
+    res = track("lemniscate", controller, model="slip", slope_deg=slope_deg, speed=0.5,
+                backend="compiled")
+    m = res.metrics()
+    assert res.t[-1] > m["steady_state_from_s"] + 0.9 * (m["steady_state_from_s"] - 5.0)
+    assert m["rms_position_error_m"] < 0.05
