@@ -86,13 +86,26 @@ def test_held_wheels_hold_below_the_friction_angle_and_slide_above(p3at, model, 
     assert acc == pytest.approx(G * (math.sin(above) - mu_dir * math.cos(above)), rel=1e-2)
 
 
-def test_parked_across_the_slope_with_free_wheels_holds(p3at):
-    """The coulomb model, free wheels, no torque, parked across a 15° slope (gravity along
-    the axles): lateral static friction holds it exactly, under 1 mm over 5 s (issue 9)."""
-    tr = ss.simulate(p3at, inputs=ss.ConstantTorque(0.0, 0.0), duration=5.0,
-                     terrain=ss.Plane.from_degrees(15.0),
-                     initial=ss.InitialState(heading=math.pi / 2))
-    assert np.hypot(*tr.plane_xy[-1]) < 1e-3
+@pytest.mark.parametrize("model,law", VARIANTS)
+def test_parked_across_the_slope_with_free_wheels_holds(p3at, model, law):
+    """Free wheels, no torque (the slip model's motors shorted: zero voltage), parked across
+    a slope (gravity along the axles) 2° below the lateral friction angle: lateral static
+    friction holds it, under 1 mm over 5 s (issue 9). With wheel inertia the rims are states
+    and the stick is the parked one (body and rims at rest, static rolling resistance). 5°
+    above that angle it slides sideways, more than 10 cm in 2 s (g (sin α − µ cos α) ≈
+    0.6 m/s² for µ = 0.59; for the shear law the set is reached only at large slip, so the
+    bound is only that it moves)."""
+    v = variant(p3at, model, law)
+    muy = limits(v, model)[1]
+    start = ss.InitialState(heading=math.pi / 2)
+    below = math.degrees(math.atan(muy)) - 2.0
+    tr = ss.simulate(v, inputs=ss.ConstantTorque(0.0, 0.0), duration=5.0, model=model,
+                     terrain=ss.Plane.from_degrees(below), initial=start)
+    assert np.linalg.norm(tr.plane_xy - tr.plane_xy[0], axis=1).max() < 1e-3
+    above = math.degrees(math.atan(muy)) + 5.0
+    tr = ss.simulate(v, inputs=ss.ConstantTorque(0.0, 0.0), duration=2.0, model=model,
+                     terrain=ss.Plane.from_degrees(above), initial=start)
+    assert np.hypot(*tr.plane_xy[-1]) > 0.1
 
 
 def _energy(tr, v, model):

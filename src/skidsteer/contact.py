@@ -410,7 +410,7 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
         w = _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p) + (
             (-rho_l * ul / nl if nl > 0 and abs(ul) >= dz else 0.0),
             (-rho_r * ur / nr_ if nr_ > 0 and abs(ur) >= dz else 0.0))
-        if ok:
+        if ok or p.j > 0.0:
             return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n, w
         # the rotation cannot be held: the wheels turn against the full rolling resistance,
         # in the direction the holding one had (Karnopp), while the contacts may still stick
@@ -571,7 +571,8 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
 
     slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
     tol = _POWER_TOL * p.g * eps
-    if slow and massless:
+    if slow and (massless or (mode == MODE_TORQUE and abs(vx) < eps and abs(ul) < eps
+                              and abs(ur) < eps)):
         k = p.k_stick
         ok, acc, sums, _, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p)
         if ok and max(w) > tol:
