@@ -1,18 +1,26 @@
-"""Matplotlib figures of trajectories: the thesis's figures and better. Never imported by the core.
+"""Matplotlib figures of trajectories, each drawn for the question it answers. Never imported by
+the core.
 
-* :func:`top_view` — CG path and marker trace in the terrain plane, with the robot's outline
-  and wheels drawn at intervals and the fitted marker circle;
-* :func:`path_3d` — world path over the tilted plane;
-* :func:`velocities` — body velocities and yaw rate against time;
-* :func:`wheel_loads` — normal loads of the four wheels;
-* :func:`summary` — all four in one figure; :func:`compare_paths` — several runs overlaid.
+* :func:`top_view` — where a turning run goes: CG path and marker trace in the terrain plane,
+  with grey robot outlines (about ten per run);
+* :func:`distance_time` — how far a straight or incline run gets: CG distance from the start
+  against time (a top view of a straight run is metres of empty space);
+* :func:`path_panel` — whichever of the two answers the run's question (:func:`turns`);
+* :func:`body_speeds`, :func:`yaw_rate` — body velocities (m/s) and yaw rate (rad/s), each in
+  its own panel;
+* :func:`wheel_loads` — normal loads of the four wheels (N), one line style per wheel;
+* :func:`summary` — one run in four panels; :func:`compare_paths` — several runs overlaid.
 
+Colours: one fixed colour per model variant in every figure (:data:`MODEL_COLOURS`,
+:func:`colour_of`); measured figures are black, robot outlines grey, and wheels are told apart
+by line style, never by a model colour. Legends sit outside the data (:func:`legend_outside`).
 Figures are saved atomically (temporary file, then rename).
 """
 
 from __future__ import annotations
 
 import os
+import zlib
 from pathlib import Path
 
 import matplotlib
@@ -26,20 +34,105 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
-from . import metrics
 from .metrics import MARKER
 from .vehicle import atomic_output
 
 if TYPE_CHECKING:
     from .trajectory import Trajectory
 
-WHEEL_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
+MODEL_COLOURS: dict[str, str] = {
+    "coulomb": "#1f77b4",                   # blue
+    "thesis-listing": "#9467bd",            # purple
+    "slip:friction-circle": "#2ca02c",      # green
+    "slip:anisotropic": "#ff7f0e",          # orange
+    "slip:shear-displacement": "#8c564b",   # brown
+    "mujoco": "#d62728",                    # red
+    "thesis MATLAB": "#17becf",             # cyan
+    "thesis ADAMS": "#bcbd22",              # olive
+}
+"""The one colour of each model variant (labels as :data:`skidsteer.validate.VARIANTS`, plus
+the thesis's own MATLAB and ADAMS models), in every figure and in the HTML report."""
+
+_SPARE_COLOURS = ("#e377c2", "#7f7f7f", "#393b79", "#637939", "#8c6d31", "#843c39")
+"""Colours of labels outside :data:`MODEL_COLOURS`, chosen by a hash of the label (so the same
+label gets the same colour in every figure and every process)."""
+
+MEASURED_COLOUR = "black"
+"""Measured figures: black (inferred ones dashed, see :func:`target_style`)."""
+
+OUTLINE_COLOUR = "0.62"
+"""Robot body outlines (grey)."""
+
+WHEEL_COLOUR = "0.82"
+"""Wheel patches in the outlines (light grey, under the paths): wheels are no model."""
+
+MIN_SPAN = 0.05
+"""Velocity panels span at least ±0.05 m/s (rad/s), so that round-off of 1e-10 reads as zero,
+not as a signal blown up to the panel's height."""
+
+WHEEL_NAMES = ("FL", "FR", "RL", "RR")
+WHEEL_STYLES = ("-", "--", "-.", ":")
+"""Line style of each wheel's load (N1..N4 = FL, FR, RL, RR); the colour is the model's."""
+
+OUTLINES_PER_RUN = 10
+"""Robot outlines drawn along a run: evenly in time, first and last included."""
+
+TURN_RAD = np.pi / 4
+"""A run *turns* when its heading sweeps more than this (45°): its question is where it goes
+(a top view); a run that turns less is asked how far it gets (distance against time)."""
 
 
-def save_figure(fig, path: str | os.PathLike) -> None:
+def label_of(traj: Trajectory) -> str:
+    """The model-variant label of a run: ``"slip:<contact law>"`` for the slip model, the
+    model's name otherwise (``"coulomb"``, ``"thesis-listing"``, ``"mujoco"``)."""
+    if traj.model == "slip":
+        return f"slip:{traj.vehicle.contact.law}"
+    return traj.model
+
+
+def colour_of(label: str) -> str:
+    """The fixed colour of a model-variant label (:data:`MODEL_COLOURS`); ``"slip"`` alone is
+    the slip model with the preset's law, and any other label gets a spare colour by hash."""
+    if label in MODEL_COLOURS:
+        return MODEL_COLOURS[label]
+    if label == "slip":
+        return MODEL_COLOURS["slip:anisotropic"]
+    return _SPARE_COLOURS[zlib.crc32(label.encode()) % len(_SPARE_COLOURS)]
+
+
+def target_style(basis: str) -> dict:
+    """Line style of a target figure by its basis: measured solid black, inferred dashed grey,
+    a published model's figure dotted black."""
+    return {"measured": {"color": MEASURED_COLOUR, "ls": "-", "lw": 1.6},
+            "inferred": {"color": "0.45", "ls": "--", "lw": 1.4},
+            }.get(basis, {"color": MEASURED_COLOUR, "ls": ":", "lw": 1.6})
+
+
+def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> None:
     """Save ``fig`` to ``path`` atomically; the format follows the extension."""
     with atomic_output(path, suffix=Path(path).suffix or ".png") as tmp:
-        fig.savefig(tmp, dpi=130, bbox_inches="tight")
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
+
+
+def legend_outside(ax, handles=None, labels=None, **kw):
+    """A legend to the right of ``ax``, outside its data area, without repeated labels."""
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
+    seen: dict[str, object] = {}
+    for h, lab in zip(handles, labels):
+        if not lab.startswith("_"):
+            seen.setdefault(lab, h)
+    if not seen:
+        return None
+    opts = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "borderaxespad": 0.0,
+            "fontsize": 8, "frameon": False, **kw}
+    return ax.legend(list(seen.values()), list(seen), **opts)
+
+
+def turns(traj: Trajectory) -> bool:
+    """Whether the run's heading sweeps more than :data:`TURN_RAD` (see there)."""
+    h = np.unwrap(np.asarray(traj.heading, dtype=float))
+    return bool(h.size and np.ptp(h) > TURN_RAD)
 
 
 def _outline(cx, cy, yaw, length, width, dx=0.0, dy=0.0):
@@ -50,99 +143,191 @@ def _outline(cx, cy, yaw, length, width, dx=0.0, dy=0.0):
     return body @ np.array([[c, s], [-s, c]]) + [cx, cy]
 
 
-def top_view(traj: Trajectory, ax=None, every: float = 0.5, marker=MARKER, label=None,
-             colour="tab:blue", show_circle: bool = True):
-    """Top view in terrain-plane coordinates (m): CG path, marker trace, outlines every ``every`` s."""
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6, 6))
+def draw_outlines(traj: Trajectory, ax, n: int = OUTLINES_PER_RUN) -> None:
+    """``n`` grey robot outlines (body, nose line, four dark-grey wheels) evenly in time."""
+    if n <= 0:
+        return
     g = traj.vehicle.geometry
     xy, yaw = traj.plane_xy, traj.heading
-    name = label or traj.model
-    ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=1.8, label=f"{name}: CG")
-    mk = traj.point_path(marker)
-    ax.plot(mk[:, 0], mk[:, 1], color=colour, lw=1, ls="--",
-            label=f"{name}: marker {abs(marker[0]):.2f} m behind CG")
-    times = np.arange(0.0, traj.t[-1] + 1e-9, every) if every > 0 else []
-    for tk in times:
+    for tk in np.linspace(traj.t[0], traj.t[-1], n):
         i = int(np.argmin(np.abs(traj.t - tk)))
         body = _outline(xy[i, 0], xy[i, 1], yaw[i], g.body_length, g.body_width,
                         dx=(g.cg_to_front_axle - g.cg_to_rear_axle) / 2)
-        ax.add_patch(Polygon(body, closed=True, fill=False, ec=colour, alpha=0.35, lw=0.8))
-        for (wx, wy), wc in zip(traj.vehicle.wheel_positions(), WHEEL_COLOURS):
+        ax.add_patch(Polygon(body, closed=True, fill=False, ec=OUTLINE_COLOUR, lw=0.6,
+                             zorder=1))
+        for wx, wy in traj.vehicle.wheel_positions():
             wheel = _outline(xy[i, 0], xy[i, 1], yaw[i], 2 * g.wheel_radius, g.wheel_width,
                              dx=wx, dy=wy)
-            ax.add_patch(Polygon(wheel, closed=True, fc=wc, ec="none", alpha=0.35))
+            ax.add_patch(Polygon(wheel, closed=True, fc=WHEEL_COLOUR, ec=OUTLINE_COLOUR,
+                                 lw=0.3, zorder=0.5))
         nose = xy[i] + g.body_length / 2 * np.array([np.cos(yaw[i]), np.sin(yaw[i])])
-        ax.plot([xy[i, 0], nose[0]], [xy[i, 1], nose[1]], color=colour, alpha=0.35, lw=0.8)
-    if show_circle and len(mk) >= 3 and traj.path_length(marker) > 1.5 * traj.distance():
-        c, r, _ = metrics.fit_circle(mk)
-        ax.add_patch(matplotlib.patches.Circle(c, r, fill=False, ec=colour, ls=":",
-                                               label=f"{name}: marker circle ⌀ {2 * r:.2f} m"))
+        ax.plot([xy[i, 0], nose[0]], [xy[i, 1], nose[1]], color=OUTLINE_COLOUR, lw=0.6,
+                zorder=1, label="_outline")
+
+
+def _style_key(ax, marker) -> None:
+    """Legend entries for the line styles of a top view (the colours are the models')."""
+    ax.plot([], [], color="k", lw=1.8, label="CG path")
+    if marker is not None:
+        ax.plot([], [], color="k", lw=1.0, ls="--",
+                label=f"marker trace, {abs(marker[0]):.2f} m behind the CG")
+    ax.add_patch(Polygon(np.zeros((4, 2)), closed=True, fill=False, ec=OUTLINE_COLOUR,
+                         label="robot outline"))
+
+
+def top_view(traj: Trajectory, ax=None, marker=MARKER, label: str | None = None,
+             colour: str | None = None, outlines: int = OUTLINES_PER_RUN, legend: bool = True,
+             lw: float = 1.8):
+    """Top view in terrain-plane coordinates (m): CG path (solid), marker trace (dashed) in the
+    model's colour, and ``outlines`` grey robot outlines evenly in time.
+
+    For runs that turn (:func:`turns`); ``marker=None`` leaves the marker trace out.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 5), layout="constrained")
+    name = label or label_of(traj)
+    colour = colour or colour_of(name)
+    draw_outlines(traj, ax, outlines)
+    ax.plot(*traj.plane_xy.T, color=colour, lw=lw, label=name, zorder=3)
+    if marker is not None:
+        ax.plot(*traj.point_path(marker).T, color=colour, lw=1.0, ls="--", zorder=3,
+                label="_marker")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x, plane (m)")
     ax.set_ylabel("y, plane (m)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    if legend:
+        _style_key(ax, marker)
+        legend_outside(ax)
     return ax
 
 
-def path_3d(traj: Trajectory, ax=None):
-    """World path of the CG (REP-103, z up) over the terrain plane."""
-    if ax is None:
-        fig = plt.figure(figsize=(6, 5))
-        ax = fig.add_subplot(projection="3d")
-    p = traj.pose
-    ax.plot(p[:, 0], p[:, 1], p[:, 2], color="tab:blue", lw=1.8, label="CG")
-    lo, hi = p[:, :2].min(axis=0) - 0.5, p[:, :2].max(axis=0) + 0.5
-    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 8), np.linspace(lo[1], hi[1], 8))
-    n = traj.terrain.rotation()[:, 2]
-    gz = -(n[0] * gx + n[1] * gy) / n[2]
-    ax.plot_surface(gx, gy, gz, alpha=0.15, color="grey")
-    ax.set_xlabel("X (m)")
-    ax.set_ylabel("Y (m)")
-    ax.set_zlabel("Z (m)")
-    ax.set_title(f"slope {traj.terrain.slope_deg:.1f}°", fontsize=9)
-    return ax
+def distance_time(traj: Trajectory, ax=None, label: str | None = None,
+                  colour: str | None = None, legend: bool = True, **line):
+    """CG distance from the start, ``|r(t) − r(0)|`` in the terrain plane (m), against time (s).
 
-
-def velocities(traj: Trajectory, ax=None):
-    """Body velocities vx, vy (m/s) and yaw rate wz (rad/s) against time."""
+    The question of a straight or incline run: how far does it get, and how does it get there.
+    """
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 3.5))
-    v = traj.velocity
-    ax.plot(traj.t, v[:, 0], label="vx (m/s)")
-    ax.plot(traj.t, v[:, 1], label="vy (m/s)")
-    ax.plot(traj.t, v[:, 2], label="wz (rad/s)")
+        _, ax = plt.subplots(figsize=(7, 4), layout="constrained")
+    name = label or label_of(traj)
+    xy = traj.plane_xy
+    d = np.hypot(*(xy - xy[0]).T)
+    ax.plot(traj.t, d, **{"color": colour or colour_of(name), "lw": 1.8, "label": name, **line})
     ax.set_xlabel("t (s)")
+    ax.set_ylabel("CG distance from start (m)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    if legend:
+        legend_outside(ax)
     return ax
 
 
-def wheel_loads(traj: Trajectory, ax=None):
-    """Normal loads N1..N4 (N) against time; wheel numbering FL, FR, RL, RR."""
+def path_panel(traj: Trajectory, ax=None, **kw):
+    """:func:`top_view` for a run that turns, :func:`distance_time` for one that does not."""
+    if turns(traj):
+        return top_view(traj, ax, **kw)
+    kw = {k: v for k, v in kw.items() if k in ("label", "colour", "legend", "lw")}
+    return distance_time(traj, ax, **kw)
+
+
+def floor_span(ax, span: float = MIN_SPAN) -> None:
+    """Widen ``ax``'s y-limits to at least ±``span`` (:data:`MIN_SPAN`)."""
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(min(lo, -span), max(hi, span))
+
+
+def _speed_key(ax) -> None:
+    ax.plot([], [], color="k", lw=1.5, label="vx, forward")
+    ax.plot([], [], color="k", lw=1.5, ls="--", label="vy, leftward")
+
+
+def body_speeds(traj: Trajectory, ax=None, label: str | None = None, colour: str | None = None,
+                legend: bool = True, **line):
+    """Body-axis CG velocities against time (m/s): forward vx solid, leftward vy dashed."""
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 3.5))
-    names = [k for k in ("N1", "N2", "N3", "N4", "Z1", "Z2", "Z3", "Z4") if k in traj.outputs]
-    for k, c, lab in zip(names, WHEEL_COLOURS, ("FL", "FR", "RL", "RR")):
-        vals = np.abs(traj.outputs[k])
-        ax.plot(traj.t, vals, color=c, label=f"{k} {lab}")
+        _, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
+    name = label or label_of(traj)
+    c = colour or colour_of(name)
+    style = {"lw": 1.5, **line}
+    ax.plot(traj.t, traj.velocity[:, 0], color=c, label=name, **style)
+    ax.plot(traj.t, traj.velocity[:, 1], color=c, label="_vy", **{**style, "ls": "--"})
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("body velocity (m/s)")
+    ax.grid(True, alpha=0.3)
+    floor_span(ax)
+    if legend:
+        _speed_key(ax)
+        legend_outside(ax)
+    return ax
+
+
+def yaw_rate(traj: Trajectory, ax=None, label: str | None = None, colour: str | None = None,
+             legend: bool = True, **line):
+    """Yaw rate wz against time (rad/s, positive turning left)."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
+    name = label or label_of(traj)
+    ax.plot(traj.t, traj.velocity[:, 2], **{"color": colour or colour_of(name), "lw": 1.5,
+                                            "label": name, **line})
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("yaw rate wz (rad/s)")
+    ax.grid(True, alpha=0.3)
+    floor_span(ax)
+    if legend:
+        legend_outside(ax)
+    return ax
+
+
+def mark_target(ax, t: float, value: float, basis: str = "measured", what: str = "distance"):
+    """The target figure at time ``t`` on a distance–time panel: a filled black diamond for a
+    measured figure, an open one for an inferred or published-model figure."""
+    filled = basis == "measured"
+    ax.plot([t], [value], ls="none", marker="D", ms=7, mew=1.5, zorder=4,
+            color=MEASURED_COLOUR, mfc=MEASURED_COLOUR if filled else "white",
+            label=f"{basis} {what} {value:.2f} m at {t:g} s")
+
+
+def widths(n: int) -> list[float]:
+    """Line widths of ``n`` overlaid runs, thinner in the order drawn, so a run whose line
+    coincides with an earlier one's still shows as a thin line inside it."""
+    return [max(3.0 - 0.5 * i, 0.8) for i in range(n)]
+
+
+def load_names(traj: Trajectory) -> list[str]:
+    """The wheel-load outputs of the run's model: ``N1..N4`` (or the listing's ``Z1..Z4``)."""
+    return [k for k in ("N1", "N2", "N3", "N4", "Z1", "Z2", "Z3", "Z4") if k in traj.outputs]
+
+
+def wheel_loads(traj: Trajectory, ax=None, label: str | None = None, colour: str | None = None,
+                legend: bool = True, **line):
+    """Normal loads N1..N4 (N) against time, in the model's colour, one line style per wheel
+    (:data:`WHEEL_STYLES`; FL, FR, RL, RR)."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
+    name = label or label_of(traj)
+    c = colour or colour_of(name)
+    for k, ls, wheel in zip(load_names(traj), WHEEL_STYLES, WHEEL_NAMES):
+        ax.plot(traj.t, np.abs(traj.outputs[k]), **{"color": c, "lw": 1.3, "ls": ls,
+                                                    "label": f"{k} {wheel}", **line})
     ax.set_xlabel("t (s)")
     ax.set_ylabel("normal load (N)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    if legend:
+        legend_outside(ax)
     return ax
 
 
-def summary(traj: Trajectory, path: str | os.PathLike | None = None, every: float = 0.5):
-    """Top view, 3D path, velocities and wheel loads in one figure."""
-    fig = plt.figure(figsize=(12, 9))
-    top_view(traj, fig.add_subplot(2, 2, 1), every=every)
-    path_3d(traj, fig.add_subplot(2, 2, 2, projection="3d"))
-    velocities(traj, fig.add_subplot(2, 2, 3))
-    wheel_loads(traj, fig.add_subplot(2, 2, 4))
-    fig.suptitle(f"{traj.scenario or 'run'} — model {traj.model}, {traj.t[-1]:.2f} s, "
-                 f"distance {traj.distance():.3f} m")
+def summary(traj: Trajectory, path: str | os.PathLike | None = None):
+    """One run in four panels: where it goes (top view) or how far it gets (distance against
+    time), body velocities, yaw rate and wheel loads."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), layout="constrained")
+    path_panel(traj, axes[0, 0])
+    body_speeds(traj, axes[0, 1])
+    yaw_rate(traj, axes[1, 0], legend=False)
+    wheel_loads(traj, axes[1, 1])
+    fig.suptitle(f"{traj.scenario or 'run'}: model {label_of(traj)}, {traj.t[-1]:.2f} s, "
+                 f"slope {traj.terrain.slope_deg:.1f}°, distance {traj.distance():.3f} m",
+                 fontsize=11)
     if path is not None:
         save_figure(fig, path)
         plt.close(fig)
@@ -150,14 +335,26 @@ def summary(traj: Trajectory, path: str | os.PathLike | None = None, every: floa
 
 
 def compare_paths(trajs: dict[str, Trajectory], path: str | os.PathLike | None = None,
-                  title: str = ""):
-    """Several runs' top views overlaid, labelled by the keys of ``trajs`` (robot outlines are
-    drawn for the first run only, every second, so the paths stay readable)."""
-    fig, ax = plt.subplots(figsize=(7, 7))
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for k, ((label, tr), c) in enumerate(zip(trajs.items(), colours)):
-        top_view(tr, ax, every=1.0 if k == 0 else 0.0, colour=c, label=label)
-    ax.set_title(title)
+                  title: str = "", target: tuple[float, str] | None = None):
+    """Several runs overlaid, each in its label's colour (:func:`colour_of` of the keys of
+    ``trajs``), thinner in the order drawn (:func:`widths`): top views if the first run turns
+    (grey outlines for that run only, so the paths stay readable), else distance against time
+    with ``target`` = ``(value m, basis)`` marked at the end time."""
+    fig, ax = plt.subplots(figsize=(8, 5.5), layout="constrained")
+    first = next(iter(trajs.values()), None)
+    turning = first is not None and turns(first)
+    for k, ((label, tr), lw) in enumerate(zip(trajs.items(), widths(len(trajs)))):
+        if turning:
+            draw_outlines(tr, ax, OUTLINES_PER_RUN if k == 0 else 0)
+            top_view(tr, ax, label=label, outlines=0, legend=False, lw=lw)
+        else:
+            distance_time(tr, ax, label=label, legend=False, lw=lw)
+    if turning:
+        _style_key(ax, MARKER)
+    elif target is not None and first is not None:
+        mark_target(ax, first.t[-1], *target)
+    legend_outside(ax)
+    ax.set_title(title, fontsize=10)
     if path is not None:
         save_figure(fig, path)
         plt.close(fig)
