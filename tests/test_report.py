@@ -21,8 +21,8 @@ from skidsteer.vehicle import dumps
 
 SLIP = "slip:friction-circle"
 MODELS = ("coulomb", SLIP)
-FIGURES = [f"fig-{run}-{kind}" for run in ("straight", "curve", "incline")
-           for kind in ("paths", "velocities")]
+FIGURES = ["fig-validation", *(f"fig-{run}-{kind}" for run in ("straight", "curve", "incline")
+                               for kind in ("paths", "velocities"))]
 
 # Chromium's start plus layout of a ~0.5 MB page takes a few seconds; the margin is for a slow
 # CI machine, the timeout only for a browser that hangs.
@@ -218,8 +218,9 @@ def test_a_stalled_variant_is_marked_and_named_in_the_captions(small):
                "slip:friction-circle": ss.SimulationError("solver stalled: test")}
     page = Page(report.build_html(vehicle, rows, {"straight": results}))
     assert "stalled" in page.text_by_id["validation"]
-    assert list(page.figure_images()) == ["fig-straight-paths", "fig-straight-velocities"]
-    for fig_id in page.figure_images():
+    assert list(page.figure_images()) == ["fig-validation", "fig-straight-paths",
+                                          "fig-straight-velocities"]
+    for fig_id in ("fig-straight-paths", "fig-straight-velocities"):
         assert "Not drawn: slip:friction-circle (stalled: solver stalled: test)" in (
             page.text_by_id[fig_id])
 

@@ -17,11 +17,12 @@ import os
 import sys
 from collections.abc import Callable
 
+import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Polygon
 
-from . import __version__, validate
+from . import __version__, plots, validate
 from .calibrate import MEASURED, PARAMETERS
 from .metrics import MARKER
 from .scenarios import QUANTITIES, get
@@ -39,12 +40,6 @@ from .vehicle import (
 
 MEASURED_RUNS = tuple(MEASURED)
 """The runs measured on the robot; each gets a path figure and a velocity figure."""
-
-_TICK = 0.12
-"""Half-length (m) of the tick across each path at the measured distance."""
-
-_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown",
-            "tab:pink", "tab:olive")
 
 _THINNER = (" Each variant's line is drawn thinner than the one before, so coinciding ones "
             "stay visible.")
@@ -76,14 +71,13 @@ def _png_data_uri(fig: Figure) -> str:
 
 
 def _styles(labels) -> dict[str, dict]:
-    """Line colour and width of each variant label, the same in every figure.
-
-    Widths shrink in the order drawn, so that a variant whose line coincides with an earlier
-    one's (e.g. two contact laws that agree on a run) still shows as a thin line inside it.
-    """
-    order = [*validate.VARIANTS, *sorted(set(labels) - set(validate.VARIANTS))]
-    return {lab: {"color": _COLOURS[order.index(lab) % len(_COLOURS)],
-                  "lw": max(3.0 - 0.5 * i, 0.8)} for i, lab in enumerate(labels)}
+    """Line colour (the model's fixed colour, :func:`skidsteer.plots.colour_of`) and width
+    (:func:`skidsteer.plots.widths`: thinner in the order drawn, so that a variant whose line
+    coincides with an earlier one's, e.g. two contact laws that agree on a run, still shows as a
+    thin line inside it) of each variant label."""
+    labels = list(labels)
+    return {lab: {"color": plots.colour_of(lab), "lw": lw}
+            for lab, lw in zip(labels, plots.widths(len(labels)))}
 
 
 def _split(results: dict[str, object]) -> tuple[dict[str, Trajectory], dict[str, str]]:
@@ -117,28 +111,38 @@ def path_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
     """
     trajs, failed = _split(results)
     styles = _styles(results)
-    fig = Figure(figsize=(8, 6) if run == "curve" else (9, 4.5))
+    fig = Figure(figsize=(9, 5.5) if run == "curve" else (9, 4.5), layout="constrained")
     ax = fig.add_subplot()
     if run == "curve":
         diameter = _measured(run, "marker_circle_diameter")
+        if trajs:
+            plots.draw_outlines(next(iter(trajs.values())), ax)
         for lab, tr in trajs.items():
             st = styles[lab]
             mk = tr.point_path(MARKER)
             fit = tr.circle(MARKER)
-            ax.plot(*tr.plane_xy.T, color=st["color"], lw=0.6, alpha=0.5)
+            ax.plot(*tr.plane_xy.T, color=st["color"], lw=0.6, alpha=0.6, label="_cg")
             text = (f"⌀ {fit.diameter:.2f} m, rms {1000 * fit.residual:.2g} mm"
                     if fit.diameter is not None else "no circle")
-            ax.plot(*mk.T, **st, label=f"{lab}: marker {text}")
+            ax.plot(*mk.T, **st, label=f"{lab}: marker {text}", zorder=3)
             i0 = int(np.searchsorted(tr.t, fit.t_from))
-            ax.plot(*mk[i0], marker="o", ms=5, color=st["color"], ls="none")
+            ax.plot(*mk[i0], marker="o", ms=5, color=st["color"], ls="none", label="_start",
+                    zorder=4)
             if fit.diameter is not None:
                 ax.add_patch(Circle(fit.centre, diameter / 2, fill=False, ec=st["color"],
-                                    ls=":", lw=1.4))
+                                    ls=":", lw=1.4, zorder=2))
         ax.plot([], [], color="k", ls=":", label=f"measured marker circle ⌀ {diameter:.2f} m")
         ax.plot([], [], color="k", marker="o", ms=5, ls="none", label="start of the steady part")
+        ax.plot([], [], color="k", lw=0.6, label="CG path (thin)")
+        ax.add_patch(Polygon(np.zeros((4, 2)), fill=False, ec=plots.OUTLINE_COLOUR,
+                             label="robot outline (first variant)"))
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x, plane (m)")
+        ax.set_ylabel("y, plane (m)")
         caption = (
             f"Curve run: the path of the pen marker {abs(MARKER[0]):.2f} m behind the CG (thick) "
-            "and of the CG (thin) of each model variant, in the floor plane; the dot marks where "
+            "and of the CG (thin) of each model variant, in the floor plane, with the first "
+            f"variant's outline at {plots.OUTLINES_PER_RUN} instants (grey); the dot marks where "
             "its steady part starts, the part its circle is fitted to. The dotted circles are "
             f"the measured marker circle, ⌀ {diameter:.2f} m. Its position was not recorded, so "
             "each is centred on the least-squares circle through that variant's own steady "
@@ -148,28 +152,18 @@ def path_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
     else:
         dist = _measured(run, "distance")
         for lab, tr in trajs.items():
-            st = styles[lab]
-            xy = tr.plane_xy
-            ax.plot(*xy.T, **st, label=f"{lab}: {tr.distance():.2f} m")
-            step = xy[-1] - xy[0]
-            norm = float(np.hypot(*step))
-            if norm > 0:
-                u = step / norm
-                tick = xy[0] + dist * u + np.outer([-_TICK, _TICK], [-u[1], u[0]])
-                ax.plot(*tick.T, color=st["color"], lw=2.2)
-        ax.plot([], [], color="k", ls="none", marker="|", ms=12, mew=2,
-                label=f"measured distance {dist:.2f} m")
+            plots.distance_time(tr, ax, label=f"{lab}: {tr.distance():.2f} m", legend=False,
+                                **styles[lab])
+        if trajs:
+            plots.mark_target(ax, max(tr.t[-1] for tr in trajs.values()), dist, "measured")
         where = "on the lab floor" if run == "straight" else "in the plane of the 10° ramp"
         caption = (
-            f"{run.capitalize()} run: the CG path of each model variant {where} (plane "
-            "coordinates, start at the origin). The tick across each path marks the measured "
-            f"distance, {dist:.2f} m from the start along that variant's start-to-end "
-            "direction: a variant matches where its path ends at its tick.")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x, plane (m)")
-    ax.set_ylabel("y, plane (m)")
+            f"{run.capitalize()} run: the CG distance from the start {where} against time, "
+            "for each model variant (the question of a straight run is how far it gets; its "
+            f"path is a straight line). The black diamond is the measured distance, {dist:.2f} "
+            "m at the end of the run: a variant matches where its line ends on the diamond.")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    plots.legend_outside(ax)
     ax.set_title(get(run).description, fontsize=9)
     return _png_data_uri(fig), caption + _THINNER + _not_drawn(failed)
 
@@ -193,24 +187,45 @@ def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
     """
     trajs, failed = _split(results)
     styles = _styles(results)
-    fig = Figure(figsize=(9, 7))
+    fig = Figure(figsize=(9, 7), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
-    names = ("vx (m/s)", "vy (m/s)", "wz (rad/s)")
+    names = ("vx, forward (m/s)", "vy, leftward (m/s)", "yaw rate wz (rad/s)")
     for k, (ax, name) in enumerate(zip(axes, names, strict=True)):
         for lab, tr in trajs.items():
             ax.plot(tr.t, tr.velocity[:, k], **styles[lab], label=lab)
-        lo, hi = ax.get_ylim()
-        # at least ±0.05 m/s (rad/s): round-off of 1e-10 then reads as zero, not as a signal
-        ax.set_ylim(min(lo, -0.05), max(hi, 0.05))
+        plots.floor_span(ax)
         ax.set_ylabel(name)
+        ax.set_xlabel("t (s)")
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8, loc="best")
-    axes[-1].set_xlabel("t (s)")
+    plots.legend_outside(axes[0])
     axes[0].set_title(get(run).description, fontsize=9)
     caption = (f"{run.capitalize()} run: body-axis velocities of the CG, forward vx and "
-               "leftward vy, and the yaw rate wz (positive turning left) against time, for each "
-               "model variant.")
+               "leftward vy (m/s), and the yaw rate wz (rad/s, positive turning left) against "
+               "time, one panel each, for each model variant.")
     return _png_data_uri(fig), caption + _THINNER + _not_drawn(failed)
+
+
+def validation_figure(rows: list[Row]) -> tuple[str, str]:
+    """Measured against simulated, one panel per row (:func:`skidsteer.validate.figure`).
+
+    Returns
+    -------
+    uri : str
+        The figure as a PNG data URI.
+    caption : str
+        Plain-text caption saying what the figure shows.
+    """
+    fig = validate.figure(rows)
+    uri = _png_data_uri(fig)
+    plt.close(fig)
+    caption = ("Each validation row as a panel: every model's result (dot, in the model's "
+               "colour in every figure of this page), the thesis's MATLAB and ADAMS models "
+               "beside them, and the target as a vertical line: solid black where it was "
+               "measured on the robot, dashed grey where it is inferred from a measurement (no "
+               "percent error against it), dotted where it is the listing's own published "
+               "figure. Percentages are errors against the target; a model without a figure "
+               "says why.")
+    return uri, caption
 
 
 def _not_drawn(failed: dict[str, str]) -> str:
@@ -222,6 +237,12 @@ def _not_drawn(failed: dict[str, str]) -> str:
 
 def _e(text: object) -> str:
     return html.escape(str(text), quote=True)
+
+
+def _swatch(label: str) -> str:
+    """A square in the model's figure colour (:func:`skidsteer.plots.colour_of`), before its
+    name in a table head, so the table and the figures read alike."""
+    return (f'<span style="color:{plots.colour_of(label)}" aria-hidden="true">&#9632;</span> ')
 
 
 def validation_table(rows: list[Row]) -> str:
@@ -242,7 +263,7 @@ def validation_table(rows: list[Row]) -> str:
     head = ["thesis MATLAB", "thesis ADAMS", *models]
     out = ['<table id="validation">', "<thead><tr>", '<th class="text">run</th>',
            '<th class="text">quantity (m)</th>', "<th>target</th>", '<th class="text">basis</th>',
-           *(f"<th>{_e(h)}</th>" for h in head), "</tr></thead>", "<tbody>"]
+           *(f"<th>{_swatch(h)}{_e(h)}</th>" for h in head), "</tr></thead>", "<tbody>"]
     for r in rows:
         tds = [f"<td>{_e(validate.target_cell(r))}</td>",
                f'<td class="text" title="{_e(r.source)}">{_e(r.basis)}</td>',
@@ -352,6 +373,8 @@ def build_html(vehicle: Vehicle, rows: list[Row], trajectories: dict,
               "MATLAB and ADAMS figures are shown beside them as other models, and inferred "
               "figures without errors (docs/validation.md).</p>"),
              '<h2 id="validation-heading">Validation</h2>', validation_table(rows)]
+    if rows:
+        parts.append(_figure("fig-validation", *validation_figure(rows)))
     if predictions is not None:
         parts += ['<h2 id="predictions-heading">Predictive mode</h2>',
                   prediction_table(predictions)]

@@ -21,6 +21,8 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 from . import metrics
 from .metrics import MARKER
 from .predict import (  # noqa: F401  (the predictive mode, re-exported for the CLI and report)
@@ -329,3 +331,95 @@ def to_json(rows: list[Row], predictions: list[Prediction] | None = None) -> str
             "max_relative_residual": metrics.MAX_RELATIVE_RESIDUAL}
     preds = None if predictions is None else [asdict(p) for p in predictions]
     return json.dumps({"rows": out, "circle_fit": rule, "predictions": preds}, indent=2)
+
+
+THESIS_MODELS = {"matlab": "thesis MATLAB", "adams": "thesis ADAMS"}
+"""The thesis's own models, by :class:`Row` attribute, as labelled in tables and figures."""
+
+
+def figure(rows: list[Row], path=None):
+    """Measured against simulated: one panel per row (a run's quantity), one dot per model.
+
+    Each panel has a line per model variant and per thesis model (MATLAB, ADAMS), the dot at
+    its result (m) in the model's fixed colour (:func:`skidsteer.plots.colour_of`), with its
+    error in percent where the target allows one (:meth:`Row.error`); a variant with no figure
+    says why (``stalled``, ``not run``, ``no circle``) at the left edge. The target is a
+    vertical line styled by its basis (:func:`skidsteer.plots.target_style`: measured solid
+    black, inferred dashed grey, published-model dotted); a figure the measurements imply beside
+    it (:attr:`Row.implied`) is dash-dotted grey and named in the panel's title.
+
+    Parameters
+    ----------
+    rows : list of Row
+        From :func:`validation_rows`.
+    path : str or path-like, optional
+        Where to save it (:func:`skidsteer.plots.save_figure`); the figure is closed then.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    from . import plots
+
+    ncol = 2 if len(rows) > 1 else 1
+    nrow = max(1, math.ceil(len(rows) / ncol))
+    n_models = max((len(r.models) for r in rows), default=0) + len(THESIS_MODELS)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(6.2 * ncol, 0.9 + nrow * (0.32 * n_models
+                                                                              + 0.9)),
+                             layout="constrained", squeeze=False)
+    for ax in axes.ravel()[len(rows):]:
+        fig.delaxes(ax)  # no empty panels
+    basis_handles = {}
+    for ax, r in zip(axes.ravel(), rows):
+        entries = [(THESIS_MODELS[k], getattr(r, k), r.thesis_error(k), "not in the thesis")
+                   for k in THESIS_MODELS]
+        for m, v in r.models.items():
+            why = (failure_word(r.failures[m]) if m in r.failures
+                   else "no circle" if m in r.no_circle else None)
+            entries.append((m, v, r.error(v), why))
+        xs = [v for _, v, _, _ in entries if v is not None]
+        xs += [v for v in (r.target, *r.implied.values()) if v is not None]
+        lo, hi = (min(xs), max(xs)) if xs else (0.0, 1.0)
+        pad = max(0.08 * (hi - lo), 0.02 * max(abs(hi), 1e-3))
+        x_left, x_right = lo - pad, hi + 3.5 * pad  # room on the right for the percentages
+        ys = np.arange(len(entries))[::-1]
+        for y, (label, v, err, why) in zip(ys, entries):
+            if v is None:
+                ax.text(x_left + 0.2 * pad, y, why or "—", va="center", ha="left",
+                        fontsize=8, color="0.35", style="italic")
+                continue
+            ax.plot([v], [y], "o", ms=7, color=plots.colour_of(label), label=label, zorder=3)
+            if err is not None:
+                ax.annotate(f"{err:+.1f} %", (v, y), xytext=(6, 0), textcoords="offset points",
+                            va="center", fontsize=8)
+        if r.target is not None:
+            h = ax.axvline(r.target, **plots.target_style(r.basis), zorder=2)
+            basis_handles.setdefault(r.basis, h)
+        for v in r.implied.values():
+            h = ax.axvline(v, **{**plots.target_style("inferred"), "ls": "-."}, zorder=2)
+            basis_handles.setdefault("implied", h)
+        ax.set_yticks(ys, [e[0] for e in entries], fontsize=8)
+        ax.set_ylim(-0.7, len(entries) - 0.3)
+        ax.set_xlim(x_left, x_right)
+        ax.set_xlabel(QUANTITIES[r.quantity][0], fontsize=9)
+        ax.set_ylabel("model")
+        title = f"{r.run}: {r.basis} {r.target:.2f} m" if r.target is not None else r.run
+        title += "".join(f"; {'centre abeam the CG' if how == ABEAM else how} {v:.2f} m"
+                         for how, v in r.implied.items())
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, axis="x", alpha=0.3)
+    names = {"measured": "target: measured on the robot",
+             "inferred": "target: inferred from a measurement (no % error)",
+             "published-model": "target: the listing's published figure (reproduction)",
+             "implied": "also implied by the measurement (not a target)"}
+    if basis_handles:
+        fig.legend(list(basis_handles.values()), [names[b] for b in basis_handles],
+                   loc="outside lower center", ncol=len(basis_handles), fontsize=8,
+                   frameon=False)
+    if path is not None:
+        plots.save_figure(fig, path)
+        plt.close(fig)
+    return fig
+
