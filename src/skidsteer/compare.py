@@ -102,35 +102,73 @@ class ComparisonResult:
                       for e in tr.events[:5]]
         return "\n".join(lines)
 
-    def plot(self, path: str | os.PathLike):
-        """Figure: both top views overlaid, path deviation and wheel loads against time."""
+    def plot(self, path: str | os.PathLike | None = None):
+        """Figure: where both runs go (top view) or how far they get (distance against time,
+        for a run that does not turn), the CG path deviation, and each wheel's load.
+
+        MuJoCo's contact loads chatter from step to step (±50 N on the curve); the rule that
+        keeps them from hiding the analytic lines: the analytic load drawn on top (lw 2), MuJoCo's
+        raw load thin and 70 % transparent beneath, and its running mean over
+        :data:`LOAD_WINDOW` (the comparable figure) in between. Saved if ``path`` is given.
+        """
         import matplotlib.pyplot as plt
+        from scipy.ndimage import uniform_filter1d
 
         from . import plots
 
-        fig = plt.figure(figsize=(13, 6))
-        ax = fig.add_subplot(1, 2, 1)
-        plots.top_view(self.analytic, ax, every=1.0, colour="tab:blue", label=f"CG ({self.model})")
-        plots.top_view(self.mujoco, ax, every=1.0, colour="tab:red", label="CG (mujoco)")
-        ax.set_title(f"{self.scenario}: top view, plane frame")
-        ax2 = fig.add_subplot(2, 2, 2)
-        ax2.plot(self.analytic.t, self.path_deviation, color="k")
-        ax2.set_ylabel("CG path deviation (m)")
-        ax2.grid(True, alpha=0.3)
-        ax3 = fig.add_subplot(2, 2, 4, sharex=ax2)
-        for i, c in enumerate(plots.WHEEL_COLOURS):
-            k = f"N{i + 1}"
-            ax3.plot(self.analytic.t, self.analytic.outputs[k], color=c, label=f"{k} {self.model}")
-            ax3.plot(self.mujoco.t, self.mujoco.outputs[k], color=c, ls=":", label=f"{k} mujoco")
-        ax3.set_xlabel("t (s)")
-        ax3.set_ylabel("normal load (N)")
-        ax3.grid(True, alpha=0.3)
-        ax3.legend(fontsize=6, ncol=2)
-        plots.save_figure(fig, path)
-        plt.close(fig)
+        a_label = plots.label_of(self.analytic)
+        dt = float(np.median(np.diff(self.mujoco.t))) if len(self.mujoco.t) > 1 else 1.0
+        n = max(1, round(LOAD_WINDOW / dt))
+        fig, ax = plt.subplot_mosaic([["path", "dev", "dev"], ["path", "N1", "N2"],
+                                      ["path", "N3", "N4"]], figsize=(14, 8),
+                                     layout="constrained", width_ratios=[1.6, 1, 1])
+        if plots.turns(self.analytic) or plots.turns(self.mujoco):
+            plots.draw_outlines(self.analytic, ax["path"])
+            plots.top_view(self.analytic, ax["path"], label=a_label, outlines=0, legend=False,
+                           lw=2.2)
+            plots.top_view(self.mujoco, ax["path"], label="mujoco", outlines=0, legend=False,
+                           lw=1.2)
+            plots.style_key(ax["path"], plots.MARKER)
+            ax["path"].set_title(f"{self.scenario}: top view, plane frame "
+                                 f"(outlines: {a_label})", fontsize=10)
+        else:
+            plots.distance_time(self.analytic, ax["path"], label=a_label, legend=False, lw=2.2)
+            plots.distance_time(self.mujoco, ax["path"], label="mujoco", legend=False, lw=1.2)
+            ax["path"].set_title(f"{self.scenario}: distance against time", fontsize=10)
+        ax["dev"].plot(self.analytic.t, self.path_deviation, color="k", lw=1.2,
+                       label="_deviation")
+        ax["dev"].set_xlabel("t (s)")
+        ax["dev"].set_ylabel("CG path deviation,\nmujoco − analytic (m)")
+        ax["dev"].grid(True, alpha=0.3)
+        for i, wheel in enumerate(plots.WHEEL_NAMES):
+            k, axk = f"N{i + 1}", ax[f"N{i + 1}"]
+            raw = self.mujoco.outputs[k]
+            axk.plot(self.mujoco.t, raw, color=plots.colour_of("mujoco"), lw=0.5, alpha=0.3,
+                     zorder=2, label="mujoco loads, raw (thin)")
+            axk.plot(self.mujoco.t, uniform_filter1d(raw, n, mode="nearest"),
+                     color=plots.colour_of("mujoco"), lw=1.4, zorder=2.5,
+                     label=f"mujoco loads, {LOAD_WINDOW:g} s running mean")
+            axk.plot(self.analytic.t, self.analytic.outputs[k], color=plots.colour_of(a_label),
+                     lw=2.0, zorder=3, label=a_label)
+            axk.set_title(f"{k}, {wheel} wheel", fontsize=9)
+            axk.set_xlabel("t (s)")
+            axk.set_ylabel("normal load (N)")
+            axk.grid(True, alpha=0.3)
+        handles, labels = ax["path"].get_legend_handles_labels()
+        h2, l2 = ax["N1"].get_legend_handles_labels()
+        fig.legend(*plots.unique_handles(handles + h2, labels + l2),
+                   loc="outside lower center", ncol=4,
+                   fontsize=8, frameon=False)
+        if path is not None:
+            plots.save_figure(fig, path)
+            plt.close(fig)
         return fig
 
 
+LOAD_WINDOW = 0.25
+"""Width (s) of the running mean of MuJoCo's wheel loads in :meth:`ComparisonResult.plot`:
+25 samples at the 0.01 s output step, long against its sample-to-sample chatter, short against
+the runs (4-5 s) and close to the analytic loads' settling at the start (about 0.5 s)."""
 
 
 def _quantity_names(*runs: Trajectory) -> list[str]:

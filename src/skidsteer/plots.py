@@ -114,19 +114,24 @@ def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> None:
         fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
 
 
-def legend_outside(ax, handles=None, labels=None, **kw):
-    """A legend to the right of ``ax``, outside its data area, without repeated labels."""
-    if handles is None:
-        handles, labels = ax.get_legend_handles_labels()
+def unique_handles(handles, labels) -> tuple[list, list[str]]:
+    """Legend handles and labels without repeated labels (nor matplotlib's hidden ``_`` ones),
+    first occurrence kept."""
     seen: dict[str, object] = {}
     for h, lab in zip(handles, labels):
         if not lab.startswith("_"):
             seen.setdefault(lab, h)
-    if not seen:
+    return list(seen.values()), list(seen)
+
+
+def legend_outside(ax, **kw):
+    """A legend to the right of ``ax``, outside its data area, without repeated labels."""
+    handles, labels = unique_handles(*ax.get_legend_handles_labels())
+    if not labels:
         return None
     opts = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "borderaxespad": 0.0,
             "fontsize": 8, "frameon": False, **kw}
-    return ax.legend(list(seen.values()), list(seen), **opts)
+    return ax.legend(handles, labels, **opts)
 
 
 def turns(traj: Trajectory) -> bool:
@@ -165,7 +170,7 @@ def draw_outlines(traj: Trajectory, ax, n: int = OUTLINES_PER_RUN) -> None:
                 zorder=1, label="_outline")
 
 
-def _style_key(ax, marker) -> None:
+def style_key(ax, marker) -> None:
     """Legend entries for the line styles of a top view (the colours are the models')."""
     ax.plot([], [], color="k", lw=1.8, label="CG path")
     if marker is not None:
@@ -197,7 +202,7 @@ def top_view(traj: Trajectory, ax=None, marker=MARKER, label: str | None = None,
     ax.set_ylabel("y, plane (m)")
     ax.grid(True, alpha=0.3)
     if legend:
-        _style_key(ax, marker)
+        style_key(ax, marker)
         legend_outside(ax)
     return ax
 
@@ -350,7 +355,7 @@ def compare_paths(trajs: dict[str, Trajectory], path: str | os.PathLike | None =
         else:
             distance_time(tr, ax, label=label, legend=False, lw=lw)
     if turning:
-        _style_key(ax, MARKER)
+        style_key(ax, MARKER)
     elif target is not None and first is not None:
         mark_target(ax, first.t[-1], *target)
     legend_outside(ax)

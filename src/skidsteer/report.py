@@ -196,6 +196,7 @@ def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
         plots.floor_span(ax)
         ax.set_ylabel(name)
         ax.set_xlabel("t (s)")
+        ax.tick_params(labelbottom=True)
         ax.grid(True, alpha=0.3)
     plots.legend_outside(axes[0])
     axes[0].set_title(get(run).description, fontsize=9)
