@@ -140,55 +140,69 @@ def cmd_crossval(args) -> int:
 
 def plot_predictions(preds, path: str | os.PathLike):
     """Figure per run: yaw rate (gyro, model, baselines) and currents against time; last
-    panel: predicted against measured yaw rate for every run."""
+    row: predicted against measured yaw rate and current for every run. The model is in the
+    slip model's fixed colour (:func:`skidsteer.plots.colour_of`, a thick line), measurements
+    black dots, the baselines grey (dashed) and pink (dots), runs in the last row told apart by a viridis scale (no model
+    colour); panels without data (a log without currents) are left out."""
     import matplotlib.pyplot as plt
 
     from .. import plots
 
+    model_c, chi_c = plots.colour_of("slip"), "#e377c2"
     n = len(preds)
-    fig, axes = plt.subplots(n + 1, 2, figsize=(13, 3.0 * (n + 1)), squeeze=False)
+    fig, axes = plt.subplots(n + 1, 2, figsize=(13, 3.0 * (n + 1)), squeeze=False,
+                             layout="constrained")
     for row, p in zip(axes, preds):
         ax = row[0]
         ax.plot(p.t, p.wz, ".", ms=2, color="k", label="gyro")
-        ax.plot(p.t, p.model, ".", ms=2, color="tab:blue", label="model (slip)")
-        ax.plot(p.t, p.differential_drive, ".", ms=1.5, color="tab:grey",
+        # the model as a thick line, the baselines over it thinner: constant χ often coincides
+        ax.plot(p.t, p.model, "-", lw=2.2, color=model_c, label="model (slip)")
+        ax.plot(p.t, p.differential_drive, "--", lw=1.0, color="0.5",
                 label="differential drive")
         if p.constant_icr is not None:
-            ax.plot(p.t, p.constant_icr, ".", ms=1.5, color="tab:orange", label="constant χ")
+            ax.plot(p.t, p.constant_icr, ".", ms=2.5, color=chi_c, label="constant χ")
         ax.set_ylabel("yaw rate (rad/s)")
         ax.set_title(f"{p.name}: yaw rate", fontsize=9)
-        ax.legend(fontsize=7, markerscale=4)
+        plots.legend_outside(ax, markerscale=4)
         ax = row[1]
-        if p.current is not None:
-            for k, (side, c) in enumerate((("left", "tab:green"), ("right", "tab:red"))):
-                ax.plot(p.t, p.current[:, k], ".", ms=2, color=c, label=f"{side} logged")
-                ax.plot(p.t, p.model_current[:, k], "-", lw=0.8, color=c,
+        if p.current is None:
+            fig.delaxes(ax)
+            row = row[:1]
+        else:
+            for k, (side, ls, mc) in enumerate((("left", "-", "k"), ("right", "--", "0.5"))):
+                ax.plot(p.t, p.current[:, k], ".", ms=2, color=mc, label=f"{side} logged")
+                ax.plot(p.t, p.model_current[:, k], ls=ls, lw=0.9, color=model_c,
                         label=f"{side} model")
             ax.set_ylabel("|motor current| (A)")
-            ax.legend(fontsize=7)
-        ax.set_title(f"{p.name}: currents", fontsize=9)
+            ax.set_title(f"{p.name}: currents", fontsize=9)
+            plots.legend_outside(ax, markerscale=4)
         for a in row:
             a.set_xlabel("t (s)")
             a.grid(True, alpha=0.3)
+    run_c = dict(zip((p.name for p in preds), plt.cm.viridis(np.linspace(0, 0.9, n))))
     ax = axes[-1][0]
     lim = max(max(np.abs(p.wz).max(), np.abs(p.model).max()) for p in preds) * 1.05
     for p in preds:
-        ax.plot(p.wz, p.model, ".", ms=2, label=p.name)
-    ax.plot([-lim, lim], [-lim, lim], "k-", lw=0.5)
+        ax.plot(p.wz, p.model, ".", ms=2, color=run_c[p.name], label=p.name)
+    ax.plot([-lim, lim], [-lim, lim], "k-", lw=0.5, label="predicted = measured")
     ax.set_xlabel("measured yaw rate (rad/s)")
     ax.set_ylabel("predicted yaw rate (rad/s)")
     ax.set_aspect("equal")
-    ax.legend(fontsize=7, markerscale=4)
+    plots.legend_outside(ax, markerscale=4)
     ax.grid(True, alpha=0.3)
     ax = axes[-1][1]
-    for p in preds:
-        if p.current is not None:
-            ax.plot(p.current.ravel(), p.model_current.ravel(), ".", ms=2, label=p.name)
-    ax.plot(ax.get_xlim(), ax.get_xlim(), "k-", lw=0.5)
-    ax.set_xlabel("logged |current| (A)")
-    ax.set_ylabel("predicted |current| (A)")
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
+    with_current = [p for p in preds if p.current is not None]
+    if not with_current:
+        fig.delaxes(ax)
+    else:
+        for p in with_current:
+            ax.plot(p.current.ravel(), p.model_current.ravel(), ".", ms=2, color=run_c[p.name],
+                    label=p.name)
+        ax.plot(ax.get_xlim(), ax.get_xlim(), "k-", lw=0.5, label="predicted = logged")
+        ax.set_xlabel("logged |current| (A)")
+        ax.set_ylabel("predicted |current| (A)")
+        plots.legend_outside(ax, markerscale=4)
+        ax.grid(True, alpha=0.3)
     plots.save_figure(fig, path)
     plt.close(fig)
     return fig
