@@ -103,10 +103,16 @@ def cmd_validate(args) -> int:
     if args.plots:
         from . import plots
 
+        out = Path(args.plots) / "validation.png"
+        validate.figure(rows, out)
+        print(f"wrote {out}")
         for run, results in trajectories.items():
             trajs = {k: t for k, t in results.items() if not isinstance(t, SimulationError)}
             out = Path(args.plots) / f"{run}.png"
-            plots.compare_paths(trajs, out, title=_scenarios.get(run).description)
+            target = next(((r.target, r.basis) for r in rows
+                           if r.run == run and r.quantity == "distance"), None)
+            plots.compare_paths(trajs, out, title=_scenarios.get(run).description,
+                                target=target)
             print(f"wrote {out}")
             for label, t in trajs.items():
                 plots.summary(t, Path(args.plots) / f"{run}-{label.replace(':', '-')}.png")
