@@ -57,7 +57,8 @@ def rows():
 
 def _figures(runs, rows, monkeypatch):
     """Every figure the package draws, by name (report figures caught before encoding)."""
-    figs = {}
+    figs, caught = {}, []
+    monkeypatch.setattr(report, "_png_data_uri", lambda fig: caught.append(fig) or "")
     for run, trajs in runs.items():
         figs[f"summary-{run}"] = plots.summary(next(iter(trajs.values())))
         target = (4.62, "measured") if run == "straight" else None
@@ -68,11 +69,9 @@ def _figures(runs, rows, monkeypatch):
         figs[f"compare-{run}"] = ComparisonResult(
             scenario=run, analytic=a, mujoco=m, end_position_error=0.0, heading_error=0.0,
             path_deviation=np.hypot(*(a.plane_xy - m.plane_xy).T), load_error=np.zeros(4)).plot()
-        caught = []
-        monkeypatch.setattr(report, "_png_data_uri", lambda fig: caught.append(fig) or "")
         report.path_figure(run, trajs)
         report.velocity_figure(run, trajs)
-        figs[f"report-{run}-paths"], figs[f"report-{run}-velocities"] = caught
+        figs[f"report-{run}-paths"], figs[f"report-{run}-velocities"] = caught[-2:]
     figs["validation"] = validate.figure(rows)
     for fig in figs.values():
         fig.draw_without_rendering()  # layout and legend positions are fixed at draw time
