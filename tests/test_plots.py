@@ -55,10 +55,10 @@ def rows():
     ]
 
 
-def _figures(runs, rows, monkeypatch):
-    """Every figure the package draws, by name (report figures caught before encoding)."""
-    figs, caught = {}, []
-    monkeypatch.setattr(report, "_png_data_uri", lambda fig: caught.append(fig) or "")
+@pytest.fixture(scope="module")
+def figures(runs, rows):
+    """Every figure the package draws, by name."""
+    figs = {}
     for run, trajs in runs.items():
         figs[f"summary-{run}"] = plots.summary(next(iter(trajs.values())))
         target = (4.62, "measured") if run == "straight" else None
@@ -69,19 +69,11 @@ def _figures(runs, rows, monkeypatch):
         figs[f"compare-{run}"] = ComparisonResult(
             scenario=run, analytic=a, mujoco=m, end_position_error=0.0, heading_error=0.0,
             path_deviation=np.hypot(*(a.plane_xy - m.plane_xy).T), load_error=np.zeros(4)).plot()
-        report.path_figure(run, trajs)
-        report.velocity_figure(run, trajs)
-        figs[f"report-{run}-paths"], figs[f"report-{run}-velocities"] = caught[-2:]
+        figs[f"report-{run}-paths"] = report.draw_paths(run, trajs)[0]
+        figs[f"report-{run}-velocities"] = report.draw_velocities(run, trajs)[0]
     figs["validation"] = validate.figure(rows)
     for fig in figs.values():
         fig.draw_without_rendering()  # layout and legend positions are fixed at draw time
-    return figs
-
-
-@pytest.fixture(scope="module")
-def figures(runs, rows):
-    with pytest.MonkeyPatch.context() as mp:
-        figs = _figures(runs, rows, mp)
     yield figs
     import matplotlib.pyplot as plt
 

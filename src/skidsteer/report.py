@@ -92,8 +92,10 @@ def _measured(run: str, quantity: str) -> float | None:
     return next((r.measured for r in get(run).references if r.quantity == quantity), None)
 
 
-def path_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
-    """Top view of every variant's path on ``run``, with the measured result drawn in.
+def draw_paths(run: str, results: dict[str, object]) -> tuple[Figure, str]:
+    """Every variant on ``run`` with the measured result drawn in: the curve as a top view of
+    the marker traces with the measured circle, a straight or incline run as the distance from
+    the start against time with the measured distance at the end.
 
     Parameters
     ----------
@@ -104,8 +106,8 @@ def path_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
 
     Returns
     -------
-    uri : str
-        The figure as a PNG data URI.
+    fig : matplotlib.figure.Figure
+        The figure (not registered with pyplot).
     caption : str
         Plain-text caption saying what the figure shows.
     """
@@ -165,10 +167,16 @@ def path_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
     ax.grid(True, alpha=0.3)
     plots.legend_outside(ax)
     ax.set_title(get(run).description, fontsize=9)
-    return _png_data_uri(fig), caption + _THINNER + _not_drawn(failed)
+    return fig, caption + _THINNER + _not_drawn(failed)
 
 
-def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
+def path_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
+    """:func:`draw_paths` as ``(PNG data URI, caption)``."""
+    fig, caption = draw_paths(run, results)
+    return _png_data_uri(fig), caption
+
+
+def draw_velocities(run: str, results: dict[str, object]) -> tuple[Figure, str]:
     """Body velocities vx, vy and yaw rate wz against time, every variant, one subplot each.
 
     Parameters
@@ -180,8 +188,8 @@ def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
 
     Returns
     -------
-    uri : str
-        The figure as a PNG data URI.
+    fig : matplotlib.figure.Figure
+        The figure (not registered with pyplot).
     caption : str
         Plain-text caption saying what the figure shows.
     """
@@ -203,7 +211,13 @@ def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
     caption = (f"{run.capitalize()} run: body-axis velocities of the CG, forward vx and "
                "leftward vy (m/s), and the yaw rate wz (rad/s, positive turning left) against "
                "time, one panel each, for each model variant.")
-    return _png_data_uri(fig), caption + _THINNER + _not_drawn(failed)
+    return fig, caption + _THINNER + _not_drawn(failed)
+
+
+def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
+    """:func:`draw_velocities` as ``(PNG data URI, caption)``."""
+    fig, caption = draw_velocities(run, results)
+    return _png_data_uri(fig), caption
 
 
 def validation_figure(rows: list[Row]) -> tuple[str, str]:

@@ -336,6 +336,11 @@ def to_json(rows: list[Row], predictions: list[Prediction] | None = None) -> str
 THESIS_MODELS = {"matlab": "thesis MATLAB", "adams": "thesis ADAMS"}
 """The thesis's own models, by :class:`Row` attribute, as labelled in tables and figures."""
 
+OFF_SCALE = 0.5
+"""In :func:`figure`, a result more than 50 % from its target is drawn as an arrowhead at the
+panel's edge with its value written beside it, so that one far-off model (the listing's 0 m on
+the lab floor) does not squeeze the others into a corner."""
+
 
 def figure(rows: list[Row], path=None):
     """Measured against simulated: one panel per row (a run's quantity), one dot per model.
@@ -343,7 +348,8 @@ def figure(rows: list[Row], path=None):
     Each panel has a line per model variant and per thesis model (MATLAB, ADAMS), the dot at
     its result (m) in the model's fixed colour (:func:`skidsteer.plots.colour_of`), with its
     error in percent where the target allows one (:meth:`Row.error`); a variant with no figure
-    says why (``stalled``, ``not run``, ``no circle``) at the left edge. The target is a
+    says why (``stalled``, ``not run``, ``no circle``) at the left edge, and one more than
+    :data:`OFF_SCALE` from the target is an arrowhead at the edge with its value. The target is a
     vertical line styled by its basis (:func:`skidsteer.plots.target_style`: measured solid
     black, inferred dashed grey, published-model dotted); a figure the measurements imply beside
     it (:attr:`Row.implied`) is dash-dotted grey and named in the panel's title.
@@ -379,7 +385,10 @@ def figure(rows: list[Row], path=None):
             why = (failure_word(r.failures[m]) if m in r.failures
                    else "no circle" if m in r.no_circle else None)
             entries.append((m, v, r.error(v), why))
-        xs = [v for _, v, _, _ in entries if v is not None]
+        def on_scale(v, r=r):
+            return r.target is None or abs(v - r.target) <= OFF_SCALE * abs(r.target)
+
+        xs = [v for _, v, _, _ in entries if v is not None and on_scale(v)]
         xs += [v for v in (r.target, *r.implied.values()) if v is not None]
         lo, hi = (min(xs), max(xs)) if xs else (0.0, 1.0)
         pad = max(0.08 * (hi - lo), 0.02 * max(abs(hi), 1e-3))
@@ -390,10 +399,22 @@ def figure(rows: list[Row], path=None):
                 ax.text(x_left + 0.2 * pad, y, why or "—", va="center", ha="left",
                         fontsize=8, color="0.35", style="italic")
                 continue
-            ax.plot([v], [y], "o", ms=7, color=plots.colour_of(label), label=label, zorder=3)
-            if err is not None:
-                ax.annotate(f"{err:+.1f} %", (v, y), xytext=(6, 0), textcoords="offset points",
-                            va="center", fontsize=8)
+            text = f"{err:+.1f} %" if err is not None else ""
+            if on_scale(v):
+                ax.plot([v], [y], "o", ms=7, color=plots.colour_of(label), label=label,
+                        zorder=3)
+                if text:
+                    ax.annotate(text, (v, y), xytext=(6, 0), textcoords="offset points",
+                                va="center", fontsize=8)
+                continue
+            # off the scale: an arrowhead at the edge, the value beside it
+            left = v < lo
+            x = x_left + 0.3 * pad if left else x_right - 0.3 * pad
+            ax.plot([x], [y], "<" if left else ">", ms=8, color=plots.colour_of(label),
+                    label=label, zorder=3)
+            ax.annotate(f"{v:.3f} m" + (f" ({text})" if text else ""), (x, y),
+                        xytext=(8, 0) if left else (-8, 0), textcoords="offset points",
+                        va="center", ha="left" if left else "right", fontsize=8)
         if r.target is not None:
             h = ax.axvline(r.target, **plots.target_style(r.basis), zorder=2)
             basis_handles.setdefault(r.basis, h)
