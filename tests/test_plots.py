@@ -39,19 +39,21 @@ def runs():
 @pytest.fixture(scope="module")
 def rows():
     """Hand-written rows (no simulation): a measured target, an inferred one with a figure the
-    measurement implies, a variant that stalled and one with no circle."""
+    measurement implies, a variant that stalled, one with no circle and one far off the scale
+    (the listing's 0 m on the lab floor)."""
     return [
         validate.Row(run="straight", quantity="distance", basis="measured", target=4.62,
-                     matlab=4.79, adams=4.65, models={"coulomb": 4.26, "mujoco": None},
+                     matlab=4.79, adams=4.65,
+                     models={"coulomb": 4.26, "thesis-listing": 0.0, "mujoco": None},
                      failures={"mujoco": "solver stalled: test"}),
         validate.Row(run="curve", quantity="cg_circle_diameter", basis="inferred", target=0.32,
                      matlab=0.25, adams=None,
-                     models={"coulomb": 0.57, "mujoco": None},
+                     models={"coulomb": 0.57, "thesis-listing": 0.3, "mujoco": None},
                      no_circle={"mujoco": "turns too little"},
                      implied={validate.ABEAM: 0.63}),
         validate.Row(run="listing-incline", quantity="distance", basis="published-model",
                      target=2.5, matlab=2.5, adams=None,
-                     models={"coulomb": 2.84, "mujoco": 2.82}),
+                     models={"coulomb": 2.84, "thesis-listing": 2.517, "mujoco": 2.82}),
     ]
 
 
@@ -230,10 +232,17 @@ def test_validation_figure_marks_each_target_by_basis(figures, rows):
         styles[r.basis] = (target[0].get_linestyle(), to_hex(target[0].get_color()))
         dots = {ln.get_label(): ln.get_xdata()[0] for ln in ax.get_lines()
                 if ln.get_marker() == "o"}
-        for m, v in r.models.items():
-            if v is not None:
-                assert dots[m] == v
         texts = " ".join(t.get_text() for t in ax.texts)
+        for m, v in r.models.items():
+            if v is None:
+                continue
+            if abs(v - r.target) <= validate.OFF_SCALE * r.target:
+                assert dots[m] == v
+            else:  # an arrowhead inside the panel's edge, its value written out
+                arrow = next(ln for ln in ax.get_lines() if ln.get_label() == m)
+                lo, hi = ax.get_xlim()
+                assert arrow.get_marker() in "<>" and lo < arrow.get_xdata()[0] < hi
+                assert f"{v:.3f} m" in texts
         for m in r.failures:
             assert "stalled" in texts
         for m in r.no_circle:
