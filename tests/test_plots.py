@@ -236,7 +236,8 @@ def test_validation_figure_marks_each_target_by_basis(figures, rows):
         for m, v in r.models.items():
             if v is None:
                 continue
-            if abs(v - r.target) <= validate.OFF_SCALE * r.target:
+            refs = [r.target, *r.implied.values()]
+            if any(abs(v - x) <= validate.OFF_SCALE * x for x in refs):
                 assert dots[m] == v
             else:  # an arrowhead inside the panel's edge, its value written out
                 arrow = next(ln for ln in ax.get_lines() if ln.get_label() == m)

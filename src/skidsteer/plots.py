@@ -60,10 +60,10 @@ label gets the same colour in every figure and every process)."""
 MEASURED_COLOUR = "black"
 """Measured figures: black (inferred ones dashed, see :func:`target_style`)."""
 
-OUTLINE_COLOUR = "0.62"
+OUTLINE_COLOUR = "0.68"
 """Robot body outlines (grey)."""
 
-WHEEL_COLOUR = "0.82"
+WHEEL_COLOUR = "0.86"
 """Wheel patches in the outlines (light grey, under the paths): wheels are no model."""
 
 MIN_SPAN = 0.05

@@ -113,7 +113,7 @@ def draw_paths(run: str, results: dict[str, object]) -> tuple[Figure, str]:
     """
     trajs, failed = _split(results)
     styles = _styles(results)
-    fig = Figure(figsize=(9, 5.5) if run == "curve" else (9, 4.5), layout="constrained")
+    fig = Figure(figsize=(10, 6.5) if run == "curve" else (9, 4.5), layout="constrained")
     ax = fig.add_subplot()
     if run == "curve":
         diameter = _measured(run, "marker_circle_diameter")

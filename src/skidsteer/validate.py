@@ -337,8 +337,8 @@ THESIS_MODELS = {"matlab": "thesis MATLAB", "adams": "thesis ADAMS"}
 """The thesis's own models, by :class:`Row` attribute, as labelled in tables and figures."""
 
 OFF_SCALE = 0.5
-"""In :func:`figure`, a result more than 50 % from its target is drawn as an arrowhead at the
-panel's edge with its value written beside it, so that one far-off model (the listing's 0 m on
+"""In :func:`figure`, a result more than 50 % from its target (and from any figure the
+measurements imply beside it) is drawn as an arrowhead at the panel's edge with its value written beside it, so that one far-off model (the listing's 0 m on
 the lab floor) does not squeeze the others into a corner."""
 
 
@@ -349,7 +349,8 @@ def figure(rows: list[Row], path=None):
     its result (m) in the model's fixed colour (:func:`skidsteer.plots.colour_of`), with its
     error in percent where the target allows one (:meth:`Row.error`); a variant with no figure
     says why (``stalled``, ``not run``, ``no circle``) at the left edge, and one more than
-    :data:`OFF_SCALE` from the target is an arrowhead at the edge with its value. The target is a
+    :data:`OFF_SCALE` from the target (and from the implied figures) is an arrowhead at the edge
+    with its value. The target is a
     vertical line styled by its basis (:func:`skidsteer.plots.target_style`: measured solid
     black, inferred dashed grey, published-model dotted); a figure the measurements imply beside
     it (:attr:`Row.implied`) is dash-dotted grey and named in the panel's title.
@@ -385,11 +386,13 @@ def figure(rows: list[Row], path=None):
             why = (failure_word(r.failures[m]) if m in r.failures
                    else "no circle" if m in r.no_circle else None)
             entries.append((m, v, r.error(v), why))
-        def on_scale(v, r=r):
-            return r.target is None or abs(v - r.target) <= OFF_SCALE * abs(r.target)
+        refs = [v for v in (r.target, *r.implied.values()) if v is not None]
+
+        def on_scale(v, refs=refs):
+            return not refs or any(abs(v - x) <= OFF_SCALE * abs(x) for x in refs)
 
         xs = [v for _, v, _, _ in entries if v is not None and on_scale(v)]
-        xs += [v for v in (r.target, *r.implied.values()) if v is not None]
+        xs += refs
         lo, hi = (min(xs), max(xs)) if xs else (0.0, 1.0)
         pad = max(0.08 * (hi - lo), 0.02 * max(abs(hi), 1e-3))
         x_left, x_right = lo - pad, hi + 3.5 * pad  # room on the right for the percentages

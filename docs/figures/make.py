@@ -1,0 +1,55 @@
+"""Regenerate the PNGs under docs/figures/ that README.md and docs/ show.
+
+Usage (from the repository root; a few minutes, most of it the thesis listing on the compiled
+backend and MuJoCo; without numba or mujoco those variants show as stalled or not run)::
+
+    PYTHONPATH=src python docs/figures/make.py
+
+Writes, at 100 dpi:
+
+* ``validation.png`` — :func:`skidsteer.validate.figure` of every validation row and variant
+  (the report's first figure);
+* ``curve-paths.png``, ``straight-distance.png`` — the report's path figures of the curve and
+  straight runs (:func:`skidsteer.report.draw_paths`);
+* ``compare-curve.png`` — ``skidsteer compare curve --model slip``'s figure
+  (:meth:`skidsteer.compare.ComparisonResult.plot`), where mujoco is installed.
+"""
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+import skidsteer as ss
+from skidsteer import plots, report, validate
+
+OUT = Path(__file__).resolve().parent
+DPI = 100
+
+
+def main() -> None:
+    vehicle = ss.pioneer3at()
+    trajectories: dict = {}
+    rows = validate.validation_rows(vehicle, trajectories=trajectories)
+    print(validate.format_table(rows))
+    fig = validate.figure(rows)
+    plots.save_figure(fig, OUT / "validation.png", dpi=DPI)
+    plt.close(fig)
+    for run, name in (("curve", "curve-paths"), ("straight", "straight-distance")):
+        fig, _ = report.draw_paths(run, trajectories[run])
+        plots.save_figure(fig, OUT / f"{name}.png", dpi=DPI)
+    try:
+        from skidsteer.compare import compare
+
+        result = compare(vehicle, "curve", model="slip")
+    except ImportError as e:
+        print(f"compare-curve.png not redrawn: {e}")
+    else:
+        fig = result.plot()
+        plots.save_figure(fig, OUT / "compare-curve.png", dpi=DPI)
+        plt.close(fig)
+    for p in sorted(OUT.glob("*.png")):
+        print(f"wrote {p} ({p.stat().st_size // 1024} KiB)")
+
+
+if __name__ == "__main__":
+    main()
