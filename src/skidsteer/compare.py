@@ -106,10 +106,11 @@ class ComparisonResult:
         """Figure: where both runs go (top view) or how far they get (distance against time,
         for a run that does not turn), the CG path deviation, and each wheel's load.
 
-        MuJoCo's contact loads chatter from step to step (±50 N on the curve); the rule that
-        keeps them from hiding the analytic lines: the analytic load drawn on top (lw 2), MuJoCo's
-        raw load thin and 70 % transparent beneath, and its running mean over
-        :data:`LOAD_WINDOW` (the comparable figure) in between. Saved if ``path`` is given.
+        MuJoCo's contact loads chatter from step to step (on the curve with the slip drive, 90 %
+        of the samples lie within ±55 N of their running mean). The rule that keeps them from
+        hiding the analytic lines: the analytic load on top (lw 2), MuJoCo's raw load thin and
+        70 % transparent beneath, and its running mean over :data:`LOAD_WINDOW` (the comparable
+        figure) in between. Saved if ``path`` is given.
         """
         import matplotlib.pyplot as plt
         from scipy.ndimage import uniform_filter1d
