@@ -2,6 +2,7 @@
 empty, legends sit outside the data, and each model has one colour in every figure."""
 
 import re
+from types import SimpleNamespace
 
 import matplotlib
 import numpy as np
@@ -11,8 +12,9 @@ from matplotlib.legend import Legend
 from matplotlib.patches import Circle, Polygon
 
 import skidsteer as ss
-from skidsteer import plots, report, validate
+from skidsteer import plots, report, sweep, validate
 from skidsteer.compare import ComparisonResult
+from skidsteer.logs import cli as logs_cli
 
 matplotlib.use("Agg")
 
@@ -74,6 +76,18 @@ def figures(runs, rows):
         figs[f"report-{run}-paths"] = report.draw_paths(run, trajs)[0]
         figs[f"report-{run}-velocities"] = report.draw_velocities(run, trajs)[0]
     figs["validation"] = validate.figure(rows)
+    rng = np.random.default_rng(1)
+    figs["sweep"] = sweep.scatter({"end_x": rng.normal(4, 0.1, 50),
+                                   "end_y": rng.normal(0, 0.1, 50)}, model="coulomb")
+    # drive-log predictions, synthetic: one log with currents and one without (whose current
+    # panels must then be left out, not drawn empty)
+    t = np.linspace(0, 5, 51)
+    logs = [SimpleNamespace(name=n, t=t, wz=0.2 + 0.01 * rng.normal(size=51), model=0.2 + 0 * t,
+                            differential_drive=0.3 + 0 * t, constant_icr=c,
+                            current=cur, model_current=None if cur is None else cur + 0.1)
+            for n, c, cur in (("ICE/a", 0.21 + 0 * t, np.full((51, 2), 3.0)),
+                              ("ICE/b", None, None))]
+    figs["logs"] = logs_cli.plot_predictions(logs)
     for fig in figs.values():
         fig.draw_without_rendering()  # layout and legend positions are fixed at draw time
     yield figs

@@ -273,23 +273,24 @@ def summary(cols: dict[str, np.ndarray]) -> str:
     return "\n".join(lines)
 
 
-def scatter(cols: dict[str, np.ndarray], path: str | os.PathLike) -> None:
-    """Scatter plot of the end positions, saved with :func:`skidsteer.plots.save_figure`."""
-    import matplotlib
+def scatter(cols: dict[str, np.ndarray], path: str | os.PathLike | None = None,
+            model: str = "coulomb"):
+    """Scatter plot of the end positions in the model's colour
+    (:func:`skidsteer.plots.colour_of`); saved with :func:`skidsteer.plots.save_figure` (and
+    closed) if ``path`` is given. Returns the figure."""
+    from . import plots  # first: it selects the Agg backend unless MPLBACKEND is set
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .plots import save_figure
-
-    fig, ax = plt.subplots(figsize=(5, 5))
-    ax.scatter(cols["end_x"], cols["end_y"], s=4, alpha=0.5)
-    ax.set_xlabel("end x (m)")
-    ax.set_ylabel("end y (m)")
+    fig, ax = plots.plt.subplots(figsize=(5, 5), layout="constrained")
+    ax.scatter(cols["end_x"], cols["end_y"], s=4, alpha=0.5, color=plots.colour_of(model))
+    ax.set_xlabel("end x, plane (m)")
+    ax.set_ylabel("end y, plane (m)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(f"end positions, {len(cols['end_x'])} runs")
-    save_figure(fig, path)
-    plt.close(fig)
+    ax.grid(True, alpha=0.3)
+    ax.set_title(f"end positions, {len(cols['end_x'])} runs, model {model}", fontsize=10)
+    if path is not None:
+        plots.save_figure(fig, path)
+        plots.plt.close(fig)
+    return fig
 
 
 class ProgressBar:
@@ -334,7 +335,7 @@ def cmd_sweep(args) -> int:
     print(summary(cols))
     print(f"wrote {args.output}")
     if args.plot:
-        scatter(cols, args.plot)
+        scatter(cols, args.plot, model=spec["model"])
         print(f"wrote {args.plot}")
     return 0
 

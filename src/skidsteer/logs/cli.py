@@ -138,12 +138,13 @@ def cmd_crossval(args) -> int:
     return 0
 
 
-def plot_predictions(preds, path: str | os.PathLike):
+def plot_predictions(preds, path: str | os.PathLike | None = None):
     """Figure per run: yaw rate (gyro, model, baselines) and currents against time; last
     row: predicted against measured yaw rate and current for every run. The model is in the
     slip model's fixed colour (:func:`skidsteer.plots.colour_of`, a thick line), measurements
     black dots, the baselines grey (dashed) and pink (dots), runs in the last row told apart by a viridis scale (no model
-    colour); panels without data (a log without currents) are left out."""
+    colour); panels without data (a log without currents) are left out. Saved (and closed) if
+    ``path`` is given; returns the figure."""
     import matplotlib.pyplot as plt
 
     from .. import plots
@@ -203,8 +204,9 @@ def plot_predictions(preds, path: str | os.PathLike):
         ax.set_ylabel("predicted |current| (A)")
         plots.legend_outside(ax, markerscale=4)
         ax.grid(True, alpha=0.3)
-    plots.save_figure(fig, path)
-    plt.close(fig)
+    if path is not None:
+        plots.save_figure(fig, path)
+        plt.close(fig)
     return fig
 
 
