@@ -35,7 +35,7 @@ import numpy as np
 from matplotlib.patches import Polygon
 
 from .metrics import MARKER
-from .vehicle import atomic_output
+from .vehicle import atomic_output, pioneer3at
 
 if TYPE_CHECKING:
     from .trajectory import Trajectory
@@ -53,7 +53,7 @@ MODEL_COLOURS: dict[str, str] = {
 """The one colour of each model variant (labels as :data:`skidsteer.validate.VARIANTS`, plus
 the thesis's own MATLAB and ADAMS models), in every figure and in the HTML report."""
 
-_SPARE_COLOURS = ("#e377c2", "#7f7f7f", "#393b79", "#637939", "#8c6d31", "#843c39")
+_SPARE_COLOURS = ("#e377c2", "#393b79", "#637939", "#8c6d31", "#843c39")
 """Colours of labels outside :data:`MODEL_COLOURS`, chosen by a hash of the label (so the same
 label gets the same colour in every figure and every process)."""
 
@@ -96,7 +96,7 @@ def colour_of(label: str) -> str:
     if label in MODEL_COLOURS:
         return MODEL_COLOURS[label]
     if label == "slip":
-        return MODEL_COLOURS["slip:anisotropic"]
+        return MODEL_COLOURS.get(f"slip:{pioneer3at().contact.law}", _SPARE_COLOURS[0])
     return _SPARE_COLOURS[zlib.crc32(label.encode()) % len(_SPARE_COLOURS)]
 
 
