@@ -12,12 +12,15 @@ Writes, at 100 dpi:
 * ``curve-paths.png``, ``straight-distance.png`` — the report's path figures of the curve and
   straight runs (:func:`skidsteer.report.draw_paths`);
 * ``compare-curve.png`` — ``skidsteer compare curve --model slip``'s figure
-  (:meth:`skidsteer.compare.ComparisonResult.plot`), where mujoco is installed.
+  (:meth:`skidsteer.compare.ComparisonResult.plot`), where mujoco is installed; it also prints
+  the spread of MuJoCo's wheel loads about their running mean that docs/mujoco.md quotes.
 """
 
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
+from scipy.ndimage import uniform_filter1d
 
 import skidsteer as ss
 from skidsteer import plots, report, validate
@@ -38,12 +41,20 @@ def main() -> None:
         fig, _ = report.draw_paths(run, trajectories[run])
         plots.save_figure(fig, OUT / f"{name}.png", dpi=DPI)
     try:
-        from skidsteer.compare import compare
+        from skidsteer.compare import LOAD_WINDOW, compare
 
         result = compare(vehicle, "curve", model="slip")
     except ImportError as e:
         print(f"compare-curve.png not redrawn: {e}")
     else:
+        # the chatter figure docs/mujoco.md quotes: MuJoCo's loads about their running mean
+        dev = np.concatenate([
+            result.mujoco.outputs[k] - uniform_filter1d(result.mujoco.outputs[k], round(
+                LOAD_WINDOW / np.median(np.diff(result.mujoco.t))), mode="nearest")
+            for k in ("N1", "N2", "N3", "N4")])
+        lo, hi = np.percentile(dev, (5, 95))
+        print(f"MuJoCo loads about their {LOAD_WINDOW:g} s running mean, curve, slip drive: "
+              f"5-95 % from {lo:+.1f} N to {hi:+.1f} N")
         fig = result.plot()
         plots.save_figure(fig, OUT / "compare-curve.png", dpi=DPI)
         plt.close(fig)
