@@ -55,7 +55,9 @@ def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None) -> Co
     return ContactParams(
         m=vehicle.mass.mass, izz=vehicle.mass.izz, a=g.cg_to_front_axle, b=g.cg_to_rear_axle,
         half_track=g.track / 2, h=g.cg_height, r=r, mu=vehicle.tyre.friction_coefficient,
-        mu_y=c.lateral_friction_coefficient, fr=vehicle.tyre.rolling_resistance,
+        # the friction circle is isotropic: its stick capacities take µ, not the lateral µ
+        mu_y=(vehicle.tyre.friction_coefficient if c.law == "friction-circle"
+              else c.lateral_friction_coefficient), fr=vehicle.tyre.rolling_resistance,
         law=contact.LAW_CODES[c.law], shear_modulus=c.shear_modulus,
         patch_length=c.patch_length,
         eps=c.slip_velocity if o.slip_velocity is None else float(o.slip_velocity),
