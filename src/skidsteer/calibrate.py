@@ -540,11 +540,11 @@ def propagate(fit: Fit, runs, model: str | None = None) -> dict[str, tuple[float
     return out
 
 
-PRESET_FITS = (("anisotropic", ("no_load_speed_motor", "stall_torque", "lateral_friction")),
-               ("shear-displacement", ("shear_modulus",)))
-"""How the preset's calibrated values are fitted, in order, each on all three measured runs:
-the motor and µ_y with the anisotropic law (the preset's), then the shear-displacement law's K
-with that motor (one parameter, three runs)."""
+PRESET_FITS = (("anisotropic", ("no_load_speed_motor", "stall_torque", "lateral_friction")),)
+"""How the preset's calibrated values are fitted, each on all three measured runs: the motor
+and µ_y with the anisotropic law (the preset's). The shear-displacement law's K is not
+fitted: with that µ_y the law meets the runs for any K below about 2 mm, so a fit ends on
+K's lower bound; the preset holds the assumed 1 mm (:mod:`skidsteer.predict`)."""
 
 
 def set_toml_values(text: str, changes: dict[str, float]) -> str:

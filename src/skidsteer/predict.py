@@ -24,14 +24,19 @@ CALIBRATION_SETS = (("straight", "incline"), ("straight", "curve"), ("curve", "i
 
 _MOTOR = ("no_load_speed_motor", "stall_torque")
 _LATERAL = {"friction-circle": (), "anisotropic": ("lateral_friction",),
-            "shear-displacement": ("shear_modulus",)}
+            "shear-displacement": ("lateral_friction",)}
+"""The law's lateral parameter, fitted where a turning run is among the calibration runs. For
+the shear-displacement law it is µ_y too, with K held at :data:`UNCALIBRATED`'s 1 mm: the
+runs do not determine K below about 2 mm (the curve's marker circle moves 1.3 % between
+K = 1 mm and 0.1 mm, :data:`skidsteer.calibrate.PARAMETERS`), and above 4–8 mm the law is on
+its spin-in-place branch, so a K fit ends on its lower bound (issue 9, item 5)."""
 
 UNCALIBRATED = {"motor.battery_voltage": 12.0, "motor.torque_constant": 0.023,
-                "motor.winding_resistance": 1.0, "contact.shear_modulus": 0.01}
+                "motor.winding_resistance": 1.0, "contact.shear_modulus": 0.001}
 """Starting values of the unmeasured constants: the nominal 12 V battery and the datasheet
-Kt = 0.023 N·m/A (thesis 1.5.1), R = 1 Ω, K = 1 cm (the order of Wong's shear moduli); the
-lateral coefficient starts at the measured µ. A constant a calibration set does not fit keeps
-this value."""
+Kt = 0.023 N·m/A (thesis 1.5.1), R = 1 Ω, K = 1 mm (assumed: inside the 0.2–2 mm range that
+meets all three runs, below the spin-in-place branch); the lateral coefficient starts at the
+measured µ. A constant a calibration set does not fit keeps this value."""
 
 
 def fit_names(law: str, runs) -> tuple[str, ...]:
