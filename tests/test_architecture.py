@@ -29,7 +29,7 @@ LAYERS = [
     {"calibrate", "predict", "validate", "compare", "sweep", "logs", "logs.drivelog",
      "logs.readers", "logs.replay", "logs.fit", "logs.cli"},
     # 7: views and entry points
-    {"report", "cli", "skidsteer", "__main__"},
+    {"report", "cli", "errors", "skidsteer", "__main__"},
 ]
 
 

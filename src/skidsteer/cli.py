@@ -1,7 +1,8 @@
 """``skidsteer`` command line: a thin layer over the library.
 
-Exit codes: 0 success; 2 bad input (a one-line ``error: ...`` on stderr, nothing written);
-3 the simulation failed.
+Exit codes (:mod:`skidsteer.errors`): 0 success; 2 bad input, 3 the simulation failed, 4 an
+output or system error, 130 interrupted; each failure a one-line ``error: ...`` on stderr, with
+nothing written (``--debug`` shows the traceback).
 """
 
 from __future__ import annotations
@@ -214,18 +215,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except ParameterError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except SimulationError as e:
-        print(f"error: simulation failed: {e}", file=sys.stderr)
-        return 3
-    except (OSError, ImportError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    """Run the command line; exit codes and the one-line errors: :mod:`skidsteer.errors`."""
+    from .errors import run
+
+    return run(build_parser, argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

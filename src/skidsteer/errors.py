@@ -1,0 +1,97 @@
+"""The command line's one error path: every failure is one line ``error: ...`` on stderr.
+
+Exit codes (:data:`EXIT`):
+
+======  ==========================================================================
+0       success
+2       bad input: a file, field or option, its value and the rule it breaks
+        (:class:`skidsteer.vehicle.ParameterError`, argparse's usage errors)
+3       the simulation failed (:class:`skidsteer.backends.SimulationError`)
+4       output or system error: a file that cannot be written (disk full, permission),
+        a missing optional dependency, memory exhausted
+130     interrupted (Ctrl-C, SIGINT)
+1       an internal error (a bug: please report it with the ``--debug`` traceback)
+======  ==========================================================================
+
+No traceback is printed unless ``--debug`` is given (anywhere on the command line); with it,
+the exception propagates as Python prints it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from .backends import SimulationError
+from .vehicle import ParameterError
+
+EXIT = {"ok": 0, "internal": 1, "input": 2, "simulation": 3, "system": 4, "interrupted": 130}
+DEBUG = "--debug"
+
+
+def classify(exc: BaseException) -> tuple[int, str]:
+    """``(exit code, one-line message)`` for an exception reaching the command line."""
+    if isinstance(exc, KeyboardInterrupt):
+        return EXIT["interrupted"], "interrupted"
+    if isinstance(exc, ParameterError):
+        return EXIT["input"], str(exc)
+    if isinstance(exc, SimulationError):
+        return EXIT["simulation"], f"simulation failed: {exc}"
+    if isinstance(exc, MemoryError):
+        return EXIT["system"], f"out of memory ({exc or 'allocation failed'})"
+    if isinstance(exc, ImportError):
+        return EXIT["system"], str(exc)
+    if isinstance(exc, OSError):
+        what = f"{exc.filename}: " if exc.filename and str(exc.filename) not in str(exc) else ""
+        return EXIT["system"], what + (exc.strerror or str(exc))
+    return EXIT["internal"], (f"internal error: {type(exc).__name__}: {exc} (a bug; rerun with "
+                              f"{DEBUG} for the traceback)")
+
+
+def _one_line(message: str) -> str:
+    return " ".join(str(message).split())
+
+
+def _parser_error(parser: argparse.ArgumentParser) -> Callable[[str], None]:
+    def error(message: str) -> None:
+        raise ParameterError(f"{parser.prog}: {message} (see {parser.prog} --help)")
+    return error
+
+
+def _one_line_usage_errors(parser: argparse.ArgumentParser) -> None:
+    """Make ``parser`` and its sub-parsers raise :class:`ParameterError` on a usage error
+    (argparse prints the usage, a second line, and exits 2 itself otherwise)."""
+    parser.error = _parser_error(parser)  # type: ignore[method-assign]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in set(action.choices.values()):
+                _one_line_usage_errors(sub)
+
+
+def run(build_parser: Callable[[], argparse.ArgumentParser],
+        argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv`` with ``build_parser()`` and run ``args.func(args)``; every failure becomes
+    one ``error: ...`` line and its exit code (module docstring)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = DEBUG in argv
+    argv = [a for a in argv if a != DEBUG]
+    try:
+        parser = build_parser()
+        parser.add_argument(DEBUG, action="store_true",
+                            help="show the Python traceback of an error (anywhere on the line)")
+        _one_line_usage_errors(parser)
+        args = parser.parse_args(argv)
+        return int(args.func(args) or 0)
+    except SystemExit as e:  # --help, --version
+        return e.code if isinstance(e.code, int) else 0
+    except BaseException as e:
+        if debug:
+            raise
+        code, message = classify(e)
+        try:
+            sys.stdout.flush()
+        except (OSError, ValueError):
+            pass
+        print(f"error: {_one_line(message)}", file=sys.stderr)
+        return code
