@@ -29,7 +29,7 @@ from . import models as _models
 from .backends import SimulationError, evaluation_cap, time_grid
 from .backends import compiled as _compiled
 from .contact import MODE_CODES, ContactParams
-from .scenarios import InitialState, Scenario, prepare_run
+from .scenarios import InitialState, Scenario, check_run_size, prepare_run
 from .terrain import Plane
 from .vehicle import ParameterError, Vehicle
 
@@ -248,6 +248,7 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     n = lengths.pop() if lengths else len(schedules)
     if len(schedules) > 1 and n != len(schedules):
         raise ParameterError(f"inputs: {len(schedules)} schedules for {n} parameter sets")
+    check_run_size(duration, output_dt, dt, method, runs=n if trajectories else 1)
     modes = {s.mode for s in schedules}
     for s in schedules:
         if s.mode not in m.modes:

@@ -49,13 +49,12 @@ import re
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from .scenarios import QUANTITIES, get
 from .simulate import SimulationError, simulate
-from .vehicle import ParameterError, Vehicle, atomic_write_text, from_dict, read_toml
+from .vehicle import ParameterError, Vehicle, atomic_write_text, from_dict, read_text, read_toml
 
 
 def _field(path: str) -> tuple[Callable, Callable]:
@@ -540,7 +539,7 @@ def refit_preset(path, progress=None) -> list[Fit]:
     """Re-fit the calibrated values of the vehicle file at ``path`` (:data:`PRESET_FITS`) and
     write them into it in place (atomically, comments kept). Returns the fits."""
     original = from_dict(read_toml(path, "vehicle"), source=str(path))
-    text = Path(path).read_text(encoding="utf-8")
+    text = read_text(path, "vehicle file")
     if original.contact is None or original.motor is None:
         raise ParameterError(f"{path}: needs [contact] and [motor] tables to re-fit")
     vehicle, fits, changed = original, [], set()

@@ -23,6 +23,7 @@ envelope turns negative: the motor brakes, as a DC motor at full voltage does.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .friction import smooth_sign
-from .vehicle import ParameterError
+from .vehicle import ParameterError, read_text
 
 MOTOR_SPEED_BAND = 0.05
 """Wheel speed, rad/s, over which :func:`motor_side_torque` smooths the sign of ``ω`` unless
@@ -264,15 +265,12 @@ class SampledTorque:
 def read_torque_csv(path: str | os.PathLike) -> SampledTorque:
     """Read a CSV with header ``t,tau_left,tau_right`` (s, N·m, N·m)."""
     p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"torque CSV {str(p)!r}: not found")
-    with p.open(newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        need = ["t", "tau_left", "tau_right"]
-        if reader.fieldnames is None or any(c not in reader.fieldnames for c in need):
-            raise ParameterError(
-                f"torque CSV {str(p)!r}: header must have columns {need}, got {reader.fieldnames}")
-        rows = list(reader)
+    reader = csv.DictReader(io.StringIO(read_text(p, "torque CSV"), newline=""))
+    need = ["t", "tau_left", "tau_right"]
+    if reader.fieldnames is None or any(c not in reader.fieldnames for c in need):
+        raise ParameterError(
+            f"torque CSV {str(p)!r}: header must have columns {need}, got {reader.fieldnames}")
+    rows = list(reader)
     cols = {c: [] for c in need}
     for i, row in enumerate(rows, start=2):
         for c in need:

@@ -41,6 +41,38 @@ def positive_seconds(value, name: str) -> float:
     return float(value)
 
 
+MAX_SAMPLES = 2_000_000
+"""Output samples one run may store (``duration / output_dt + 1``): each sample holds the
+states, outputs, inputs and pose, some 50 float64 values (400 B), so the limit is about
+0.8 GB; longer runs need a larger ``output_dt``."""
+
+MAX_FIXED_STEPS = 10_000_000
+"""Fixed RK4 steps one run may take (``duration / dt``): 40 million right-hand-side
+evaluations, hours in Python and minutes compiled; a finer step is refused, not run."""
+
+
+def check_run_size(duration: float, output_dt: float, dt: float | None = None,
+                   method: str | None = None, runs: int = 1) -> None:
+    """Refuse, before anything is allocated, a run whose output grid or fixed-step count
+    exceeds :data:`MAX_SAMPLES` or :data:`MAX_FIXED_STEPS`, naming the size it would need
+    (``runs``: runs whose samples are all kept, as a batch with trajectories)."""
+    samples = (duration / output_dt + 1) * runs
+    if samples > MAX_SAMPLES:
+        raise ParameterError(
+            f"duration = {duration:g} s with output_dt = {output_dt:g} s"
+            f"{f' for {runs} runs' if runs > 1 else ''}: {samples:.3g} output "
+            f"samples ({samples * 400 / 1e9:.3g} GB) exceed the limit of {MAX_SAMPLES:,} "
+            f"samples; use output_dt >= {duration * runs / (MAX_SAMPLES - runs):.3g} s or a "
+            "shorter run")
+    if dt is not None and method is not None and method.upper() == "RK4":
+        steps = duration / dt
+        if steps > MAX_FIXED_STEPS:
+            raise ParameterError(
+                f"dt = {dt:g} s over duration = {duration:g} s: {steps:.3g} RK4 steps per run "
+                f"exceed the limit of {MAX_FIXED_STEPS:,}; use dt >= "
+                f"{duration / MAX_FIXED_STEPS:.3g} s or an adaptive method")
+
+
 @dataclass(frozen=True)
 class InitialState:
     """Initial conditions: plane position (m), heading (rad), body velocities (m/s, rad/s)."""

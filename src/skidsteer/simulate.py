@@ -14,7 +14,7 @@ from collections.abc import Callable
 from . import models as _models
 from .backends import SimulationError
 from .models.options import ModelOptions
-from .scenarios import InitialState, Scenario, positive_seconds, prepare_run
+from .scenarios import InitialState, Scenario, check_run_size, positive_seconds, prepare_run
 from .terrain import Plane
 from .trajectory import Trajectory
 from .vehicle import ParameterError, Vehicle
@@ -93,6 +93,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         if model not in DRIVE_FOR_MODEL:
             raise ParameterError(f"backend = 'mujoco': model = {model!r} has no MuJoCo drive "
                                  f"law; use one of {sorted(DRIVE_FOR_MODEL)}")
+        check_run_size(run.duration, output_dt)
         return simulate_mujoco(run.vehicle, run.scenario, inputs=run.inputs,
                                terrain=run.terrain, duration=run.duration,
                                initial=run.initial, output_dt=output_dt,
@@ -102,6 +103,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         method = m.method_for(mode)
         if backend == "compiled":  # the compiled backend's counterpart of scipy's choice
             method = "ROS" if method in ("LSODA", "Radau", "BDF") else "RK45"
+    check_run_size(run.duration, output_dt, dt, method)
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol
     kw = {"method": method, "rtol": rtol, "atol": atol, "dt": dt, "output_dt": output_dt,

@@ -384,13 +384,29 @@ def from_dict(data: dict[str, Any], source: str = "vehicle") -> Vehicle:
     return Vehicle(name=data["name"], **groups)
 
 
-def read_toml(path: str | os.PathLike, what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing or malformed file is a :class:`ParameterError` naming it."""
+def read_text(path: str | os.PathLike, what: str) -> str:
+    """The text of an input file: UTF-8, a leading byte-order mark dropped. A missing file, a
+    directory or bytes that are not UTF-8 are a :class:`ParameterError` naming the file."""
     p = Path(path)
+    if p.is_dir():
+        raise ParameterError(f"{what} {str(p)!r}: is a directory, not a file")
     try:
-        text = p.read_text(encoding="utf-8")
-    except (FileNotFoundError, IsADirectoryError):
-        raise ParameterError(f"{what} file {str(p)!r}: not found") from None
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise ParameterError(f"{what} {str(p)!r}: not found") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ParameterError(f"{what} {str(p)!r}: byte {e.start} "
+                             f"({data[e.start:e.start + 1]!r}) is not UTF-8; save the file "
+                             "as UTF-8 text") from None
+
+
+def read_toml(path: str | os.PathLike, what: str) -> dict[str, Any]:
+    """Parse a TOML file (:func:`read_text`); a malformed file is a :class:`ParameterError`
+    naming it."""
+    p = Path(path)
+    text = read_text(p, f"{what} file")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -496,6 +512,7 @@ __all__ = [
     "load",
     "load_or_preset",
     "pioneer3at",
+    "read_text",
     "read_toml",
     "save",
     "to_dict",

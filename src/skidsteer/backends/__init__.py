@@ -27,7 +27,7 @@ def time_grid(t0: float, t1: float, dt: float) -> np.ndarray:
     """Samples ``t0, t0 + dt, …`` up to and including ``t1`` (s)."""
     n = math.floor((t1 - t0) / dt + 1e-9)
     g = t0 + dt * np.arange(n + 1)
-    if t1 - g[-1] > 1e-9 * max(1.0, t1):
+    if t1 - g[-1] > 1e-9 * dt:  # relative to the spacing: a run shorter than dt keeps its end
         g = np.append(g, t1)
     return g
 

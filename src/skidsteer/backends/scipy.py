@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -105,14 +106,17 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
 
 def _adaptive(rhs, events, t0, t1, x0, method, rtol, atol, output_dt):
     grid = time_grid(t0, t1, output_dt)
-    try:
-        sol = solve_ivp(rhs, (t0, t1), x0, method=method, rtol=rtol, atol=atol,
-                        t_eval=grid, events=events or None)
-    except ValueError as e:
-        raise ParameterError(f"method = {method!r}: {e}") from None
+    with warnings.catch_warnings(record=True) as caught:  # LSODA's warnings: in the error
+        warnings.simplefilter("always")
+        try:
+            sol = solve_ivp(rhs, (t0, t1), x0, method=method, rtol=rtol, atol=atol,
+                            t_eval=grid, events=events or None)
+        except ValueError as e:
+            raise ParameterError(f"method = {method!r}: {e}") from None
     if sol.status == -1:
-        raise SimulationError(f"solver failed at t = {sol.t[-1] if sol.t.size else t0:.6g} s: "
-                              f"{sol.message}")
+        said = "; ".join(dict.fromkeys(str(w.message).strip() for w in caught))
+        raise SimulationError(f"solver failed at t = {sol.t[-1] if len(sol.t) else t0:.6g} s: "
+                              f"{sol.message}" + (f" ({said})" if said else ""))
     t, y = sol.t[1:], sol.y.T[1:]
     hit = None
     if sol.status == 1:

@@ -32,13 +32,14 @@ The map file (TOML) of :func:`read_csv` and :func:`read_bag`::
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from pathlib import Path
 
 import numpy as np
 
-from ..vehicle import check_keys, read_toml
+from ..vehicle import check_keys, read_text, read_toml
 from .drivelog import (
     CHANNELS,
     DEFAULT_MAX_GAP,
@@ -79,19 +80,18 @@ def read_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
     """A CSV file as its header and an (N, C) array: floats for a clean numeric table, else
     strings (:func:`column` converts and names the offending row); ragged rows are errors."""
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise LogError(f"{_where(p)}: file not found")
-    with p.open(newline="", encoding="utf-8") as f:
-        first = f.readline()
+    text = read_text(p, "log file")
+    first = text.split("\n", 1)[0]
     header = [h.strip() for h in next(csv.reader([first]))] if first else []
     try:  # fast path: a clean numeric table (numpy's C parser)
-        table = np.loadtxt(p, delimiter=",", skiprows=1, dtype=float, ndmin=2)
+        table = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, dtype=float, ndmin=2)
         if table.shape[0] and table.shape[1] == len(header):
             return header, table
     except ValueError:
         pass  # empty cells, text or ragged rows: the checking path below names the row
-    with p.open(newline="", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
+    rows = list(csv.reader(io.StringIO(text, newline="")))
     if not rows:
         raise LogError(f"{_where(p)}: empty file (no header row)")
     header = [h.strip() for h in rows[0]]
