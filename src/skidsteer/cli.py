@@ -15,7 +15,14 @@ from pathlib import Path
 from . import scenarios as _scenarios
 from .metrics import MARKER
 from .simulate import BACKENDS, MODELS, SimulationError, simulate
-from .vehicle import ParameterError, atomic_write_text, check_output, load_or_preset, save
+from .vehicle import (
+    FIGURE_SUFFIXES,
+    ParameterError,
+    atomic_write_text,
+    check_output,
+    load_or_preset,
+    save,
+)
 
 
 def cmd_scenarios(args) -> int:
@@ -61,7 +68,7 @@ def _summary(traj, sc) -> str:
 
 def cmd_run(args) -> int:
     check_output(args.csv, "--csv")
-    check_output(args.plot, "--plot")
+    check_output(args.plot, "--plot", FIGURE_SUFFIXES)
     sc = _scenarios.resolve(args.scenario)
     vehicle = load_or_preset(args.vehicle)
     traj = simulate(vehicle, sc, model=args.model, method=args.method, duration=args.duration,

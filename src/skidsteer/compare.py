@@ -28,7 +28,14 @@ from .drive import PrescribedSpeed
 from .simulate import simulate
 from .terrain import Plane
 from .trajectory import Trajectory
-from .vehicle import ParameterError, Vehicle, check_output, load_or_preset, pioneer3at
+from .vehicle import (
+    FIGURE_SUFFIXES,
+    ParameterError,
+    Vehicle,
+    check_output,
+    load_or_preset,
+    pioneer3at,
+)
 
 
 @dataclass(frozen=True)
@@ -386,7 +393,7 @@ def cmd_compare(args) -> int:
     if not args.scenario:
         raise ParameterError("compare: give a scenario name (or --turns)")
     if args.plot:
-        check_output(args.plot, "--plot")
+        check_output(args.plot, "--plot", FIGURE_SUFFIXES)
     result = compare(vehicle, args.scenario, model=args.model)
     print(result.format_report())
     if not args.no_band:

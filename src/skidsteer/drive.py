@@ -157,6 +157,11 @@ def pi_speed_torque(target: float, integral: float, omega: float, wheel_radius: 
 
 
 def _check_finite(values, what: str) -> None:
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+        raise ParameterError(f"{what} = {values!r}: must be a list of numbers")
+    for i, v in enumerate(values):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
+            raise ParameterError(f"{what}[{i}] = {v!r}: must be a number")
     arr = np.asarray(values, dtype=float)
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
@@ -201,6 +206,10 @@ class PiecewiseTorque:
     mode = "torque"
 
     def __post_init__(self) -> None:
+        for name in ("times", "left", "right"):
+            v = getattr(self, name)
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__len__"):
+                raise ParameterError(f"inputs.{name} = {v!r}: must be a list of numbers")
         n = len(self.times)
         if n == 0:
             raise ParameterError("inputs.times: must hold at least one time")

@@ -30,7 +30,7 @@ from .drive import (
 from .metrics import MARKER
 from .terrain import FLAT, Plane, deg_to_rad
 from .trajectory import Trajectory
-from .vehicle import ParameterError, check_keys, read_toml
+from .vehicle import ParameterError, check_keys, in_file, read_toml
 
 
 def positive_seconds(value, name: str) -> float:
@@ -133,7 +133,7 @@ class Reference:
     inference: str = ""
 
     def __post_init__(self) -> None:
-        if self.quantity not in QUANTITIES:
+        if not isinstance(self.quantity, str) or self.quantity not in QUANTITIES:
             raise ParameterError(
                 f"reference.quantity = {self.quantity!r}: must be one of {sorted(QUANTITIES)}")
         for k in ("measured", "matlab", "adams", "inferred"):
@@ -273,6 +273,16 @@ def resolve(name_or_path: str) -> Scenario:
     return get(name_or_path)
 
 
+def _numbers(table: dict[str, Any], key: str) -> tuple:
+    """``inputs.KEY`` as a tuple: it must be a TOML array (its items are checked by the
+    schedule, which names the bad one)."""
+    v = table.get(key, [])
+    if not isinstance(v, list):
+        raise ParameterError(f"inputs.{key} = {v!r}: must be an array of numbers, e.g. "
+                             f"{key} = [0.0, 1.0]")
+    return tuple(v)
+
+
 def _table(data: dict[str, Any], key: str, allowed: set[str]) -> dict[str, Any]:
     t = data.get(key, {})
     if not isinstance(t, dict):
@@ -327,19 +337,20 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
     if kind == "constant":
         inputs: Schedule = ConstantTorque(inp.get("left"), inp.get("right"))
     elif kind == "piecewise":
-        inputs = PiecewiseTorque(tuple(inp.get("times", ())), tuple(inp.get("left", ())),
-                                 tuple(inp.get("right", ())))
+        inputs = PiecewiseTorque(*(_numbers(inp, k) for k in ("times", "left", "right")))
     elif kind == "csv":
         if "path" not in inp:
             raise ParameterError("inputs.path: missing (CSV with columns t, tau_left, tau_right)")
+        if not isinstance(inp["path"], str) or not inp["path"]:
+            raise ParameterError(f"inputs.path = {inp['path']!r}: must be a file name (a "
+                                 "string, relative to the scenario file)")
         inputs = read_torque_csv(Path(base_dir) / inp["path"])
     elif kind == "hold":
         inputs = Hold()
     elif kind in ("speed", "pid"):
         cls = PrescribedSpeed if kind == "speed" else SpeedCommand
         if "times" in inp:
-            inputs = cls(tuple(inp.get("times", ())), tuple(inp.get("left", ())),
-                         tuple(inp.get("right", ())))
+            inputs = cls(*(_numbers(inp, k) for k in ("times", "left", "right")))
         else:
             inputs = cls.constant(inp.get("left"), inp.get("right"))
     else:
@@ -352,10 +363,13 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
         raise ParameterError("reference: expected an array of tables ([[reference]])")
     references = []
     for i, r in enumerate(refs):
-        bad = sorted(set(r) - {"quantity", "measured", "matlab", "adams", "note", "inferred",
-                               "inference"})
-        if bad:
-            raise ParameterError(f"reference[{i}].{bad[0]}: unknown key")
+        if not isinstance(r, dict):
+            raise ParameterError(f"reference[{i}] = {r!r}: expected a table ([[reference]])")
+        check_keys(r, f"reference[{i}]", {"quantity", "measured", "matlab", "adams", "note",
+                                          "inferred", "inference"}, required=("quantity",))
+        for k in ("note", "inference"):
+            if not isinstance(r.get(k, ""), str):
+                raise ParameterError(f"reference[{i}].{k} = {r[k]!r}: must be a string")
         references.append(Reference(**r))
     return Scenario(name=str(data["name"]), description=str(data.get("description", "")),
                     inputs=inputs, duration=data["duration"], terrain=terrain, initial=initial,
@@ -364,7 +378,9 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
 
 def load(path: str | os.PathLike) -> Scenario:
     """Read a scenario TOML file (CSV inputs are relative to it)."""
-    return from_dict(read_toml(path, "scenario"), base_dir=Path(path).parent)
+    data = read_toml(path, "scenario")
+    with in_file(path, "scenario"):
+        return from_dict(data, base_dir=Path(path).parent)
 
 
 @dataclass(frozen=True)

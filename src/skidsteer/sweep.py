@@ -36,23 +36,41 @@ import hashlib
 import json
 import math
 import os
+import pickle
 import shutil
 import sys
 import time
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from .vehicle import ParameterError, atomic_write_text, check_keys, check_output, read_toml
+from .vehicle import (
+    FIGURE_SUFFIXES,
+    ParameterError,
+    atomic_output,
+    atomic_write_text,
+    check_keys,
+    check_output,
+    check_seed,
+    in_file,
+    read_toml,
+)
 
 DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
+MAX_SAMPLES = 10_000_000
+"""Samples one sweep may draw: each holds its parameters and three result columns (8 B each),
+so 10 million take some 0.5 GB with a few parameters; more are refused before anything is
+drawn (split the sweep, or run several with different seeds)."""
 SUMMARY = ("end_x", "end_y", "end_yaw")
 
 
 def load_spec(path: str | os.PathLike) -> dict:
     """Read and check a sweep spec; paths in it are made relative to its directory."""
-    return check_spec(read_toml(path, "sweep spec"), Path(path).parent)
+    data = read_toml(path, "sweep spec")
+    with in_file(path, "sweep spec"):
+        return check_spec(data, Path(path).parent)
 
 
 def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
@@ -65,6 +83,11 @@ def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     n = data["samples"]
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ParameterError(f"samples = {n!r}: must be a whole number >= 1")
+    if n > MAX_SAMPLES:
+        raise ParameterError(f"samples = {n:,}: more than the limit of {MAX_SAMPLES:,} per "
+                             f"sweep (some {n * 40 / 1e9:.3g} GB and more of samples and "
+                             "results); split it into sweeps with different seeds")
+    check_seed(data.get("seed"), "seed")
     params = data["parameters"]
     if not isinstance(params, dict) or not params:
         raise ParameterError("parameters: need at least one [parameters.\"group.name\"] table")
@@ -145,16 +168,103 @@ def run_chunk(spec: dict, samples: dict[str, np.ndarray], parallel: bool = True,
     return res.columns()
 
 
+def _inputs_digest(spec: dict) -> dict:
+    """What the sweep's results depend on beyond the spec's text: the vehicle and the
+    scenario as loaded (file contents, a scenario's CSV inputs included; not their paths), so
+    that an input edited between an interrupted run and its resumption is noticed."""
+    from . import scenarios, vehicle
+
+    v = vehicle.load_or_preset(spec["vehicle"])
+    sc = scenarios.resolve(spec["scenario"])
+    return {"vehicle": json.dumps(vehicle.to_dict(v), sort_keys=True),
+            "scenario": hashlib.sha256(pickle.dumps(sc, protocol=4)).hexdigest()}
+
+
 def _fingerprint(spec: dict, seed, chunk: int) -> str:
-    text = json.dumps({"spec": spec, "seed": seed, "chunk": chunk}, sort_keys=True)
+    text = json.dumps({"spec": spec, "seed": seed, "chunk": chunk,
+                       "inputs": _inputs_digest(spec)}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def _check_inputs(spec: dict, samples: dict[str, np.ndarray]) -> None:
+    """Before any work or any file: the vehicle and scenario load, the run size is within
+    limits, and each parameter's smallest and largest draw is a valid value of its field
+    (with the others at the vehicle's), so a bad spec fails at once and leaves nothing."""
+    from . import scenarios, vehicle
+
+    v = vehicle.load_or_preset(spec["vehicle"])
+    run = scenarios.prepare_run(v, spec["scenario"])
+    scenarios.check_run_size(run.duration, 0.01, spec["dt"], spec["method"])
+    for name, arr in samples.items():
+        if arr.size:
+            for value in (float(arr.min()), float(arr.max())):
+                try:
+                    run.vehicle.with_changes(**{name: value})
+                except ParameterError as e:
+                    raise ParameterError(f"parameters.{name!r}: draws reach {value:.6g}, which "
+                                         f"is not a valid value ({e})") from None
+
+
 def _save_part(path: Path, cols: dict) -> None:
-    tmp = path.with_suffix(".tmp.npz")
-    with open(tmp, "wb") as f:
+    with atomic_output(path, suffix=".npz") as tmp, open(tmp, "wb") as f:
         np.savez(f, **cols)
-    os.replace(tmp, path)
+
+
+def _load_part(path: Path, size: int) -> dict | None:
+    """A saved chunk's columns, or None (and the file removed) if it is unreadable or not
+    ``size`` rows: a chunk cut short by a crash is recomputed, never used."""
+    try:
+        with np.load(path) as z:
+            cols = {name: z[name] for name in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        cols = None
+    if cols is None or not cols or any(len(c) != size for c in cols.values()):
+        path.unlink(missing_ok=True)
+        return None
+    return cols
+
+
+class _Lock:
+    """``parts/lock`` holding this process's id, created exclusively: a second sweep on the
+    same output is refused while the first runs; a lock left by a killed sweep (its process
+    gone) is taken over."""
+
+    def __init__(self, parts: Path):
+        self.path = parts / "lock"
+
+    def __enter__(self):
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                try:
+                    pid = int(self.path.read_text() or 0)
+                except (OSError, ValueError):
+                    pid = 0
+                if pid and pid != os.getpid() and _alive(pid):
+                    raise ParameterError(f"{str(self.path.parent)!r}: another sweep (process "
+                                         f"{pid}) is writing this output; wait for it or "
+                                         "choose another output") from None
+                self.path.unlink(missing_ok=True)
+                continue
+            with os.fdopen(fd, "w") as f:
+                f.write(str(os.getpid()))
+            return self
+        raise ParameterError(f"{str(self.path)!r}: could not take the sweep's lock")
+
+    def __exit__(self, *exc):
+        self.path.unlink(missing_ok=True)
+        return False
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
@@ -174,27 +284,64 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
         0.5 s) and after each chunk; with Dask, after each chunk. Runs of chunks saved by an
         earlier, interrupted sweep count as done from the start.
     on_chunk : ``f(index)`` after chunk ``index`` has been computed and saved.
+
+    Everything is checked before the sidecar ``OUTPUT.parts/`` is made (spec, inputs, the
+    output path); chunks are kept only under the fingerprint of the spec, the seed, the chunk
+    size and the contents of the vehicle and scenario, and a sidecar with chunks of another
+    fingerprint is refused, never mixed in.
     """
     out = Path(output)
     if out.suffix not in (".csv", ".parquet"):
         raise ParameterError(f"output = {str(out)!r}: must end in .csv or .parquet")
     check_output(out, "output")
+    if out.suffix == ".parquet":
+        _pyarrow()
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ParameterError(f"--chunk = {chunk!r}: must be a whole number >= 1")
-    seed = spec["seed"] if seed is None else seed
+    seed = check_seed(spec["seed"] if seed is None else seed, "seed")
     samples = draw(spec, seed)
+    _check_inputs(spec, samples)
     n = spec["samples"]
     bounds = [(a, min(a + chunk, n)) for a in range(0, n, chunk)]
     parts = out.with_name(out.name + ".parts")
+    made = not parts.exists()
     parts.mkdir(exist_ok=True)
+    try:
+        with _Lock(parts):
+            cols = _run_locked(spec, seed, chunk, parts, bounds, samples, scheduler, progress,
+                               on_chunk)
+            write_table(cols, out)
+    except BaseException:
+        if made and not any(parts.glob("chunk-*.npz")):
+            shutil.rmtree(parts, ignore_errors=True)  # nothing worth keeping for a retry
+        raise
+    shutil.rmtree(parts)
+    return cols
+
+
+def _run_locked(spec, seed, chunk, parts, bounds, samples, scheduler, progress, on_chunk):
+    n = spec["samples"]
     fp = _fingerprint(spec, seed, chunk)
     stamp = parts / "fingerprint"
-    if stamp.exists() and stamp.read_text() != fp:
-        raise ParameterError(f"{str(parts)!r}: holds chunks of a different sweep (spec, seed or "
-                             "chunk changed); remove it to start afresh")
-    atomic_write_text(stamp, fp)
     path = [parts / f"chunk-{k:06d}.npz" for k in range(len(bounds))]
-    todo = [k for k in range(len(bounds)) if not path[k].exists()]
+    held = sorted(parts.glob("chunk-*.npz"))
+    if stamp.exists() and stamp.read_text() != fp and held:
+        raise ParameterError(f"{str(parts)!r}: holds chunks of a different sweep (spec, seed, "
+                             "chunk or the contents of the vehicle or scenario changed); "
+                             "remove it to start afresh")
+    if not (stamp.exists() and stamp.read_text() == fp):
+        for p in held:  # chunks without the stamp that vouches for them
+            p.unlink()
+    atomic_write_text(stamp, fp)
+    for tmp in parts.glob(".chunk-*"):
+        tmp.unlink(missing_ok=True)  # temporary files of a killed run
+    loaded: dict[int, dict] = {}
+    for k, p in enumerate(path):
+        if p.exists():
+            cols = _load_part(p, bounds[k][1] - bounds[k][0])
+            if cols is not None:
+                loaded[k] = cols
+    todo = [k for k in range(len(bounds)) if k not in loaded]
     done = n - sum(bounds[k][1] - bounds[k][0] for k in todo)
     if progress:
         progress(done, n)
@@ -202,6 +349,7 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
     def finish(k, cols):
         nonlocal done
         _save_part(path[k], cols)
+        loaded[k] = cols
         done += bounds[k][1] - bounds[k][0]
         if on_chunk:
             on_chunk(k)
@@ -218,14 +366,9 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
             finish(k, run_chunk(spec, piece(k), progress=inner))
     else:
         _run_dask(scheduler, spec, todo, piece, finish)
-    loaded = []
-    for p in path:
-        with np.load(p) as z:
-            loaded.append({name: z[name] for name in z.files})
+    chunks = [loaded[k] for k in range(len(bounds))]
     cols = {"sample": np.arange(n)}
-    cols.update({name: np.concatenate([c[name] for c in loaded]) for name in loaded[0]})
-    write_table(cols, out)
-    shutil.rmtree(parts)
+    cols.update({name: np.concatenate([c[name] for c in chunks]) for name in chunks[0]})
     return cols
 
 
@@ -251,14 +394,18 @@ def write_table(cols: dict[str, np.ndarray], path: str | os.PathLike) -> None:
                            for k, v in zip(names, row)) for row in data]
         atomic_write_text(p, "\n".join(lines) + "\n")
         return
+    pa, pq = _pyarrow()
+    with atomic_output(p, suffix=".parquet") as tmp:
+        pq.write_table(pa.table(cols), tmp)
+
+
+def _pyarrow():
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError as e:
         raise ImportError("Parquet output needs pyarrow: pip install 'skidsteer[dask]'") from e
-    tmp = p.with_name(f".{p.name}.tmp")
-    pq.write_table(pa.table(cols), tmp)
-    os.replace(tmp, p)
+    return pa, pq
 
 
 def summary(cols: dict[str, np.ndarray]) -> str:
@@ -299,6 +446,13 @@ class ProgressBar:
     def __init__(self, stream=None, clock: Callable[[], float] = time.monotonic):
         self.stream, self.clock = stream, clock
         self.start: tuple[float, int] | None = None
+        self.open_line = False
+
+    def end_line(self) -> None:
+        """End the bar's line if it is left open (a run stopped before its last sample)."""
+        if self.open_line:
+            print(file=self.stream or sys.stderr, flush=True)
+            self.open_line = False
 
     def __call__(self, done: int, total: int) -> None:
         now = self.clock()
@@ -311,6 +465,7 @@ class ProgressBar:
         width = 30
         fill = width * done // max(total, 1)
         end = "\n" if done == total else ""
+        self.open_line = not end
         print(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {done:,}/{total:,} runs{left}   ",
               end=end, file=self.stream or sys.stderr, flush=True)
 
@@ -328,9 +483,13 @@ def format_seconds(s: float) -> str:
 def cmd_sweep(args) -> int:
     """``skidsteer sweep``: run, print the summary, optionally plot."""
     spec = load_spec(args.spec)
-    check_output(args.plot, "--plot")
-    cols = run_sweep(spec, args.output, chunk=args.chunk, seed=args.seed,
-                     scheduler=args.scheduler, progress=ProgressBar())
+    check_output(args.plot, "--plot", FIGURE_SUFFIXES)
+    bar = ProgressBar()
+    try:
+        cols = run_sweep(spec, args.output, chunk=args.chunk, seed=args.seed,
+                         scheduler=args.scheduler, progress=bar)
+    finally:
+        bar.end_line()  # an error or Ctrl-C is printed on a line of its own
     print(summary(cols))
     print(f"wrote {args.output}")
     if args.plot:

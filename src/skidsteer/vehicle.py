@@ -313,6 +313,17 @@ def _check(where: str, v: Any, rule: str) -> None:
         raise ParameterError(f"{where} = {v}: must be in (0, 1] (1 is lossless)")
 
 
+def check_seed(seed: Any, where: str = "seed") -> int | None:
+    """A random seed: ``None`` (fresh entropy) or a whole number >= 0, as
+    ``numpy.random.default_rng`` takes; anything else (a bool, a fraction, text, a negative
+    number) is a :class:`ParameterError`."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"{where} = {seed!r}: must be a whole number >= 0")
+    return seed
+
+
 def validate(vehicle: Vehicle) -> None:
     """Check every field; raise :class:`ParameterError` naming the field, value and rule."""
     if not isinstance(vehicle.name, str) or not vehicle.name:
@@ -413,9 +424,24 @@ def read_toml(path: str | os.PathLike, what: str) -> dict[str, Any]:
         raise ParameterError(f"{what} file {str(p)!r}: not valid TOML ({e})") from None
 
 
+@contextlib.contextmanager
+def in_file(path: str | os.PathLike, what: str):
+    """Prefix a :class:`ParameterError` raised inside with ``WHAT file 'PATH': `` (unless it
+    names the file already), so that every error of a file's content says which file."""
+    label = f"{what} file {str(path)!r}"
+    try:
+        yield
+    except ParameterError as e:
+        if str(path) in str(e):
+            raise
+        raise type(e)(f"{label}: {e}") from None
+
+
 def load(path: str | os.PathLike) -> Vehicle:
     """Read a vehicle TOML file."""
-    return from_dict(read_toml(path, "vehicle"), source=str(path))
+    data = read_toml(path, "vehicle")
+    with in_file(path, "vehicle"):
+        return from_dict(data, source="vehicle")
 
 
 def dumps(vehicle: Vehicle) -> str:
@@ -433,20 +459,29 @@ def atomic_output(path: str | os.PathLike, suffix: str = ".tmp"):
     replaces ``path``, on any error it is removed, so ``path`` is never half-written. The file
     gets the usual permissions (0666 less the umask), not the temporary file's 0600. Only a
     regular file (or a new one) is replaced: a device, FIFO or other special file at ``path``
-    is refused (a rename would replace ``/dev/null`` itself when run as root)."""
+    is refused (a rename would replace ``/dev/null`` itself when run as root). A failed write
+    (disk full, permission) is an ``OSError`` naming ``path``, not the temporary file."""
     p = Path(path)
     _check_regular(p, "output")
-    fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.",
-                               suffix=suffix)
+    try:
+        fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.",
+                                   suffix=suffix)
+    except OSError as e:
+        raise OSError(e.errno, f"cannot write {str(p)!r}: {e.strerror}") from None
     os.close(fd)
     try:
-        yield tmp
-        with open(tmp, "rb") as f:
-            os.fsync(f.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, p)
+        try:
+            yield tmp
+            with open(tmp, "rb") as f:
+                os.fsync(f.fileno())
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            os.replace(tmp, p)
+        except OSError as e:
+            if e.filename is None and "cannot write" in str(e):
+                raise
+            raise OSError(e.errno, f"cannot write {str(p)!r}: {e.strerror or e}") from None
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -460,15 +495,31 @@ def _check_regular(path: Path, what: str) -> None:
                              "regular files only")
 
 
-def check_output(path: str | os.PathLike | None, what: str) -> None:
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+"""The figure formats the command line writes (by the file's extension)."""
+
+
+def check_output(path: str | os.PathLike | None, what: str,
+                 suffixes: tuple[str, ...] | None = None) -> None:
     """Fail before any work if ``path`` (an output file; ``None`` or ``"-"``: none) could not be
-    written: its directory does not exist, or it is a directory or a special file."""
+    written: its directory does not exist or cannot be written, it is a directory or a special
+    file, or (with ``suffixes``, e.g. :data:`FIGURE_SUFFIXES`) its extension is none of them."""
     if path is None or str(path) == "-":
         return
-    parent = Path(path).resolve().parent
+    p = Path(path)
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise ParameterError(f"{what} = {str(path)!r}: must end in one of {list(suffixes)}")
+    parent = p.resolve().parent
     if not parent.is_dir():
         raise ParameterError(f"{what} = {str(path)!r}: directory {str(parent)!r} does not exist")
-    _check_regular(Path(path), what)
+    _check_regular(p, what)
+    try:  # the directory must take a new file (the temporary one of atomic_output)
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
+    except OSError as e:
+        raise OSError(e.errno, f"{what} = {str(path)!r}: cannot write in {str(parent)!r}: "
+                      f"{e.strerror}") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def load_or_preset(path: str | os.PathLike | None) -> Vehicle:
@@ -495,6 +546,7 @@ def pioneer3at() -> Vehicle:
 
 __all__ = [
     "CONTACT_LAWS",
+    "FIGURE_SUFFIXES",
     "STANDARD_GRAVITY",
     "Contact",
     "Drive",
@@ -507,8 +559,10 @@ __all__ = [
     "atomic_write_text",
     "check_keys",
     "check_output",
+    "check_seed",
     "dumps",
     "from_dict",
+    "in_file",
     "load",
     "load_or_preset",
     "pioneer3at",

@@ -13,7 +13,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..vehicle import ParameterError, atomic_output, atomic_write_text, check_output, dumps, load
+from ..vehicle import (
+    FIGURE_SUFFIXES,
+    ParameterError,
+    atomic_output,
+    atomic_write_text,
+    check_output,
+    dumps,
+    load,
+)
 from .fit import DEFAULT_MAX_WINDOWS, crossval, fit_logs, predict, stderr_progress
 from .readers import FORMATS, read_log
 from .replay import DEFAULT_WINDOW
@@ -61,7 +69,7 @@ def cmd_fit(args) -> int:
 
 def cmd_predict(args) -> int:
     check_output(args.json, "--json")
-    check_output(args.plot, "--plot")
+    check_output(args.plot, "--plot", FIGURE_SUFFIXES)
     vehicle = load(args.vehicle)
     chi = args.chi
     side = sidecar(args.vehicle)
