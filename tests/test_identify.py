@@ -376,9 +376,12 @@ def test_cli_error_writes_nothing(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text(data, encoding="utf-8")
     out = tmp_path / "v.toml"
-    assert _run(["identify", str(bad), "-o", str(out)]) == 2
+    from skidsteer.cli import main
+
+    assert main(["identify", str(bad), "-o", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: tyre.breakaway_pull: unit 'lb'") and err.count("\n") == 1
+    assert err.startswith(f"error: experiments file {str(bad)!r}: tyre.breakaway_pull: unit "
+                          "'lb'") and err.count("\n") == 1
     assert not out.exists()
 
 

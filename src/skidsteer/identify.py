@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -44,6 +43,9 @@ from skidsteer.vehicle import (
     ParameterError,
     TyreGround,
     Vehicle,
+    check_output,
+    check_seed,
+    in_file,
     read_toml,
     save,
 )
@@ -488,6 +490,11 @@ def propagate(model: Model, values: Mapping[str, float], sigmas: Mapping[str, fl
     return nominal, sigma
 
 
+MAX_MONTE_CARLO_DRAWS = 1_000_000
+"""Draws :func:`monte_carlo` takes at most: each is a value of every reading and of every
+intermediate estimate, so 10^6 draws are some 0.5 GB; more are refused before drawing."""
+
+
 def monte_carlo(model: Model, values: Mapping[str, float], sigmas: Mapping[str, float],
                 n: int, seed: int | None = None) -> dict[str, float]:
     """Monte Carlo uncertainty propagation (GUM Supplement 1, JCGM 101:2008).
@@ -512,8 +519,15 @@ def monte_carlo(model: Model, values: Mapping[str, float], sigmas: Mapping[str, 
     dict
         Each output's standard uncertainty.
     """
-    if n < 2:
-        raise ParameterError(f"monte carlo draws = {n}: must be at least 2")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise ParameterError(f"monte carlo draws = {n!r}: must be a whole number >= 2")
+    if n > MAX_MONTE_CARLO_DRAWS:
+        raise ParameterError(
+            f"monte carlo draws = {n:,}: more than the limit of {MAX_MONTE_CARLO_DRAWS:,} "
+            f"(the model holds some {len(values) + 60} arrays of n float64 values: "
+            f"{(len(values) + 60) * n * 8 / 1e9:.3g} GB); the standard uncertainty converges "
+            "as 1/sqrt(n), so 10^5 draws give it to about 0.3 %")
+    seed = check_seed(seed, "seed")
     rng = np.random.default_rng(seed)
     inputs = {}
     for k in sorted(values):
@@ -620,8 +634,12 @@ class Experiments:
 
 
 def _number(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v):
+    """A reading's number: finite (a measurement is never infinite; an infinite one would
+    propagate into the vehicle file or be blamed on another field)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ParameterError(f"{where} = {v!r}: must be a number")
+    if not math.isfinite(v):
+        raise ParameterError(f"{where} = {v!r}: must be a finite number")
     return float(v)
 
 
@@ -748,7 +766,9 @@ def _check_wheel_scales(readings: Mapping[str, Reading]) -> None:
 
 def read_experiments(path: str | os.PathLike) -> Experiments:
     """Read and validate an experiments TOML file (see :func:`parse_experiments`)."""
-    return parse_experiments(read_toml(path, "experiments"), source=str(path))
+    data = read_toml(path, "experiments")
+    with in_file(path, "experiments"):
+        return parse_experiments(data, source=str(path))
 
 
 # --------------------------------------------------------------------------------------------
@@ -1120,16 +1140,15 @@ def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run_cli(args: argparse.Namespace) -> int:
     """Run the ``identify`` sub-command: print the table and warnings, write the vehicle.
 
-    Returns 0 on success; on a :class:`ParameterError` prints ``error: ...`` to stderr and
-    returns 2 without writing anything.
+    Returns 0; errors (checked before anything is written) go to the command line's one
+    error path (:mod:`skidsteer.errors`).
     """
-    try:
-        exp = read_experiments(args.experiments)
-        vehicle, rows, warnings = identify(exp, monte_carlo_draws=args.monte_carlo,
-                                           seed=args.seed)
-    except ParameterError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    check_output(args.output, "--output")
+    exp = read_experiments(args.experiments)
+    if args.monte_carlo < 0:
+        raise ParameterError(f"--monte-carlo = {args.monte_carlo}: must be 0 (none) or >= 2")
+    vehicle, rows, warnings = identify(exp, monte_carlo_draws=args.monte_carlo,
+                                       seed=check_seed(args.seed, "--seed"))
     print(format_table(rows))
     for w in warnings:
         print(f"warning: {w}")

@@ -400,10 +400,15 @@ def prepare_run(vehicle, scenario, inputs=None, terrain=None, duration=None,
     """Resolve a scenario (object or registered name/TOML path) and explicit overrides into a
     :class:`Run`: explicit arguments win, the scenario's drive overrides are applied to the
     vehicle, and the defaults are the Pioneer 3-AT, flat ground and rest at the origin."""
-    from .vehicle import pioneer3at
+    from .vehicle import Vehicle, pioneer3at
 
+    if vehicle is not None and not isinstance(vehicle, Vehicle):
+        raise ParameterError(f"vehicle = {vehicle!r}: must be a skidsteer.Vehicle")
+    if scenario is not None and not isinstance(scenario, (str, os.PathLike, Scenario)):
+        raise ParameterError(f"scenario = {scenario!r}: must be a Scenario, a built-in name "
+                             "or a scenario TOML path")
     vehicle = vehicle or pioneer3at()
-    sc = resolve(scenario) if isinstance(scenario, str) else scenario
+    sc = resolve(os.fspath(scenario)) if isinstance(scenario, (str, os.PathLike)) else scenario
     if sc is not None:
         inputs = inputs if inputs is not None else sc.inputs
         terrain = terrain if terrain is not None else sc.terrain

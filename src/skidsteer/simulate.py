@@ -9,6 +9,7 @@ compiled with numba) and ``"mujoco"`` (a multibody cross-check generated from th
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from . import models as _models
@@ -68,8 +69,22 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     ParameterError
         Bad arguments. SimulationError: the integration failed.
     """
-    if backend not in BACKENDS:
+    if not isinstance(backend, str) or backend not in BACKENDS:
         raise ParameterError(f"backend = {backend!r}: must be one of {list(BACKENDS)}")
+    if vehicle is not None and not isinstance(vehicle, Vehicle):
+        raise ParameterError(f"vehicle = {vehicle!r}: must be a skidsteer.Vehicle (read a "
+                             "file with skidsteer.vehicle.load)")
+    if method is not None and not isinstance(method, str):
+        raise ParameterError(f"method = {method!r}: must be a method name (a string)")
+    for name, tol in (("rtol", rtol), ("atol", atol)):
+        if tol is not None and (isinstance(tol, bool) or not isinstance(tol, (int, float))
+                                or not 0 < tol < math.inf):
+            raise ParameterError(f"{name} = {tol!r}: must be a positive finite number")
+    if max_evaluations is not None and (isinstance(max_evaluations, bool)
+                                        or not isinstance(max_evaluations, int)
+                                        or max_evaluations < 1):
+        raise ParameterError(f"max_evaluations = {max_evaluations!r}: must be a whole number "
+                             ">= 1")
     m = _models.get(model)
     run = prepare_run(vehicle, scenario, inputs, terrain, duration, initial)
     positive_seconds(output_dt, "output_dt")

@@ -257,7 +257,7 @@ STANDARD_GRAVITY = 9.80665  # m/s², ISO 80000-3
 # validation
 
 _RULES: dict[str, dict[str, str]] = {
-    "geometry": {n: "positive" for n in (
+    "geometry": {n: "length" for n in (
         "cg_to_front_axle", "cg_to_rear_axle", "track", "cg_height", "wheel_radius",
         "wheel_width", "body_length", "body_width", "body_height")},
     "mass": {n: "positive" for n in ("mass", "ixx", "iyy", "izz")},
@@ -275,6 +275,10 @@ _RULES: dict[str, dict[str, str]] = {
 }
 """Rule of every field, by group."""
 
+
+MAX_LENGTH = 100.0
+"""Largest geometry dimension accepted, m: a sanity bound (the thesis's robot is 0.5 m long),
+so that a file in the wrong unit or a value like 1e30 is refused rather than simulated."""
 
 _WHY_POSITIVE = {
     "geometry.cg_to_rear_axle":
@@ -305,10 +309,13 @@ def _check(where: str, v: Any, rule: str) -> None:
         raise ParameterError(f"{where} = nan: must be a finite number")
     if math.isinf(v) and rule != "positive or inf":
         raise ParameterError(f"{where} = {v}: must be finite")
-    if rule.startswith("positive") and not v > 0:
+    if (rule.startswith("positive") or rule == "length") and not v > 0:
         raise ParameterError(f"{where} = {v}: must be positive{_WHY_POSITIVE.get(where, '')}")
     if rule == "non-negative" and v < 0:
         raise ParameterError(f"{where} = {v}: must be non-negative")
+    if rule == "length" and v > MAX_LENGTH:
+        raise ParameterError(f"{where} = {v:g} m: must be at most {MAX_LENGTH:g} m (a wheeled "
+                             "robot's dimension; a larger one is a unit slip, e.g. mm as m)")
     if rule == "fraction" and not 0 < v <= 1:
         raise ParameterError(f"{where} = {v}: must be in (0, 1] (1 is lossless)")
 

@@ -71,6 +71,11 @@ def build_trajectory(model, run, t, states, cmds, outs, events, settings) -> Tra
     if "min_load_ratio" in outputs and not log:
         log.extend(liftoff_intervals(t, outputs))
     xy, heading, pose, velocity = model.geometry(states, run.terrain, run.vehicle)
+    for what, arr in (("position", xy), ("heading", heading), ("pose", pose),
+                      ("velocity", velocity)):
+        if not np.all(np.isfinite(arr)):
+            raise SimulationError(f"non-finite {what} in the solution (an input or parameter "
+                                  "too large for float64)")
     return Trajectory(
         t=t, states=states, state_names=model.state_names, state_units=model.state_units,
         inputs=cmds, outputs=outputs, pose=pose, plane_xy=xy, heading=heading,

@@ -24,7 +24,7 @@ MODELS: dict[str, ModuleType] = {m.name: m for m in (coulomb, slip, thesis_listi
 
 def get(name: str) -> Model:
     """The registered model called ``name``."""
-    if name not in MODELS:
+    if not isinstance(name, str) or name not in MODELS:
         raise ParameterError(f"model = {name!r}: must be one of {sorted(MODELS)}")
     return MODELS[name]
 
