@@ -137,7 +137,12 @@ class Trajectory:
 
     # ---- export -------------------------------------------------------------------------
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
-        """All columns as CSV (header = names); written atomically if ``path`` is given."""
+        """All columns as CSV (header = names); written atomically if ``path`` is given.
+
+        A column a run does not define is NaN (``nan``): the slip model's motor currents
+        ``current_left``, ``current_right`` (A) under ``hold`` and ``speed`` inputs (the wheels
+        are locked, or their speed imposed: no motor model drives them) and with the
+        envelope drive (a vehicle without a ``[motor]`` table)."""
         cols = self.to_named()
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
