@@ -25,13 +25,13 @@ import numpy as np
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
-import tomli_w  # noqa: E402
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+import tomli_w
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
-import skidsteer as ss  # noqa: E402
-from skidsteer import vehicle as vh  # noqa: E402
-from skidsteer.cli import main  # noqa: E402
+import skidsteer as ss
+from skidsteer import vehicle as vh
+from skidsteer.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 SHORT = {"name": "short", "duration": 0.05,
@@ -80,7 +80,7 @@ def mutate(doc, path, how):
     for k in head:
         parent = parent[k]
     if how == "missing":
-        parent.pop(last) if isinstance(parent, dict) else parent.pop(last)
+        parent.pop(last)
     elif how == "unknown":
         target = parent if isinstance(parent, dict) else parent[last]
         if isinstance(target, dict):

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 
 from .backends import SimulationError
@@ -76,6 +77,18 @@ def run(build_parser: Callable[[], argparse.ArgumentParser],
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = DEBUG in argv
     argv = [a for a in argv if a != DEBUG]
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warning
+        return _run(build_parser, argv, debug)
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A Python warning (numpy's overflow, a library's deprecation) as one ``warning:`` line
+    on stderr, without the source line Python prints under it."""
+    print(f"warning: {_one_line(str(message))} ({category.__name__})", file=sys.stderr)
+
+
+def _run(build_parser, argv, debug) -> int:
     try:
         parser = build_parser()
         parser.add_argument(DEBUG, action="store_true",
