@@ -399,3 +399,15 @@ def test_item18_api_arguments_are_parameter_errors(kwargs, parts):
     with pytest.raises(ss.ParameterError) as e:
         ss.simulate(**kwargs)
     assert parts in str(e.value)
+
+
+def test_system_errors_name_the_file_and_are_exit_4(capsys, monkeypatch):
+    from skidsteer import cli as cli_module
+
+    def denied(*a, **k):
+        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), "/srv/robot.toml")
+
+    monkeypatch.setattr(cli_module, "simulate", denied)
+    rc, _, err = cli(capsys, "run", "straight")
+    assert rc == 4
+    one_error(err, "'/srv/robot.toml'", "Permission denied")

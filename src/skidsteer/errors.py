@@ -44,7 +44,7 @@ def classify(exc: BaseException) -> tuple[int, str]:
     if isinstance(exc, ImportError):
         return EXIT["system"], str(exc)
     if isinstance(exc, OSError):
-        what = f"{exc.filename}: " if exc.filename and str(exc.filename) not in str(exc) else ""
+        what = f"{str(exc.filename)!r}: " if exc.filename else ""
         return EXIT["system"], what + (exc.strerror or str(exc))
     return EXIT["internal"], (f"internal error: {type(exc).__name__}: {exc} (a bug; rerun with "
                               f"{DEBUG} for the traceback)")
