@@ -411,3 +411,11 @@ def test_system_errors_name_the_file_and_are_exit_4(capsys, monkeypatch):
     rc, _, err = cli(capsys, "run", "straight")
     assert rc == 4
     one_error(err, "'/srv/robot.toml'", "Permission denied")
+
+
+# 4 (fixed earlier; the CLI side) --------------------------------------------------------------
+@pytest.mark.parametrize("option", [["--method", "RK45"], ["--stop-on-liftoff"]])
+def test_item4_mujoco_refuses_what_it_cannot_honour(capsys, option):
+    rc, out, err = cli(capsys, "run", "straight", "--backend", "mujoco", *option)
+    assert rc == 2 and out == ""
+    one_error(err, "backend = 'mujoco'", "scipy and compiled backends only")
