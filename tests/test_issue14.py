@@ -419,3 +419,14 @@ def test_item4_mujoco_refuses_what_it_cannot_honour(capsys, option):
     rc, out, err = cli(capsys, "run", "straight", "--backend", "mujoco", *option)
     assert rc == 2 and out == ""
     one_error(err, "backend = 'mujoco'", "scipy and compiled backends only")
+
+
+@pytest.mark.parametrize("reader", ["scenarios.from_dict", "sweep.check_spec",
+                                    "vehicle.from_dict"])
+def test_item18_api_readers_refuse_a_non_table(reader):
+    import importlib
+
+    module, fn = reader.split(".")
+    f = getattr(importlib.import_module(f"skidsteer.{module}"), fn)
+    with pytest.raises(ss.ParameterError, match="expected a table, got list"):
+        f([1, 2])

@@ -364,7 +364,9 @@ def to_dict(vehicle: Vehicle) -> dict[str, Any]:
 
 def check_keys(data: dict[str, Any], where: str, allowed, required=()) -> None:
     """Reject a key of ``data`` outside ``allowed`` and a missing ``required`` one, naming
-    ``where`` (a file or table) and the key."""
+    ``where`` (a file or table) and the key; ``data`` that is not a table is refused too."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"{where}: expected a table, got {type(data).__name__} {data!r}")
     unknown = sorted(set(data) - set(allowed))
     if unknown:
         raise ParameterError(f"{where}: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
