@@ -32,6 +32,7 @@ tcp://host:port`` the chunks are Dask tasks on that cluster (optional extra
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -253,7 +254,8 @@ class _Lock:
         raise ParameterError(f"{str(self.path)!r}: could not take the sweep's lock")
 
     def __exit__(self, *exc):
-        self.path.unlink(missing_ok=True)
+        with contextlib.suppress(FileNotFoundError):  # gone with its sidecar
+            self.path.unlink()
         return False
 
 
@@ -306,15 +308,15 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
     parts = out.with_name(out.name + ".parts")
     made = not parts.exists()
     parts.mkdir(exist_ok=True)
-    try:
-        with _Lock(parts):
+    with _Lock(parts):  # refused while another sweep holds it: its sidecar is left alone
+        try:
             cols = _run_locked(spec, seed, chunk, parts, bounds, samples, scheduler, progress,
                                on_chunk)
             write_table(cols, out)
-    except BaseException:
-        if made and not any(parts.glob("chunk-*.npz")):
-            shutil.rmtree(parts, ignore_errors=True)  # nothing worth keeping for a retry
-        raise
+        except BaseException:
+            if made and not any(parts.glob("chunk-*.npz")):
+                shutil.rmtree(parts, ignore_errors=True)  # nothing worth keeping for a retry
+            raise
     shutil.rmtree(parts)
     return cols
 
