@@ -33,7 +33,7 @@ LAYERS = [
      "control.loop", "control.plot", "control.track", "control.mpc", "control.linearize",
      "control.interfaces", "control.env"},
     # 7: views and entry points
-    {"report", "cli", "skidsteer", "__main__"},
+    {"report", "cli", "errors", "skidsteer", "__main__"},
 ]
 
 

@@ -30,7 +30,7 @@ from .drive import (
 from .metrics import MARKER
 from .terrain import FLAT, Plane, deg_to_rad
 from .trajectory import Trajectory
-from .vehicle import ParameterError, check_keys, read_toml
+from .vehicle import ParameterError, check_keys, in_file, read_toml
 
 
 def positive_seconds(value, name: str) -> float:
@@ -39,6 +39,38 @@ def positive_seconds(value, name: str) -> float:
                                        and value > 0):
         raise ParameterError(f"{name} = {value!r} s: must be positive and finite")
     return float(value)
+
+
+MAX_SAMPLES = 2_000_000
+"""Output samples one run may store (``duration / output_dt + 1``): each sample holds the
+states, outputs, inputs and pose, some 50 float64 values (400 B), so the limit is about
+0.8 GB; longer runs need a larger ``output_dt``."""
+
+MAX_FIXED_STEPS = 10_000_000
+"""Fixed RK4 steps one run may take (``duration / dt``): 40 million right-hand-side
+evaluations, hours in Python and minutes compiled; a finer step is refused, not run."""
+
+
+def check_run_size(duration: float, output_dt: float, dt: float | None = None,
+                   method: str | None = None, runs: int = 1) -> None:
+    """Refuse, before anything is allocated, a run whose output grid or fixed-step count
+    exceeds :data:`MAX_SAMPLES` or :data:`MAX_FIXED_STEPS`, naming the size it would need
+    (``runs``: runs whose samples are all kept, as a batch with trajectories)."""
+    samples = (duration / output_dt + 1) * runs
+    if samples > MAX_SAMPLES:
+        raise ParameterError(
+            f"duration = {duration:g} s with output_dt = {output_dt:g} s"
+            f"{f' for {runs} runs' if runs > 1 else ''}: {samples:.3g} output "
+            f"samples ({samples * 400 / 1e9:.3g} GB) exceed the limit of {MAX_SAMPLES:,} "
+            f"samples; use output_dt >= {duration * runs / (MAX_SAMPLES - runs):.3g} s or a "
+            "shorter run")
+    if dt is not None and method is not None and method.upper() == "RK4":
+        steps = duration / dt
+        if steps > MAX_FIXED_STEPS:
+            raise ParameterError(
+                f"dt = {dt:g} s over duration = {duration:g} s: {steps:.3g} RK4 steps per run "
+                f"exceed the limit of {MAX_FIXED_STEPS:,}; use dt >= "
+                f"{duration / MAX_FIXED_STEPS:.3g} s or an adaptive method")
 
 
 @dataclass(frozen=True)
@@ -103,7 +135,7 @@ class Reference:
     """Standard uncertainty of ``measured`` (its unit); weighs the run in a calibration."""
 
     def __post_init__(self) -> None:
-        if self.quantity not in QUANTITIES:
+        if not isinstance(self.quantity, str) or self.quantity not in QUANTITIES:
             raise ParameterError(
                 f"reference.quantity = {self.quantity!r}: must be one of {sorted(QUANTITIES)}")
         if self.sigma is not None and (isinstance(self.sigma, bool) or not isinstance(
@@ -247,6 +279,16 @@ def resolve(name_or_path: str) -> Scenario:
     return get(name_or_path)
 
 
+def _numbers(table: dict[str, Any], key: str) -> tuple:
+    """``inputs.KEY`` as a tuple: it must be a TOML array (its items are checked by the
+    schedule, which names the bad one)."""
+    v = table.get(key, [])
+    if not isinstance(v, list):
+        raise ParameterError(f"inputs.{key} = {v!r}: must be an array of numbers, e.g. "
+                             f"{key} = [0.0, 1.0]")
+    return tuple(v)
+
+
 def _table(data: dict[str, Any], key: str, allowed: set[str]) -> dict[str, Any]:
     t = data.get(key, {})
     if not isinstance(t, dict):
@@ -302,19 +344,20 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
     if kind == "constant":
         inputs: Schedule = ConstantTorque(inp.get("left"), inp.get("right"))
     elif kind == "piecewise":
-        inputs = PiecewiseTorque(tuple(inp.get("times", ())), tuple(inp.get("left", ())),
-                                 tuple(inp.get("right", ())))
+        inputs = PiecewiseTorque(*(_numbers(inp, k) for k in ("times", "left", "right")))
     elif kind == "csv":
         if "path" not in inp:
             raise ParameterError("inputs.path: missing (CSV with columns t, tau_left, tau_right)")
+        if not isinstance(inp["path"], str) or not inp["path"]:
+            raise ParameterError(f"inputs.path = {inp['path']!r}: must be a file name (a "
+                                 "string, relative to the scenario file)")
         inputs = read_torque_csv(Path(base_dir) / inp["path"])
     elif kind == "hold":
         inputs = Hold()
     elif kind in ("speed", "pid"):
         cls = PrescribedSpeed if kind == "speed" else SpeedCommand
         if "times" in inp:
-            inputs = cls(tuple(inp.get("times", ())), tuple(inp.get("left", ())),
-                         tuple(inp.get("right", ())))
+            inputs = cls(*(_numbers(inp, k) for k in ("times", "left", "right")))
         else:
             inputs = cls.constant(inp.get("left"), inp.get("right"))
     else:
@@ -327,10 +370,13 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
         raise ParameterError("reference: expected an array of tables ([[reference]])")
     references = []
     for i, r in enumerate(refs):
-        bad = sorted(set(r) - {"quantity", "measured", "matlab", "adams", "note", "inferred",
-                               "inference", "sigma"})
-        if bad:
-            raise ParameterError(f"reference[{i}].{bad[0]}: unknown key")
+        if not isinstance(r, dict):
+            raise ParameterError(f"reference[{i}] = {r!r}: expected a table ([[reference]])")
+        check_keys(r, f"reference[{i}]", {"quantity", "measured", "matlab", "adams", "note",
+                                          "inferred", "inference", "sigma"}, required=("quantity",))
+        for k in ("note", "inference"):
+            if not isinstance(r.get(k, ""), str):
+                raise ParameterError(f"reference[{i}].{k} = {r[k]!r}: must be a string")
         references.append(Reference(**r))
     return Scenario(name=str(data["name"]), description=str(data.get("description", "")),
                     inputs=inputs, duration=data["duration"], terrain=terrain, initial=initial,
@@ -339,7 +385,9 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
 
 def load(path: str | os.PathLike) -> Scenario:
     """Read a scenario TOML file (CSV inputs are relative to it)."""
-    return from_dict(read_toml(path, "scenario"), base_dir=Path(path).parent)
+    data = read_toml(path, "scenario")
+    with in_file(path, "scenario"):
+        return from_dict(data, base_dir=Path(path).parent)
 
 
 @dataclass(frozen=True)
@@ -359,10 +407,15 @@ def prepare_run(vehicle, scenario, inputs=None, terrain=None, duration=None,
     """Resolve a scenario (object or registered name/TOML path) and explicit overrides into a
     :class:`Run`: explicit arguments win, the scenario's drive overrides are applied to the
     vehicle, and the defaults are the Pioneer 3-AT, flat ground and rest at the origin."""
-    from .vehicle import pioneer3at
+    from .vehicle import Vehicle, pioneer3at
 
+    if vehicle is not None and not isinstance(vehicle, Vehicle):
+        raise ParameterError(f"vehicle = {vehicle!r}: must be a skidsteer.Vehicle")
+    if scenario is not None and not isinstance(scenario, (str, os.PathLike, Scenario)):
+        raise ParameterError(f"scenario = {scenario!r}: must be a Scenario, a built-in name "
+                             "or a scenario TOML path")
     vehicle = vehicle or pioneer3at()
-    sc = resolve(scenario) if isinstance(scenario, str) else scenario
+    sc = resolve(os.fspath(scenario)) if isinstance(scenario, (str, os.PathLike)) else scenario
     if sc is not None:
         inputs = inputs if inputs is not None else sc.inputs
         terrain = terrain if terrain is not None else sc.terrain

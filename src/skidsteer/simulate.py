@@ -9,12 +9,13 @@ compiled with numba) and ``"mujoco"`` (a multibody cross-check generated from th
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from . import models as _models
 from .backends import SimulationError
 from .models.options import ModelOptions
-from .scenarios import InitialState, Scenario, positive_seconds, prepare_run
+from .scenarios import InitialState, Scenario, check_run_size, positive_seconds, prepare_run
 from .terrain import Plane
 from .trajectory import Trajectory
 from .vehicle import ParameterError, Vehicle
@@ -86,8 +87,22 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     ParameterError
         Bad arguments. SimulationError: the integration failed.
     """
-    if backend not in BACKENDS:
+    if not isinstance(backend, str) or backend not in BACKENDS:
         raise ParameterError(f"backend = {backend!r}: must be one of {list(BACKENDS)}")
+    if vehicle is not None and not isinstance(vehicle, Vehicle):
+        raise ParameterError(f"vehicle = {vehicle!r}: must be a skidsteer.Vehicle (read a "
+                             "file with skidsteer.vehicle.load)")
+    if method is not None and not isinstance(method, str):
+        raise ParameterError(f"method = {method!r}: must be a method name (a string)")
+    for name, tol in (("rtol", rtol), ("atol", atol)):
+        if tol is not None and (isinstance(tol, bool) or not isinstance(tol, (int, float))
+                                or not 0 < tol < math.inf):
+            raise ParameterError(f"{name} = {tol!r}: must be a positive finite number")
+    if max_evaluations is not None and (isinstance(max_evaluations, bool)
+                                        or not isinstance(max_evaluations, int)
+                                        or max_evaluations < 1):
+        raise ParameterError(f"max_evaluations = {max_evaluations!r}: must be a whole number "
+                             ">= 1")
     m = _models.get(model)
     run = prepare_run(vehicle, scenario, inputs, terrain, duration, initial)
     positive_seconds(output_dt, "output_dt")
@@ -111,6 +126,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         if model not in DRIVE_FOR_MODEL:
             raise ParameterError(f"backend = 'mujoco': model = {model!r} has no MuJoCo drive "
                                  f"law; use one of {sorted(DRIVE_FOR_MODEL)}")
+        check_run_size(run.duration, output_dt)
         return simulate_mujoco(run.vehicle, run.scenario, inputs=run.inputs,
                                terrain=run.terrain, duration=run.duration,
                                initial=run.initial, output_dt=output_dt,
@@ -120,6 +136,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         method = m.method_for(mode)
         if backend == "compiled":  # the compiled backend's counterpart of scipy's choice
             method = "ROS" if method in ("LSODA", "Radau", "BDF") else "RK45"
+    check_run_size(run.duration, output_dt, dt, method)
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol
     kw = {"method": method, "rtol": rtol, "atol": atol, "dt": dt, "output_dt": output_dt,

@@ -227,7 +227,12 @@ class Trajectory:
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
         """All columns as CSV, written atomically if ``path`` is given. The header row names
         each column with its unit, ``name [unit]`` (``[1]``: dimensionless), e.g. ``t [s]``,
-        ``tau_left_cmd [N*m]``; a NaN cell is ``nan``."""
+        ``tau_left_cmd [N*m]``; a NaN cell is ``nan``.
+
+        A column a run does not define is NaN: the slip model's motor currents
+        ``current_left``, ``current_right`` (A) under ``hold`` and ``speed`` inputs (the wheels
+        are locked, or their speed imposed: no motor model drives them) and with the
+        envelope drive (a vehicle without a ``[motor]`` table)."""
         cols = self.to_named()
         units = self.units()
         buf = io.StringIO()

@@ -260,7 +260,7 @@ STANDARD_GRAVITY = 9.80665  # m/s², ISO 80000-3
 # validation
 
 _RULES: dict[str, dict[str, str]] = {
-    "geometry": {n: "positive" for n in (
+    "geometry": {n: "length" for n in (
         "cg_to_front_axle", "cg_to_rear_axle", "track", "cg_height", "wheel_radius",
         "wheel_width", "body_length", "body_width", "body_height")},
     "mass": {n: "positive" for n in ("mass", "ixx", "iyy", "izz")},
@@ -278,6 +278,10 @@ _RULES: dict[str, dict[str, str]] = {
 }
 """Rule of every field, by group."""
 
+
+MAX_LENGTH = 100.0
+"""Largest geometry dimension accepted, m: a sanity bound (the thesis's robot is 0.5 m long),
+so that a file in the wrong unit or a value like 1e30 is refused rather than simulated."""
 
 _WHY_POSITIVE = {
     "geometry.cg_to_rear_axle":
@@ -308,12 +312,26 @@ def _check(where: str, v: Any, rule: str) -> None:
         raise ParameterError(f"{where} = nan: must be a finite number")
     if math.isinf(v) and rule != "positive or inf":
         raise ParameterError(f"{where} = {v}: must be finite")
-    if rule.startswith("positive") and not v > 0:
+    if (rule.startswith("positive") or rule == "length") and not v > 0:
         raise ParameterError(f"{where} = {v}: must be positive{_WHY_POSITIVE.get(where, '')}")
     if rule == "non-negative" and v < 0:
         raise ParameterError(f"{where} = {v}: must be non-negative")
+    if rule == "length" and v > MAX_LENGTH:
+        raise ParameterError(f"{where} = {v:g} m: must be at most {MAX_LENGTH:g} m (a wheeled "
+                             "robot's dimension; a larger one is a unit slip, e.g. mm as m)")
     if rule == "fraction" and not 0 < v <= 1:
         raise ParameterError(f"{where} = {v}: must be in (0, 1] (1 is lossless)")
+
+
+def check_seed(seed: Any, where: str = "seed") -> int | None:
+    """A random seed: ``None`` (fresh entropy) or a whole number >= 0, as
+    ``numpy.random.default_rng`` takes; anything else (a bool, a fraction, text, a negative
+    number) is a :class:`ParameterError`."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"{where} = {seed!r}: must be a whole number >= 0")
+    return seed
 
 
 def validate(vehicle: Vehicle) -> None:
@@ -450,7 +468,9 @@ def to_dict(vehicle: Vehicle) -> dict[str, Any]:
 
 def check_keys(data: dict[str, Any], where: str, allowed, required=()) -> None:
     """Reject a key of ``data`` outside ``allowed`` and a missing ``required`` one, naming
-    ``where`` (a file or table) and the key."""
+    ``where`` (a file or table) and the key; ``data`` that is not a table is refused too."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"{where}: expected a table, got {type(data).__name__} {data!r}")
     unknown = sorted(set(data) - set(allowed))
     if unknown:
         raise ParameterError(f"{where}: unknown key {unknown[0]!r}; allowed: {sorted(allowed)}")
@@ -615,22 +635,53 @@ def check(path: str | os.PathLike) -> tuple[Vehicle | None, list[str], list[str]
     return parse(data, str(path))
 
 
-def read_toml(path: str | os.PathLike, what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing or malformed file is a :class:`ParameterError` naming it."""
+def read_text(path: str | os.PathLike, what: str) -> str:
+    """The text of an input file: UTF-8, a leading byte-order mark dropped. A missing file, a
+    directory or bytes that are not UTF-8 are a :class:`ParameterError` naming the file."""
     p = Path(path)
+    if p.is_dir():
+        raise ParameterError(f"{what} {str(p)!r}: is a directory, not a file")
     try:
-        text = p.read_text(encoding="utf-8")
-    except (FileNotFoundError, IsADirectoryError):
-        raise ParameterError(f"{what} file {str(p)!r}: not found") from None
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise ParameterError(f"{what} {str(p)!r}: not found") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ParameterError(f"{what} {str(p)!r}: byte {e.start} "
+                             f"({data[e.start:e.start + 1]!r}) is not UTF-8; save the file "
+                             "as UTF-8 text") from None
+
+
+def read_toml(path: str | os.PathLike, what: str) -> dict[str, Any]:
+    """Parse a TOML file (:func:`read_text`); a malformed file is a :class:`ParameterError`
+    naming it."""
+    p = Path(path)
+    text = read_text(p, f"{what} file")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"{what} file {str(p)!r}: not valid TOML ({e})") from None
 
 
+@contextlib.contextmanager
+def in_file(path: str | os.PathLike, what: str):
+    """Prefix a :class:`ParameterError` raised inside with ``WHAT file 'PATH': `` (unless it
+    names the file already), so that every error of a file's content says which file."""
+    label = f"{what} file {str(path)!r}"
+    try:
+        yield
+    except ParameterError as e:
+        if str(path) in str(e):
+            raise
+        raise type(e)(f"{label}: {e}") from None
+
+
 def load(path: str | os.PathLike) -> Vehicle:
     """Read a vehicle TOML file."""
-    return from_dict(read_toml(path, "vehicle"), source=str(path))
+    data = read_toml(path, "vehicle")
+    with in_file(path, "vehicle"):
+        return from_dict(data, source="vehicle")
 
 
 def dumps(vehicle: Vehicle) -> str:
@@ -648,20 +699,29 @@ def atomic_output(path: str | os.PathLike, suffix: str = ".tmp"):
     replaces ``path``, on any error it is removed, so ``path`` is never half-written. The file
     gets the usual permissions (0666 less the umask), not the temporary file's 0600. Only a
     regular file (or a new one) is replaced: a device, FIFO or other special file at ``path``
-    is refused (a rename would replace ``/dev/null`` itself when run as root)."""
+    is refused (a rename would replace ``/dev/null`` itself when run as root). A failed write
+    (disk full, permission) is an ``OSError`` naming ``path``, not the temporary file."""
     p = Path(path)
     _check_regular(p, "output")
-    fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.",
-                               suffix=suffix)
+    try:
+        fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=f".{p.name}.",
+                                   suffix=suffix)
+    except OSError as e:
+        raise OSError(e.errno, f"cannot write {str(p)!r}: {e.strerror}") from None
     os.close(fd)
     try:
-        yield tmp
-        with open(tmp, "rb") as f:
-            os.fsync(f.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, p)
+        try:
+            yield tmp
+            with open(tmp, "rb") as f:
+                os.fsync(f.fileno())
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            os.replace(tmp, p)
+        except OSError as e:
+            if e.filename is None and "cannot write" in str(e):
+                raise
+            raise OSError(e.errno, f"cannot write {str(p)!r}: {e.strerror or e}") from None
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -675,15 +735,31 @@ def _check_regular(path: Path, what: str) -> None:
                              "regular files only")
 
 
-def check_output(path: str | os.PathLike | None, what: str) -> None:
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+"""The figure formats the command line writes (by the file's extension)."""
+
+
+def check_output(path: str | os.PathLike | None, what: str,
+                 suffixes: tuple[str, ...] | None = None) -> None:
     """Fail before any work if ``path`` (an output file; ``None`` or ``"-"``: none) could not be
-    written: its directory does not exist, or it is a directory or a special file."""
+    written: its directory does not exist or cannot be written, it is a directory or a special
+    file, or (with ``suffixes``, e.g. :data:`FIGURE_SUFFIXES`) its extension is none of them."""
     if path is None or str(path) == "-":
         return
-    parent = Path(path).resolve().parent
+    p = Path(path)
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise ParameterError(f"{what} = {str(path)!r}: must end in one of {list(suffixes)}")
+    parent = p.resolve().parent
     if not parent.is_dir():
         raise ParameterError(f"{what} = {str(path)!r}: directory {str(parent)!r} does not exist")
-    _check_regular(Path(path), what)
+    _check_regular(p, what)
+    try:  # the directory must take a new file (the temporary one of atomic_output)
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{p.name}.", suffix=".probe")
+    except OSError as e:
+        raise OSError(e.errno, f"{what} = {str(path)!r}: cannot write in {str(parent)!r}: "
+                      f"{e.strerror}") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 PRESETS = ("pioneer3at", "husky_a200")
@@ -842,6 +918,7 @@ def write_inertia(text: str, values: tuple[float, float, float], wheel_mass: flo
 
 __all__ = [
     "CONTACT_LAWS",
+    "FIGURE_SUFFIXES",
     "KEYS",
     "PRESETS",
     "STANDARD_GRAVITY",
@@ -857,14 +934,17 @@ __all__ = [
     "check",
     "check_keys",
     "check_output",
+    "check_seed",
     "dumps",
     "estimate_inertia",
     "from_dict",
+    "in_file",
     "load",
     "load_or_preset",
     "parse",
     "pioneer3at",
     "preset",
+    "read_text",
     "read_toml",
     "save",
     "template",

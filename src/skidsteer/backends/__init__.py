@@ -27,7 +27,7 @@ def time_grid(t0: float, t1: float, dt: float) -> np.ndarray:
     """Samples ``t0, t0 + dt, …`` up to and including ``t1`` (s)."""
     n = math.floor((t1 - t0) / dt + 1e-9)
     g = t0 + dt * np.arange(n + 1)
-    if t1 - g[-1] > 1e-9 * max(1.0, t1):
+    if t1 - g[-1] > 1e-9 * dt:  # relative to the spacing: a run shorter than dt keeps its end
         g = np.append(g, t1)
     return g
 
@@ -84,6 +84,11 @@ def build_trajectory(model, run, t, states, cmds, outs, events, settings) -> Tra
     if "min_load_ratio" in outputs and not log:
         log.extend(liftoff_intervals(t, outputs))
     xy, heading, pose, velocity = model.geometry(states, run.terrain, run.vehicle)
+    for what, arr in (("position", xy), ("heading", heading), ("pose", pose),
+                      ("velocity", velocity)):
+        if not np.all(np.isfinite(arr)):
+            raise SimulationError(f"non-finite {what} in the solution (an input or parameter "
+                                  "too large for float64)")
     return Trajectory(
         t=t, states=states, state_names=model.state_names, state_units=model.state_units,
         inputs=cmds, outputs=outputs, pose=pose, plane_xy=xy, heading=heading,
