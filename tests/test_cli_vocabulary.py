@@ -58,9 +58,8 @@ def test_every_option_has_help_and_the_main_output_is_o_output():
 
 
 def test_version(capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["--version"])
-    assert e.value.code == 0 and capsys.readouterr().out.strip() == f"skidsteer {ss.__version__}"
+    assert main(["--version"]) == 0  # the one error path returns argparse's exit code
+    assert capsys.readouterr().out.strip() == f"skidsteer {ss.__version__}"
 
 
 def test_old_spellings_still_work_as_hidden_aliases(capsys, tmp_path):
