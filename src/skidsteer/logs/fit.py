@@ -46,14 +46,16 @@ from .drivelog import DriveLog
 from .replay import (
     DEFAULT_WINDOW,
     autocorrelation_inflation,
+    default_backend,
     differential_drive,
     replay_window,
     rmse,
     windows,
 )
 
-RHO_GRID = np.geomspace(0.1, 4.0, 8)
-"""Grid of µ_y/µ_x on which every window is simulated (log-spaced, 1.69× apart)."""
+RHO_GRID = np.geomspace(0.1, 8.0, 16)
+"""Grid of µ_y/µ_x on which every window is simulated (log-spaced, 1.34× apart; the upper
+end reaches the steering efficiency of about 0.03 that snow shows spinning in place)."""
 
 DEFAULT_MAX_WINDOWS = 3
 """Windows per run used by fit and cross-validation (spread over the run)."""
@@ -420,20 +422,23 @@ class CrossValidation:
 
 
 def crossval(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
-             max_windows: int | None = DEFAULT_MAX_WINDOWS,
+             max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
              progress: Callable[[str], None] | None = None) -> CrossValidation:
-    """Leave one run out: fit on the others (stage 1 from the shared grid simulations),
-    predict the held-out run with a fresh simulation of the fitted vehicle."""
+    """Leave one run out: fit on the others (stage 1 from the shared grid simulations, then
+    ``polish``'s Gauss–Newton step from a true simulation of the training windows), predict
+    the held-out run with a fresh simulation of the fitted vehicle."""
     if len(logs) < 2:
         raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
     terrain = logs[0].terrain or "?"
     say = progress or (lambda msg: None)
-    say(f"{terrain}: {len(logs)} runs, simulating the µy/µx grid")
+    say(f"{terrain}: {len(logs)} runs, simulating the µy/µx grid (backend "
+        f"{default_backend()})")
     s = simulate_grid(vehicle, logs, window=window, max_windows=max_windows, progress=progress)
     folds, fits, preds = [], [], []
     for i, log in enumerate(logs):
         train = [j for j in range(len(logs)) if j != i]
-        fit = fit_samples(vehicle, s, train=train, names=[logs[j].name for j in train])
+        fit = fit_samples(vehicle, s, train=train, names=[logs[j].name for j in train],
+                          polish=polish)
         pred = predict(fit.vehicle, log, fit.chi.value, window=window, max_windows=max_windows)
         sc = pred.scores()
         sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}

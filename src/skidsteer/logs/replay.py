@@ -58,6 +58,15 @@ DEFAULT_WINDOW = 6.0
 """s: length of one replay window."""
 
 
+def default_backend() -> str:
+    """The simulation backend of a replay: ``"compiled"`` where numba is installed (extra
+    ``skidsteer[fast]``; the same model equations, about 40× faster on a BorealTC window
+    once compiled), else the ``"scipy"`` reference."""
+    import importlib.util
+
+    return "compiled" if importlib.util.find_spec("numba") is not None else "scipy"
+
+
 @dataclass(frozen=True)
 class Replay:
     """Model outputs on a window's log ticks ``1 .. n-1`` (interval means, SI).
@@ -108,9 +117,11 @@ def _interval_means(values: np.ndarray, m: int) -> np.ndarray:
     return values[1:1 + m * SUBSTEPS].reshape(m, SUBSTEPS).mean(axis=1)
 
 
-def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed") -> Replay:
+def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed",
+                  backend: str | None = None) -> Replay:
     """Simulate one window (module docstring): ``drive`` ``"speed"`` prescribes the logged
-    rim speeds, ``"current"`` applies the logged currents as motor torque."""
+    rim speeds, ``"current"`` applies the logged currents as motor torque; ``backend`` as
+    in :func:`skidsteer.simulate` (default :func:`default_backend`)."""
     m = len(w) - 1
     dts = np.diff(w.t)
     if np.ptp(dts) > 1e-6 * dts.mean():
@@ -140,7 +151,8 @@ def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed") -> Replay
     # a log's many speed steps restart the integrator at every tick, and on a slippery
     # terrain the sliding body is stiff inside the smoothing band: allow for it
     tr_ = simulate(vehicle, inputs=inputs, duration=float(edges[-1]), initial=init,
-                   model="slip", output_dt=dt / SUBSTEPS, max_evaluations=REPLAY_EVALUATIONS)
+                   model="slip", output_dt=dt / SUBSTEPS, max_evaluations=REPLAY_EVALUATIONS,
+                   backend=backend or default_backend())
     out = tr_.outputs
     need = m * SUBSTEPS + 1
     if len(tr_.t) < need:
@@ -190,5 +202,5 @@ def rmse(a, b) -> float:
     return float(np.sqrt(np.mean(d * d))) if d.size else float("nan")
 
 
-__all__ = ["DEFAULT_WINDOW", "SUBSTEPS", "Replay", "autocorrelation_inflation",
+__all__ = ["DEFAULT_WINDOW", "SUBSTEPS", "Replay", "autocorrelation_inflation", "default_backend",
            "differential_drive", "replay_window", "rmse", "windows"]
