@@ -14,7 +14,7 @@ from skidsteer.cli import main
 from skidsteer.logs import DriveLog, LogError, read_borealtc, read_csv, resample
 from skidsteer.logs.fit import fit_logs
 from skidsteer.logs.readers import read_bag
-from skidsteer.logs.replay import differential_drive, replay_window, windows
+from skidsteer.logs.replay import default_backend, differential_drive, replay_window, windows
 
 DATA = Path(__file__).parent / "data" / "borealtc"
 PRESET = Path(ss.__file__).parent / "data" / "husky_a200.toml"
@@ -154,7 +154,10 @@ def test_bad_csv_maps_are_named(tmp_path, mapping, pattern):
 # ROS bags (optional extra)
 
 
-def _write_bag(path, version):
+def _write_bag(path, version, n=60, payload=0):
+    """A bag of ``n`` JointState + Imu message pairs at 20 Hz: ``version`` 1 (ROS 1), 2
+    (ROS 2, sqlite3) or ``"mcap"`` (ROS 2, MCAP storage); ``payload`` extra values in each
+    JointState's ``position`` (unused by the reader: bulk to make a large bag)."""
     rosbags = pytest.importorskip("rosbags")
     del rosbags
     from rosbags.typesys import Stores, get_typestore
@@ -163,23 +166,30 @@ def _write_bag(path, version):
         from rosbags.rosbag1 import Writer
         store = get_typestore(Stores.ROS1_NOETIC)
     else:
-        from rosbags.rosbag2 import Writer
+        from rosbags.rosbag2 import StoragePlugin, Writer
         store = get_typestore(Stores.ROS2_HUMBLE)
     T = store.types
     Time = T["builtin_interfaces/msg/Time"]
     Header = T["std_msgs/msg/Header"]
     js_t, imu_t = "sensor_msgs/msg/JointState", "sensor_msgs/msg/Imu"
     vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
-    with Writer(path) if version == 1 else Writer(path, version=8) as w:
+    if version == 1:
+        writer = Writer(path)
+    else:
+        plugin = StoragePlugin.MCAP if version == "mcap" else StoragePlugin.SQLITE3
+        writer = Writer(path, version=8, storage_plugin=plugin)
+    names = ["fl", "fr", "rl", "rr"]
+    vel = np.array([1.0, 2.0, 1.0, 2.0])
+    pos = np.arange(4 + payload, dtype=float)  # read by nothing: bulk (8 bytes a value)
+    with writer as w:
         cj = w.add_connection("/joint_states", js_t, typestore=store)
         ci = w.add_connection("/imu", imu_t, typestore=store)
-        for k in range(60):
+        for k in range(n):
             t_ns = 1_000_000_000 + k * 50_000_000
             st = Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9)
             hd = Header(seq=k, stamp=st, frame_id="base") if version == 1 else \
                 Header(stamp=st, frame_id="base")
-            js = T[js_t](header=hd, name=["fl", "fr", "rl", "rr"],
-                         position=np.zeros(4), velocity=np.array([1.0, 2.0, 1.0, 2.0]),
+            js = T[js_t](header=hd, name=names, position=pos, velocity=vel,
                          effort=np.zeros(0))
             imu = T[imu_t](header=hd, orientation=quat(x=0, y=0, z=0, w=1),
                            orientation_covariance=np.zeros(9),
@@ -192,19 +202,47 @@ def _write_bag(path, version):
             w.write(ci, t_ns + 1000, ser(imu, imu_t))
 
 
-@pytest.mark.parametrize("version", [1, 2])
-def test_bag_reader_ros1_and_ros2(tmp_path, version):
+BAG_MAP = {"wheel_radius": 0.1, "dt": 0.1,
+           "topics": {"joint_states": "/joint_states", "imu": "/imu"},
+           "joints": {"left": ["fl", "rl"], "right": ["fr", "rr"]}}
+
+
+@pytest.mark.parametrize("version", [1, 2, "mcap"])
+def test_bag_reader_ros1_ros2_and_mcap(tmp_path, version):
     path = tmp_path / ("run.bag" if version == 1 else "run")
     _write_bag(path, version)
-    mapping = {"wheel_radius": 0.1, "dt": 0.1,
-               "topics": {"joint_states": "/joint_states", "imu": "/imu"},
-               "joints": {"left": ["fl", "rl"], "right": ["fr", "rr"]}}
-    log = read_bag(path, mapping)
-    assert np.allclose(log.wheel_left, 0.1) and np.allclose(log.wheel_right, 0.2)
-    assert np.allclose(log.wz, 0.25)
-    assert log.duration == pytest.approx(2.9, abs=0.11)  # 60 messages at 20 Hz, 0.1 s clock
+    paths = [path]
+    if version == "mcap":  # the rosbag2 folder and the bare .mcap file inside it
+        paths.append(next(path.glob("*.mcap")))
+    for p in paths:
+        log = read_bag(p, BAG_MAP)
+        assert np.allclose(log.wheel_left, 0.1) and np.allclose(log.wheel_right, 0.2)
+        assert np.allclose(log.wz, 0.25)
+        assert log.duration == pytest.approx(2.9, abs=0.11)  # 60 messages at 20 Hz, 0.1 s clock
     with pytest.raises(LogError, match="topic '/odom' .* not in the bag"):
-        read_bag(path, {**mapping, "topics": {**mapping["topics"], "odometry": "/odom"}})
+        read_bag(path, {**BAG_MAP, "topics": {**BAG_MAP["topics"], "odometry": "/odom"}})
+
+
+def test_a_large_bag_is_streamed_not_loaded(tmp_path):
+    """Peak memory while reading stays far below the bag's size: the messages are
+    deserialised one at a time and only a few numbers per message are kept."""
+    import tracemalloc
+
+    path = tmp_path / "big"
+    _write_bag(path, "mcap", n=400, payload=6000)  # 48 kB per JointState: a 19 MB bag
+    size = sum(f.stat().st_size for f in path.iterdir())
+    assert size > 15e6
+    tracemalloc.start()
+    try:
+        log = read_bag(path, BAG_MAP)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(log) > 150 and np.allclose(log.wheel_right, 0.2)
+    # a reader that held every message (or the file) would peak above the bag's size; a
+    # streamed one holds one MCAP chunk (rosbags writes ~1 MB chunks) plus ~30 bytes per
+    # kept number
+    assert peak < size / 5, (peak, size)
 
 
 # ------------------------------------------------------------------------------------------
@@ -223,6 +261,65 @@ def test_differential_drive_and_replay_on_a_spin_in_place():
     late = slice(len(rp.wz) // 2, None)
     assert np.all(rp.wz[late] > 0) and np.all(rp.wz[late] < dd[late])
     assert np.all(np.isfinite(rp.currents(v)[0]))
+
+
+def test_torque_replay_turns_logged_currents_into_the_motion_of_a_known_torque_run():
+    """A truth run driven by known side torques (reversing, three torque steps) is logged
+    like BorealTC (current magnitudes ``|τ|/(n K_t G)``, interval-mean rim speeds); the
+    torque replay must rebuild the signed torques through the motor model and predict the
+    rim speeds and yaw rate of the truth run."""
+    v = husky()
+    dt, per = 0.15625, 13  # s: 6.4 Hz (a binary fraction, exact clock); 13 ticks a step
+    tau = -np.repeat([4.0, 5.5, 3.0], per)  # N·m a side, reversing (above rolling resistance)
+    n = tau.size
+    edges = dt * np.arange(n + 1)
+    truth = ss.simulate(v, inputs=ss.PiecewiseTorque(tuple(edges[:-1]), tuple(tau), tuple(tau)),
+                        duration=float(edges[-1]), model="slip", output_dt=dt / 4,
+                        backend=default_backend())
+
+    def ticks(x):  # log value at t_k: mean over (t_{k-1}, t_k]
+        return np.concatenate([[x[0]], x[1:].reshape(n, 4).mean(axis=1)])
+
+    names, r = truth.state_names, v.geometry.wheel_radius
+    speed = ticks(truth.states[:, names.index("omega_left")] * r)
+    assert speed[-1] < -0.5  # the run really moves (backwards), so the signs matter
+    k = v.motor.motors_per_side * v.motor.torque_constant * v.motor.gear_ratio
+    amps = np.abs(np.concatenate([[tau[0]], tau])) / k
+    log = DriveLog(t=edges, wheel_left=speed, wheel_right=speed,
+                   wz=ticks(truth.velocity[:, 2]), current_left=amps, current_right=amps,
+                   name="torque-truth")
+    rp = replay_window(v, log, drive="current")
+    # the same equations integrated twice (rtol 1e-6): agreement to 1 mm/s; a one-tick shift
+    # of the torque hold would be 0.16 m/s² x 0.156 s = 25 mm/s off, a 5 % error in n K_t G
+    # about 40 mm/s by the end
+    assert np.abs(rp.wheel_left - speed[1:]).max() < 1e-3
+    assert np.abs(rp.wheel_right - speed[1:]).max() < 1e-3
+    assert np.abs(rp.wz - log.wz[1:]).max() < 1e-3
+    with pytest.raises(ss.ParameterError, match="torque replay needs logged currents"):
+        replay_window(v, DriveLog(t=edges, wheel_left=speed, wheel_right=speed), drive="current")
+
+
+def test_anisotropic_coulomb_turns_with_one_steering_efficiency_at_every_turn_ratio():
+    """Why the fitted model ties the constant-χ baseline on prescribed-speed logs: with the
+    anisotropic Coulomb law the tyre forces depend on the slip directions only, and the steady
+    yaw rate is χ (v_R − v_L)/t with the same χ from a gentle turn to a spin in place. The
+    shear-displacement law (forces grow with the slip) does not have that property."""
+    base = husky().with_changes(**{"contact.lateral_friction_coefficient": 0.4})
+
+    def chi(v, kappa):  # steady yaw rate over the differential-drive one
+        d, vx = 0.3 * kappa, 0.3 * (1 - kappa)
+        tr = ss.simulate(v, inputs=ss.PrescribedSpeed((0.0,), (vx - d,), (vx + d,)),
+                         duration=3.0, model="slip", output_dt=0.05,
+                         initial=ss.InitialState(vx=vx))
+        return tr.velocity[-1, 2] / (2 * d / v.geometry.track)
+
+    coulomb = [chi(base, k) for k in (0.2, 0.5, 1.0)]
+    assert 0.4 < coulomb[0] < 0.95  # it does skid (χ < 1)
+    # steady state to the integrator's tolerance; 0.5 % is far below the 5 % change below
+    assert max(coulomb) - min(coulomb) < 0.005 * coulomb[0]
+    shear = base.with_changes(**{"contact.law": "shear-displacement",
+                                 "contact.shear_modulus": 0.02})
+    assert chi(shear, 0.5) < 0.95 * chi(shear, 1.0)
 
 
 # ------------------------------------------------------------------------------------------
