@@ -355,7 +355,7 @@ def _synthetic_log(truth, rng):
 
 
 def test_round_trip_fit_recovers_known_parameters_within_their_intervals():
-    start = husky()
+    start = husky()  # anisotropic Coulomb, µx = µy = 0.5, f_r = 0.05: all wrong
     truth = start.with_changes(**{"tyre.friction_coefficient": 0.3,
                                   "contact.lateral_friction_coefficient": 0.21,
                                   "tyre.rolling_resistance": 0.1})

@@ -50,6 +50,8 @@ def cmd_fit(args) -> int:
         lo, hi = e.ci95
         how = "measured" if e.determined else "kept from the start vehicle (not determined)"
         lines.append(f"# {k} = {e.value:.5g}: {how}, 95% CI [{lo:.4g}, {hi:.4g}]")
+    lines.append(f"# contact law {fit.law}: the smallest in-sample yaw-rate error of "
+                 + ", ".join(f"{k} {v:.4f}" for k, v in fit.law_rmse.items()) + " rad/s")
     text = "\n".join(lines) + "\n" + dumps(fit.vehicle)
     side = sidecar(args.output)
     with atomic_output(side) as tmp:
@@ -112,8 +114,9 @@ def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
 def format_table(results) -> str:
     """Markdown: terrain × model yaw-rate RMSE (rad/s) on held-out runs, with ratios."""
     head = ("| terrain | runs (turning) | model | constant χ | differential drive | "
-            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r |")
-    lines = [head, "|" + "---|" * 9]
+            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r | "
+            "contact law (folds) |")
+    lines = [head, "|" + "---|" * 10]
     for cv in results:
         p, sp = cv.pooled(), cv.spread()
         cur = f"{p['current_rmse']:.2f}" if "current_rmse" in p else "—"
@@ -122,7 +125,9 @@ def format_table(results) -> str:
         lines.append(f"| {cv.terrain} | {len(cv.folds)} ({p['turning_runs']}) | "
                      f"{p['model']:.4f} | {p['constant_icr']:.4f} | "
                      f"{p['differential_drive']:.4f} | {p['ratio_to_constant_icr']:.2f} | "
-                     f"{p['ratio_to_differential_drive']:.2f} | {cur} | {par} |")
+                     f"{p['ratio_to_differential_drive']:.2f} | {cur} | {par} | "
+                     + ", ".join(f"{k.replace('shear-displacement', 'shear')} ({n})"
+                                 for k, n in sp["contact_law"].items()) + " |")
     return "\n".join(lines)
 
 

@@ -57,6 +57,16 @@ RHO_GRID = np.geomspace(0.1, 8.0, 16)
 """Grid of µ_y/µ_x on which every window is simulated (log-spaced, 1.34× apart; the upper
 end reaches the steering efficiency of about 0.03 that snow shows spinning in place)."""
 
+LAWS: tuple[tuple[str, float | None], ...] = (("anisotropic", None),)
+"""Contact laws fitted per terrain, ``(law, shear modulus K in m)``
+(:mod:`skidsteer.friction`); with several, each law's µy/µx is fitted and the law with the
+smallest training yaw-rate error is kept (:func:`fit_laws`). The default is the anisotropic
+Coulomb law alone: choosing among it and the shear-displacement law at K = 0.005, 0.015 and
+0.04 m lowered the training error but raised the held-out error on BorealTC (ICE 0.96 -> 1.03
+of the constant-χ baseline's, ASPHALT 1.00 -> 1.02), and in the synthetic round trip the
+choice followed the wheel-speed quantisation, not the true law (docs/logs.md,
+``benchmarks/logs_laws.py``)."""
+
 DEFAULT_MAX_WINDOWS = 3
 """Windows per run used by fit and cross-validation (spread over the run)."""
 
@@ -113,6 +123,52 @@ def _with(vehicle: Vehicle, rho: float, mu_x: float | None = None,
     if fr is not None:
         ch["tyre.rolling_resistance"] = float(fr)
     return vehicle.with_changes(**ch)
+
+
+def law_vehicle(vehicle: Vehicle, law: str, shear_modulus: float | None) -> Vehicle:
+    """``vehicle`` with contact ``law`` (and ``K``, m, for the shear-displacement law)."""
+    ch: dict = {"contact.law": law}
+    if shear_modulus is not None:
+        ch["contact.shear_modulus"] = float(shear_modulus)
+    return vehicle.with_changes(**ch)
+
+
+def law_label(law: str, shear_modulus: float | None) -> str:
+    return law if shear_modulus is None else f"{law} K={shear_modulus:g} m"
+
+
+def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
+                  laws: tuple[tuple[str, float | None], ...] = LAWS,
+                  window: float = DEFAULT_WINDOW, max_windows: int | None = DEFAULT_MAX_WINDOWS,
+                  progress: Callable[[str], None] | None = None) -> dict[tuple, Samples]:
+    """:func:`simulate_grid` for every contact law of ``laws``."""
+    vehicle = _base(vehicle)
+    if not laws:
+        raise ParameterError("laws: at least one (law, shear_modulus) pair is needed")
+    out = {}
+    for law, k in laws:
+        if progress:
+            progress(f"  contact law {law_label(law, k)}")
+        out[(law, k)] = simulate_grid(law_vehicle(vehicle, law, k), logs, window=window,
+                                      max_windows=max_windows, progress=progress)
+    return out
+
+
+def fit_laws(vehicle: Vehicle, grids: dict[tuple, Samples], train: np.ndarray | None = None,
+             names: list[str] | None = None, polish: bool = False) -> TerrainFit:
+    """:func:`fit_samples` for every law of ``grids`` (from :func:`simulate_laws`); the one
+    with the smallest training yaw-rate RMSE is returned (then polished), with every law's
+    training RMSE in ``law_rmse``."""
+    vehicle = _base(vehicle)
+    fits = {key: fit_samples(law_vehicle(vehicle, *key), s, train=train, names=names)
+            for key, s in grids.items()}
+    best = min(fits, key=lambda key: fits[key].rmse["model"])
+    fit = (fit_samples(law_vehicle(vehicle, *best), grids[best], train=train, names=names,
+                       polish=True) if polish else fits[best])
+    fit.law = law_label(*best)
+    fit.shear_modulus = best[1]
+    fit.law_rmse = {law_label(*key): f.rmse["model"] for key, f in fits.items()}
+    return fit
 
 
 def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
@@ -176,9 +232,15 @@ class TerrainFit:
     ticks: int
     at_bound: bool = False
     notes: list[str] = field(default_factory=list)
+    law: str = ""
+    shear_modulus: float | None = None
+    law_rmse: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {"vehicle": self.vehicle.name, "runs": self.runs, "ticks": self.ticks,
+                "contact_law": self.law or self.vehicle.contact.law,
+                "shear_modulus": self.shear_modulus,
+                "in_sample_yaw_rate_rmse_per_law": self.law_rmse,
                 "parameters": {k: v.to_dict() for k, v in self.parameters.items()},
                 "constant_icr_chi": self.chi.to_dict(), "in_sample_yaw_rate_rmse": self.rmse,
                 "ratio_at_grid_bound": self.at_bound, "notes": self.notes}
@@ -191,6 +253,9 @@ class TerrainFit:
             lines.append(f"  {k:30s} {e.value:8.4f}  95% CI [{lo:.4f}, {hi:.4f}] {e.unit}{tag}")
         lines.append("  in-sample yaw-rate RMSE (rad/s): " + ", ".join(
             f"{k} {v:.4f}" for k, v in self.rmse.items()))
+        if self.law_rmse:
+            lines.append(f"  contact law {self.law} (in-sample yaw-rate RMSE of each law: "
+                         + ", ".join(f"{k} {v:.4f}" for k, v in self.law_rmse.items()) + ")")
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -303,10 +368,13 @@ def fit_steering_efficiency_ticks(dd: np.ndarray, wz: np.ndarray) -> tuple[float
 
 def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
              max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
+             laws: tuple[tuple[str, float | None], ...] = LAWS,
              progress: Callable[[str], None] | None = None) -> TerrainFit:
-    """Fit ``vehicle`` to ``logs`` (one terrain). See the module docstring."""
-    s = simulate_grid(vehicle, logs, window=window, max_windows=max_windows, progress=progress)
-    return fit_samples(vehicle, s, names=[log.name for log in logs], polish=polish)
+    """Fit ``vehicle`` to ``logs`` (one terrain), choosing the contact law among ``laws``.
+    See the module docstring."""
+    grids = simulate_laws(vehicle, logs, laws=laws, window=window, max_windows=max_windows,
+                          progress=progress)
+    return fit_laws(vehicle, grids, names=[log.name for log in logs], polish=polish)
 
 
 # --------------------------------------------------------------------------------------------
@@ -414,6 +482,8 @@ class CrossValidation:
                           for f in self.fits])
             out[k] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1
                       else 0.0, "min": float(v.min()), "max": float(v.max())}
+        laws = [f.law for f in self.fits]
+        out["contact_law"] = {law: laws.count(law) for law in dict.fromkeys(laws)}
         return out
 
     def to_dict(self) -> dict:
@@ -423,6 +493,7 @@ class CrossValidation:
 
 def crossval(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
              max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
+             laws: tuple[tuple[str, float | None], ...] = LAWS,
              progress: Callable[[str], None] | None = None) -> CrossValidation:
     """Leave one run out: fit on the others (stage 1 from the shared grid simulations, then
     ``polish``'s Gauss–Newton step from a true simulation of the training windows), predict
@@ -431,25 +502,27 @@ def crossval(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_
         raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
     terrain = logs[0].terrain or "?"
     say = progress or (lambda msg: None)
-    say(f"{terrain}: {len(logs)} runs, simulating the µy/µx grid (backend "
-        f"{default_backend()})")
-    s = simulate_grid(vehicle, logs, window=window, max_windows=max_windows, progress=progress)
+    say(f"{terrain}: {len(logs)} runs, simulating the µy/µx grid of {len(laws)} contact "
+        f"law(s) (backend {default_backend()})")
+    grids = simulate_laws(vehicle, logs, laws=laws, window=window, max_windows=max_windows,
+                          progress=progress)
     folds, fits, preds = [], [], []
     for i, log in enumerate(logs):
         train = [j for j in range(len(logs)) if j != i]
-        fit = fit_samples(vehicle, s, train=train, names=[logs[j].name for j in train],
-                          polish=polish)
+        fit = fit_laws(vehicle, grids, train=train, names=[logs[j].name for j in train],
+                       polish=polish)
         pred = predict(fit.vehicle, log, fit.chi.value, window=window, max_windows=max_windows)
         sc = pred.scores()
         sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
         sc["constant_icr_chi"] = fit.chi.to_dict()
+        sc["contact_law"] = fit.law
         folds.append(sc)
         fits.append(fit)
         preds.append(pred)
         y = sc["yaw_rate_rmse"]
         say(f"  fold {i + 1}/{len(logs)} held out {log.name}: yaw-rate RMSE model "
             f"{y['model']:.4f}, constant χ {y['constant_icr']:.4f}, differential drive "
-            f"{y['differential_drive']:.4f} rad/s")
+            f"{y['differential_drive']:.4f} rad/s ({fit.law})")
     return CrossValidation(terrain=terrain, folds=folds, fits=fits, predictions=preds)
 
 
@@ -457,6 +530,7 @@ def stderr_progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-__all__ = ["DEFAULT_MAX_WINDOWS", "RHO_GRID", "CrossValidation", "Estimate", "Prediction",
-           "Samples", "TerrainFit", "crossval", "fit_logs", "fit_samples", "predict",
-           "simulate_grid", "stderr_progress"]
+__all__ = ["DEFAULT_MAX_WINDOWS", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
+           "Prediction", "Samples", "TerrainFit", "crossval", "fit_laws", "fit_logs",
+           "fit_samples", "law_label", "law_vehicle", "predict", "simulate_grid",
+           "simulate_laws", "stderr_progress"]
