@@ -304,7 +304,11 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
         raise LogError(f"{where}: file not found")
     r = float(m["wheel_radius"])
     left, right = list(m["joints"]["left"]), list(m["joints"]["right"])
+    if not left or not right:
+        raise LogError(f"{where}: the map's [joints] left = {left!r}, right = {right!r}: each "
+                       "side needs at least one JointState name")
     cols: dict[str, tuple[list, list]] = {}
+    index_of: dict[tuple, tuple[list[int], list[int]]] = {}
 
     def put(ch, t, v):
         cols.setdefault(ch, ([], []))
@@ -325,17 +329,21 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
             t = stamp * 1e-9
             role = role_of[conn.topic]
             if role == "joint_states":
-                names = list(msg.name)
-                missing = [j for j in left + right if j not in names]
-                if missing:
-                    raise LogError(f"{where}: topic {conn.topic!r} message {k}: joint "
-                                   f"{missing[0]!r} not in its names {names}")
-                vel = np.asarray(msg.velocity, dtype=float)
-                if vel.size != len(names):
+                names = tuple(msg.name)
+                if names not in index_of:  # the joint order, looked up once per name list
+                    missing = [j for j in left + right if j not in names]
+                    if missing:
+                        raise LogError(f"{where}: topic {conn.topic!r} message {k}: joint "
+                                       f"{missing[0]!r} not in its names {list(names)}")
+                    index_of[names] = ([names.index(j) for j in left],
+                                       [names.index(j) for j in right])
+                il, ir = index_of[names]
+                vel = msg.velocity
+                if len(vel) != len(names):
                     raise LogError(f"{where}: topic {conn.topic!r} message {k}: velocity has "
-                                   f"{vel.size} values for {len(names)} joints")
-                put("wheel_left", t, r * float(np.mean([vel[names.index(j)] for j in left])))
-                put("wheel_right", t, r * float(np.mean([vel[names.index(j)] for j in right])))
+                                   f"{len(vel)} values for {len(names)} joints")
+                put("wheel_left", t, r * sum(float(vel[i]) for i in il) / len(il))
+                put("wheel_right", t, r * sum(float(vel[i]) for i in ir) / len(ir))
             elif role == "imu":
                 put("wz", t, msg.angular_velocity.z)
                 put("ax", t, msg.linear_acceleration.x)
