@@ -337,7 +337,7 @@ def _synthetic_log(truth, rng):
     sub = 4
     tr = ss.simulate(truth, inputs=ss.PrescribedSpeed(tuple(times), tuple(vl), tuple(vr)),
                      duration=float(n * dt), model="slip", output_dt=dt / sub,
-                     initial=ss.InitialState(vx=0.3))
+                     initial=ss.InitialState(vx=0.3), backend=default_backend())
     wz = tr.velocity[1:, 2].reshape(n, sub).mean(axis=1)
     kt = truth.motor.torque_constant * truth.motor.gear_ratio
     il = np.abs(tr.outputs["tau_left"][1:].reshape(n, sub).mean(axis=1)) / kt
@@ -367,7 +367,9 @@ def test_round_trip_fit_recovers_known_parameters_within_their_intervals():
         lo, hi = e.ci95
         assert lo <= true <= hi, (k, e)
         # the interval must be informative, or the check above could not fail: 95 % CI
-        # half-width within 25 % of the value (noise 0.01 rad/s, 0.3 A over ~60 ticks)
+        # half-width within 25 % of the value (noise 0.01 rad/s, 0.3 A over ~60 ticks).
+        # Over 20 seeds the intervals hold the truth 17-19 times in 20
+        # (benchmarks/logs_round_trip.py): this seed is not a lucky one
         assert (hi - lo) / 2 < 0.25 * true, (k, e)
 
 

@@ -112,22 +112,25 @@ def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
 
 
 def format_table(results) -> str:
-    """Markdown: terrain × model yaw-rate RMSE (rad/s) on held-out runs, with ratios."""
+    """Markdown: terrain × model yaw-rate RMSE (rad/s) on held-out runs, with ratios (and the
+    contact law chosen in the folds, where more than one was)."""
+    spreads = [cv.spread() for cv in results]
+    show_law = len(set().union(*(sp["contact_law"] for sp in spreads))) > 1
     head = ("| terrain | runs (turning) | model | constant χ | differential drive | "
-            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r | "
-            "contact law (folds) |")
-    lines = [head, "|" + "---|" * 10]
-    for cv in results:
-        p, sp = cv.pooled(), cv.spread()
+            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r |"
+            + (" contact law (folds) |" if show_law else ""))
+    lines = [head, "|" + "---|" * (10 if show_law else 9)]
+    for cv, sp in zip(results, spreads):
+        p = cv.pooled()
         cur = f"{p['current_rmse']:.2f}" if "current_rmse" in p else "—"
         par = (f"{sp['friction_coefficient']['mean']:.3f}, {sp['lateral_ratio']['mean']:.3f} "
                f"± {sp['lateral_ratio']['std']:.3f}, {sp['rolling_resistance']['mean']:.3f}")
+        law = (" " + ", ".join(f"{k.replace('shear-displacement', 'shear')} ({n})"
+                               for k, n in sp["contact_law"].items()) + " |") if show_law else ""
         lines.append(f"| {cv.terrain} | {len(cv.folds)} ({p['turning_runs']}) | "
                      f"{p['model']:.4f} | {p['constant_icr']:.4f} | "
                      f"{p['differential_drive']:.4f} | {p['ratio_to_constant_icr']:.2f} | "
-                     f"{p['ratio_to_differential_drive']:.2f} | {cur} | {par} | "
-                     + ", ".join(f"{k.replace('shear-displacement', 'shear')} ({n})"
-                                 for k, n in sp["contact_law"].items()) + " |")
+                     f"{p['ratio_to_differential_drive']:.2f} | {cur} | {par} |" + law)
     return "\n".join(lines)
 
 

@@ -63,9 +63,10 @@ LAWS: tuple[tuple[str, float | None], ...] = (("anisotropic", None),)
 smallest training yaw-rate error is kept (:func:`fit_laws`). The default is the anisotropic
 Coulomb law alone: choosing among it and the shear-displacement law at K = 0.005, 0.015 and
 0.04 m lowered the training error but raised the held-out error on BorealTC (ICE 0.96 -> 1.03
-of the constant-χ baseline's, ASPHALT 1.00 -> 1.02), and in the synthetic round trip the
-choice followed the wheel-speed quantisation, not the true law (docs/logs.md,
-``benchmarks/logs_laws.py``)."""
+of the constant-χ baseline's, ASPHALT 1.00 -> 1.02; docs/logs.md, ``benchmarks/logs_laws.py``)."""
+
+POLISH_STEPS = 2
+"""Gauss–Newton steps on µy/µx from true simulations when a fit is polished."""
 
 DEFAULT_MAX_WINDOWS = 3
 """Windows per run used by fit and cross-validation (spread over the run)."""
@@ -282,17 +283,53 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     a, b = fine[max(j - 1, 0)], fine[min(j + 1, len(fine) - 1)]
     u_hat = float(minimize_scalar(sse, bounds=(a, b), method="bounded",
                                   options={"xatol": 1e-5}).x)
-    notes = []
-    if polish:
-        # one Gauss–Newton step from a true simulation (corrects the spline's error)
-        wins = [w for (i, w) in s.windows if i in runs]
-        veh = _with(vehicle, math.exp(u_hat), fr=0.0)
-        pred = np.concatenate([replay_window(veh, w).wz for w in wins])
-        jac = spl_wz(u_hat, 1)
-        step = -float(jac @ (pred - y)) / float(jac @ jac) if jac @ jac > 0 else 0.0
-        u_hat = float(np.clip(u_hat + step, lg[0], lg[-1]))
-    jac = spl_wz(u_hat, 1)
+    notes: list[str] = []
+    mu0 = vehicle.tyre.friction_coefficient
+    fr0 = vehicle.tyre.rolling_resistance
+    spl_tau = CubicSpline(lg, s.grid_tau[:, mask], axis=0)
+    spl_load = CubicSpline(lg, s.grid_load[:, mask], axis=0)
+
+    def currents(u):
+        """Stage 2 at ln ρ = u: (k, se_k, f_r, se_fr, determined)."""
+        if s.current is None:
+            return 1.0, math.nan, fr0, math.nan, False
+        tau, load = spl_tau(u), spl_load(u)
+        sg, meas = s.sgn[mask], s.current[mask]
+        mo = vehicle.motor
+        kt = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
+        r = vehicle.geometry.wheel_radius
+
+        def cur_res(p):
+            return (np.abs(p[0] * tau + p[1] * r * load * sg) / kt - meas).ravel()
+
+        sol = least_squares(cur_res, [1.0, fr0], bounds=([0.02, 0.0], [10.0, 1.0]))
+        rr = sol.fun
+        s2i = float(rr @ rr) / max(len(rr) - 2, 1)
+        try:
+            cov = (np.linalg.inv(sol.jac.T @ sol.jac) * s2i * autocorrelation_inflation(rr))
+            se = (float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1])))
+        except np.linalg.LinAlgError:
+            se = (math.inf, math.inf)
+        return float(sol.x[0]), se[0], float(sol.x[1]), se[1], True
+
+    k, se_k, fr, se_fr, determined = currents(u_hat)
     res = spl_wz(u_hat) - y
+    if polish:
+        # Gauss–Newton steps on ln ρ from true simulations of the vehicle as fitted so far
+        # (µx = k µx0 and f_r from the currents): the grid ran at the start vehicle's µx,
+        # and µx sets the yaw transients' speed, so the grid's ρ is biased where the logs
+        # hold transients; each step also corrects the spline's interpolation error
+        wins = [w for (i, w) in s.windows if i in runs]
+        for _ in range(POLISH_STEPS):
+            veh = _with(vehicle, math.exp(u_hat), k * mu0, fr)
+            res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
+            jac = spl_wz(u_hat, 1)
+            step = -float(jac @ res) / float(jac @ jac) if jac @ jac > 0 else 0.0
+            u_hat = float(np.clip(u_hat + step, lg[0], lg[-1]))
+            k, se_k, fr, se_fr, determined = currents(u_hat)
+        veh = _with(vehicle, math.exp(u_hat), k * mu0, fr)
+        res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
+    jac = spl_wz(u_hat, 1)
     n = len(y)
     s2 = float(res @ res) / max(n - 1, 1)
     jj = float(jac @ jac)
@@ -303,34 +340,9 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         notes.append(f"µy/µx = {rho:.3g} is at the edge of the grid "
                      f"[{RHO_GRID[0]:g}, {RHO_GRID[-1]:g}]: the contact law cannot turn the "
                      "robot as little (or as much) as the gyro says")
-    mu0 = vehicle.tyre.friction_coefficient
-    fr0 = vehicle.tyre.rolling_resistance
-    k, se_k, fr, se_fr, determined = 1.0, math.nan, fr0, math.nan, False
-    if s.current is not None:
-        tau = CubicSpline(lg, s.grid_tau[:, mask], axis=0)(u_hat)
-        load = CubicSpline(lg, s.grid_load[:, mask], axis=0)(u_hat)
-        sg, meas = s.sgn[mask], s.current[mask]
-        mo = vehicle.motor
-        kt = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
-        r = vehicle.geometry.wheel_radius
-
-        def cur_res(p):
-            return (np.abs(p[0] * tau + p[1] * r * load * sg) / kt - meas).ravel()
-
-        sol = least_squares(cur_res, [1.0, fr0], bounds=([0.02, 0.0], [10.0, 1.0]))
-        k, fr = map(float, sol.x)
-        rr = sol.fun
-        s2i = float(rr @ rr) / max(len(rr) - 2, 1)
-        infl = autocorrelation_inflation(rr)
-        try:
-            cov = np.linalg.inv(sol.jac.T @ sol.jac) * s2i * infl
-            se_k, se_fr = float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1]))
-        except np.linalg.LinAlgError:
-            se_k = se_fr = math.inf
-        determined = True
-        if fr < 1e-6:
-            notes.append("f_r is at its lower bound 0: the currents do not tell rolling "
-                         "resistance from the friction scale on these runs (see the CIs)")
+    if determined and fr < 1e-6:
+        notes.append("f_r is at its lower bound 0: the currents do not tell rolling "
+                     "resistance from the friction scale on these runs (see the CIs)")
     mu_x = k * mu0
     se_mux = se_k * mu0 if determined else math.nan
     mu_y = rho * mu_x
@@ -350,7 +362,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     return TerrainFit(
         vehicle=fitted, runs=names or [str(i) for i in runs], parameters=params,
         chi=Estimate(chi, se_chi), ticks=n, at_bound=at_bound, notes=notes,
-        rmse={"model": rmse(spl_wz(u_hat), y), "differential_drive": rmse(s.dd[mask], y),
+        rmse={"model": rmse(res + y, y), "differential_drive": rmse(s.dd[mask], y),
               "constant_icr": rmse(chi * s.dd[mask], y)})
 
 
