@@ -6,7 +6,11 @@ What the logs determine (prescribed-speed replay, :mod:`skidsteer.logs.replay`):
   lateral to the longitudinal friction coefficient (anisotropic Coulomb contact: the tyre
   forces are ``µ N`` times a function of the slip *direction*, so scaling both coefficients
   scales every force and leaves the steady turning kinematics unchanged; only transients
-  shorter than the log interval move, ``v/(µ g)`` ≈ 0.05 s);
+  shorter than the log interval move, ``v/(µ g)`` ≈ 0.05 s). The steady yaw rate is then
+  ``χ(ρ) (v_R − v_L)/t`` at every turn ratio: adding one speed to ``v_x`` and both rim speeds
+  changes no slip (derivation in docs/logs.md, checked in tests/test_logs.py), so on
+  prescribed-speed logs this model can differ from the constant-χ baseline only through
+  transients and the window's initial state;
 * the **motor currents** follow the side torques, which scale with ``µ_x`` at fixed ``ρ``
   (factor ``k = µ_x/µ_x0``), plus the rolling-resistance moment ``f_r N r`` (which also
   absorbs the drivetrain's no-load loss).
@@ -18,13 +22,17 @@ So the fit runs in two stages, each a least-squares problem with its own residua
    rates are interpolated between grid points by a cubic spline in ``ln ρ`` and the sum of
    squared yaw-rate errors is minimised over ``ln ρ`` (bounded, grid then
    ``scipy.optimize.minimize_scalar``). One simulation set per grid point serves every
-   fold of the cross-validation. ``polish`` adds one Gauss–Newton step from a true
-   simulation at the estimate.
+   fold of the cross-validation.
 2. ``(k, f_r)`` from the currents by ``scipy.optimize.least_squares`` on
    ``|k τ₀ + f_r r N sgn v| / (n K_t G) − |i_logged|`` with ``τ₀, N`` the stage-1 torques
    and side loads at the fitted ``ρ``. The additive form is how the rolling-resistance
    moment enters the wheel balance (:mod:`skidsteer.models.slip`); whatever the model does, every
    RMSE reported here comes from a fresh simulation of the fitted vehicle.
+3. ``polish``: :data:`POLISH_STEPS` Gauss–Newton steps on ``ln ρ`` (spline Jacobian), each
+   from a true simulation of the vehicle as fitted so far (``µ_x = k µ_x0`` and ``f_r``), then
+   stage 2 again. The grid runs at the start vehicle's µ_x, and µ_x sets how fast the yaw
+   transients are, so without this step ρ is biased wherever the logs hold transients (in
+   the round trip, 0.709 for a true 0.700).
 
 Confidence intervals: ``1.96 σ`` with ``σ² = s² (JᵀJ)⁻¹`` (Gauss–Newton covariance at the
 optimum, ``s²`` the residual variance) inflated by ``(1 + ρ₁)/(1 − ρ₁)`` for the residuals'
