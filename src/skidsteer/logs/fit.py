@@ -6,7 +6,11 @@ What the logs determine (prescribed-speed replay, :mod:`skidsteer.logs.replay`):
   lateral to the longitudinal friction coefficient (anisotropic Coulomb contact: the tyre
   forces are ``µ N`` times a function of the slip *direction*, so scaling both coefficients
   scales every force and leaves the steady turning kinematics unchanged; only transients
-  shorter than the log interval move, ``v/(µ g)`` ≈ 0.05 s);
+  shorter than the log interval move, ``v/(µ g)`` ≈ 0.05 s). The steady yaw rate is then
+  ``χ(ρ) (v_R − v_L)/t`` at every turn ratio: adding one speed to ``v_x`` and both rim speeds
+  changes no slip (derivation in docs/logs.md, checked in tests/test_logs.py), so on
+  prescribed-speed logs this model can differ from the constant-χ baseline only through
+  transients and the window's initial state;
 * the **motor currents** follow the side torques, which scale with ``µ_x`` at fixed ``ρ``
   (factor ``k = µ_x/µ_x0``), plus the rolling-resistance moment ``f_r N r`` (which also
   absorbs the drivetrain's no-load loss).
@@ -18,13 +22,17 @@ So the fit runs in two stages, each a least-squares problem with its own residua
    rates are interpolated between grid points by a cubic spline in ``ln ρ`` and the sum of
    squared yaw-rate errors is minimised over ``ln ρ`` (bounded, grid then
    ``scipy.optimize.minimize_scalar``). One simulation set per grid point serves every
-   fold of the cross-validation. ``polish`` adds one Gauss–Newton step from a true
-   simulation at the estimate.
+   fold of the cross-validation.
 2. ``(k, f_r)`` from the currents by ``scipy.optimize.least_squares`` on
    ``|k τ₀ + f_r r N sgn v| / (n K_t G) − |i_logged|`` with ``τ₀, N`` the stage-1 torques
    and side loads at the fitted ``ρ``. The additive form is how the rolling-resistance
    moment enters the wheel balance (:mod:`skidsteer.models.slip`); whatever the model does, every
    RMSE reported here comes from a fresh simulation of the fitted vehicle.
+3. ``polish``: :data:`POLISH_STEPS` Gauss–Newton steps on ``ln ρ`` (spline Jacobian), each
+   from a true simulation of the vehicle as fitted so far (``µ_x = k µ_x0`` and ``f_r``), then
+   stage 2 again. The grid runs at the start vehicle's µ_x, and µ_x sets how fast the yaw
+   transients are, so without this step ρ is biased wherever the logs hold transients (in
+   the round trip, 0.709 for a true 0.700).
 
 Confidence intervals: ``1.96 σ`` with ``σ² = s² (JᵀJ)⁻¹`` (Gauss–Newton covariance at the
 optimum, ``s²`` the residual variance) inflated by ``(1 + ρ₁)/(1 − ρ₁)`` for the residuals'
@@ -46,14 +54,27 @@ from .drivelog import DriveLog
 from .replay import (
     DEFAULT_WINDOW,
     autocorrelation_inflation,
+    default_backend,
     differential_drive,
     replay_window,
     rmse,
     windows,
 )
 
-RHO_GRID = np.geomspace(0.1, 4.0, 8)
-"""Grid of µ_y/µ_x on which every window is simulated (log-spaced, 1.69× apart)."""
+RHO_GRID = np.geomspace(0.1, 8.0, 16)
+"""Grid of µ_y/µ_x on which every window is simulated (log-spaced, 1.34× apart; the upper
+end reaches the steering efficiency of about 0.03 that snow shows spinning in place)."""
+
+LAWS: tuple[tuple[str, float | None], ...] = (("anisotropic", None),)
+"""Contact laws fitted per terrain, ``(law, shear modulus K in m)``
+(:mod:`skidsteer.friction`); with several, each law's µy/µx is fitted and the law with the
+smallest training yaw-rate error is kept (:func:`fit_laws`). The default is the anisotropic
+Coulomb law alone: choosing among it and the shear-displacement law at K = 0.005, 0.015 and
+0.04 m lowered the training error but raised the held-out error on BorealTC (ICE 0.96 -> 1.03
+of the constant-χ baseline's, ASPHALT 1.00 -> 1.02; docs/logs.md, ``benchmarks/logs_laws.py``)."""
+
+POLISH_STEPS = 2
+"""Gauss–Newton steps on µy/µx from true simulations when a fit is polished."""
 
 DEFAULT_MAX_WINDOWS = 3
 """Windows per run used by fit and cross-validation (spread over the run)."""
@@ -111,6 +132,52 @@ def _with(vehicle: Vehicle, rho: float, mu_x: float | None = None,
     if fr is not None:
         ch["tyre.rolling_resistance"] = float(fr)
     return vehicle.with_changes(**ch)
+
+
+def law_vehicle(vehicle: Vehicle, law: str, shear_modulus: float | None) -> Vehicle:
+    """``vehicle`` with contact ``law`` (and ``K``, m, for the shear-displacement law)."""
+    ch: dict = {"contact.law": law}
+    if shear_modulus is not None:
+        ch["contact.shear_modulus"] = float(shear_modulus)
+    return vehicle.with_changes(**ch)
+
+
+def law_label(law: str, shear_modulus: float | None) -> str:
+    return law if shear_modulus is None else f"{law} K={shear_modulus:g} m"
+
+
+def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
+                  laws: tuple[tuple[str, float | None], ...] = LAWS,
+                  window: float = DEFAULT_WINDOW, max_windows: int | None = DEFAULT_MAX_WINDOWS,
+                  progress: Callable[[str], None] | None = None) -> dict[tuple, Samples]:
+    """:func:`simulate_grid` for every contact law of ``laws``."""
+    vehicle = _base(vehicle)
+    if not laws:
+        raise ParameterError("laws: at least one (law, shear_modulus) pair is needed")
+    out = {}
+    for law, k in laws:
+        if progress:
+            progress(f"  contact law {law_label(law, k)}")
+        out[(law, k)] = simulate_grid(law_vehicle(vehicle, law, k), logs, window=window,
+                                      max_windows=max_windows, progress=progress)
+    return out
+
+
+def fit_laws(vehicle: Vehicle, grids: dict[tuple, Samples], train: np.ndarray | None = None,
+             names: list[str] | None = None, polish: bool = False) -> TerrainFit:
+    """:func:`fit_samples` for every law of ``grids`` (from :func:`simulate_laws`); the one
+    with the smallest training yaw-rate RMSE is returned (then polished), with every law's
+    training RMSE in ``law_rmse``."""
+    vehicle = _base(vehicle)
+    fits = {key: fit_samples(law_vehicle(vehicle, *key), s, train=train, names=names)
+            for key, s in grids.items()}
+    best = min(fits, key=lambda key: fits[key].rmse["model"])
+    fit = (fit_samples(law_vehicle(vehicle, *best), grids[best], train=train, names=names,
+                       polish=True) if polish else fits[best])
+    fit.law = law_label(*best)
+    fit.shear_modulus = best[1]
+    fit.law_rmse = {law_label(*key): f.rmse["model"] for key, f in fits.items()}
+    return fit
 
 
 def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
@@ -174,9 +241,15 @@ class TerrainFit:
     ticks: int
     at_bound: bool = False
     notes: list[str] = field(default_factory=list)
+    law: str = ""
+    shear_modulus: float | None = None
+    law_rmse: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {"vehicle": self.vehicle.name, "runs": self.runs, "ticks": self.ticks,
+                "contact_law": self.law or self.vehicle.contact.law,
+                "shear_modulus": self.shear_modulus,
+                "in_sample_yaw_rate_rmse_per_law": self.law_rmse,
                 "parameters": {k: v.to_dict() for k, v in self.parameters.items()},
                 "constant_icr_chi": self.chi.to_dict(), "in_sample_yaw_rate_rmse": self.rmse,
                 "ratio_at_grid_bound": self.at_bound, "notes": self.notes}
@@ -189,6 +262,9 @@ class TerrainFit:
             lines.append(f"  {k:30s} {e.value:8.4f}  95% CI [{lo:.4f}, {hi:.4f}] {e.unit}{tag}")
         lines.append("  in-sample yaw-rate RMSE (rad/s): " + ", ".join(
             f"{k} {v:.4f}" for k, v in self.rmse.items()))
+        if self.law_rmse:
+            lines.append(f"  contact law {self.law} (in-sample yaw-rate RMSE of each law: "
+                         + ", ".join(f"{k} {v:.4f}" for k, v in self.law_rmse.items()) + ")")
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -215,17 +291,53 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     a, b = fine[max(j - 1, 0)], fine[min(j + 1, len(fine) - 1)]
     u_hat = float(minimize_scalar(sse, bounds=(a, b), method="bounded",
                                   options={"xatol": 1e-5}).x)
-    notes = []
-    if polish:
-        # one Gauss–Newton step from a true simulation (corrects the spline's error)
-        wins = [w for (i, w) in s.windows if i in runs]
-        veh = _with(vehicle, math.exp(u_hat), fr=0.0)
-        pred = np.concatenate([replay_window(veh, w).wz for w in wins])
-        jac = spl_wz(u_hat, 1)
-        step = -float(jac @ (pred - y)) / float(jac @ jac) if jac @ jac > 0 else 0.0
-        u_hat = float(np.clip(u_hat + step, lg[0], lg[-1]))
-    jac = spl_wz(u_hat, 1)
+    notes: list[str] = []
+    mu0 = vehicle.tyre.friction_coefficient
+    fr0 = vehicle.tyre.rolling_resistance
+    spl_tau = CubicSpline(lg, s.grid_tau[:, mask], axis=0)
+    spl_load = CubicSpline(lg, s.grid_load[:, mask], axis=0)
+
+    def currents(u):
+        """Stage 2 at ln ρ = u: (k, se_k, f_r, se_fr, determined)."""
+        if s.current is None:
+            return 1.0, math.nan, fr0, math.nan, False
+        tau, load = spl_tau(u), spl_load(u)
+        sg, meas = s.sgn[mask], s.current[mask]
+        mo = vehicle.motor
+        kt = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
+        r = vehicle.geometry.wheel_radius
+
+        def cur_res(p):
+            return (np.abs(p[0] * tau + p[1] * r * load * sg) / kt - meas).ravel()
+
+        sol = least_squares(cur_res, [1.0, fr0], bounds=([0.02, 0.0], [10.0, 1.0]))
+        rr = sol.fun
+        s2i = float(rr @ rr) / max(len(rr) - 2, 1)
+        try:
+            cov = (np.linalg.inv(sol.jac.T @ sol.jac) * s2i * autocorrelation_inflation(rr))
+            se = (float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1])))
+        except np.linalg.LinAlgError:
+            se = (math.inf, math.inf)
+        return float(sol.x[0]), se[0], float(sol.x[1]), se[1], True
+
+    k, se_k, fr, se_fr, determined = currents(u_hat)
     res = spl_wz(u_hat) - y
+    if polish:
+        # Gauss–Newton steps on ln ρ from true simulations of the vehicle as fitted so far
+        # (µx = k µx0 and f_r from the currents): the grid ran at the start vehicle's µx,
+        # and µx sets the yaw transients' speed, so the grid's ρ is biased where the logs
+        # hold transients; each step also corrects the spline's interpolation error
+        wins = [w for (i, w) in s.windows if i in runs]
+        for _ in range(POLISH_STEPS):
+            veh = _with(vehicle, math.exp(u_hat), k * mu0, fr)
+            res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
+            jac = spl_wz(u_hat, 1)
+            step = -float(jac @ res) / float(jac @ jac) if jac @ jac > 0 else 0.0
+            u_hat = float(np.clip(u_hat + step, lg[0], lg[-1]))
+            k, se_k, fr, se_fr, determined = currents(u_hat)
+        veh = _with(vehicle, math.exp(u_hat), k * mu0, fr)
+        res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
+    jac = spl_wz(u_hat, 1)
     n = len(y)
     s2 = float(res @ res) / max(n - 1, 1)
     jj = float(jac @ jac)
@@ -236,34 +348,9 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         notes.append(f"µy/µx = {rho:.3g} is at the edge of the grid "
                      f"[{RHO_GRID[0]:g}, {RHO_GRID[-1]:g}]: the contact law cannot turn the "
                      "robot as little (or as much) as the gyro says")
-    mu0 = vehicle.tyre.friction_coefficient
-    fr0 = vehicle.tyre.rolling_resistance
-    k, se_k, fr, se_fr, determined = 1.0, math.nan, fr0, math.nan, False
-    if s.current is not None:
-        tau = CubicSpline(lg, s.grid_tau[:, mask], axis=0)(u_hat)
-        load = CubicSpline(lg, s.grid_load[:, mask], axis=0)(u_hat)
-        sg, meas = s.sgn[mask], s.current[mask]
-        mo = vehicle.motor
-        kt = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
-        r = vehicle.geometry.wheel_radius
-
-        def cur_res(p):
-            return (np.abs(p[0] * tau + p[1] * r * load * sg) / kt - meas).ravel()
-
-        sol = least_squares(cur_res, [1.0, fr0], bounds=([0.02, 0.0], [10.0, 1.0]))
-        k, fr = map(float, sol.x)
-        rr = sol.fun
-        s2i = float(rr @ rr) / max(len(rr) - 2, 1)
-        infl = autocorrelation_inflation(rr)
-        try:
-            cov = np.linalg.inv(sol.jac.T @ sol.jac) * s2i * infl
-            se_k, se_fr = float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1]))
-        except np.linalg.LinAlgError:
-            se_k = se_fr = math.inf
-        determined = True
-        if fr < 1e-6:
-            notes.append("f_r is at its lower bound 0: the currents do not tell rolling "
-                         "resistance from the friction scale on these runs (see the CIs)")
+    if determined and fr < 1e-6:
+        notes.append("f_r is at its lower bound 0: the currents do not tell rolling "
+                     "resistance from the friction scale on these runs (see the CIs)")
     mu_x = k * mu0
     se_mux = se_k * mu0 if determined else math.nan
     mu_y = rho * mu_x
@@ -283,7 +370,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     return TerrainFit(
         vehicle=fitted, runs=names or [str(i) for i in runs], parameters=params,
         chi=Estimate(chi, se_chi), ticks=n, at_bound=at_bound, notes=notes,
-        rmse={"model": rmse(spl_wz(u_hat), y), "differential_drive": rmse(s.dd[mask], y),
+        rmse={"model": rmse(res + y, y), "differential_drive": rmse(s.dd[mask], y),
               "constant_icr": rmse(chi * s.dd[mask], y)})
 
 
@@ -301,10 +388,13 @@ def fit_steering_efficiency_ticks(dd: np.ndarray, wz: np.ndarray) -> tuple[float
 
 def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
              max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
+             laws: tuple[tuple[str, float | None], ...] = LAWS,
              progress: Callable[[str], None] | None = None) -> TerrainFit:
-    """Fit ``vehicle`` to ``logs`` (one terrain). See the module docstring."""
-    s = simulate_grid(vehicle, logs, window=window, max_windows=max_windows, progress=progress)
-    return fit_samples(vehicle, s, names=[log.name for log in logs], polish=polish)
+    """Fit ``vehicle`` to ``logs`` (one terrain), choosing the contact law among ``laws``.
+    See the module docstring."""
+    grids = simulate_laws(vehicle, logs, laws=laws, window=window, max_windows=max_windows,
+                          progress=progress)
+    return fit_laws(vehicle, grids, names=[log.name for log in logs], polish=polish)
 
 
 # --------------------------------------------------------------------------------------------
@@ -412,6 +502,8 @@ class CrossValidation:
                           for f in self.fits])
             out[k] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1
                       else 0.0, "min": float(v.min()), "max": float(v.max())}
+        laws = [f.law for f in self.fits]
+        out["contact_law"] = {law: laws.count(law) for law in dict.fromkeys(laws)}
         return out
 
     def to_dict(self) -> dict:
@@ -420,31 +512,37 @@ class CrossValidation:
 
 
 def crossval(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
-             max_windows: int | None = DEFAULT_MAX_WINDOWS,
+             max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
+             laws: tuple[tuple[str, float | None], ...] = LAWS,
              progress: Callable[[str], None] | None = None) -> CrossValidation:
-    """Leave one run out: fit on the others (stage 1 from the shared grid simulations),
-    predict the held-out run with a fresh simulation of the fitted vehicle."""
+    """Leave one run out: fit on the others (stage 1 from the shared grid simulations, then
+    ``polish``'s Gauss–Newton step from a true simulation of the training windows), predict
+    the held-out run with a fresh simulation of the fitted vehicle."""
     if len(logs) < 2:
         raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
     terrain = logs[0].terrain or "?"
     say = progress or (lambda msg: None)
-    say(f"{terrain}: {len(logs)} runs, simulating the µy/µx grid")
-    s = simulate_grid(vehicle, logs, window=window, max_windows=max_windows, progress=progress)
+    say(f"{terrain}: {len(logs)} runs, simulating the µy/µx grid of {len(laws)} contact "
+        f"law(s) (backend {default_backend()})")
+    grids = simulate_laws(vehicle, logs, laws=laws, window=window, max_windows=max_windows,
+                          progress=progress)
     folds, fits, preds = [], [], []
     for i, log in enumerate(logs):
         train = [j for j in range(len(logs)) if j != i]
-        fit = fit_samples(vehicle, s, train=train, names=[logs[j].name for j in train])
+        fit = fit_laws(vehicle, grids, train=train, names=[logs[j].name for j in train],
+                       polish=polish)
         pred = predict(fit.vehicle, log, fit.chi.value, window=window, max_windows=max_windows)
         sc = pred.scores()
         sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
         sc["constant_icr_chi"] = fit.chi.to_dict()
+        sc["contact_law"] = fit.law
         folds.append(sc)
         fits.append(fit)
         preds.append(pred)
         y = sc["yaw_rate_rmse"]
         say(f"  fold {i + 1}/{len(logs)} held out {log.name}: yaw-rate RMSE model "
             f"{y['model']:.4f}, constant χ {y['constant_icr']:.4f}, differential drive "
-            f"{y['differential_drive']:.4f} rad/s")
+            f"{y['differential_drive']:.4f} rad/s ({fit.law})")
     return CrossValidation(terrain=terrain, folds=folds, fits=fits, predictions=preds)
 
 
@@ -452,6 +550,7 @@ def stderr_progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-__all__ = ["DEFAULT_MAX_WINDOWS", "RHO_GRID", "CrossValidation", "Estimate", "Prediction",
-           "Samples", "TerrainFit", "crossval", "fit_logs", "fit_samples", "predict",
-           "simulate_grid", "stderr_progress"]
+__all__ = ["DEFAULT_MAX_WINDOWS", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
+           "Prediction", "Samples", "TerrainFit", "crossval", "fit_laws", "fit_logs",
+           "fit_samples", "law_label", "law_vehicle", "predict", "simulate_grid",
+           "simulate_laws", "stderr_progress"]
