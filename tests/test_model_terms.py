@@ -67,14 +67,25 @@ def loads(v, gb, ax, ay):
     return np.array([nf * fl, nf * (1 - fl), nr * fl, nr * (1 - fl)])
 
 
-def sliding(v, gb, vx, vy, wz, rims, mux, muy):
+V_MIN = 0.01
+"""m/s: the shear law's regularised rolling speed ``√(v_r² + v_min²)`` (friction module)."""
+
+
+def sliding(v, gb, vx, vy, wz, rims, mux, muy, shear=False):
     """Loads and Coulomb forces of four sliding contacts, the loads' dependence on the forces
-    (through A) solved by plain iteration (a contraction: h µ/L < 1 here)."""
+    (through A) solved by plain iteration (a contraction: h µ/L < 1 here). ``shear``: the
+    Wong–Chiang law instead (Yu et al. 2010; the friction module's derivation): the same
+    direction, magnitude ``1 − (1 − e^(−q))/q`` of the Coulomb force's, with
+    ``q = |sᵢ| l/(K √(uᵢ² + v_min²))`` at the contact's own side's rim speed ``uᵢ``."""
     x, y = geometry(v)
     u = np.array([rims[0], rims[1], rims[0], rims[1]])
     sx, sy = vx - wz * y - u, vy + wz * x
     assert np.all(np.hypot(sx, sy) > 0.05)  # every contact slides, far beyond ε
     unit = -np.array([mux**2 * sx, muy**2 * sy]) / np.hypot(mux * sx, muy * sy)
+    if shear:
+        c = v.contact
+        q = np.hypot(sx, sy) * c.patch_length / (c.shear_modulus * np.sqrt(u**2 + V_MIN**2))
+        unit = unit * (1 - (1 - np.exp(-q)) / q)
     m = v.mass.mass
     n = loads(v, gb, 0.0, 0.0)
     for _ in range(200):
@@ -112,6 +123,8 @@ def low_cg(v):
 
 
 VARIANTS = ["coulomb", "slip-circle", "slip-anisotropic"]
+SLIDING = [*VARIANTS, "slip-shear"]
+"""The shear-displacement law only in sliding tests: it has no stick band (a continuous law)."""
 
 
 CONVERGED = ss.ModelOptions(load_iterations=40)
@@ -127,9 +140,10 @@ def variant(p3at, name, plane=ss.FLAT):
     if name == "coulomb":
         return coulomb, p3at, coulomb.params(p3at, plane, CONVERGED), mu, mu
     law = name.split("-", 1)[1]
-    v = p3at.with_changes(**{"contact.law": "friction-circle" if law == "circle" else law})
-    muy = mu if law == "circle" else v.contact.lateral_friction_coefficient
-    assert muy != mu or law == "circle"  # the preset's lateral µ differs (0.588 vs 0.506)
+    law = {"circle": "friction-circle", "shear": "shear-displacement"}.get(law, law)
+    v = p3at.with_changes(**{"contact.law": law})
+    muy = mu if law == "friction-circle" else v.contact.lateral_friction_coefficient
+    assert muy != mu or law == "friction-circle"  # the preset's lateral µ differs (0.588 vs 0.506)
     return slip, v, slip.params(v, plane, CONVERGED), mu, muy
 
 
@@ -145,7 +159,7 @@ def state(model, v, heading, vx, vy, wz, rims=(0.0, 0.0), integrals=(0.0, 0.0)):
 SLOPED = ss.Plane.from_degrees(12.0, 40.0)
 
 
-@pytest.mark.parametrize("name", VARIANTS)
+@pytest.mark.parametrize("name", SLIDING)
 @pytest.mark.parametrize("plane,heading", [(ss.FLAT, 0.0), (SLOPED, 1.0), (SLOPED, -2.3)])
 @pytest.mark.parametrize("vel", [(0.0, 0.0, 2.0), (0.4, -0.3, 1.2), (-0.5, 0.35, -0.8)])
 def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plane, heading,
@@ -154,7 +168,9 @@ def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plan
     ``(vx − wz yᵢ, vy + wz xᵢ)`` (a ≠ b on the preset: 0.138 vs 0.122 m, so front and rear
     slide at different lateral speeds), its force the Coulomb force on the friction ellipse
     (lengthwise µx = µ of the tyre, sideways µy, the lateral µ of ``[contact]`` for the
-    anisotropic law), its load the product split with the transfer the forces cause, on a
+    anisotropic law; for the shear-displacement law that force times its saturation
+    ``1 − (1 − e^(−q))/q``, ``q = |s| l/(K v_min)`` ≈ 10³ at the held rims' ``u = 0``, so
+    within 0.1 % of it), its load the product split with the transfer the forces cause, on a
     plane at a general uphill azimuth and heading (normal load ``m g cos α``). The
     accelerations are the planar body's equations of motion with Izz (0.4101 kg m², not Ixx
     0.1961); ``(0, 0, 2)`` is a held-wheel spin, which decays at the Coulomb moment
@@ -162,7 +178,7 @@ def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plan
     is ``r X_side`` (no rolling resistance)."""
     model, v, p, mux, muy = variant(p3at, name, plane)
     gb = gravity_body(plane, heading)
-    n, f = sliding(v, gb, *vel, (0.0, 0.0), mux, muy)
+    n, f = sliding(v, gb, *vel, (0.0, 0.0), mux, muy, shear=name == "slip-shear")
     dy, out = model.rhs(state(model, v, heading, *vel), 0.0, 0.0, HOLD, p)
     o = named(out)
     close(wheel(o, "N"), n, ABS_N)
@@ -394,13 +410,16 @@ def test_slip_spinning_wheels_pull_at_mu_g(p3at, name):
     assert dy[7] * r == pytest.approx(du, rel=REL)
 
 
-@pytest.mark.parametrize("name", ["slip-circle", "slip-anisotropic"])
+@pytest.mark.parametrize("name", ["slip-circle", "slip-anisotropic", "slip-shear"])
 @pytest.mark.parametrize("heading,vel", [(1.9, (0.5, 0.3, 0.4)), (-1.2, (0.2, -0.25, -0.6))])
 def test_slip_wheels_spin_against_their_own_sides_load(p3at, name, heading, vel):
     """Slip model on a 15° plane (uphill azimuth 0), the body sliding sideways and turning
     while the rims spin (left 1.2 m/s under 4 N·m, right 0.9 m/s under 2 N·m): the contacts
     slide (forces and loads as in the held-wheel test, with the rims' speeds in the slip),
-    the lateral forces shift load to one side, and each side's wheels obey
+    the lateral forces shift load to one side (the shear-displacement law at each contact's
+    own side's rim speed: ``q = |s| l/(K √(u² + v_min²))`` ≈ 20–40 here, a saturation of
+    0.95–0.98, so a rim speed or slip taken from the wheel on the other side moves the force
+    by 0.1 % and more), and each side's wheels obey
     ``j u̇ = τ_side/r − X_side − fr N_side`` with its own side's tyre forces and load
     (the two sides' loads differ by 10 % and more); the drive torque on the voltage line or
     the command, whichever is less."""
@@ -409,7 +428,7 @@ def test_slip_wheels_spin_against_their_own_sides_load(p3at, name, heading, vel)
     gb = gravity_body(plane, heading)
     mo, r, fr = v.motor, v.geometry.wheel_radius, v.tyre.rolling_resistance
     rims, cmds = (1.2, 0.9), (4.0, 2.0)
-    n, f = sliding(v, gb, *vel, rims, mux, muy)
+    n, f = sliding(v, gb, *vel, rims, mux, muy, shear=name == "slip-shear")
     dy, out = model.rhs(state(model, v, heading, *vel, rims=rims), *cmds, TORQUE, p)
     o = named(out)
     close(wheel(o, "N"), n, ABS_N)
@@ -656,6 +675,196 @@ def test_min_load_ratio_is_the_lightest_raw_load_over_the_normal_weight(p3at, lo
         assert n[2] == pytest.approx(w / 2, rel=REL)
     close(wheel(o, "Fx"), mu * n, ABS_N)
     assert dy[3] == pytest.approx(mu * G, rel=REL)
+
+
+# ---- stick with a small yaw rate: every slip decays, the sums at least weighted norm ---------
+
+def least_norm(caps, rows, rhs):
+    """The ``x`` of least ``Σ xᵢ²/capᵢ`` with ``rows · x = rhs``: stationary Lagrangian,
+    ``2 xᵢ/capᵢ = (rowsᵀ λ)ᵢ``, so ``x = C Rᵀ (R C Rᵀ)⁻¹ rhs`` with ``C = diag(caps)``."""
+    c, rows = np.diag(caps), np.array(rows, dtype=float)
+    return c @ rows.T @ np.linalg.solve(rows @ c @ rows.T, np.array(rhs, dtype=float))
+
+
+def shares(n, xl, xr, yf, yb):
+    """Each side's and axle's force sum shared by its two contacts like their loads (thesis
+    3.1.1), wheels 1..4."""
+    nl, nr, nf, nb = n[0] + n[2], n[1] + n[3], n[0] + n[1], n[2] + n[3]
+    return (np.array([xl * n[0] / nl, xr * n[1] / nr, xl * n[2] / nl, xr * n[3] / nr]),
+            np.array([yf * n[0] / nf, yf * n[1] / nf, yb * n[2] / nb, yb * n[3] / nb]))
+
+
+def assert_stuck_forces_dissipate(v, n, fx, fy, sx, sy, mux, muy, eps):
+    """Precondition of the default decay rate: every slip component within ε (the stick
+    band), every contact inside its friction set and no stuck force doing positive work on
+    its residual slip (otherwise the model raises the decay rate, a case of its own,
+    :func:`test_held_creep_up_a_slope_is_stopped_without_positive_work`)."""
+    assert np.all(np.abs(sx) < eps) and np.all(np.abs(sy) < eps)
+    assert np.all(np.hypot(fx / mux, fy / muy) < n)
+    assert np.all(fx * sx + fy * sy <= 0.0)
+
+
+CIRCLE_STICKS_ON_THE_LATERAL_MU = pytest.mark.xfail(strict=True, reason=(
+    "defect found by this test, reported: the slip model's friction-circle law slides on the "
+    "isotropic µ but its stick split and friction test (contact._stick_prescribed, "
+    "_feasible) take the lateral µ of [contact] (models/slip.params passes it whatever the "
+    "law): the held spin's stuck forces are split 4.6 % off the circle's capacities"))
+
+
+@pytest.mark.parametrize("name", ["coulomb", pytest.param(
+    "slip-circle", marks=CIRCLE_STICKS_ON_THE_LATERAL_MU), "slip-anisotropic"])
+@pytest.mark.parametrize("mode,rim,rel_vx,rel_vy,rel_wz", [
+    (HOLD, 0.0, 0.0, 0.05, 2.0),     # a held spin: slips ±wz t/2 lengthwise, wz a, −wz b sideways
+    (HOLD, 0.0, 0.0, -0.1, -1.6),
+    (HOLD, 0.0, 0.5, 0.0, -1.0),     # creeping forwards while turning: σ_L, σ_R both > 0
+    (SPEED, 0.4, 0.5, 0.05, 1.0),    # rolling at the prescribed 0.4 m/s, turning a little
+    (SPEED, -0.3, -0.5, 0.0, -1.0),
+])
+def test_prescribed_stick_with_a_small_yaw_rate_decays_every_slip(p3at, name, mode, rim,
+                                                                 rel_vx, rel_vy, rel_wz):
+    """Rims held or prescribed at ``u`` on both sides, flat ground, the body within the stick
+    band with a small yaw rate (``vx = u + rel_vx ε``, ``vy = rel_vy ε``, ``wz = rel_wz ε``
+    rad/s, ε the model's band): every slip component (``σ_L,R = vx ∓ wz t/2 − u``,
+    ``σ_f = vy + wz a``, ``σ_b = vy − wz b``) is inside ε, so static friction makes each
+    decay, ``σ̇ = −k σ`` with ``k = 1/τ_s``; with ``u̇ = 0`` that is ``v̇x = −k (vx − u)``,
+    ``v̇y = −k vy``, ``ẇz = −k wz``. The equations of motion then fix three combinations of
+    the four force sums, ``X_L + X_R = m (v̇x − wz vy)``, ``Y_f + Y_b = m (v̇y + wz vx)``,
+    ``(t/2)(X_R − X_L) + a Y_f − b Y_b = Izz ẇz``, and the model takes the sums of least
+    ``Σ sum²/capacity`` (capacities µ N of the side or axle: the thesis's "reactions split
+    like the loads", contact module), each shared like the loads, with the loads from
+    ``A = (v̇x − wz vy, v̇y + wz vx)``. The brakes' or drives' torque per side is
+    ``r X_side`` (held: locked wheels do not roll) or ``r (X_side + fr N_side sign u)``;
+    prescribed rims do not accelerate, no PI integral runs and no motor current is modelled
+    (NaN). Tolerances: module docstring (no iteration enters: the slip rows are exact)."""
+    model, v, p, mux, muy = variant(p3at, name)
+    eps, k = p.eps, p.k_stick
+    vx, vy, wz = rim + rel_vx * eps, rel_vy * eps, rel_wz * eps
+    x, y = geometry(v)
+    a, b, ht = x[0], -x[2], y[0]
+    m, izz, r, fr = v.mass.mass, v.mass.izz, v.geometry.wheel_radius, v.tyre.rolling_resistance
+    acc = (-k * (vx - rim), -k * vy, -k * wz)
+    ax, ay = acc[0] - wz * vy, acc[1] + wz * vx
+    n = loads(v, gravity_body(ss.FLAT, 0.0), ax, ay)
+    nl, nr, nf, nb = n[0] + n[2], n[1] + n[3], n[0] + n[1], n[2] + n[3]
+    sums = least_norm((mux * nl, mux * nr, muy * nf, muy * nb),
+                      [(1, 1, 0, 0), (0, 0, 1, 1), (-ht, ht, a, -b)],
+                      (m * ax, m * ay, izz * acc[2]))
+    fx, fy = shares(n, *sums)
+    sx, sy = vx - wz * y - rim, vy + wz * x
+    assert_stuck_forces_dissipate(v, n, fx, fy, sx, sy, mux, muy, eps)
+    dy, out = model.rhs(state(model, v, 0.0, vx, vy, wz, rims=(rim, rim)), rim, rim, mode, p)
+    o = named(out)
+    assert o["stuck"] == 1.0
+    close(dy[3:6], acc, ABS_A)
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), fx, ABS_N)
+    close(wheel(o, "Fy"), fy, ABS_N)
+    roll = fr * math.copysign(1.0, rim) if mode == SPEED else 0.0
+    assert o["tau_left"] == pytest.approx(r * (sums[0] + roll * nl), rel=REL, abs=ABS_N)
+    assert o["tau_right"] == pytest.approx(r * (sums[1] + roll * nr), rel=REL, abs=ABS_N)
+    assert (o["rim_left"], o["rim_right"]) == (rim, rim)
+    assert o["slip_left"] == pytest.approx(vx - wz * ht - rim, rel=REL, abs=1e-15)
+    assert o["slip_right"] == pytest.approx(vx + wz * ht - rim, rel=REL, abs=1e-15)
+    assert math.isnan(o["current_left"]) and math.isnan(o["current_right"])
+    assert o["min_load_ratio"] == pytest.approx(n.min() / (m * G), rel=REL)
+    assert tuple(dy[6:]) == ((0.0,) * 4 if model is slip else (0.0, 0.0))
+
+
+@pytest.mark.parametrize("tl,tr,rel_vy,rel_wz", [
+    (3.0, 1.0, 0.05, -2.0),    # left pushes harder: the lateral sticks hold the turn-right moment
+    (-0.5, 2.0, -0.1, 2.5),
+])
+def test_coulomb_rolling_stick_with_a_small_yaw_rate(p3at, tl, tr, rel_vy, rel_wz):
+    """Coulomb model (massless wheels), flat ground, rolling at 0.5 m/s with side torques
+    ``τ_L ≠ τ_R`` inside the envelope and the friction limit, the body turning a little
+    (``vy = rel_vy ε``, ``wz = rel_wz ε`` rad/s): the wheels roll without slip
+    (``u = vx ∓ wz t/2``, the thesis's rolling), the lateral slips decay, ``v̇y = −k vy``,
+    ``ẇz = −k wz``; each side's force balance (massless) gives ``X_side = τ/r − fr N_side``
+    (both rims ≫ ε: kinetic rolling resistance), so, with ``N_L + N_R = m g``,
+    ``m (v̇x − wz vy) = (τ_L + τ_R)/r − fr m g``. The lateral sums follow from the y and yaw
+    equations, ``Y_f + Y_b = m (v̇y + wz vx)``,
+    ``a Y_f − b Y_b = Izz ẇz + (t/2)(X_L − X_R)``; loads from
+    ``A = (v̇x − wz vy, v̇y + wz vx)`` (the centripetal ``wz vx`` moves load sideways), shares
+    like the loads. The envelope passes the commands (``τ_max (1 − u/v₀) ≈ 5`` N·m), no PI
+    integral runs, no current is modelled (NaN). Tolerances: module docstring."""
+    model, v, p, mu, _ = variant(p3at, "coulomb")
+    eps, k = p.eps, p.k_stick
+    vx, vy, wz = 0.5, rel_vy * eps, rel_wz * eps
+    x, y = geometry(v)
+    a, b, ht = x[0], -x[2], y[0]
+    m, izz, r, fr = v.mass.mass, v.mass.izz, v.geometry.wheel_radius, v.tyre.rolling_resistance
+    dvy, dwz = -k * vy, -k * wz
+    dvx = wz * vy + (tl + tr) / (m * r) - fr * G
+    ax, ay = dvx - wz * vy, dvy + wz * vx
+    n = loads(v, gravity_body(ss.FLAT, 0.0), ax, ay)
+    nl, nr = n[0] + n[2], n[1] + n[3]
+    xl, xr = tl / r - fr * nl, tr / r - fr * nr
+    yf, yb = np.linalg.solve([[1.0, 1.0], [a, -b]], [m * ay, izz * dwz + ht * (xl - xr)])
+    fx, fy = shares(n, xl, xr, yf, yb)
+    assert_stuck_forces_dissipate(v, n, fx, fy, np.zeros(4), vy + wz * x, mu, mu, eps)
+    dy, out = model.rhs(state(model, v, 0.0, vx, vy, wz), tl, tr, TORQUE, p)
+    o = named(out)
+    assert o["stuck"] == 1.0
+    close(dy[3:6], (dvx, dvy, dwz), ABS_A)
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), fx, ABS_N)
+    close(wheel(o, "Fy"), fy, ABS_N)
+    assert (o["tau_left"], o["tau_right"]) == (tl, tr)
+    assert o["rim_left"] == pytest.approx(vx - wz * ht, rel=1e-15)
+    assert o["rim_right"] == pytest.approx(vx + wz * ht, rel=1e-15)
+    assert (o["slip_left"], o["slip_right"]) == (0.0, 0.0)
+    assert math.isnan(o["current_left"]) and math.isnan(o["current_right"])
+    assert o["min_load_ratio"] == pytest.approx(n.min() / (m * G), rel=REL)
+    assert tuple(dy[6:]) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("tl,tr,rel_vx,rel_vy,rel_wz", [
+    (0.0, 0.0, 0.0, 0.0, 2.0),     # a parked robot's spin creep
+    (-0.2, 0.3, -0.02, 0.05, 1.5),  # under small torques, creeping in all three
+])
+def test_coulomb_parked_stick_with_a_small_yaw_rate(p3at, tl, tr, rel_vx, rel_vy, rel_wz):
+    """Coulomb model parked on flat ground (both rolling rim speeds ``vx ∓ wz t/2`` inside
+    ε), small side torques, the body creeping (``vx = rel_vx ε``, ``vy = rel_vy ε``,
+    ``wz = rel_wz ε`` rad/s): the rotation sticks too, so every velocity decays,
+    ``v̇ = −k v``, and the rolling resistance is static. Six unknowns (``X_L, X_R, Y_f, Y_b,
+    ρ_L, ρ_R``) meet five equations: the body's three, ``X_L + X_R = m (v̇x − wz vy)``,
+    ``Y_f + Y_b = m (v̇y + wz vx)``, ``(t/2)(X_R − X_L) + a Y_f − b Y_b = Izz ẇz``, and each
+    massless side's balance ``X_side + ρ_side = τ_side/r``; the model takes the solution of
+    least ``Σ X²/µN_side + Y²/µN_axle + ρ²/(fr N_side)`` (contact module, :func:`least_norm`
+    here), shares like the loads, loads from ``A = (v̇x − wz vy, v̇y + wz vx)``. Preconditions
+    asserted: within friction and ``|ρ| ≤ fr N_side``, and no stuck element doing positive
+    work (``ρ u ≥ 0``). Tolerances: module docstring."""
+    model, v, p, mu, _ = variant(p3at, "coulomb")
+    eps, k = p.eps, p.k_stick
+    vx, vy, wz = rel_vx * eps, rel_vy * eps, rel_wz * eps
+    x, y = geometry(v)
+    a, b, ht = x[0], -x[2], y[0]
+    m, izz, r, fr = v.mass.mass, v.mass.izz, v.geometry.wheel_radius, v.tyre.rolling_resistance
+    acc = (-k * vx, -k * vy, -k * wz)
+    ax, ay = acc[0] - wz * vy, acc[1] + wz * vx
+    n = loads(v, gravity_body(ss.FLAT, 0.0), ax, ay)
+    nl, nr, nf, nb = n[0] + n[2], n[1] + n[3], n[0] + n[1], n[2] + n[3]
+    xl, xr, yf, yb, rho_l, rho_r = least_norm(
+        (mu * nl, mu * nr, mu * nf, mu * nb, fr * nl, fr * nr),
+        [(1, 1, 0, 0, 0, 0), (0, 0, 1, 1, 0, 0), (-ht, ht, a, -b, 0, 0), (1, 0, 0, 0, 1, 0),
+         (0, 1, 0, 0, 0, 1)],
+        (m * ax, m * ay, izz * acc[2], tl / r, tr / r))
+    ul, ur = vx - wz * ht, vx + wz * ht
+    assert abs(ul) < eps and abs(ur) < eps
+    assert abs(rho_l) <= fr * nl and abs(rho_r) <= fr * nr
+    assert rho_l * ul >= 0.0 and rho_r * ur >= 0.0
+    fx, fy = shares(n, xl, xr, yf, yb)
+    assert_stuck_forces_dissipate(v, n, fx, fy, np.zeros(4), vy + wz * x, mu, mu, eps)
+    dy, out = model.rhs(state(model, v, 0.0, vx, vy, wz), tl, tr, TORQUE, p)
+    o = named(out)
+    assert o["stuck"] == 1.0
+    close(dy[3:6], acc, ABS_A)
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), fx, ABS_N)
+    close(wheel(o, "Fy"), fy, ABS_N)
+    assert (o["tau_left"], o["tau_right"]) == (tl, tr)
+    assert (o["rim_left"], o["rim_right"]) == (ul, ur)
+    assert tuple(dy[6:]) == (0.0, 0.0)
 
 
 # ---- the models' plumbing: parameters, start state, modes -------------------------------------
