@@ -174,8 +174,9 @@ def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plan
     plane at a general uphill azimuth and heading (normal load ``m g cos α``). The
     accelerations are the planar body's equations of motion with Izz (0.4101 kg m², not Ixx
     0.1961); ``(0, 0, 2)`` is a held-wheel spin, which decays at the Coulomb moment
-    ``Σ µNᵢ |rᵢ|`` over Izz on flat ground (isotropic friction). Locked wheels do not roll, so the brakes' torque
-    is ``r X_side`` (no rolling resistance)."""
+    ``Σ µNᵢ |rᵢ|`` over Izz on flat ground (isotropic friction). Locked wheels do not roll,
+    so the brakes' torque is ``r X_side`` (no rolling resistance); the outputs report rims
+    at 0, slips ``vx ∓ wz t/2``, no motor current (NaN) and no PI integral running."""
     model, v, p, mux, muy = variant(p3at, name, plane)
     gb = gravity_body(plane, heading)
     n, f = sliding(v, gb, *vel, (0.0, 0.0), mux, muy, shear=name == "slip-shear")
@@ -196,8 +197,13 @@ def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plan
     assert o["tau_left"] == pytest.approx(r * (f[0][0] + f[0][2]), rel=REL, abs=ABS_N)
     assert o["tau_right"] == pytest.approx(r * (f[0][1] + f[0][3]), rel=REL, abs=ABS_N)
     assert o["stuck"] == 0.0
-    if model is slip:
-        assert dy[6:8] == (0.0, 0.0)  # held: the rims do not accelerate
+    assert (o["rim_left"], o["rim_right"]) == (0.0, 0.0)
+    ht = v.geometry.track / 2
+    assert o["slip_left"] == pytest.approx(vel[0] - vel[2] * ht, rel=1e-15)
+    assert o["slip_right"] == pytest.approx(vel[0] + vel[2] * ht, rel=1e-15)
+    assert math.isnan(o["current_left"]) and math.isnan(o["current_right"])  # no motor runs
+    # held: the rims do not accelerate and no PI integral runs
+    assert tuple(dy[6:]) == ((0.0,) * 4 if model is slip else (0.0, 0.0))
 
 
 @pytest.mark.parametrize("name", VARIANTS)
@@ -213,6 +219,26 @@ def test_default_load_iterations_are_within_a_thousandth(p3at, name):
     n = wheel(named(model.rhs(y, 0.0, 0.0, HOLD, p)[1]), "N")
     n6 = wheel(named(model.rhs(y, 0.0, 0.0, HOLD, default)[1]), "N")
     np.testing.assert_allclose(n6, n, rtol=1e-3)
+
+
+@pytest.mark.parametrize("name", SLIDING)
+def test_sliding_loads_converge_quadratically(p3at, name):
+    """The sliding loads' fixed point ``A = Σ Nᵢ(A) fᵢ/m`` is solved by Newton steps on the
+    product split (bilinear in ``A``, contact module): from the static split, a held-wheel
+    spin on the 12° plane is converged to round-off in three passes (one pass leaves about
+    5e-4 of the loads, asserted above 1e-4; Newton squares that to 1e-9 and then 1e-18),
+    where plain substitution, contracting by 0.55–0.7 a pass, would keep 0.3–0.5 of the
+    one-pass error two passes later, over 3e-5 of the loads. Tolerance 1e-12 relative: a
+    thousand round-offs, and under 1e-7 of what a first-order step would leave."""
+    model, v, p, _, _ = variant(p3at, name, SLOPED)
+    y = state(model, v, 1.0, 0.0, 0.0, 2.0)
+    n = wheel(named(model.rhs(y, 0.0, 0.0, HOLD, p)[1]), "N")
+    few = model.params(v, SLOPED, ss.ModelOptions(load_iterations=3))
+    one = model.params(v, SLOPED, ss.ModelOptions(load_iterations=1))
+    np.testing.assert_allclose(wheel(named(model.rhs(y, 0.0, 0.0, HOLD, few)[1]), "N"), n,
+                               rtol=1e-12)
+    first = wheel(named(model.rhs(y, 0.0, 0.0, HOLD, one)[1]), "N")
+    assert np.abs(first - n).max() > 1e-4 * n.max()  # the first pass is not yet there
 
 
 @pytest.mark.parametrize("name", VARIANTS)
@@ -612,6 +638,49 @@ def test_coulomb_free_wheels_stand_still_while_their_contacts_skid_sideways(p3at
     else:
         close(wheel(o, "Fx"), 0.0, ABS_N)
         close(wheel(o, "Fy"), -mu * wheel(o, "N"), ABS_N)
+
+
+def sigma(v, eps):
+    """The regularised sign (friction module): ``1.5 s − 0.5 s³``, ``s = v/ε``, inside ε."""
+    s = min(max(v / eps, -1.0), 1.0)
+    return 1.5 * s - 0.5 * s**3
+
+
+@pytest.mark.parametrize("tau,w", [(0.2, 0.5), (-0.3, -0.6)])
+def test_coulomb_side_with_one_contact_inside_the_band_creeps_on_the_smoothed_law(p3at, tau, w):
+    """Coulomb model, the body turning at ``w`` rad/s about a point under the left front
+    wheel (``vx = w t/2``, ``vy = −w a``, so at rest rims that wheel's slip is zero and the
+    left rear's ``(0, −w L)`` is far outside ε), a small torque on the left (``|τ|/r`` under
+    the side's static rolling resistance ``fr N_L``), none on the right. The left side's
+    rolling stick (wheels held still by static rolling resistance) is for sides whose two
+    contacts both slide beyond ε; with one inside, that contact's regularised force decides,
+    and the side creeps at the rim speed ``u`` inside ε where the drive balances the tyre
+    forces and the smoothed rolling resistance,
+    ``τ/r = Σ_side Fxᵢ(u) + fr N_L σ(u)``, ``Fxᵢ = −µNᵢ σ(|sᵢ|) sₓ/|sᵢ|`` (the regularised
+    circle, ``sᵢ = (vx_L − u, vyᵢ)``, σ the cubic inside ε): in the direction of the torque,
+    not stuck at 0. Checked on the model's own loads and rim speed (residual 1e-8 N: the
+    root is found to 1e-10 N or 1e-12 m/s)."""
+    model, v, p, mu, _ = variant(p3at, "coulomb")
+    eps = p.eps
+    x, y = geometry(v)
+    a, ht = x[0], y[0]
+    vx, vy, wz = w * ht, -w * a, w
+    _dy, out = model.rhs(state(model, v, 0.0, vx, vy, wz), tau, 0.0, TORQUE, p)
+    o = named(out)
+    n, fx = wheel(o, "N"), wheel(o, "Fx")
+    r, fr = v.geometry.wheel_radius, v.tyre.rolling_resistance
+    assert abs(tau) / r < fr * (n[0] + n[2])  # the rolling stick's test would hold the wheels
+    u = o["rim_left"]
+    assert 0.0 < u * math.copysign(1.0, tau) < eps  # creeping, with the torque, inside the band
+    vxs = vx - wz * ht
+    pull = 0.0
+    for i in (0, 2):
+        sx, sy = vxs - u, vy + wz * x[i]
+        f = -mu * n[i] * sigma(math.hypot(sx, sy), eps) * sx / math.hypot(sx, sy)
+        assert fx[i] == pytest.approx(f, rel=1e-9, abs=ABS_N)
+        pull += f
+    assert tau / r - pull - fr * (n[0] + n[2]) * sigma(u, eps) == pytest.approx(0.0, abs=1e-8)
+    assert o["stuck"] == 0.0
 
 
 # ---- stick with a residual slip that the holding force would push ----------------------------
