@@ -615,6 +615,42 @@ def test_coulomb_rim_speed_balances_each_sides_torque_while_sliding(p3at, vel, c
     close(dy[3:6], accelerations(v, gb, *vel, fx, fy), ABS_A)
 
 
+@pytest.mark.parametrize("cmds,integrals", [((0.5, 0.2), (0.01, -0.02)),
+                                             ((-0.4, 0.3), (-0.05, 0.1))])
+def test_coulomb_pi_drive_balances_each_sliding_side(p3at, cmds, integrals):
+    """Coulomb model under the PI speed loop, the contacts sliding (the body at
+    ``(0.4, −0.3, 1.2)``): each massless side's rim speed ``u`` is where the PI torque
+    through the envelope balances the side's tyre forces and rolling resistance,
+    ``τ(u)/r = Σ_side Fxᵢ(u) + fr N_side sign(u)``, with ``τ* = kp (u* − u) + ki I`` and
+    ``τ = min(τ*, τ_max (1 − u/v₀))`` for ``τ* ≥ 0`` (``max(τ*, −τ_max (1 + u/v₀))``
+    below), the friction circle's ``Fxᵢ`` as in the torque test above; the integral runs at
+    ``İ = (u* − u) + (τ − τ*)/kp`` (back-calculation). Residual 1e-8 N: the root is found to
+    1e-10 N or 1e-12 m/s."""
+    model, v, p, mu, _ = variant(p3at, "coulomb")
+    vx, vy, wz = 0.4, -0.3, 1.2
+    dy, out = model.rhs(state(model, v, 0.0, vx, vy, wz, integrals=integrals), *cmds, PID, p)
+    o = named(out)
+    n = wheel(o, "N")
+    x, y = geometry(v)
+    r, fr = v.geometry.wheel_radius, v.tyre.rolling_resistance
+    tmax, v0 = v.drive.max_side_torque, v.drive.no_load_speed
+    kp, ki = v.motor.speed_kp, v.motor.speed_ki
+    for k, (w1, w2) in ((0, (0, 2)), (1, (1, 3))):
+        u = o[("rim_left", "rim_right")[k]]
+        wanted = kp * (cmds[k] - u) + ki * integrals[k]
+        tau = (min(wanted, tmax * (1 - u / v0)) if wanted >= 0
+               else max(wanted, -tmax * (1 + u / v0)))
+        f1, f2, _, _ = circle_side(u, vx - wz * y[w1], vy + wz * x[w1], vy + wz * x[w2],
+                                   n[w1], n[w2], mu)
+        assert tau / r - f1 - f2 - fr * (n[w1] + n[w2]) * math.copysign(1.0, u) == (
+            pytest.approx(0.0, abs=1e-8))
+        assert o[("tau_left", "tau_right")[k]] == pytest.approx(tau, rel=REL, abs=1e-12)
+        assert dy[6 + k] == pytest.approx(cmds[k] - u + (tau - wanted) / kp, rel=REL,
+                                          abs=1e-12)
+        assert abs(u) > 1e-3  # the wheels turn
+    assert o["stuck"] == 0.0
+
+
 @pytest.mark.parametrize("vx", [0.0, 0.02, -0.015])
 def test_coulomb_free_wheels_stand_still_while_their_contacts_skid_sideways(p3at, vx):
     """Coulomb model, no torque, the body skidding sideways at 0.3 m/s with a small lengthwise
