@@ -809,15 +809,7 @@ def assert_stuck_forces_dissipate(v, n, fx, fy, sx, sy, mux, muy, eps):
     assert np.all(fx * sx + fy * sy <= 0.0)
 
 
-CIRCLE_STICKS_ON_THE_LATERAL_MU = pytest.mark.xfail(strict=True, reason=(
-    "defect found by this test, reported: the slip model's friction-circle law slides on the "
-    "isotropic µ but its stick split and friction test (contact._stick_prescribed, "
-    "_feasible) take the lateral µ of [contact] (models/slip.params passes it whatever the "
-    "law): the held spin's stuck forces are split 4.6 % off the circle's capacities"))
-
-
-@pytest.mark.parametrize("name", ["coulomb", pytest.param(
-    "slip-circle", marks=CIRCLE_STICKS_ON_THE_LATERAL_MU), "slip-anisotropic"])
+@pytest.mark.parametrize("name", ["coulomb", "slip-circle", "slip-anisotropic"])
 @pytest.mark.parametrize("mode,rim,rel_vx,rel_vy,rel_wz", [
     (HOLD, 0.0, 0.0, 0.05, 2.0),     # a held spin: slips ±wz t/2 lengthwise, wz a, −wz b sideways
     (HOLD, 0.0, 0.0, -0.1, -1.6),
@@ -1049,3 +1041,27 @@ def test_rhs_kinematics_on_the_plane(p3at, model):
     assert dy[0] == pytest.approx(0.4 * math.cos(0.9) + 0.2 * math.sin(0.9), rel=1e-15)
     assert dy[1] == pytest.approx(0.4 * math.sin(0.9) - 0.2 * math.cos(0.9), rel=1e-15)
     assert dy[2] == 0.3
+
+
+def test_stick_never_holds_a_force_on_a_lifted_axle(p3at):
+    """The defect found by mutation testing: rolling at 0.3 m/s under 13/11 N·m with µ = 0.9
+    and the envelope lifted (30 N·m, 100 m/s), the traction's pitch moment lifts the front
+    axle (A_x ≈ τ/(r m) = 4.2 m/s², above the wheelie threshold b g/h = 4.96 m/s² once the
+    stick's lateral terms add). Stick would need a lateral force on that axle, which has no
+    load, so it must not be taken: whatever branch the model takes, its reported
+    accelerations are the equations of motion of its reported forces (the planar EOM written
+    out in :func:`accelerations`; tolerance: the module's 1e-9 relative round-off) and no
+    unloaded contact carries a force."""
+    v = p3at.with_changes(**{"tyre.friction_coefficient": 0.9, "drive.max_side_torque": 30.0,
+                             "drive.no_load_speed": 100.0})
+    p = coulomb.params(v, ss.FLAT, CONVERGED)
+    gb = gravity_body(ss.FLAT, 0.0)
+    # a small yaw rate inside the band: the stick candidate is asked to turn the body
+    eps = p.eps
+    y = state(coulomb, v, 0.0, 0.3, 0.2 * eps, 0.5 * eps)
+    xd, out = coulomb.rhs(y, 13.0, 11.0, MODE_CODES["torque"], p)
+    o = named(out)
+    n, fx, fy = wheel(o, "N"), wheel(o, "Fx"), wheel(o, "Fy")
+    assert np.all(np.hypot(fx, fy)[n <= 0.0] == 0.0)
+    expected = accelerations(v, gb, y[3], y[4], y[5], fx, fy)
+    close(np.array(xd[3:6]), np.array(expected), ABS_A)

@@ -292,9 +292,15 @@ def _shares(n, xl, xr, yf, yb):
 
 
 def _feasible(n, xl, xr, yf, yb, p):
-    """Every contact within its friction limit (a lifted wheel carries nothing)."""
+    """Every contact within its friction limit (a lifted wheel carries nothing, so a force
+    sum on a side or an axle whose wheels have both lifted cannot be held: the shares would
+    drop it and the stuck accelerations would disagree with the forces)."""
     n1, n2, n3, n4 = n
     nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    tiny = 1e-12 * p.m * p.g
+    for total, load in ((xl, nl), (xr, nr_), (yf, nf), (yb, nb)):
+        if load <= 0.0 and abs(total) > tiny:
+            return False
     worst = max(_contact_ok(xl, yf, nl, nf, p) if n1 > 0 else 0.0,
                 _contact_ok(xr, yf, nr_, nf, p) if n2 > 0 else 0.0,
                 _contact_ok(xl, yb, nl, nb, p) if n3 > 0 else 0.0,
