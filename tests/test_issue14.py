@@ -323,13 +323,23 @@ def test_item17_meaningless_vehicles_are_refused(capsys, tmp_path, p3at, key, va
     one_error(err, str(path), *parts)
 
 
-def test_item17_overflowing_torques_fail_instead_of_returning_inf(capsys, tmp_path):
+def test_item17_overflowing_torques_never_return_inf(capsys, tmp_path):
+    """1e300 N·m a side: the run either fails (exit 3, one line, nothing written) or returns
+    finite results. The coulomb model's massless wheels give the second: traction is
+    friction-limited, so the CG moves at most µ g t²/2 in t = 0.2 s (0.1 m for µ = 0.506)."""
     path = scenario_file(tmp_path, SHORT.replace("3.0", "1e300") + "[drive]\n"
                          "max_side_torque = 1e300\n")
-    rc, out, err = cli(capsys, "run", path, "--csv", tmp_path / "o.csv")
-    assert rc == 3 and out == ""
-    one_error(err, "simulation failed", "non-finite")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+    rc, _, err = cli(capsys, "run", path, "-o", tmp_path / "o.csv")
+    if rc == 3:
+        one_error(err, "simulation failed", "non-finite")
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+        return
+    assert rc == 0
+    data = np.genfromtxt(tmp_path / "o.csv", delimiter=",", names=True)
+    cols = [c for c in data.dtype.names if not c.startswith("current")]  # NaN by definition
+    assert all(np.all(np.isfinite(data[c])) for c in cols)
+    x = data[next(c for c in data.dtype.names if c.startswith("x_"))]
+    assert abs(x[-1]) <= 0.506 * 9.80665 * 0.2**2 / 2 * (1 + 1e-6)
 
 
 # 18 -----------------------------------------------------------------------------------------

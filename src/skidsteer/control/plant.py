@@ -152,7 +152,8 @@ class Plant:
         cap = 200_000
         x0 = np.asarray(x0, float)
         if method == "ROS":
-            status = kernel(ctx, x0, edges, grid, out, stats, rtol, atol, 0, len(x0), cap)
+            status = kernel(ctx, x0, edges, grid, out, stats, rtol, atol,
+                            *compiled.jacobian_columns(self.model), True, cap)
         else:
             status = kernel(ctx, x0, edges, grid, out, stats, rtol, atol, cap)
         if status != _integrate.OK:
