@@ -151,3 +151,21 @@ def test_envelope_is_the_dc_motor_line_with_a_current_limit(command, v, expected
     (thesis 1.5.1), τ_max = 10 N·m, v₀ = 1 m/s; with v₀ = ∞ just ±τ_max."""
     assert envelope_clip(command, v, 10.0, 1.0) == pytest.approx(expected, rel=1e-15)
     assert envelope_clip(command, v, 10.0, math.inf) == min(max(command, -10.0), 10.0)
+
+
+@pytest.mark.parametrize("inputs", [
+    ss.ConstantTorque(1.0, -2.0), ss.PiecewiseTorque((0.0, 1.0, 2.5), (1.0, 2.0, 3.0),
+                                                     (4.0, 5.0, -6.0)),
+    SampledTorque(np.array([0.0, 1.0, 2.5]), np.array([1.0, 2.0, 3.0]),
+                  np.array([4.0, 5.0, -6.0])),
+    ss.Hold(), ss.SpeedCommand.constant(0.2, 0.3), ss.PrescribedSpeed.constant(-0.1, 0.4)])
+def test_compiled_backend_samples_the_commands_as_the_schedule_does(inputs):
+    """The compiled backend's command columns (``commands_along``, vectorised) are the
+    schedule's own ``inputs(t)`` at every sample, before, at and after each switch: exactly
+    (the same values are selected or interpolated the same way)."""
+    from skidsteer.backends import compiled
+
+    ts = np.unique(np.concatenate([np.linspace(-0.5, 4.0, 997), [0.0, 1.0, 2.5]]))
+    expected = np.array([inputs(t) for t in ts], dtype=float).reshape(-1, 2)
+    got = compiled.commands_along(compiled.schedule_arrays(inputs), ts)
+    np.testing.assert_array_equal(got, expected)

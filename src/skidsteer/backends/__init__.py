@@ -50,6 +50,8 @@ def liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray],
     """One event for each lift-off: a sampled interval of non-zero length during which a
     wheel carried no load, intervals less than ``merge_gap`` (s) apart merged into one."""
     off = outputs["min_load_ratio"] <= 0
+    if not off.any():
+        return []
     loads = np.column_stack([outputs[f"N{i}"] for i in range(1, 5)])
     spans, i = [], 0
     while i < len(t):

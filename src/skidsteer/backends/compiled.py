@@ -215,6 +215,17 @@ def schedule_arrays(inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
     return np.zeros(1), np.array([float(left)]), np.array([float(right)]), False
 
 
+def commands_along(ctx, ts: np.ndarray) -> np.ndarray:
+    """The side commands at every sample time, ``(N, 2)``: :func:`command_at` vectorised
+    (piecewise constant: the last switch at or before ``t``; linear: interpolated, held
+    beyond the ends)."""
+    times, left, right, linear = ctx[:4]
+    if linear:
+        return np.column_stack([np.interp(ts, times, left), np.interp(ts, times, right)])
+    k = np.searchsorted(times[1:], ts, side="right")
+    return np.column_stack([left[k], right[k]])
+
+
 def flat_params(p):
     """``p`` with every field a float, except the integer codes (one compiled signature)."""
     return type(p)(*(v if isinstance(v, int) and not isinstance(v, bool) else float(v)
@@ -258,7 +269,7 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
             f"dt = {dt:g} s is too large for rtol = {rtol:g}, atol = {atol:g}: estimated local "
             f"error {stats[_integrate.ERR_RATIO]:.3g} times the tolerance; use dt <= "
             f"{stats[_integrate.H_OK]:.3g} s or an adaptive method")
-    cmds = np.array([inputs(ti) for ti in ts], dtype=float).reshape(-1, 2)
+    cmds = commands_along(ctx, ts)
     outs = np.empty((len(ts), len(model.output_names)))
     kernels(model).outputs_along(ts, out, ctx, outs)
     settings = {"backend": "compiled", "method": method, "rtol": rtol, "atol": atol, "dt": dt,
