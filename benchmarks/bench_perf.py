@@ -31,6 +31,10 @@ Parts (``--parts``, default all):
     each of ``--batch-settings`` (``METHOD:RTOL:ATOL``, comma-separated), each in a fresh
     process (its peak RSS is the batch's): wall time (best of ``--batch-repeat``), peak RSS, evaluations per run and
     the cost per evaluation, and ``--check`` randomly chosen runs against tight references.
+``interleaved``
+    The issue's headline ratios for ``slip`` (scipy LSODA, compiled ROS as used and its
+    stepping alone, MuJoCo's C rollout), each timed once a round for ``--rounds`` rounds and
+    the ratio taken within each round: robust to a shared machine's drift.
 ``startup``
     ``import skidsteer`` (``python -X importtime``, and wall time in a fresh process), and the
     first compiled ``slip`` run in a fresh process with an empty numba cache (compilation)
@@ -170,6 +174,9 @@ def single(args) -> dict:
             print(f"  {key:16s} {'mujoco backend':22s} {wall * 1e3:10.2f} ms", flush=True)
             fastest = min((k for k in ("compiled RK45", "compiled ROS") if "wall_s" in r[k]),
                           key=lambda k: r[k]["wall_s"])
+            r["compiled stepping only"] = dict(
+                stepping_only(v, scen, model, fastest.split()[1], max(args.repeat, 5)),
+                method=fastest.split()[1])
             r["ratios"] = {
                 "fastest compiled": fastest,
                 "best_scipy_over_compiled": r["scipy best"]["wall_s"] / r[fastest]["wall_s"],
@@ -177,10 +184,99 @@ def single(args) -> dict:
                                                 / r[fastest]["wall_s"]),
                 "mujoco_defaults_over_compiled": (r["mujoco defaults (C rollout)"]["wall_s"]
                                                   / r[fastest]["wall_s"]),
+                "mujoco_defaults_over_compiled_stepping": (
+                    r["mujoco defaults (C rollout)"]["wall_s"]
+                    / r["compiled stepping only"]["wall_s"]),
                 "mujoco_backend_over_compiled": r["mujoco backend"]["wall_s"]
                 / r[fastest]["wall_s"]}
             rows[key] = r
     return rows
+
+
+def stepping_only(v, scen: str, model: str, method: str, repeat: int) -> dict:
+    """The compiled integration kernel alone (no output reconstruction, no Trajectory), set
+    up as :func:`skidsteer.backends.compiled.run_model` does: the counterpart of MuJoCo's
+    C rollout, which is timed as its stepping call alone. Best of ``repeat``."""
+    from skidsteer import integrate as _integrate
+    from skidsteer.backends import compiled, evaluation_cap, time_grid
+    from skidsteer.contact import MODE_CODES
+
+    m = ss.models.get(model)
+    run = ss.scenarios.prepare_run(v, scen, None, None, None, None)
+    inputs, duration = run.inputs, float(run.duration)
+    ctx = (*compiled.schedule_arrays(inputs), MODE_CODES[inputs.mode],
+           compiled.flat_params(m.params(run.vehicle, run.terrain, None)))
+    x0 = m.initial_state(run.initial, run.terrain, run.vehicle)
+    edges = np.array([0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [duration])
+    ts = np.unique(np.concatenate([time_grid(0.0, duration, 0.01), edges]))
+    kernel = compiled.integrator(m, method)
+    rtol, atol = m.tolerances
+    out = np.empty((len(ts), len(x0)))
+    stats = np.zeros(_integrate.N_STATS)
+    cap = evaluation_cap(duration, None)
+    lo, hi = compiled.jacobian_columns(m)
+
+    def call():
+        stats[:] = 0.0
+        if method == "ROS":
+            return kernel(ctx, x0, edges, ts, out, stats, rtol, atol, lo, hi, not ctx[3], cap)
+        return kernel(ctx, x0, edges, ts, out, stats, rtol, atol, cap)
+
+    call()
+    wall, status = best_of(call, repeat)
+    return {"wall_s": wall, "evaluations": int(stats[_integrate.EVALS]), "ok": int(status) == 0}
+
+
+def interleaved(args) -> dict:
+    """The issue's headline ratios for the ``slip`` model, robust to a shared machine's drift:
+    ``--rounds`` rounds, each timing once, back to back, scipy's best method for the model
+    (LSODA, from the single part), the compiled run as used (``simulate``), its stepping
+    alone and MuJoCo's C rollout at its defaults; the ratios are taken within each round and
+    their median and range reported (consecutive best-of timings of one method, then the
+    next, fold the machine's drift into the ratio)."""
+    from skidsteer.backends.mujoco import rollout_baseline
+
+    v = ss.pioneer3at()
+    out = {}
+    for scen in SCENARIOS:
+        sc = get_scenario(scen)
+        steps = round(sc.duration / 0.002)
+        calls = {
+            "scipy LSODA": lambda scen=scen: ss.simulate(v, scen, model="slip",
+                                                         method="LSODA"),
+            "compiled ROS": lambda scen=scen: ss.simulate(v, scen, model="slip",
+                                                          backend="compiled", method="ROS"),
+            "compiled ROS stepping": lambda scen=scen: stepping_only(v, scen, "slip", "ROS", 1),
+            "mujoco rollout": lambda sc=sc, steps=steps: rollout_baseline(
+                v, sc.terrain, side_torques=sc.inputs(0.0), n_steps=steps),
+        }
+        for fn in calls.values():
+            fn()  # compile, load caches
+        walls = {k: [] for k in calls}
+        for _ in range(args.rounds):
+            for k, fn in calls.items():
+                t0 = time.perf_counter()
+                res = fn()
+                wall = time.perf_counter() - t0
+                if k == "compiled ROS stepping":
+                    wall = res["wall_s"]
+                elif k == "mujoco rollout":
+                    wall = res.wall_time
+                walls[k].append(wall)
+        w = {k: np.array(x) for k, x in walls.items()}
+        ratios = {
+            "LSODA / compiled": w["scipy LSODA"] / w["compiled ROS"],
+            "MuJoCo rollout / compiled": w["mujoco rollout"] / w["compiled ROS"],
+            "MuJoCo rollout / compiled stepping": w["mujoco rollout"]
+            / w["compiled ROS stepping"]}
+        out[f"slip/{scen}"] = {
+            "median_wall_s": {k: float(np.median(x)) for k, x in w.items()},
+            "ratios": {k: {"median": float(np.median(r)), "min": float(r.min()),
+                           "max": float(r.max())} for k, r in ratios.items()}}
+        print(f"  slip/{scen}: " + ", ".join(
+            f"{k} {np.median(r):.1f}x [{r.min():.1f}, {r.max():.1f}]"
+            for k, r in ratios.items()), flush=True)
+    return out
 
 
 # ---- random inputs ------------------------------------------------------------------------
@@ -483,20 +579,39 @@ def markdown(rep) -> str:
             for name in r:
                 if name.startswith("compiled ") and " rtol " in name:
                     row(name, f"{name} (the batch's all-terrain tolerance)")
+            row("compiled stepping only", f"compiled {r['compiled stepping only']['method']}"
+                " stepping alone (as MuJoCo's rollout is timed)", err="none")
             row("mujoco defaults (C rollout)", "MuJoCo defaults, C rollout (steps)",
                 "model_difference_m")
             row("mujoco backend", "MuJoCo backend (model difference)", "model_difference_m")
         out += ["", ("| model / run | best scipy | compiled | best scipy / compiled | "
-                "default scipy / compiled | MuJoCo defaults / compiled | MuJoCo backend / "
-                "compiled | reference: Radau 1e-9 − RK45 1e-9 |"), "|---|---|---|---|---|---|---|---|"]
+                "default scipy / compiled | MuJoCo defaults / compiled | MuJoCo defaults / compiled "
+                "stepping | MuJoCo backend / compiled | reference: Radau 1e-9 − RK45 1e-9 |"),
+                "|---|---|---|---|---|---|---|---|---|"]
         for key, r in rep["single"].items():
             q = r["ratios"]
             out.append(f"| {key} | {r['scipy best']['method']} | {q['fastest compiled']} | "
                        f"{q['best_scipy_over_compiled']:.1f}× | "
                        f"{q['default_scipy_over_compiled']:.1f}× | "
                        f"{q['mujoco_defaults_over_compiled']:.1f}× | "
+                       f"{q['mujoco_defaults_over_compiled_stepping']:.1f}× | "
                        f"{q['mujoco_backend_over_compiled']:.0f}× | "
                        f"{mm(r['reference']['radau_1e-9_minus_reference_m'])} |")
+        out.append("")
+    if "interleaved" in rep:
+        out += [(f"### `slip` headline ratios, interleaved ({rep['args']['rounds']} rounds; "
+                 "median [min, max] of the per-round ratio)"), "",
+                ("| run | LSODA | compiled ROS | stepping alone | MuJoCo rollout | LSODA / "
+                 "compiled | MuJoCo / compiled | MuJoCo / compiled stepping |"),
+                "|---|---|---|---|---|---|---|---|"]
+        for key, r in rep["interleaved"].items():
+            w, q = r["median_wall_s"], r["ratios"]
+            cells = [f"{q[k]['median']:.1f}× [{q[k]['min']:.1f}, {q[k]['max']:.1f}]"
+                     for k in ("LSODA / compiled", "MuJoCo rollout / compiled",
+                               "MuJoCo rollout / compiled stepping")]
+            out.append(f"| {key} | {ms(w['scipy LSODA'])} | {ms(w['compiled ROS'])} | "
+                       f"{ms(w['compiled ROS stepping'])} | {ms(w['mujoco rollout'])} | "
+                       + " | ".join(cells) + " |")
         out.append("")
     if "accuracy" in rep:
         a = rep["accuracy"]
@@ -538,7 +653,9 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("output", help="JSON file to write ('-' prints it)")
     p.add_argument("--md", help="also write the Markdown tables here")
-    p.add_argument("--parts", default="single,accuracy,batch,startup")
+    p.add_argument("--parts", default="single,interleaved,accuracy,batch,startup")
+    p.add_argument("--rounds", type=int, default=21,
+                   help="rounds of the interleaved part (each method once a round)")
     p.add_argument("--repeat", type=int, default=5, help="best of N single-run timings")
     p.add_argument("--random", type=int, default=50,
                    help="random torque pairs and random speed pairs (each)")
@@ -566,8 +683,8 @@ def main() -> None:
         "processor": platform.processor() or platform.machine(),
         "date": time.strftime("%Y-%m-%d")}}
     parts = args.parts.split(",")
-    for part, fn in (("single", single), ("accuracy", accuracy), ("batch", run_batch),
-                     ("startup", startup)):
+    for part, fn in (("single", single), ("interleaved", interleaved), ("accuracy", accuracy),
+                     ("batch", run_batch), ("startup", startup)):
         if part in parts:
             print(f"{part}:", flush=True)
             t0 = time.perf_counter()
