@@ -353,7 +353,7 @@ def accuracy(args) -> dict:
     rng = np.random.default_rng(args.seed)
     cases = random_cases(args.random, rng)
     out = {"cases": len(cases), "seed": args.seed, "settings": {}}
-    for model in MODELS:
+    for model in args.models.split(","):
         t0 = time.perf_counter()
         refs = pooled(lambda c, model=model: _reference(c, model), cases, args.workers)
         print(f"  {model}: {len(cases)} tight references in {time.perf_counter() - t0:.0f} s",
@@ -654,6 +654,8 @@ def main() -> None:
     p.add_argument("output", help="JSON file to write ('-' prints it)")
     p.add_argument("--md", help="also write the Markdown tables here")
     p.add_argument("--parts", default="single,interleaved,accuracy,batch,startup")
+    p.add_argument("--models", default=",".join(MODELS),
+                   help="models of the accuracy part (comma-separated)")
     p.add_argument("--rounds", type=int, default=21,
                    help="rounds of the interleaved part (each method once a round)")
     p.add_argument("--repeat", type=int, default=5, help="best of N single-run timings")
