@@ -209,18 +209,16 @@ def stepping_only(v, scen: str, model: str, method: str, repeat: int) -> dict:
     x0 = m.initial_state(run.initial, run.terrain, run.vehicle)
     edges = np.array([0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [duration])
     ts = np.unique(np.concatenate([time_grid(0.0, duration, 0.01), edges]))
-    kernel = compiled.integrator(m, method)
     rtol, atol = m.tolerances
     out = np.empty((len(ts), len(x0)))
     stats = np.zeros(_integrate.N_STATS)
     cap = evaluation_cap(duration, None)
-    lo, hi = compiled.jacobian_columns(m)
+    compiled.integrator(m, method)  # compiled (or loaded) outside the timing
 
     def call():
         stats[:] = 0.0
-        if method == "ROS":
-            return kernel(ctx, x0, edges, ts, out, stats, rtol, atol, lo, hi, not ctx[3], cap)
-        return kernel(ctx, x0, edges, ts, out, stats, rtol, atol, cap)
+        return compiled.run_kernel(m, method, ctx, x0, edges, ts, out, stats, rtol=rtol,
+                                   atol=atol, cap=cap)
 
     call()
     wall, status = best_of(call, repeat)

@@ -183,6 +183,28 @@ def integrator(model, method: str):
                            key=digest())
 
 
+def run_kernel(model, method: str, ctx, x0, edges, ts, out, stats, *, rtol: float,
+               atol: float, cap: float, dt: float | None = None) -> int:
+    """One call of ``model``'s compiled integrator ``method`` (a :data:`METHODS` key) over
+    ``edges``, samples ``ts`` into ``out``, counters into ``stats``; returns the kernel's
+    status. Each method's own arguments are put together here only: Octave's ``MaxStep``
+    (a tenth of the span) for ``ode45``; the Jacobian columns and, for a piecewise-constant
+    schedule (``ctx[3]`` false), ``∂f/∂t = 0`` for ``ROS``; the step ``dt`` and the guard's
+    period for ``RK4``."""
+    kernel = integrator(model, method)
+    m = METHODS[method]
+    rtol, atol = float(rtol), float(atol)
+    if m == "dp45":
+        return kernel(ctx, x0, edges, ts, out, stats, rtol, atol, cap)
+    if m == "ode45":
+        return kernel(ctx, x0, edges, ts, out, stats, rtol, atol,
+                      0.1 * (edges[-1] - edges[0]), cap)
+    if m == "ros":
+        return kernel(ctx, x0, edges, ts, out, stats, rtol, atol, *jacobian_columns(model),
+                      not ctx[3], cap)
+    return kernel(ctx, x0, edges, ts, out, stats, float(dt), rtol, atol, 8)
+
+
 def jacobian_columns(model) -> tuple[int, int]:
     """The state columns ``[lo, hi)`` of the Rosenbrock method's finite-difference Jacobian.
 
@@ -246,20 +268,11 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
     edges = np.array([0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [duration])
     ts = np.unique(np.concatenate([time_grid(0.0, duration, output_dt), edges]))
     cap = evaluation_cap(duration, max_evaluations)
-    kernel = integrator(model, method)
     out = np.empty((len(ts), len(x0)))
     stats = np.zeros(_integrate.N_STATS)
     m = METHODS[method]
-    if m == "dp45":
-        status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol), cap)
-    elif m == "ode45":
-        status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol),
-                        0.1 * duration, cap)
-    elif m == "ros":
-        status = kernel(ctx, x0, edges, ts, out, stats, float(rtol), float(atol),
-                        *jacobian_columns(model), not ctx[3], cap)
-    else:
-        status = kernel(ctx, x0, edges, ts, out, stats, float(dt), float(rtol), float(atol), 8)
+    status = run_kernel(model, method, ctx, x0, edges, ts, out, stats, rtol=rtol, atol=atol,
+                        cap=cap, dt=dt)
     if status != _integrate.OK:
         t = stats[_integrate.T_REACHED]
         raise SimulationError(f"solver {_integrate.STATUS_NAMES[status]} at t = {t:.6g} s of "

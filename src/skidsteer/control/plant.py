@@ -93,7 +93,6 @@ class Plant:
         self.options = options
         self.rtol = self.model.tolerances[0] if rtol is None else float(rtol)
         self.atol = self.model.tolerances[1] if atol is None else float(atol)
-        self._kernel = {}
 
     @property
     def name(self) -> str:
@@ -140,22 +139,13 @@ class Plant:
         from ..backends import compiled
 
         method = "ROS" if self.model.method_for(mode) in ("LSODA", "Radau", "BDF") else "RK45"
-        key = (method,)
-        if key not in self._kernel:
-            self._kernel[key] = compiled.integrator(self.model, method)
-        kernel = self._kernel[key]
         ctx = (np.zeros(1), np.array([cl]), np.array([cr]), False, code,
                compiled.flat_params(self.params))
         edges = np.array([grid[0], grid[-1]])
         out = np.empty((len(grid), len(x0)))
         stats = np.zeros(_integrate.N_STATS)
-        cap = 200_000
-        x0 = np.asarray(x0, float)
-        if method == "ROS":
-            status = kernel(ctx, x0, edges, grid, out, stats, rtol, atol,
-                            *compiled.jacobian_columns(self.model), True, cap)
-        else:
-            status = kernel(ctx, x0, edges, grid, out, stats, rtol, atol, cap)
+        status = compiled.run_kernel(self.model, method, ctx, np.asarray(x0, float), edges,
+                                     grid, out, stats, rtol=rtol, atol=atol, cap=200_000)
         if status != _integrate.OK:
             raise SimulationError(f"solver {_integrate.STATUS_NAMES[status]} at t = "
                                   f"{stats[_integrate.T_REACHED]:.6g} s")
