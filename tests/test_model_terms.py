@@ -809,6 +809,16 @@ def assert_stuck_forces_dissipate(v, n, fx, fy, sx, sy, mux, muy, eps):
     assert np.all(fx * sx + fy * sy <= 0.0)
 
 
+def assert_stuck_rhs(dy, o, acc, n, fx, fy):
+    """The model reported stick, its accelerations are ``acc`` and its per-wheel loads and
+    forces ``n``, ``fx``, ``fy`` (the module's round-off tolerances)."""
+    assert o["stuck"] == 1.0
+    close(dy[3:6], acc, ABS_A)
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), fx, ABS_N)
+    close(wheel(o, "Fy"), fy, ABS_N)
+
+
 @pytest.mark.parametrize("name", ["coulomb", "slip-circle", "slip-anisotropic"])
 @pytest.mark.parametrize("mode,rim,rel_vx,rel_vy,rel_wz", [
     (HOLD, 0.0, 0.0, 0.05, 2.0),     # a held spin: slips ±wz t/2 lengthwise, wz a, −wz b sideways
@@ -851,11 +861,7 @@ def test_prescribed_stick_with_a_small_yaw_rate_decays_every_slip(p3at, name, mo
     assert_stuck_forces_dissipate(v, n, fx, fy, sx, sy, mux, muy, eps)
     dy, out = model.rhs(state(model, v, 0.0, vx, vy, wz, rims=(rim, rim)), rim, rim, mode, p)
     o = named(out)
-    assert o["stuck"] == 1.0
-    close(dy[3:6], acc, ABS_A)
-    close(wheel(o, "N"), n, ABS_N)
-    close(wheel(o, "Fx"), fx, ABS_N)
-    close(wheel(o, "Fy"), fy, ABS_N)
+    assert_stuck_rhs(dy, o, acc, n, fx, fy)
     roll = fr * math.copysign(1.0, rim) if mode == SPEED else 0.0
     assert o["tau_left"] == pytest.approx(r * (sums[0] + roll * nl), rel=REL, abs=ABS_N)
     assert o["tau_right"] == pytest.approx(r * (sums[1] + roll * nr), rel=REL, abs=ABS_N)
@@ -901,11 +907,7 @@ def test_coulomb_rolling_stick_with_a_small_yaw_rate(p3at, tl, tr, rel_vy, rel_w
     assert_stuck_forces_dissipate(v, n, fx, fy, np.zeros(4), vy + wz * x, mu, mu, eps)
     dy, out = model.rhs(state(model, v, 0.0, vx, vy, wz), tl, tr, TORQUE, p)
     o = named(out)
-    assert o["stuck"] == 1.0
-    close(dy[3:6], (dvx, dvy, dwz), ABS_A)
-    close(wheel(o, "N"), n, ABS_N)
-    close(wheel(o, "Fx"), fx, ABS_N)
-    close(wheel(o, "Fy"), fy, ABS_N)
+    assert_stuck_rhs(dy, o, (dvx, dvy, dwz), n, fx, fy)
     assert (o["tau_left"], o["tau_right"]) == (tl, tr)
     assert o["rim_left"] == pytest.approx(vx - wz * ht, rel=1e-15)
     assert o["rim_right"] == pytest.approx(vx + wz * ht, rel=1e-15)
@@ -954,11 +956,7 @@ def test_coulomb_parked_stick_with_a_small_yaw_rate(p3at, tl, tr, rel_vx, rel_vy
     assert_stuck_forces_dissipate(v, n, fx, fy, np.zeros(4), vy + wz * x, mu, mu, eps)
     dy, out = model.rhs(state(model, v, 0.0, vx, vy, wz), tl, tr, TORQUE, p)
     o = named(out)
-    assert o["stuck"] == 1.0
-    close(dy[3:6], acc, ABS_A)
-    close(wheel(o, "N"), n, ABS_N)
-    close(wheel(o, "Fx"), fx, ABS_N)
-    close(wheel(o, "Fy"), fy, ABS_N)
+    assert_stuck_rhs(dy, o, acc, n, fx, fy)
     assert (o["tau_left"], o["tau_right"]) == (tl, tr)
     assert (o["rim_left"], o["rim_right"]) == (ul, ur)
     assert tuple(dy[6:]) == (0.0, 0.0)
