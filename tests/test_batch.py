@@ -7,18 +7,6 @@ import skidsteer as ss
 
 pytest.importorskip("numba")
 from skidsteer import batch
-from skidsteer.contact import ContactParams
-
-
-def test_params_from_row_keeps_the_field_order():
-    """The compiled constructor lists ContactParams' fields by position: a field added or
-    moved in ContactParams must be added there too."""
-    fields = ContactParams._fields
-    row = np.arange(len(fields), dtype=float)
-    ints = {"law": 10, "drive": 20, "n_iter": 33}
-    p = batch.params_from_row(row, ints["law"], ints["drive"], ints["n_iter"])
-    for i, name in enumerate(fields):
-        assert getattr(p, name) == ints.get(name, float(i)), name
 
 
 @pytest.mark.parametrize("model", ["coulomb", "slip"])

@@ -41,6 +41,13 @@ SHEAR_MIN_ROLLING_SPEED = 0.01
 rolling at ``v_min`` (module docstring)."""
 
 
+def _norm(x: float, y: float) -> float:
+    """``√(x² + y²)``: ``math.hypot`` without its overflow guard, six times cheaper compiled
+    (slips and friction-weighted slips are far inside ``1e±150`` m/s, where the squares
+    neither overflow nor underflow to a different force)."""
+    return math.sqrt(x * x + y * y)
+
+
 def smooth_sign(v: float, eps: float) -> float:
     """Regularised sign: ``1.5 s − 0.5 s³`` with ``s = v/ε`` for ``|v| < ε``, else ``sign(v)``.
 
@@ -59,7 +66,7 @@ def smooth_sign(v: float, eps: float) -> float:
 def friction_circle(sx: float, sy: float, n: float, mu: float,
                     eps: float) -> tuple[float, float]:
     """Isotropic regularised Coulomb force (N) for slip (sx, sy) m/s under load ``n`` N."""
-    speed = math.hypot(sx, sy)
+    speed = _norm(sx, sy)
     if speed == 0.0:
         return 0.0, 0.0
     k = -mu * n * smooth_sign(speed, eps) / speed
@@ -69,10 +76,10 @@ def friction_circle(sx: float, sy: float, n: float, mu: float,
 def anisotropic(sx: float, sy: float, n: float, mux: float, muy: float,
                 eps: float) -> tuple[float, float]:
     """Elliptic Coulomb force (N): ``−N σ(|s|) M² s/|M s|``, ``M = diag(µx, µy)``."""
-    ms = math.hypot(mux * sx, muy * sy)
+    ms = _norm(mux * sx, muy * sy)
     if ms == 0.0:
         return 0.0, 0.0
-    k = -n * smooth_sign(math.hypot(sx, sy), eps) / ms
+    k = -n * smooth_sign(_norm(sx, sy), eps) / ms
     return k * mux * mux * sx, k * muy * muy * sy
 
 
@@ -91,8 +98,8 @@ def shear_displacement(sx: float, sy: float, rolling_speed: float, n: float, mux
     ``rolling_speed`` is the wheel's rim speed ``ω r`` (m/s), ``modulus`` ``K`` and ``patch``
     ``l`` in m.
     """
-    speed = math.hypot(sx, sy)
-    ms = math.hypot(mux * sx, muy * sy)
+    speed = _norm(sx, sy)
+    ms = _norm(mux * sx, muy * sy)
     if ms == 0.0:
         return 0.0, 0.0
     v_min = SHEAR_MIN_ROLLING_SPEED

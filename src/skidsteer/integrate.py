@@ -59,7 +59,11 @@ Methods (:data:`METHODS`)
     and after a rejection on a reused one (``"ros"``; every step in ``"ros_fixed"``);
     ``∂f/∂t`` by a
     forward difference in t. ``W`` is factored by Gaussian elimination with partial
-    pivoting (:func:`lu_factor`, small dense n). Step control as ``"dp45"`` with the
+    pivoting (:func:`lu_factor`) on the Jacobian's columns only: with ``T`` the columns
+    ``[jac_lo, jac_hi)`` and ``S`` the others (``J[:, S] = 0``), row ``i`` of ``W x = b`` is
+    ``x_i − hγ Σ_{j∈T} J_ij x_j = b_i``, so the rows in ``T`` close on ``x_T``,
+    ``(I − hγJ_TT) x_T = b_T``, and ``x_S = b_S + hγ J_ST x_T`` follows (exact algebra: a
+    5×5 factorisation instead of 10×10 for the ``slip`` model). Step control as ``"dp45"`` with the
     embedded order 2: factor ``0.9·err^(−1/3)`` in [0.2, 10]. Samples by cubic Hermite
     interpolation between ``(y, f)`` at the step's ends (``f(t_new, y_new)`` is the next
     step's first stage, so it is free).
@@ -311,19 +315,23 @@ def ros_prepare(ctx, t, y, f, h_hint, jac, ft, jlo, jhi, autonomous, ytmp, ftmp)
     return True, ev + 1
 
 
-def ros_step(ctx, t, y, f, h, jac, ft, w, piv, k, ytmp, acc, y_new, err):
-    """One ROS34PW2 step of size ``h`` from ``(t, y)`` with ``f = f(t, y)``.
+def ros_step(ctx, t, y, f, h, jac, jlo, jhi, ft, w, piv, k, ytmp, acc, y_new, err):
+    """One ROS34PW2 step of size ``h`` from ``(t, y)`` with ``f = f(t, y)``; ``jac`` is zero
+    outside the columns ``jlo ≤ j < jhi``, so ``W`` is factored on those (module docstring).
 
     Writes the order-3 solution into ``y_new`` and the embedded difference into ``err``.
     Returns ``(status, evaluations)``: OK, NON_FINITE (a stage derivative), or TOO_SMALL when
     ``W = I − hγJ`` is singular (the caller shortens the step).
     """
     n = y.shape[0]
-    for i in range(n):
-        for j in range(n):
-            w[i, j] = -h * _RW_GAMMA * jac[i, j]
-        w[i, i] += 1.0
-    if not lu_factor(w, piv):
+    nt = jhi - jlo
+    hg = h * _RW_GAMMA
+    wt = w[:nt, :nt]
+    for i in range(nt):
+        for j in range(nt):
+            wt[i, j] = -hg * jac[jlo + i, jlo + j]
+        wt[i, i] += 1.0
+    if not lu_factor(wt, piv[:nt]):
         return TOO_SMALL, 0
     evals = 0
     for s in range(4):
@@ -344,10 +352,17 @@ def ros_step(ctx, t, y, f, h, jac, ft, w, piv, k, ytmp, acc, y_new, err):
                 return NON_FINITE, evals
             for i in range(n):
                 jg = 0.0
-                for q in range(n):
+                for q in range(jlo, jhi):
                     jg += jac[i, q] * acc[q]
                 k[s, i] = h * k[s, i] + h * jg + h * h * _RW_GI[s] * ft[i]
-        lu_solve(w, piv, k[s])
+        ks = k[s]
+        lu_solve(wt, piv[:nt], ks[jlo:jhi])
+        for i in range(n):
+            if i < jlo or i >= jhi:
+                jx = 0.0
+                for q in range(jlo, jhi):
+                    jx += jac[i, q] * ks[q]
+                ks[i] += hg * jx
     for i in range(n):
         a = y[i]
         e = 0.0
@@ -765,7 +780,8 @@ def ros(ctx, y0, edges, ts, out, stats, rtol, atol, jac_lo, jac_hi, autonomous, 
             h = t_new - t
             if stats[EVALS] >= max_evals:
                 return STALLED
-            status, ev = ros_step(ctx, t, y, f, h, jac, ft, w, piv, k, ytmp, acc, y_new, err)
+            status, ev = ros_step(ctx, t, y, f, h, jac, jac_lo, jac_hi, ft, w, piv, k, ytmp, acc,
+                                  y_new, err)
             stats[EVALS] += ev
             error_norm = math.inf
             if status == OK:
@@ -839,8 +855,8 @@ def ros_fixed(ctx, y0, edges, ts, out, stats, h, rtol, atol, jac_lo, jac_hi, aut
                 stats[JACOBIANS] += 1
                 if not ok:
                     return NON_FINITE
-                status, ev = ros_step(ctx, t, y, f, hs, jac, ft, w, piv, k, ytmp, acc, y_new,
-                                      err)
+                status, ev = ros_step(ctx, t, y, f, hs, jac, jac_lo, jac_hi, ft, w, piv, k, ytmp,
+                                      acc, y_new, err)
                 stats[EVALS] += ev
                 if status != OK:
                     return status
@@ -922,7 +938,8 @@ def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
     -------
     The kernel, called as documented for :func:`dp45`, :func:`ode45`, :func:`rk4`,
     :func:`ros`, :func:`ros_fixed` (``kernel(ctx, y0, edges, ts, out, stats, ...)``); it can
-    be called from other compiled code (e.g. inside a ``numba.prange`` batch loop).
+    be called from other compiled code, and it releases the GIL (``nogil``), so threads run
+    it in parallel (:mod:`skidsteer.batch`).
     """
     if method not in _KERNELS:
         raise ValueError(f"method = {method!r}: must be one of {list(METHODS)}")

@@ -41,7 +41,7 @@ from ..vehicle import ParameterError
 from . import SimulationError, build_trajectory, evaluation_cap, time_grid
 
 PHYSICS = (
-    (_friction, ("smooth_sign", "friction_circle", "anisotropic", "shear_saturation",
+    (_friction, ("_norm", "smooth_sign", "friction_circle", "anisotropic", "shear_saturation",
                  "shear_displacement")),
     (_drive, ("envelope_clip", "motor_side_torque", "pi_speed_torque")),
     (_loads, ("wheel_loads", "clip_liftoff")),
@@ -79,33 +79,32 @@ def digest() -> str:
 _compiled: dict[str, object] = {}
 
 
-def jit(fn, extra: dict | None = None, name: str | None = None, parallel: bool = False):
-    """``numba.njit(cache=True)`` of ``fn`` with the physics functions it calls compiled.
+def jit(fn, extra: dict | None = None, name: str | None = None):
+    """``numba.njit(cache=True, nogil=True)`` of ``fn`` with the physics functions it calls
+    compiled.
 
     Parameters
     ----------
     fn : a plain-Python function whose globals name :data:`PHYSICS` functions.
     extra : further global names to bind in the clone (e.g. a model's compiled ``rhs``).
     name : cache name of the clone (default ``fn``'s); must be unique per ``extra``.
-    parallel : compile with ``parallel=True`` (``numba.prange`` loops run on all cores).
     """
     nb = _numba()
     if not _compiled:
-        _compiled["prange"] = nb.prange
         for module, names in PHYSICS:
             for n in names:
-                _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n, False)
-    return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__, parallel)
+                _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n)
+    return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__)
 
 
-def _clone_and_jit(nb, fn, extra, name, parallel):
+def _clone_and_jit(nb, fn, extra, name):
     g = dict(fn.__globals__)
     g.update(_compiled)
     g.update(extra)
     clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
     clone.__module__ = fn.__module__
-    clone.__qualname__ = f"{name}_{digest()}{'_par' if parallel else ''}"
-    return nb.njit(cache=True, parallel=parallel, nogil=True)(clone)
+    clone.__qualname__ = f"{name}_{digest()}"
+    return nb.njit(cache=True, nogil=True)(clone)
 
 
 # ---- kernels (compiled by jit(); plain Python otherwise) -----------------------------------
