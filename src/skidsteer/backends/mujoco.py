@@ -254,13 +254,10 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
         raise ParameterError(f"output_dt = {output_dt!r} s: must be a whole multiple of the "
                              f"time step {dt:g} s")
 
-    xml_mode = "torque" if mode == "pid" else mode
     with _captured_warnings(mujoco) as messages:
-        model = mujoco.MjModel.from_xml_string(
-            to_mjcf(vehicle, terrain, mode=xml_mode, settings=s))
-        data = mujoco.MjData(model)
-        traj = _run(mujoco, model, data, messages, vehicle, terrain, inputs, mode, drive, s,
-                    duration, initial, every)
+        stepper = _Stepper(mujoco, messages, vehicle, terrain, mode, drive, s, initial, every)
+        stepper.advance(inputs, max(1, round(duration / dt)))
+        traj = stepper.trajectory()
     layout = mass_layout(vehicle)
     traj.settings.update({
         "method": f"mujoco {mujoco.__version__} {s.integrator}", "rtol": math.nan,
@@ -273,164 +270,218 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
     return dataclasses.replace(traj, scenario=sc.name if sc else None)
 
 
-def _run(mujoco, model, data, messages, vehicle, terrain, inputs, mode, drive, s, duration,
-         initial, every) -> Trajectory:
-    """Step the model over the run and assemble the trajectory (see :func:`simulate_mujoco`)."""
-    dt = s.timestep
-    g = vehicle.geometry
-    r, fr = g.wheel_radius, vehicle.tyre.rolling_resistance
-    tau_max, v0 = vehicle.drive.max_side_torque, vehicle.drive.no_load_speed
-    motor = vehicle.motor
-    eps = vehicle.contact.slip_velocity if vehicle.contact is not None else SLIP_VELOCITY
-    joint = [model.joint(n) for n in WHEEL_NAMES]
-    wdof = np.array([j.dofadr[0] for j in joint])
-    wheel_geom = {model.geom(f"{n}_contact").id: i for i, n in enumerate(WHEEL_NAMES)}
-    chassis = model.body("chassis").id
-    r_wp = terrain.rotation()
-    normal = r_wp[:, 2]
-    positions = vehicle.wheel_positions()
+class _Stepper:
+    """One MuJoCo run kept alive: built and settled at construction, then stepped on by
+    :meth:`advance` under any schedule, as often as asked (one ``MjData`` for the whole run, so
+    a closed loop can step it hold by hold; :func:`simulate_mujoco` advances it once over the
+    whole run). Samples every ``every`` steps and at the end of each advance; states and
+    outputs as :func:`simulate_mujoco` documents. Call inside :func:`_captured_warnings`
+    (``messages`` is its list)."""
 
-    # initial state: plane pose, settled onto its contacts, then the body velocities on the
-    # free joint and wheels rolling without slip
-    r_wb = r_wp @ rot_z(initial.heading)
-    start = r_wp @ np.array([initial.x, initial.y, g.cg_height])
-    data.qpos[0:3] = start
-    data.qpos[3:7] = _quat(r_wb, mujoco)
-    _settle(mujoco, model, data, start, normal, wdof, round(SETTLE_TIME / dt))
-    data.qvel[0:3] = r_wb @ np.array([initial.vx, initial.vy, 0.0])
-    data.qvel[3:6] = (0.0, 0.0, initial.yaw_rate)  # free joint: angular velocity in body axes
-    if mode != "hold":
-        for i, (_, y) in enumerate(positions):
-            data.qvel[wdof[i]] = (initial.vx - initial.yaw_rate * y) / r
-    mujoco.mj_forward(model, data)
-    _check_warnings(mujoco, data, messages)
+    def __init__(self, mujoco, messages, vehicle, terrain, mode, drive, s, initial, every):
+        xml_mode = "torque" if mode == "pid" else mode
+        self.mujoco, self.messages = mujoco, messages
+        self.model = model = mujoco.MjModel.from_xml_string(
+            to_mjcf(vehicle, terrain, mode=xml_mode, settings=s))
+        self.data = data = mujoco.MjData(model)
+        self.vehicle, self.terrain, self.mode, self.drive = vehicle, terrain, mode, drive
+        self.dt = dt = s.timestep
+        self.every = every
+        g = vehicle.geometry
+        self.r, self.fr = g.wheel_radius, vehicle.tyre.rolling_resistance
+        self.eps = vehicle.contact.slip_velocity if vehicle.contact is not None else SLIP_VELOCITY
+        joint = [model.joint(n) for n in WHEEL_NAMES]
+        self.wdof = wdof = np.array([j.dofadr[0] for j in joint])
+        self.wheel_geom = {model.geom(f"{n}_contact").id: i for i, n in enumerate(WHEEL_NAMES)}
+        self.chassis = model.body("chassis").id
+        self.r_wp = r_wp = terrain.rotation()
+        normal = r_wp[:, 2]
 
-    n_steps = max(1, round(duration / dt))
-    samples = sorted(set(range(0, n_steps + 1, every)) | {n_steps})
-    weight_n = vehicle.weight * math.cos(terrain.slope)
-    force6 = np.zeros(6)
-    vel6 = np.zeros(6)
-    rec_t, rec_cmd, rec_pos, rec_mat, rec_vel, rec_out = [], [], [], [], [], []
-    integral = [0.0, 0.0]  # PI controllers' rim-speed error integrals, m
-    side_tau = [0.0, 0.0]
-    current = [math.nan, math.nan]
+        # initial state: plane pose, settled onto its contacts, then the body velocities on
+        # the free joint and wheels rolling without slip
+        r_wb = r_wp @ rot_z(initial.heading)
+        start = r_wp @ np.array([initial.x, initial.y, g.cg_height])
+        data.qpos[0:3] = start
+        data.qpos[3:7] = _quat(r_wb, mujoco)
+        _settle(mujoco, model, data, start, normal, wdof, round(SETTLE_TIME / dt))
+        data.qvel[0:3] = r_wb @ np.array([initial.vx, initial.vy, 0.0])
+        data.qvel[3:6] = (0.0, 0.0, initial.yaw_rate)  # free joint: angular velocity, body axes
+        if mode != "hold":
+            for i, (_, y) in enumerate(vehicle.wheel_positions()):
+                data.qvel[wdof[i]] = (initial.vx - initial.yaw_rate * y) / self.r
+        mujoco.mj_forward(model, data)
+        _check_warnings(mujoco, data, messages)
 
-    def contact_loads(elastic: bool = False):
+        self.weight_n = vehicle.weight * math.cos(terrain.slope)
+        self._force6 = np.zeros(6)
+        self._vel6 = np.zeros(6)
+        self.rec_t, self.rec_cmd, self.rec_pos, self.rec_mat = [], [], [], []
+        self.rec_vel, self.rec_out, self.rec_heading = [], [], []
+        self.integral = [0.0, 0.0]  # PI controllers' rim-speed error integrals, m
+        self.side_tau = [0.0, 0.0]
+        self.current = [math.nan, math.nan]
+        self.locks = [model.equality(f"lock{i + 1}").id for i in range(4)] if mode in (
+            "hold", "speed") else []
+        self.lock_angle = data.qpos[[j.qposadr[0] for j in joint]].copy()
+        if self.locks:
+            model.eq_data[self.locks, 0] = self.lock_angle
+        self.loads = self._contact_loads()
+        self.window, self.window_steps = np.zeros(4), 0
+        self.step = 0
+        self.started = False
+
+    def _contact_loads(self, elastic: bool = False):
+        mujoco, model, data = self.mujoco, self.model, self.data
         n, energy = np.zeros(4), 0.0
         for k in range(data.ncon):
             c = data.contact[k]
-            i = wheel_geom.get(c.geom1, wheel_geom.get(c.geom2))
+            i = self.wheel_geom.get(c.geom1, self.wheel_geom.get(c.geom2))
             if i is not None:
-                mujoco.mj_contactForce(model, data, k, force6)
-                n[i] += force6[0]
-                energy += 0.5 * force6[0] * max(-c.dist, 0.0)
+                mujoco.mj_contactForce(model, data, k, self._force6)
+                n[i] += self._force6[0]
+                energy += 0.5 * self._force6[0] * max(-c.dist, 0.0)
         return (n, energy) if elastic else n
 
-    locks = [model.equality(f"lock{i + 1}").id for i in range(4)] if mode in (
-        "hold", "speed") else []
-    lock_angle = data.qpos[[j.qposadr[0] for j in joint]].copy()
-    if locks:
-        model.eq_data[locks, 0] = lock_angle
-
-    def lock_torques() -> np.ndarray:
+    def _lock_torques(self) -> np.ndarray:
         """Each lock's constraint torque on its wheel (N·m): the lock rows' forces, ``J = 1``."""
+        data, locks = self.data, self.locks
         tau = np.zeros(4)
-        eq_rows = data.efc_type[:data.nefc] == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+        eq_rows = data.efc_type[:data.nefc] == int(self.mujoco.mjtConstraint.mjCNSTR_EQUALITY)
         for row in np.flatnonzero(eq_rows):
             k = locks.index(data.efc_id[row]) if data.efc_id[row] in locks else None
             if k is not None:
                 tau[k] += data.efc_force[row]
         return tau
 
-    def record(step: int, cmd, n: np.ndarray) -> None:
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, chassis, vel6, 0)
-        w = data.qvel[wdof]
-        if locks:
-            tau = lock_torques()
+    def _record(self, step: int, cmd, n: np.ndarray) -> None:
+        mujoco, model, data = self.mujoco, self.model, self.data
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, self.chassis,
+                                 self._vel6, 0)
+        w = data.qvel[self.wdof]
+        if self.locks:
+            tau = self._lock_torques()
             tl, tr = tau[0] + tau[2], tau[1] + tau[3]
         else:
-            tl, tr = side_tau
-        rec_t.append(step * dt)
-        rec_cmd.append(cmd)
-        rec_pos.append(data.xpos[chassis].copy())
-        rec_mat.append(data.xmat[chassis].reshape(3, 3).copy())
-        rec_vel.append(vel6.copy())
-        elastic = contact_loads(elastic=True)[1]
-        rec_out.append((*n, tl, tr, *current, *w, data.energy[1], data.energy[0], elastic,
-                        n.min() / weight_n))
+            tl, tr = self.side_tau
+        mat = data.xmat[self.chassis].reshape(3, 3).copy()
+        bx = self.r_wp.T @ mat[:, 0]  # body x in plane axes
+        h = math.atan2(bx[1], bx[0])
+        if self.rec_heading:  # unwrapped next to the previous sample
+            prev = self.rec_heading[-1]
+            h = prev + math.remainder(h - prev, 2 * math.pi)
+        self.rec_t.append(step * self.dt)
+        self.rec_cmd.append(cmd)
+        self.rec_pos.append(data.xpos[self.chassis].copy())
+        self.rec_mat.append(mat)
+        self.rec_vel.append(self._vel6.copy())
+        self.rec_heading.append(h)
+        elastic = self._contact_loads(elastic=True)[1]
+        self.rec_out.append((*n, tl, tr, *self.current, *w, data.energy[1], data.energy[0],
+                             elastic, n.min() / self.weight_n))
 
-    def check(step: int) -> None:
-        _check_warnings(mujoco, data, messages)
-        t = step * dt
+    def _check(self, step: int) -> None:
+        data = self.data
+        _check_warnings(self.mujoco, data, self.messages)
+        t = step * self.dt
         if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
             raise SimulationError(f"non-finite MuJoCo state at t = {t:.6g} s")
         if np.max(np.abs(data.qvel)) > MAX_SPEED:
             raise SimulationError(f"diverged: a speed exceeds {MAX_SPEED:g} at t = {t:.6g} s")
 
-    loads = contact_loads()
-    window, window_steps = np.zeros(4), 0
-    next_sample = iter(samples)
-    target = next(next_sample)
-    for step in range(n_steps + 1):
-        cmd = tuple(float(c) for c in inputs(step * dt))
-        w = data.qvel[wdof]
-        rates = (0.0, 0.0)
-        if mode in ("torque", "pid"):
-            for side, (front, rear) in enumerate(_SIDES):
-                omega = (w[front] + w[rear]) / 2
-                if drive == "envelope":
-                    tau = envelope_clip(cmd[side], omega * r, tau_max, v0)
-                elif mode == "torque":
-                    tau, current[side] = motor_side_torque(cmd[side], omega, motor)
-                else:
-                    tau, current[side], rate = pi_speed_torque(cmd[side], integral[side],
-                                                               omega, r, motor)
-                    rates = (rate, rates[1]) if side == 0 else (rates[0], rate)
-                side_tau[side] = tau
-                data.ctrl[front] = data.ctrl[rear] = tau / 2
-        elif mode == "speed":
-            model.eq_data[locks, 0] = lock_angle
-            for side, wheels in enumerate(_SIDES):
-                lock_angle[list(wheels)] += cmd[side] / r * dt
-        if mode != "hold":
-            data.qfrc_applied[wdof] = [-fr * loads[i] * r * smooth_sign(w[i] * r, eps)
-                                       for i in range(4)]
-        if step == target:
-            mujoco.mj_forward(model, data)  # actuator forces and energy for these controls
-            check(step)
-            record(step, cmd, window / window_steps if window_steps else loads)
-            window, window_steps = np.zeros(4), 0
-            target = next(next_sample, None)
-        if step == n_steps:
-            break
-        mujoco.mj_step(model, data)
-        _check_warnings(mujoco, data, messages)
-        integral[0] += rates[0] * dt
-        integral[1] += rates[1] * dt
-        loads = contact_loads()
-        window += loads
-        window_steps += 1
+    def advance(self, inputs, to_step: int) -> int:
+        """Step from the current step to ``to_step`` under ``inputs`` (a schedule, called at
+        each step's time ``step · dt``), sampling every ``every`` steps and at ``to_step``;
+        the drive law is applied before every step as :func:`simulate_mujoco` says. Returns
+        the index of the first sample this call recorded or re-used (the one at the current
+        step: recorded by the previous call, whose last sample it was)."""
+        mujoco, model, data = self.mujoco, self.model, self.data
+        dt, r, wdof, mode = self.dt, self.r, self.wdof, self.mode
+        motor, drive = self.vehicle.motor, self.drive
+        tau_max = self.vehicle.drive.max_side_torque
+        v0 = self.vehicle.drive.no_load_speed
+        first = max(len(self.rec_t) - 1, 0)
+        for step in range(self.step, to_step + 1):
+            cmd = tuple(float(c) for c in inputs(step * dt))
+            w = data.qvel[wdof]
+            rates = (0.0, 0.0)
+            if mode in ("torque", "pid"):
+                for side, (front, rear) in enumerate(_SIDES):
+                    omega = (w[front] + w[rear]) / 2
+                    if drive == "envelope":
+                        tau = envelope_clip(cmd[side], omega * r, tau_max, v0)
+                    elif mode == "torque":
+                        tau, self.current[side] = motor_side_torque(cmd[side], omega, motor)
+                    else:
+                        tau, self.current[side], rate = pi_speed_torque(
+                            cmd[side], self.integral[side], omega, r, motor)
+                        rates = (rate, rates[1]) if side == 0 else (rates[0], rate)
+                    self.side_tau[side] = tau
+                    data.ctrl[front] = data.ctrl[rear] = tau / 2
+            elif mode == "speed":
+                model.eq_data[self.locks, 0] = self.lock_angle
+                for side, wheels in enumerate(_SIDES):
+                    self.lock_angle[list(wheels)] += cmd[side] / r * dt
+            if mode != "hold":
+                data.qfrc_applied[wdof] = [
+                    -self.fr * self.loads[i] * r * smooth_sign(w[i] * r, self.eps)
+                    for i in range(4)]
+            sample = step == to_step or step % self.every == 0
+            if sample and (step > self.step or not self.started):
+                mujoco.mj_forward(model, data)  # actuator forces and energy for these controls
+                self._check(step)
+                ws = self.window_steps
+                self._record(step, cmd, self.window / ws if ws else self.loads)
+                self.window, self.window_steps = np.zeros(4), 0
+                self.started = True
+            if step == to_step:
+                break
+            mujoco.mj_step(model, data)
+            _check_warnings(mujoco, data, self.messages)
+            self.integral[0] += rates[0] * dt
+            self.integral[1] += rates[1] * dt
+            self.loads = self._contact_loads()
+            self.window += self.loads
+            self.window_steps += 1
+        self.step = to_step
+        return first
 
-    t = np.array(rec_t)
-    pos, mat, vel = np.array(rec_pos), np.array(rec_mat), np.array(rec_vel)
-    p_plane = pos @ r_wp
-    bx = np.einsum("ji,njk->nik", r_wp, mat)[:, :, 0]  # body x in plane axes
-    heading = np.unwrap(np.arctan2(bx[:, 1], bx[:, 0]))
-    v_plane = vel[:, 3:6] @ r_wp
-    c, sn = np.cos(heading), np.sin(heading)
-    velocity = np.column_stack([c * v_plane[:, 0] + sn * v_plane[:, 1],
-                                -sn * v_plane[:, 0] + c * v_plane[:, 1], vel[:, 0:3] @ normal])
-    states = np.column_stack([p_plane[:, :2], heading, velocity])
-    if not np.all(np.isfinite(states)):
-        raise SimulationError("non-finite state in the MuJoCo solution")
-    pose = np.column_stack([pos, rpy_from_matrix(mat)])
-    out = np.array(rec_out)
-    outputs = {n: out[:, i] for i, n in enumerate(OUTPUT_NAMES)}
-    return Trajectory(
-        t=t, states=states, state_names=STATE_NAMES, state_units=STATE_UNITS,
-        inputs=np.array(rec_cmd), outputs=outputs, pose=pose, plane_xy=states[:, :2],
-        heading=heading, velocity=velocity, vehicle=vehicle, terrain=terrain, model="mujoco",
-        scenario=None, events=liftoff_intervals(t, outputs), settings={}, input_mode=mode)
+    def states(self, first: int = 0) -> np.ndarray:
+        """(n, 6) :data:`STATE_NAMES` of the samples from index ``first`` on."""
+        vel = np.array(self.rec_vel[first:])
+        p_plane = np.array(self.rec_pos[first:]) @ self.r_wp
+        heading = np.array(self.rec_heading[first:])
+        normal = self.r_wp[:, 2]
+        v_plane = vel[:, 3:6] @ self.r_wp
+        c, sn = np.cos(heading), np.sin(heading)
+        velocity = np.column_stack([c * v_plane[:, 0] + sn * v_plane[:, 1],
+                                    -sn * v_plane[:, 0] + c * v_plane[:, 1],
+                                    vel[:, 0:3] @ normal])
+        return np.column_stack([p_plane[:, :2], heading, velocity])
+
+    def pose(self, first: int = 0) -> np.ndarray:
+        """(n, 6) world pose X, Y, Z (m), roll, pitch, yaw (rad) of the samples."""
+        return np.column_stack([np.array(self.rec_pos[first:]),
+                                rpy_from_matrix(np.array(self.rec_mat[first:]))])
+
+    def outputs(self, first: int = 0) -> np.ndarray:
+        """(n, len(OUTPUT_NAMES)) of the samples."""
+        return np.array(self.rec_out[first:])
+
+    def trajectory(self) -> Trajectory:
+        """Every sample so far as a :class:`~skidsteer.trajectory.Trajectory`."""
+        t = np.array(self.rec_t)
+        states = self.states()
+        if not np.all(np.isfinite(states)):
+            raise SimulationError("non-finite state in the MuJoCo solution")
+        out = self.outputs()
+        outputs = {n: out[:, i] for i, n in enumerate(OUTPUT_NAMES)}
+        heading, velocity = states[:, 2], states[:, 3:6]
+        return Trajectory(
+            t=t, states=states, state_names=STATE_NAMES, state_units=STATE_UNITS,
+            inputs=np.array(self.rec_cmd), outputs=outputs, pose=self.pose(),
+            plane_xy=states[:, :2], heading=heading, velocity=velocity, vehicle=self.vehicle,
+            terrain=self.terrain, model="mujoco", scenario=None,
+            events=liftoff_intervals(t, outputs), settings={}, input_mode=self.mode)
 
 
 @dataclass(frozen=True)
