@@ -106,7 +106,7 @@ def test_sensor_latency_noise_and_quantisation():
     assert all(abs(r[1] - 0.3) < 1e-12 for r in runs[0])  # 0.26 rad rounded to 0.1 rad
 
 
-@pytest.mark.parametrize("name", ["pure-pursuit", "kanayama", "kozlowski"])
+@pytest.mark.parametrize("name", ["pure-pursuit", "kanayama", "kozlowski", "caracciolo"])
 def test_every_controller_converges_on_a_rolling_plant(name):
     """From 0.3 m behind, 0.2 m beside and 0.3 rad off the start of a circle, on the perfect
     rolling unicycle at 10 Hz: the error falls below 3 cm over the last 3 s (pure pursuit

@@ -443,8 +443,9 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--speed", type=float, default=0.5, help="requested cruise speed, m/s")
     k.add_argument("--duration", type=float, help="s (default two laps' time, or the open path's end)")
     k.add_argument("--rate", type=float, default=10.0, help="controller rate, Hz")
-    k.add_argument("--backend", default="scipy", choices=("scipy", "compiled"),
-                   help="the plant's backend (default scipy)")
+    k.add_argument("--backend", default="scipy", choices=("scipy", "compiled", "mujoco"),
+                   help="the plant's backend (default scipy; mujoco: the multibody model, "
+                   "extra skidsteer[mujoco])")
     k.add_argument("--vehicle", help="vehicle TOML file (default: the Pioneer 3-AT preset)")
     k.add_argument("--plot", help="write the tracking figure (PNG, PDF or SVG)")
     k.add_argument("-o", "--output", help="write the tracking figures as JSON")

@@ -314,12 +314,11 @@ class _Stepper:
 
         self.weight_n = vehicle.weight * math.cos(terrain.slope)
         self._force6 = np.zeros(6)
-        self._vel6 = np.zeros(6)
         self.rec_t, self.rec_cmd, self.rec_pos, self.rec_mat = [], [], [], []
         self.rec_vel, self.rec_out, self.rec_heading = [], [], []
         self.integral = [0.0, 0.0]  # PI controllers' rim-speed error integrals, m
         self.side_tau = [0.0, 0.0]
-        self.current = [math.nan, math.nan]
+        self.currents = [math.nan, math.nan]
         self.locks = [model.equality(f"lock{i + 1}").id for i in range(4)] if mode in (
             "hold", "speed") else []
         self.lock_angle = data.qpos[[j.qposadr[0] for j in joint]].copy()
@@ -353,10 +352,12 @@ class _Stepper:
                 tau[k] += data.efc_force[row]
         return tau
 
-    def _record(self, step: int, cmd, n: np.ndarray) -> None:
+    def _sample(self, step: int, cmd, n: np.ndarray) -> tuple:
+        """One sample of the current data: ``(t, cmd, position, rotation, 6-velocity, heading,
+        outputs)`` (the heading unwrapped next to the last recorded one)."""
         mujoco, model, data = self.mujoco, self.model, self.data
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, self.chassis,
-                                 self._vel6, 0)
+        vel6 = np.zeros(6)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, self.chassis, vel6, 0)
         w = data.qvel[self.wdof]
         if self.locks:
             tau = self._lock_torques()
@@ -366,18 +367,34 @@ class _Stepper:
         mat = data.xmat[self.chassis].reshape(3, 3).copy()
         bx = self.r_wp.T @ mat[:, 0]  # body x in plane axes
         h = math.atan2(bx[1], bx[0])
-        if self.rec_heading:  # unwrapped next to the previous sample
+        if self.rec_heading:
             prev = self.rec_heading[-1]
             h = prev + math.remainder(h - prev, 2 * math.pi)
-        self.rec_t.append(step * self.dt)
-        self.rec_cmd.append(cmd)
-        self.rec_pos.append(data.xpos[self.chassis].copy())
-        self.rec_mat.append(mat)
-        self.rec_vel.append(self._vel6.copy())
-        self.rec_heading.append(h)
         elastic = self._contact_loads(elastic=True)[1]
-        self.rec_out.append((*n, tl, tr, *self.current, *w, data.energy[1], data.energy[0],
-                             elastic, n.min() / self.weight_n))
+        out = (*n, tl, tr, *self.currents, *w, data.energy[1], data.energy[0], elastic,
+               n.min() / self.weight_n)
+        return step * self.dt, cmd, data.xpos[self.chassis].copy(), mat, vel6, h, out
+
+    def _record(self, step: int, cmd, n: np.ndarray) -> None:
+        t, cmd, pos, mat, vel6, h, out = self._sample(step, cmd, n)
+        self.rec_t.append(t)
+        self.rec_cmd.append(cmd)
+        self.rec_pos.append(pos)
+        self.rec_mat.append(mat)
+        self.rec_vel.append(vel6)
+        self.rec_heading.append(h)
+        self.rec_out.append(out)
+
+    def current(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(states, pose, outputs)`` of the data now, without recording it (the states as
+        :meth:`states`, the pose as :meth:`pose`)."""
+        _, _, pos, mat, vel6, h, out = self._sample(self.step, (0.0, 0.0), self.loads)
+        v_plane = self.r_wp.T @ vel6[3:6]
+        c, sn = math.cos(h), math.sin(h)
+        p_plane = self.r_wp.T @ pos
+        states = np.array([p_plane[0], p_plane[1], h, c * v_plane[0] + sn * v_plane[1],
+                           -sn * v_plane[0] + c * v_plane[1], vel6[0:3] @ self.r_wp[:, 2]])
+        return states, np.concatenate([pos, rpy_from_matrix(mat[None])[0]]), np.array(out)
 
     def _check(self, step: int) -> None:
         data = self.data
@@ -410,17 +427,15 @@ class _Stepper:
                     if drive == "envelope":
                         tau = envelope_clip(cmd[side], omega * r, tau_max, v0)
                     elif mode == "torque":
-                        tau, self.current[side] = motor_side_torque(cmd[side], omega, motor)
+                        tau, self.currents[side] = motor_side_torque(cmd[side], omega, motor)
                     else:
-                        tau, self.current[side], rate = pi_speed_torque(
+                        tau, self.currents[side], rate = pi_speed_torque(
                             cmd[side], self.integral[side], omega, r, motor)
                         rates = (rate, rates[1]) if side == 0 else (rates[0], rate)
                     self.side_tau[side] = tau
                     data.ctrl[front] = data.ctrl[rear] = tau / 2
             elif mode == "speed":
                 model.eq_data[self.locks, 0] = self.lock_angle
-                for side, wheels in enumerate(_SIDES):
-                    self.lock_angle[list(wheels)] += cmd[side] / r * dt
             if mode != "hold":
                 data.qfrc_applied[wdof] = [
                     -self.fr * self.loads[i] * r * smooth_sign(w[i] * r, self.eps)
@@ -435,6 +450,9 @@ class _Stepper:
                 self.started = True
             if step == to_step:
                 break
+            if mode == "speed":  # the lock targets of the next step (after any sample here)
+                for side, wheels in enumerate(_SIDES):
+                    self.lock_angle[list(wheels)] += cmd[side] / r * dt
             mujoco.mj_step(model, data)
             _check_warnings(mujoco, data, self.messages)
             self.integral[0] += rates[0] * dt

@@ -21,7 +21,7 @@ from ..vehicle import ParameterError
 from .observe import Observation
 from .paths import Reference
 
-CONTROLLERS = ("pure-pursuit", "kanayama", "kozlowski", "mpc")
+CONTROLLERS = ("pure-pursuit", "kanayama", "kozlowski", "caracciolo", "mpc")
 """Controller names of :func:`make` (and the CLI's ``--controller``)."""
 
 
@@ -160,6 +160,112 @@ class Kozlowski(Kanayama):
         return self.law(ex, ey, eth, r.v, r.w)
 
 
+class Caracciolo:
+    """Dynamic feedback linearisation of the skid-steer under the ICR constraint, after
+    Caracciolo, De Luca & Iannitti, "Trajectory tracking control of a four-wheel
+    differentially driven mobile robot", IEEE ICRA 1999, 2632–2638.
+
+    Source and what is ours. Their design, as their abstract states it: impose an
+    "operational" nonholonomic constraint that fixes the instantaneous centre of rotation,
+    here ``v_y + x₀ ω = 0`` (body axes; the ICR's longitudinal coordinate held at ``x₀``,
+    the constraint Kozłowski & Pazderski 2004 also use, citing them), which makes the
+    skid-steer unicycle-like; track with a controller designed by **dynamic feedback
+    linearisation**; robustify it against the soil's uncertainty with conventional linear
+    techniques (here: integral action). The paper's full text was not available to us (the
+    search corpora hold only its abstract and citations of it), so no equation numbers of
+    it are cited and every step below is derived here. The linearising law itself is the
+    unicycle's dynamic feedback linearisation of De Luca, Oriolo & Vendittelli, "Control of
+    wheeled mobile robots: an experimental overview", RAMSETE, LNCIS 270, Springer 2001
+    (trajectory tracking section), applied to the point P below. Kinematic level: the
+    vehicle's PI wheel loop stands in for the paper's torque-level inner loop (as for
+    :class:`Kozlowski`).
+
+    Derivation. Let ``e₁ = (cos θ, sin θ)``, ``e₂ = (−sin θ, cos θ)`` (plane frame), and the
+    body point ``P = p + x₀ e₁`` (``p`` the CG, m). Its velocity is
+    ``Ṗ = ṗ + x₀ ω e₂ = v_x e₁ + (v_y + x₀ ω) e₂``, so under the constraint
+    ``Ṗ = v e₁``: P is a unicycle with speed ``v = v_x`` and heading θ. Differentiating,
+    ``P̈ = v̇ e₁ + v ω e₂``, i.e. ``[v̇, v ω]ᵀ = R(θ)ᵀ P̈``: with ``v`` as a controller state
+    ``ξ`` (the dynamic extension, ``ξ̇ = a``) and inputs ``(a, ω)`` the map from inputs to
+    ``P̈`` is ``R(θ) diag(1, ξ)``, invertible for ``ξ ≠ 0``. Choosing
+
+        u = P̈_r + K_d (Ṗ_r − Ṗ) + K_p (P_r − P) + K_i ∫(P_r − P) dt
+        a = e₁·u,    ω = e₂·u / ξ
+
+    gives the linear error dynamics ``ë + K_d ė + K_p e + K_i ∫e = 0`` on both axes
+    (exponentially stable for ``K_d K_p > K_i > 0``); ``K_i = 0`` is the unicycle law of
+    De Luca et al. exactly. Defaults: a triple pole at ``λ = 1.5`` rad/s,
+    ``K_d = 3λ = 4.5`` 1/s, ``K_p = 3λ² = 6.75`` 1/s², ``K_i = λ³ = 3.375`` 1/s³ (poles
+    below the 10 Hz loop's Nyquist rate, 31 rad/s, by 20×).
+
+    Discrete implementation (the controller is called every ``Δ`` s under zero-order hold):
+    ``ξ`` and the error integral are advanced by forward Euler over ``Δ`` (the command sent
+    is the ``ξ`` after the step, so the speed responds within the call); ``ξ`` starts at the
+    reference speed of P and is kept at or above ``v_min`` (default 0.05 m/s) when computing
+    ω, away from the law's singularity at rest (``ξ = 0``). ``Ṗ`` is measured from the observation,
+    ``R(θ)(v_x, v_y + x₀ ω)`` (the plant's true lateral slide enters the feedback). The
+    reference of P is built from the CG reference as in :class:`Kozlowski`
+    (``θ_r + x₀ κ``, ``p_r + x₀ e₁(θ_r + x₀ κ)``); its velocity and acceleration are
+    central differences over ``h`` = 0.02 s (second-order accurate in ``h``). Output: ``cmd_vel`` ``(ξ, ω)``.
+    """
+
+    command = "cmd_vel"
+    name = "caracciolo"
+
+    def __init__(self, x0: float = 0.0, kp: float = 6.75, kd: float = 4.5, ki: float = 3.375,
+                 v_min: float = 0.05, w_max: float = 2.0, rate: float = 10.0,
+                 measured_speed: bool = True):
+        if isinstance(x0, bool) or not (isinstance(x0, (int, float)) and math.isfinite(x0)):
+            raise ParameterError(f"caracciolo.x0 = {x0!r} m: must be a finite number")
+        self.x0 = float(x0)
+        self.kp = _gain(kp, "caracciolo.kp", "1/s²")
+        self.kd = _gain(kd, "caracciolo.kd", "1/s")
+        self.ki = _gain(ki, "caracciolo.ki", "1/s³")
+        self.v_min = _gain(v_min, "caracciolo.v_min", "m/s")
+        self.w_max = _gain(w_max, "caracciolo.w_max", "rad/s")
+        self.dt = 1.0 / _gain(rate, "caracciolo.rate", "Hz")
+        self.measured_speed = bool(measured_speed)
+        if self.v_min == 0:
+            raise ParameterError("caracciolo.v_min = 0 m/s: must be positive (the law divides "
+                                 "by the speed)")
+        self._xi = None
+        self._int = (0.0, 0.0)
+
+    def reset(self, reference: Reference, vehicle) -> None:
+        Kozlowski.reset(self, reference, vehicle)
+        self._xi = None
+        self._int = (0.0, 0.0)
+
+    def _p_ref(self, ref: Reference, t: float):
+        r = ref.at(t)
+        th = r.yaw + self.x0 * r.kappa
+        return r.x + self.x0 * math.cos(th), r.y + self.x0 * math.sin(th)
+
+    def __call__(self, obs: Observation, ref: Reference):
+        h, x0 = 0.02, self.x0
+        t = obs.t
+        pm, p0, pp = (self._p_ref(ref, t + d) for d in (-h, 0.0, h))
+        vr = ((pp[0] - pm[0]) / (2 * h), (pp[1] - pm[1]) / (2 * h))
+        ar = ((pp[0] - 2 * p0[0] + pm[0]) / h ** 2, (pp[1] - 2 * p0[1] + pm[1]) / h ** 2)
+        c, s = math.cos(obs.yaw), math.sin(obs.yaw)
+        px, py = obs.x + x0 * c, obs.y + x0 * s
+        lat = obs.vy + x0 * obs.wz
+        vx, vy = c * obs.vx - s * lat, s * obs.vx + c * lat
+        ex, ey = p0[0] - px, p0[1] - py
+        if self._xi is None:
+            self._xi = max(math.hypot(*vr), self.v_min)
+        elif self.measured_speed:
+            self._xi = obs.vx
+        ix, iy = self._int
+        ux = ar[0] + self.kd * (vr[0] - vx) + self.kp * ex + self.ki * ix
+        uy = ar[1] + self.kd * (vr[1] - vy) + self.kp * ey + self.ki * iy
+        a = c * ux + s * uy
+        self._int = (ix + ex * self.dt, iy + ey * self.dt)
+        self._xi += a * self.dt
+        xi = self._xi if abs(self._xi) >= self.v_min else math.copysign(self.v_min, self._xi)
+        w = (-s * ux + c * uy) / xi
+        return self._xi, min(max(w, -self.w_max), self.w_max)
+
+
 def make(name: str, **kw):
     """A controller by name (:data:`CONTROLLERS`); ``mpc`` takes ``internal_model`` and the
     vehicle/terrain (:class:`skidsteer.control.mpc.MPC`)."""
@@ -169,6 +275,8 @@ def make(name: str, **kw):
         return PurePursuit(**kw)
     if name == "kozlowski":
         return Kozlowski(**kw)
+    if name == "caracciolo":
+        return Caracciolo(**kw)
     if name == "mpc":
         from .mpc import MPC
 

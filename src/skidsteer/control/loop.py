@@ -209,7 +209,7 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
     rng = sensor.rng()
     lag = round(sensor.latency / output_dt)
 
-    x = plant.initial_state(initial)
+    x = plant.start(initial, mode)
     n_steps = math.ceil(duration / period - 1e-9)
     ts, xs, outs, ins, ctl = [], [], [], [], []
     ctimes, solve, wall = [], [], []
@@ -296,9 +296,7 @@ def _turn_priority(cmd, limit):
 def _observe(plant, t_meas, x, out, last_cmd, t, mode) -> Observation:
     m = plant.model
     if out is None:  # the very first call: outputs of the initial state under no command
-        from ..contact import MODE_CODES
-
-        out = m.rhs(list(map(float, x)), 0.0, 0.0, MODE_CODES[mode], plant.params)[1]
+        out = plant.initial_outputs(x, mode)
     vel = plant.body_velocity(np.atleast_2d(x), np.atleast_2d(last_cmd))[0]
     wl, wr = plant.wheel_speeds(x, out, last_cmd)
     if m.name == "unicycle":

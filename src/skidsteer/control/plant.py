@@ -62,7 +62,7 @@ UNICYCLE = SimpleNamespace(
     rhs=_unicycle_rhs, liftoff=lambda outputs: 1.0, geometry=_unicycle_geometry)
 """The perfect-rolling plant, with the attributes of :class:`skidsteer.models.base.Model`."""
 
-PLANT_BACKENDS = ("scipy", "compiled")
+PLANT_BACKENDS = ("scipy", "compiled", "mujoco")
 
 
 class Plant:
@@ -83,10 +83,9 @@ class Plant:
                  rtol: float | None = None, atol: float | None = None):
         self.vehicle = vehicle or pioneer3at()
         self.terrain = terrain or FLAT
-        if backend not in PLANT_BACKENDS:
-            raise ParameterError(f"backend = {backend!r}: closed-loop runs take "
-                                 f"{list(PLANT_BACKENDS)} (the MuJoCo backend cannot be "
-                                 "restarted from a full model state)")
+        if backend not in PLANT_BACKENDS or backend == "mujoco":
+            raise ParameterError(f"backend = {backend!r}: Plant takes ['scipy', 'compiled']; "
+                                 "for 'mujoco' use MujocoPlant (or make_plant)")
         self.model = UNICYCLE if model == "unicycle" else get_model(model)
         self.backend = backend
         self.params = self.model.params(self.vehicle, self.terrain, options)
@@ -100,6 +99,15 @@ class Plant:
 
     def initial_state(self, initial: InitialState) -> np.ndarray:
         return np.asarray(self.model.initial_state(initial, self.terrain, self.vehicle), float)
+
+    def start(self, initial: InitialState, mode: str) -> np.ndarray:
+        """The state to start a closed-loop run from (any state can be restarted here)."""
+        return self.initial_state(initial)
+
+    def initial_outputs(self, x, mode: str) -> np.ndarray:
+        """The model's outputs at state ``x`` under no command (the first observation's)."""
+        return np.asarray(self.model.rhs(list(map(float, x)), 0.0, 0.0, MODE_CODES[mode],
+                                         self.params)[1], float)
 
     def check_mode(self, mode: str) -> None:
         if mode not in self.model.modes:
@@ -175,6 +183,143 @@ class Plant:
         return self.model.geometry(np.atleast_2d(states), self.terrain, self.vehicle)[3]
 
 
+MUJOCO_STATE_NAMES = ("x", "y", "yaw", "vx", "vy", "wz", "omega_left", "omega_right",
+                      "X", "Y", "Z", "roll", "pitch", "world_yaw")
+"""States of :class:`MujocoPlant`'s samples: the MuJoCo backend's plane states
+(:data:`skidsteer.backends.mujoco.STATE_NAMES`; m, rad, m/s, rad/s), each side's wheel speed
+(rad/s, the mean of its two chained wheels) and the chassis's world pose (m, rad)."""
+
+
+def _mujoco_geometry(states, terrain, vehicle):
+    states = np.atleast_2d(states)
+    return states[:, :2], states[:, 2], states[:, 8:14], states[:, 3:6]
+
+
+class MujocoPlant:
+    """The MuJoCo multibody model (:mod:`skidsteer.backends.mujoco`) as a closed-loop plant.
+
+    MuJoCo's state (contacts' warm start, wheel angles, the drive's PI integrals) cannot be
+    rebuilt from a model state, so one ``MjData`` is kept alive for the whole run
+    (:meth:`start` builds and settles it) and stepped on hold by hold by :meth:`advance`,
+    the command held (zero-order hold); the observation is read from that ``MjData``. The
+    drive laws are the backend's: ``model="slip"`` the DC motor and PI loop (modes ``pid``,
+    ``speed``, ``torque``), ``model="coulomb"`` the torque envelope (``speed``, ``torque``)
+    (:data:`skidsteer.backends.mujoco.DRIVE_FOR_MODEL`). States: :data:`MUJOCO_STATE_NAMES`.
+
+    Parameters
+    ----------
+    vehicle : default the Pioneer 3-AT preset. terrain : default flat.
+    model : the analytic model whose drive laws MuJoCo runs (``slip`` or ``coulomb``).
+    contact : :class:`skidsteer.export.ContactSettings` (default the backend's).
+    """
+
+    backend = "mujoco"
+    options = None
+
+    def __init__(self, vehicle: Vehicle | None = None, terrain: Plane | None = None,
+                 model: str = "slip", contact=None):
+        from ..backends.mujoco import DRIVE_FOR_MODEL, OUTPUT_NAMES, _import_mujoco
+        from ..export import ContactSettings
+
+        self._mujoco = _import_mujoco()
+        self.vehicle = vehicle or pioneer3at()
+        self.terrain = terrain or FLAT
+        if model not in DRIVE_FOR_MODEL:
+            raise ParameterError(f"model = {model!r}: the MuJoCo plant runs the drive laws of "
+                                 f"{sorted(DRIVE_FOR_MODEL)}")
+        self.name = model
+        self.drive = DRIVE_FOR_MODEL[model]
+        self.contact = contact or ContactSettings()
+        modes = ("pid", "speed", "torque") if self.drive == "motor" else ("speed", "torque")
+        self.model = SimpleNamespace(
+            name="mujoco", state_names=MUJOCO_STATE_NAMES, output_names=OUTPUT_NAMES,
+            modes=modes, geometry=_mujoco_geometry)
+        self._stepper = None
+        self._last = None
+
+    def check_mode(self, mode: str) -> None:
+        if mode not in self.model.modes:
+            raise ParameterError(f"command mode {mode!r}: the MuJoCo plant with drive "
+                                 f"{self.drive!r} takes {list(self.model.modes)}")
+        if self.drive == "motor" and mode in ("pid", "torque") and self.vehicle.motor is None:
+            raise ParameterError(f"vehicle {self.vehicle.name!r}: has no [motor] table, which "
+                                 f"mode {mode!r} of the MuJoCo plant needs")
+
+    def _row(self, states, pose, outputs):
+        from ..backends.mujoco import OUTPUT_NAMES
+
+        w = [outputs[OUTPUT_NAMES.index(f"w{i}")] for i in (1, 2, 3, 4)]
+        return np.concatenate([states, [(w[0] + w[2]) / 2, (w[1] + w[3]) / 2], pose])
+
+    def start(self, initial: InitialState, mode: str) -> np.ndarray:
+        """Build the MuJoCo model for ``mode``, settle it at ``initial``: its first state."""
+        from ..backends.mujoco import _captured_warnings, _Stepper
+
+        self.check_mode(mode)
+        with _captured_warnings(self._mujoco) as messages:
+            self._stepper = _Stepper(self._mujoco, messages, self.vehicle, self.terrain, mode,
+                                     self.drive, self.contact, initial, 1)
+            states, pose, out = self._stepper.current()
+        self._mode = mode
+        self._last = self._row(states, pose, out)
+        self._first_outputs = out
+        return self._last.copy()
+
+    def initial_outputs(self, x, mode: str) -> np.ndarray:
+        return self._first_outputs
+
+    def advance(self, x0, cmd, mode: str, t0: float, t1: float, output_dt: float):
+        """Step the live ``MjData`` from ``t0`` to ``t1`` (s) with ``cmd`` held; ``x0`` must
+        be the state this plant returned last (it cannot restart from another).
+        ``(times, states, outputs)`` on the output grid from ``t0``."""
+        from ..backends.mujoco import _captured_warnings
+
+        st = self._stepper
+        if st is None or mode != self._mode:
+            raise SimulationError(f"MuJoCo plant: advance in mode {mode!r} before start() in it")
+        if not np.array_equal(np.asarray(x0, float), self._last):
+            raise SimulationError("MuJoCo plant: cannot restart from a given state; advance "
+                                  "from the state it returned last")
+        cl, cr = float(cmd[0]), float(cmd[1])
+        if not (math.isfinite(cl) and math.isfinite(cr)):
+            raise SimulationError(f"non-finite command ({cl}, {cr}) at t = {t0:.6g} s")
+        dt = st.dt
+        every = round(output_dt / dt)
+        if every < 1 or abs(every * dt - output_dt) > 1e-9 * output_dt:
+            raise ParameterError(f"output_dt = {output_dt!r} s: must be a whole multiple of the "
+                                 f"MuJoCo time step {dt:g} s")
+        if round(t0 / dt) != st.step:
+            raise SimulationError(f"MuJoCo plant: at t = {st.step * dt:.6g} s, asked to "
+                                  f"advance from {t0:.6g} s")
+        st.every = every
+        with _captured_warnings(self._mujoco) as messages:
+            st.messages = messages
+            first = st.advance(lambda t: (cl, cr), round(t1 / dt))
+        states, pose, outs = st.states(first), st.pose(first), st.outputs(first)
+        rows = np.array([self._row(s_, p_, o_) for s_, p_, o_ in zip(states, pose, outs)])
+        self._last = rows[-1]
+        return np.array(st.rec_t[first:]), rows, outs
+
+    def wheel_speeds(self, states, outputs, cmd) -> tuple[float, float]:
+        """Each side's wheel speed (rad/s)."""
+        return float(states[6]), float(states[7])
+
+    def body_velocity(self, states: np.ndarray, cmds: np.ndarray) -> np.ndarray:
+        """(N, 3) ``vx, vy`` (m/s), ``wz`` (rad/s), body axes."""
+        return np.atleast_2d(states)[:, 3:6]
+
+
+def make_plant(vehicle: Vehicle | None = None, terrain: Plane | None = None,
+               model: str = "slip", backend: str = "scipy"):
+    """:class:`Plant` for ``scipy``/``compiled``, :class:`MujocoPlant` for ``mujoco``."""
+    if backend == "mujoco":
+        if model == "unicycle":
+            raise ParameterError("model = 'unicycle' with backend = 'mujoco': the unicycle is "
+                                 "a kinematic plant; MuJoCo runs 'slip' or 'coulomb'")
+        return MujocoPlant(vehicle, terrain, model=model)
+    return Plant(vehicle, terrain, model=model, backend=backend)
+
+
 class SteadyTurn(NamedTuple):
     """What :func:`steady_turn` measured (SI): ICR expansion factor ``chi``, ICR longitudinal
     coordinate ``x_icr`` (m, body x; ``v_y = −x_icr ω``), and the lowest outer-wheel rim speed
@@ -208,7 +353,12 @@ def steady_turn(plant: Plant, inner: float = 0.1, outer: float = 1.0,
                   terrain=plant.terrain, model=plant.name, output_dt=0.05,
                   options=plant.options, backend=plant.backend)
     keep = tr.t > 2.0
-    ul, ur = tr.outputs["rim_left"][keep], tr.outputs["rim_right"][keep]
+    if "rim_left" in tr.outputs:
+        ul, ur = tr.outputs["rim_left"][keep], tr.outputs["rim_right"][keep]
+    else:  # MuJoCo: each side's wheels' mean speed times r
+        r = plant.vehicle.geometry.wheel_radius
+        ul = r * (tr.outputs["w1"][keep] + tr.outputs["w3"][keep]) / 2
+        ur = r * (tr.outputs["w2"][keep] + tr.outputs["w4"][keep]) / 2
     vy, w = tr.velocity[keep, 1], tr.velocity[keep, 2]
     turning = np.abs(w) > 1e-3
     if not turning.any():

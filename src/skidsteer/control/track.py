@@ -16,7 +16,7 @@ from ..vehicle import Vehicle, pioneer3at
 from .controllers import make
 from .loop import TrackingResult, run_closed_loop
 from .paths import named, time_parametrise
-from .plant import Plant, steady_turn
+from .plant import make_plant, steady_turn
 
 HEADROOM = 0.8
 """Fraction of the measured turning rim speed the speed profile may use."""
@@ -42,7 +42,7 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
         raise ParameterError(f"internal_model = {internal_model!r}: applies to controller "
                              f"'mpc' only, not {controller!r}")
     terrain = Plane.from_degrees(slope_deg, uphill_deg)
-    plant = Plant(vehicle, terrain, model=model, backend=backend)
+    plant = make_plant(vehicle, terrain, model=model, backend=backend)
     geom = named(path)
     turn = steady_turn(plant)
     limit = None if model == "unicycle" or wheel_mode == "speed" else turn.outer_rim_speed
@@ -54,8 +54,10 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
         duration = 2.0 * first if geom.closed else first
     ref = time_parametrise(geom, vehicle, speed, duration, chi=turn.chi, **kw)
     ckw = {}
-    if controller == "kozlowski":
+    if controller in ("kozlowski", "caracciolo"):
         ckw["x0"] = turn.x_icr
+    if controller == "caracciolo":
+        ckw["rate"] = rate
     if controller == "mpc":
         ckw.update(vehicle=vehicle, terrain=terrain, internal_model=internal_model or "dynamic",
                    rate=rate, chi=turn.chi, x_icr=turn.x_icr, rim_speed_limit=limit)
