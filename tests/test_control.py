@@ -165,6 +165,8 @@ def test_bad_input(tmp_path):
         make("pid")
     with pytest.raises(ParameterError, match="kozlowski.x0 = 0.5 m: must lie within"):
         run_closed_loop(Kozlowski(x0=0.5), _ref(), Plant(model="unicycle"))
+    with pytest.raises(ParameterError, match="caracciolo.v_min = 0 m/s: must be positive"):
+        make("caracciolo", v_min=0.0)
     with pytest.raises(ParameterError, match="backend = 'mujoco'"):
         Plant(backend="mujoco")
     assert isinstance(make("pure-pursuit"), PurePursuit)

@@ -200,20 +200,34 @@ class Caracciolo:
     Discrete implementation (the controller is called every ``Δ`` s under zero-order hold):
     ``ξ`` and the error integral are advanced by forward Euler over ``Δ`` (the command sent
     is the ``ξ`` after the step, so the speed responds within the call); ``ξ`` starts at the
-    reference speed of P and is kept at or above ``v_min`` (default 0.05 m/s) when computing
-    ω, away from the law's singularity at rest (``ξ = 0``). ``Ṗ`` is measured from the observation,
-    ``R(θ)(v_x, v_y + x₀ ω)`` (the plant's true lateral slide enters the feedback). The
-    reference of P is built from the CG reference as in :class:`Kozlowski`
-    (``θ_r + x₀ κ``, ``p_r + x₀ e₁(θ_r + x₀ κ)``); its velocity and acceleration are
-    central differences over ``h`` = 0.02 s (second-order accurate in ``h``). Output: ``cmd_vel`` ``(ξ, ω)``.
+    reference speed of P. Saturations (ours; a real drive has them and the linearisation
+    does not know them): ``ξ`` is kept in ``[v_min, v_max]`` (default 0.05 and 1 m/s:
+    forward only, since a free ``ξ`` can cross zero into the law's reverse-driving branch,
+    P leading with the heading turned by π, which on a slope it did, holding 20 cm off;
+    and away from the singularity ``ξ = 0``), ω is clipped to ``±w_max`` (default 2 rad/s;
+    :func:`skidsteer.control.track.track` passes the yaw rate the drive can turn at), and
+    the error integral is frozen while either saturates (conditional integration, against
+    wind-up). ``Ṗ`` is measured from the observation, ``R(θ)(v_x, v_y + x₀ ω)`` (the
+    plant's true lateral slide enters the feedback). The reference of P is built from the
+    CG reference as in :class:`Kozlowski` (``θ_r + x₀ κ``, ``p_r + x₀ e₁(θ_r + x₀ κ)``);
+    its velocity and acceleration are central differences over ``h`` = 0.02 s
+    (second-order accurate in ``h``). Output: ``cmd_vel`` ``(ξ, ω)``.
+
+    ``x₀`` (m, default 0: the constraint ``v_y = 0`` at the CG). In the paper the constraint
+    is *operational*, imposed by the controller, so ``x₀`` is a design choice rather than a
+    measured property; the ICR offset that :func:`~skidsteer.control.plant.steady_turn`
+    measures (−4 mm flat, −10 cm turning across a 10° slope) is what the plant does under
+    one steady turn, not a constant of the body. Measured (docs/control.md): with the
+    measured −10 cm the 10° imposed-speed lemniscate is tracked to 20 cm RMS, with 0 to
+    3 cm.
     """
 
     command = "cmd_vel"
     name = "caracciolo"
 
     def __init__(self, x0: float = 0.0, kp: float = 6.75, kd: float = 4.5, ki: float = 3.375,
-                 v_min: float = 0.05, w_max: float = 2.0, rate: float = 10.0,
-                 measured_speed: bool = True):
+                 v_min: float = 0.05, v_max: float = 1.0, w_max: float = 2.0,
+                 rate: float = 10.0):
         if isinstance(x0, bool) or not (isinstance(x0, (int, float)) and math.isfinite(x0)):
             raise ParameterError(f"caracciolo.x0 = {x0!r} m: must be a finite number")
         self.x0 = float(x0)
@@ -222,11 +236,12 @@ class Caracciolo:
         self.ki = _gain(ki, "caracciolo.ki", "1/s³")
         self.v_min = _gain(v_min, "caracciolo.v_min", "m/s")
         self.w_max = _gain(w_max, "caracciolo.w_max", "rad/s")
+        self.v_max = _gain(v_max, "caracciolo.v_max", "m/s")
         self.dt = 1.0 / _gain(rate, "caracciolo.rate", "Hz")
-        self.measured_speed = bool(measured_speed)
-        if self.v_min == 0:
-            raise ParameterError("caracciolo.v_min = 0 m/s: must be positive (the law divides "
-                                 "by the speed)")
+        if not 0 < self.v_min < self.v_max:
+            raise ParameterError(f"caracciolo.v_min = {self.v_min:g} m/s: must be positive (the "
+                                 f"law divides by the speed) and below v_max = "
+                                 f"{self.v_max:g} m/s")
         self._xi = None
         self._int = (0.0, 0.0)
 
@@ -242,10 +257,11 @@ class Caracciolo:
 
     def __call__(self, obs: Observation, ref: Reference):
         h, x0 = 0.02, self.x0
-        t = obs.t
-        pm, p0, pp = (self._p_ref(ref, t + d) for d in (-h, 0.0, h))
+        t = max(obs.t, h)  # the differences stay inside the reference's time span
+        pm, pc, pp = (self._p_ref(ref, t + d) for d in (-h, 0.0, h))
+        p0 = self._p_ref(ref, obs.t)
         vr = ((pp[0] - pm[0]) / (2 * h), (pp[1] - pm[1]) / (2 * h))
-        ar = ((pp[0] - 2 * p0[0] + pm[0]) / h ** 2, (pp[1] - 2 * p0[1] + pm[1]) / h ** 2)
+        ar = ((pp[0] - 2 * pc[0] + pm[0]) / h ** 2, (pp[1] - 2 * pc[1] + pm[1]) / h ** 2)
         c, s = math.cos(obs.yaw), math.sin(obs.yaw)
         px, py = obs.x + x0 * c, obs.y + x0 * s
         lat = obs.vy + x0 * obs.wz
@@ -253,16 +269,15 @@ class Caracciolo:
         ex, ey = p0[0] - px, p0[1] - py
         if self._xi is None:
             self._xi = max(math.hypot(*vr), self.v_min)
-        elif self.measured_speed:
-            self._xi = obs.vx
         ix, iy = self._int
         ux = ar[0] + self.kd * (vr[0] - vx) + self.kp * ex + self.ki * ix
         uy = ar[1] + self.kd * (vr[1] - vy) + self.kp * ey + self.ki * iy
         a = c * ux + s * uy
-        self._int = (ix + ex * self.dt, iy + ey * self.dt)
-        self._xi += a * self.dt
-        xi = self._xi if abs(self._xi) >= self.v_min else math.copysign(self.v_min, self._xi)
-        w = (-s * ux + c * uy) / xi
+        xi = self._xi + a * self.dt
+        self._xi = min(max(xi, self.v_min), self.v_max)
+        w = (-s * ux + c * uy) / self._xi
+        if abs(w) <= self.w_max and xi == self._xi:  # conditional integration: no wind-up
+            self._int = (ix + ex * self.dt, iy + ey * self.dt)
         return self._xi, min(max(w, -self.w_max), self.w_max)
 
 

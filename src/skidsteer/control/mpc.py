@@ -52,6 +52,9 @@ SUBSTEPS = 1
 """Backward-Euler substeps per control interval of the dynamic internal model."""
 WHEEL_LAG = 0.1
 """Time constant of the rims following their commands (the PI loop's, pioneer3at.toml), s."""
+IMPOSED_WHEEL_LAG = 1e-3
+"""The rims' time constant with imposed rim speeds (``imposed=True``), s: they follow their
+command within a step (backward Euler is stable for any lag), an ideal speed source."""
 
 
 def _casadi():
@@ -62,7 +65,8 @@ def _casadi():
     return casadi
 
 
-def build_internal_model(name: str, vehicle, terrain=None, chi: float = 1.0, x_icr: float = 0.0):
+def build_internal_model(name: str, vehicle, terrain=None, chi: float = 1.0, x_icr: float = 0.0,
+                         wheel_lag: float = WHEEL_LAG):
     """``(f, nx, state_names, torque)``: the continuous-time CasADi ``Function``
     ``f(x, u) -> ẋ`` of internal model ``name`` and, for ``dynamic``, the Function
     ``torque(x, u) -> (τ_l, τ_r)`` of the side torques it needs (N·m)."""
@@ -112,8 +116,8 @@ def build_internal_model(name: str, vehicle, terrain=None, chi: float = 1.0, x_i
         fy_sum += fy
         mz += xi * fy - yi * (fx + frr)
         side[0 if yi > 0 else 1] += fx + frr
-    u_dot_l = (u[0] - ul) / WHEEL_LAG
-    u_dot_r = (u[1] - ur) / WHEEL_LAG
+    u_dot_l = (u[0] - ul) / wheel_lag
+    u_dot_r = (u[1] - ur) / wheel_lag
     xdot = ca.vertcat(vx * ca.cos(th) - vy * ca.sin(th), vx * ca.sin(th) + vy * ca.cos(th), w,
                       fx_sum / m + gx + w * vy, fy_sum / m + gy - w * vx, mz / izz,
                       u_dot_l, u_dot_r)
@@ -148,6 +152,10 @@ class MPC:
         loop's). horizon : s. chi, x_icr : the ``icr`` model's constants.
     rim_speed_limit : m/s bound on the commanded rim speeds (default the vehicle's).
     weights : ``q_p`` (1/m²), ``q_θ`` (1/rad²), ``r_Δ`` (s²/m²), defaults 10, 1, 2.
+    imposed : the plant's rim speeds are imposed (``wheel_mode="speed"``): the ``dynamic``
+        model's rims then follow their commands within :data:`IMPOSED_WHEEL_LAG` and the
+        motor envelope is dropped (no motor), so it predicts the sliding that imposed rims
+        cause (on a slope, the downhill slide) rather than a PI loop's lag and limits.
     """
 
     command = "wheel_speed"
@@ -157,7 +165,7 @@ class MPC:
                  rate: float = 10.0, horizon: float = 2.0, chi: float = 1.0,
                  x_icr: float = 0.0, rim_speed_limit: float | None = None,
                  q_position: float = 10.0, q_heading: float = 1.0, r_rate: float = 2.0,
-                 max_iter: int = 30):
+                 max_iter: int = 30, imposed: bool = False):
         from ..vehicle import pioneer3at
 
         ca = _casadi()
@@ -170,7 +178,8 @@ class MPC:
             raise ParameterError(f"horizon = {horizon!r} s: must hold at least one interval")
         self.u_max = rim_speed_limit or speed_limit(self.vehicle)
         f, nx, self.state_names, torque = build_internal_model(
-            internal_model, self.vehicle, self.terrain, chi, x_icr)
+            internal_model, self.vehicle, self.terrain, chi, x_icr,
+            IMPOSED_WHEEL_LAG if imposed else WHEEL_LAG)
         self.nx = nx
         n, dt = self.n, self.dt
         X = ca.SX.sym("X", nx, n + 1)
@@ -202,7 +211,7 @@ class MPC:
                     ubg += [0.0] * nx
                     prev = nxt
                 tq = torque(X[:, k + 1], uk)
-                for s_ in range(2):
+                for s_ in range(0 if imposed else 2):  # an ideal speed source: no envelope
                     rim = X[6 + s_, k + 1]
                     g += [tq[s_] - tau_s * (1 - rim / u0), tq[s_] + tau_s * (1 + rim / u0)]
                     lbg += [-ca.inf, 0.0]

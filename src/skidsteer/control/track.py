@@ -15,7 +15,7 @@ from ..terrain import Plane
 from ..vehicle import Vehicle, pioneer3at
 from .controllers import make
 from .loop import TrackingResult, run_closed_loop
-from .paths import named, time_parametrise
+from .paths import named, speed_limit, time_parametrise
 from .plant import make_plant, steady_turn
 
 HEADROOM = 0.8
@@ -54,13 +54,17 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
         duration = 2.0 * first if geom.closed else first
     ref = time_parametrise(geom, vehicle, speed, duration, chi=turn.chi, **kw)
     ckw = {}
-    if controller in ("kozlowski", "caracciolo"):
+    if controller == "kozlowski":
         ckw["x0"] = turn.x_icr
     if controller == "caracciolo":
         ckw["rate"] = rate
+        if limit is not None:  # the yaw rate the drive can turn at, both rims at the limit
+            ckw["w_max"] = 2.0 * limit / (turn.chi * vehicle.geometry.track)
+        ckw["v_max"] = limit if limit is not None else speed_limit(vehicle)
     if controller == "mpc":
         ckw.update(vehicle=vehicle, terrain=terrain, internal_model=internal_model or "dynamic",
-                   rate=rate, chi=turn.chi, x_icr=turn.x_icr, rim_speed_limit=limit)
+                   rate=rate, chi=turn.chi, x_icr=turn.x_icr, rim_speed_limit=limit,
+                   imposed=wheel_mode == "speed")
     ctl = make(controller, **ckw)
     res = run_closed_loop(ctl, ref, plant, duration=duration, rate=rate, output_dt=output_dt,
                           wheel_mode=wheel_mode, wheel_separation_multiplier=turn.chi,
