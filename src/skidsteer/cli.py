@@ -288,12 +288,14 @@ def cmd_track(args) -> int:
     res = track(args.path, args.controller, internal_model=args.internal_model,
                 model=args.model, slope_deg=args.slope_deg, uphill_deg=args.uphill_deg,
                 speed=args.speed, duration=args.duration, vehicle=load_or_preset(args.vehicle),
-                backend=args.backend, rate=args.rate)
+                backend=args.backend, rate=args.rate,
+                wheel_mode="speed" if args.imposed else "pid")
     m = res.metrics()
     s = res.settings
     print(f"track      {res.path} with {res.controller}"
           + (f" (internal model {s['internal_model']})" if s["internal_model"] else "")
-          + f" on {res.model}, {res.terrain.slope_deg:g}° slope, {s['rate_hz']:g} Hz")
+          + f" on {res.model}, {res.terrain.slope_deg:g}° slope, {s['rate_hz']:g} Hz"
+          + (", rim speeds imposed" if res.mode == "speed" else ""))
     print(f"profile    requested {args.speed:g} m/s; outer rim speed while turning "
           f"{s['turning_rim_speed_mps']:.3f} m/s, chi {s['chi']:.3f}")
     print(f"steady     from {m['steady_state_from_s']:.1f} s ({m['steady_state_rule']})")
@@ -443,6 +445,9 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--speed", type=float, default=0.5, help="requested cruise speed, m/s")
     k.add_argument("--duration", type=float, help="s (default two laps' time, or the open path's end)")
     k.add_argument("--rate", type=float, default=10.0, help="controller rate, Hz")
+    k.add_argument("--imposed", action="store_true",
+                   help="impose the commanded rim speeds (the thesis's ADAMS drive, no motor "
+                   "limit) instead of the vehicle's PI wheel loop")
     k.add_argument("--backend", default="scipy", choices=("scipy", "compiled", "mujoco"),
                    help="the plant's backend (default scipy; mujoco: the multibody model, "
                    "extra skidsteer[mujoco])")

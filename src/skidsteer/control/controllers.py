@@ -203,7 +203,7 @@ class Caracciolo:
     reference speed of P. Saturations (ours; a real drive has them and the linearisation
     does not know them): ``ξ`` is kept in ``[v_min, v_max]`` (default 0.05 and 1 m/s:
     forward only, since a free ``ξ`` can cross zero into the law's reverse-driving branch,
-    P leading with the heading turned by π, which on a slope it did, holding 20 cm off;
+    P leading with the heading turned by π (on the 10° slope with ``x₀`` = −10 cm it did);
     and away from the singularity ``ξ = 0``), ω is clipped to ``±w_max`` (default 2 rad/s;
     :func:`skidsteer.control.track.track` passes the yaw rate the drive can turn at), and
     the error integral is frozen while either saturates (conditional integration, against

@@ -1,5 +1,7 @@
-"""Plants for closed-loop runs: any registered model on the scipy or compiled backend, or the
-perfect-rolling unicycle, integrated one zero-order-hold interval at a time.
+"""Plants for closed-loop runs: any registered model on the scipy or compiled backend
+(:class:`Plant`), the MuJoCo multibody model (:class:`MujocoPlant`, one ``MjData`` stepped on),
+or the perfect-rolling unicycle, advanced one zero-order-hold interval at a time
+(:func:`make_plant` picks by backend).
 
 :class:`Plant` carries the model's full state from one controller interval to the next
 (wheel spin and PI integrals included), so a closed loop is the same physics as

@@ -7,6 +7,9 @@ turning; the cmd_vel mapping uses χ as its wheel-separation multiplier and the 
 speed as its turn-priority limit, and the speed profile keeps the outer wheel under
 :data:`HEADROOM` of that rim speed (the rest is the feedback's), so a requested speed becomes
 a cruise speed that the profile lowers wherever the vehicle cannot turn that fast.
+Caracciolo's law gets the yaw rate the drive can turn at (both rims at that rim speed) as its
+ω limit and the rim speed as its speed limit; the MPC with imposed rim speeds gets
+``imposed=True`` (its dynamic internal model then has imposed rims too).
 """
 
 from __future__ import annotations
@@ -25,19 +28,22 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
           internal_model: str | None = None, model: str = "slip", slope_deg: float = 0.0,
           uphill_deg: float = 90.0, speed: float = 0.5, duration: float | None = None,
           vehicle: Vehicle | None = None, backend: str = "scipy", rate: float = 10.0,
-          output_dt: float = 0.05, wheel_mode: str = "pid") -> TrackingResult:
+          output_dt: float | None = None, wheel_mode: str = "pid") -> TrackingResult:
     """Run ``controller`` along ``path`` (a built-in shape or a waypoint CSV) on ``model``.
 
     ``duration`` defaults to two laps' time of a closed path (the second lap is faster, with
     no start from rest, so the steady state, after the first lap, covers a little more than
     a whole lap) or the profile's end for an open one. ``internal_model`` is the MPC's
-    (``unicycle``, ``icr``, ``dynamic``). Other arguments as
+    (``unicycle``, ``icr``, ``dynamic``). ``output_dt`` defaults to 0.05 s, or the control
+    period where the controller runs faster than 20 Hz. Other arguments as
     :func:`~skidsteer.control.loop.run_closed_loop` and
     :func:`~skidsteer.control.paths.time_parametrise`.
     """
     from ..vehicle import ParameterError
 
     vehicle = vehicle or pioneer3at()
+    if output_dt is None and isinstance(rate, (int, float)) and rate > 0:
+        output_dt = min(0.05, 1.0 / rate)
     if internal_model is not None and controller != "mpc":
         raise ParameterError(f"internal_model = {internal_model!r}: applies to controller "
                              f"'mpc' only, not {controller!r}")
