@@ -89,13 +89,16 @@ def test_mujoco_plant_bad_input():
         plant.advance(x + 1.0, (0.1, 0.1), "speed", 0.0, 0.1, 0.05)
 
 
-def test_cli_track_on_mujoco(tmp_path):
+def test_cli_track_on_mujoco(tmp_path, capsys):
     from skidsteer.cli import main
 
     out = tmp_path / "t.json"
     assert main(["track", "line", "--backend", "mujoco", "--controller", "caracciolo",
-                 "--duration", "3", "--json", str(out)]) == 0
+                 "--duration", "3", "--imposed", "--json", str(out)]) == 0
+    assert "rim speeds imposed" in capsys.readouterr().out
     m = json.loads(out.read_text())
     assert m["settings"]["backend"] == "mujoco"
-    # starting on the line at rest, the PI-driven robot follows it within centimetres
+    # starting on the line at rest with imposed rims, the robot follows it to millimetres
+    # (0.65 cm at most when written); 5 cm, the figure, leaves room for contact
+    # settings, while a CLI that drove a different plant or path would miss by metres
     assert m["max_position_error_m"] < 0.05
