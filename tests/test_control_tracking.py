@@ -30,16 +30,17 @@ def test_slip_lemniscate_steady_rms_under_5_cm(slope_deg, controller):
     assert m["rms_position_error_m"] < 0.05
 
 
-def test_caracciolo_tracks_the_lemniscate_on_the_slip_plant():
+@pytest.mark.parametrize("slope_deg, wheel_mode, bound", [(0.0, "pid", 0.02),
+                                                           (10.0, "speed", 0.05)])
+def test_caracciolo_tracks_the_lemniscate_on_the_slip_plant(slope_deg, wheel_mode, bound):
     """Caracciolo–De Luca–Iannitti's dynamic feedback linearisation on the slip model, as the
     benchmark runs it. Under the PI loop on flat ground: under 2 cm steady RMS (it measured
     1.0 cm; 2 cm is below the kinematic laws' 2.2–2.4 cm, and the failures met while building
     it, a turn into reverse driving and integrator wind-up at the figure's crossing, gave 1.6 cm
     to metres). With the rim speeds imposed (the thesis's ADAMS drive) at the requested
     0.5 m/s on the 10° slope: under the issue's 5 cm (measured 2.9 cm)."""
-    flat = track("lemniscate", "caracciolo", model="slip", speed=0.5, backend="compiled")
-    assert flat.metrics()["rms_position_error_m"] < 0.02
-    slope = track("lemniscate", "caracciolo", model="slip", slope_deg=10.0, speed=0.5,
-                  backend="compiled", wheel_mode="speed")
-    assert slope.reference[:, 3].max() == pytest.approx(0.5, abs=0.01)  # really at 0.5 m/s
-    assert slope.metrics()["rms_position_error_m"] < 0.05
+    res = track("lemniscate", "caracciolo", model="slip", slope_deg=slope_deg, speed=0.5,
+                backend="compiled", wheel_mode=wheel_mode)
+    if wheel_mode == "speed":
+        assert res.reference[:, 3].max() == pytest.approx(0.5, abs=0.01)  # really at 0.5 m/s
+    assert res.metrics()["rms_position_error_m"] < bound
