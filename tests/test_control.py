@@ -106,7 +106,7 @@ def test_sensor_latency_noise_and_quantisation():
     assert all(abs(r[1] - 0.3) < 1e-12 for r in runs[0])  # 0.26 rad rounded to 0.1 rad
 
 
-@pytest.mark.parametrize("name", ["pure-pursuit", "kanayama", "kozlowski"])
+@pytest.mark.parametrize("name", ["pure-pursuit", "kanayama", "kozlowski", "caracciolo"])
 def test_every_controller_converges_on_a_rolling_plant(name):
     """From 0.3 m behind, 0.2 m beside and 0.3 rad off the start of a circle, on the perfect
     rolling unicycle at 10 Hz: the error falls below 3 cm over the last 3 s (pure pursuit
@@ -165,6 +165,8 @@ def test_bad_input(tmp_path):
         make("pid")
     with pytest.raises(ParameterError, match="kozlowski.x0 = 0.5 m: must lie within"):
         run_closed_loop(Kozlowski(x0=0.5), _ref(), Plant(model="unicycle"))
+    with pytest.raises(ParameterError, match="caracciolo.v_min = 0 m/s: must be positive"):
+        make("caracciolo", v_min=0.0)
     with pytest.raises(ParameterError, match="backend = 'mujoco'"):
         Plant(backend="mujoco")
     assert isinstance(make("pure-pursuit"), PurePursuit)
