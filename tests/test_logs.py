@@ -223,6 +223,50 @@ def test_bag_reader_ros1_ros2_and_mcap(tmp_path, version):
         read_bag(path, {**BAG_MAP, "topics": {**BAG_MAP["topics"], "odometry": "/odom"}})
 
 
+def test_bag_fields_decoded_in_batches_follow_each_messages_layout(tmp_path):
+    """The fast CDR path (readers._cdr_wheels, _cdr_imu) decodes messages of one length with
+    one layout. Here every second JointState lists its joints in reverse order (the same
+    length, another layout) and the frame_id changes length half-way (another offset): a
+    path that reused the first message's layout would give the left side the right's speed
+    in half the messages (mean 0.15 m/s, not 0.1) or read the gyro from the wrong bytes."""
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    T = store.types
+    js_t, imu_t = "sensor_msgs/msg/JointState", "sensor_msgs/msg/Imu"
+    vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+    path = tmp_path / "run"
+    with Writer(path, version=8, storage_plugin=StoragePlugin.MCAP) as w:
+        cj = w.add_connection("/joint_states", js_t, typestore=store)
+        ci = w.add_connection("/imu", imu_t, typestore=store)
+        for k in range(60):
+            t_ns = 1_000_000_000 + k * 50_000_000
+            hd = T["std_msgs/msg/Header"](
+                stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9),
+                frame_id="base" if k < 30 else "base_link_with_a_long_name")
+            names, vel = ((["fl", "fr", "rl", "rr"], [1.0, 2.0, 1.0, 2.0]) if k % 2 == 0 else
+                          (["rr", "rl", "fr", "fl"], [2.0, 1.0, 2.0, 1.0]))
+            js = T[js_t](header=hd, name=names, position=np.zeros(k % 3), velocity=np.array(vel),
+                         effort=np.zeros(0))
+            imu = T[imu_t](header=hd, orientation=quat(x=0.5, y=0.5, z=0.5, w=0.5),
+                           orientation_covariance=np.full(9, 7.0),
+                           angular_velocity=vec(x=3.0, y=4.0, z=0.25),
+                           angular_velocity_covariance=np.full(9, 8.0),
+                           linear_acceleration=vec(x=0.1, y=-0.2, z=9.8),
+                           linear_acceleration_covariance=np.full(9, 9.0))
+            w.write(cj, t_ns, store.serialize_cdr(js, js_t))
+            w.write(ci, t_ns + 1000, store.serialize_cdr(imu, imu_t))
+    log = read_bag(path, BAG_MAP)
+    # exact: every message carries these values, and a tick's value is a mean of them
+    np.testing.assert_allclose(log.wheel_left, 0.1, rtol=1e-12)
+    np.testing.assert_allclose(log.wheel_right, 0.2, rtol=1e-12)
+    np.testing.assert_allclose(log.wz, 0.25, rtol=1e-12)
+    np.testing.assert_allclose(log.ax, 0.1, rtol=1e-12)
+    np.testing.assert_allclose(log.ay, -0.2, rtol=1e-12)
+
+
 def test_a_large_bag_is_streamed_not_loaded(tmp_path):
     """Peak memory while reading stays far below the bag's size: the messages are
     deserialised one at a time and only a few numbers per message are kept."""

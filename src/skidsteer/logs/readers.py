@@ -279,13 +279,178 @@ def _yaw(q) -> float:
     return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
 
 
+CDR_BATCH = 4096
+"""Messages of one topic decoded together by the fast path (a bounded buffer: at most this
+many raw messages, or :data:`CDR_BATCH_BYTES`, are held at once)."""
+CDR_BATCH_BYTES = 1 << 20
+"""Raw bytes of one topic held before its batch is decoded."""
+_IMU_DOUBLES = 37
+"""sensor_msgs/Imu after its header: orientation (4), its covariance (9), angular velocity
+(3), covariance (9), linear acceleration (3), covariance (9), all float64."""
+
+
+def _align(pos: int, n: int) -> int:
+    return pos + (-pos) % n
+
+
+def _plain_cdr(a: np.ndarray) -> np.ndarray:
+    """Rows of stacked messages ``a`` that are plain CDR, the ROS 2 rmw serialisation: a
+    4-byte encapsulation header 0x0000 (big-endian) or 0x0001 (little-endian) (OMG
+    DDS-XTypes 1.3, 7.6.3.1.2), followed by the body, aligned from its own start."""
+    return (a[:, 0] == 0) & (a[:, 1] <= 1)
+
+
+def _order(raw) -> str:
+    return "<" if raw[1] == 1 else ">"
+
+
+def _u4(raw, order: str, pos: int) -> int:
+    """The uint32 at body offset ``pos`` (the body starts after the 4-byte header)."""
+    return int(np.frombuffer(raw, dtype=order + "u4", count=1, offset=4 + pos)[0])
+
+
+def _after_header(raw, order: str) -> int:
+    """Body offset just past a std_msgs/Header: ``int32 sec, uint32 nanosec, string
+    frame_id`` (a uint32 length, the NUL counted, then the bytes)."""
+    return 12 + _u4(raw, order, 8)
+
+
+def _cdr_joint_layout(raw):
+    """``(names, velocity offset, velocity count offset, position offset)`` of one plain-CDR
+    sensor_msgs/JointState (offsets into the raw message): header, ``string[] name``,
+    ``float64[] position``, ``float64[] velocity``; each sequence a uint32 count at 4-byte
+    alignment, its doubles at 8-byte alignment (an empty sequence has no padding after its
+    count), strings as in :func:`_after_header`. Everything before the position values but
+    the stamp fixes the layout of a message of the same length."""
+    order = _order(raw)
+    pos = _align(_after_header(raw, order), 4)
+    count = _u4(raw, order, pos)
+    pos += 4
+    names = []
+    for _ in range(count):
+        pos = _align(pos, 4)
+        n = _u4(raw, order, pos)
+        names.append(bytes(raw[4 + pos + 4:4 + pos + 3 + n]).decode())
+        pos += 4 + n
+    pos = _align(pos, 4)
+    n_pos = _u4(raw, order, pos)
+    pos = _align(pos + 4, 8) if n_pos else pos + 4
+    p_off = pos
+    pos = _align(pos + 8 * n_pos, 4)
+    c_off = pos
+    n_vel = _u4(raw, order, pos)
+    pos = _align(pos + 4, 8) if n_vel else pos + 4
+    return tuple(names), n_vel, 4 + pos, 4 + c_off, 4 + p_off
+
+
+def _stack(raws: list, idx: np.ndarray, length: int) -> np.ndarray:
+    return np.frombuffer(b"".join([raws[i] for i in idx]), dtype=np.uint8).reshape(-1, length)
+
+
+def _by_length(raws: list):
+    """``(length, indices)`` of ``raws`` grouped by message length: one layout candidate."""
+    lengths = np.fromiter(map(len, raws), dtype=np.int64, count=len(raws))
+    for length in np.unique(lengths):
+        yield int(length), np.flatnonzero(lengths == length)
+
+
+def _cdr_imu(raws: list, deserialize) -> np.ndarray:
+    """``(N, 3)``: angular_velocity.z, linear_acceleration.x and .y (SI) of
+    sensor_msgs/Imu messages. Messages of one length share one layout (the header's
+    frame_id length sets the doubles' offset; after it 37 float64: orientation and its
+    covariance, angular velocity and its covariance, linear acceleration and its
+    covariance), so each field is a strided view of the stacked bytes. A message that is
+    not plain CDR with the group's header layout goes through ``deserialize`` (rosbags)."""
+    out = np.empty((len(raws), 3))
+    for length, idx in _by_length(raws):
+        a = _stack(raws, idx, length)
+        ok = _plain_cdr(a)
+        slow = idx[~ok]
+        if ok.any():
+            j = int(np.flatnonzero(ok)[0])
+            order = _order(a[j])
+            off = 4 + _align(_after_header(a[j], order), 8)
+            ok &= (a[:, 1] == a[j, 1]) & np.all(a[:, 12:16] == a[j, 12:16], axis=1)
+            if length >= off + 8 * _IMU_DOUBLES:
+                d = np.ascontiguousarray(a[ok, off:off + 8 * _IMU_DOUBLES]).view(order + "f8")
+                out[idx[ok]] = d[:, [15, 25, 26]]  # angular_velocity.z, linear_acceleration.x, .y
+                slow = idx[~ok]
+            else:
+                slow = idx
+        for i in slow:
+            msg = deserialize(raws[i])
+            out[i] = (msg.angular_velocity.z, msg.linear_acceleration.x,
+                      msg.linear_acceleration.y)
+    return out
+
+
+def _cdr_wheels(raws: list, ks: list, left: list, right: list, deserialize, where: str,
+                topic: str) -> np.ndarray:
+    """``(N, 2)``: the mean ``velocity`` (rad/s) of the left and of the right joints of
+    sensor_msgs/JointState messages. Messages of one length whose bytes before the position
+    values (the stamp aside: frame_id, joint names, counts) and whose velocity count equal
+    the group's first share its layout (:func:`_cdr_joint_layout`), so the velocities are one
+    strided view; any other message is laid out on its own, and one that is not plain CDR
+    goes through ``deserialize``. ``ks``: each message's index in the bag, for errors."""
+    out = np.empty((len(raws), 2))
+    sides: dict = {}
+
+    def check(names, n_vel, k):
+        if names not in sides:
+            missing = [j for j in left + right if j not in names]
+            if missing:
+                raise LogError(f"{where}: topic {topic!r} message {k}: joint "
+                               f"{missing[0]!r} not in its names {list(names)}")
+            sides[names] = ([names.index(j) for j in left], [names.index(j) for j in right])
+        if n_vel != len(names):
+            raise LogError(f"{where}: topic {topic!r} message {k}: velocity has {n_vel} "
+                           f"values for {len(names)} joints")
+        return sides[names]
+
+    for length, idx in _by_length(raws):
+        a = _stack(raws, idx, length)
+        plain = _plain_cdr(a)
+        done = np.zeros(len(idx), dtype=bool)
+        if plain.any():
+            j = int(np.flatnonzero(plain)[0])
+            names, n_vel, v_off, c_off, p_off = _cdr_joint_layout(a[j])
+            il, ir = check(names, n_vel, ks[idx[j]])
+            same = (plain & (a[:, 1] == a[j, 1])
+                    & np.all(a[:, 12:p_off] == a[j, 12:p_off], axis=1)
+                    & np.all(a[:, c_off:c_off + 4] == a[j, c_off:c_off + 4], axis=1))
+            vel = np.ascontiguousarray(a[same, v_off:v_off + 8 * n_vel]).view(
+                _order(a[j]) + "f8")
+            out[idx[same], 0] = vel[:, il].mean(axis=1)
+            out[idx[same], 1] = vel[:, ir].mean(axis=1)
+            done = same
+        for jj in np.flatnonzero(~done):
+            i = idx[jj]
+            if plain[jj]:
+                names, n_vel, v_off, _, _ = _cdr_joint_layout(a[jj])
+                il, ir = check(names, n_vel, ks[i])
+                vel = np.frombuffer(raws[i], _order(a[jj]) + "f8", n_vel, v_off)
+            else:
+                msg = deserialize(raws[i])
+                names = tuple(msg.name)
+                il, ir = check(names, len(msg.velocity), ks[i])
+                vel = np.asarray(msg.velocity, dtype=float)
+            out[i] = vel[il].mean(), vel[ir].mean()
+    return out
+
+
 def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> DriveLog:
     """A ROS 1 bag, ROS 2 bag (sqlite3 or MCAP storage) or MCAP file through ``rosbags``.
 
-    Messages are streamed one at a time (``AnyReader.messages``), so a 1 GB bag is never
-    held in memory: only the few numbers kept per message are. Times are the bag's receive
-    stamps (ns), the one clock every topic shares. Wheel speeds: the mean JointState
+    Messages are streamed (``AnyReader.messages``), so a 1 GB bag is never held in memory:
+    only the few numbers kept per message are, and at most a batch of
+    :data:`CDR_BATCH` raw messages (:data:`CDR_BATCH_BYTES`) per topic. Times are the bag's
+    receive stamps (ns), the one clock every topic shares. Wheel speeds: the mean JointState
     ``velocity`` (rad/s) of each side's joints times ``wheel_radius``.
+
+    Speed: ROS 2 (CDR) JointState and Imu messages are not deserialised one by one; a batch
+    of raw messages is stacked and only the fields used are decoded, as strided float64 views
+    (:func:`_cdr_wheels`, :func:`_cdr_imu`). Everything else (ROS 1 bags, odometry,
+    commands) goes through rosbags' deserialiser.
     """
     try:
         from rosbags.highlevel import AnyReader
@@ -307,13 +472,39 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
     if not left or not right:
         raise LogError(f"{where}: the map's [joints] left = {left!r}, right = {right!r}: each "
                        "side needs at least one JointState name")
-    cols: dict[str, tuple[list, list]] = {}
+    cols: dict[str, tuple[list, list, list, list]] = {}
     index_of: dict[tuple, tuple[list[int], list[int]]] = {}
 
     def put(ch, t, v):
-        cols.setdefault(ch, ([], []))
+        """One message's value (the deserialised path)."""
+        cols.setdefault(ch, ([], [], [], []))
         cols[ch][0].append(t)
         cols[ch][1].append(v)
+
+    def put_batch(ch, t, v):
+        """A decoded batch's values (arrays)."""
+        cols.setdefault(ch, ([], [], [], []))
+        cols[ch][2].append(t)
+        cols[ch][3].append(v)
+
+    fast_types = {"joint_states": "sensor_msgs/msg/JointState", "imu": "sensor_msgs/msg/Imu"}
+    batches: dict[int, tuple[list, list, list, list]] = {}
+
+    def flush(conn, reader):
+        ks, stamps, raws, _ = batches.pop(conn.id)
+        t = np.asarray(stamps, dtype=np.int64) * 1e-9
+
+        def deserialize(raw):
+            return reader.deserialize(raw, conn.msgtype)
+
+        if role_of[conn.topic] == "imu":
+            v = _cdr_imu(raws, deserialize)
+            for c, ch in enumerate(("wz", "ax", "ay")):
+                put_batch(ch, t, v[:, c])
+        else:
+            v = r * _cdr_wheels(raws, ks, left, right, deserialize, where, conn.topic)
+            put_batch("wheel_left", t, v[:, 0])
+            put_batch("wheel_right", t, v[:, 1])
 
     paths = [p]
     with AnyReader(paths) as reader:
@@ -324,10 +515,24 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
                                f"{sorted(by_topic)}")
         role_of = {topic: role for role, topic in topics.items()}
         conns = [c for c in reader.connections if c.topic in role_of]
+        fast = {c.id for c in conns
+                if reader.is2 and fast_types.get(role_of[c.topic]) == c.msgtype}
+        conn_of = {c.id: c for c in conns}
         for k, (conn, stamp, raw) in enumerate(reader.messages(connections=conns)):
+            if conn.id in fast:  # kept raw, decoded a batch at a time (flush)
+                b = batches.get(conn.id)
+                if b is None:
+                    b = batches[conn.id] = ([], [], [], [0])
+                b[0].append(k)
+                b[1].append(stamp)
+                b[2].append(raw)
+                b[3][0] += len(raw)
+                if len(b[0]) >= CDR_BATCH or b[3][0] >= CDR_BATCH_BYTES:
+                    flush(conn, reader)
+                continue
+            role = role_of[conn.topic]
             msg = reader.deserialize(raw, conn.msgtype)
             t = stamp * 1e-9
-            role = role_of[conn.topic]
             if role == "joint_states":
                 names = tuple(msg.name)
                 if names not in index_of:  # the joint order, looked up once per name list
@@ -357,10 +562,13 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
                 tw = msg.twist if hasattr(msg, "twist") else msg
                 put("cmd_vx", t, tw.linear.x)
                 put("cmd_wz", t, tw.angular.z)
+        for cid in list(batches):
+            flush(conn_of[cid], reader)
     max_gap = float(m.get("max_gap", DEFAULT_MAX_GAP))
     series = {}
-    for ch, (ts, vs) in cols.items():
-        t, v = np.asarray(ts), np.asarray(vs, dtype=float)
+    for ch, (ts, vs, tb, vb) in cols.items():
+        t = np.concatenate([np.asarray(ts, dtype=float), *tb])
+        v = np.concatenate([np.asarray(vs, dtype=float), *vb])
         order = np.argsort(t, kind="stable")
         t, v = t[order], v[order]
         check_series(where, ch, v, None)
