@@ -151,7 +151,6 @@ class ContactParams(NamedTuple):
     speed_kp: float
     speed_ki: float
     n_iter: int
-    motion_resistance: float = 0.0
 
 
 def unit_force(sx: float, sy: float, rim: float, eps: float,
@@ -197,44 +196,6 @@ def _side_force(u, vxs, vyf, vyr, nf, nr, p):
     ff = unit_force(vxs - u, vyf, u, p.eps, p)
     fb = unit_force(vxs - u, vyr, u, p.eps, p)
     return nf * ff[0], nr * fb[0], nf * ff[1], nr * fb[1], p.fr * (nf + nr) * smooth_sign(u, p.eps)
-
-
-def _resistance_units(vxl, vxr, vyf, vyr, p):
-    """Terrain motion resistance per newton of load at contacts 1..4 (body axes, N/N).
-
-    A force on the body at each wheel, ``Rᵢ = −c_m Nᵢ σ(|wᵢ|) wᵢ/|wᵢ|`` against the wheel's
-    travel over the ground ``wᵢ = (vx − wz yᵢ, vy + wz xᵢ)`` (its hub velocity; contact 1
-    travels at ``(vxl, vyf)``), ``c_m`` = ``p.motion_resistance``, the sign smoothed over
-    ``ε`` as the friction laws' (:func:`skidsteer.friction.friction_circle`, whose form it
-    is). This is the resistance of deformable ground to a wheel pushed through it, in every
-    direction the wheel moves: compaction and bulldozing of the soil ahead of and beside the
-    wheel (Bekker 1969; Wong, "Theory of Ground Vehicles", 4th ed., 2.1-2.3: both grow with
-    the load and, to first order, not with the speed). Unlike the rolling resistance ``fr``
-    (a moment on the wheel, :mod:`skidsteer.contact`'s ``ρ``, which depends on the rim speed
-    only), it acts on the body against the hub's travel, so it resists a spin in place with
-    the moment ``c_m Σ Nᵢ |rᵢ|`` and a straight run with ``c_m Σ Nᵢ``: the turn ratio then
-    changes the steering efficiency, which the Coulomb contact alone cannot do with the rim
-    speeds prescribed (docs/logs.md, section 4). Not a share of the tyre's friction limit:
-    the soil, not the tread, carries it. ``c_m = 0`` (the default) gives zeros.
-    """
-    c = p.motion_resistance
-    if c == 0.0:
-        z = (0.0, 0.0)
-        return z, z, z, z
-    eps = p.eps
-    return (friction_circle(vxl, vyf, 1.0, c, eps), friction_circle(vxr, vyf, 1.0, c, eps),
-            friction_circle(vxl, vyr, 1.0, c, eps), friction_circle(vxr, vyr, 1.0, c, eps))
-
-
-def _resistance_sums(rs, n, p):
-    """Total motion resistance ``(R_x, R_y)`` (N) and its yaw moment about the CG (N·m) at
-    loads ``n`` from :func:`_resistance_units`' ``rs``."""
-    r1, r2, r3, r4 = rs
-    rx = (n[0] * r1[0], n[1] * r2[0], n[2] * r3[0], n[3] * r4[0])
-    ry = (n[0] * r1[1], n[1] * r2[1], n[2] * r3[1], n[3] * r4[1])
-    mz = (p.a * (ry[0] + ry[1]) - p.b * (ry[2] + ry[3])
-          - p.half_track * (rx[0] + rx[2]) + p.half_track * (rx[1] + rx[3]))
-    return rx[0] + rx[1] + rx[2] + rx[3], ry[0] + ry[1] + ry[2] + ry[3], mz
 
 
 def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
@@ -511,8 +472,7 @@ def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p):
     ``v̇y = −k σ_f − a ẇz`` (consistent because ``u_L = u_R``); three equations of motion share
     the four sums, so take the one of least ``Σ sum²/capacity`` (capacities ``c = µ N`` of the
     side or axle): ``X_L = c_L (λx − (t/2) λz)``, ``X_R = c_R (λx + (t/2) λz)``,
-    ``Y_f = c_f (λy + a λz)``, ``Y_b = c_b (λy − b λz)`` with λ from the three equations,
-    whose right-hand sides are the body's force and moment less the motion resistance's.
+    ``Y_f = c_f (λy + a λz)``, ``Y_b = c_b (λy − b λz)`` with λ from the three equations.
 
     Returns ``(ok, (v̇x, v̇y, ẇz), (X_L, X_R, Y_f, Y_b), loads)``.
     """
@@ -530,11 +490,7 @@ def _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p):
     s13 = ht * (cr - cl)
     s23 = p.a * cf - p.b * cb
     s33 = ht * ht * (cl + cr) + p.a * p.a * cf + p.b * p.b * cb
-    # the tyres carry what the motion resistance (:func:`_resistance_units`) leaves
-    res_x, res_y, res_m = _resistance_sums(
-        _resistance_units(vx - wz * ht, vx + wz * ht, vy + wz * p.a, vy - wz * p.b, p), n, p)
-    solved, lx, ly, lz = _solve3(cl + cr, s13, cf + cb, s23, s33, m * ax - res_x,
-                                 m * ay - res_y, p.izz * dwz - res_m)
+    solved, lx, ly, lz = _solve3(cl + cr, s13, cf + cb, s23, s33, m * ax, m * ay, p.izz * dwz)
     if not solved:
         return False, (dvx, dvy, dwz), (0.0, 0.0, 0.0, 0.0), n, (0.0, 0.0, 0.0, 0.0)
     xl, xr = cl * (lx - ht * lz), cr * (lx + ht * lz)
@@ -621,9 +577,8 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
 
     slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
     tol = _POWER_TOL * p.g * eps
-    if slow and p.motion_resistance == 0.0 and (
-            massless or (mode == MODE_TORQUE and abs(vx) < eps and abs(ul) < eps
-                         and abs(ur) < eps)):
+    if slow and (massless or (mode == MODE_TORQUE and abs(vx) < eps and abs(ul) < eps
+                              and abs(ur) < eps)):
         k = p.k_stick
         ok, acc, sums, _, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p)
         if ok and max(w) > tol:
@@ -670,10 +625,6 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     # it does not depend on the loads, so it is computed once; massless rims are re-solved
     # on every pass below
     u1 = u2 = u3 = u4 = (0.0, 0.0)
-    # the motion resistance per newton (body force, not the tyres'): in the load solve and the
-    # body's equations, not in the wheels' balance
-    rs = _resistance_units(vxl, vxr, vyf, vyr, p)
-    r1, r2, r3, r4 = rs
     if not massless:
         u1 = unit_force(vxl - ul, vyf, ul, eps, p)
         u2 = unit_force(vxr - ur, vyf, ur, eps, p)
@@ -699,17 +650,12 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
             rho_l = held_l
         if not math.isnan(held_r):
             rho_r = held_r
-        res_x = (fx[0] + fx[1] + fx[2] + fx[3] + n[0] * r1[0] + n[1] * r2[0] + n[2] * r3[0]
-                 + n[3] * r4[0]) / m - ax
-        res_y = (fy[0] + fy[1] + fy[2] + fy[3] + n[0] * r1[1] + n[1] * r2[1] + n[2] * r3[1]
-                 + n[3] * r4[1]) / m - ay
+        res_x = (fx[0] + fx[1] + fx[2] + fx[3]) / m - ax
+        res_y = (fy[0] + fy[1] + fy[2] + fy[3]) / m - ay
         if abs(res_x) + abs(res_y) <= 1e-12 * p.g or it == p.n_iter:
             ax, ay = ax + res_x, ay + res_y
             break
-        ax, ay = _load_step(ax, ay, res_x, res_y, raw,
-                            (u1[0] + r1[0], u1[1] + r1[1]), (u2[0] + r2[0], u2[1] + r2[1]),
-                            (u3[0] + r3[0], u3[1] + r3[1]), (u4[0] + r4[0], u4[1] + r4[1]),
-                            gz, p)
+        ax, ay = _load_step(ax, ay, res_x, res_y, raw, u1, u2, u3, u4, gz, p)
     xl, xr = fx[0] + fx[2], fx[1] + fx[3]
     if free:
         if massless:
@@ -722,10 +668,9 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     else:
         tl, tr = r * (xl + rho_l), r * (xr + rho_r)
         dul = dur = 0.0
-    res_x, res_y, res_m = _resistance_sums(rs, n, p)
-    mz = p.a * (fy[0] + fy[1]) - p.b * (fy[2] + fy[3]) - ht * xl + ht * xr + res_m
-    acc = ((xl + xr + res_x) / m + gx + wz * vy,
-           (fy[0] + fy[1] + fy[2] + fy[3] + res_y) / m + gy - wz * vx, mz / p.izz)
+    mz = p.a * (fy[0] + fy[1]) - p.b * (fy[2] + fy[3]) - ht * xl + ht * xr
+    acc = ((xl + xr) / m + gx + wz * vy, (fy[0] + fy[1] + fy[2] + fy[3]) / m + gy - wz * vx,
+           mz / p.izz)
     out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 0.0,
                          min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
     return (acc[0], acc[1], acc[2], dul, dur, dil, dir_), out

@@ -69,8 +69,7 @@ def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None) -> Co
         winding_resistance=mo.winding_resistance, gear_ratio=mo.gear_ratio,
         current_limit=mo.current_limit, motors_per_side=float(mo.motors_per_side),
         gear_efficiency=mo.gear_efficiency, friction_torque=mo.friction_torque,
-        speed_kp=mo.speed_kp, speed_ki=mo.speed_ki, n_iter=int(o.load_iterations),
-        motion_resistance=c.motion_resistance)
+        speed_kp=mo.speed_kp, speed_ki=mo.speed_ki, n_iter=int(o.load_iterations))
 
 
 def check_mode(vehicle: Vehicle, mode: str) -> None:
