@@ -96,7 +96,7 @@ def params_from_row(r, law, drive, n_iter):
     return ContactParams(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], law,
                          r[11], r[12], r[13], r[14], r[15], r[16], r[17], r[18], r[19], drive,
                          r[21], r[22], r[23], r[24], r[25], r[26], r[27], r[28], r[29], r[30],
-                         r[31], r[32], n_iter)
+                         r[31], r[32], n_iter, r[34])
 
 
 def batch_kernel(x0s, prm, law, drive, n_iter, edges, n_edges, ts, n_ts, times, lefts, rights,

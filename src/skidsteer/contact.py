@@ -151,6 +151,7 @@ class ContactParams(NamedTuple):
     speed_kp: float
     speed_ki: float
     n_iter: int
+    tread_lag: float = 0.0
 
 
 def unit_force(sx: float, sy: float, rim: float, eps: float,
@@ -196,6 +197,27 @@ def _side_force(u, vxs, vyf, vyr, nf, nr, p):
     ff = unit_force(vxs - u, vyf, u, p.eps, p)
     fb = unit_force(vxs - u, vyr, u, p.eps, p)
     return nf * ff[0], nr * fb[0], nf * ff[1], nr * fb[1], p.fr * (nf + nr) * smooth_sign(u, p.eps)
+
+
+def tread_relaxation(u, cmd, p):
+    """Rate (m/s²) of a side's tread speed on the ground ``u`` toward its prescribed rim speed
+    ``cmd`` (m/s), with the tread lag ``τ`` = ``p.tread_lag`` (s)::
+
+        u̇ = (cmd − u)/τ
+
+    With the rim speeds prescribed (the encoders' readings of a drive log,
+    :mod:`skidsteer.logs`), the tread in the contact follows the rim through the compliance
+    of the tyre carcass and the drivetrain (chain, gearbox) rather than at once: a rim-to-tread
+    torsional spring ``k`` with damping ``c`` and the tread's own inertia neglected is the
+    first-order lag ``τ = c/k`` (a Kelvin–Voigt element). It is the first-order transient
+    slip of a tyre's relaxation length σ (Pacejka, "Tire and Vehicle Dynamics", 3rd ed.,
+    2012, 7.2: ``τ = σ/V`` at rolling speed V) held at one time constant: on the BorealTC
+    logs the speed-dependent form, whose lag grows without bound as a wheel slows down,
+    predicts the held-out runs worse than a fixed τ (docs/logs.md, section 4). A rim-speed
+    step reaches the contact as ``1 − e^(−t/τ)``; the steady state (``u = cmd``) is unchanged,
+    so the option moves transients only. ``τ = 0`` (the default) prescribes ``u = cmd``.
+    """
+    return (cmd - u) / p.tread_lag
 
 
 def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
@@ -563,8 +585,8 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     massless = free and p.j == 0.0
     if mode == MODE_HOLD:
         ul = ur = 0.0
-    elif mode == MODE_SPEED:
-        ul, ur = cmd_l, cmd_r
+    elif mode == MODE_SPEED and p.tread_lag == 0.0:
+        ul, ur = cmd_l, cmd_r  # prescribed exactly (else the states relax to them)
     elif massless:
         ul, ur = vxl, vxr  # rolling without slip: the stick candidate
     nan = math.nan
@@ -613,7 +635,10 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
             tl, tr = r * (fx[0] + fx[2] + rl), r * (fx[1] + fx[3] + rr)
             out = n + fx + fy + (tl, tr, nan, nan, ul, ur, vxl - ul, vxr - ur, 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
-            return (acc[0], acc[1], acc[2], 0.0, 0.0, 0.0, 0.0), out
+            dul = dur = 0.0
+            if mode == MODE_SPEED and p.tread_lag > 0.0:
+                dul, dur = tread_relaxation(ul, cmd_l, p), tread_relaxation(ur, cmd_r, p)
+            return (acc[0], acc[1], acc[2], dul, dur, 0.0, 0.0), out
 
     # ---- sliding: forces from the friction law, loads and forces solved together
     ax, ay = -gx, -gy
@@ -668,6 +693,8 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     else:
         tl, tr = r * (xl + rho_l), r * (xr + rho_r)
         dul = dur = 0.0
+        if mode == MODE_SPEED and p.tread_lag > 0.0:
+            dul, dur = tread_relaxation(ul, cmd_l, p), tread_relaxation(ur, cmd_r, p)
     mz = p.a * (fy[0] + fy[1]) - p.b * (fy[2] + fy[3]) - ht * xl + ht * xr
     acc = ((xl + xr) / m + gx + wz * vy, (fy[0] + fy[1] + fy[2] + fy[3]) / m + gy - wz * vx,
            mz / p.izz)

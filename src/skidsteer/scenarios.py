@@ -75,7 +75,9 @@ def check_run_size(duration: float, output_dt: float, dt: float | None = None,
 
 @dataclass(frozen=True)
 class InitialState:
-    """Initial conditions: plane position (m), heading (rad), body velocities (m/s, rad/s)."""
+    """Initial conditions: plane position (m), heading (rad), body velocities (m/s, rad/s);
+    ``rim_left``, ``rim_right`` (m/s): the slip model's side rim speeds ``ω r`` at the start
+    (None: rolling without slip at the initial velocity)."""
 
     x: float = 0.0
     y: float = 0.0
@@ -83,9 +85,13 @@ class InitialState:
     vx: float = 0.0
     vy: float = 0.0
     yaw_rate: float = 0.0
+    rim_left: float | None = None
+    rim_right: float | None = None
 
     def __post_init__(self) -> None:
         for k, v in self.__dict__.items():
+            if v is None and k in ("rim_left", "rim_right"):
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ParameterError(f"initial.{k} = {v!r}: must be a finite number")
 

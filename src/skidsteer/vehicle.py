@@ -149,6 +149,9 @@ class Contact:
         ``l``, m: contact patch length over which shear displacement accumulates.
     slip_velocity : float
         ``ε``, m/s: slip speed below which the Coulomb sign is smoothed (numerical).
+    tread_lag : float
+        ``τ``, s, ≥ 0: time constant with which the tread on the ground follows a prescribed
+        rim speed (:func:`skidsteer.contact.tread_relaxation`); 0, the default, is at once.
     """
 
     law: str
@@ -156,6 +159,7 @@ class Contact:
     shear_modulus: float
     patch_length: float
     slip_velocity: float
+    tread_lag: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -268,7 +272,7 @@ _RULES: dict[str, dict[str, str]] = {
     "drive": {"max_side_torque": "positive or inf", "no_load_speed": "positive or inf"},
     "contact": {"law": "law", "lateral_friction_coefficient": "positive",
                 "shear_modulus": "positive", "patch_length": "positive",
-                "slip_velocity": "positive"},
+                "slip_velocity": "positive", "tread_lag": "non-negative"},
     "motor": {"battery_voltage": "positive", "torque_constant": "positive",
               "winding_resistance": "positive", "gear_ratio": "positive",
               "gear_efficiency": "fraction", "friction_torque": "non-negative",
@@ -425,6 +429,8 @@ KEYS: tuple[Key, ...] = (
         "about 2 sqrt(2 r d), d the tyre deflection", "unused unless law = shear-displacement"),
     Key("contact", "slip_velocity", "m/s", "ε: smoothing band of Coulomb's sign (numerical)",
         "results move < 0.2 % at ε/10", "0.001"),
+    Key("contact", "tread_lag", "s", "τ: time constant with which the tread follows a "
+        "prescribed rim speed (slip model, speed inputs)", "`skidsteer logs fit`", "0"),
     Key("motor", "battery_voltage", "V", "V: largest voltage on a motor", "battery (less the "
         "driver's drop; `skidsteer calibrate` fits an effective value)"),
     Key("motor", "torque_constant", "N*m/A", "Kt (= back-EMF constant, V*s/rad)",
@@ -462,7 +468,8 @@ def to_dict(vehicle: Vehicle) -> dict[str, Any]:
     out = {k: v for k, v in asdict(vehicle).items() if v is not None}
     if "contact" in out:
         out["contact"] = {k: v for k, v in out["contact"].items()
-                          if not (isinstance(v, float) and math.isnan(v))}
+                          if not (isinstance(v, float) and math.isnan(v))
+                          and not (k == "tread_lag" and v == 0.0)}
     return out
 
 
@@ -527,6 +534,7 @@ def _contact_defaults(t: dict[str, Any], mu: Any, filled: list[str]) -> None:
     if "slip_velocity" not in t:
         t["slip_velocity"] = 0.001
         filled.append("contact.slip_velocity = 0.001 m/s (default)")
+    t.setdefault("tread_lag", 0.0)  # an optional term, off unless given
     law = t.get("law")
     if law == "friction-circle" and "lateral_friction_coefficient" not in t and mu is not None:
         t["lateral_friction_coefficient"] = mu

@@ -132,7 +132,8 @@ def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed",
     dt = round(float(dts.mean()) * CLOCK_QUANTUM) / CLOCK_QUANTUM
     edges = dt * np.arange(m + 1)
     init = InitialState(vx=float(0.5 * (w.wheel_left[0] + w.wheel_right[0])),
-                        yaw_rate=float(w.wz[0]) if w.has("wz") else 0.0)
+                        yaw_rate=float(w.wz[0]) if w.has("wz") else 0.0,
+                        rim_left=float(w.wheel_left[0]), rim_right=float(w.wheel_right[0]))
     if drive == "speed":
         inputs = PrescribedSpeed(tuple(edges[:-1]), tuple(map(float, w.wheel_left[1:])),
                                  tuple(map(float, w.wheel_right[1:])))

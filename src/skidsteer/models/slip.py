@@ -69,7 +69,8 @@ def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None) -> Co
         winding_resistance=mo.winding_resistance, gear_ratio=mo.gear_ratio,
         current_limit=mo.current_limit, motors_per_side=float(mo.motors_per_side),
         gear_efficiency=mo.gear_efficiency, friction_torque=mo.friction_torque,
-        speed_kp=mo.speed_kp, speed_ki=mo.speed_ki, n_iter=int(o.load_iterations))
+        speed_kp=mo.speed_kp, speed_ki=mo.speed_ki, n_iter=int(o.load_iterations),
+        tread_lag=c.tread_lag)
 
 
 def check_mode(vehicle: Vehicle, mode: str) -> None:
@@ -85,11 +86,13 @@ def method_for(mode: str) -> str:
 
 
 def initial_state(initial, terrain, vehicle) -> np.ndarray:
-    """Wheels start rolling without slip at the initial velocity."""
+    """Wheels start at the given rim speeds, else rolling without slip at the initial
+    velocity."""
     ht, r = vehicle.geometry.track / 2, vehicle.geometry.wheel_radius
+    ul = initial.vx - initial.yaw_rate * ht if initial.rim_left is None else initial.rim_left
+    ur = initial.vx + initial.yaw_rate * ht if initial.rim_right is None else initial.rim_right
     return np.array([initial.x, initial.y, initial.heading, initial.vx, initial.vy,
-                     initial.yaw_rate, (initial.vx - initial.yaw_rate * ht) / r,
-                     (initial.vx + initial.yaw_rate * ht) / r, 0.0, 0.0])
+                     initial.yaw_rate, ul / r, ur / r, 0.0, 0.0])
 
 
 def rhs(y, cmd_left, cmd_right, mode, p):
