@@ -616,7 +616,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
             out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
             return (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_), out
-    elif slow and not free and ul == ur:
+    elif slow and not free and ul == ur and p.tread_lag == 0.0:
         k = p.k_stick
         ok, acc, sums, n, w = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p)
         if ok and max(w) > tol:

@@ -126,14 +126,15 @@ def format_table(results) -> str:
     spreads = [cv.spread() for cv in results]
     show_law = len(set().union(*(sp["contact_law"] for sp in spreads))) > 1
     head = ("| terrain | runs (turning) | model | constant χ | differential drive | "
-            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r |"
+            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r, τ (s) |"
             + (" contact law (folds) |" if show_law else ""))
     lines = [head, "|" + "---|" * (10 if show_law else 9)]
     for cv, sp in zip(results, spreads):
         p = cv.pooled()
         cur = f"{p['current_rmse']:.2f}" if "current_rmse" in p else "—"
         par = (f"{sp['friction_coefficient']['mean']:.3f}, {sp['lateral_ratio']['mean']:.3f} "
-               f"± {sp['lateral_ratio']['std']:.3f}, {sp['rolling_resistance']['mean']:.3f}")
+               f"± {sp['lateral_ratio']['std']:.3f}, {sp['rolling_resistance']['mean']:.3f}, "
+               f"{sp['tread_lag']['mean']:.2f}")
         law = (" " + ", ".join(f"{k.replace('shear-displacement', 'shear')} ({n})"
                                for k, n in sp["contact_law"].items()) + " |") if show_law else ""
         lines.append(f"| {cv.terrain} | {len(cv.folds)} ({p['turning_runs']}) | "

@@ -76,6 +76,11 @@ of the constant-χ baseline's, ASPHALT 1.00 -> 1.02; docs/logs.md, ``benchmarks/
 POLISH_STEPS = 2
 """Gauss–Newton steps on µy/µx from true simulations when a fit is polished."""
 
+TAU_GRID = (0.0, 0.08, 0.16, 0.25, 0.35, 0.5)
+"""s: tread lags (``[contact] tread_lag``, :func:`skidsteer.contact.tread_relaxation`) at
+which a polished fit simulates its training windows; the lag is fitted on a cubic spline
+through them (module docstring, stage 3)."""
+
 DEFAULT_MAX_WINDOWS = 3
 """Windows per run used by fit and cross-validation (spread over the run)."""
 
@@ -125,12 +130,14 @@ def _base(vehicle: Vehicle) -> Vehicle:
 
 
 def _with(vehicle: Vehicle, rho: float, mu_x: float | None = None,
-          fr: float | None = None) -> Vehicle:
+          fr: float | None = None, tau: float | None = None) -> Vehicle:
     mu = vehicle.tyre.friction_coefficient if mu_x is None else mu_x
     ch = {"contact.lateral_friction_coefficient": float(rho * mu),
           "tyre.friction_coefficient": float(mu)}
     if fr is not None:
         ch["tyre.rolling_resistance"] = float(fr)
+    if tau is not None:
+        ch["contact.tread_lag"] = float(tau)
     return vehicle.with_changes(**ch)
 
 
@@ -322,20 +329,22 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
 
     k, se_k, fr, se_fr, determined = currents(u_hat)
     res = spl_wz(u_hat) - y
+    tau, se_tau = vehicle.contact.tread_lag, math.nan
     if polish:
+        wins = [w for (i, w) in s.windows if i in runs]
+        tau, se_tau = _fit_tread_lag(vehicle, wins, y, math.exp(u_hat), k * mu0, fr)
         # Gauss–Newton steps on ln ρ from true simulations of the vehicle as fitted so far
         # (µx = k µx0 and f_r from the currents): the grid ran at the start vehicle's µx,
         # and µx sets the yaw transients' speed, so the grid's ρ is biased where the logs
         # hold transients; each step also corrects the spline's interpolation error
-        wins = [w for (i, w) in s.windows if i in runs]
         for _ in range(POLISH_STEPS):
-            veh = _with(vehicle, math.exp(u_hat), k * mu0, fr)
+            veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, tau)
             res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
             jac = spl_wz(u_hat, 1)
             step = -float(jac @ res) / float(jac @ jac) if jac @ jac > 0 else 0.0
             u_hat = float(np.clip(u_hat + step, lg[0], lg[-1]))
             k, se_k, fr, se_fr, determined = currents(u_hat)
-        veh = _with(vehicle, math.exp(u_hat), k * mu0, fr)
+        veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, tau)
         res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
     jac = spl_wz(u_hat, 1)
     n = len(y)
@@ -356,13 +365,14 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     mu_y = rho * mu_x
     rel_k = se_k / k if determined else 0.0
     se_muy = mu_y * math.sqrt(se_u ** 2 + rel_k ** 2)
-    fitted = _with(vehicle, rho, mu_x, fr)
+    fitted = _with(vehicle, rho, mu_x, fr, tau)
     chi, se_chi = fit_steering_efficiency_ticks(s.dd[mask], y)
     params = {
         "friction_coefficient": Estimate(mu_x, se_mux, "1", determined),
         "lateral_friction_coefficient": Estimate(mu_y, se_muy, "1", True),
         "lateral_ratio": Estimate(rho, rho * se_u, "1", True),
         "rolling_resistance": Estimate(fr, se_fr, "1", determined),
+        "tread_lag": Estimate(tau, se_tau, "s", polish),
     }
     if not determined:
         notes.append("no currents in the logs: µx and f_r are kept from the start vehicle; "
@@ -372,6 +382,38 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         chi=Estimate(chi, se_chi), ticks=n, at_bound=at_bound, notes=notes,
         rmse={"model": rmse(res + y, y), "differential_drive": rmse(s.dd[mask], y),
               "constant_icr": rmse(chi * s.dd[mask], y)})
+
+
+def _fit_tread_lag(vehicle: Vehicle, wins: list, y: np.ndarray, rho: float, mu_x: float,
+                   fr: float) -> tuple[float, float]:
+    """Stage 3: the tread lag τ (s) and its standard error from the gyro. The training
+    windows are simulated at every τ of :data:`TAU_GRID` with the fitted ``ρ, µx, f_r``; the
+    predicted yaw rates are interpolated in τ by a cubic spline and the sum of squared errors
+    minimised over τ (grid, then bounded refinement), as ρ in stage 1. Standard error as
+    ρ's (Gauss–Newton covariance, inflated for the residuals' lag-1 autocorrelation)."""
+    from scipy.interpolate import CubicSpline
+    from scipy.optimize import minimize_scalar
+
+    grid = np.asarray(TAU_GRID, dtype=float)
+    pred = np.array([np.concatenate([replay_window(_with(vehicle, rho, mu_x, fr, t), w).wz
+                                     for w in wins]) for t in grid])
+    spl = CubicSpline(grid, pred, axis=0)
+
+    def sse(t):
+        d = spl(t) - y
+        return float(d @ d)
+
+    fine = np.linspace(grid[0], grid[-1], 101)
+    j = int(np.argmin([sse(t) for t in fine]))
+    a, b = fine[max(j - 1, 0)], fine[min(j + 1, len(fine) - 1)]
+    tau = float(minimize_scalar(sse, bounds=(a, b), method="bounded",
+                                options={"xatol": 1e-4}).x)
+    res = spl(tau) - y
+    jac = spl(tau, 1)
+    jj = float(jac @ jac)
+    s2 = float(res @ res) / max(len(y) - 1, 1)
+    se = math.sqrt(s2 / jj * autocorrelation_inflation(res)) if jj > 0 else math.inf
+    return tau, se
 
 
 def fit_steering_efficiency_ticks(dd: np.ndarray, wz: np.ndarray) -> tuple[float, float]:

@@ -151,9 +151,15 @@ def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed",
         raise ParameterError(f"drive = {drive!r}: must be 'speed' or 'current'")
     # a log's many speed steps restart the integrator at every tick, and on a slippery
     # terrain the sliding body is stiff inside the smoothing band: allow for it
+    backend = backend or default_backend()
+    method = None
+    if drive == "speed" and vehicle.contact.tread_lag > 0:
+        # lagging treads are never exactly equal, so near straight driving the contacts
+        # slide inside the smoothing band, whose law is stiff: a stiff method
+        method = "ROS" if backend == "compiled" else "LSODA"
     tr_ = simulate(vehicle, inputs=inputs, duration=float(edges[-1]), initial=init,
                    model="slip", output_dt=dt / SUBSTEPS, max_evaluations=REPLAY_EVALUATIONS,
-                   backend=backend or default_backend())
+                   backend=backend, method=method)
     out = tr_.outputs
     need = m * SUBSTEPS + 1
     if len(tr_.t) < need:
