@@ -379,9 +379,13 @@ def _synthetic_log(truth, rng):
     n = len(vl)
     times = dt * np.arange(n)
     sub = 4
+    lag = truth.contact.tread_lag > 0  # lagged treads want a stiff method (logs.replay)
     tr = ss.simulate(truth, inputs=ss.PrescribedSpeed(tuple(times), tuple(vl), tuple(vr)),
                      duration=float(n * dt), model="slip", output_dt=dt / sub,
-                     initial=ss.InitialState(vx=0.3), backend=default_backend())
+                     initial=ss.InitialState(vx=0.3, rim_left=0.3, rim_right=0.3),
+                     backend=default_backend(),
+                     method=(("ROS" if default_backend() == "compiled" else "LSODA") if lag
+                             else None))
     wz = tr.velocity[1:, 2].reshape(n, sub).mean(axis=1)
     kt = truth.motor.torque_constant * truth.motor.gear_ratio
     il = np.abs(tr.outputs["tau_left"][1:].reshape(n, sub).mean(axis=1)) / kt
@@ -398,13 +402,21 @@ def _synthetic_log(truth, rng):
         name="synthetic", terrain="synthetic")
 
 
-def test_round_trip_fit_recovers_known_parameters_within_their_intervals():
-    start = husky()  # anisotropic Coulomb, µx = µy = 0.5, f_r = 0.05: all wrong
+@pytest.mark.parametrize("tau", [0.0, 0.2])
+def test_round_trip_fit_recovers_known_parameters_within_their_intervals(tau):
+    """The fit of logs simulated from a known vehicle, without and with a tread lag τ (s)."""
+    start = husky()  # anisotropic Coulomb, µx = µy = 0.5, f_r = 0.05, τ = 0: all wrong
     truth = start.with_changes(**{"tyre.friction_coefficient": 0.3,
                                   "contact.lateral_friction_coefficient": 0.21,
-                                  "tyre.rolling_resistance": 0.1})
+                                  "tyre.rolling_resistance": 0.1, "contact.tread_lag": tau})
     log = _synthetic_log(truth, np.random.default_rng(1))
     fit = fit_logs(start, [log], window=6.0, max_windows=2)
+    e = fit.parameters["tread_lag"]
+    # τ within 0.02 s (a tenth of 0.2 s; at τ = 0 the same bound, so a lag fitted where there
+    # is none fails). Not its 95 % interval: on this seed τ comes out 4 % low (0.192 s,
+    # ± 0.003 s), a bias of the quantised wheel speeds (as µy/µx's, docs/logs.md) that the
+    # interval does not cover
+    assert abs(e.value - tau) < 0.02 and e.stderr < 0.02, e
     want = {"friction_coefficient": 0.3, "lateral_ratio": 0.7, "rolling_resistance": 0.1}
     for k, true in want.items():
         e = fit.parameters[k]

@@ -76,10 +76,11 @@ of the constant-χ baseline's, ASPHALT 1.00 -> 1.02; docs/logs.md, ``benchmarks/
 POLISH_STEPS = 2
 """Gauss–Newton steps on µy/µx from true simulations when a fit is polished."""
 
-TAU_GRID = (0.0, 0.08, 0.16, 0.25, 0.35, 0.5)
-"""s: tread lags (``[contact] tread_lag``, :func:`skidsteer.contact.tread_relaxation`) at
-which a polished fit simulates its training windows; the lag is fitted on a cubic spline
-through them (module docstring, stage 3)."""
+LAG_GRID = (0.0, 0.1, 0.2, 0.35, 0.5)
+"""s: tread lags τ (``[contact] tread_lag``, :func:`skidsteer.contact.tread_relaxation`) at
+which every window is simulated, each at every ρ of :data:`RHO_GRID`; τ and ρ are fitted
+together on the tensor-product cubic spline through the grid (module docstring). ``None``
+instead (``simulate_grid(lags=None)``) keeps the start vehicle's τ."""
 
 DEFAULT_MAX_WINDOWS = 3
 """Windows per run used by fit and cross-validation (spread over the run)."""
@@ -108,18 +109,19 @@ class Estimate:
 
 @dataclass
 class Samples:
-    """Every scored log tick of a set of windows, with the grid simulations (arrays (G, M)
-    over the ρ grid, or (M,))."""
+    """Every scored log tick of a set of windows, with the grid simulations (arrays (L, G, M)
+    over the tread-lag and ρ grids, or (M,))."""
 
     run: np.ndarray            # (M,) index of the run each tick belongs to
     wz: np.ndarray             # (M,) gyro, rad/s
     dd: np.ndarray             # (M,) ideal differential drive, rad/s
     current: np.ndarray | None  # (M, 2) |i| left, right, A (None without currents)
     sgn: np.ndarray            # (M, 2) sign of the rim speeds
-    grid_wz: np.ndarray        # (G, M)
-    grid_tau: np.ndarray       # (G, M, 2) side torques, N·m
-    grid_load: np.ndarray      # (G, M, 2) side loads, N
+    grid_wz: np.ndarray        # (L, G, M): tread lags × ρ grid × ticks
+    grid_tau: np.ndarray       # (L, G, M, 2) side torques, N·m
+    grid_load: np.ndarray      # (L, G, M, 2) side loads, N
     windows: list = field(default_factory=list)  # (run index, window log)
+    lags: np.ndarray = field(default_factory=lambda: np.zeros(1))  # (L,) s
 
 
 def _base(vehicle: Vehicle) -> Vehicle:
@@ -189,8 +191,10 @@ def fit_laws(vehicle: Vehicle, grids: dict[tuple, Samples], train: np.ndarray | 
 
 def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
                   max_windows: int | None = DEFAULT_MAX_WINDOWS,
-                  progress: Callable[[str], None] | None = None) -> Samples:
-    """Simulate every window of ``logs`` at every ρ of :data:`RHO_GRID` (stage 1's data)."""
+                  progress: Callable[[str], None] | None = None,
+                  lags: tuple[float, ...] | None = LAG_GRID) -> Samples:
+    """Simulate every window of ``logs`` at every (τ, ρ) of ``lags`` × :data:`RHO_GRID`
+    (stage 1's data; ``lags=None``: the start vehicle's τ only)."""
     vehicle = _base(vehicle)
     for log in logs:
         if not log.has("wz"):
@@ -199,23 +203,28 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
     if not wins:
         raise ParameterError("no log is long enough for one window (3 ticks)")
     has_i = all(log.has("current_left") and log.has("current_right") for log in logs)
+    lag_values = (vehicle.contact.tread_lag,) if lags is None else tuple(map(float, lags))
     rows = {"wz": [], "tau": [], "load": []}
-    total = len(RHO_GRID) * len(wins)
+    total = len(lag_values) * len(RHO_GRID) * len(wins)
     done = 0
-    for rho in RHO_GRID:
-        veh = _with(vehicle, rho, fr=0.0)
-        wz_r, tau_r, load_r = [], [], []
-        for _, w in wins:
-            rp = replay_window(veh, w)
-            wz_r.append(rp.wz)
-            tau_r.append(np.column_stack([rp.tau_left, rp.tau_right]))
-            load_r.append(np.column_stack([rp.load_left, rp.load_right]))
-            done += 1
-            if progress and (done % max(1, total // 20) == 0 or done == total):
-                progress(f"  grid simulations {done}/{total} (µy/µx = {rho:.3g})")
-        rows["wz"].append(np.concatenate(wz_r))
-        rows["tau"].append(np.concatenate(tau_r))
-        rows["load"].append(np.concatenate(load_r))
+    for lag in lag_values:
+        for lst in rows.values():
+            lst.append([])
+        for rho in RHO_GRID:
+            veh = _with(vehicle, rho, fr=0.0, tau=lag)
+            wz_r, tau_r, load_r = [], [], []
+            for _, w in wins:
+                rp = replay_window(veh, w)
+                wz_r.append(rp.wz)
+                tau_r.append(np.column_stack([rp.tau_left, rp.tau_right]))
+                load_r.append(np.column_stack([rp.load_left, rp.load_right]))
+                done += 1
+                if progress and (done % max(1, total // 20) == 0 or done == total):
+                    progress(f"  grid simulations {done}/{total} (τ = {lag:g} s, "
+                             f"µy/µx = {rho:.3g})")
+            rows["wz"][-1].append(np.concatenate(wz_r))
+            rows["tau"][-1].append(np.concatenate(tau_r))
+            rows["load"][-1].append(np.concatenate(load_r))
     cur = (np.concatenate([np.column_stack([np.abs(w.current_left[1:]),
                                             np.abs(w.current_right[1:])]) for _, w in wins])
            if has_i else None)
@@ -227,7 +236,7 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
         sgn=np.concatenate([np.sign(np.column_stack([w.wheel_left[1:], w.wheel_right[1:]]))
                             for _, w in wins]),
         grid_wz=np.array(rows["wz"]), grid_tau=np.array(rows["tau"]),
-        grid_load=np.array(rows["load"]), windows=wins)
+        grid_load=np.array(rows["load"]), windows=wins, lags=np.array(lag_values))
 
 
 @dataclass
@@ -280,35 +289,63 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
                 names: list[str] | None = None, polish: bool = False) -> TerrainFit:
     """Stages 1 and 2 (module docstring) on the ticks of runs ``train`` (default all)."""
     from scipy.interpolate import CubicSpline
-    from scipy.optimize import least_squares, minimize_scalar
+    from scipy.optimize import least_squares, minimize, minimize_scalar
 
     vehicle = _base(vehicle)
     runs = sorted(set(s.run.tolist())) if train is None else list(train)
     mask = np.isin(s.run, runs)
     y = s.wz[mask]
     lg = np.log(RHO_GRID)
-    spl_wz = CubicSpline(lg, s.grid_wz[:, mask], axis=0)
+    lags = np.asarray(s.lags, dtype=float)
+    fit_lag = len(lags) > 1
+    # tensor-product cubic spline: in ln ρ per grid lag, then in τ through the lags (a
+    # spline is linear in its node values, so the τ step is a weighted sum of the L rows)
+    spl_wz = CubicSpline(lg, s.grid_wz[:, :, mask], axis=1)
+    spl_tau = CubicSpline(lg, s.grid_tau[:, :, mask], axis=1)
+    spl_load = CubicSpline(lg, s.grid_load[:, :, mask], axis=1)
+    basis = CubicSpline(lags, np.eye(len(lags)), axis=0) if fit_lag else None
 
-    def sse(u):
-        d = spl_wz(u) - y
+    def weights(t, nu=0):
+        if basis is None:
+            return np.ones(1) if nu == 0 else np.zeros(1)
+        return basis(t, nu)
+
+    def at(spl, u, t, du=0, dt=0):
+        return np.tensordot(weights(t, dt), spl(u, du), axes=(0, 0))
+
+    lo_t, hi_t = float(lags[0]), float(lags[-1])
+    fine_u = np.linspace(lg[0], lg[-1], 121)
+    fine_t = np.linspace(lo_t, hi_t, 26) if fit_lag else np.array([lo_t])
+    pu = spl_wz(fine_u)  # (L, U, M)
+    wt = np.array([weights(t) for t in fine_t])  # (T, L)
+    sse_grid = np.array([[float(((wt[j] @ pu[:, i]) - y) @ ((wt[j] @ pu[:, i]) - y))
+                          for j in range(len(fine_t))] for i in range(len(fine_u))])
+    i0, j0 = np.unravel_index(int(np.argmin(sse_grid)), sse_grid.shape)
+
+    def sse(x):
+        d = at(spl_wz, x[0], x[1]) - y
         return float(d @ d)
 
-    fine = np.linspace(lg[0], lg[-1], 241)
-    j = int(np.argmin([sse(u) for u in fine]))
-    a, b = fine[max(j - 1, 0)], fine[min(j + 1, len(fine) - 1)]
-    u_hat = float(minimize_scalar(sse, bounds=(a, b), method="bounded",
-                                  options={"xatol": 1e-5}).x)
+    x0 = np.array([fine_u[i0], fine_t[j0]])
+    if fit_lag:
+        sol = minimize(sse, x0, method="L-BFGS-B", bounds=[(lg[0], lg[-1]), (lo_t, hi_t)],
+                       options={"ftol": 1e-12, "gtol": 1e-10})
+        u_hat, t_hat = float(sol.x[0]), float(sol.x[1])
+    else:
+        u_hat = float(minimize_scalar(lambda u: sse((u, lo_t)),
+                                      bounds=(fine_u[max(i0 - 1, 0)],
+                                              fine_u[min(i0 + 1, len(fine_u) - 1)]),
+                                      method="bounded", options={"xatol": 1e-5}).x)
+        t_hat = lo_t
     notes: list[str] = []
     mu0 = vehicle.tyre.friction_coefficient
     fr0 = vehicle.tyre.rolling_resistance
-    spl_tau = CubicSpline(lg, s.grid_tau[:, mask], axis=0)
-    spl_load = CubicSpline(lg, s.grid_load[:, mask], axis=0)
 
-    def currents(u):
-        """Stage 2 at ln ρ = u: (k, se_k, f_r, se_fr, determined)."""
+    def currents(u, t):
+        """Stage 2 at ln ρ = u, τ = t: (k, se_k, f_r, se_fr, determined)."""
         if s.current is None:
             return 1.0, math.nan, fr0, math.nan, False
-        tau, load = spl_tau(u), spl_load(u)
+        tau, load = at(spl_tau, u, t), at(spl_load, u, t)
         sg, meas = s.sgn[mask], s.current[mask]
         mo = vehicle.motor
         kt = mo.motors_per_side * mo.torque_constant * mo.gear_ratio
@@ -327,30 +364,42 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
             se = (math.inf, math.inf)
         return float(sol.x[0]), se[0], float(sol.x[1]), se[1], True
 
-    k, se_k, fr, se_fr, determined = currents(u_hat)
-    res = spl_wz(u_hat) - y
-    tau, se_tau = vehicle.contact.tread_lag, math.nan
+    def jacobian(u, t):
+        cols = [at(spl_wz, u, t, du=1)] + ([at(spl_wz, u, t, dt=1)] if fit_lag else [])
+        return np.column_stack(cols)
+
+    k, se_k, fr, se_fr, determined = currents(u_hat, t_hat)
+    res = at(spl_wz, u_hat, t_hat) - y
     if polish:
-        wins = [w for (i, w) in s.windows if i in runs]
-        tau, se_tau = _fit_tread_lag(vehicle, wins, y, math.exp(u_hat), k * mu0, fr)
-        # Gauss–Newton steps on ln ρ from true simulations of the vehicle as fitted so far
-        # (µx = k µx0 and f_r from the currents): the grid ran at the start vehicle's µx,
-        # and µx sets the yaw transients' speed, so the grid's ρ is biased where the logs
+        # Gauss–Newton steps on (ln ρ, τ) from true simulations of the vehicle as fitted so
+        # far (µx = k µx0 and f_r from the currents): the grid ran at the start vehicle's
+        # µx, and µx sets the yaw transients' speed, so the grid's ρ is biased where the logs
         # hold transients; each step also corrects the spline's interpolation error
+        wins = [w for (i, w) in s.windows if i in runs]
         for _ in range(POLISH_STEPS):
-            veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, tau)
+            veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, t_hat)
             res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
-            jac = spl_wz(u_hat, 1)
-            step = -float(jac @ res) / float(jac @ jac) if jac @ jac > 0 else 0.0
-            u_hat = float(np.clip(u_hat + step, lg[0], lg[-1]))
-            k, se_k, fr, se_fr, determined = currents(u_hat)
-        veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, tau)
+            jac = jacobian(u_hat, t_hat)
+            step = np.linalg.lstsq(jac, -res, rcond=None)[0]
+            u_hat = float(np.clip(u_hat + step[0], lg[0], lg[-1]))
+            if fit_lag:
+                t_hat = float(np.clip(t_hat + step[1], lo_t, hi_t))
+            k, se_k, fr, se_fr, determined = currents(u_hat, t_hat)
+        veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, t_hat)
         res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
-    jac = spl_wz(u_hat, 1)
+    jac = jacobian(u_hat, t_hat)
     n = len(y)
     s2 = float(res @ res) / max(n - 1, 1)
-    jj = float(jac @ jac)
-    se_u = math.sqrt(s2 / jj * autocorrelation_inflation(res)) if jj > 0 else math.inf
+    try:
+        cov = np.linalg.inv(jac.T @ jac) * s2 * autocorrelation_inflation(res)
+        se_u = float(math.sqrt(cov[0, 0]))
+        se_tau = float(math.sqrt(cov[1, 1])) if fit_lag else math.nan
+    except np.linalg.LinAlgError:
+        se_u, se_tau = math.inf, math.inf if fit_lag else math.nan
+    tau = t_hat
+    if fit_lag and (t_hat <= lo_t + 1e-3 or t_hat >= hi_t - 1e-3):
+        notes.append(f"tread lag τ = {t_hat:.3g} s is at the edge of its grid "
+                     f"[{lo_t:g}, {hi_t:g}] s")
     rho = math.exp(u_hat)
     at_bound = bool(u_hat <= lg[0] + 1e-3 or u_hat >= lg[-1] - 1e-3)
     if at_bound:
@@ -372,7 +421,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         "lateral_friction_coefficient": Estimate(mu_y, se_muy, "1", True),
         "lateral_ratio": Estimate(rho, rho * se_u, "1", True),
         "rolling_resistance": Estimate(fr, se_fr, "1", determined),
-        "tread_lag": Estimate(tau, se_tau, "s", polish),
+        "tread_lag": Estimate(tau, se_tau, "s", fit_lag),
     }
     if not determined:
         notes.append("no currents in the logs: µx and f_r are kept from the start vehicle; "
@@ -382,38 +431,6 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         chi=Estimate(chi, se_chi), ticks=n, at_bound=at_bound, notes=notes,
         rmse={"model": rmse(res + y, y), "differential_drive": rmse(s.dd[mask], y),
               "constant_icr": rmse(chi * s.dd[mask], y)})
-
-
-def _fit_tread_lag(vehicle: Vehicle, wins: list, y: np.ndarray, rho: float, mu_x: float,
-                   fr: float) -> tuple[float, float]:
-    """Stage 3: the tread lag τ (s) and its standard error from the gyro. The training
-    windows are simulated at every τ of :data:`TAU_GRID` with the fitted ``ρ, µx, f_r``; the
-    predicted yaw rates are interpolated in τ by a cubic spline and the sum of squared errors
-    minimised over τ (grid, then bounded refinement), as ρ in stage 1. Standard error as
-    ρ's (Gauss–Newton covariance, inflated for the residuals' lag-1 autocorrelation)."""
-    from scipy.interpolate import CubicSpline
-    from scipy.optimize import minimize_scalar
-
-    grid = np.asarray(TAU_GRID, dtype=float)
-    pred = np.array([np.concatenate([replay_window(_with(vehicle, rho, mu_x, fr, t), w).wz
-                                     for w in wins]) for t in grid])
-    spl = CubicSpline(grid, pred, axis=0)
-
-    def sse(t):
-        d = spl(t) - y
-        return float(d @ d)
-
-    fine = np.linspace(grid[0], grid[-1], 101)
-    j = int(np.argmin([sse(t) for t in fine]))
-    a, b = fine[max(j - 1, 0)], fine[min(j + 1, len(fine) - 1)]
-    tau = float(minimize_scalar(sse, bounds=(a, b), method="bounded",
-                                options={"xatol": 1e-4}).x)
-    res = spl(tau) - y
-    jac = spl(tau, 1)
-    jj = float(jac @ jac)
-    s2 = float(res @ res) / max(len(y) - 1, 1)
-    se = math.sqrt(s2 / jj * autocorrelation_inflation(res)) if jj > 0 else math.inf
-    return tau, se
 
 
 def fit_steering_efficiency_ticks(dd: np.ndarray, wz: np.ndarray) -> tuple[float, float]:
@@ -592,7 +609,7 @@ def stderr_progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-__all__ = ["DEFAULT_MAX_WINDOWS", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
+__all__ = ["DEFAULT_MAX_WINDOWS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
            "Prediction", "Samples", "TerrainFit", "crossval", "fit_laws", "fit_logs",
            "fit_samples", "law_label", "law_vehicle", "predict", "simulate_grid",
            "simulate_laws", "stderr_progress"]
