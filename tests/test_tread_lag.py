@@ -120,3 +120,23 @@ def test_compiled_and_scipy_agree_with_the_lag(p3at):
 def test_a_negative_tread_lag_is_refused_by_name(p3at):
     with pytest.raises(ss.ParameterError, match=r"contact\.tread_lag.*-0\.1"):
         lagged(p3at, -0.1)
+
+
+def test_shared_lag_is_the_variance_weighted_minimum_of_the_terrains_profiles():
+    """Profiles ``SSE_T(τ) = c_T + k_T (τ − m_T)²`` over ``n_T`` ticks: the shared τ minimises
+    ``Σ SSE_T/s²_T`` with ``s²_T = c_T/n_T``, i.e. ``Σ w_T m_T / Σ w_T`` with
+    ``w_T = k_T n_T / c_T`` (the parabola through the best grid point and its neighbours is
+    exact for a quadratic: round-off only, 1e-9 s)."""
+    from skidsteer.logs.fit import shared_lag
+
+    t = np.linspace(0.0, 0.5, 26)
+    terr = [(2.0, 40.0, 0.12, 1000), (0.5, 5.0, 0.3, 400), (9.0, 30.0, 0.22, 900)]
+    profiles = [(t, c + k * (t - m) ** 2, n) for c, k, m, n in terr]
+    w = [k * n / c for c, k, _, n in terr]
+    want = sum(wi * m for wi, (_, _, m, _) in zip(w, terr)) / sum(w)
+    assert shared_lag(profiles) == pytest.approx(want, abs=1e-9)
+    # a noisier terrain (its residual c ten times larger, the same curvature) pulls less:
+    # the result moves away from its minimum 0.3 s
+    louder = [(t, p + 9 * terr[1][0], n) if i == 1 else (t, p, n)
+              for i, (t, p, n) in enumerate(profiles)]
+    assert abs(shared_lag(louder) - 0.3) > abs(want - 0.3) + 0.01

@@ -23,7 +23,7 @@ from ..vehicle import (
     dumps,
     load,
 )
-from .fit import DEFAULT_MAX_WINDOWS, crossval, fit_logs, predict, stderr_progress
+from .fit import DEFAULT_MAX_WINDOWS, crossval_terrains, fit_logs, predict, stderr_progress
 from .readers import FORMATS, read_log
 from .replay import DEFAULT_WINDOW
 
@@ -104,8 +104,10 @@ def cmd_predict(args) -> int:
 
 def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
                   max_windows=DEFAULT_MAX_WINDOWS, progress=stderr_progress):
-    """Cross-validate each directory (one terrain's runs) and return the results."""
-    out = []
+    """Cross-validate each directory (one terrain's runs) and return the results; one tread
+    lag for the robot, fitted in each fold on every training run of every directory
+    (:func:`~skidsteer.logs.fit.crossval_terrains`)."""
+    terrains = []
     for d in dirs:
         p = Path(d)
         if not p.is_dir():
@@ -114,10 +116,9 @@ def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
                  else sorted(p.glob("*.csv" if fmt == "csv" else "*")))
         if not files:
             raise ParameterError(f"crossval: no runs in {str(p)!r}")
-        logs = [read_log(f, fmt, mapping) for f in files]
-        out.append(crossval(vehicle, logs, window=window, max_windows=max_windows,
-                            progress=progress))
-    return out
+        terrains.append([read_log(f, fmt, mapping) for f in files])
+    return crossval_terrains(vehicle, terrains, window=window, max_windows=max_windows,
+                             progress=progress)
 
 
 def format_table(results) -> str:

@@ -158,7 +158,8 @@ def law_label(law: str, shear_modulus: float | None) -> str:
 def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
                   laws: tuple[tuple[str, float | None], ...] = LAWS,
                   window: float = DEFAULT_WINDOW, max_windows: int | None = DEFAULT_MAX_WINDOWS,
-                  progress: Callable[[str], None] | None = None) -> dict[tuple, Samples]:
+                  progress: Callable[[str], None] | None = None,
+                  lags: tuple[float, ...] | None = LAG_GRID) -> dict[tuple, Samples]:
     """:func:`simulate_grid` for every contact law of ``laws``."""
     vehicle = _base(vehicle)
     if not laws:
@@ -168,21 +169,22 @@ def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
         if progress:
             progress(f"  contact law {law_label(law, k)}")
         out[(law, k)] = simulate_grid(law_vehicle(vehicle, law, k), logs, window=window,
-                                      max_windows=max_windows, progress=progress)
+                                      max_windows=max_windows, progress=progress, lags=lags)
     return out
 
 
 def fit_laws(vehicle: Vehicle, grids: dict[tuple, Samples], train: np.ndarray | None = None,
-             names: list[str] | None = None, polish: bool = False) -> TerrainFit:
+             names: list[str] | None = None, polish: bool = False,
+             lag: float | None = None) -> TerrainFit:
     """:func:`fit_samples` for every law of ``grids`` (from :func:`simulate_laws`); the one
     with the smallest training yaw-rate RMSE is returned (then polished), with every law's
     training RMSE in ``law_rmse``."""
     vehicle = _base(vehicle)
-    fits = {key: fit_samples(law_vehicle(vehicle, *key), s, train=train, names=names)
+    fits = {key: fit_samples(law_vehicle(vehicle, *key), s, train=train, names=names, lag=lag)
             for key, s in grids.items()}
     best = min(fits, key=lambda key: fits[key].rmse["model"])
     fit = (fit_samples(law_vehicle(vehicle, *best), grids[best], train=train, names=names,
-                       polish=True) if polish else fits[best])
+                       polish=True, lag=lag) if polish else fits[best])
     fit.law = law_label(*best)
     fit.shear_modulus = best[1]
     fit.law_rmse = {law_label(*key): f.rmse["model"] for key, f in fits.items()}
@@ -285,9 +287,66 @@ class TerrainFit:
         return "\n".join(lines)
 
 
+def _sse_table(s: Samples, mask: np.ndarray):
+    """The tensor-product cubic spline of the grid's yaw rates on the ticks ``mask`` (in ln ρ
+    per grid lag, then in τ through the lags: a spline is linear in its node values, so the
+    τ step is a weighted sum of the L rows) and the sum of squared yaw-rate errors on a fine
+    ``(ln ρ, τ)`` grid: ``(spl_wz, at, fine_u, fine_t, table)``, ``at(spl, u, t, du, dt)``
+    evaluating a spline of the grid (or its derivatives) at ``(u, t)``."""
+    from scipy.interpolate import CubicSpline
+
+    y = s.wz[mask]
+    lg = np.log(RHO_GRID)
+    lags = np.asarray(s.lags, dtype=float)
+    spl_wz = CubicSpline(lg, s.grid_wz[:, :, mask], axis=1)
+    basis = CubicSpline(lags, np.eye(len(lags)), axis=0) if len(lags) > 1 else None
+
+    def weights(t, nu=0):
+        if basis is None:
+            return np.ones(1) if nu == 0 else np.zeros(1)
+        return basis(t, nu)
+
+    def at(spl, u, t, du=0, dt=0):
+        return np.tensordot(weights(t, dt), spl(u, du), axes=(0, 0))
+
+    fine_u = np.linspace(lg[0], lg[-1], 121)
+    fine_t = np.linspace(lags[0], lags[-1], 26) if basis is not None else lags[:1]
+    pu = spl_wz(fine_u)  # (L, U, M)
+    wt = np.array([weights(t) for t in fine_t])  # (T, L)
+    d = np.einsum("tl,lum->utm", wt, pu) - y
+    return spl_wz, at, fine_u, fine_t, np.einsum("utm,utm->ut", d, d)
+
+
+def lag_profile(s: Samples, train) -> tuple[np.ndarray, np.ndarray, int]:
+    """``(τ grid, profile, ticks)``: the smallest sum of squared yaw-rate errors over ρ at
+    each τ of a fine grid, on the ticks of runs ``train`` (for a tread lag shared by
+    terrains, :func:`crossval_terrains`)."""
+    mask = np.isin(s.run, list(train))
+    _, _, _, fine_t, table = _sse_table(s, mask)
+    return fine_t, table.min(axis=0), int(mask.sum())
+
+
+def shared_lag(profiles: list[tuple[np.ndarray, np.ndarray, int]]) -> float:
+    """The tread lag (s) minimising ``Σ_T SSE_T(τ)/s²_T`` over terrains T: the Gaussian
+    likelihood of one τ with each terrain's own residual variance ``s²_T`` (its smallest
+    SSE over the ticks), so a noisy terrain does not outweigh a quiet one. Refined by a
+    parabola through the best grid point and its neighbours."""
+    t = profiles[0][0]
+    total = sum(p / (max(p.min(), 1e-300) / n) for _, p, n in profiles)
+    j = int(np.argmin(total))
+    if 0 < j < len(t) - 1:
+        a, b, c = total[j - 1], total[j], total[j + 1]
+        den = a - 2 * b + c
+        if den > 0:
+            return float(t[j] + 0.5 * (a - c) / den * (t[1] - t[0]))
+    return float(t[j])
+
+
 def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
-                names: list[str] | None = None, polish: bool = False) -> TerrainFit:
-    """Stages 1 and 2 (module docstring) on the ticks of runs ``train`` (default all)."""
+                names: list[str] | None = None, polish: bool = False,
+                lag: float | None = None) -> TerrainFit:
+    """Stages 1 and 2 (module docstring) on the ticks of runs ``train`` (default all); with
+    ``lag`` (s) the tread lag is that, not fitted."""
     from scipy.interpolate import CubicSpline
     from scipy.optimize import least_squares, minimize, minimize_scalar
 
@@ -298,28 +357,11 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     lg = np.log(RHO_GRID)
     lags = np.asarray(s.lags, dtype=float)
     fit_lag = len(lags) > 1
-    # tensor-product cubic spline: in ln ρ per grid lag, then in τ through the lags (a
-    # spline is linear in its node values, so the τ step is a weighted sum of the L rows)
-    spl_wz = CubicSpline(lg, s.grid_wz[:, :, mask], axis=1)
+    free_lag = fit_lag and lag is None
+    spl_wz, at, fine_u, fine_t, sse_grid = _sse_table(s, mask)
     spl_tau = CubicSpline(lg, s.grid_tau[:, :, mask], axis=1)
     spl_load = CubicSpline(lg, s.grid_load[:, :, mask], axis=1)
-    basis = CubicSpline(lags, np.eye(len(lags)), axis=0) if fit_lag else None
-
-    def weights(t, nu=0):
-        if basis is None:
-            return np.ones(1) if nu == 0 else np.zeros(1)
-        return basis(t, nu)
-
-    def at(spl, u, t, du=0, dt=0):
-        return np.tensordot(weights(t, dt), spl(u, du), axes=(0, 0))
-
     lo_t, hi_t = float(lags[0]), float(lags[-1])
-    fine_u = np.linspace(lg[0], lg[-1], 121)
-    fine_t = np.linspace(lo_t, hi_t, 26) if fit_lag else np.array([lo_t])
-    pu = spl_wz(fine_u)  # (L, U, M)
-    wt = np.array([weights(t) for t in fine_t])  # (T, L)
-    sse_grid = np.array([[float(((wt[j] @ pu[:, i]) - y) @ ((wt[j] @ pu[:, i]) - y))
-                          for j in range(len(fine_t))] for i in range(len(fine_u))])
     i0, j0 = np.unravel_index(int(np.argmin(sse_grid)), sse_grid.shape)
 
     def sse(x):
@@ -327,16 +369,17 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         return float(d @ d)
 
     x0 = np.array([fine_u[i0], fine_t[j0]])
-    if fit_lag:
+    if free_lag:
         sol = minimize(sse, x0, method="L-BFGS-B", bounds=[(lg[0], lg[-1]), (lo_t, hi_t)],
                        options={"ftol": 1e-12, "gtol": 1e-10})
         u_hat, t_hat = float(sol.x[0]), float(sol.x[1])
     else:
-        u_hat = float(minimize_scalar(lambda u: sse((u, lo_t)),
+        t_hat = lo_t if lag is None else float(np.clip(lag, lo_t, hi_t))
+        i0 = int(np.argmin([sse((u, t_hat)) for u in fine_u]))
+        u_hat = float(minimize_scalar(lambda u: sse((u, t_hat)),
                                       bounds=(fine_u[max(i0 - 1, 0)],
                                               fine_u[min(i0 + 1, len(fine_u) - 1)]),
                                       method="bounded", options={"xatol": 1e-5}).x)
-        t_hat = lo_t
     notes: list[str] = []
     mu0 = vehicle.tyre.friction_coefficient
     fr0 = vehicle.tyre.rolling_resistance
@@ -365,7 +408,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         return float(sol.x[0]), se[0], float(sol.x[1]), se[1], True
 
     def jacobian(u, t):
-        cols = [at(spl_wz, u, t, du=1)] + ([at(spl_wz, u, t, dt=1)] if fit_lag else [])
+        cols = [at(spl_wz, u, t, du=1)] + ([at(spl_wz, u, t, dt=1)] if free_lag else [])
         return np.column_stack(cols)
 
     k, se_k, fr, se_fr, determined = currents(u_hat, t_hat)
@@ -382,7 +425,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
             jac = jacobian(u_hat, t_hat)
             step = np.linalg.lstsq(jac, -res, rcond=None)[0]
             u_hat = float(np.clip(u_hat + step[0], lg[0], lg[-1]))
-            if fit_lag:
+            if free_lag:
                 t_hat = float(np.clip(t_hat + step[1], lo_t, hi_t))
             k, se_k, fr, se_fr, determined = currents(u_hat, t_hat)
         veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, t_hat)
@@ -393,11 +436,14 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     try:
         cov = np.linalg.inv(jac.T @ jac) * s2 * autocorrelation_inflation(res)
         se_u = float(math.sqrt(cov[0, 0]))
-        se_tau = float(math.sqrt(cov[1, 1])) if fit_lag else math.nan
+        se_tau = float(math.sqrt(cov[1, 1])) if free_lag else math.nan
     except np.linalg.LinAlgError:
-        se_u, se_tau = math.inf, math.inf if fit_lag else math.nan
+        se_u, se_tau = math.inf, math.inf if free_lag else math.nan
     tau = t_hat
-    if fit_lag and (t_hat <= lo_t + 1e-3 or t_hat >= hi_t - 1e-3):
+    if lag is not None:
+        notes.append(f"tread lag τ = {t_hat:.3g} s given (fitted on the runs of several "
+                     "terrains: :func:`crossval_terrains`)")
+    if free_lag and (t_hat <= lo_t + 1e-3 or t_hat >= hi_t - 1e-3):
         notes.append(f"tread lag τ = {t_hat:.3g} s is at the edge of its grid "
                      f"[{lo_t:g}, {hi_t:g}] s")
     rho = math.exp(u_hat)
@@ -573,36 +619,70 @@ class CrossValidation:
 def crossval(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
              max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
              laws: tuple[tuple[str, float | None], ...] = LAWS,
-             progress: Callable[[str], None] | None = None) -> CrossValidation:
+             progress: Callable[[str], None] | None = None,
+             lags: tuple[float, ...] | None = LAG_GRID) -> CrossValidation:
     """Leave one run out: fit on the others (stage 1 from the shared grid simulations, then
     ``polish``'s Gauss–Newton step from a true simulation of the training windows), predict
-    the held-out run with a fresh simulation of the fitted vehicle."""
-    if len(logs) < 2:
-        raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
-    terrain = logs[0].terrain or "?"
+    the held-out run with a fresh simulation of the fitted vehicle. The tread lag is fitted
+    per fold on the terrain's own runs (:func:`crossval_terrains` shares it)."""
+    return crossval_terrains(vehicle, [logs], window=window, max_windows=max_windows,
+                             polish=polish, laws=laws, progress=progress, lags=lags,
+                             share_lag=False)[0]
+
+
+def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
+                      window: float = DEFAULT_WINDOW,
+                      max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
+                      laws: tuple[tuple[str, float | None], ...] = LAWS,
+                      progress: Callable[[str], None] | None = None,
+                      lags: tuple[float, ...] | None = LAG_GRID,
+                      share_lag: bool = True) -> list[CrossValidation]:
+    """:func:`crossval` of each terrain's runs, with one tread lag τ for the robot.
+
+    The lag is the drivetrain's and the tyres' (:func:`skidsteer.contact.tread_relaxation`),
+    so with ``share_lag`` (and a lag grid) each fold's τ is fitted on every training run of
+    every terrain: the held-out run's terrain without it, the other terrains whole
+    (:func:`shared_lag`, from the first contact law's grid), and the fold's µy/µx, µx and
+    f_r on its own terrain at that τ. Nothing of the held-out run enters its fit."""
+    for logs in terrains:
+        if len(logs) < 2:
+            raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
     say = progress or (lambda msg: None)
-    say(f"{terrain}: {len(logs)} runs, simulating the µy/µx grid of {len(laws)} contact "
-        f"law(s) (backend {default_backend()})")
-    grids = simulate_laws(vehicle, logs, laws=laws, window=window, max_windows=max_windows,
-                          progress=progress)
-    folds, fits, preds = [], [], []
-    for i, log in enumerate(logs):
-        train = [j for j in range(len(logs)) if j != i]
-        fit = fit_laws(vehicle, grids, train=train, names=[logs[j].name for j in train],
-                       polish=polish)
-        pred = predict(fit.vehicle, log, fit.chi.value, window=window, max_windows=max_windows)
-        sc = pred.scores()
-        sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
-        sc["constant_icr_chi"] = fit.chi.to_dict()
-        sc["contact_law"] = fit.law
-        folds.append(sc)
-        fits.append(fit)
-        preds.append(pred)
-        y = sc["yaw_rate_rmse"]
-        say(f"  fold {i + 1}/{len(logs)} held out {log.name}: yaw-rate RMSE model "
-            f"{y['model']:.4f}, constant χ {y['constant_icr']:.4f}, differential drive "
-            f"{y['differential_drive']:.4f} rad/s ({fit.law})")
-    return CrossValidation(terrain=terrain, folds=folds, fits=fits, predictions=preds)
+    grids = []
+    for logs in terrains:
+        say(f"{logs[0].terrain or '?'}: {len(logs)} runs, simulating the (τ, µy/µx) grid of "
+            f"{len(laws)} contact law(s) (backend {default_backend()})")
+        grids.append(simulate_laws(vehicle, logs, laws=laws, window=window,
+                                   max_windows=max_windows, progress=progress, lags=lags))
+    shared = share_lag and lags is not None and len(lags) > 1
+    whole = [lag_profile(next(iter(g.values())), range(len(logs)))
+             for g, logs in zip(grids, terrains)] if shared else []
+    out = []
+    for t, (logs, g) in enumerate(zip(terrains, grids)):
+        folds, fits, preds = [], [], []
+        for i, log in enumerate(logs):
+            train = [j for j in range(len(logs)) if j != i]
+            lag = (shared_lag([lag_profile(next(iter(g.values())), train)]
+                              + whole[:t] + whole[t + 1:]) if shared else None)
+            fit = fit_laws(vehicle, g, train=train, names=[logs[j].name for j in train],
+                           polish=polish, lag=lag)
+            pred = predict(fit.vehicle, log, fit.chi.value, window=window,
+                           max_windows=max_windows)
+            sc = pred.scores()
+            sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
+            sc["constant_icr_chi"] = fit.chi.to_dict()
+            sc["contact_law"] = fit.law
+            folds.append(sc)
+            fits.append(fit)
+            preds.append(pred)
+            y = sc["yaw_rate_rmse"]
+            say(f"  fold {i + 1}/{len(logs)} held out {log.name}: yaw-rate RMSE model "
+                f"{y['model']:.4f}, constant χ {y['constant_icr']:.4f}, differential drive "
+                f"{y['differential_drive']:.4f} rad/s ({fit.law}, τ = "
+                f"{fit.parameters['tread_lag'].value:.3f} s)")
+        out.append(CrossValidation(terrain=logs[0].terrain or "?", folds=folds, fits=fits,
+                                   predictions=preds))
+    return out
 
 
 def stderr_progress(msg: str) -> None:
@@ -610,6 +690,6 @@ def stderr_progress(msg: str) -> None:
 
 
 __all__ = ["DEFAULT_MAX_WINDOWS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
-           "Prediction", "Samples", "TerrainFit", "crossval", "fit_laws", "fit_logs",
+           "Prediction", "Samples", "TerrainFit", "crossval", "crossval_terrains", "fit_laws", "fit_logs",
            "fit_samples", "law_label", "law_vehicle", "predict", "simulate_grid",
            "simulate_laws", "stderr_progress"]
