@@ -59,7 +59,8 @@ contacts skid.
 
 Where the stick test applies: with massless wheels (the ``coulomb`` model) in every mode, and
 with held or prescribed rim speeds in both models; not with wheel inertia under torque or PI
-drive. There a memoryless switch between stick and slip on a spinning wheel chatters on the
+drive, nor with a tread lag (:func:`tread_relaxation`: the lagging treads are states, never
+exactly equal, so they use the smoothed law as the spinning wheels do). There a memoryless switch between stick and slip on a spinning wheel chatters on the
 switching surface (e.g. the PI controller winds the torque up against a stuck contact until it
 breaks away at utilisation exactly 1; the solver stalls; an event-driven hybrid integrator
 would be needed). Those runs use the smoothed law throughout, whose creep inside the band is
@@ -635,10 +636,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
             tl, tr = r * (fx[0] + fx[2] + rl), r * (fx[1] + fx[3] + rr)
             out = n + fx + fy + (tl, tr, nan, nan, ul, ur, vxl - ul, vxr - ur, 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
-            dul = dur = 0.0
-            if mode == MODE_SPEED and p.tread_lag > 0.0:
-                dul, dur = tread_relaxation(ul, cmd_l, p), tread_relaxation(ur, cmd_r, p)
-            return (acc[0], acc[1], acc[2], dul, dur, 0.0, 0.0), out
+            return (acc[0], acc[1], acc[2], 0.0, 0.0, 0.0, 0.0), out
 
     # ---- sliding: forces from the friction law, loads and forces solved together
     ax, ay = -gx, -gy
