@@ -23,7 +23,7 @@ from ..vehicle import (
     dumps,
     load,
 )
-from .fit import DEFAULT_MAX_WINDOWS, crossval, fit_logs, predict, stderr_progress
+from .fit import DEFAULT_MAX_WINDOWS, crossval_terrains, fit_logs, predict, stderr_progress
 from .readers import FORMATS, read_log
 from .replay import DEFAULT_WINDOW
 
@@ -104,8 +104,10 @@ def cmd_predict(args) -> int:
 
 def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
                   max_windows=DEFAULT_MAX_WINDOWS, progress=stderr_progress):
-    """Cross-validate each directory (one terrain's runs) and return the results."""
-    out = []
+    """Cross-validate each directory (one terrain's runs) and return the results; one tread
+    lag for the robot, fitted in each fold on every training run of every directory
+    (:func:`~skidsteer.logs.fit.crossval_terrains`)."""
+    terrains = []
     for d in dirs:
         p = Path(d)
         if not p.is_dir():
@@ -114,10 +116,9 @@ def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
                  else sorted(p.glob("*.csv" if fmt == "csv" else "*")))
         if not files:
             raise ParameterError(f"crossval: no runs in {str(p)!r}")
-        logs = [read_log(f, fmt, mapping) for f in files]
-        out.append(crossval(vehicle, logs, window=window, max_windows=max_windows,
-                            progress=progress))
-    return out
+        terrains.append([read_log(f, fmt, mapping) for f in files])
+    return crossval_terrains(vehicle, terrains, window=window, max_windows=max_windows,
+                             progress=progress)
 
 
 def format_table(results) -> str:
@@ -126,14 +127,15 @@ def format_table(results) -> str:
     spreads = [cv.spread() for cv in results]
     show_law = len(set().union(*(sp["contact_law"] for sp in spreads))) > 1
     head = ("| terrain | runs (turning) | model | constant χ | differential drive | "
-            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r |"
+            "model / χ | model / diff. drive | current RMSE (A) | fitted µx, µy/µx, f_r, τ (s) |"
             + (" contact law (folds) |" if show_law else ""))
     lines = [head, "|" + "---|" * (10 if show_law else 9)]
     for cv, sp in zip(results, spreads):
         p = cv.pooled()
         cur = f"{p['current_rmse']:.2f}" if "current_rmse" in p else "—"
         par = (f"{sp['friction_coefficient']['mean']:.3f}, {sp['lateral_ratio']['mean']:.3f} "
-               f"± {sp['lateral_ratio']['std']:.3f}, {sp['rolling_resistance']['mean']:.3f}")
+               f"± {sp['lateral_ratio']['std']:.3f}, {sp['rolling_resistance']['mean']:.3f}, "
+               f"{sp['tread_lag']['mean']:.2f}")
         law = (" " + ", ".join(f"{k.replace('shear-displacement', 'shear')} ({n})"
                                for k, n in sp["contact_law"].items()) + " |") if show_law else ""
         lines.append(f"| {cv.terrain} | {len(cv.folds)} ({p['turning_runs']}) | "
