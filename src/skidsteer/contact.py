@@ -61,9 +61,10 @@ Where the stick test applies: with massless wheels (the ``coulomb`` model) in ev
 with held or prescribed rim speeds in both models; not with wheel inertia under torque or PI
 drive, nor with a tread lag (:func:`tread_relaxation`: the lagging treads are states, never
 exactly equal, so they use the smoothed law as the spinning wheels do). There a memoryless
-switch between stick and slip on a spinning wheel chatters on the switching surface (e.g. the PI controller winds the torque up against a stuck contact until it
-breaks away at utilisation exactly 1; the solver stalls; an event-driven hybrid integrator
-would be needed). Those runs use the smoothed law throughout, whose creep inside the band is
+switch between stick and slip on a spinning wheel chatters on the switching surface (e.g.
+the PI controller winds the torque up against a stuck contact until it breaks away at
+utilisation exactly 1; the solver stalls; an event-driven hybrid integrator would be
+needed). Those runs use the smoothed law throughout, whose creep inside the band is
 the regularisation's (a stiff mode, so the slip model picks LSODA for them).
 
 Loads: the static split plus load transfer of :mod:`skidsteer.loads` with the tyre force per
