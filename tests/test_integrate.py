@@ -237,12 +237,48 @@ def test_bad_input_is_named():
         I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1], method="ros", jac_range=(1, 5))
 
 
-def test_compiled_kernels_match_plain_python():
+def test_compiled_integrate_of_a_user_function_matches_plain_python():
+    """``integrate(..., compiled=True)`` of a plain function: numba compiles it and the
+    kernel; the same code takes the same steps."""
     nb = pytest.importorskip("numba")
     dv = nb.njit(cache=True)(vdp)
     ts = np.linspace(0, 2, 5)
-    for method, kw in (("dp45", {}), ("ros", {}), ("rk4", {"h": 1e-3}), ("ode45", {})):
-        plain = I.integrate(vdp, (1.0,), [2.0, 0.0], ts, method=method, **kw)
-        fast = I.integrate(dv, (1.0,), [2.0, 0.0], ts, method=method, compiled=True, **kw)
-        assert fast.evaluations == plain.evaluations
-        np.testing.assert_allclose(fast.y, plain.y, atol=1e-12)  # same code, same steps
+    plain = I.integrate(vdp, (1.0,), [2.0, 0.0], ts, method="dp45")
+    fast = I.integrate(dv, (1.0,), [2.0, 0.0], ts, method="dp45", compiled=True)
+    assert fast.evaluations == plain.evaluations
+    np.testing.assert_allclose(fast.y, plain.y, atol=1e-12)  # same code, same steps
+
+
+@pytest.mark.parametrize("model,method,mode,cmd", [
+    ("slip", "ROS", "torque", (6.0, -7.0)),      # a spin: stiff in the friction band
+    ("slip", "RK45", "pid", (0.3, 0.5)),
+    ("coulomb", "RK4", "torque", (4.0, 9.0)),
+    ("thesis-listing", "ode45", "torque", (4.0, 9.0)),
+])
+def test_every_compiled_kernel_matches_its_plain_python_run(p3at, model, method, mode, cmd):
+    """Each integrator, compiled, against the same integrator run as plain Python with the
+    same (compiled) model derivative: the kernels the compiled backend runs, so nothing is
+    compiled for this test alone. Same code, same steps: equal evaluation counts and states
+    equal to round-off (1e-12 in SI units, far below any tolerance used)."""
+    pytest.importorskip("numba")
+    import skidsteer as ss
+    from skidsteer import models
+    from skidsteer.backends import compiled as C
+    from skidsteer.contact import MODE_CODES
+
+    m = models.get(model)
+    k = C.kernels(m)
+    ctx = (np.array([0.0]), np.array([cmd[0]]), np.array([cmd[1]]), False, MODE_CODES[mode],
+           C.flat_params(m.params(p3at, ss.FLAT)))
+    x0 = m.initial_state(ss.InitialState(), ss.FLAT, p3at)
+    edges, ts = np.array([0.0, 0.3]), np.linspace(0.0, 0.3, 4)
+    runs = []
+    for kernel in (C.integrator(m, method), I.bind(C.METHODS[method], k.derivative)):
+        out, stats = np.empty((len(ts), len(x0))), np.zeros(I.N_STATS)
+        rtol, atol = m.tolerances  # the listing's are Octave's defaults, as it ran
+        assert C.run_kernel(m, method, ctx, x0, edges, ts, out, stats, rtol=rtol, atol=atol,
+                            cap=1e6, dt=1e-3, kernel=kernel) == I.OK
+        runs.append((out, stats[I.EVALS]))
+    (fast, n_fast), (plain, n_plain) = runs
+    assert n_fast == n_plain > 20
+    np.testing.assert_allclose(fast, plain, rtol=0, atol=1e-12)

@@ -19,12 +19,19 @@ def test_mirrored_torques_give_a_mirrored_path(p3at):
     assert abs(a.state("yaw")[-1]) > 0.5  # it really turned
 
 
+_TIGHT = {"rtol": 1e-9, "atol": 1e-12}  # so that 1e-6 m tests the physics, not the solver
+
+
+@pytest.fixture(scope="module")
+def unrotated(p3at):
+    return ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0, **_TIGHT)
+
+
 @pytest.mark.parametrize("heading", [0.7, -2.0, math.pi])
-def test_rotating_the_start_heading_on_flat_ground_rotates_the_path(p3at, heading):
-    tight = {"rtol": 1e-9, "atol": 1e-12}  # so that 1e-6 m tests the physics, not the solver
-    ref = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0, **tight)
+def test_rotating_the_start_heading_on_flat_ground_rotates_the_path(p3at, unrotated, heading):
+    ref = unrotated
     rot = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0,
-                      initial=ss.InitialState(heading=heading), **tight)
+                      initial=ss.InitialState(heading=heading), **_TIGHT)
     c, s = math.cos(heading), math.sin(heading)
     expected = ref.plane_xy @ np.array([[c, s], [-s, c]])
     np.testing.assert_allclose(rot.plane_xy, expected, atol=1e-6)  # 1e3 x solver rtol

@@ -184,14 +184,15 @@ def integrator(model, method: str):
 
 
 def run_kernel(model, method: str, ctx, x0, edges, ts, out, stats, *, rtol: float,
-               atol: float, cap: float, dt: float | None = None) -> int:
+               atol: float, cap: float, dt: float | None = None, kernel=None) -> int:
     """One call of ``model``'s compiled integrator ``method`` (a :data:`METHODS` key) over
     ``edges``, samples ``ts`` into ``out``, counters into ``stats``; returns the kernel's
     status. Each method's own arguments are put together here only: Octave's ``MaxStep``
     (a tenth of the span) for ``ode45``; the Jacobian columns and, for a piecewise-constant
     schedule (``ctx[3]`` false), ``∂f/∂t = 0`` for ``ROS``; the step ``dt`` and the guard's
-    period for ``RK4``."""
-    kernel = integrator(model, method)
+    period for ``RK4``. ``kernel`` replaces the compiled integrator by another of the same
+    method (the tests run the plain-Python one on the compiled derivative)."""
+    kernel = kernel or integrator(model, method)
     m = METHODS[method]
     rtol, atol = float(rtol), float(atol)
     if m == "dp45":
