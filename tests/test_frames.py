@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from skidsteer.frames import matrix_from_rpy, rot_x, rot_y, rot_z, rot_z_batch, rpy_from_matrix
+from skidsteer.frames import matrix_from_rpy, rot_x, rot_y, rot_z, rpy_from_matrix
 
 EX, EY, EZ = np.eye(3)
 Q = math.pi / 2
@@ -49,12 +49,23 @@ def test_general_angle_rotates_by_that_angle_in_its_plane(rot, angle):
     assert np.linalg.det(r) == pytest.approx(1.0, abs=EXACT)
 
 
-def test_batch_of_z_rotations_is_the_stack_of_single_ones():
-    angles = np.array([0.0, 0.4, -2.0, math.pi])
-    batch = rot_z_batch(angles)
-    assert batch.shape == (4, 3, 3)
-    for a, r in zip(angles, batch, strict=True):
-        np.testing.assert_allclose(r, rot_z(a), atol=0)
+@pytest.mark.parametrize("slope_deg,uphill", [(0.0, 0.0), (12.0, 0.7), (35.0, -2.5)])
+def test_plane_pose_is_the_attitude_of_the_plane_times_the_heading(slope_deg, uphill):
+    """The closed form of :func:`skidsteer.models.base.plane_pose` against the matrices it
+    abbreviates: position ``P (x, y, h)``, attitude ``rpy(P Rz(ψ))``, one sample at a time
+    (1e-12: round-off of the two orders of the same products)."""
+    from skidsteer.models.base import plane_pose
+    from skidsteer.terrain import Plane
+
+    plane = Plane(slope=math.radians(slope_deg), uphill=uphill)
+    rng = np.random.default_rng(4)
+    xy, heading = rng.normal(size=(20, 2)), rng.uniform(-4.0, 4.0, 20)
+    pose = plane_pose(plane, xy, heading, 0.24)
+    p = plane.rotation()
+    for i in range(20):
+        np.testing.assert_allclose(pose[i, :3], p @ np.array([*xy[i], 0.24]), atol=1e-12)
+        np.testing.assert_allclose(pose[i, 3:], rpy_from_matrix(p @ rot_z(heading[i])),
+                                   atol=1e-12)
 
 
 def test_positive_pitch_is_nose_down_and_positive_roll_lowers_the_right_side():

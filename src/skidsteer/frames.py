@@ -28,15 +28,6 @@ def rot_z(angle: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def rot_z_batch(angles: np.ndarray) -> np.ndarray:
-    """Stack of z rotations, shape (N, 3, 3), for an array of angles (rad)."""
-    c, s = np.cos(angles), np.sin(angles)
-    out = np.zeros((len(angles), 3, 3))
-    out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1] = c, -s, s, c
-    out[:, 2, 2] = 1.0
-    return out
-
-
 def matrix_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """``Rz(yaw) Ry(pitch) Rx(roll)``."""
     return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)

@@ -26,8 +26,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ..frames import rot_z_batch, rpy_from_matrix
-
 
 class Model(Protocol):
     """Protocol of a skidsteer model (see the module docstring)."""
@@ -66,12 +64,28 @@ class Model(Protocol):
 
 def plane_pose(terrain, xy: np.ndarray, heading: np.ndarray, h: float) -> np.ndarray:
     """World pose (N, 6: X, Y, Z in m; roll, pitch, yaw in rad) of a CG at plane coordinates
-    ``xy`` (m), height ``h`` (m) above the plane, in-plane heading (rad)."""
+    ``xy`` (m), height ``h`` (m) above the plane, in-plane heading ψ (rad).
+
+    The body's attitude is ``R = P Rz(ψ)`` with ``P`` the plane's rotation
+    (:meth:`~skidsteer.terrain.Plane.rotation`); its ZYX angles
+    (:func:`skidsteer.frames.rpy_from_matrix`) need only five entries, in closed form
+    (``c, s = cos ψ, sin ψ``)::
+
+        R00 = P00 c + P01 s    R10 = P10 c + P11 s    R20 = P20 c + P21 s
+        R21 = P21 c − P20 s    R22 = P22
+        yaw = atan2(R10, R00)   pitch = asin(−R20)   roll = atan2(R21, R22)
+
+    (the stacked 3×3 products cost more than the integration of a short run).
+    """
     r_wp = terrain.rotation()
     local = np.column_stack([xy, np.full(len(xy), h)])
     pos = local @ r_wp.T
-    r_wb = r_wp @ rot_z_batch(heading)
-    return np.column_stack([pos, rpy_from_matrix(r_wb)])
+    c, s = np.cos(heading), np.sin(heading)
+    r00, r10 = r_wp[0, 0] * c + r_wp[0, 1] * s, r_wp[1, 0] * c + r_wp[1, 1] * s
+    r20, r21 = r_wp[2, 0] * c + r_wp[2, 1] * s, r_wp[2, 1] * c - r_wp[2, 0] * s
+    roll = np.arctan2(r21, np.full(len(c), r_wp[2, 2]))
+    pitch = np.arcsin(np.clip(-r20, -1.0, 1.0))
+    return np.column_stack([pos, roll, pitch, np.arctan2(r10, r00)])
 
 
 def contact_liftoff(outputs) -> float:
