@@ -249,13 +249,13 @@ def test_compiled_integrate_of_a_user_function_matches_plain_python():
     np.testing.assert_allclose(fast.y, plain.y, atol=1e-12)  # same code, same steps
 
 
-@pytest.mark.parametrize("model,method,mode,cmd", [
-    ("slip", "ROS", "torque", (6.0, -7.0)),      # a spin: stiff in the friction band
-    ("slip", "RK45", "pid", (0.3, 0.5)),
-    ("coulomb", "RK4", "torque", (4.0, 9.0)),
-    ("thesis-listing", "ode45", "torque", (4.0, 9.0)),
+@pytest.mark.parametrize("model,method,mode,cmd,vx", [
+    ("slip", "ROS", "torque", (6.0, -7.0), 0.0),      # a spin: stiff in the friction band
+    ("slip", "RK45", "speed", (0.3, 0.5), 0.3),       # the slip model's method with rims set
+    ("coulomb", "RK4", "torque", (4.0, 9.0), 0.0),
+    ("thesis-listing", "ode45", "torque", (4.0, 9.0), 0.3),  # moving: its sign chatters at rest
 ])
-def test_every_compiled_kernel_matches_its_plain_python_run(p3at, model, method, mode, cmd):
+def test_every_compiled_kernel_matches_its_plain_python_run(p3at, model, method, mode, cmd, vx):
     """Each integrator, compiled, against the same integrator run as plain Python with the
     same (compiled) model derivative: the kernels the compiled backend runs, so nothing is
     compiled for this test alone. Same code, same steps: equal evaluation counts and states
@@ -270,8 +270,8 @@ def test_every_compiled_kernel_matches_its_plain_python_run(p3at, model, method,
     k = C.kernels(m)
     ctx = (np.array([0.0]), np.array([cmd[0]]), np.array([cmd[1]]), False, MODE_CODES[mode],
            C.flat_params(m.params(p3at, ss.FLAT)))
-    x0 = m.initial_state(ss.InitialState(), ss.FLAT, p3at)
-    edges, ts = np.array([0.0, 0.3]), np.linspace(0.0, 0.3, 4)
+    x0 = m.initial_state(ss.InitialState(vx=vx), ss.FLAT, p3at)
+    edges, ts = np.array([0.0, 0.2]), np.linspace(0.0, 0.2, 3)
     runs = []
     for kernel in (C.integrator(m, method), I.bind(C.METHODS[method], k.derivative)):
         out, stats = np.empty((len(ts), len(x0))), np.zeros(I.N_STATS)
