@@ -401,12 +401,18 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
         q0 = (0.5 * px, 0.5 * px, yf0, yb0, t_l - 0.5 * px, t_r - 0.5 * px)
         q1 = (0.5, -0.5, ht / length, -ht / length, -0.5, 0.5)
         caps = (p.mu * nl, p.mu * nr_, p.mu_y * nf, p.mu_y * nb, p.fr * nl, p.fr * nr_)
+        # an element of zero capacity (a lifted side or axle) has an infinite weight: it must
+        # vanish, which fixes d (and _feasible rejects the split if another such one is left)
         num = den = 0.0
+        d = math.nan
         for i in range(6):
             if caps[i] > 0.0:
                 num += q0[i] * q1[i] / caps[i]
                 den += q1[i] * q1[i] / caps[i]
-        d = -num / den if den > 0.0 else 0.0
+            elif q1[i] != 0.0:
+                d = -q0[i] / q1[i]
+        if d != d:
+            d = -num / den if den > 0.0 else 0.0
         xl, xr = q0[0] + q1[0] * d, q0[1] + q1[1] * d
         yf, yb = q0[2] + q1[2] * d, q0[3] + q1[3] * d
         rho_l, rho_r = q0[4] + q1[4] * d, q0[5] + q1[5] * d
