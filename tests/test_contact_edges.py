@@ -20,16 +20,24 @@ from test_model_terms import (
     REL,
     SPEED,
     TORQUE,
+    assert_stuck_forces_dissipate,
+    assert_stuck_rhs,
     close,
+    geometry,
     gravity_body,
+    least_norm,
+    loads,
     named,
+    shares,
+    sigma,
     state,
     variant,
     wheel,
 )
 
 import skidsteer as ss
-from skidsteer.models import coulomb
+from skidsteer.drive import envelope_clip
+from skidsteer.models import coulomb, slip
 from skidsteer.vehicle import STANDARD_GRAVITY as G
 
 # ---- stick with an axle or a side lifted off --------------------------------------------------
@@ -143,15 +151,6 @@ def test_slip_parked_stick_decays_the_wheels_against_their_inertia(p3at, tl, tr,
     in the state are ``ω = u/r`` and decay at ``−k u/r``; torque drive runs no PI integral.
     Preconditions asserted: inside friction, ``|ρ| ≤ fr N_side``, no stuck element doing
     positive work."""
-    from test_model_terms import (
-        assert_stuck_forces_dissipate,
-        assert_stuck_rhs,
-        geometry,
-        least_norm,
-        loads,
-        shares,
-    )
-    from skidsteer.models import slip
     model, v, p, mux, muy = variant(p3at, "slip-anisotropic")
     assert model is slip
     eps, k = p.eps, p.k_stick
@@ -182,3 +181,113 @@ def test_slip_parked_stick_decays_the_wheels_against_their_inertia(p3at, tl, tr,
     assert dy[6] * r == pytest.approx(-k * ul, rel=REL)
     assert dy[7] * r == pytest.approx(-k * ur, rel=REL)
     assert tuple(dy[8:]) == (0.0, 0.0)
+
+
+# ---- the drive inside the model: the motor's band, the PI law's gains, the envelope ---------
+
+def lossy_slip(p3at, **motor):
+    """The slip model's vehicle with a lossy drive (η = 0.8, motor friction 0.004 N·m)."""
+    changes = {"motor.gear_efficiency": 0.8, "motor.friction_torque": 0.004}
+    changes.update({f"motor.{k}": val for k, val in motor.items()})
+    return p3at.with_changes(**changes)
+
+
+@pytest.mark.parametrize("mode", [TORQUE, "pid"])
+@pytest.mark.parametrize("rel_u", [0.4, -0.7])
+def test_slip_motor_friction_is_smoothed_over_the_contacts_band(p3at, mode, rel_u):
+    """Slip model, lossy drive, the rims turning slowly at ``u = rel_u ε`` (inside the
+    contact band ε; the body at 0.3 m/s so that nothing is parked): the motor's Coulomb
+    friction and the gear's direction of power flow take the sign of ω smoothed over the
+    contact's band in wheel speed, ``ε/r`` (drive module; slip model), so the side torque is
+    ``τ = τ_g η^(sign(τ_g) σ(u/ε))`` with ``τ_g = τ* − n G τ_f σ(u/ε)`` and σ the cubic
+    ``1.5 s − 0.5 s³`` (the command τ* = 1 N·m in torque mode; under PI, ``τ* = kp e + ki I``
+    with e = 0.2 − u, I = 0.001 m). Torque drive runs no integral; PI runs
+    ``İ = e + (τ − τ*)/kp``."""
+    v = lossy_slip(p3at.with_changes(**{"contact.law": "anisotropic"}))
+    p = slip.params(v, ss.FLAT)
+    mo, eps = v.motor, p.eps
+    u = rel_u * eps
+    pid = mode == "pid"
+    cmd = 0.2 if pid else 1.0
+    integral = 0.001 if pid else 0.0
+    y = state(slip, v, 0.0, 0.3, 0.0, 0.0, rims=(u, u), integrals=(integral, integral))
+    dy, out = slip.rhs(y, cmd, cmd, 3 if pid else TORQUE, p)
+    o = named(out)
+    wanted = mo.speed_kp * (cmd - u) + mo.speed_ki * integral if pid else cmd
+    s = sigma(u, eps)
+    tau_g = wanted - mo.motors_per_side * mo.gear_ratio * mo.friction_torque * s
+    tau = tau_g * mo.gear_efficiency ** (math.copysign(1.0, tau_g) * s)
+    assert abs(s) < 1.0  # inside the band: the smoothing matters
+    assert o["tau_left"] == pytest.approx(tau, rel=REL)
+    assert o["tau_right"] == pytest.approx(tau, rel=REL)
+    rate = (cmd - u) + (tau - wanted) / mo.speed_kp if pid else 0.0
+    assert dy[8] == pytest.approx(rate, rel=REL, abs=1e-15)
+    assert dy[9] == pytest.approx(rate, rel=REL, abs=1e-15)
+
+
+@pytest.mark.parametrize("model_name", ["coulomb", "slip"])
+@pytest.mark.parametrize("kp", [0.0, 0.5])
+def test_pi_integral_with_small_or_no_proportional_gain(p3at, model_name, kp):
+    """The PI law's integral rate under saturation, ``İ = e + (τ − τ*)/kp`` (back-calculation,
+    Åström & Hägglund 2006, 3.5), for a proportional gain under 1 N·m per m/s, and, with
+    ``kp = 0`` (a pure integral controller), ``İ = e`` (no back-calculation is defined). The
+    robot rolls at 0.3 m/s with its rims; the command 0.8 m/s and the integral 1 m ask
+    ``τ* = kp e + ki I`` ≥ 60 N·m, far above both drives' limits, so τ is the limit: the
+    envelope's ``τ_max (1 − u/v₀)`` (coulomb) or the motor's ``n Kt G min(i_max,
+    (V − Kt G ω)/R)`` (slip; here its voltage line)."""
+    v = p3at.with_changes(**{"motor.speed_kp": kp})
+    model = coulomb if model_name == "coulomb" else slip
+    p = model.params(v, ss.FLAT)
+    mo = v.motor
+    u, cmd, integral = 0.3, 0.8, 1.0
+    y = state(model, v, 0.0, u, 0.0, 0.0, rims=(u, u), integrals=(integral, integral))
+    dy, out = model.rhs(y, cmd, cmd, 3, p)
+    o = named(out)
+    e = cmd - u
+    wanted = kp * e + mo.speed_ki * integral
+    if model is coulomb:
+        tau = v.drive.max_side_torque * (1 - u / v.drive.no_load_speed)
+    else:
+        ktg = mo.torque_constant * mo.gear_ratio
+        i = min(mo.current_limit,
+                (mo.battery_voltage - ktg * u / v.geometry.wheel_radius) / mo.winding_resistance)
+        tau = mo.motors_per_side * ktg * i
+    assert wanted > 2 * tau  # saturated
+    assert o["tau_left"] == pytest.approx(tau, rel=REL)
+    rate = e + (tau - wanted) / kp if kp > 0 else e
+    i_dot = dy[6:8] if model is coulomb else dy[8:10]
+    close(i_dot, (rate, rate), 1e-12)
+
+
+@pytest.mark.parametrize("v0", [2.0, 0.5])
+def test_envelope_lines_with_another_no_load_speed(v0):
+    """The envelope's two lines, ``τ_hi = min(τ_max, τ_max (1 − v/v₀))`` and
+    ``τ_lo = max(−τ_max, −τ_max (1 + v/v₀))`` (drive module), at a no-load speed other than
+    the preset's 1 m/s (where ``v/v₀ = v v₀`` would pass unnoticed): a command beyond either
+    line is cut to it, forwards at ``v = v₀/4`` and backwards at ``v = −v₀/4``; a command
+    between them passes."""
+    tmax = 10.0
+    assert envelope_clip(50.0, v0 / 4, tmax, v0) == pytest.approx(tmax * 0.75, rel=1e-15)
+    assert envelope_clip(-50.0, -v0 / 4, tmax, v0) == pytest.approx(-tmax * 0.75, rel=1e-15)
+    assert envelope_clip(-50.0, v0 / 4, tmax, v0) == -tmax
+    assert envelope_clip(3.0, -v0 / 4, tmax, v0) == 3.0
+
+
+def test_coulomb_params_are_floats_and_need_no_motor(p3at):
+    """Every field of the coulomb model's :class:`ContactParams` is a number (the compiled
+    backend types the kernel from them), the motor fields it does not use NaN; a vehicle
+    without ``[motor]`` (only the PI mode needs its gains, ``check_mode``) still gets
+    parameters, its PI gains NaN."""
+    p = coulomb.params(p3at, ss.FLAT)
+    for name, value in p._asdict().items():
+        assert isinstance(value, (int, float)) and not isinstance(value, bool), name
+    for name in ("shear_modulus", "patch_length", "battery_voltage", "torque_constant",
+                 "winding_resistance", "gear_ratio", "current_limit", "motors_per_side",
+                 "gear_efficiency", "friction_torque"):
+        assert math.isnan(getattr(p, name)), name
+    bare = ss.vehicle.from_dict({k: val for k, val in ss.vehicle.to_dict(p3at).items()
+                                 if k != "motor"})
+    q = coulomb.params(bare, ss.FLAT)
+    assert math.isnan(q.speed_kp) and math.isnan(q.speed_ki)
+    assert q._replace(speed_kp=p.speed_kp, speed_ki=p.speed_ki) == p._replace(
+        **{n: q._asdict()[n] for n in p._fields if n not in ("speed_kp", "speed_ki")})

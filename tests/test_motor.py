@@ -26,7 +26,8 @@ def lossless_reference(command, omega, mo):
 
 
 @pytest.mark.parametrize("command,omega", [(3.0, 0.0), (3.0, 5.0), (20.0, 2.0), (-20.0, 2.0),
-                                           (8.0, 9.5), (-4.0, -3.0), (0.5, 0.01)])
+                                           (8.0, 9.5), (-4.0, -3.0), (0.5, 0.01),
+                                           (-20.0, -9.5), (-8.0, -9.5)])  # reverse voltage line
 def test_lossless_drive_is_the_plain_dc_motor(p3at, command, omega):
     mo = p3at.motor
     assert (mo.gear_efficiency, mo.friction_torque) == (1.0, 0.0)  # the preset is lossless
@@ -43,6 +44,11 @@ def test_driving_loses_eta_and_friction_back_driving_needs_more(lossy):
     # driving: a moderate command passes the current limits; the wheel gets η (τ* − n G τ_f)
     tau, _ = motor_side_torque(2.0, omega, mo, band=BAND)
     assert tau == pytest.approx(0.8 * (2.0 - nG * 0.004), rel=1e-12)
+    # a gear torque under 1 N·m drives the wheel all the same (the direction of power flow
+    # is the sign of τ_g ω, whatever its size)
+    tau, _ = motor_side_torque(0.6, omega, mo, band=BAND)
+    assert 0.0 < 0.6 - nG * 0.004 < 1.0
+    assert tau == pytest.approx(0.8 * (0.6 - nG * 0.004), rel=1e-12)
     # back-driving (braking while rolling forward): the wheel must supply (|τ*| + n G τ_f)/η
     tau, _ = motor_side_torque(-2.0, omega, mo, band=BAND)
     assert tau == pytest.approx((-2.0 - nG * 0.004) / 0.8, rel=1e-12)

@@ -411,7 +411,7 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
                 den += q1[i] * q1[i] / caps[i]
             elif q1[i] != 0.0:
                 d = -q0[i] / q1[i]
-        if d != d:
+        if math.isnan(d):
             d = -num / den if den > 0.0 else 0.0
         xl, xr = q0[0] + q1[0] * d, q0[1] + q1[1] * d
         yf, yb = q0[2] + q1[2] * d, q0[3] + q1[3] * d
