@@ -20,6 +20,7 @@ from test_model_terms import (
     REL,
     SPEED,
     TORQUE,
+    accelerations,
     assert_stuck_forces_dissipate,
     assert_stuck_rhs,
     close,
@@ -30,6 +31,7 @@ from test_model_terms import (
     named,
     shares,
     sigma,
+    sliding,
     state,
     variant,
     wheel,
@@ -291,3 +293,119 @@ def test_coulomb_params_are_floats_and_need_no_motor(p3at):
     assert math.isnan(q.speed_kp) and math.isnan(q.speed_ki)
     assert q._replace(speed_kp=p.speed_kp, speed_ki=p.speed_ki) == p._replace(
         **{n: q._asdict()[n] for n in p._fields if n not in ("speed_kp", "speed_ki")})
+
+
+# ---- the massless sides' rim speed: the root, how fast it is found, rolling stick ------------
+
+@pytest.mark.parametrize("vel,cmds,mode", [
+    ((0.0, 0.0, 2.0), (0.0, 0.0), TORQUE),
+    ((0.4, -0.3, 1.2), (2.0, 6.0), TORQUE),
+    ((-0.3, 0.25, -1.5), (-3.0, 1.0), TORQUE),
+    ((0.02, 0.3, 0.0), (1.0, -1.0), TORQUE),   # skidding sideways: the torque turns the rims
+    ((0.4, -0.3, 1.2), (0.5, 0.2), 3),
+    ((0.4, -0.3, 1.2), (-0.4, 0.3), 3),
+])
+def test_coulomb_rim_speed_root_is_found_superlinearly(p3at, monkeypatch, vel, cmds, mode):
+    """Coulomb model, the contacts sliding: each massless side's rim speed is the root of its
+    force balance ``g(u) = τ(u)/r − Σ_side Fxᵢ(u) − fr N_side σ(u)`` (contact module), which
+    the model brackets by steps ε, 4ε, 16ε… from the side's ground speed and then finds by
+    the Illinois variant of regula falsi (Dowell & Jarratt 1971: order 1.44) to 1e-12 m/s or
+    1e-10 N. Pinned: the root (``|g(u)|`` under 1e-8 N, the balance written out again as in
+    ``test_coulomb_rim_speed_balances_each_sides_torque_while_sliding``, with the PI torque
+    ``τ* = kp (u* − u) + ki I`` through the envelope in PI mode), and the cost: at most 20
+    evaluations of the balance per side and load pass. The roots here lie within 2.5 m/s of
+    the ground speed, so bracketing takes at most ⌈log₄(2.5/ε)⌉ + 1 = 5 steps; plain
+    bisection of the last bracket (up to 3/4 of 2.5 m/s) to 1e-12 m/s would take another 40
+    halvings, the Illinois method some 6–10 (the order's digits doubling about every two
+    steps), so 20 leaves room while any loss of superlinear convergence exceeds it."""
+    from skidsteer import contact
+    model, v, p, mu, _ = variant(p3at, "coulomb")
+    balance, root = contact._balance, contact._side_rim_speed
+    counts = []
+
+    def counted_balance(*args):
+        counts[-1] += 1
+        return balance(*args)
+
+    def counted_root(*args):
+        counts.append(0)
+        return root(*args)
+
+    monkeypatch.setattr(contact, "_balance", counted_balance)
+    monkeypatch.setattr(contact, "_side_rim_speed", counted_root)
+    integrals = (0.01, -0.02)
+    _dy, out = model.rhs(state(model, v, 0.0, *vel, integrals=integrals), *cmds, mode, p)
+    assert counts and max(counts) <= 20
+    o = named(out)
+    n = wheel(o, "N")
+    x, y = geometry(v)
+    vx, vy, wz = vel
+    r, fr = v.geometry.wheel_radius, v.tyre.rolling_resistance
+    tmax, v0 = v.drive.max_side_torque, v.drive.no_load_speed
+    kp, ki = v.motor.speed_kp, v.motor.speed_ki
+    for k, (w1, w2) in ((0, (0, 2)), (1, (1, 3))):
+        u = o[("rim_left", "rim_right")[k]]
+        wanted = kp * (cmds[k] - u) + ki * integrals[k] if mode == 3 else cmds[k]
+        tau = (min(wanted, tmax * (1 - u / v0)) if wanted >= 0
+               else max(wanted, -tmax * (1 + u / v0)))
+        vxs = vx - wz * y[w1]
+        sf, sr = math.hypot(vxs - u, vy + wz * x[w1]), math.hypot(vxs - u, vy + wz * x[w2])
+        pull = -mu * (n[w1] / sf + n[w2] / sr) * (vxs - u)
+        assert tau / r - pull - fr * (n[w1] + n[w2]) * sigma(u, p.eps) == pytest.approx(
+            0.0, abs=1e-8)
+        assert abs(u) > 1e-3  # the wheels turn
+
+
+@pytest.mark.parametrize("cmd,turns", [(0.01, False), (0.1, True), (-0.1, True)])
+def test_coulomb_pi_drive_turns_skidding_wheels_only_past_their_rolling_resistance(p3at, cmd,
+                                                                                    turns):
+    """Coulomb model under PI speed control, the body skidding sideways at 0.3 m/s (both
+    contacts of each side slide beyond ε), the rims at rest and the integrals empty: the
+    drive asks ``τ* = kp (u* − 0)`` at rest (20 N·m per m/s × the command: 0.2 N·m or
+    2 N·m). The contacts pull nothing lengthwise at ``u = 0`` (their slip is sideways), so
+    the wheels stay still (Karnopp on the rotation) while ``|τ*|/r`` is within the static
+    rolling resistance ``fr N_side`` (1.9 N against 3.8 N), and turn, towards the command,
+    once it is beyond (19 N)."""
+    model, v, p, _mu, _ = variant(p3at, "coulomb")
+    _dy, out = model.rhs(state(model, v, 0.0, 0.0, 0.3, 0.0), cmd, cmd, 3, p)
+    o = named(out)
+    n = wheel(o, "N")
+    r, fr, kp = v.geometry.wheel_radius, v.tyre.rolling_resistance, v.motor.speed_kp
+    assert (abs(kp * cmd) / r > fr * (n[0] + n[2])) == turns
+    for u in (o["rim_left"], o["rim_right"]):
+        if turns:
+            assert u * cmd > 0.0
+        else:
+            assert u == 0.0
+    assert o["stuck"] == 0.0
+
+
+# ---- prescribed rims while the contacts slide ------------------------------------------------
+
+@pytest.mark.parametrize("name", ["coulomb", "slip-circle", "slip-anisotropic", "slip-shear"])
+def test_prescribed_rims_need_their_tyre_force_and_rolling_resistance_while_sliding(p3at, name):
+    """Rims prescribed at 0.15 and 0.05 m/s while the body slides forwards, to the left and
+    turns left, ``(vx, vy, wz) = (0.5, 0.35, 0.8)``, on flat ground: every contact slides
+    (the sliding forces and loads of ``test_model_terms``: ``sliding``), so the forces push
+    backwards and to the right: ``A_x < 0`` moves load to the front, ``A_y < 0`` to the left
+    (``f_R = ½ + h m A_y/(t W_n)``), and the rear right wheel is the lightest (asserted),
+    which ``min_load_ratio`` reports. Each side's wheels need the torque that keeps them at
+    their speed, ``τ_side = r (X_side + fr N_side sign u)`` (rolling resistance opposing
+    the rims' rotation), and the body's accelerations are the equations of motion."""
+    model, v, p, mux, muy = variant(p3at, name)
+    gb = gravity_body(ss.FLAT, 0.0)
+    vel, rims = (0.5, 0.35, 0.8), (0.15, 0.05)
+    n, f = sliding(v, gb, *vel, rims, mux, muy, shear=name == "slip-shear")
+    assert n.argmin() == 3  # the rear right wheel is the lightest
+    dy, out = model.rhs(state(model, v, 0.0, *vel, rims=rims), *rims, SPEED, p)
+    o = named(out)
+    close(wheel(o, "N"), n, ABS_N)
+    close(wheel(o, "Fx"), f[0], ABS_N)
+    close(wheel(o, "Fy"), f[1], ABS_N)
+    close(dy[3:6], accelerations(v, gb, *vel, f[0], f[1]), ABS_A)
+    r, fr = v.geometry.wheel_radius, v.tyre.rolling_resistance
+    assert o["tau_left"] == pytest.approx(r * (f[0][0] + f[0][2] + fr * (n[0] + n[2])), rel=REL)
+    assert o["tau_right"] == pytest.approx(r * (f[0][1] + f[0][3] + fr * (n[1] + n[3])),
+                                           rel=REL)
+    assert o["min_load_ratio"] == pytest.approx(n[3] / (v.mass.mass * G), rel=REL)
+    assert o["stuck"] == 0.0

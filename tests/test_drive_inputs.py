@@ -3,6 +3,7 @@ descriptions, and bad input named by field, value and what is allowed. Pure func
 milliseconds: part of the mutation run's selection."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -54,6 +55,10 @@ def test_piecewise_torque_steps_at_its_times():
     (((0.0, 1.0), (1.0, math.inf), (1.0, 2.0)), r"^inputs\.left\[1\] = inf: must be a finite"),
     (((0.0, 1.0), (1.0, 2.0), (math.nan, 2.0)), r"^inputs\.right\[0\] = nan: must be a finite"),
     (((0.5, 1.0), (1.0, 2.0), (1.0, 2.0)), r"^inputs\.times\[0\] = 0\.5 s: must be 0$"),
+    ((5.0, (1.0,), (1.0,)), r"^inputs\.times = 5\.0: must be a list of numbers$"),
+    (((0.0,), "1", (1.0,)), r"^inputs\.left = '1': must be a list of numbers$"),
+    (((0.0, 1.0), (1.0, "a"), (1.0, 2.0)), r"^inputs\.left\[1\] = 'a': must be a number$"),
+    (((0.0, 1.0), (1.0, 2.0), (True, 2.0)), r"^inputs\.right\[0\] = True: must be a number$"),
     (((0.0, 1.0, 1.0), (1.0, 2.0, 3.0), (1.0, 2.0, 3.0)),
      r"^inputs\.times: must be strictly increasing$"),
     (((0.0, 2.0, 1.0), (1.0, 2.0, 3.0), (1.0, 2.0, 3.0)),
@@ -92,6 +97,11 @@ def test_sampled_torque_names_bad_input(t, left, right, message):
             SampledTorque(np.array(t, float), np.array(left, float), np.array(right, float))
 
 
+def test_sampled_torque_needs_lists_of_numbers():
+    with pytest.raises(ss.ParameterError, match=r"^inputs\.t = '01': must be a list of numbers$"):
+        SampledTorque("01", np.zeros(2), np.zeros(2))
+
+
 def test_torque_csv_reads_its_columns(tmp_path):
     f = tmp_path / "tau.csv"
     f.write_text("t,tau_left,tau_right,extra\n0,1.5,2\n1,2.5,3\n", encoding="utf-8")
@@ -109,7 +119,8 @@ def test_torque_csv_names_what_is_wrong(tmp_path):
         read_torque_csv(missing)
     f = tmp_path / "bad.csv"
     f.write_text("t,tau_left\n0,1\n", encoding="utf-8")
-    with pytest.raises(ss.ParameterError, match=r"header must have columns \['t', 'tau_left', "
+    with pytest.raises(ss.ParameterError, match=rf"^torque CSV {re.escape(repr(str(f)))}: header "
+                                                r"must have columns \['t', 'tau_left', "
                                                 r"'tau_right'\], got \['t', 'tau_left'\]$"):
         read_torque_csv(f)
     f.write_text("", encoding="utf-8")
