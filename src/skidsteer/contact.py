@@ -206,8 +206,7 @@ def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
 
 
 def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
-    """Rim speed (m/s) at which a massless side's drive torque balances its tyre forces, and
-    the static rolling resistance (N) where the wheels are held still by it (else NaN).
+    """Rim speed (m/s) at which a massless side's drive torque balances its tyre forces.
 
     Rolling stick first (Karnopp on the wheels' rotation): at ``u = 0`` the rolling
     resistance is static, any ``|ρ| ≤ fr N_side``; if ``τ(0)/r − X_side(0)`` is within that,
@@ -223,11 +222,11 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
         xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
         need = tau0 / p.r - xf0 - xr0
         if abs(need) <= p.fr * (nf + nr):
-            return 0.0, need
+            return 0.0
     lo = hi = vxs
     g0 = _balance(vxs, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
     if g0 == 0.0:
-        return vxs, math.nan
+        return vxs
     step = p.eps
     glo = ghi = g0
     if g0 > 0.0:  # wheel must turn faster than the ground: search upwards
@@ -239,7 +238,7 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
             lo, glo = hi, ghi
             step *= 4.0
         if ghi > 0.0:
-            return hi, math.nan  # no balance within 1e34 m/s: unbounded drive (v0 = inf)
+            return hi  # no balance within 1e34 m/s: unbounded drive (v0 = inf)
     else:
         for _ in range(60):
             lo = vxs - step
@@ -249,7 +248,7 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
             hi, ghi = lo, glo
             step *= 4.0
         if glo < 0.0:
-            return lo, math.nan
+            return lo
     side = 0
     for _ in range(200):
         if ghi == glo:
@@ -259,7 +258,7 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
             u = 0.5 * (lo + hi)
         gu = _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
         if gu == 0.0 or hi - lo < 1e-12 or abs(gu) < 1e-10:
-            return u, math.nan
+            return u
         if gu > 0.0:
             lo, glo = u, gu
             if side == 1:
@@ -270,7 +269,7 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
             if side == -1:
                 glo *= 0.5
             side = -1
-    return 0.5 * (lo + hi), math.nan
+    return 0.5 * (lo + hi)
 
 
 def _contact_ok(x_side, y_axle, n_side, n_axle, p):
@@ -625,8 +624,6 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     ax, ay = -gx, -gy
     fx = fy = (0.0, 0.0, 0.0, 0.0)
     raw = n = (0.0, 0.0, 0.0, 0.0)
-    rho_l = rho_r = 0.0
-    held_l = held_r = math.nan
     # the force per newton of each contact: with the rims given (states, held or prescribed)
     # it does not depend on the loads, so it is computed once; massless rims are re-solved
     # on every pass below
@@ -640,29 +637,26 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
         raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay)
         n = clip_liftoff(raw)
         if massless:
-            ul, held_l = _side_rim_speed(cmd_l, il, mode, vxl, vyf, vyr, n[0], n[2], p)
-            ur, held_r = _side_rim_speed(cmd_r, ir, mode, vxr, vyf, vyr, n[1], n[3], p)
+            ul = _side_rim_speed(cmd_l, il, mode, vxl, vyf, vyr, n[0], n[2], p)
+            ur = _side_rim_speed(cmd_r, ir, mode, vxr, vyf, vyr, n[1], n[3], p)
             u1 = unit_force(vxl - ul, vyf, ul, eps, p)
             u2 = unit_force(vxr - ur, vyf, ur, eps, p)
             u3 = unit_force(vxl - ul, vyr, ul, eps, p)
             u4 = unit_force(vxr - ur, vyr, ur, eps, p)
         fx = (n[0] * u1[0], n[1] * u2[0], n[2] * u3[0], n[3] * u4[0])
         fy = (n[0] * u1[1], n[1] * u2[1], n[2] * u3[1], n[3] * u4[1])
-        rho_l = p.fr * (n[0] + n[2]) * smooth_sign(ul, eps)
-        rho_r = p.fr * (n[1] + n[3]) * smooth_sign(ur, eps)
-        if mode == MODE_HOLD:
-            rho_l = rho_r = 0.0  # locked wheels do not roll
-        if not math.isnan(held_l):  # held still by static rolling resistance
-            rho_l = held_l
-        if not math.isnan(held_r):
-            rho_r = held_r
         res_x = (fx[0] + fx[1] + fx[2] + fx[3]) / m - ax
         res_y = (fy[0] + fy[1] + fy[2] + fy[3]) / m - ay
         if abs(res_x) + abs(res_y) <= 1e-12 * p.g or it == p.n_iter:
-            ax, ay = ax + res_x, ay + res_y
             break
         ax, ay = _load_step(ax, ay, res_x, res_y, raw, u1, u2, u3, u4, gz, p)
     xl, xr = fx[0] + fx[2], fx[1] + fx[3]
+    # kinetic rolling resistance on each side's load (locked wheels do not roll); a massless
+    # side needs none here: its balance was solved with it in _side_rim_speed
+    rho_l = rho_r = 0.0
+    if mode != MODE_HOLD:
+        rho_l = p.fr * (n[0] + n[2]) * smooth_sign(ul, eps)
+        rho_r = p.fr * (n[1] + n[3]) * smooth_sign(ur, eps)
     if free:
         if massless:
             tl, cur_l, dil = drive_torque(cmd_l, il, ul, mode, p)
