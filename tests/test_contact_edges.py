@@ -409,3 +409,58 @@ def test_prescribed_rims_need_their_tyre_force_and_rolling_resistance_while_slid
                                            rel=REL)
     assert o["min_load_ratio"] == pytest.approx(n[3] / (v.mass.mass * G), rel=REL)
     assert o["stuck"] == 0.0
+
+
+@pytest.mark.parametrize("tl,tr,rel_vx,rel_vy,rel_wz,rel_ul,rel_ur", [
+    (0.05, -0.03, 0.3, 0.0, 0.0, 0.4, 0.2),     # straight, the rims a little apart
+    (0.05, -0.03, 0.3, 0.1, 0.3, 0.5, -0.2),    # creeping sideways and turning
+    (0.01, 0.03, -0.2, 0.1, 0.3, 0.4, 0.2),     # backwards
+])
+def test_slip_stick_without_rolling_resistance_spins_the_wheels_up_with_the_body(
+        p3at, tl, tr, rel_vx, rel_vy, rel_wz, rel_ul, rel_ur):
+    """Slip model with no rolling resistance (fr = 0), torque drive, the body and the rims
+    inside the band ε at rest: with nothing to hold the wheels' rotation statically, the rims
+    are free and only the contacts stick. Nine unknowns, ``v̇x, v̇y, ẇz, u̇_L, u̇_R`` and the
+    sums ``X_L, X_R, Y_f, Y_b``, meet nine linear equations, solved here as one system: the
+    four slip rows ``σ̇ = −k σ`` (``σ_L,R = vx ∓ wz t/2 − u_L,R``, ``σ_f = vy + wz a``,
+    ``σ_b = vy − wz b``), the body's three equations of motion,
+    ``m (v̇x − wz vy) = X_L + X_R``, ``m (v̇y + wz vx) = Y_f + Y_b``,
+    ``Izz ẇz = a Y_f − b Y_b + (t/2)(X_R − X_L)``, and the wheels',
+    ``j u̇_side = τ_side/r − X_side`` (``j = J/r²``). Shares like the loads, loads from
+    ``A = (v̇x − wz vy, v̇y + wz vx)``; the lossless drive passes the commands. Preconditions
+    asserted: inside friction, no stuck force doing positive work."""
+    v = p3at.with_changes(**{"tyre.rolling_resistance": 0.0, "contact.law": "anisotropic"})
+    p = slip.params(v, ss.FLAT)
+    mux, muy = v.tyre.friction_coefficient, v.contact.lateral_friction_coefficient
+    eps, k = p.eps, p.k_stick
+    vx, vy, wz = rel_vx * eps, rel_vy * eps, rel_wz * eps
+    ul, ur = rel_ul * eps, rel_ur * eps
+    x, y = geometry(v)
+    a, b, ht = x[0], -x[2], y[0]
+    m, izz, r = v.mass.mass, v.mass.izz, v.geometry.wheel_radius
+    j = v.motor.side_inertia / r**2
+    sl, sr, sf, sb = vx - wz * ht - ul, vx + wz * ht - ur, vy + wz * a, vy - wz * b
+    # unknowns: dvx, dvy, dwz, dul, dur, X_L, X_R, Y_f, Y_b
+    rows = [
+        ([1, 0, -ht, -1, 0, 0, 0, 0, 0], -k * sl),
+        ([1, 0, ht, 0, -1, 0, 0, 0, 0], -k * sr),
+        ([0, 1, a, 0, 0, 0, 0, 0, 0], -k * sf),
+        ([0, 1, -b, 0, 0, 0, 0, 0, 0], -k * sb),
+        ([m, 0, 0, 0, 0, -1, -1, 0, 0], m * wz * vy),
+        ([0, m, 0, 0, 0, 0, 0, -1, -1], -m * wz * vx),
+        ([0, 0, izz, 0, 0, ht, -ht, -a, b], 0.0),
+        ([0, 0, 0, j, 0, 1, 0, 0, 0], tl / r),
+        ([0, 0, 0, 0, j, 0, 1, 0, 0], tr / r),
+    ]
+    sol = np.linalg.solve([row for row, _ in rows], [rhs for _, rhs in rows])
+    dvx, dvy, dwz, dul, dur, xl, xr, yf, yb = sol
+    n = loads(v, gravity_body(ss.FLAT, 0.0), dvx - wz * vy, dvy + wz * vx)
+    fx, fy = shares(n, xl, xr, yf, yb)
+    u = np.array([ul, ur, ul, ur])
+    assert_stuck_forces_dissipate(v, n, fx, fy, vx - wz * y - u, vy + wz * x, mux, muy, eps)
+    dy, out = slip.rhs(state(slip, v, 0.0, vx, vy, wz, rims=(ul, ur)), tl, tr, TORQUE, p)
+    o = named(out)
+    assert_stuck_rhs(dy, o, (dvx, dvy, dwz), n, fx, fy)
+    assert dy[6] * r == pytest.approx(dul, rel=REL, abs=ABS_A)
+    assert dy[7] * r == pytest.approx(dur, rel=REL, abs=ABS_A)
+    assert tuple(dy[8:]) == (0.0, 0.0)
