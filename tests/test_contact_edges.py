@@ -464,3 +464,39 @@ def test_slip_stick_without_rolling_resistance_spins_the_wheels_up_with_the_body
     assert dy[6] * r == pytest.approx(dul, rel=REL, abs=ABS_A)
     assert dy[7] * r == pytest.approx(dur, rel=REL, abs=ABS_A)
     assert tuple(dy[8:]) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("heading", [0.0, math.pi])
+def test_free_wheels_creeping_up_a_slope_are_stopped_without_positive_work(p3at, heading):
+    """Coulomb model, no torque, parked on a 2° slope (inside the rolling-resistance angle
+    ``atan fr = 2.5°``: static rolling resistance holds the robot) and creeping at ε/2 along
+    its heading, rolling with the creep (``u = vx``): the static rolling resistance that
+    holds the robot points uphill, so where the creep points uphill (heading 0) it would
+    push it, positive work, which static friction never does; the model takes the least
+    decay rate at which no element does positive work, so the holding force along the creep
+    vanishes and the creep decays at the slope's own ``g_x = −g sin α`` (times 1 + 1e-9, the
+    margin the code keeps; as for held wheels, ``test_model_terms``). Creeping downhill
+    (heading π) the holding force would oppose the creep, but the default decay
+    ``v̇x = −k₀ vx`` would need ``m (g sin α + k₀ vx)`` = 21 N of it, beyond the static
+    rolling resistance ``fr m g cos α`` = 15 N: the wheels roll on against the full kinetic
+    rolling resistance (contacts still stuck), ``v̇x = g sin α − fr g cos α``, and each
+    side's contacts carry ``X_side = −fr N_side``."""
+    plane = ss.Plane.from_degrees(2.0)
+    model, v, p, _mu, _ = variant(p3at, "coulomb", plane)
+    gb = gravity_body(plane, heading)
+    creep = 0.5 * p.eps
+    dy, out = model.rhs(state(model, v, heading, creep, 0.0, 0.0), 0.0, 0.0, TORQUE, p)
+    o = named(out)
+    fx = wheel(o, "Fx")
+    assert o["stuck"] == 1.0
+    assert (o["rim_left"], o["rim_right"]) == (creep, creep)
+    if gb[0] < 0.0:  # creeping uphill
+        assert dy[3] == pytest.approx(gb[0] * (1 + 1e-9), rel=1e-12)
+        assert np.abs(fx).max() < 1e-8 * v.mass.mass * G
+    else:
+        fr, m = v.tyre.rolling_resistance, v.mass.mass
+        assert m * (gb[0] + p.k_stick * creep) > fr * m * -gb[2]  # cannot be held
+        assert dy[3] == pytest.approx(gb[0] + fr * gb[2], rel=REL)
+        n = wheel(o, "N")
+        close((fx[0] + fx[2], fx[1] + fx[3]), (-fr * (n[0] + n[2]), -fr * (n[1] + n[3])),
+              ABS_N)
