@@ -1,6 +1,33 @@
+import os
+import subprocess
+import sys
+
 import pytest
 
 import skidsteer as ss
+
+# The compiled kernels the tests run, by model: compiled once, before pytest-xdist's workers
+# start, in one process per group (about 45 s of numba compilation on an empty cache, 2 s
+# from a warm one), instead of once in every worker that meets them.
+PRECOMPILE = ({"slip": ("RK45", "ROS")},
+              {"coulomb": ("RK45", "RK4"), "thesis-listing": ("RK45", "ode45")})
+
+
+def pytest_configure(config):
+    workers = getattr(config.option, "numprocesses", None)
+    if hasattr(config, "workerinput") or not workers or workers in (0, 1):
+        return  # a worker, or one process: each kernel is compiled once anyway
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return
+    code = "from skidsteer.backends.compiled import precompile; precompile({})"
+    procs = [subprocess.Popen([sys.executable, "-c", code.format(repr(group))],
+                              env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+             for group in PRECOMPILE]
+    for p in procs:
+        if p.wait() != 0:
+            raise pytest.UsageError("precompiling the numba kernels failed (see above)")
 
 
 @pytest.fixture(scope="session")

@@ -194,7 +194,7 @@ def run_kernel(model, method: str, ctx, x0, edges, ts, out, stats, *, rtol: floa
     method (the tests run the plain-Python one on the compiled derivative)."""
     kernel = kernel or integrator(model, method)
     m = METHODS[method]
-    rtol, atol = float(rtol), float(atol)
+    rtol, atol, cap = float(rtol), float(atol), float(cap)  # one compiled signature
     if m == "dp45":
         return kernel(ctx, x0, edges, ts, out, stats, rtol, atol, cap)
     if m == "ode45":
@@ -204,6 +204,34 @@ def run_kernel(model, method: str, ctx, x0, edges, ts, out, stats, *, rtol: floa
         return kernel(ctx, x0, edges, ts, out, stats, rtol, atol, *jacobian_columns(model),
                       not ctx[3], cap)
     return kernel(ctx, x0, edges, ts, out, stats, float(dt), rtol, atol, 8)
+
+
+def precompile(methods: dict[str, tuple[str, ...]]) -> None:
+    """Compile, or load from the disk cache, each model's kernels and the integrators
+    ``methods[model name]`` (:data:`METHODS` keys), with the argument types every run passes,
+    so that later runs, in this process or any other on this machine, start from the cache.
+
+    Each kernel is typed by its first call, here a 10 ms run of the model's preset vehicle
+    (the Pioneer 3-AT) on flat ground. Used by the tests to compile once before their worker
+    processes start, instead of once per worker; a Dask cluster or a container image can
+    call it the same way."""
+    from ..models import get
+    from ..scenarios import InitialState
+    from ..terrain import FLAT
+    from ..vehicle import pioneer3at
+
+    vehicle = pioneer3at()
+    for name, names in methods.items():
+        model = get(name)
+        x0 = model.initial_state(InitialState(), FLAT, vehicle)
+        ctx = (*schedule_arrays(PiecewiseTorque((0.0,), (1.0,), (2.0,))), MODE_CODES["torque"],
+               flat_params(model.params(vehicle, FLAT)))
+        edges = ts = np.array([0.0, 0.01])
+        kernels(model).outputs_along(ts, np.vstack([x0, x0]), ctx,
+                                     np.empty((2, len(model.output_names))))
+        for method in names:
+            run_kernel(model, method, ctx, x0, edges, ts, np.empty((2, len(x0))),
+                       np.zeros(_integrate.N_STATS), rtol=1e-6, atol=1e-9, cap=1e6, dt=1e-3)
 
 
 def jacobian_columns(model) -> tuple[int, int]:
