@@ -22,7 +22,6 @@ pytest.importorskip("numba")
 from skidsteer import sweep
 from skidsteer import vehicle as vh
 
-SRC = Path(__file__).resolve().parent.parent / "src"
 SCENARIO = 'name = "short"\nduration = 0.3\n[inputs]\ntype = "constant"\nleft = -5.0\nright = 9.0\n'
 
 
@@ -98,7 +97,9 @@ def test_item6_and_13_corrected_retry_and_truncated_chunk(tmp_path):
 
 
 def _start(spec: Path, out: Path) -> subprocess.Popen:
-    env = {**os.environ, "PYTHONPATH": str(SRC)}
+    # the package this process imports (installed or the source tree): its compiled kernels
+    # are in that copy's cache
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     return subprocess.Popen([sys.executable, "-m", "skidsteer.cli", "sweep", str(spec), "-o",
                              str(out), "--chunk", "1"], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
