@@ -199,13 +199,11 @@ def stepping_only(v, scen: str, model: str, method: str, repeat: int) -> dict:
     C rollout, which is timed as its stepping call alone. Best of ``repeat``."""
     from skidsteer import integrate as _integrate
     from skidsteer.backends import compiled, evaluation_cap, time_grid
-    from skidsteer.contact import MODE_CODES
 
     m = ss.models.get(model)
     run = ss.scenarios.prepare_run(v, scen, None, None, None, None)
     inputs, duration = run.inputs, float(run.duration)
-    ctx = (*compiled.schedule_arrays(inputs), MODE_CODES[inputs.mode],
-           compiled.flat_params(m.params(run.vehicle, run.terrain, None)))
+    ctx = compiled.context(inputs, m.params(run.vehicle, run.terrain, None))
     x0 = m.initial_state(run.initial, run.terrain, run.vehicle)
     edges = np.array([0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [duration])
     ts = np.unique(np.concatenate([time_grid(0.0, duration, 0.01), edges]))
@@ -406,13 +404,11 @@ def rhs_cost_us(model: str) -> float:
     import numba
 
     from skidsteer.backends import compiled
-    from skidsteer.contact import MODE_CODES
 
     m = ss.models.get(model)
     k = compiled.kernels(m)
     run = ss.scenarios.prepare_run(ss.pioneer3at(), "curve", None, None, None, None)
-    p = compiled.flat_params(m.params(run.vehicle, run.terrain, None))
-    ctx = (*compiled.schedule_arrays(run.inputs), MODE_CODES["torque"], p)
+    ctx = compiled.context(run.inputs, m.params(run.vehicle, run.terrain, None))
     tr = ss.simulate(run.vehicle, "curve", model=model, backend="compiled", method="RK45")
     y = np.ascontiguousarray(tr.states[len(tr.t) // 2])
 

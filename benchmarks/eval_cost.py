@@ -20,7 +20,6 @@ import numpy as np
 import skidsteer as ss
 from skidsteer import integrate, models
 from skidsteer.backends import compiled
-from skidsteer.contact import MODE_CODES
 
 
 def _loop(n, t, y, out, ctx):
@@ -36,15 +35,14 @@ def main():
     m = models.get("slip")
     v = ss.pioneer3at()
     terrain = ss.Plane.from_degrees(7.0)
-    p = compiled.flat_params(m.params(v, terrain))
+    p = m.params(v, terrain)
     loop = compiled.jit(_loop, {"derivative": compiled.kernels(m).derivative},
                         name="eval_cost_loop")
     states = {"turn": (np.array([0, 0, 0.3, 0.4, 0.01, 0.5, 3.0, 4.5, 0, 0.0]), (3.0, 5.0)),
               "spin, left rim in the band": (
                   np.array([0, 0, 0.3, -0.4, -0.17, -1.4, 1e-4, -6.5, 0, 0.0]), (6.65, -7.25))}
     for label, (y, cmd) in states.items():
-        ctx = (np.array([0.0]), np.array([cmd[0]]), np.array([cmd[1]]), False,
-               MODE_CODES["torque"], p)
+        ctx = compiled.context(ss.ConstantTorque(*cmd), p)
         out = np.empty(len(y))
         loop(10, 0.0, y.copy(), out, ctx)
         n = 2_000_000
@@ -55,7 +53,7 @@ def main():
     x0 = m.initial_state(ss.InitialState(), terrain, v)
     edges, ts = np.array([0.0, 5.0]), np.linspace(0.0, 5.0, 11)
     out = np.empty((len(ts), len(x0)))
-    runs = [(np.array([0.0]), np.array([a]), np.array([b]), False, MODE_CODES["torque"], p)
+    runs = [compiled.context(ss.ConstantTorque(float(a), float(b)), p)
             for a, b in rng.uniform(-8, 8, (20, 2))]
 
     def run(ctx):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+import skidsteer as ss
 from skidsteer import integrate as I
 
 
@@ -249,27 +250,24 @@ def test_compiled_integrate_of_a_user_function_matches_plain_python():
     np.testing.assert_allclose(fast.y, plain.y, atol=1e-12)  # same code, same steps
 
 
-@pytest.mark.parametrize("model,method,mode,cmd,vx", [
-    ("slip", "ROS", "torque", (6.0, -7.0), 0.0),      # a spin: stiff in the friction band
-    ("slip", "RK45", "speed", (0.3, 0.5), 0.3),       # the slip model's method with rims set
-    ("coulomb", "RK4", "torque", (4.0, 9.0), 0.0),
-    ("thesis-listing", "ode45", "torque", (4.0, 9.0), 0.3),  # moving: its sign chatters at rest
+@pytest.mark.parametrize("model,method,inputs,vx", [
+    ("slip", "ROS", ss.ConstantTorque(6.0, -7.0), 0.0),  # a spin: stiff in the friction band
+    ("slip", "RK45", ss.PrescribedSpeed((0.0,), (0.3,), (0.5,)), 0.3),  # its method, rims set
+    ("coulomb", "RK4", ss.ConstantTorque(4.0, 9.0), 0.0),
+    ("thesis-listing", "ode45", ss.ConstantTorque(4.0, 9.0), 0.3),  # at rest its sign chatters
 ])
-def test_every_compiled_kernel_matches_its_plain_python_run(p3at, model, method, mode, cmd, vx):
+def test_every_compiled_kernel_matches_its_plain_python_run(p3at, model, method, inputs, vx):
     """Each integrator, compiled, against the same integrator run as plain Python with the
     same (compiled) model derivative: the kernels the compiled backend runs, so nothing is
     compiled for this test alone. Same code, same steps: equal evaluation counts and states
     equal to round-off (1e-12 in SI units, far below any tolerance used)."""
     pytest.importorskip("numba")
-    import skidsteer as ss
     from skidsteer import models
     from skidsteer.backends import compiled as C
-    from skidsteer.contact import MODE_CODES
 
     m = models.get(model)
     k = C.kernels(m)
-    ctx = (np.array([0.0]), np.array([cmd[0]]), np.array([cmd[1]]), False, MODE_CODES[mode],
-           C.flat_params(m.params(p3at, ss.FLAT)))
+    ctx = C.context(inputs, m.params(p3at, ss.FLAT))
     x0 = m.initial_state(ss.InitialState(vx=vx), ss.FLAT, p3at)
     edges, ts = np.array([0.0, 0.2]), np.linspace(0.0, 0.2, 3)
     runs = []

@@ -224,8 +224,7 @@ def precompile(methods: dict[str, tuple[str, ...]]) -> None:
     for name, names in methods.items():
         model = get(name)
         x0 = model.initial_state(InitialState(), FLAT, vehicle)
-        ctx = (*schedule_arrays(PiecewiseTorque((0.0,), (1.0,), (2.0,))), MODE_CODES["torque"],
-               flat_params(model.params(vehicle, FLAT)))
+        ctx = context(PiecewiseTorque((0.0,), (1.0,), (2.0,)), model.params(vehicle, FLAT))
         edges = ts = np.array([0.0, 0.01])
         kernels(model).outputs_along(ts, np.vstack([x0, x0]), ctx,
                                      np.empty((2, len(model.output_names))))
@@ -283,6 +282,13 @@ def flat_params(p):
                      for v in p))
 
 
+def context(inputs, params) -> tuple:
+    """The kernels' ``ctx``: ``(times, left, right, linear, mode, p)`` of an input schedule
+    and the model's parameters (:func:`derivative`), with the argument types every run passes
+    (one compiled signature per model)."""
+    return (*schedule_arrays(inputs), MODE_CODES[inputs.mode], flat_params(params))
+
+
 def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_liftoff,
               stop, max_evaluations, options):
     """Integrate ``model`` over the prepared ``run`` with compiled kernels."""
@@ -292,7 +298,7 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
     if method not in METHODS:
         raise ParameterError(f"method = {method!r}: backend 'compiled' has {list(METHODS)}")
     inputs, duration = run.inputs, float(run.duration)
-    ctx = (*schedule_arrays(inputs), MODE_CODES[inputs.mode], flat_params(params))
+    ctx = context(inputs, params)
     x0 = model.initial_state(run.initial, run.terrain, run.vehicle)
     edges = np.array([0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [duration])
     ts = np.unique(np.concatenate([time_grid(0.0, duration, output_dt), edges]))
