@@ -1,6 +1,7 @@
 """Issue 9: one friction limit per contact, exact stick, no positive work by friction, and
 published figures that do not depend on numerical settings. Every model, every law."""
 
+import importlib.util
 import math
 
 import numpy as np
@@ -151,13 +152,21 @@ def _figure(tr, run):
 def test_published_figures_stay_put_at_eps_over_10_and_tolerances_over_100(p3at, model, law,
                                                                            run):
     """Issue 9: every figure validate publishes moves by under 1 % when the smoothing band ε
-    is divided by 10 and when the tolerances are tightened 100×."""
+    is divided by 10 and when the tolerances are tightened 100×.
+
+    The ``coulomb`` runs are made on the compiled backend: its RK45 is scipy's step for step
+    (``test_fast.py::test_compiled_rk45_follows_the_reference_step_for_step``), so they are
+    validate's runs, at a fiftieth of the plain-Python model's time (on scipy without numba).
+    The ``slip`` runs keep scipy's LSODA, which validate uses and the compiled backend does
+    not have."""
     v = variant(p3at, model, law)
     eps = coulomb.DEFAULT_SLIP_VELOCITY if model == "coulomb" else v.contact.slip_velocity
-    base = _figure(ss.simulate(v, run, model=model), run)
-    small = _figure(ss.simulate(v, run, model=model,
-                                options=ss.ModelOptions(slip_velocity=eps / 10)), run)
-    tight = _figure(ss.simulate(v, run, model=model, rtol=1e-8, atol=1e-11,
+    compiled = model == "coulomb" and importlib.util.find_spec("numba") is not None
+    kw = {"model": model, "backend": "compiled" if compiled else "scipy"}
+    base = _figure(ss.simulate(v, run, **kw), run)
+    small = _figure(ss.simulate(v, run, **kw, options=ss.ModelOptions(slip_velocity=eps / 10)),
+                    run)
+    tight = _figure(ss.simulate(v, run, **kw, rtol=1e-8, atol=1e-11,
                                 max_evaluations=2_000_000), run)
     assert math.isfinite(base)
     assert small == pytest.approx(base, rel=1e-2)
