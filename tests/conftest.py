@@ -33,3 +33,18 @@ def pytest_configure(config):
 @pytest.fixture(scope="session")
 def p3at():
     return ss.pioneer3at()
+
+
+@pytest.fixture(scope="session")
+def coulomb_backend():
+    """The backend for physics checks of the ``coulomb`` model that are not about a backend:
+    ``"compiled"`` where numba is installed, else ``"scipy"``. Its RK45 is scipy's step for
+    step on the same model source (``test_fast.py::
+    test_compiled_rk45_follows_the_reference_step_for_step``), at about a fiftieth of the
+    time of the plain-Python model, whose massless wheels solve each side's rim speed by a
+    root search at every evaluation."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return "scipy"
+    return "compiled"

@@ -1,7 +1,6 @@
 """Issue 9: one friction limit per contact, exact stick, no positive work by friction, and
 published figures that do not depend on numerical settings. Every model, every law."""
 
-import importlib.util
 import math
 
 import numpy as np
@@ -41,7 +40,8 @@ def utilisation(tr, mux, muy):
 
 @pytest.mark.parametrize("model,law", VARIANTS)
 @pytest.mark.parametrize("slope_deg", [0.0, 15.0, 25.0, 35.0])
-def test_no_contact_force_exceeds_its_friction_limit(p3at, model, law, slope_deg):
+def test_no_contact_force_exceeds_its_friction_limit(p3at, coulomb_backend, model, law,
+                                                     slope_deg):
     """With the drive limits lifted (30 N·m a side, no back-EMF limit) and torques that
     saturate every contact, on grades from 0 to 35° at a general heading, each contact's
     total tyre force (traction, lateral force and rolling resistance together) stays within
@@ -51,9 +51,10 @@ def test_no_contact_force_exceeds_its_friction_limit(p3at, model, law, slope_deg
                                                    "drive.no_load_speed": math.inf})
     if model == "slip":
         v = v.with_changes(**{"motor.current_limit": 100.0, "motor.battery_voltage": 100.0})
+    backend = coulomb_backend if model == "coulomb" else "scipy"
     tr = ss.simulate(v, inputs=ss.ConstantTorque(-14.0, 25.0), duration=1.5, model=model,
                      terrain=ss.Plane.from_degrees(slope_deg), output_dt=0.005,
-                     initial=ss.InitialState(heading=0.7))
+                     initial=ss.InitialState(heading=0.7), backend=backend)
     assert utilisation(tr, *limits(v, model)) <= 1.0 + 1e-9
     assert abs(tr.state("yaw")[-1] - 0.7) > 0.1  # the drive really loaded the contacts
 
@@ -149,20 +150,17 @@ def _figure(tr, run):
 
 @pytest.mark.parametrize("model,law", VARIANTS)
 @pytest.mark.parametrize("run", ["straight", "curve", "incline"])
-def test_published_figures_stay_put_at_eps_over_10_and_tolerances_over_100(p3at, model, law,
-                                                                           run):
+def test_published_figures_stay_put_at_eps_over_10_and_tolerances_over_100(
+        p3at, coulomb_backend, model, law, run):
     """Issue 9: every figure validate publishes moves by under 1 % when the smoothing band ε
     is divided by 10 and when the tolerances are tightened 100×.
 
-    The ``coulomb`` runs are made on the compiled backend: its RK45 is scipy's step for step
-    (``test_fast.py::test_compiled_rk45_follows_the_reference_step_for_step``), so they are
-    validate's runs, at a fiftieth of the plain-Python model's time (on scipy without numba).
-    The ``slip`` runs keep scipy's LSODA, which validate uses and the compiled backend does
-    not have."""
+    The ``coulomb`` runs are validate's runs on ``coulomb_backend`` (``conftest.py``); the
+    ``slip`` runs keep scipy's LSODA, which validate uses and the compiled backend does not
+    have."""
     v = variant(p3at, model, law)
     eps = coulomb.DEFAULT_SLIP_VELOCITY if model == "coulomb" else v.contact.slip_velocity
-    compiled = model == "coulomb" and importlib.util.find_spec("numba") is not None
-    kw = {"model": model, "backend": "compiled" if compiled else "scipy"}
+    kw = {"model": model, "backend": coulomb_backend if model == "coulomb" else "scipy"}
     base = _figure(ss.simulate(v, run, **kw), run)
     small = _figure(ss.simulate(v, run, **kw, options=ss.ModelOptions(slip_velocity=eps / 10)),
                     run)

@@ -9,9 +9,11 @@ import skidsteer as ss
 from skidsteer.contact import MODE_CODES
 
 
-def test_mirrored_torques_give_a_mirrored_path(p3at):
-    a = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0)
-    b = ss.simulate(p3at, inputs=ss.ConstantTorque(9.0, -5.0), duration=3.0)
+def test_mirrored_torques_give_a_mirrored_path(p3at, coulomb_backend):
+    a = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0,
+                    backend=coulomb_backend)
+    b = ss.simulate(p3at, inputs=ss.ConstantTorque(9.0, -5.0), duration=3.0,
+                    backend=coulomb_backend)
     # same sample times; mirror about the x axis: y -> -y, yaw -> -yaw. 1e-6 m: solver rtol.
     np.testing.assert_allclose(b.state("x"), a.state("x"), atol=1e-6)
     np.testing.assert_allclose(b.state("y"), -a.state("y"), atol=1e-6)
@@ -23,15 +25,18 @@ _TIGHT = {"rtol": 1e-9, "atol": 1e-12}  # so that 1e-6 m tests the physics, not 
 
 
 @pytest.fixture(scope="module")
-def unrotated(p3at):
-    return ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0, **_TIGHT)
+def unrotated(p3at, coulomb_backend):
+    return ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0,
+                       backend=coulomb_backend, **_TIGHT)
 
 
 @pytest.mark.parametrize("heading", [0.7, -2.0, math.pi])
-def test_rotating_the_start_heading_on_flat_ground_rotates_the_path(p3at, unrotated, heading):
+def test_rotating_the_start_heading_on_flat_ground_rotates_the_path(p3at, coulomb_backend,
+                                                                    unrotated, heading):
     ref = unrotated
     rot = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0,
-                      initial=ss.InitialState(heading=heading), **_TIGHT)
+                      initial=ss.InitialState(heading=heading), backend=coulomb_backend,
+                      **_TIGHT)
     c, s = math.cos(heading), math.sin(heading)
     expected = ref.plane_xy @ np.array([[c, s], [-s, c]])
     np.testing.assert_allclose(rot.plane_xy, expected, atol=1e-6)  # 1e3 x solver rtol
@@ -147,12 +152,14 @@ def test_lift_off_is_detected_and_can_stop_the_run(p3at):
     assert stopped.t[-1] == pytest.approx(0.5, abs=1e-6)
 
 
-def test_regularisation_converges_as_epsilon_shrinks(p3at):
+def test_regularisation_converges_as_epsilon_shrinks(p3at, coulomb_backend):
     """The smoothed Coulomb sign is a consistent approximation: halving ε moves the curve
     run's final heading by less each time (the README quotes these headings)."""
-    yaw = [ss.simulate(p3at, "curve", options=ss.ModelOptions(slip_velocity=e)).state("yaw")[-1]
-           for e in (0.01, 0.005, 0.0025)]
+    def run(name, eps):
+        return ss.simulate(p3at, name, options=ss.ModelOptions(slip_velocity=eps),
+                           backend=coulomb_backend)
+
+    yaw = [run("curve", e).state("yaw")[-1] for e in (0.01, 0.005, 0.0025)]
     assert abs(yaw[2] - yaw[1]) < 0.7 * abs(yaw[1] - yaw[0])
-    straight = [ss.simulate(p3at, "straight", options=ss.ModelOptions(slip_velocity=e))
-                .distance() for e in (0.01, 0.0025)]
+    straight = [run("straight", e).distance() for e in (0.01, 0.0025)]
     assert abs(straight[1] - straight[0]) < 1e-3 * straight[0]
