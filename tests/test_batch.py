@@ -17,12 +17,12 @@ def test_batched_end_positions_match_single_runs(p3at, model):
                                                "geometry.cg_height": h}, model=model)
     for i in range(2):
         v = p3at.with_changes(**{"tyre.friction_coefficient": mu[i], "geometry.cg_height": h[i]})
-        ref = ss.simulate(v, "curve", model=model, method="RK45")
-        # the same RK45 steps of the same model function: equal to accumulated round-off
-        # (compiled math differs from Python's by ulps, which the slip curve's stiff,
-        # stability-bound RK45 steps amplify to 1e-8 m; 1e-7 m is far below the 1e-6
-        # tolerance, and any physics difference would show in mm)
-        assert np.hypot(*(res.end_states[i, :2] - ref.plane_xy[-1])) < 1e-7
+        ref = ss.simulate(v, "curve", model=model, method="RK45", backend="compiled")
+        # a batch run is the single compiled run of its vehicle, step for step: the same
+        # kernel on the same numbers, so equal to the last bit (1e-12 m: a margin for nothing;
+        # a row given another row's parameters is off by mm). That the compiled run follows
+        # scipy's RK45 is test_fast.py's check.
+        assert np.hypot(*(res.end_states[i, :2] - ref.plane_xy[-1])) < 1e-12
     assert np.ptp(res.end_states[:, 0]) > 1e-3  # the parameters really changed the runs
 
 
@@ -31,10 +31,10 @@ def test_batched_input_schedules_of_every_mode(p3at):
     for s in schedules:
         res = batch.simulate_batch(p3at, inputs=[s, s], duration=2.0, model="slip",
                                    trajectories=True)
-        ref = ss.simulate(p3at, inputs=s, duration=2.0, model="slip", method="RK45")
-        # prescribed speeds: the same steps (round-off); PI: RK45 in the stiff band, whose
-        # stability-bound steps diverge on round-off, so only within tolerance (1e-6)
-        np.testing.assert_allclose(res.states[0], ref.states, atol=1e-6)
+        ref = ss.simulate(p3at, inputs=s, duration=2.0, model="slip", method="RK45",
+                          backend="compiled")
+        # the single compiled run, step for step (as above): equal to the last bit
+        np.testing.assert_allclose(res.states[0], ref.states, rtol=0, atol=1e-12)
 
 
 def test_rk4_step_too_large_is_refused_not_wrong(p3at):
