@@ -889,6 +889,17 @@ _DERIV_HELPERS = (initial_step, jacobian_fd, ros_prepare, ros_step, rk4_step)
 """Helpers that call ``deriv`` (cloned per derivative, callees first) and those that do not."""
 
 
+NJIT_OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
+"""How every kernel is compiled (``numba.njit(**NJIT_OPTIONS)``, here and in
+:mod:`skidsteer.backends.compiled`): cached on disk; releasing the GIL, so threads run kernels
+in parallel; and with IEEE division (``error_model="numpy"``: ``x/0`` is ±inf or NaN, which
+every derivative's finiteness check turns into the solver's non-finite status) instead of
+numba's default, which tests every division for a zero divisor to raise Python's
+``ZeroDivisionError``. Those tests cost a sixth of a ``slip`` run's integration (the
+``curve`` run's ROS34PW2 kernel, best of 60 calls, old and new code interleaved on one machine,
+2026-12-17: 2.52 → 2.12 ms)."""
+
+
 def _numba():
     try:
         import numba
@@ -907,7 +918,7 @@ def _file_digest(path) -> str:
 @functools.cache
 def _plain_compiled() -> dict:
     nb = _numba()
-    return {fn.__name__: nb.njit(cache=True, nogil=True)(fn) for fn in _PLAIN_HELPERS}
+    return {fn.__name__: nb.njit(**NJIT_OPTIONS)(fn) for fn in _PLAIN_HELPERS}
 
 
 def _clone(fn, g, qualname):
@@ -930,7 +941,7 @@ def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
     deriv_fn : ``deriv(t, y, out, ctx) -> bool``, a plain function or a ``numba.njit``
         dispatcher. With ``compiled=True`` a plain function is compiled here (its globals must
         be numba-compatible).
-    compiled : return the ``numba.njit(cache=True)`` kernel (else plain Python).
+    compiled : return the ``numba.njit(**NJIT_OPTIONS)`` kernel (else plain Python).
     key : extra text for the disk-cache key, e.g. a digest of the files the derivative calls
         (a change there must recompile the kernel; numba itself only watches this file).
 
@@ -949,7 +960,7 @@ def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
     py = getattr(deriv_fn, "py_func", deriv_fn)
     if compiled:
         nb = _numba()
-        dfn = deriv_fn if hasattr(deriv_fn, "py_func") else nb.njit(cache=True)(deriv_fn)
+        dfn = deriv_fn if hasattr(deriv_fn, "py_func") else nb.njit(**NJIT_OPTIONS)(deriv_fn)
         src = inspect.getsourcefile(py) if hasattr(py, "__code__") else None
         tag = re.sub(r"\W", "_", f"{py.__module__}_{py.__qualname__}")
         digest = hashlib.sha256(
@@ -958,7 +969,7 @@ def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
         g.update(_plain_compiled())
         g["deriv"] = dfn
         for fn in (*_DERIV_HELPERS, _KERNELS[method]):
-            c = nb.njit(cache=True, nogil=True)(
+            c = nb.njit(**NJIT_OPTIONS)(
                 _clone(fn, dict(g), f"{fn.__name__}__{tag}_{digest}"))
             g[fn.__name__] = c
         kernel = g[_KERNELS[method].__name__]

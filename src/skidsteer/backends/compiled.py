@@ -81,8 +81,8 @@ _compiled: dict[str, object] = {}
 
 
 def jit(fn, extra: dict | None = None, name: str | None = None):
-    """``numba.njit(cache=True, nogil=True)`` of ``fn`` with the physics functions it calls
-    compiled.
+    """``numba.njit`` of ``fn`` (:data:`skidsteer.integrate.NJIT_OPTIONS`) with the physics
+    functions it calls compiled.
 
     Parameters
     ----------
@@ -105,7 +105,7 @@ def _clone_and_jit(nb, fn, extra, name):
     clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
     clone.__module__ = fn.__module__
     clone.__qualname__ = f"{name}_{digest()}"
-    return nb.njit(cache=True, nogil=True)(clone)
+    return nb.njit(**_integrate.NJIT_OPTIONS)(clone)
 
 
 # ---- kernels (compiled by jit(); plain Python otherwise) -----------------------------------
