@@ -10,9 +10,12 @@ memory reading). Usage::
     PYTHONPATH=src python benchmarks/batch_10k.py 2e-5 1e-9         # rtol atol
     PYTHONPATH=src python benchmarks/batch_10k.py 2e-5 1e-9 all     # every run checked
 
-Prints the wall time of the 10,000 runs (batches only, after a warm-up compile), the largest
-and 99th-percentile error of the checked runs and the peak resident memory.
+Prints the wall time of the 10,000 runs (batches only, after a warm-up compile) and their
+process CPU time (on a shared machine, the CPU time per core is about the wall time the batch
+takes with the cores to itself), the largest and 99th-percentile error of the checked runs and
+the peak resident memory.
 """
+import os
 import resource
 import sys
 import time
@@ -28,7 +31,7 @@ rng = np.random.default_rng(7)
 v = ss.pioneer3at()
 batch.simulate_batch(v, inputs=[ss.ConstantTorque(1.0, 2.0)] * 2, duration=0.5, model="slip",
                      method="ROS", rtol=RT, atol=AT)  # compile or load the cache
-total = 0.0
+total = cpu = 0.0
 errs = []
 groups = []
 for g in range(5):
@@ -38,14 +41,16 @@ for g in range(5):
     sched = [ss.ConstantTorque(float(a), float(b)) for a, b in tq]
     terr = ss.Plane.from_degrees(slope)
     init = ss.InitialState(heading=head)
-    t = time.time()
+    t, c = time.perf_counter(), time.process_time()
     r = batch.simulate_batch(v, inputs=sched, duration=5.0, model="slip", method="ROS", rtol=RT, atol=AT, terrain=terr, initial=init)
-    total += time.time() - t
+    total += time.perf_counter() - t
+    cpu += time.process_time() - c
     groups.append((sched, terr, init, r.end_states[:, :2].copy()))
     for i in rng.choice(n, 20, replace=False):
         ref = ss.simulate(v, inputs=sched[i], duration=5.0, model="slip", terrain=terr, initial=init, backend="compiled", method="ROS", rtol=1e-10, atol=1e-12, max_evaluations=5_000_000)
         errs.append(float(np.hypot(*(r.end_states[i, :2] - ref.plane_xy[-1]))))
-print(f"10,000 slip runs (5 groups x 2000, random torques, slopes 0-15 deg, random headings): {total:.2f} s")
+print(f"10,000 slip runs (5 groups x 2000, random torques, slopes 0-15 deg, random headings): {total:.2f} s "
+      f"wall, {cpu:.2f} s CPU ({cpu / len(os.sched_getaffinity(0)):.2f} s per core)")
 print(f"checked {len(errs)}: max error {1e3*max(errs):.3f} mm, 99th pct {1e3*np.percentile(errs, 99):.3f} mm")
 print("peak RSS MiB", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
 if CHECK_ALL:
