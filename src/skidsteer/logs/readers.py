@@ -488,10 +488,15 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
         cols[ch][3].append(v)
 
     fast_types = {"joint_states": "sensor_msgs/msg/JointState", "imu": "sensor_msgs/msg/Imu"}
-    batches: dict[int, tuple[list, list, list, list]] = {}
+    # per fast connection: [message indices in the bag, stamps, raw messages, bytes held]
+    batches: dict[int, list] = {}
 
     def flush(conn, reader):
-        ks, stamps, raws, _ = batches.pop(conn.id)
+        b = batches[conn.id]
+        ks, stamps, raws = b[0], b[1], b[2]
+        batches[conn.id] = [[], [], [], 0]
+        if not raws:
+            return
         t = np.asarray(stamps, dtype=np.int64) * 1e-9
 
         def deserialize(raw):
@@ -515,19 +520,17 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
                                f"{sorted(by_topic)}")
         role_of = {topic: role for role, topic in topics.items()}
         conns = [c for c in reader.connections if c.topic in role_of]
-        fast = {c.id for c in conns
-                if reader.is2 and fast_types.get(role_of[c.topic]) == c.msgtype}
+        batches.update({c.id: [[], [], [], 0] for c in conns
+                        if reader.is2 and fast_types.get(role_of[c.topic]) == c.msgtype})
         conn_of = {c.id: c for c in conns}
         for k, (conn, stamp, raw) in enumerate(reader.messages(connections=conns)):
-            if conn.id in fast:  # kept raw, decoded a batch at a time (flush)
-                b = batches.get(conn.id)
-                if b is None:
-                    b = batches[conn.id] = ([], [], [], [0])
+            b = batches.get(conn.id)
+            if b is not None:  # kept raw, decoded a batch at a time (flush)
                 b[0].append(k)
                 b[1].append(stamp)
                 b[2].append(raw)
-                b[3][0] += len(raw)
-                if len(b[0]) >= CDR_BATCH or b[3][0] >= CDR_BATCH_BYTES:
+                b[3] += len(raw)
+                if b[3] >= CDR_BATCH_BYTES or len(b[2]) >= CDR_BATCH:
                     flush(conn, reader)
                 continue
             role = role_of[conn.topic]
