@@ -142,7 +142,7 @@ def test_calibrate_on_accepts_a_scenario_file(tmp_path):
     assert ns.on == run
 
 
-def test_progress_shows_counts_elapsed_and_time_left():
+def test_progress_shows_counts_rate_elapsed_and_time_left():
     now, out = [100.0], io.StringIO()
     with Steps("work", file=out, clock=lambda: now[0]) as steps:
         for k in range(4):
@@ -151,9 +151,10 @@ def test_progress_shows_counts_elapsed_and_time_left():
         steps(4, 4, "done")
     lines = out.getvalue().splitlines()
     assert len(lines) == 5 and lines[0].startswith("[0/4] step 1")
-    # 2 steps in 20 s: rich estimates 10 s a step, so 2 steps (20 s) left
+    # 2 steps in 20 s: rich estimates 10 s a step (0.1 a second), so 2 steps (20 s) left
     assert lines[2].startswith("[2/4] step 3") and "elapsed 0:00:20" in lines[2]
-    assert "left 0:00:20" in lines[2]
+    assert "left 0:00:20" in lines[2] and " 0.1/s " in lines[2]
+    assert " -/s " in lines[0]  # no estimate from one update
     assert lines[4].startswith("[4/4] done") and "left 0:00:00" in lines[4]
 
 

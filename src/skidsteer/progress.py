@@ -1,7 +1,8 @@
-"""Progress of the long commands on stderr: ``[i/n] what ━━━━ elapsed 0:00:12 left 0:01:30``.
+"""Progress of the long commands on stderr:
+``[i/n] what ━━━━ 2.5/s elapsed 0:00:12 left 0:01:30``.
 
-A thin adapter over :mod:`rich.progress` (elapsed time, and the time left from rich's speed
-estimate over the steps done so far). The library's long functions take a plain callback
+A thin adapter over :mod:`rich.progress` (the rate in steps a second and the time left, both
+from rich's speed estimate over the steps done so far, and the elapsed time). The library's long functions take a plain callback
 ``progress(done, total, what)`` (:class:`Steps` is one), so they depend on nothing here; on a
 terminal the line is redrawn in place, elsewhere (a log, a pipe) each update is printed as a
 line of its own.
@@ -16,15 +17,26 @@ from rich.console import Console
 from rich.progress import (
     BarColumn,
     Progress,
+    ProgressColumn,
     TextColumn,
     TimeElapsedColumn,
     TimeRemainingColumn,
 )
+from rich.text import Text
+
+
+class RateColumn(ProgressColumn):
+    """Steps a second, ``2.5/s`` (three significant figures; ``-/s`` until rich has a speed
+    estimate, after the second update)."""
+
+    def render(self, task) -> Text:
+        speed = task.finished_speed or task.speed
+        return Text("-/s" if speed is None else f"{speed:.3g}/s")
 
 
 class Steps:
     """A ``progress(done, total, what)`` callback that shows ``[done/total] what``, a bar, the
-    elapsed time and the time left. Use as a context manager (the display stops on exit).
+    rate (steps a second), the elapsed time and the time left. Use as a context manager (the display stops on exit).
 
     Parameters
     ----------
@@ -43,7 +55,7 @@ class Steps:
         self.progress = Progress(
             TextColumn("[{task.completed}/{task.total}]", markup=False),
             TextColumn("{task.description}", markup=False), BarColumn(bar_width=20),
-            TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"),
+            RateColumn(), TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"),
             TimeRemainingColumn(), console=self.console, **kw)
         self.description = description
         self.task = None
