@@ -36,13 +36,13 @@ def p3at():
 
 
 @pytest.fixture(scope="session")
-def coulomb_backend():
-    """The backend for physics checks of the ``coulomb`` model that are not about a backend:
-    ``"compiled"`` where numba is installed, else ``"scipy"``. Its RK45 is scipy's step for
-    step on the same model source (``test_fast.py::
-    test_compiled_rk45_follows_the_reference_step_for_step``), at about a fiftieth of the
-    time of the plain-Python model, whose massless wheels solve each side's rim speed by a
-    root search at every evaluation."""
+def fast_backend():
+    """The backend for checks that are about the model, not a backend: ``"compiled"`` where
+    numba is installed, else ``"scipy"``. The same model source, its RK45 scipy's step for
+    step (``test_fast.py::test_compiled_rk45_follows_the_reference_step_for_step``) and its
+    ROS within 1 mm of scipy's LSODA on every built-in run, at a fiftieth of the time of the
+    plain-Python ``coulomb`` model (whose massless wheels solve each side's rim speed by a
+    root search at every evaluation) and a twenty-fifth of scipy's LSODA on ``slip``."""
     try:
         import numba  # noqa: F401
     except ImportError:

@@ -54,18 +54,21 @@ def test_covariance_of_a_known_jacobian():
     assert cov[0, 0] == pytest.approx(1 / 5) and math.isinf(cov[1, 1])
 
 
-def test_synthetic_round_trip_recovers_the_truth_within_the_interval(p3at):
+def test_synthetic_round_trip_recovers_the_truth_within_the_interval(p3at, fast_backend):
     """Simulate with known v₀ and τ_s, perturb the straight target by one σ, and fit back from
     the uncalibrated vehicle: the truth must lie inside the fitted 95 % intervals (a one-σ
     error in one run moves each parameter by at most one standard deviation), and the fit
-    must meet the perturbed targets."""
+    must meet the perturbed targets. Truth and fit on one backend (``fast_backend``)."""
     truth = {"no_load_speed_motor": 1.15, "stall_torque": 12.0}
     runs = ("straight", "incline")
     true_vehicle = calibrate.with_values(p3at, truth)
-    targets = {r: calibrate.simulate_quantity(true_vehicle, r, "slip") for r in runs}
+    targets = {r: calibrate.simulate_quantity(true_vehicle, r, "slip", fast_backend)
+               for r in runs}
     targets["straight"] += calibrate.SIGMA["straight"]
     start = predict.uncalibrated(p3at)
-    fit = calibrate.calibrate(start, MOTOR, runs, targets=targets, **FAST)
+    fit = calibrate.calibrate(start, MOTOR, runs, targets=targets, backend=fast_backend,
+                              **FAST)
+    assert fit.backend == fast_backend
     assert not fit.at_bound
     # two equations, two unknowns: the residual vanishes to the solver's tolerance (0.05 %:
     # the 0.1 % step tolerance times sensitivities below one)
@@ -80,6 +83,8 @@ def test_synthetic_round_trip_recovers_the_truth_within_the_interval(p3at):
 
 
 def test_bad_calibration_requests(p3at):
+    with pytest.raises(ss.ParameterError, match="backend = 'mujoco'"):
+        calibrate.simulate_quantity(p3at, "straight", "slip", "mujoco")
     with pytest.raises(ss.ParameterError, match="friction_coefficient"):
         calibrate.calibrate(p3at, ["friction_coefficient"], ["straight"])
     with pytest.raises(ss.ParameterError, match="'figure8' is not a measured run"):
@@ -98,10 +103,10 @@ def test_cli_rejects_more_unknowns_than_runs_before_writing(tmp_path, capsys):
     assert "2 parameters" in capsys.readouterr().err
 
 
-def test_cli_calibrate_prints_interval_and_correlation(tmp_path, capsys):
+def test_cli_calibrate_prints_interval_and_correlation(tmp_path, capsys, fast_backend):
     out = tmp_path / "fitted.toml"
     assert main(["calibrate", "--fit", "no_load_speed_motor", "--on", "straight",
-                 "-o", str(out)]) == 0
+                 "-o", str(out), "--backend", fast_backend]) == 0
     text = capsys.readouterr().out
     assert "95% interval" in text and "correlation of the fitted parameters" in text
     fitted = ss.load(out)
@@ -164,7 +169,7 @@ def test_all_three_runs_fit_inside_the_bounds(p3at, law):
         assert all(abs(e) < 6.7 for e in pred.fit_errors.values()), pred.fit_errors
 
 
-def test_shear_law_fit_leaves_the_spin_in_place_branch(p3at):
+def test_shear_law_fit_leaves_the_spin_in_place_branch(p3at, fast_backend):
     """Issue 9, item 5: started at K = 1 cm, where the robot spins in place and the curve
     barely depends on K, a single local fit stalls. The multi-start must find the other
     branch (K of a millimetre or less) and meet the curve within its σ; if K ends on its
@@ -172,16 +177,17 @@ def test_shear_law_fit_leaves_the_spin_in_place_branch(p3at):
     active: moving K inward must not improve the fit."""
     veh = p3at.with_changes(**{"contact.law": "shear-displacement",
                                "contact.shear_modulus": 0.01})
-    start = calibrate.simulate_quantity(veh, "curve", "slip")
+    start = calibrate.simulate_quantity(veh, "curve", "slip", fast_backend)
     assert start < 0.8 * calibrate.measured_value("curve")  # the start is on the wrong branch
-    fit = calibrate.calibrate(veh, ["shear_modulus"], ["curve"], **FAST)
+    fit = calibrate.calibrate(veh, ["shear_modulus"], ["curve"], backend=fast_backend, **FAST)
     k = fit.values["shear_modulus"]
     assert k < 4e-3, fit.report()  # below the branch point K ≈ 4–8 mm
     sigma_percent = 100 * calibrate.SIGMA["curve"] / calibrate.measured_value("curve")
     assert abs(fit.residuals_percent["curve"]) < sigma_percent, fit.report()
     if "shear_modulus" in fit.at_bound:
         inward = calibrate.simulate_quantity(
-            calibrate.with_values(fit.vehicle, {"shear_modulus": 1.5 * k}), "curve", "slip")
+            calibrate.with_values(fit.vehicle, {"shear_modulus": 1.5 * k}), "curve", "slip",
+            fast_backend)
         best = fit.targets["curve"] * (1 + fit.residuals_percent["curve"] / 100)
         assert abs(inward - fit.targets["curve"]) >= abs(best - fit.targets["curve"])
     else:

@@ -40,7 +40,7 @@ def utilisation(tr, mux, muy):
 
 @pytest.mark.parametrize("model,law", VARIANTS)
 @pytest.mark.parametrize("slope_deg", [0.0, 15.0, 25.0, 35.0])
-def test_no_contact_force_exceeds_its_friction_limit(p3at, coulomb_backend, model, law,
+def test_no_contact_force_exceeds_its_friction_limit(p3at, fast_backend, model, law,
                                                      slope_deg):
     """With the drive limits lifted (30 N·m a side, no back-EMF limit) and torques that
     saturate every contact, on grades from 0 to 35° at a general heading, each contact's
@@ -51,7 +51,7 @@ def test_no_contact_force_exceeds_its_friction_limit(p3at, coulomb_backend, mode
                                                    "drive.no_load_speed": math.inf})
     if model == "slip":
         v = v.with_changes(**{"motor.current_limit": 100.0, "motor.battery_voltage": 100.0})
-    backend = coulomb_backend if model == "coulomb" else "scipy"
+    backend = fast_backend if model == "coulomb" else "scipy"
     tr = ss.simulate(v, inputs=ss.ConstantTorque(-14.0, 25.0), duration=1.5, model=model,
                      terrain=ss.Plane.from_degrees(slope_deg), output_dt=0.005,
                      initial=ss.InitialState(heading=0.7), backend=backend)
@@ -151,16 +151,16 @@ def _figure(tr, run):
 @pytest.mark.parametrize("model,law", VARIANTS)
 @pytest.mark.parametrize("run", ["straight", "curve", "incline"])
 def test_published_figures_stay_put_at_eps_over_10_and_tolerances_over_100(
-        p3at, coulomb_backend, model, law, run):
+        p3at, fast_backend, model, law, run):
     """Issue 9: every figure validate publishes moves by under 1 % when the smoothing band ε
     is divided by 10 and when the tolerances are tightened 100×.
 
-    The ``coulomb`` runs are validate's runs on ``coulomb_backend`` (``conftest.py``); the
+    The ``coulomb`` runs are validate's runs on ``fast_backend`` (``conftest.py``); the
     ``slip`` runs keep scipy's LSODA, which validate uses and the compiled backend does not
     have."""
     v = variant(p3at, model, law)
     eps = coulomb.DEFAULT_SLIP_VELOCITY if model == "coulomb" else v.contact.slip_velocity
-    kw = {"model": model, "backend": coulomb_backend if model == "coulomb" else "scipy"}
+    kw = {"model": model, "backend": fast_backend if model == "coulomb" else "scipy"}
     base = _figure(ss.simulate(v, run, **kw), run)
     small = _figure(ss.simulate(v, run, **kw, options=ss.ModelOptions(slip_velocity=eps / 10)),
                     run)

@@ -9,11 +9,11 @@ import skidsteer as ss
 from skidsteer.contact import MODE_CODES
 
 
-def test_mirrored_torques_give_a_mirrored_path(p3at, coulomb_backend):
+def test_mirrored_torques_give_a_mirrored_path(p3at, fast_backend):
     a = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0,
-                    backend=coulomb_backend)
+                    backend=fast_backend)
     b = ss.simulate(p3at, inputs=ss.ConstantTorque(9.0, -5.0), duration=3.0,
-                    backend=coulomb_backend)
+                    backend=fast_backend)
     # same sample times; mirror about the x axis: y -> -y, yaw -> -yaw. 1e-6 m: solver rtol.
     np.testing.assert_allclose(b.state("x"), a.state("x"), atol=1e-6)
     np.testing.assert_allclose(b.state("y"), -a.state("y"), atol=1e-6)
@@ -25,17 +25,17 @@ _TIGHT = {"rtol": 1e-9, "atol": 1e-12}  # so that 1e-6 m tests the physics, not 
 
 
 @pytest.fixture(scope="module")
-def unrotated(p3at, coulomb_backend):
+def unrotated(p3at, fast_backend):
     return ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0,
-                       backend=coulomb_backend, **_TIGHT)
+                       backend=fast_backend, **_TIGHT)
 
 
 @pytest.mark.parametrize("heading", [0.7, -2.0, math.pi])
-def test_rotating_the_start_heading_on_flat_ground_rotates_the_path(p3at, coulomb_backend,
+def test_rotating_the_start_heading_on_flat_ground_rotates_the_path(p3at, fast_backend,
                                                                     unrotated, heading):
     ref = unrotated
     rot = ss.simulate(p3at, inputs=ss.ConstantTorque(-5.0, 9.0), duration=3.0,
-                      initial=ss.InitialState(heading=heading), backend=coulomb_backend,
+                      initial=ss.InitialState(heading=heading), backend=fast_backend,
                       **_TIGHT)
     c, s = math.cos(heading), math.sin(heading)
     expected = ref.plane_xy @ np.array([[c, s], [-s, c]])
@@ -152,12 +152,12 @@ def test_lift_off_is_detected_and_can_stop_the_run(p3at):
     assert stopped.t[-1] == pytest.approx(0.5, abs=1e-6)
 
 
-def test_regularisation_converges_as_epsilon_shrinks(p3at, coulomb_backend):
+def test_regularisation_converges_as_epsilon_shrinks(p3at, fast_backend):
     """The smoothed Coulomb sign is a consistent approximation: halving ε moves the curve
     run's final heading by less each time (the README quotes these headings)."""
     def run(name, eps):
         return ss.simulate(p3at, name, options=ss.ModelOptions(slip_velocity=eps),
-                           backend=coulomb_backend)
+                           backend=fast_backend)
 
     yaw = [run("curve", e).state("yaw")[-1] for e in (0.01, 0.005, 0.0025)]
     assert abs(yaw[2] - yaw[1]) < 0.7 * abs(yaw[1] - yaw[0])

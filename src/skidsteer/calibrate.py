@@ -212,12 +212,17 @@ def run_sigma(run: str) -> float:
     return float(_file_run(run)[1].sigma) if is_scenario_file(run) else SIGMA[run]
 
 
-def simulate_quantity(vehicle: Vehicle, run: str, model: str) -> float:
-    """The run's measured quantity as simulated (m)."""
+def simulate_quantity(vehicle: Vehicle, run: str, model: str, backend: str = "scipy") -> float:
+    """The run's measured quantity as simulated (m) on ``backend`` (``"scipy"`` or
+    ``"compiled"``, each with the model's default method)."""
+    if backend not in ("scipy", "compiled"):
+        raise ParameterError(f"backend = {backend!r}: calibration runs on 'scipy' or "
+                             "'compiled'")
     if is_scenario_file(run):
         sc, ref = _file_run(run)
-        return float(QUANTITIES[ref.quantity][1](simulate(vehicle, sc, model=model)))
-    tr = simulate(vehicle, run, model=model)
+        return float(QUANTITIES[ref.quantity][1](simulate(vehicle, sc, model=model,
+                                                          backend=backend)))
+    tr = simulate(vehicle, run, model=model, backend=backend)
     return float(QUANTITIES[MEASURED[run]][1](tr))
 
 
@@ -284,6 +289,8 @@ class Fit:
         ended within 1 % of the kept solution.
     chi2 : float
         ``Σ ((simulated − target)/σ)²`` at the fit.
+    backend : str
+        The backend every simulation of the fit ran on (:func:`calibrate`).
     """
 
     vehicle: Vehicle
@@ -307,6 +314,7 @@ class Fit:
     evaluations: int = 0
     success: bool = True
     message: str = ""
+    backend: str = "scipy"
 
     def report(self) -> str:
         """Plain-text summary: values with intervals, run errors, correlations, sensitivity."""
@@ -389,7 +397,7 @@ def _pressed(j: int, x, lo, hi, jac, res) -> bool:
 def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluations: int = 40,
               progress=None, targets: dict[str, float] | None = None,
               sigma: dict[str, float] | None = None, starts_per_parameter: int = 3,
-              local_fits: int = 3, xtol: float = 1e-4) -> Fit:
+              local_fits: int = 3, xtol: float = 1e-4, backend: str = "scipy") -> Fit:
     """Fit ``names`` (keys of :data:`PARAMETERS`) to the measured ``runs``.
 
     Parameters
@@ -418,6 +426,11 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
     xtol : float
         Step tolerance of each local fit in ``ln p`` (1e-4: 0.01 % of the value, well inside
         any interval the runs allow).
+    backend : str
+        ``"scipy"`` (default, the reference) or ``"compiled"`` (numba, extra
+        ``skidsteer[fast]``): the same model, within 1 mm on every built-in run
+        (``tests/test_fast.py``), and a ``slip`` run 20-30× faster
+        (``benchmarks/bench_perf.py``).
 
     Returns
     -------
@@ -445,7 +458,7 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
     def quantities(x):
         count[0] += 1
         try:
-            sims = np.array([simulate_quantity(with_x(x), r, model) for r in runs])
+            sims = np.array([simulate_quantity(with_x(x), r, model, backend) for r in runs])
         except SimulationError:
             sims = np.full(len(runs), 1e3 * goal.max())  # push the solver away
         # a run that draws no circle (turns too little) is an infinitely wide one: far away
@@ -513,22 +526,25 @@ def calibrate(vehicle: Vehicle, names, runs, model: str = "slip", max_evaluation
                sensitivity=sens, covariance=cov, interval=interval, correlation=corr,
                at_bound=at_bound, starts=len(candidates), local_fits=len(results),
                starts_at_best=reached, chi2=float(np.sum(best.fun ** 2)),
-               evaluations=count[0], success=bool(best.success), message=best.message)
+               evaluations=count[0], success=bool(best.success), message=best.message,
+               backend=backend)
 
 
 def propagate(fit: Fit, runs, model: str | None = None) -> dict[str, tuple[float, float]]:
     """Simulated figure of each of ``runs`` with the fitted vehicle and its 95 % half-width
     from the fit's covariance, ``1.96 √(g C gᵀ)`` with ``g = ∂q/∂ln p`` by 1 % forward
-    differences (linearised; ``nan`` where a fitted parameter sits at a bound)."""
+    differences (linearised; ``nan`` where a fitted parameter sits at a bound), simulated on
+    the fit's backend."""
     model = model or fit.model
     out = {}
     for r in runs:
-        q = simulate_quantity(fit.vehicle, r, model)
+        q = simulate_quantity(fit.vehicle, r, model, fit.backend)
         g = np.zeros(len(fit.names))
         for j, n in enumerate(fit.names):
             moved = dict(fit.values)
             moved[n] *= math.exp(_LOG_STEP)
-            g[j] = (simulate_quantity(with_values(fit.vehicle, moved), r, model) - q) / _LOG_STEP
+            g[j] = (simulate_quantity(with_values(fit.vehicle, moved), r, model, fit.backend)
+                    - q) / _LOG_STEP
         if fit.at_bound:
             out[r] = (q, math.nan)
             continue

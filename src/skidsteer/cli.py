@@ -222,7 +222,8 @@ def cmd_calibrate(args) -> int:
         vehicle = vehicle.with_changes(**{"contact.law": args.law})
     names = [n for n in args.fit.split(",") if n]
     runs = [r for r in args.on.split(",") if r]
-    fit = calibrate.calibrate(vehicle, names, runs, model=args.model, progress=progress)
+    fit = calibrate.calibrate(vehicle, names, runs, model=args.model, progress=progress,
+                              backend=args.backend)
     print(fit.report())
     save(fit.vehicle, args.output)
     print(f"wrote {args.output}")
@@ -399,6 +400,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="model the fit simulates (default slip)")
     c.add_argument("--law", choices=vehicle_mod.CONTACT_LAWS,
                    help="contact law of the slip model (default: the vehicle's)")
+    c.add_argument("--backend", default="scipy", choices=("scipy", "compiled"),
+                   help="backend of every simulation of the fit (default scipy, the "
+                   "reference; compiled: numba, 20-30x faster)")
     c.add_argument("-o", "--output", help="fitted vehicle TOML to write")
     c.add_argument("--refit-preset", metavar="FILE",
                    help="re-fit the calibrated values of this vehicle file in place (the "
