@@ -104,6 +104,14 @@ def test_validate_rejects_unknown_model(capsys):
     assert rc == 2 and "'adams'" in err and "must be one of" in err
 
 
+def test_validate_plot_naming_a_file_is_refused_before_any_run(capsys, tmp_path):
+    f = tmp_path / "figures"
+    f.write_text("mine")
+    rc, out, err = run_cli(capsys, "validate", "--plot", str(f))
+    assert rc == 2 and "--plot" in err and "is a file" in err
+    assert f.read_text() == "mine" and "straight" not in out  # untouched, nothing simulated
+
+
 def test_a_backend_that_is_not_installed_shows_as_not_run():
     from skidsteer.validate import Row, format_table
 

@@ -160,6 +160,9 @@ def cmd_validate(args) -> int:
     for label in variants:
         validate.variant(vehicle, label)  # rejects unknown labels before any work
     if args.plot:
+        if Path(args.plot).exists() and not Path(args.plot).is_dir():
+            raise ParameterError(f"--plot = {args.plot!r}: is a file; it names the directory "
+                                 "the figures are written into (created if needed)")
         Path(args.plot).mkdir(parents=True, exist_ok=True)
     trajectories: dict = {}
     with Steps("validation") as steps:
