@@ -180,3 +180,13 @@ def test_compiled_backend_samples_the_commands_as_the_schedule_does(inputs):
     expected = np.array([inputs(t) for t in ts], dtype=float).reshape(-1, 2)
     got = compiled.commands_along(compiled.schedule_arrays(inputs), ts)
     np.testing.assert_array_equal(got, expected)
+
+
+def test_sample_times_never_pass_the_end_and_merge_a_switch_with_its_grid_point():
+    from skidsteer.backends import sample_times, time_grid
+
+    assert time_grid(0.0, 0.7, 0.01)[-1] == 0.7  # 0.01 · 70 rounds to 0.7000000000000001
+    assert len(time_grid(0.0, 0.7, 0.01)) == 71
+    ts = sample_times(2.0, 0.01, np.array([0.0, 0.7, 1.234, 2.0]))
+    # the grid's 201 samples, 0.7000000000000001 replaced by the switch, 1.234 added
+    assert len(ts) == 202 and 0.7 in ts and 1.234 in ts and np.all(np.diff(ts) > 0.003)

@@ -78,3 +78,20 @@ def test_compiled_and_reference_agree_on_every_built_in_scenario(p3at, name):
         got = ss.simulate(p3at, name, model=model, backend="compiled",
                           max_evaluations=2_000_000)
         assert np.hypot(*(got.plane_xy[-1] - ref.plane_xy[-1])) < 1e-3, (model, name)
+
+
+def test_a_switch_where_the_output_grid_rounds_past_it_runs_on_every_backend(p3at):
+    """A rim-speed switch at 0.7 s, where the output grid's 0.01 · 70 is 0.7000000000000001:
+    every backend and method runs (scipy's solve_ivp used to refuse the segment's samples as
+    outside its span) and returns the 201 samples of the grid, the switch one of them. The
+    end positions agree within 1e-5 m: different methods at rtol 1e-6 over 0.6 m of travel
+    (the same method on both backends agrees to round-off)."""
+    inputs = ss.PrescribedSpeed((0.0, 0.7), (0.2, 0.4), (0.4, 0.2))
+    ends = []
+    for backend, method in (("scipy", "LSODA"), ("scipy", "RK45"), ("compiled", "RK45"),
+                            ("compiled", "ROS")):
+        tr = ss.simulate(p3at, inputs=inputs, duration=2.0, model="slip", backend=backend,
+                         method=method)
+        assert len(tr.t) == 201 and 0.7 in tr.t and np.diff(tr.t).min() > 0.005
+        ends.append(tr.plane_xy[-1])
+    assert np.ptp(np.array(ends), axis=0).max() < 1e-5

@@ -22,7 +22,7 @@ from scipy.integrate import solve_ivp
 from ..contact import MODE_CODES
 from ..trajectory import Event
 from ..vehicle import ParameterError
-from . import SimulationError, build_trajectory, evaluation_cap, time_grid
+from . import SimulationError, build_trajectory, evaluation_cap, sample_times, time_grid
 
 
 def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_liftoff,
@@ -135,7 +135,7 @@ def _rk4(rhs, edges, x0, dt, rtol, atol, output_dt):
     from .. import integrate as _integrate
 
     duration = float(edges[-1])
-    ts = np.unique(np.concatenate([time_grid(0.0, duration, output_dt), edges]))
+    ts = sample_times(duration, output_dt, np.asarray(edges, float))
 
     def deriv(t, y, out, ctx):
         xd = rhs(t, y)
@@ -152,5 +152,4 @@ def _rk4(rhs, edges, x0, dt, rtol, atol, output_dt):
             "adaptive method") from None
     except _integrate.IntegrationError as e:
         raise SimulationError(str(e)) from None
-    keep = np.isin(sol.t, time_grid(0.0, duration, output_dt)) | np.isin(sol.t, edges)
-    return sol.t[1:][keep[1:]], sol.y[1:][keep[1:]]
+    return sol.t[1:], sol.y[1:]

@@ -121,7 +121,7 @@ class Plant:
         """Hold ``cmd = (left, right)`` from ``t0`` to ``t1`` (s) starting at state ``x0``:
         ``(times, states, outputs)`` on the grid ``time_grid(t0, t1, output_dt)`` (``t0``
         included)."""
-        grid = np.clip(time_grid(t0, t1, output_dt), t0, t1)
+        grid = time_grid(t0, t1, output_dt)
         code = MODE_CODES[mode]
         cl, cr = float(cmd[0]), float(cmd[1])
         if not (math.isfinite(cl) and math.isfinite(cr)):
