@@ -51,6 +51,7 @@ import numpy as np
 import skidsteer as ss
 from skidsteer.logs import read_borealtc
 from skidsteer.logs.replay import windows
+from skidsteer.plots import save_figure
 
 PRESET = Path(ss.__file__).parent / "data" / "husky_a200.toml"
 DELAYS = (0.0, 0.04, 0.08, 0.154, 0.23)
@@ -164,9 +165,6 @@ def main(argv=None) -> int:
 
 
 def plot(path, logs, d, zs, pred_g, p0) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     spins = [i for i, log in enumerate(logs)
@@ -186,7 +184,7 @@ def plot(path, logs, d, zs, pred_g, p0) -> None:
     axes[-1, 0].set_xlabel("time (s)")
     axes[0, 0].legend(fontsize=8, loc="upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=100)
 
 
 if __name__ == "__main__":
