@@ -60,7 +60,9 @@ contacts skid.
 Where the stick test applies: with massless wheels (the ``coulomb`` model) in every mode, and
 with held or prescribed rim speeds in both models; not with wheel inertia under torque or PI
 drive, nor with a tread lag (:func:`tread_relaxation`: the lagging treads are states, never
-exactly equal, so they use the smoothed law as the spinning wheels do). There a memoryless
+exactly equal, so they use the smoothed law as the spinning wheels do), nor with a dig-in
+(:func:`dig_rate`, :func:`dug_in_lateral`: each side's lateral coefficient moves with its
+state, so the stick capacities of the fixed ``µ_y`` do not apply). There a memoryless
 switch between stick and slip on a spinning wheel chatters on the switching surface (e.g.
 the PI controller winds the torque up against a stuck contact until it breaks away at
 utilisation exactly 1; the solver stalls; an event-driven hybrid integrator would be
@@ -154,17 +156,20 @@ class ContactParams(NamedTuple):
     speed_ki: float
     n_iter: int
     tread_lag: float = 0.0
+    dig_length: float = 0.0
 
 
-def unit_force(sx: float, sy: float, rim: float, eps: float,
+def unit_force(sx: float, sy: float, rim: float, muy: float, eps: float,
                p: ContactParams) -> tuple[float, float]:
     """Tyre force per newton of load (body axes) for slip ``(sx, sy)`` m/s at rim speed
-    ``rim``, the law's sign smoothed over ``eps`` (m/s)."""
+    ``rim``, the law's sign smoothed over ``eps`` (m/s); ``muy`` is the contact's lateral
+    coefficient (``p.mu_y``, or raised by the dig-in, :func:`dug_in_lateral`; the friction
+    circle uses ``p.mu`` both ways)."""
     if p.law == LAW_CIRCLE:
         return friction_circle(sx, sy, 1.0, p.mu, eps)
     if p.law == LAW_ANISOTROPIC:
-        return anisotropic(sx, sy, 1.0, p.mu, p.mu_y, eps)
-    return shear_displacement(sx, sy, rim, 1.0, p.mu, p.mu_y, p.shear_modulus, p.patch_length,
+        return anisotropic(sx, sy, 1.0, p.mu, muy, eps)
+    return shear_displacement(sx, sy, rim, 1.0, p.mu, muy, p.shear_modulus, p.patch_length,
                               eps)
 
 
@@ -196,8 +201,8 @@ def drive_torque(cmd: float, integral: float, u: float, mode: int,
 def _side_force(u, vxs, vyf, vyr, nf, nr, p):
     """Tyre forces of one side's front and rear contact at rim speed ``u`` (N, body axes:
     ``(Fx_front, Fx_rear, Fy_front, Fy_rear)``) and its rolling resistance ρ (N)."""
-    ff = unit_force(vxs - u, vyf, u, p.eps, p)
-    fb = unit_force(vxs - u, vyr, u, p.eps, p)
+    ff = unit_force(vxs - u, vyf, u, p.mu_y, p.eps, p)
+    fb = unit_force(vxs - u, vyr, u, p.mu_y, p.eps, p)
     return nf * ff[0], nr * fb[0], nf * ff[1], nr * fb[1], p.fr * (nf + nr) * smooth_sign(u, p.eps)
 
 
@@ -220,6 +225,54 @@ def tread_relaxation(u, cmd, p):
     so the option moves transients only. ``τ = 0`` (the default) prescribes ``u = cmd``.
     """
     return (cmd - u) / p.tread_lag
+
+
+DIG_MIN_SPEED = 0.01
+"""``v_min``, m/s: ground speed added to a side's travel in :func:`dig_rate`, so that a wheel
+spinning on a robot that does not move at all digs in to ``|σ|/(|σ| + v_min)`` (0.97 at
+0.3 m/s of slip), not to ``z = 1``, where :func:`dug_in_lateral` is unbounded (a modelling
+choice, as :data:`skidsteer.friction.SHEAR_MIN_ROLLING_SPEED` is)."""
+
+
+def dig_rate(z, slip, ground, p):
+    """Rate (1/s) of a side's dig-in ``z`` (dimensionless, ``0 ≤ z < 1``), with the dig length
+    ``L`` = ``p.dig_length`` (m; 0: no dig-in, rate 0)::
+
+        ż = (|σ| (1 − z) − (|g| + v_min) z) / L
+
+    ``σ = v_x ∓ ω t/2 − u`` (m/s) is the side's longitudinal slip speed and ``g = v_x ∓ ω t/2``
+    (m/s) its contacts' ground speed, both along body x; ``v_min`` is :data:`DIG_MIN_SPEED`.
+
+    Derivation. The sinkage of a slipping wheel on soft ground grows with its slip ratio
+    (slip sinkage: Lyasko, "Slip sinkage effect in soil–vehicle mechanics", J. Terramechanics
+    47(1):21–31, 2010; Wong, "Theory of Ground Vehicles", 4th ed., 2008, 2.4), because the
+    slipping tread carries soil out from under the wheel. It does not happen at once: the
+    wheel must slip over the ground to dig, and travel onto fresh ground to climb out. So
+    ``z`` relaxes towards the slip ratio ``|σ|/(|σ| + |g|)`` (0 rolling, 1 spinning in place)
+    with a rate proportional to the side's travel ``|σ| + |g|`` over a length ``L``: the
+    relaxation-length form of Pacejka's transient tyre ("Tire and Vehicle Dynamics", 3rd
+    ed., 2012, 7.2), applied to the sinkage. A side spinning at a constant speed digs in
+    over a slip travel of about ``L``. On the BorealTC snow runs the gyro shows it: spinning
+    in place at constant rim speeds, the robot's yaw rate decays over seconds
+    (docs/logs.md, section 4, and ``benchmarks/logs_dig_in.py``).
+    """
+    if p.dig_length == 0.0:
+        return 0.0
+    return (abs(slip) * (1.0 - z) - (abs(ground) + DIG_MIN_SPEED) * z) / p.dig_length
+
+
+def dug_in_lateral(z, p):
+    """Lateral friction coefficient of a side's contacts at dig-in ``z``: ``µ_y/(1 − z)``.
+
+    A sunken wheel moved sideways pushes the wall of its own rut: the bulldozing resistance,
+    which grows with the sinkage (Bekker; Wong, "Theory of Ground Vehicles", 4th ed., 2.6),
+    adds to the tread's friction. Its coefficient at ``z`` is modelled as ``µ_y z/(1 − z)``,
+    so the total is ``µ_y/(1 − z)``: ``µ_y`` on fresh ground and without bound as the wheel
+    digs in to the depth (``z → 1``) at which the walls hold it, where a spinning robot stops
+    turning. This form adds no parameter to fit beyond ``L``. ``z`` stays below 1
+    (:func:`dig_rate`). Without a dig-in (``L = 0``) ``z`` stays 0 and this is ``µ_y``.
+    """
+    return p.mu_y / (1.0 - z)
 
 
 def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
@@ -566,7 +619,7 @@ def _load_step(ax, ay, res_x, res_y, raw, u1, u2, u3, u4, gz, p):
     return (ax - (j22 * res_x - j12 * res_y) / det, ay - (-j21 * res_x + j11 * res_y) / det)
 
 
-def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactParams):
+def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: ContactParams):
     """Accelerations and outputs of the skid-steer at one instant (module docstring).
 
     Parameters
@@ -574,12 +627,13 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     psi : heading on the plane, rad. vx, vy, wz : body velocities, m/s and rad/s.
     ul, ur : side rim speeds, m/s (read when ``p.j > 0`` in torque or PI mode; otherwise the
         rim speeds are solved for or prescribed). il, ir : PI integrals, m.
+    zl, zr : the sides' dig-in (dimensionless, :func:`dig_rate`; 0 without one).
     cmd_l, cmd_r : side commands: torques (N·m) or rim speeds (m/s), by ``mode``.
     mode : one of :data:`MODE_CODES`' values. p : :class:`ContactParams`.
 
     Returns
     -------
-    ``(v̇x, v̇y, ẇz, u̇_L, u̇_R, i̇_L, i̇_R)`` and the outputs (:data:`OUTPUT_NAMES`).
+    ``(v̇x, v̇y, ẇz, u̇_L, u̇_R, i̇_L, i̇_R, ż_L, ż_R)`` and the outputs (:data:`OUTPUT_NAMES`).
     """
     d = psi - p.uphill
     gx = -p.g * p.sin_slope * math.cos(d)
@@ -606,8 +660,9 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
 
     slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
     tol = _POWER_TOL * p.g * eps
-    if slow and (massless or (mode == MODE_TORQUE and abs(vx) < eps and abs(ul) < eps
-                              and abs(ur) < eps)):
+    dig = p.dig_length > 0.0  # dig-in: the smoothed law throughout (its µ_y moves)
+    if slow and not dig and (massless or (mode == MODE_TORQUE and abs(vx) < eps
+                                          and abs(ul) < eps and abs(ur) < eps)):
         k = p.k_stick
         ok, acc, sums, _, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p)
         if ok and max(w) > tol:
@@ -622,8 +677,8 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
                               acc[1] + wz * vx - gy)
             out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
-            return (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_), out
-    elif slow and not free and ul == ur and p.tread_lag == 0.0:
+            return (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_, 0.0, 0.0), out
+    elif slow and not free and not dig and ul == ur and p.tread_lag == 0.0:
         k = p.k_stick
         ok, acc, sums, n, w = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p)
         if ok and max(w) > tol:
@@ -642,7 +697,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
             tl, tr = r * (fx[0] + fx[2] + rl), r * (fx[1] + fx[3] + rr)
             out = n + fx + fy + (tl, tr, nan, nan, ul, ur, vxl - ul, vxr - ur, 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
-            return (acc[0], acc[1], acc[2], 0.0, 0.0, 0.0, 0.0), out
+            return (acc[0], acc[1], acc[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), out
 
     # ---- sliding: forces from the friction law, loads and forces solved together
     ax, ay = -gx, -gy
@@ -652,21 +707,23 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
     # it does not depend on the loads, so it is computed once; massless rims are re-solved
     # on every pass below
     u1 = u2 = u3 = u4 = (0.0, 0.0)
+    muy_l = dug_in_lateral(zl, p) if dig else p.mu_y
+    muy_r = dug_in_lateral(zr, p) if dig else p.mu_y
     if not massless:
-        u1 = unit_force(vxl - ul, vyf, ul, eps, p)
-        u2 = unit_force(vxr - ur, vyf, ur, eps, p)
-        u3 = unit_force(vxl - ul, vyr, ul, eps, p)
-        u4 = unit_force(vxr - ur, vyr, ur, eps, p)
+        u1 = unit_force(vxl - ul, vyf, ul, muy_l, eps, p)
+        u2 = unit_force(vxr - ur, vyf, ur, muy_r, eps, p)
+        u3 = unit_force(vxl - ul, vyr, ul, muy_l, eps, p)
+        u4 = unit_force(vxr - ur, vyr, ur, muy_r, eps, p)
     for it in range(p.n_iter + 1):
         raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay)
         n = clip_liftoff(raw)
         if massless:
             ul = _side_rim_speed(cmd_l, il, mode, vxl, vyf, vyr, n[0], n[2], p)
             ur = _side_rim_speed(cmd_r, ir, mode, vxr, vyf, vyr, n[1], n[3], p)
-            u1 = unit_force(vxl - ul, vyf, ul, eps, p)
-            u2 = unit_force(vxr - ur, vyf, ur, eps, p)
-            u3 = unit_force(vxl - ul, vyr, ul, eps, p)
-            u4 = unit_force(vxr - ur, vyr, ur, eps, p)
+            u1 = unit_force(vxl - ul, vyf, ul, muy_l, eps, p)
+            u2 = unit_force(vxr - ur, vyf, ur, muy_r, eps, p)
+            u3 = unit_force(vxl - ul, vyr, ul, muy_l, eps, p)
+            u4 = unit_force(vxr - ur, vyr, ur, muy_r, eps, p)
         fx = (n[0] * u1[0], n[1] * u2[0], n[2] * u3[0], n[3] * u4[0])
         fy = (n[0] * u1[1], n[1] * u2[1], n[2] * u3[1], n[3] * u4[1])
         res_x = (fx[0] + fx[1] + fx[2] + fx[3]) / m - ax
@@ -699,4 +756,6 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, cmd_l, cmd_r, mode, p: ContactPara
            mz / p.izz)
     out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 0.0,
                          min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
-    return (acc[0], acc[1], acc[2], dul, dur, dil, dir_), out
+    dzl = dig_rate(zl, vxl - ul, vxl, p) if dig else 0.0
+    dzr = dig_rate(zr, vxr - ur, vxr, p) if dig else 0.0
+    return (acc[0], acc[1], acc[2], dul, dur, dil, dir_, dzl, dzr), out

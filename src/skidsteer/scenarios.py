@@ -77,7 +77,10 @@ def check_run_size(duration: float, output_dt: float, dt: float | None = None,
 class InitialState:
     """Initial conditions: plane position (m), heading (rad), body velocities (m/s, rad/s);
     ``rim_left``, ``rim_right`` (m/s): the slip model's side rim speeds ``ω r`` at the start
-    (None: rolling without slip at the initial velocity)."""
+    (None: rolling without slip at the initial velocity); ``dig_left``, ``dig_right``
+    (dimensionless, in [0, 1)): the slip model's dig-in at the start
+    (:func:`skidsteer.contact.dig_rate`; 0, fresh ground, unless ``[contact] dig_length``
+    is set and the history is known)."""
 
     x: float = 0.0
     y: float = 0.0
@@ -87,6 +90,8 @@ class InitialState:
     yaw_rate: float = 0.0
     rim_left: float | None = None
     rim_right: float | None = None
+    dig_left: float = 0.0
+    dig_right: float = 0.0
 
     def __post_init__(self) -> None:
         for k, v in self.__dict__.items():
@@ -94,6 +99,10 @@ class InitialState:
                 continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ParameterError(f"initial.{k} = {v!r}: must be a finite number")
+        for k in ("dig_left", "dig_right"):
+            if not 0.0 <= getattr(self, k) < 1.0:
+                raise ParameterError(f"initial.{k} = {getattr(self, k)!r}: must be in [0, 1) "
+                                     "(0: fresh ground)")
 
 
 QUANTITIES: dict[str, tuple[str, Callable[[Trajectory], float]]] = {

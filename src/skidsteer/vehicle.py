@@ -152,6 +152,9 @@ class Contact:
     tread_lag : float
         ``τ``, s, ≥ 0: time constant with which the tread on the ground follows a prescribed
         rim speed (:func:`skidsteer.contact.tread_relaxation`); 0, the default, is at once.
+    dig_length : float
+        ``L``, m, ≥ 0: slip travel over which a side digs in on soft ground
+        (:func:`skidsteer.contact.dig_rate`); 0, the default, is no dig-in.
     """
 
     law: str
@@ -160,6 +163,7 @@ class Contact:
     patch_length: float
     slip_velocity: float
     tread_lag: float = 0.0
+    dig_length: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -272,7 +276,8 @@ _RULES: dict[str, dict[str, str]] = {
     "drive": {"max_side_torque": "positive or inf", "no_load_speed": "positive or inf"},
     "contact": {"law": "law", "lateral_friction_coefficient": "positive",
                 "shear_modulus": "positive", "patch_length": "positive",
-                "slip_velocity": "positive", "tread_lag": "non-negative"},
+                "slip_velocity": "positive", "tread_lag": "non-negative",
+                "dig_length": "non-negative"},
     "motor": {"battery_voltage": "positive", "torque_constant": "positive",
               "winding_resistance": "positive", "gear_ratio": "positive",
               "gear_efficiency": "fraction", "friction_torque": "non-negative",
@@ -431,6 +436,8 @@ KEYS: tuple[Key, ...] = (
         "results move < 0.2 % at ε/10", "0.001"),
     Key("contact", "tread_lag", "s", "τ: time constant with which the tread follows a "
         "prescribed rim speed (slip model, speed inputs)", "`skidsteer logs fit`", "0"),
+    Key("contact", "dig_length", "m", "L: slip travel over which a side digs in on soft "
+        "ground (slip model; raises its lateral friction)", "`skidsteer logs crossval`", "0"),
     Key("motor", "battery_voltage", "V", "V: largest voltage on a motor", "battery (less the "
         "driver's drop; `skidsteer calibrate` fits an effective value)"),
     Key("motor", "torque_constant", "N*m/A", "Kt (= back-EMF constant, V*s/rad)",
@@ -469,7 +476,7 @@ def to_dict(vehicle: Vehicle) -> dict[str, Any]:
     if "contact" in out:
         out["contact"] = {k: v for k, v in out["contact"].items()
                           if not (isinstance(v, float) and math.isnan(v))
-                          and not (k == "tread_lag" and v == 0.0)}
+                          and not (k in ("tread_lag", "dig_length") and v == 0.0)}
     return out
 
 
@@ -535,6 +542,7 @@ def _contact_defaults(t: dict[str, Any], mu: Any, filled: list[str]) -> None:
         t["slip_velocity"] = 0.001
         filled.append("contact.slip_velocity = 0.001 m/s (default)")
     t.setdefault("tread_lag", 0.0)  # an optional term, off unless given
+    t.setdefault("dig_length", 0.0)  # likewise
     law = t.get("law")
     if law == "friction-circle" and "lateral_friction_coefficient" not in t and mu is not None:
         t["lateral_friction_coefficient"] = mu

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 
@@ -23,7 +24,14 @@ from ..vehicle import (
     dumps,
     load,
 )
-from .fit import DEFAULT_MAX_WINDOWS, crossval_terrains, fit_logs, predict, stderr_progress
+from .fit import (
+    DEFAULT_MAX_WINDOWS,
+    DIG_LENGTHS,
+    crossval_terrains,
+    fit_logs,
+    predict,
+    stderr_progress,
+)
 from .readers import FORMATS, read_log
 from .replay import DEFAULT_WINDOW
 
@@ -52,7 +60,7 @@ def cmd_fit(args) -> int:
     logs = _read(args.runs, args)
     start = _vehicle(args.vehicle)
     fit = fit_logs(start, logs, window=args.window, max_windows=args.max_windows,
-                   progress=stderr_progress)
+                   progress=stderr_progress, digs=args.dig_lengths)
     print(fit.report())
     lines = [f"# fitted by `skidsteer logs fit` on {', '.join(fit.runs)}"]
     for k, e in fit.parameters.items():
@@ -103,7 +111,8 @@ def cmd_predict(args) -> int:
 
 
 def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
-                  max_windows=DEFAULT_MAX_WINDOWS, progress=stderr_progress):
+                  max_windows=DEFAULT_MAX_WINDOWS, progress=stderr_progress,
+                  digs=DIG_LENGTHS):
     """Cross-validate each directory (one terrain's runs) and return the results; one tread
     lag for the robot, fitted in each fold on every training run of every directory
     (:func:`~skidsteer.logs.fit.crossval_terrains`)."""
@@ -118,7 +127,7 @@ def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
             raise ParameterError(f"crossval: no runs in {str(p)!r}")
         terrains.append([read_log(f, fmt, mapping) for f in files])
     return crossval_terrains(vehicle, terrains, window=window, max_windows=max_windows,
-                             progress=progress)
+                             progress=progress, digs=digs)
 
 
 def format_table(results) -> str:
@@ -148,7 +157,7 @@ def format_table(results) -> str:
 def cmd_crossval(args) -> int:
     check_output(args.output, "--output")
     results = crossval_dirs(_vehicle(args.vehicle), args.dirs, args.format, args.map,
-                            args.window, args.max_windows)
+                            args.window, args.max_windows, digs=args.dig_lengths)
     print(format_table(results))
     if args.output:
         atomic_write_text(args.output, json.dumps({"terrains": [cv.to_dict() for cv in results]},
@@ -235,6 +244,12 @@ def add_cli(subparsers) -> None:
                                "cross-validate (BorealTC, CSV, ROS bags)")
     sub = lp.add_subparsers(dest="logs_command", required=True)
 
+    def dig_option(p):
+        p.add_argument("--dig-lengths", type=dig_lengths, default=DIG_LENGTHS,
+                       metavar="L,L,...",
+                       help="dig lengths (m) to choose among, 0 for no dig-in (default "
+                       f"{','.join(f'{d:g}' for d in DIG_LENGTHS)}; '0': none, 5 times faster)")
+
     def common(p):
         p.add_argument("--format", choices=FORMATS,
                        help="log format (default: borealtc for pro_*.csv, csv for other "
@@ -249,6 +264,7 @@ def add_cli(subparsers) -> None:
     f.add_argument("--vehicle", help=f"starting vehicle (default: the {PRESET} preset)")
     f.add_argument("--max-windows", type=int, default=DEFAULT_MAX_WINDOWS,
                    help=f"windows per run (default {DEFAULT_MAX_WINDOWS})")
+    dig_option(f)
     common(f)
     f.set_defaults(func=cmd_fit)
 
@@ -270,8 +286,21 @@ def add_cli(subparsers) -> None:
                    help=f"windows per run (default {DEFAULT_MAX_WINDOWS})")
     c.add_argument("-o", "--output", help="the results as JSON to write")
     c.add_argument("--json", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
+    dig_option(c)
     common(c)
     c.set_defaults(func=cmd_crossval)
+
+
+def dig_lengths(text: str) -> tuple[float, ...]:
+    """``--dig-lengths``: comma-separated non-negative metres."""
+    try:
+        out = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        out = ()
+    if not out or any(not (math.isfinite(d) and d >= 0) for d in out):
+        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated non-negative lengths in "
+                                         "m, e.g. 0,0.5,1")
+    return out
 
 
 __all__ = ["add_cli", "crossval_dirs", "format_table", "plot_predictions"]

@@ -73,6 +73,15 @@ Coulomb law alone: choosing among it and the shear-displacement law at K = 0.005
 0.04 m lowered the training error but raised the held-out error on BorealTC (ICE 0.96 -> 1.03
 of the constant-χ baseline's, ASPHALT 1.00 -> 1.02; docs/logs.md, ``benchmarks/logs_laws.py``)."""
 
+DIG_LENGTHS: tuple[float, ...] = (0.0, 0.25, 0.5, 1.0, 2.0)
+"""m: dig lengths L (``[contact] dig_length``, :func:`skidsteer.contact.dig_rate`; 0: no
+dig-in) among which each fit chooses, with the contact law, by the training yaw-rate error
+(:func:`fit_laws`): soft ground that digs in under a spinning wheel (snow) and ground that
+does not (ice, floors) are told apart by the logs. A factor-2 grid around the 0.5 m that a
+kinematic surrogate chose on snow (``benchmarks/logs_dig_in.py``; that study saw every run,
+so the grid is not blind to the held-out runs, though every choice within it is made per
+fold on the training runs only)."""
+
 POLISH_STEPS = 2
 """Gauss–Newton steps on µy/µx from true simulations when a fit is polished."""
 
@@ -143,33 +152,43 @@ def _with(vehicle: Vehicle, rho: float, mu_x: float | None = None,
     return vehicle.with_changes(**ch)
 
 
-def law_vehicle(vehicle: Vehicle, law: str, shear_modulus: float | None) -> Vehicle:
-    """``vehicle`` with contact ``law`` (and ``K``, m, for the shear-displacement law)."""
-    ch: dict = {"contact.law": law}
+def law_vehicle(vehicle: Vehicle, law: str, shear_modulus: float | None,
+                dig_length: float = 0.0) -> Vehicle:
+    """``vehicle`` with contact ``law`` (and ``K``, m, for the shear-displacement law) and
+    the dig length ``L`` (m, 0: none)."""
+    ch: dict = {"contact.law": law, "contact.dig_length": float(dig_length)}
     if shear_modulus is not None:
         ch["contact.shear_modulus"] = float(shear_modulus)
     return vehicle.with_changes(**ch)
 
 
-def law_label(law: str, shear_modulus: float | None) -> str:
-    return law if shear_modulus is None else f"{law} K={shear_modulus:g} m"
+def law_label(law: str, shear_modulus: float | None, dig_length: float = 0.0) -> str:
+    label = law if shear_modulus is None else f"{law} K={shear_modulus:g} m"
+    return label if not dig_length else f"{label}, dig-in L={dig_length:g} m"
 
 
 def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
                   laws: tuple[tuple[str, float | None], ...] = LAWS,
                   window: float = DEFAULT_WINDOW, max_windows: int | None = DEFAULT_MAX_WINDOWS,
                   progress: Callable[[str], None] | None = None,
-                  lags: tuple[float, ...] | None = LAG_GRID) -> dict[tuple, Samples]:
-    """:func:`simulate_grid` for every contact law of ``laws``."""
+                  lags: tuple[float, ...] | None = LAG_GRID,
+                  digs: tuple[float, ...] = DIG_LENGTHS) -> dict[tuple, Samples]:
+    """:func:`simulate_grid` for every contact law of ``laws`` at every dig length of
+    ``digs`` (m); keys ``(law, K, L)``, the first one's L the first of ``digs``."""
     vehicle = _base(vehicle)
     if not laws:
         raise ParameterError("laws: at least one (law, shear_modulus) pair is needed")
+    if not digs or any(not (math.isfinite(d) and d >= 0) for d in digs):
+        raise ParameterError(f"digs = {digs!r}: at least one dig length, each a "
+                             "non-negative number of metres (0: no dig-in)")
     out = {}
     for law, k in laws:
-        if progress:
-            progress(f"  contact law {law_label(law, k)}")
-        out[(law, k)] = simulate_grid(law_vehicle(vehicle, law, k), logs, window=window,
-                                      max_windows=max_windows, progress=progress, lags=lags)
+        for dig in digs:
+            if progress:
+                progress(f"  contact law {law_label(law, k, dig)}")
+            out[(law, k, float(dig))] = simulate_grid(
+                law_vehicle(vehicle, law, k, dig), logs, window=window,
+                max_windows=max_windows, progress=progress, lags=lags)
     return out
 
 
@@ -187,6 +206,7 @@ def fit_laws(vehicle: Vehicle, grids: dict[tuple, Samples], train: np.ndarray | 
                        polish=True, lag=lag) if polish else fits[best])
     fit.law = law_label(*best)
     fit.shear_modulus = best[1]
+    fit.parameters["dig_length"] = Estimate(best[2], math.nan, "m", len(grids) > 1)
     fit.law_rmse = {law_label(*key): f.rmse["model"] for key, f in fits.items()}
     return fit
 
@@ -494,11 +514,12 @@ def fit_steering_efficiency_ticks(dd: np.ndarray, wz: np.ndarray) -> tuple[float
 def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
              max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
              laws: tuple[tuple[str, float | None], ...] = LAWS,
-             progress: Callable[[str], None] | None = None) -> TerrainFit:
-    """Fit ``vehicle`` to ``logs`` (one terrain), choosing the contact law among ``laws``.
-    See the module docstring."""
+             progress: Callable[[str], None] | None = None,
+             digs: tuple[float, ...] = DIG_LENGTHS) -> TerrainFit:
+    """Fit ``vehicle`` to ``logs`` (one terrain), choosing the contact law among ``laws``
+    and the dig length among ``digs``. See the module docstring."""
     grids = simulate_laws(vehicle, logs, laws=laws, window=window, max_windows=max_windows,
-                          progress=progress)
+                          progress=progress, digs=digs)
     return fit_laws(vehicle, grids, names=[log.name for log in logs], polish=polish)
 
 
@@ -620,14 +641,15 @@ def crossval(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_
              max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
              laws: tuple[tuple[str, float | None], ...] = LAWS,
              progress: Callable[[str], None] | None = None,
-             lags: tuple[float, ...] | None = LAG_GRID) -> CrossValidation:
+             lags: tuple[float, ...] | None = LAG_GRID,
+             digs: tuple[float, ...] = DIG_LENGTHS) -> CrossValidation:
     """Leave one run out: fit on the others (stage 1 from the shared grid simulations, then
     ``polish``'s Gauss–Newton step from a true simulation of the training windows), predict
     the held-out run with a fresh simulation of the fitted vehicle. The tread lag is fitted
     per fold on the terrain's own runs (:func:`crossval_terrains` shares it)."""
     return crossval_terrains(vehicle, [logs], window=window, max_windows=max_windows,
                              polish=polish, laws=laws, progress=progress, lags=lags,
-                             share_lag=False)[0]
+                             share_lag=False, digs=digs)[0]
 
 
 def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
@@ -636,7 +658,8 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
                       laws: tuple[tuple[str, float | None], ...] = LAWS,
                       progress: Callable[[str], None] | None = None,
                       lags: tuple[float, ...] | None = LAG_GRID,
-                      share_lag: bool = True) -> list[CrossValidation]:
+                      share_lag: bool = True,
+                      digs: tuple[float, ...] = DIG_LENGTHS) -> list[CrossValidation]:
     """:func:`crossval` of each terrain's runs, with one tread lag τ for the robot.
 
     The lag is the drivetrain's and the tyres' (:func:`skidsteer.contact.tread_relaxation`),
@@ -651,9 +674,11 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
     grids = []
     for logs in terrains:
         say(f"{logs[0].terrain or '?'}: {len(logs)} runs, simulating the (τ, µy/µx) grid of "
-            f"{len(laws)} contact law(s) (backend {default_backend()})")
+            f"{len(laws)} contact law(s) × {len(digs)} dig length(s) (backend "
+            f"{default_backend()})")
         grids.append(simulate_laws(vehicle, logs, laws=laws, window=window,
-                                   max_windows=max_windows, progress=progress, lags=lags))
+                                   max_windows=max_windows, progress=progress, lags=lags,
+                                   digs=digs))
     shared = share_lag and lags is not None and len(lags) > 1
     whole = [lag_profile(next(iter(g.values())), range(len(logs)))
              for g, logs in zip(grids, terrains)] if shared else []
@@ -689,7 +714,7 @@ def stderr_progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-__all__ = ["DEFAULT_MAX_WINDOWS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
+__all__ = ["DEFAULT_MAX_WINDOWS", "DIG_LENGTHS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
            "Prediction", "Samples", "TerrainFit", "crossval", "crossval_terrains", "fit_laws", "fit_logs",
            "fit_samples", "law_label", "law_vehicle", "predict", "simulate_grid",
            "simulate_laws", "stderr_progress"]

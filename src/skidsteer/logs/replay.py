@@ -3,7 +3,8 @@
 **Windows.** A run is cut into consecutive windows of ``length`` seconds; each is one call
 of :func:`skidsteer.simulate` (model ``"slip"``), started from the state the log gives at the
 window's first tick: forward speed the mean of the two rim speeds, yaw rate the gyro's,
-no side slip. Short windows keep an open-loop model from drifting away on a long run and
+no side slip, and, for a vehicle with a dig-in (``[contact] dig_length``), the dig-in that
+the run's log up to that tick gives (:func:`dig_history`). Short windows keep an open-loop model from drifting away on a long run and
 bound the cost; the first tick of each window is the initial condition and is not scored.
 
 **Timing (no look-ahead).** The log value at ``t_k`` describes the interval
@@ -35,10 +36,11 @@ speeds as well.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..contact import DIG_MIN_SPEED
 from ..drive import PrescribedSpeed, SampledTorque
 from ..scenarios import InitialState
 from ..simulate import simulate
@@ -109,7 +111,37 @@ def windows(log: DriveLog, length: float = DEFAULT_WINDOW,
     if max_windows is not None and len(starts) > max_windows:
         pick = np.unique(np.round(np.linspace(0, len(starts) - 1, max_windows)).astype(int))
         starts = [starts[i] for i in pick]
-    return [log.slice(s, s + n_tick) for s in starts]
+    # each window keeps the run's log up to its first tick (meta "history", the past only)
+    return [replace(log.slice(s, s + n_tick), meta={**log.meta, "history": log.slice(0, s + 1)})
+            for s in starts]
+
+
+def dig_history(vehicle: Vehicle, log: DriveLog) -> tuple[float, float]:
+    """The sides' dig-in at ``log``'s last tick, from its logged signals (the past only).
+
+    :func:`skidsteer.contact.dig_rate` on each interval ``(t_{k−1}, t_k]`` with the logged
+    values held: the side's ground speed ``g = v̄ ∓ ψ̇ t/2`` from the mean rim speed ``v̄``
+    (the replay's initial forward speed) and the gyro's ``ψ̇``, its slip ``σ = g − u``; the
+    equation is linear in ``z`` with constant coefficients there, so each interval is
+    integrated exactly. Starts on fresh ground (``z = 0``) at the log's first tick; ``(0, 0)``
+    for a vehicle without a dig-in or a log without a gyro."""
+    length = vehicle.contact.dig_length if vehicle.contact is not None else 0.0
+    if length == 0.0 or not log.has("wz") or len(log) < 2:
+        return 0.0, 0.0
+    ht = vehicle.geometry.track / 2
+    vbar = 0.5 * (log.wheel_left + log.wheel_right)
+    dts = np.diff(log.t)
+    out = []
+    for u, sign in ((log.wheel_left, -1.0), (log.wheel_right, 1.0)):
+        g = (vbar + sign * ht * log.wz)[1:]
+        a = np.abs(g - u[1:])
+        s = a + np.abs(g) + DIG_MIN_SPEED
+        z = 0.0
+        for ak, sk, dk in zip(a, s, dts):
+            zinf = ak / sk
+            z = zinf + (z - zinf) * np.exp(-sk * dk / length)
+        out.append(float(z))
+    return out[0], out[1]
 
 
 def _interval_means(values: np.ndarray, m: int) -> np.ndarray:
@@ -131,9 +163,11 @@ def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed",
     # fractions add without round-off); the shift is below 0.1 ms per tick.
     dt = round(float(dts.mean()) * CLOCK_QUANTUM) / CLOCK_QUANTUM
     edges = dt * np.arange(m + 1)
+    zl, zr = dig_history(vehicle, w.meta.get("history", w.slice(0, 1)))
     init = InitialState(vx=float(0.5 * (w.wheel_left[0] + w.wheel_right[0])),
                         yaw_rate=float(w.wz[0]) if w.has("wz") else 0.0,
-                        rim_left=float(w.wheel_left[0]), rim_right=float(w.wheel_right[0]))
+                        rim_left=float(w.wheel_left[0]), rim_right=float(w.wheel_right[0]),
+                        dig_left=zl, dig_right=zr)
     if drive == "speed":
         inputs = PrescribedSpeed(tuple(edges[:-1]), tuple(map(float, w.wheel_left[1:])),
                                  tuple(map(float, w.wheel_right[1:])))
@@ -153,7 +187,7 @@ def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed",
     # terrain the sliding body is stiff inside the smoothing band: allow for it
     backend = backend or default_backend()
     method = None
-    if drive == "speed" and vehicle.contact.tread_lag > 0:
+    if drive == "speed" and (vehicle.contact.tread_lag > 0 or vehicle.contact.dig_length > 0):
         # lagging treads are never exactly equal, so near straight driving the contacts
         # slide inside the smoothing band, whose law is stiff: a stiff method
         method = "ROS" if backend == "compiled" else "LSODA"
@@ -210,4 +244,4 @@ def rmse(a, b) -> float:
 
 
 __all__ = ["DEFAULT_WINDOW", "SUBSTEPS", "Replay", "autocorrelation_inflation", "default_backend",
-           "differential_drive", "replay_window", "rmse", "windows"]
+           "differential_drive", "dig_history", "replay_window", "rmse", "windows"]

@@ -92,7 +92,8 @@ def initial_state(initial, terrain, vehicle) -> np.ndarray:
 def rhs(y, cmd_left, cmd_right, mode, p):
     """``(ẏ, outputs)``: kinematics on the plane plus :func:`skidsteer.contact.dynamics`."""
     psi, vx, vy, wz = y[2], y[3], y[4], y[5]
-    acc, out = dynamics(psi, vx, vy, wz, 0.0, 0.0, y[6], y[7], cmd_left, cmd_right, mode, p)
+    acc, out = dynamics(psi, vx, vy, wz, 0.0, 0.0, y[6], y[7], 0.0, 0.0, cmd_left, cmd_right,
+                        mode, p)
     c, s = math.cos(psi), math.sin(psi)
     return (vx * c - vy * s, vx * s + vy * c, wz, acc[0], acc[1], acc[2], acc[5], acc[6]), out
 

@@ -14,6 +14,8 @@ State (REP-103, plane frame of :mod:`skidsteer.terrain`)::
 
     x, y [m]  yaw [rad]  vx, vy [m/s]  wz [rad/s]  omega_left, omega_right [rad/s]
     int_left, int_right [m]   (integrals of the PI controller's rim-speed errors)
+    dig_left, dig_right [1]   (each side's dig-in, :func:`skidsteer.contact.dig_rate`; they
+                               stay 0 unless ``[contact] dig_length`` is set)
 
 Equations: :func:`skidsteer.contact.dynamics` with ``j = J/r²``, rim speed ``u = ω r``.
 With held or prescribed wheels, ``ω`` follows the command and ``tau_left``/``tau_right``
@@ -34,8 +36,8 @@ from .options import ModelOptions
 
 name = "slip"
 state_names = ("x", "y", "yaw", "vx", "vy", "wz", "omega_left", "omega_right", "int_left",
-               "int_right")
-state_units = ("m", "m", "rad", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m", "m")
+               "int_right", "dig_left", "dig_right")
+state_units = ("m", "m", "rad", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m", "m", "1", "1")
 output_names = contact.OUTPUT_NAMES
 modes = ("torque", "hold", "speed", "pid")
 method = "LSODA"
@@ -70,7 +72,7 @@ def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None) -> Co
         current_limit=mo.current_limit, motors_per_side=float(mo.motors_per_side),
         gear_efficiency=mo.gear_efficiency, friction_torque=mo.friction_torque,
         speed_kp=mo.speed_kp, speed_ki=mo.speed_ki, n_iter=int(o.load_iterations),
-        tread_lag=c.tread_lag)
+        tread_lag=c.tread_lag, dig_length=c.dig_length)
 
 
 def check_mode(vehicle: Vehicle, mode: str) -> None:
@@ -87,22 +89,23 @@ def method_for(mode: str) -> str:
 
 def initial_state(initial, terrain, vehicle) -> np.ndarray:
     """Wheels start at the given rim speeds, else rolling without slip at the initial
-    velocity."""
+    velocity; the dig-in at ``initial.dig_left``/``dig_right`` (0: fresh ground)."""
     ht, r = vehicle.geometry.track / 2, vehicle.geometry.wheel_radius
     ul = initial.vx - initial.yaw_rate * ht if initial.rim_left is None else initial.rim_left
     ur = initial.vx + initial.yaw_rate * ht if initial.rim_right is None else initial.rim_right
     return np.array([initial.x, initial.y, initial.heading, initial.vx, initial.vy,
-                     initial.yaw_rate, ul / r, ur / r, 0.0, 0.0])
+                     initial.yaw_rate, ul / r, ur / r, 0.0, 0.0, initial.dig_left,
+                     initial.dig_right])
 
 
 def rhs(y, cmd_left, cmd_right, mode, p):
     """``(ẏ, outputs)``: kinematics on the plane plus :func:`skidsteer.contact.dynamics`."""
     psi, vx, vy, wz, r = y[2], y[3], y[4], y[5], p.r
-    acc, out = dynamics(psi, vx, vy, wz, y[6] * r, y[7] * r, y[8], y[9], cmd_left, cmd_right,
-                        mode, p)
+    acc, out = dynamics(psi, vx, vy, wz, y[6] * r, y[7] * r, y[8], y[9], y[10], y[11],
+                        cmd_left, cmd_right, mode, p)
     c, s = math.cos(psi), math.sin(psi)
     return (vx * c - vy * s, vx * s + vy * c, wz, acc[0], acc[1], acc[2], acc[3] / r,
-            acc[4] / r, acc[5], acc[6]), out
+            acc[4] / r, acc[5], acc[6], acc[7], acc[8]), out
 
 
 liftoff = contact_liftoff
