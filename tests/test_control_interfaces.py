@@ -62,7 +62,7 @@ def test_linearize_slip_model_against_a_directional_difference():
     from skidsteer.models import slip
     from skidsteer.terrain import FLAT
 
-    x = np.array([0.0, 0.0, 0.3, 0.4, 0.01, 0.5, 3.5, 4.2, 0.01, 0.02])  # sliding turn
+    x = np.array([0.0, 0.0, 0.3, 0.4, 0.01, 0.5, 3.5, 4.2, 0.01, 0.02, 0.0, 0.0])  # sliding turn
     u = np.array([0.3, 0.5])
     a, b = linearize(V, x, u, model="slip")
     p = slip.params(V, FLAT)
@@ -71,7 +71,7 @@ def test_linearize_slip_model_against_a_directional_difference():
         return np.array(slip.rhs(list(xv), uv[0], uv[1], MODE_CODES["pid"], p)[0])
 
     rng = np.random.default_rng(1)
-    dx, du = rng.standard_normal(10) * 1e-6, rng.standard_normal(2) * 1e-6
+    dx, du = rng.standard_normal(len(x)) * 1e-6, rng.standard_normal(2) * 1e-6
     dx[:2] = 0.0  # position does not enter the rhs
     pred = a @ dx + b @ du
     got = f(x + dx, u + du) - f(x - dx, u - du)

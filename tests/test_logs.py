@@ -380,6 +380,7 @@ def _synthetic_log(truth, rng):
     times = dt * np.arange(n)
     sub = 4
     lag = truth.contact.tread_lag > 0  # lagged treads want a stiff method (logs.replay)
+    lag = lag or truth.contact.dig_length > 0  # so does a dig-in (contact.dig_rate)
     tr = ss.simulate(truth, inputs=ss.PrescribedSpeed(tuple(times), tuple(vl), tuple(vr)),
                      duration=float(n * dt), model="slip", output_dt=dt / sub,
                      initial=ss.InitialState(vx=0.3, rim_left=0.3, rim_right=0.3),
@@ -402,15 +403,22 @@ def _synthetic_log(truth, rng):
         name="synthetic", terrain="synthetic")
 
 
+def _known(tau, dig=0.0):
+    return husky().with_changes(**{"tyre.friction_coefficient": 0.3,
+                                   "contact.lateral_friction_coefficient": 0.21,
+                                   "tyre.rolling_resistance": 0.1, "contact.tread_lag": tau,
+                                   "contact.dig_length": dig})
+
+
 @pytest.mark.parametrize("tau", [0.0, 0.2])
 def test_round_trip_fit_recovers_known_parameters_within_their_intervals(tau):
-    """The fit of logs simulated from a known vehicle, without and with a tread lag τ (s)."""
+    """The fit of logs simulated from a known vehicle, without and with a tread lag τ (s);
+    offered a dig-in of 0.5 m, the fit must leave it out (the truth has none)."""
     start = husky()  # anisotropic Coulomb, µx = µy = 0.5, f_r = 0.05, τ = 0: all wrong
-    truth = start.with_changes(**{"tyre.friction_coefficient": 0.3,
-                                  "contact.lateral_friction_coefficient": 0.21,
-                                  "tyre.rolling_resistance": 0.1, "contact.tread_lag": tau})
+    truth = _known(tau)
     log = _synthetic_log(truth, np.random.default_rng(1))
-    fit = fit_logs(start, [log], window=6.0, max_windows=2)
+    fit = fit_logs(start, [log], window=6.0, max_windows=2, digs=(0.0, 0.5))
+    assert fit.parameters["dig_length"].value == 0.0
     e = fit.parameters["tread_lag"]
     # τ within 0.02 s (a tenth of 0.2 s; at τ = 0 the same bound, so a lag fitted where there
     # is none fails). Not its 95 % interval: on this seed τ comes out 4 % low (0.192 s,
@@ -429,6 +437,19 @@ def test_round_trip_fit_recovers_known_parameters_within_their_intervals(tau):
         assert (hi - lo) / 2 < 0.25 * true, (k, e)
 
 
+def test_round_trip_fit_finds_a_known_dig_in():
+    """Logs simulated from a vehicle that digs in (L = 0.5 m, τ = 0.2 s; the synthetic run
+    spins in place for 2 s): offered no dig-in or 0.5 m, the fit picks 0.5 m, and µy/µx comes
+    back within 2 % of the truth, twice the bias of about 1 % that the wheel-speed
+    quantisation gives it (docs/logs.md, section 3), which its interval does not cover (on
+    this seed 0.692 ± 0.003 for 0.7)."""
+    log = _synthetic_log(_known(0.2, 0.5), np.random.default_rng(1))
+    fit = fit_logs(husky(), [log], window=6.0, max_windows=2, digs=(0.0, 0.5))
+    assert fit.parameters["dig_length"].value == 0.5
+    assert fit.parameters["lateral_ratio"].value == pytest.approx(0.7, rel=0.02)
+    assert fit.parameters["tread_lag"].value == pytest.approx(0.2, abs=0.02)
+
+
 # ------------------------------------------------------------------------------------------
 # CLI
 
@@ -436,7 +457,9 @@ def test_round_trip_fit_recovers_known_parameters_within_their_intervals(tau):
 def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
     runs = [str(DATA / "ICE" / f"pro_{n}.csv") for n in ("04", "06")]
     out = tmp_path / "ice.toml"
-    assert main(["logs", "fit", *runs, "-o", str(out), "--max-windows", "1"]) == 0
+    # two dig lengths, not the five of the default: the option's path at 2/5 of the time
+    assert main(["logs", "fit", *runs, "-o", str(out), "--max-windows", "1",
+                 "--dig-lengths", "0,0.5"]) == 0
     v = ss.load(out)
     assert v.tyre.friction_coefficient != husky().tyre.friction_coefficient
     assert (tmp_path / "ice.fit.json").is_file()
@@ -448,7 +471,7 @@ def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
     assert "current_rmse" in row and (tmp_path / "p.png").stat().st_size > 0
     cj = tmp_path / "cv.json"
     assert main(["logs", "crossval", str(DATA / "ICE"), "--max-windows", "1",
-                 "-o", str(cj)]) == 0
+                 "--dig-lengths", "0,0.5", "-o", str(cj)]) == 0
     t = json.loads(cj.read_text())["terrains"][0]
     assert len(t["folds"]) == 3 and "constant_icr" in t["pooled"]
     assert "| ICE |" in capsys.readouterr().out

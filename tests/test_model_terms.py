@@ -151,7 +151,7 @@ def state(model, v, heading, vx, vy, wz, rims=(0.0, 0.0), integrals=(0.0, 0.0)):
     r = v.geometry.wheel_radius
     if model is coulomb:
         return [0.0, 0.0, heading, vx, vy, wz, *integrals]
-    return [0.0, 0.0, heading, vx, vy, wz, rims[0] / r, rims[1] / r, *integrals]
+    return [0.0, 0.0, heading, vx, vy, wz, rims[0] / r, rims[1] / r, *integrals, 0.0, 0.0]
 
 
 # ---- held wheels: sliding contacts, the EOM, the contact velocities, yaw --------------------

@@ -30,7 +30,7 @@ def lagged(v, tau):
 
 def state(v, vx, vy, wz, ul, ur):
     r = v.geometry.wheel_radius
-    return np.array([0.0, 0.0, 0.0, vx, vy, wz, ul / r, ur / r, 0.0, 0.0])
+    return np.array([0.0, 0.0, 0.0, vx, vy, wz, ul / r, ur / r, 0.0, 0.0, 0.0, 0.0])
 
 
 @pytest.mark.parametrize("body,rims,cmds", [
