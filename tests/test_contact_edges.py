@@ -182,7 +182,7 @@ def test_slip_parked_stick_decays_the_wheels_against_their_inertia(p3at, tl, tr,
     assert (o["tau_left"], o["tau_right"]) == pytest.approx((tl, tr), rel=REL)
     assert dy[6] * r == pytest.approx(-k * ul, rel=REL)
     assert dy[7] * r == pytest.approx(-k * ur, rel=REL)
-    assert tuple(dy[8:]) == (0.0, 0.0)
+    assert tuple(dy[8:]) == (0.0,) * 4  # PI integrals and dig-in at rest
 
 
 # ---- the drive inside the model: the motor's band, the PI law's gains, the envelope ---------
@@ -463,7 +463,7 @@ def test_slip_stick_without_rolling_resistance_spins_the_wheels_up_with_the_body
     assert_stuck_rhs(dy, o, (dvx, dvy, dwz), n, fx, fy)
     assert dy[6] * r == pytest.approx(dul, rel=REL, abs=ABS_A)
     assert dy[7] * r == pytest.approx(dur, rel=REL, abs=ABS_A)
-    assert tuple(dy[8:]) == (0.0, 0.0)
+    assert tuple(dy[8:]) == (0.0,) * 4  # PI integrals and dig-in at rest
 
 
 @pytest.mark.parametrize("heading", [0.0, math.pi])

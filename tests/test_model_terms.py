@@ -203,7 +203,7 @@ def test_held_wheels_slide_at_the_coulomb_force_of_each_contact(p3at, name, plan
     assert o["slip_right"] == pytest.approx(vel[0] + vel[2] * ht, rel=1e-15)
     assert math.isnan(o["current_left"]) and math.isnan(o["current_right"])  # no motor runs
     # held: the rims do not accelerate and no PI integral runs
-    assert tuple(dy[6:]) == ((0.0,) * 4 if model is slip else (0.0, 0.0))
+    assert tuple(dy[6:]) == ((0.0,) * 6 if model is slip else (0.0, 0.0))  # rims, PI, dig-in
 
 
 @pytest.mark.parametrize("name", VARIANTS)
@@ -870,7 +870,7 @@ def test_prescribed_stick_with_a_small_yaw_rate_decays_every_slip(p3at, name, mo
     assert o["slip_right"] == pytest.approx(vx + wz * ht - rim, rel=REL, abs=1e-15)
     assert math.isnan(o["current_left"]) and math.isnan(o["current_right"])
     assert o["min_load_ratio"] == pytest.approx(n.min() / (m * G), rel=REL)
-    assert tuple(dy[6:]) == ((0.0,) * 4 if model is slip else (0.0, 0.0))
+    assert tuple(dy[6:]) == ((0.0,) * 6 if model is slip else (0.0, 0.0))  # rims, PI, dig-in
 
 
 @pytest.mark.parametrize("tl,tr,rel_vy,rel_wz", [
@@ -1004,7 +1004,7 @@ def test_params_carry_the_vehicle_terrain_and_options(p3at, model):
 
 def test_start_states_methods_modes_and_liftoff(p3at):
     """Coulomb starts with empty PI integrals; slip's wheels start rolling without slip,
-    ``ω = (vx ∓ wz t/2)/r``; slip integrates torque and PI runs with LSODA (stiff creep),
+    ``ω = (vx ∓ wz t/2)/r``, its dig-in on fresh ground unless given; slip integrates torque and PI runs with LSODA (stiff creep),
     held and prescribed ones with RK45; coulomb always RK45; only the PI mode needs the
     motor's gains on coulomb; lift-off is the last output."""
     init = ss.InitialState(x=1.0, y=-2.0, heading=0.3, vx=0.5, vy=0.1, yaw_rate=0.8)
@@ -1013,7 +1013,9 @@ def test_start_states_methods_modes_and_liftoff(p3at):
     ht, r = p3at.geometry.track / 2, p3at.geometry.wheel_radius
     np.testing.assert_allclose(slip.initial_state(init, ss.FLAT, p3at),
                                [1.0, -2.0, 0.3, 0.5, 0.1, 0.8, (0.5 - 0.8 * ht) / r,
-                                (0.5 + 0.8 * ht) / r, 0.0, 0.0], rtol=1e-15)
+                                (0.5 + 0.8 * ht) / r, 0.0, 0.0, 0.0, 0.0], rtol=1e-15)
+    dug = ss.InitialState(dig_left=0.2, dig_right=0.7)  # the dig-in starts where it is told
+    assert tuple(slip.initial_state(dug, ss.FLAT, p3at)[10:]) == (0.2, 0.7)
     assert [slip.method_for(m) for m in ("torque", "pid", "hold", "speed")] == [
         "LSODA", "LSODA", "RK45", "RK45"]
     assert {coulomb.method_for(m) for m in coulomb.modes} == {"RK45"}
