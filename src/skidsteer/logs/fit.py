@@ -10,7 +10,13 @@ What the logs determine (prescribed-speed replay, :mod:`skidsteer.logs.replay`):
   ``χ(ρ) (v_R − v_L)/t`` at every turn ratio: adding one speed to ``v_x`` and both rim speeds
   changes no slip (derivation in docs/logs.md, checked in tests/test_logs.py), so on
   prescribed-speed logs this model can differ from the constant-χ baseline only through
-  transients and the window's initial state;
+  transients and the window's initial state, unless the vehicle digs in;
+* the **dig-in** (``[contact] dig_length`` L, :func:`skidsteer.contact.dig_rate`): on soft
+  ground a side that slips digs in over a slip travel of about L and its lateral friction
+  rises, so a robot spinning in place turns less and less. It breaks the invariance above
+  (the sinkage follows the slip *ratio*, not the slip). L is chosen among
+  :data:`DIG_LENGTHS` (0: none) with the contact law, by the training yaw-rate error, each
+  candidate with its own (τ, ρ) grid;
 * the **motor currents** follow the side torques, which scale with ``µ_x`` at fixed ``ρ``
   (factor ``k = µ_x/µ_x0``), plus the rolling-resistance moment ``f_r N r`` (which also
   absorbs the drivetrain's no-load loss).
@@ -665,8 +671,9 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
     The lag is the drivetrain's and the tyres' (:func:`skidsteer.contact.tread_relaxation`),
     so with ``share_lag`` (and a lag grid) each fold's τ is fitted on every training run of
     every terrain: the held-out run's terrain without it, the other terrains whole
-    (:func:`shared_lag`, from the first contact law's grid), and the fold's µy/µx, µx and
-    f_r on its own terrain at that τ. Nothing of the held-out run enters its fit."""
+    (:func:`shared_lag`, from the first contact law's grid without a dig-in), and the fold's
+    contact law, dig length, µy/µx, µx and f_r on its own terrain at that τ. Nothing of the
+    held-out run enters its fit."""
     for logs in terrains:
         if len(logs) < 2:
             raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
