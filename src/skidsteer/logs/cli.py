@@ -66,7 +66,9 @@ def cmd_fit(args) -> int:
     for k, e in fit.parameters.items():
         lo, hi = e.ci95
         how = "measured" if e.determined else "kept from the start vehicle (not determined)"
-        lines.append(f"# {k} = {e.value:.5g}: {how}, 95% CI [{lo:.4g}, {hi:.4g}]")
+        ci = (f", 95% CI [{lo:.4g}, {hi:.4g}]" if math.isfinite(e.stderr)
+              else " (chosen or given: no interval)" if e.determined else "")
+        lines.append(f"# {k} = {e.value:.5g}: {how}{ci}")
     lines.append(f"# contact law {fit.law}: the smallest in-sample yaw-rate error of "
                  + ", ".join(f"{k} {v:.4f}" for k, v in fit.law_rmse.items()) + " rad/s")
     text = "\n".join(lines) + "\n" + dumps(fit.vehicle)
@@ -248,7 +250,7 @@ def add_cli(subparsers) -> None:
         p.add_argument("--dig-lengths", type=dig_lengths, default=DIG_LENGTHS,
                        metavar="L,L,...",
                        help="dig lengths (m) to choose among, 0 for no dig-in (default "
-                       f"{','.join(f'{d:g}' for d in DIG_LENGTHS)}; '0': none, 5 times faster)")
+                       f"{','.join(f'{d:g}' for d in DIG_LENGTHS)}; '0': none, 6 times faster)")
 
     def common(p):
         p.add_argument("--format", choices=FORMATS,

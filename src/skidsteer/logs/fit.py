@@ -79,14 +79,15 @@ Coulomb law alone: choosing among it and the shear-displacement law at K = 0.005
 0.04 m lowered the training error but raised the held-out error on BorealTC (ICE 0.96 -> 1.03
 of the constant-χ baseline's, ASPHALT 1.00 -> 1.02; docs/logs.md, ``benchmarks/logs_laws.py``)."""
 
-DIG_LENGTHS: tuple[float, ...] = (0.0, 0.25, 0.5, 1.0, 2.0)
+DIG_LENGTHS: tuple[float, ...] = (0.0, 0.125, 0.25, 0.5, 1.0, 2.0)
 """m: dig lengths L (``[contact] dig_length``, :func:`skidsteer.contact.dig_rate`; 0: no
 dig-in) among which each fit chooses, with the contact law, by the training yaw-rate error
 (:func:`fit_laws`): soft ground that digs in under a spinning wheel (snow) and ground that
-does not (ice, floors) are told apart by the logs. A factor-2 grid around the 0.5 m that a
-kinematic surrogate chose on snow (``benchmarks/logs_dig_in.py``; that study saw every run,
-so the grid is not blind to the held-out runs, though every choice within it is made per
-fold on the training runs only)."""
+does not (ice, sandy loam) are told apart by the logs. A factor-2 grid around the 0.5 m that
+a kinematic surrogate chose on snow (``benchmarks/logs_dig_in.py``; that study saw every
+run, so the grid is not blind to the held-out runs, though every choice within it is made
+per fold on the training runs only). 0.125 m was added when the snow folds' training runs
+chose the grid's shortest length then, 0.25 m, in 8 of 9 folds."""
 
 POLISH_STEPS = 2
 """Gauss–Newton steps on µy/µx from true simulations when a fit is polished."""
@@ -303,7 +304,9 @@ class TerrainFit:
         for k, e in list(self.parameters.items()) + [("constant_icr_chi", self.chi)]:
             lo, hi = e.ci95
             tag = "" if e.determined else "   (not determined: kept from the start vehicle)"
-            lines.append(f"  {k:30s} {e.value:8.4f}  95% CI [{lo:.4f}, {hi:.4f}] {e.unit}{tag}")
+            ci = (f"95% CI [{lo:.4f}, {hi:.4f}]" if math.isfinite(e.stderr)
+                  else "(chosen or given: no interval)")
+            lines.append(f"  {k:30s} {e.value:8.4f}  {ci} {e.unit}{tag}")
         lines.append("  in-sample yaw-rate RMSE (rad/s): " + ", ".join(
             f"{k} {v:.4f}" for k, v in self.rmse.items()))
         if self.law_rmse:
