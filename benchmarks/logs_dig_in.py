@@ -13,6 +13,12 @@ runs of the terrain only, as in ``skidsteer logs crossval``. Forms:
   :data:`DELAYS` (s; δ < 0 would use a later wheel reading, so only δ ≥ 0 are offered).
   The measurement-model check: if the encoder's reading described an earlier interval than
   the gyro's, a delay would gain;
+* ``midpoint``: ``χ d̄`` with ``d̄_k = d_{k−1}/8 + 3 d_k/4 + d_{k+1}/8``, the interval means
+  of the piecewise-linear speed through the interval midpoints (whose own interval means are
+  the logged ones). It uses the next reading, so it is a diagnostic of the input's shape, not
+  a predictor;
+* ``currents``: ``χ d + c Δi`` with ``Δi = |i_R| sgn u_R − |i_L| sgn u_L`` (A), the signed
+  current difference: whether the motor currents hold what the wheel speeds do not;
 * ``kappa``: ``(c₀ + c₁ κ) d`` with the turn ratio ``κ = ½|u_R − u_L| / (½|u_R + u_L| +
   ½|u_R − u_L|)`` (0 straight, 1 spinning in place): a *memoryless* slip sinkage, a χ that
   is a function of the present slip (Lyasko, "Slip sinkage effect in soil–vehicle
@@ -33,7 +39,9 @@ runs of the terrain only, as in ``skidsteer logs crossval``. Forms:
   :data:`DIG_LENGTHS` or left out ("off", the constant-χ baseline) by the training error.
   ``z`` runs from each run's start, on the logged rim speeds only (the past: no look-ahead,
   and nothing of the gyro), so a window that starts in the middle of a spin starts dug in.
-  ``L → 0`` gives ``χ₀ (1 − κ) d``, the memoryless form.
+  ``L → 0`` gives ``χ₀ (1 − κ) d``, the memoryless form. ``dig 0.5 m`` forces
+  ``L = 0.5 m`` on every terrain (a diagnostic: the value snow's folds chose, so it is not
+  a held-out result) to show what the state does where the ground does not give.
 
 Prints each form's held-out RMSE over the baseline's per terrain (below 1: better), the
 choices made per fold, and ``-o`` writes a plot of the snow runs that spin in place::
@@ -125,9 +133,9 @@ def main(argv=None) -> int:
     ap.add_argument("-o", "--plot", help="PNG of the snow runs that spin in place")
     args = ap.parse_args(argv)
     track = ss.load(PRESET).geometry.track
-    print("| terrain | χ RMSE (rad/s) | delay | κ, memoryless | dig-in | δ per fold (s) | "
-          "L per fold (m) | χ₀ (dig-in) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| terrain | χ RMSE (rad/s) | delay | midpoint | currents | κ, memoryless | dig-in | "
+          "dig 0.5 m | δ per fold (s) | L per fold (m) | χ₀ (dig-in) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     snow = None
     for folder in args.dirs:
         logs = [read_borealtc(f) for f in sorted(Path(folder).glob("pro_*.csv"))]
@@ -139,6 +147,13 @@ def main(argv=None) -> int:
         f_delay = {dl: [delayed(log.t, di, dl)[k, None] for log, di, k in zip(logs, d, ticks)]
                    for dl in DELAYS}
         sse_d, pick_d, _ = loro(f_delay, y, DELAYS)
+        f_mid = {"mid": [np.concatenate([[di[0]], di[:-2] / 8 + 0.75 * di[1:-1] + di[2:] / 8,
+                                         [di[-1]]])[k, None] for di, k in zip(d, ticks)]}
+        sse_m, _, _ = loro(f_mid, y, ["mid"])
+        di_ = [np.abs(log.current_right) * np.sign(log.wheel_right)
+               - np.abs(log.current_left) * np.sign(log.wheel_left) for log in logs]
+        f_cur = {"cur": [np.column_stack([di[k], c[k]]) for di, c, k in zip(d, di_, ticks)]}
+        sse_c, _, _ = loro(f_cur, y, ["cur"])
         f_kap = {"kappa": [np.column_stack([di[k], di[k] * turn_ratio(log.wheel_left,
                                                                       log.wheel_right)[k]])
                            for log, di, k in zip(logs, d, ticks)]}
@@ -150,11 +165,13 @@ def main(argv=None) -> int:
                       for L in DIG_LENGTHS})
         sse_g, pick_g, pred_g = loro(f_dig, y, ["chi", *DIG_LENGTHS])
         chi0 = [float(c[0]) for L, c in pred_g if L != "chi"]
-        ratio = [np.sqrt(s / sse0) for s in (sse_d, sse_k, sse_g)]
+        sse_f, _, _ = loro({0.5: f_dig[0.5]}, y, [0.5])
+        ratio = [np.sqrt(s / sse0) for s in (sse_d, sse_m, sse_c, sse_k, sse_g, sse_f)]
         n = sum(len(v) for v in y)
         terrain = logs[0].terrain
-        print(f"| {terrain} | {np.sqrt(sse0 / n):.4f} | {ratio[0]:.3f} | {ratio[1]:.3f} | "
-              f"{ratio[2]:.3f} | {', '.join(f'{p:g}' for p in pick_d)} | "
+        print(f"| {terrain} | {np.sqrt(sse0 / n):.4f} | {ratio[0]:.3f} | {ratio[1]:.4f} | "
+              f"{ratio[2]:.4f} | {ratio[3]:.3f} | {ratio[4]:.3f} | {ratio[5]:.3f} | "
+              f"{', '.join(f'{p:g}' for p in pick_d)} | "
               f"{', '.join('off' if p == 'chi' else f'{p:g}' for p in pick_g)} | "
               f"{', '.join(f'{c:.2f}' for c in chi0) or '–'} |", flush=True)
         if terrain == "SNOW":

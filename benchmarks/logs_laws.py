@@ -48,7 +48,8 @@ def main(argv=None) -> int:
         logs = [read_borealtc(f) for f in sorted(Path(d).glob("pro_*.csv"))]
         terrain = logs[0].terrain
         for name, laws in variants.items():
-            p = crossval(vehicle, logs, laws=laws).pooled()
+            # without the dig-in: the study of docs/logs.md was made before it
+            p = crossval(vehicle, logs, laws=laws, digs=(0.0,)).pooled()
             rows.setdefault(terrain, {})[name] = p
             print(f"{terrain} {name}: model {p['model']:.4f}, constant χ "
                   f"{p['constant_icr']:.4f} (ratio {p['ratio_to_constant_icr']:.3f})",

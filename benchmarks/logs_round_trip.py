@@ -45,8 +45,9 @@ def main(argv=None) -> int:
     vals = {k: [] for k in TRUTH}
     ses = {k: [] for k in TRUTH}
     for seed in range(args.seeds):
+        # the truth has no dig-in, and the table of docs/logs.md was made without one
         fit = fit_logs(start, [_synthetic_log(truth, np.random.default_rng(seed))],
-                       window=6.0, max_windows=2)
+                       window=6.0, max_windows=2, digs=(0.0,))
         for k, true in TRUTH.items():
             e = fit.parameters[k]
             lo, hi = e.ci95
@@ -67,7 +68,7 @@ def main(argv=None) -> int:
     exact = dataclasses.replace(log, wheel_left=np.concatenate([[LEVELS[0][0]], LEVELS[:, 0]]),
                                 wheel_right=np.concatenate([[LEVELS[0][1]], LEVELS[:, 1]]))
     for name, lg in (("quantised speeds, no noise", log), ("exact speeds, no noise", exact)):
-        fit = fit_logs(start, [lg], window=6.0, max_windows=2)
+        fit = fit_logs(start, [lg], window=6.0, max_windows=2, digs=(0.0,))
         print(f"{name}: " + ", ".join(f"{k} {fit.parameters[k].value:.4f}" for k in TRUTH))
     return 0
 
