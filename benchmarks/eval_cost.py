@@ -38,9 +38,14 @@ def main():
     p = m.params(v, terrain)
     loop = compiled.jit(_loop, {"derivative": compiled.kernels(m).derivative},
                         name="eval_cost_loop")
-    states = {"turn": (np.array([0, 0, 0.3, 0.4, 0.01, 0.5, 3.0, 4.5, 0, 0.0]), (3.0, 5.0)),
+    def state(*head):  # x, y, yaw, vx, vy, wz, omega_left, omega_right; the rest 0
+        y = np.zeros(len(m.state_names))
+        y[:len(head)] = head
+        return y
+
+    states = {"turn": (state(0, 0, 0.3, 0.4, 0.01, 0.5, 3.0, 4.5), (3.0, 5.0)),
               "spin, left rim in the band": (
-                  np.array([0, 0, 0.3, -0.4, -0.17, -1.4, 1e-4, -6.5, 0, 0.0]), (6.65, -7.25))}
+                  state(0, 0, 0.3, -0.4, -0.17, -1.4, 1e-4, -6.5), (6.65, -7.25))}
     for label, (y, cmd) in states.items():
         ctx = compiled.context(ss.ConstantTorque(*cmd), p)
         out = np.empty(len(y))

@@ -95,3 +95,18 @@ def test_a_switch_where_the_output_grid_rounds_past_it_runs_on_every_backend(p3a
         assert len(tr.t) == 201 and 0.7 in tr.t and np.diff(tr.t).min() > 0.005
         ends.append(tr.plane_xy[-1])
     assert np.ptp(np.array(ends), axis=0).max() < 1e-5
+
+
+def test_the_compiled_derivative_refuses_a_state_of_another_length(p3at):
+    """Compiled code checks no bounds: a state or output array of the wrong length (the slip
+    model's 10 states of before its dig-in) must be refused, not written past."""
+    from skidsteer import models
+    from skidsteer.backends import compiled
+
+    m = models.get("slip")
+    ctx = compiled.context(ss.ConstantTorque(1.0, 2.0), m.params(p3at, ss.FLAT))
+    d = compiled.kernels(m).derivative
+    n = len(m.state_names)
+    assert d(0.0, np.zeros(n), np.zeros(n), ctx)
+    assert not d(0.0, np.zeros(n - 2), np.zeros(n - 2), ctx)
+    assert not d(0.0, np.zeros(n), np.zeros(n - 2), ctx)

@@ -137,10 +137,14 @@ def command_at(t, times, left, right, linear):
 
 def derivative(t, y, out, ctx):
     """The integrators' ``deriv(t, y, out, ctx)``: ``ctx = (times, left, right, linear, mode,
-    p)``; writes the model's ``ẏ`` into ``out``, False where a component is not finite."""
+    p)``; writes the model's ``ẏ`` into ``out``, False where a component is not finite, or
+    where ``y`` or ``out`` is not the model's length (compiled code does not check bounds:
+    a wrong length would write past the array)."""
     times, left, right, linear, mode, p = ctx
     cl, cr = command_at(t, times, left, right, linear)
     xd = model_rhs(y, cl, cr, mode, p)[0]
+    if y.shape[0] != len(xd) or out.shape[0] != len(xd):
+        return False
     ok = True
     for i in range(len(xd)):
         out[i] = xd[i]
