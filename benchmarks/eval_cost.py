@@ -6,7 +6,7 @@ load), 5 s simulated, on a 7° plane:
 * ``derivative``: the compiled model derivative called in a compiled loop at two states (a
   turn, and a spin with the left rim inside the friction band), per call;
 * ``ROS run``: 20 random constant torque pairs in ±8 N·m through the compiled ROS34PW2 kernel
-  at rtol 1e-5, atol 1e-9 (the 10,000-run batch's setting), core time over all evaluations,
+  at rtol 1e-5, atol 1e-9 (about the 10,000-run batch's setting, 9e-6), core time over all evaluations,
   so the integrator's own work (Jacobian, factorisation, stages) is included.
 
 Usage::
