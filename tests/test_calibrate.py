@@ -124,12 +124,16 @@ def test_set_toml_values_keeps_comments(tmp_path):
         calibrate.set_toml_values(text, {"contact.shear_modulus": 1e-3})
 
 
-def test_straight_and_incline_predict_the_curve_within_ten_percent(p3at):
+def test_straight_and_incline_predict_the_curve_within_ten_percent(p3at, fast_backend):
     """Issue 4's claim: the motor from the straight and incline runs only (lateral coefficient
     left at the measured µ); the friction-circle law then predicts the curve's marker circle
-    (0.78 m measured) within 10 %, and says how uncertain that prediction is."""
+    (0.78 m measured) within 10 %, and says how uncertain that prediction is. On
+    ``fast_backend``: README's table comes from scipy, and the compiled backend is its model
+    within 1 mm on these runs (``test_fast.py``), which moves a fit's figures by far less than
+    the margins here (the anisotropic all-runs fit below, 2026-12-17: v₀, τ_s, µ_y and the
+    fit errors equal to five digits on both backends)."""
     (pred,) = predict.predictive(p3at, laws=("friction-circle",),
-                                 sets=(("straight", "incline"),), **FAST)
+                                 sets=(("straight", "incline"),), backend=fast_backend, **FAST)
     assert set(pred.fitted) == set(MOTOR)
     assert abs(pred.predicted_errors["curve"]) < 10.0
     assert pred.predicted_halfwidth["curve"] > 0
@@ -137,15 +141,17 @@ def test_straight_and_incline_predict_the_curve_within_ten_percent(p3at):
 
 
 @pytest.mark.parametrize("law", ["friction-circle", "anisotropic"])
-def test_all_three_runs_fit_inside_the_bounds(p3at, law):
+def test_all_three_runs_fit_inside_the_bounds(p3at, fast_backend, law):
     """The all-runs fit of the predictive table (friction circle: the motor's two parameters
     on three runs; anisotropic: and µ_y) from the uncalibrated start ends strictly inside
-    every bound, with a finite interval around each value."""
+    every bound, with a finite interval around each value (on ``fast_backend``, as the test
+    above)."""
     # a 3-point grid (28 starts screened): with 2 points per parameter the best-screened
     # starts of the anisotropic law lie in the basin where µ_y runs to its lower bound and the
     # robot spins in place; one local fit from the best of the 28 keeps the test short
     (pred,) = predict.predictive(p3at, laws=(law,), sets=(("straight", "curve", "incline"),),
-                                 starts_per_parameter=3, local_fits=1, xtol=1e-6)
+                                 starts_per_parameter=3, local_fits=1, xtol=1e-6,
+                                 backend=fast_backend)
     assert not pred.at_bound
     for name, value in pred.fitted.items():
         p = calibrate.PARAMETERS[name]
