@@ -14,6 +14,7 @@ requested wherever it turns. The compiled backend keeps these 90 s and 240 s run
 seconds.
 """
 
+import numpy as np
 import pytest
 
 from skidsteer.control.track import track
@@ -44,3 +45,15 @@ def test_caracciolo_tracks_the_lemniscate_on_the_slip_plant(slope_deg, wheel_mod
     if wheel_mode == "speed":
         assert res.reference[:, 3].max() == pytest.approx(0.5, abs=0.01)  # really at 0.5 m/s
     assert res.metrics()["rms_position_error_m"] < bound
+
+
+def test_imposed_rim_speeds_are_reported_as_delivered():
+    """With the rims imposed (``wheel_mode="speed"``), the slip model's wheel states do not
+    follow the commands (the rims are prescribed in the contact), so the loop's delivered
+    wheel speeds come from the contacts' rim speeds: they equal the held commands, to
+    round-off (they used to read 0 rad/s all along)."""
+    res = track("lemniscate", "kanayama", model="slip", speed=0.3, duration=2.0,
+                backend="compiled", wheel_mode="speed")
+    r = res.vehicle.geometry.wheel_radius
+    assert np.abs(res.inputs).max() > 0.1  # the wheels really turned
+    np.testing.assert_allclose(res.wheel_speeds * r, res.inputs, atol=1e-12)

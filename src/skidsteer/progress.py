@@ -2,7 +2,8 @@
 ``[i/n] what ━━━━ 2.5/s elapsed 0:00:12 left 0:01:30``.
 
 A thin adapter over :mod:`rich.progress` (the rate in steps a second and the time left, both
-from rich's speed estimate over the steps done so far, and the elapsed time). The library's long functions take a plain callback
+from rich's speed estimate over the steps done so far, and the elapsed time). The library's
+long functions take a plain callback
 ``progress(done, total, what)`` (:class:`Steps` is one), so they depend on nothing here; on a
 terminal the line is redrawn in place, elsewhere (a log, a pipe) each update is printed as a
 line of its own.
@@ -36,7 +37,8 @@ class RateColumn(ProgressColumn):
 
 class Steps:
     """A ``progress(done, total, what)`` callback that shows ``[done/total] what``, a bar, the
-    rate (steps a second), the elapsed time and the time left. Use as a context manager (the display stops on exit).
+    rate (steps a second), the elapsed time and the time left. Use as a context manager (the
+    display stops on exit).
 
     Parameters
     ----------
