@@ -24,24 +24,29 @@ class SimulationError(RuntimeError):
 
 
 def time_grid(t0: float, t1: float, dt: float) -> np.ndarray:
-    """Samples ``t0, t0 + dt, …`` up to and including ``t1`` (s), none past ``t1``."""
+    """Samples ``t0, t0 + dt, …`` ending exactly at ``t1`` (s), none past it."""
     n = math.floor((t1 - t0) / dt + 1e-9)
     g = t0 + dt * np.arange(n + 1)
-    if g[-1] > t1:  # rounding: 0.01 · 70 = 0.7000000000000001 for t1 = 0.7
-        g[-1] = t1
-    elif t1 - g[-1] > 1e-9 * dt:  # relative to the spacing: a run shorter than dt keeps its end
+    if t1 - g[-1] > 1e-9 * dt:  # relative to the spacing: a run shorter than dt keeps its end
         g = np.append(g, t1)
+    else:  # the last sample is the end, up to rounding (0.01 · 70 = 0.7000000000000001)
+        g[-1] = t1
     return g
 
 
 def sample_times(duration: float, output_dt: float, edges: np.ndarray) -> np.ndarray:
-    """The output grid over ``[0, duration]`` with the segment ``edges`` (s, increasing) added:
-    a grid sample within ``1e-9 output_dt`` of an edge is that edge (rounding, not a sample of
-    its own: ``0.01 · 70`` and a switch at 0.7 s are one sample)."""
+    """The output grid over ``[0, duration]`` with the segment ``edges`` (s, increasing, from 0
+    to ``duration``) added: a grid sample within ``1e-9 output_dt`` of an edge is that edge
+    (rounding, not a sample of its own: ``0.01 · 70`` and a switch at 0.7 s are one sample)."""
     grid = time_grid(0.0, duration, output_dt)
-    k = np.clip(np.searchsorted(edges, grid), 1, len(edges) - 1)
-    gap = np.minimum(np.abs(grid - edges[k - 1]), np.abs(grid - edges[k]))
-    return np.union1d(grid[gap > 1e-9 * output_dt], edges)
+    inner = edges[1:-1]  # the ends are the grid's own first and last samples
+    if inner.size == 0:
+        return grid
+    k = np.searchsorted(inner, grid)
+    below = inner[np.maximum(k - 1, 0)]
+    above = inner[np.minimum(k, inner.size - 1)]
+    gap = np.minimum(np.abs(grid - below), np.abs(grid - above))
+    return np.unique(np.concatenate([grid[gap > 1e-9 * output_dt], inner]))
 
 
 def evaluation_cap(duration: float, max_evaluations: int | None) -> int:
