@@ -26,9 +26,9 @@ from test_model_terms import (
     close,
     geometry,
     gravity_body,
-    least_norm,
     loads,
     named,
+    parked_split,
     shares,
     sigma,
     sliding,
@@ -147,7 +147,7 @@ def test_slip_parked_stick_decays_the_wheels_against_their_inertia(p3at, tl, tr,
     wheels' inertia helps hold them), the body's ``X_L + X_R = m (v̇x − wz vy)``,
     ``Y_f + Y_b = m (v̇y + wz vx)``, ``(t/2)(X_R − X_L) + a Y_f − b Y_b = Izz ẇz``; the
     statically indeterminate split is the one of least
-    ``Σ X²/µN_side + Y²/µ_y N_axle + ρ²/(fr N_side)`` (contact module; ``least_norm`` of
+    ``Σ X²/µN_side + Y²/µ_y N_axle + ρ²/(fr N_side)`` (contact module; ``parked_split`` of
     ``test_model_terms``), shares like the loads, loads from ``A = (v̇x − wz vy, v̇y + wz vx)``.
     The preset's drive is lossless and far from its limits, so τ is the command. Wheel speeds
     in the state are ``ω = u/r`` and decay at ``−k u/r``; torque drive runs no PI integral.
@@ -159,18 +159,11 @@ def test_slip_parked_stick_decays_the_wheels_against_their_inertia(p3at, tl, tr,
     vx, vy, wz = rel_vx * eps, rel_vy * eps, rel_wz * eps
     ul, ur = rel_ul * eps, rel_ur * eps
     x, y = geometry(v)
-    a, b, ht = x[0], -x[2], y[0]
-    m, izz, r, fr = v.mass.mass, v.mass.izz, v.geometry.wheel_radius, v.tyre.rolling_resistance
+    r, fr = v.geometry.wheel_radius, v.tyre.rolling_resistance
     j = v.motor.side_inertia / r**2
-    acc = (-k * vx, -k * vy, -k * wz)
-    ax, ay = acc[0] - wz * vy, acc[1] + wz * vx
-    n = loads(v, gravity_body(ss.FLAT, 0.0), ax, ay)
-    nl, nr, nf, nb = n[0] + n[2], n[1] + n[3], n[0] + n[1], n[2] + n[3]
-    xl, xr, yf, yb, rho_l, rho_r = least_norm(
-        (mux * nl, mux * nr, muy * nf, muy * nb, fr * nl, fr * nr),
-        [(1, 1, 0, 0, 0, 0), (0, 0, 1, 1, 0, 0), (-ht, ht, a, -b, 0, 0), (1, 0, 0, 0, 1, 0),
-         (0, 1, 0, 0, 0, 1)],
-        (m * ax, m * ay, izz * acc[2], tl / r + j * k * ul, tr / r + j * k * ur))
+    acc, n, (xl, xr, yf, yb, rho_l, rho_r) = parked_split(
+        v, k, vx, vy, wz, mux, muy, (tl / r + j * k * ul, tr / r + j * k * ur))
+    nl, nr = n[0] + n[2], n[1] + n[3]
     assert abs(rho_l) <= fr * nl and abs(rho_r) <= fr * nr
     assert rho_l * ul >= 0.0 and rho_r * ur >= 0.0
     fx, fy = shares(n, xl, xr, yf, yb)

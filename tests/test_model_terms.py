@@ -799,6 +799,29 @@ def shares(n, xl, xr, yf, yb):
             np.array([yf * n[0] / nf, yf * n[1] / nf, yb * n[2] / nb, yb * n[3] / nb]))
 
 
+def parked_split(v, k, vx, vy, wz, mux, muy, side_forces):
+    """The stuck split of a robot parked on flat ground whose every velocity decays,
+    ``v̇ = −k v`` (k = 1/τ_s): the accelerations ``acc = −k (vx, vy, wz)``, the loads ``n``
+    from ``A = (v̇x − wz vy, v̇y + wz vx)``, and the six sums ``(X_L, X_R, Y_f, Y_b, ρ_L, ρ_R)``
+    of least ``Σ X²/µx N_side + Y²/µy N_axle + ρ²/(fr N_side)`` (:func:`least_norm`) meeting
+    the body's three equations, ``X_L + X_R = m A_x``, ``Y_f + Y_b = m A_y``,
+    ``(t/2)(X_R − X_L) + a Y_f − b Y_b = Izz ẇz``, and each side's balance
+    ``X_side + ρ_side = side_forces[side]`` (N). Returns ``(acc, n, sums)``."""
+    x, y = geometry(v)
+    a, b, ht = x[0], -x[2], y[0]
+    m, izz, fr = v.mass.mass, v.mass.izz, v.tyre.rolling_resistance
+    acc = (-k * vx, -k * vy, -k * wz)
+    ax, ay = acc[0] - wz * vy, acc[1] + wz * vx
+    n = loads(v, gravity_body(ss.FLAT, 0.0), ax, ay)
+    nl, nr, nf, nb = n[0] + n[2], n[1] + n[3], n[0] + n[1], n[2] + n[3]
+    sums = least_norm(
+        (mux * nl, mux * nr, muy * nf, muy * nb, fr * nl, fr * nr),
+        [(1, 1, 0, 0, 0, 0), (0, 0, 1, 1, 0, 0), (-ht, ht, a, -b, 0, 0), (1, 0, 0, 0, 1, 0),
+         (0, 1, 0, 0, 0, 1)],
+        (m * ax, m * ay, izz * acc[2], *side_forces))
+    return acc, n, sums
+
+
 def assert_stuck_forces_dissipate(v, n, fx, fy, sx, sy, mux, muy, eps):
     """Precondition of the default decay rate: every slip component within ε (the stick
     band), every contact inside its friction set and no stuck force doing positive work on
@@ -937,17 +960,10 @@ def test_coulomb_parked_stick_with_a_small_yaw_rate(p3at, tl, tr, rel_vx, rel_vy
     eps, k = p.eps, p.k_stick
     vx, vy, wz = rel_vx * eps, rel_vy * eps, rel_wz * eps
     x, y = geometry(v)
-    a, b, ht = x[0], -x[2], y[0]
-    m, izz, r, fr = v.mass.mass, v.mass.izz, v.geometry.wheel_radius, v.tyre.rolling_resistance
-    acc = (-k * vx, -k * vy, -k * wz)
-    ax, ay = acc[0] - wz * vy, acc[1] + wz * vx
-    n = loads(v, gravity_body(ss.FLAT, 0.0), ax, ay)
-    nl, nr, nf, nb = n[0] + n[2], n[1] + n[3], n[0] + n[1], n[2] + n[3]
-    xl, xr, yf, yb, rho_l, rho_r = least_norm(
-        (mu * nl, mu * nr, mu * nf, mu * nb, fr * nl, fr * nr),
-        [(1, 1, 0, 0, 0, 0), (0, 0, 1, 1, 0, 0), (-ht, ht, a, -b, 0, 0), (1, 0, 0, 0, 1, 0),
-         (0, 1, 0, 0, 0, 1)],
-        (m * ax, m * ay, izz * acc[2], tl / r, tr / r))
+    ht, r, fr = y[0], v.geometry.wheel_radius, v.tyre.rolling_resistance
+    acc, n, (xl, xr, yf, yb, rho_l, rho_r) = parked_split(v, k, vx, vy, wz, mu, mu,
+                                                          (tl / r, tr / r))
+    nl, nr = n[0] + n[2], n[1] + n[3]
     ul, ur = vx - wz * ht, vx + wz * ht
     assert abs(ul) < eps and abs(ur) < eps
     assert abs(rho_l) <= fr * nl and abs(rho_r) <= fr * nr
