@@ -30,7 +30,7 @@ import numpy as np
 
 from . import integrate as _integrate
 from . import models as _models
-from .backends import SimulationError, evaluation_cap, sample_times
+from .backends import SimulationError, evaluation_cap, sample_times, segment_edges
 from .backends import compiled as _compiled
 from .contact import MODE_CODES
 from .scenarios import InitialState, Scenario, check_run_size, prepare_run
@@ -219,8 +219,7 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     for sch in schedules:
         times, left, right, linear = _compiled.schedule_arrays(sch)
         ctxs.append((times, left, right, linear, MODE_CODES[sch.mode]))
-    edge_rows = [np.array([0.0] + [b for b in s.breakpoints if 0 < b < duration] + [duration])
-                 for s in schedules]
+    edge_rows = [segment_edges(s, duration) for s in schedules]
     ts_rows = [sample_times(duration, output_dt, e) for e in edge_rows]
     x0 = m.initial_state(run.initial, run.terrain, vehicle)
     nx = x0.shape[0]

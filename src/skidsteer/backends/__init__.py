@@ -34,6 +34,13 @@ def time_grid(t0: float, t1: float, dt: float) -> np.ndarray:
     return g
 
 
+def segment_edges(inputs, duration: float) -> np.ndarray:
+    """``[0, the schedule's switch times inside (0, duration), duration]`` (s): where an
+    integration restarts (:mod:`skidsteer.drive` ``breakpoints``)."""
+    return np.array([0.0, *(float(b) for b in inputs.breakpoints if 0 < b < duration),
+                     float(duration)])
+
+
 def sample_times(duration: float, output_dt: float, edges: np.ndarray) -> np.ndarray:
     """The output grid over ``[0, duration]`` with the segment ``edges`` (s, increasing, from 0
     to ``duration``) added: a grid sample within ``1e-9 output_dt`` of an edge is that edge

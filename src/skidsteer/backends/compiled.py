@@ -38,7 +38,7 @@ from ..contact import MODE_CODES
 from ..drive import PiecewiseTorque, SampledTorque
 from ..models import thesis_listing as _listing
 from ..vehicle import ParameterError
-from . import SimulationError, build_trajectory, evaluation_cap, sample_times
+from . import SimulationError, build_trajectory, evaluation_cap, sample_times, segment_edges
 
 PHYSICS = (
     (_friction, ("_norm", "smooth_sign", "friction_circle", "anisotropic", "shear_saturation",
@@ -305,7 +305,7 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
     inputs, duration = run.inputs, float(run.duration)
     ctx = context(inputs, params)
     x0 = model.initial_state(run.initial, run.terrain, run.vehicle)
-    edges = np.array([0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [duration])
+    edges = segment_edges(inputs, duration)
     ts = sample_times(duration, output_dt, edges)
     cap = evaluation_cap(duration, max_evaluations)
     out = np.empty((len(ts), len(x0)))

@@ -22,7 +22,14 @@ from scipy.integrate import solve_ivp
 from ..contact import MODE_CODES
 from ..trajectory import Event
 from ..vehicle import ParameterError
-from . import SimulationError, build_trajectory, evaluation_cap, sample_times, time_grid
+from . import (
+    SimulationError,
+    build_trajectory,
+    evaluation_cap,
+    sample_times,
+    segment_edges,
+    time_grid,
+)
 
 
 def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_liftoff,
@@ -70,7 +77,7 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
     if stop_on_liftoff and ev_liftoff(0.0, x0) <= 0:
         log.append(Event("liftoff", 0.0, "a wheel's normal load is zero at the start"))
     else:
-        edges = [0.0] + [b for b in inputs.breakpoints if 0 < b < duration] + [float(duration)]
+        edges = segment_edges(inputs, duration)
         x = x0
         if method.upper() == "RK4":
             if events:
@@ -135,7 +142,7 @@ def _rk4(rhs, edges, x0, dt, rtol, atol, output_dt):
     from .. import integrate as _integrate
 
     duration = float(edges[-1])
-    ts = sample_times(duration, output_dt, np.asarray(edges, float))
+    ts = sample_times(duration, output_dt, edges)
 
     def deriv(t, y, out, ctx):
         xd = rhs(t, y)
@@ -143,7 +150,7 @@ def _rk4(rhs, edges, x0, dt, rtol, atol, output_dt):
         return True
 
     try:
-        sol = _integrate.integrate(deriv, (), np.asarray(x0, float), ts, edges=np.asarray(edges),
+        sol = _integrate.integrate(deriv, (), np.asarray(x0, float), ts, edges=edges,
                                    method="rk4", h=float(dt), rtol=rtol, atol=atol)
     except _integrate.StepTooLarge as e:
         raise SimulationError(
