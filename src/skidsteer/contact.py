@@ -756,6 +756,5 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
            mz / p.izz)
     out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 0.0,
                          min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
-    dzl = dig_rate(zl, vxl - ul, vxl, p) if dig else 0.0
-    dzr = dig_rate(zr, vxr - ur, vxr, p) if dig else 0.0
+    dzl, dzr = dig_rate(zl, vxl - ul, vxl, p), dig_rate(zr, vxr - ur, vxr, p)  # 0 without
     return (acc[0], acc[1], acc[2], dul, dur, dil, dir_, dzl, dzr), out
