@@ -212,12 +212,15 @@ def run_sigma(run: str) -> float:
     return float(_file_run(run)[1].sigma) if is_scenario_file(run) else SIGMA[run]
 
 
+BACKENDS = ("scipy", "compiled")
+"""Backends a calibration simulates on, each with the model's default method."""
+
+
 def simulate_quantity(vehicle: Vehicle, run: str, model: str, backend: str = "scipy") -> float:
-    """The run's measured quantity as simulated (m) on ``backend`` (``"scipy"`` or
-    ``"compiled"``, each with the model's default method)."""
-    if backend not in ("scipy", "compiled"):
-        raise ParameterError(f"backend = {backend!r}: calibration runs on 'scipy' or "
-                             "'compiled'")
+    """The run's measured quantity as simulated (m) on ``backend`` (:data:`BACKENDS`)."""
+    if backend not in BACKENDS:
+        raise ParameterError(f"backend = {backend!r}: calibration runs on one of "
+                             f"{list(BACKENDS)}")
     if is_scenario_file(run):
         sc, ref = _file_run(run)
         return float(QUANTITIES[ref.quantity][1](simulate(vehicle, sc, model=model,

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import calibrate as calibrate_mod
 from . import scenarios as _scenarios
 from . import vehicle as vehicle_mod
 from .metrics import MARKER
@@ -199,8 +200,6 @@ def cmd_validate(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from . import calibrate
-
     def progress(k, res):
         print(f"  simulation set {k}: residuals " + " ".join(f"{100 * v:+.2f}%" for v in res),
               file=sys.stderr)
@@ -211,7 +210,7 @@ def cmd_calibrate(args) -> int:
         if given:
             raise ParameterError(f"--refit-preset: {given[0]} cannot be combined with it (it "
                                  "fits what the file's comments say, in the file itself)")
-        for fit in calibrate.refit_preset(args.refit_preset, progress=progress):
+        for fit in calibrate_mod.refit_preset(args.refit_preset, progress=progress):
             print(fit.report())
             print()
         print(f"updated {args.refit_preset}")
@@ -225,8 +224,8 @@ def cmd_calibrate(args) -> int:
         vehicle = vehicle.with_changes(**{"contact.law": args.law})
     names = [n for n in args.fit.split(",") if n]
     runs = [r for r in args.on.split(",") if r]
-    fit = calibrate.calibrate(vehicle, names, runs, model=args.model, progress=progress,
-                              backend=args.backend)
+    fit = calibrate_mod.calibrate(vehicle, names, runs, model=args.model, progress=progress,
+                                  backend=args.backend)
     print(fit.report())
     save(fit.vehicle, args.output)
     print(f"wrote {args.output}")
@@ -403,7 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="model the fit simulates (default slip)")
     c.add_argument("--law", choices=vehicle_mod.CONTACT_LAWS,
                    help="contact law of the slip model (default: the vehicle's)")
-    c.add_argument("--backend", default="scipy", choices=("scipy", "compiled"),
+    c.add_argument("--backend", default="scipy", choices=calibrate_mod.BACKENDS,
                    help="backend of every simulation of the fit (default scipy, the "
                    "reference; compiled: numba, 20-30x faster)")
     c.add_argument("-o", "--output", help="fitted vehicle TOML to write")
