@@ -1,3 +1,4 @@
+import importlib.util
 import os
 import subprocess
 import sys
@@ -5,6 +6,9 @@ import sys
 import pytest
 
 import skidsteer as ss
+
+HAS_NUMBA = importlib.util.find_spec("numba") is not None
+"""numba is installed (the compiled backend's extra, skidsteer[fast])."""
 
 # The compiled kernels the tests run, by model: compiled once, before pytest-xdist's workers
 # start, in one process per group (about 45 s of numba compilation on an empty cache, 2 s
@@ -17,9 +21,7 @@ def pytest_configure(config):
     workers = getattr(config.option, "numprocesses", None)
     if hasattr(config, "workerinput") or not workers or workers in (0, 1):
         return  # a worker, or one process: each kernel is compiled once anyway
-    try:
-        import numba  # noqa: F401
-    except ImportError:
+    if not HAS_NUMBA:
         return
     code = "from skidsteer.backends.compiled import precompile; precompile({})"
     procs = [subprocess.Popen([sys.executable, "-c", code.format(repr(group))],
@@ -43,8 +45,4 @@ def fast_backend():
     ROS within 1 mm of scipy's LSODA on every built-in run, at a fiftieth of the time of the
     plain-Python ``coulomb`` model (whose massless wheels solve each side's rim speed by a
     root search at every evaluation) and a twenty-fifth of scipy's LSODA on ``slip``."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return "scipy"
-    return "compiled"
+    return "compiled" if HAS_NUMBA else "scipy"
