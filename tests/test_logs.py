@@ -457,11 +457,18 @@ def test_round_trip_fit_finds_a_known_dig_in():
 def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
     runs = [str(DATA / "ICE" / f"pro_{n}.csv") for n in ("04", "06")]
     out = tmp_path / "ice.toml"
-    # two dig lengths, not the five of the default: the option's path at 2/5 of the time
+    # one dig length, given, not the six of the default: the option's path at 1/6 of the time
+    # (crossval below offers two, so that one is chosen)
     assert main(["logs", "fit", *runs, "-o", str(out), "--max-windows", "1",
-                 "--dig-lengths", "0,0.5"]) == 0
+                 "--dig-lengths", "0.5"]) == 0
     v = ss.load(out)
     assert v.tyre.friction_coefficient != husky().tyre.friction_coefficient
+    assert v.contact.dig_length == 0.5
+    # the vehicle file says where each value came from: the dig length was given, not
+    # fitted nor kept from the start vehicle (the start Husky has none)
+    text = out.read_text()
+    assert "# dig_length = 0.5: given, not fitted" in text
+    assert "# lateral_ratio = " in text and "measured, 95% CI [" in text
     assert (tmp_path / "ice.fit.json").is_file()
     js = tmp_path / "pred.json"
     assert main(["logs", "predict", str(out), runs[0], "-o", str(js),

@@ -65,10 +65,8 @@ def cmd_fit(args) -> int:
     lines = [f"# fitted by `skidsteer logs fit` on {', '.join(fit.runs)}"]
     for k, e in fit.parameters.items():
         lo, hi = e.ci95
-        how = "measured" if e.determined else "kept from the start vehicle (not determined)"
-        ci = (f", 95% CI [{lo:.4g}, {hi:.4g}]" if math.isfinite(e.stderr)
-              else " (chosen or given: no interval)" if e.determined else "")
-        lines.append(f"# {k} = {e.value:.5g}: {how}{ci}")
+        ci = f", 95% CI [{lo:.4g}, {hi:.4g}]" if math.isfinite(e.stderr) else ""
+        lines.append(f"# {k} = {e.value:.5g}: {e.how}{ci}")
     lines.append(f"# contact law {fit.law}: the smallest in-sample yaw-rate error of "
                  + ", ".join(f"{k} {v:.4f}" for k, v in fit.law_rmse.items()) + " rad/s")
     text = "\n".join(lines) + "\n" + dumps(fit.vehicle)

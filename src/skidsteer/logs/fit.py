@@ -106,12 +106,26 @@ Z95 = 1.959964  # two-sided 95 % normal quantile
 
 @dataclass(frozen=True)
 class Estimate:
-    """A fitted value with its standard error (NaN: not determined by the logs)."""
+    """A fitted value with its standard error (NaN: no interval).
+
+    ``determined``: the logs set it (fitted, or chosen among candidates by the training
+    error); otherwise it was ``given`` by the caller (a single candidate) or kept from the
+    start vehicle."""
 
     value: float
     stderr: float
     unit: str = "1"
     determined: bool = True
+    given: bool = False
+
+    @property
+    def how(self) -> str:
+        """How the value was found, for reports and vehicle-file comments."""
+        if self.given:
+            return "given, not fitted"
+        if not self.determined:
+            return "not determined: kept from the start vehicle"
+        return "measured" if math.isfinite(self.stderr) else "chosen: no interval"
 
     @property
     def ci95(self) -> tuple[float, float]:
@@ -120,7 +134,7 @@ class Estimate:
     def to_dict(self) -> dict:
         lo, hi = self.ci95
         return {"value": self.value, "stderr": self.stderr, "ci95": [lo, hi],
-                "unit": self.unit, "determined": self.determined}
+                "unit": self.unit, "determined": self.determined, "given": self.given}
 
 
 @dataclass
@@ -213,7 +227,8 @@ def fit_laws(vehicle: Vehicle, grids: dict[tuple, Samples], train: np.ndarray | 
                        polish=True, lag=lag) if polish else fits[best])
     fit.law = law_label(*best)
     fit.shear_modulus = best[1]
-    fit.parameters["dig_length"] = Estimate(best[2], math.nan, "m", len(grids) > 1)
+    fit.parameters["dig_length"] = Estimate(best[2], math.nan, "m", len(grids) > 1,
+                                            given=len(grids) == 1)
     fit.law_rmse = {law_label(*key): f.rmse["model"] for key, f in fits.items()}
     return fit
 
@@ -303,10 +318,8 @@ class TerrainFit:
         lines = [f"fit of {self.vehicle.name} on {len(self.runs)} run(s), {self.ticks} ticks"]
         for k, e in list(self.parameters.items()) + [("constant_icr_chi", self.chi)]:
             lo, hi = e.ci95
-            tag = "" if e.determined else "   (not determined: kept from the start vehicle)"
-            ci = (f"95% CI [{lo:.4f}, {hi:.4f}]" if math.isfinite(e.stderr)
-                  else "(chosen or given: no interval)")
-            lines.append(f"  {k:30s} {e.value:8.4f}  {ci} {e.unit}{tag}")
+            ci = f"95% CI [{lo:.4f}, {hi:.4f}] " if math.isfinite(e.stderr) else ""
+            lines.append(f"  {k:30s} {e.value:8.4f}  {ci}{e.unit}   ({e.how})")
         lines.append("  in-sample yaw-rate RMSE (rad/s): " + ", ".join(
             f"{k} {v:.4f}" for k, v in self.rmse.items()))
         if self.law_rmse:
