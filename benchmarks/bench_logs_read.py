@@ -11,7 +11,8 @@ best of ``--repeat`` (a fresh read every time, the OS file cache warm):
     through a TOML column map, every channel resampled onto a 0.01 s clock;
 ``bag``
     (with ``rosbags``) a ROS 2 bag (MCAP storage) of the same 100 Hz JointState and Imu
-    messages: the reader streams it message by message.
+    messages: the reader streams it message by message (``bag, rosbags iter.``: the same
+    bag with its messages iterated by ``rosbags`` instead of :mod:`skidsteer.logs.mcap`).
 
 ::
 
@@ -31,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from skidsteer.logs import readers
 from skidsteer.logs.readers import read_bag, read_borealtc, read_csv
 
 MAP = """
@@ -160,6 +162,14 @@ def main(argv=None) -> int:
             rows.append({"reader": "bag (ROS 2, MCAP)", "rows": 2 * len(log), "bytes": size(bag),
                          "ticks": len(log),
                          "best_s": best(lambda: read_bag(bag, mp), max(1, args.repeat // 2))})
+            # the same bag with the messages iterated by rosbags instead of skidsteer.logs.mcap
+            files = readers.mcap_files
+            readers.mcap_files = lambda *a: []
+            try:
+                rows.append({**rows[-1], "reader": "bag, rosbags iter.", "best_s": best(
+                    lambda: read_bag(bag, mp), max(1, args.repeat // 2))})
+            finally:
+                readers.mcap_files = files
     for r in rows:
         print(f"{r['reader']:18s} {r['rows']:8d} rows/messages  {r['bytes'] / 1e6:6.1f} MB  "
               f"-> {r['ticks']} ticks  best {r['best_s'] * 1e3:8.1f} ms", flush=True)

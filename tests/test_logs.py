@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -267,9 +268,131 @@ def test_bag_fields_decoded_in_batches_follow_each_messages_layout(tmp_path):
     np.testing.assert_allclose(log.ay, -0.2, rtol=1e-12)
 
 
+def _write_varied_mcap(path, compression=None, n=300):
+    """A ROS 2 MCAP bag of ``n`` JointState, Imu, Odometry and Twist messages each with
+    random values, at jittered stamps; ``compression`` a rosbags ``CompressionMode`` name
+    (``"STORAGE"``: zstd chunks, ``"MESSAGE"``: rosbag2's per-message zstd)."""
+    pytest.importorskip("rosbags")
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    T = store.types
+    rng = np.random.default_rng(7)
+    vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+    types = {"/joint_states": "sensor_msgs/msg/JointState", "/imu": "sensor_msgs/msg/Imu",
+             "/odom": "nav_msgs/msg/Odometry", "/cmd_vel": "geometry_msgs/msg/Twist"}
+    w = Writer(path, version=8, storage_plugin=StoragePlugin.MCAP)
+    if compression:
+        w.set_compression(CompressionMode[compression], CompressionFormat.ZSTD)
+    with w:
+        conns = {t: w.add_connection(t, ty, typestore=store) for t, ty in types.items()}
+        t_ns = 1_000_000_000
+        for k in range(n):
+            t_ns += int(rng.integers(40_000_000, 60_000_000))
+            hd = T["std_msgs/msg/Header"](
+                stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9),
+                frame_id="base")
+            v3 = lambda: vec(*rng.normal(size=3))
+            msgs = {
+                "/joint_states": T[types["/joint_states"]](
+                    header=hd, name=["fl", "fr", "rl", "rr"], position=rng.normal(size=4),
+                    velocity=rng.normal(size=4), effort=np.zeros(0)),
+                "/imu": T[types["/imu"]](
+                    header=hd, orientation=quat(0, 0, 0, 1), orientation_covariance=np.zeros(9),
+                    angular_velocity=v3(), angular_velocity_covariance=np.zeros(9),
+                    linear_acceleration=v3(), linear_acceleration_covariance=np.zeros(9)),
+                "/odom": T[types["/odom"]](
+                    header=hd, child_frame_id="base_link",
+                    pose=T["geometry_msgs/msg/PoseWithCovariance"](
+                        pose=T["geometry_msgs/msg/Pose"](
+                            position=T["geometry_msgs/msg/Point"](*rng.normal(size=3)),
+                            orientation=quat(0, 0, math.sin(h := rng.normal()), math.cos(h))),
+                        covariance=np.zeros(36)),
+                    twist=T["geometry_msgs/msg/TwistWithCovariance"](
+                        twist=T["geometry_msgs/msg/Twist"](linear=v3(), angular=v3()),
+                        covariance=np.zeros(36))),
+                "/cmd_vel": T[types["/cmd_vel"]](linear=v3(), angular=v3()),
+            }
+            for j, (topic, msg) in enumerate(msgs.items()):
+                w.write(conns[topic], t_ns + 1000 * j, store.serialize_cdr(msg, types[topic]))
+    return {**BAG_MAP, "topics": {"joint_states": "/joint_states", "imu": "/imu",
+                                  "odometry": "/odom", "cmd_vel": "/cmd_vel"}}
+
+
+@pytest.mark.parametrize("compression", [None, "STORAGE"])
+def test_mcap_records_are_rosbags_messages(tmp_path, compression):
+    """skidsteer.logs.mcap reads MCAP message records itself (rosbags' iterator is the slow
+    part of reading a bag). It must yield exactly rosbags' messages: the same connections,
+    stamps and payload bytes, uncompressed and with zstd chunks; and read_bag must give the
+    same log, to the bit, with the fast path as without it."""
+    from rosbags.highlevel import AnyReader
+
+    from skidsteer.logs import mcap, readers
+
+    path = tmp_path / "run"
+    m = _write_varied_mcap(path, compression)
+    with AnyReader([path]) as r:
+        files = mcap.mcap_files(path, r)
+        assert files == sorted(path.glob("*.mcap")) and len(files) == 1
+        want = sorted((c.topic, t, bytes(raw)) for c, t, raw in r.messages())
+        wanted = {(c.topic, c.msgtype): c for c in r.connections}
+        got = sorted((c.topic, t, bytes(raw)) for c, t, raw in mcap.messages(files[0], wanted))
+        # a channel not asked for is left out
+        del wanted[("/cmd_vel", "geometry_msgs/msg/Twist")]
+        fewer = list(mcap.messages(files[0], wanted))
+    assert got == want and len(got) == 4 * 300
+    assert len(fewer) == 3 * 300 and all(c.topic != "/cmd_vel" for c, _, _ in fewer)
+    fast = read_bag(path, m)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(readers, "mcap_files", lambda *a: [])
+        slow = read_bag(path, m)
+    for ch in ("wheel_left", "wheel_right", "wz", "ax", "ay", "x", "y", "yaw", "vx",
+               "cmd_vx", "cmd_wz"):
+        a, b = getattr(fast, ch), getattr(slow, ch)
+        assert a is not None and np.array_equal(a, b), ch
+
+
+def test_mcap_reader_leaves_message_compressed_bags_to_rosbags(tmp_path):
+    """rosbag2's per-message compression zstd-compresses each payload, which the record
+    reader does not undo: such a bag must go through rosbags, and read the same as the
+    uncompressed one."""
+    from rosbags.highlevel import AnyReader
+
+    from skidsteer.logs import mcap
+
+    m = _write_varied_mcap(tmp_path / "z", "MESSAGE", n=40)
+    _write_varied_mcap(tmp_path / "plain", None, n=40)
+    with AnyReader([tmp_path / "z"]) as r:
+        assert mcap.mcap_files(tmp_path / "z", r) == []
+    a, b = read_bag(tmp_path / "z", m), read_bag(tmp_path / "plain", m)
+    assert np.array_equal(a.wz, b.wz) and np.array_equal(a.x, b.x)
+
+
+def test_mcap_reader_names_a_truncated_or_corrupt_file(tmp_path):
+    from skidsteer.logs import mcap
+
+    _write_varied_mcap(tmp_path / "zs", "STORAGE", n=40)
+    data = next((tmp_path / "zs").glob("*.mcap")).read_bytes()
+    wanted = {("/imu", "sensor_msgs/msg/Imu"): "imu"}
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(data[: len(data) // 2])
+    with pytest.raises(LogError, match=r"bad\.mcap: MCAP file truncated at byte \d+"):
+        list(mcap.messages(bad, wanted))
+    # one byte flipped inside the first chunk's zstd data
+    at = data.index(b"zstd") + 40
+    bad.write_bytes(data[:at] + bytes([data[at] ^ 0xFF]) + data[at + 1:])
+    with pytest.raises(LogError, match=r"bad\.mcap: MCAP chunk at byte \d+ is corrupt"):
+        list(mcap.messages(bad, wanted))
+    bad.write_bytes(b"not an mcap file")
+    with pytest.raises(LogError, match="not an MCAP file"):
+        list(mcap.messages(bad, wanted))
+
+
 def test_a_large_bag_is_streamed_not_loaded(tmp_path):
-    """Peak memory while reading stays far below the bag's size: the messages are
-    deserialised one at a time and only a few numbers per message are kept."""
+    """Peak memory while reading stays far below the bag's size: the messages are read one
+    MCAP chunk at a time (skidsteer.logs.mcap), decoded a bounded batch at a time, and only
+    a few numbers per message are kept."""
     import tracemalloc
 
     path = tmp_path / "big"

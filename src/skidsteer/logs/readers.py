@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import math
 import os
 from pathlib import Path
@@ -50,6 +51,8 @@ from .drivelog import (
     check_series,
     uniform_clock,
 )
+from .mcap import mcap_files
+from .mcap import messages as mcap_messages
 
 # unit -> (kind, factor to SI); "wheel" kinds need the wheel radius (factor in rad/s)
 UNITS: dict[str, tuple[str, float]] = {
@@ -450,7 +453,8 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
     Speed: ROS 2 (CDR) JointState and Imu messages are not deserialised one by one; a batch
     of raw messages is stacked and only the fields used are decoded, as strided float64 views
     (:func:`_cdr_wheels`, :func:`_cdr_imu`). Everything else (ROS 1 bags, odometry,
-    commands) goes through rosbags' deserialiser.
+    commands) goes through rosbags' deserialiser. The messages of MCAP storage are read by
+    :mod:`skidsteer.logs.mcap` (rosbags still opens the bag and lists its connections).
     """
     try:
         from rosbags.highlevel import AnyReader
@@ -523,7 +527,13 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
         batches.update({c.id: [[], [], [], 0] for c in conns
                         if reader.is2 and fast_types.get(role_of[c.topic]) == c.msgtype})
         conn_of = {c.id: c for c in conns}
-        for k, (conn, stamp, raw) in enumerate(reader.messages(connections=conns)):
+        files = mcap_files(p, reader)
+        if files:  # MCAP: records read by logs.mcap, not rosbags' iterator (5 µs a message)
+            wanted = {(c.topic, c.msgtype): c for c in conns}
+            stream = itertools.chain.from_iterable(mcap_messages(f, wanted) for f in files)
+        else:
+            stream = reader.messages(connections=conns)
+        for k, (conn, stamp, raw) in enumerate(stream):
             b = batches.get(conn.id)
             if b is not None:  # kept raw, decoded a batch at a time (flush)
                 b[0].append(k)
