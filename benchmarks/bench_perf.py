@@ -133,7 +133,7 @@ def single(args) -> dict:
                 print(f"  {key:16s} {name:22s} {wall * 1e3:10.2f} ms  "
                       f"err {r[name]['error_m']:.2e} m", flush=True)
 
-            default = ss.models.get(model).method_for(sc.inputs.mode)
+            default = ss.models.get(model).method_for(sc.inputs.mode, v)
             for m in SCIPY_METHODS:
                 timed(f"scipy {m}", lambda m=m, scen=scen, model=model: ss.simulate(
                     v, scen, model=model, method=m))

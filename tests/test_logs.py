@@ -502,14 +502,11 @@ def _synthetic_log(truth, rng):
     n = len(vl)
     times = dt * np.arange(n)
     sub = 4
-    lag = truth.contact.tread_lag > 0  # lagged treads want a stiff method (logs.replay)
-    lag = lag or truth.contact.dig_length > 0  # so does a dig-in (contact.dig_rate)
+    # simulate picks a stiff method for a lag or a dig-in (models.slip.method_for)
     tr = ss.simulate(truth, inputs=ss.PrescribedSpeed(tuple(times), tuple(vl), tuple(vr)),
                      duration=float(n * dt), model="slip", output_dt=dt / sub,
                      initial=ss.InitialState(vx=0.3, rim_left=0.3, rim_right=0.3),
-                     backend=default_backend(),
-                     method=(("ROS" if default_backend() == "compiled" else "LSODA") if lag
-                             else None))
+                     backend=default_backend())
     wz = tr.velocity[1:, 2].reshape(n, sub).mean(axis=1)
     kt = truth.motor.torque_constant * truth.motor.gear_ratio
     il = np.abs(tr.outputs["tau_left"][1:].reshape(n, sub).mean(axis=1)) / kt

@@ -1032,9 +1032,13 @@ def test_start_states_methods_modes_and_liftoff(p3at):
                                 (0.5 + 0.8 * ht) / r, 0.0, 0.0, 0.0, 0.0], rtol=1e-15)
     dug = ss.InitialState(dig_left=0.2, dig_right=0.7)  # the dig-in starts where it is told
     assert tuple(slip.initial_state(dug, ss.FLAT, p3at)[10:]) == (0.2, 0.7)
-    assert [slip.method_for(m) for m in ("torque", "pid", "hold", "speed")] == [
+    assert [slip.method_for(m, p3at) for m in ("torque", "pid", "hold", "speed")] == [
         "LSODA", "LSODA", "RK45", "RK45"]
-    assert {coulomb.method_for(m) for m in coulomb.modes} == {"RK45"}
+    # lagged treads or a dig-in keep the contacts on the smoothed law: stiff in every mode
+    for change in ({"contact.tread_lag": 0.2}, {"contact.dig_length": 0.5}):
+        v = p3at.with_changes(**change)
+        assert {slip.method_for(m, v) for m in slip.modes} == {"LSODA"}, change
+    assert {coulomb.method_for(m, p3at) for m in coulomb.modes} == {"RK45"}
     bare = ss.vehicle.from_dict({k: val for k, val in ss.vehicle.to_dict(p3at).items()
                                  if k != "motor"})
     with pytest.raises(ss.ParameterError, match=r"^vehicle 'pioneer3at': has no \[motor\] "

@@ -74,10 +74,15 @@ def test_the_contact_sees_the_tread_not_the_rim(p3at):
 
 def test_step_response_time_constant_is_tau(p3at):
     """Rim speeds stepped from rest to 0.4 m/s: the tread follows ``0.4 (1 − e^(−t/τ))``.
-    Within 1e-6 m/s: LSODA at rtol 1e-6 on a 0.4 m/s signal, one decade of margin."""
+    Within 1e-6 m/s: LSODA at rtol 1e-6 on a 0.4 m/s signal, one decade of margin. LSODA is
+    simulate's own choice for a lagged vehicle, though its rims are prescribed (RK45 for the
+    same rims without a lag)."""
     tau = 0.2
     tr = ss.simulate(lagged(p3at, tau), inputs=ss.PrescribedSpeed.constant(0.4, 0.4),
-                     duration=1.0, model="slip", method="LSODA", output_dt=0.05)
+                     duration=1.0, model="slip", output_dt=0.05)
+    assert tr.settings["method"] == "LSODA"
+    assert ss.simulate(p3at, inputs=ss.PrescribedSpeed.constant(0.4, 0.4), duration=0.1,
+                       model="slip").settings["method"] == "RK45"
     r = p3at.geometry.wheel_radius
     want = 0.4 * (1 - np.exp(-tr.t / tau))
     names = tr.state_names

@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable
 
 from . import models as _models
-from .backends import SimulationError
+from .backends import SimulationError, compiled_method
 from .models.options import ModelOptions
 from .scenarios import InitialState, Scenario, check_run_size, positive_seconds, prepare_run
 from .terrain import Plane
@@ -69,7 +69,8 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         compiled backend: ``"RK45"``, ``"ROS"`` (Rosenbrock, stiff), ``"ode45"`` (GNU Octave's
         rules) or ``"RK4"`` (guarded fixed step). Default per model and input mode
         (``Model.method_for``): RK45, ode45's pair; LSODA (compiled: ROS) for ``slip`` under
-        torque or PI drive, whose wheel spin is stiff inside the smoothing band.
+        torque or PI drive, whose wheel spin is stiff inside the smoothing band, and for a
+        vehicle whose treads lag or dig in, whose contacts stay in that band.
     rtol, atol : adaptive tolerances (default per model).
     output_dt : spacing of the returned samples, s.
     stop_on_liftoff : end the run when a wheel's load reaches zero (tip-over onset); otherwise
@@ -133,9 +134,9 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
                                drive=DRIVE_FOR_MODEL[model])
     params = m.params(run.vehicle, run.terrain, options)
     if method is None:
-        method = m.method_for(mode)
-        if backend == "compiled":  # the compiled backend's counterpart of scipy's choice
-            method = "ROS" if method in ("LSODA", "Radau", "BDF") else "RK45"
+        method = m.method_for(mode, run.vehicle)
+        if backend == "compiled":
+            method = compiled_method(method)
     check_run_size(run.duration, output_dt, dt, method)
     rtol = m.tolerances[0] if rtol is None else rtol
     atol = m.tolerances[1] if atol is None else atol

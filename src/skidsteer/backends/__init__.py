@@ -56,6 +56,16 @@ def sample_times(duration: float, output_dt: float, edges: np.ndarray) -> np.nda
     return np.unique(np.concatenate([grid[gap > 1e-9 * output_dt], inner]))
 
 
+STIFF_METHODS = ("LSODA", "Radau", "BDF")
+"""scipy's stiff methods."""
+
+
+def compiled_method(scipy_method: str) -> str:
+    """The compiled backend's counterpart of a model's default scipy method
+    (``Model.method_for``): its Rosenbrock method ``"ROS"`` for a stiff one, else RK45."""
+    return "ROS" if scipy_method in STIFF_METHODS else "RK45"
+
+
 def evaluation_cap(duration: float, max_evaluations: int | None) -> int:
     """Right-hand-side calls after which a solver counts as stalled: the given number, or
     100,000 per 5 s simulated (at least 100,000), so that long runs are not cut short."""

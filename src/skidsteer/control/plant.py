@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..backends import SimulationError, time_grid
+from ..backends import SimulationError, compiled_method, time_grid
 from ..contact import MODE_CODES
 from ..models import get as get_model
 from ..models.base import plane_pose
@@ -58,7 +58,7 @@ UNICYCLE = SimpleNamespace(
     name="unicycle", state_names=("x", "y", "yaw"), state_units=("m", "m", "rad"),
     output_names=("rim_left", "rim_right"), modes=("speed", "pid"), tolerances=(1e-6, 1e-9),
     params=lambda vehicle, terrain, options=None: UnicycleParams(vehicle.geometry.track / 2),
-    method_for=lambda mode: "RK45", check_mode=lambda vehicle, mode: None,
+    method_for=lambda mode, vehicle: "RK45", check_mode=lambda vehicle, mode: None,
     initial_state=lambda initial, terrain, vehicle: np.array(
         [initial.x, initial.y, initial.heading]),
     rhs=_unicycle_rhs, liftoff=lambda outputs: 1.0, geometry=_unicycle_geometry)
@@ -134,8 +134,9 @@ class Plant:
             def f(t, y):
                 return m.rhs(y.tolist(), cl, cr, code, p)[0]
 
-            sol = solve_ivp(f, (t0, t1), np.asarray(x0, float), method=m.method_for(mode),
-                            rtol=rtol, atol=atol, t_eval=grid)
+            sol = solve_ivp(f, (t0, t1), np.asarray(x0, float),
+                            method=m.method_for(mode, self.vehicle), rtol=rtol, atol=atol,
+                            t_eval=grid)
             if sol.status != 0:
                 raise SimulationError(f"solver failed at t = {sol.t[-1]:.6g} s: {sol.message}")
             states = sol.y.T
@@ -148,7 +149,7 @@ class Plant:
         from .. import integrate as _integrate
         from ..backends import compiled
 
-        method = "ROS" if self.model.method_for(mode) in ("LSODA", "Radau", "BDF") else "RK45"
+        method = compiled_method(self.model.method_for(mode, self.vehicle))
         ctx = (np.zeros(1), np.array([cl]), np.array([cr]), False, code,
                compiled.flat_params(self.params))
         edges = np.array([grid[0], grid[-1]])

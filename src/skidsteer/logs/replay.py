@@ -183,17 +183,11 @@ def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed",
         inputs = SampledTorque(tt, np.repeat(tl[1:], 2), np.repeat(tr[1:], 2), source=w.name)
     else:
         raise ParameterError(f"drive = {drive!r}: must be 'speed' or 'current'")
-    # a log's many speed steps restart the integrator at every tick, and on a slippery
-    # terrain the sliding body is stiff inside the smoothing band: allow for it
-    backend = backend or default_backend()
-    method = None
-    if drive == "speed" and (vehicle.contact.tread_lag > 0 or vehicle.contact.dig_length > 0):
-        # lagging treads are never exactly equal, so near straight driving the contacts
-        # slide inside the smoothing band, whose law is stiff: a stiff method
-        method = "ROS" if backend == "compiled" else "LSODA"
+    # simulate's own method: a stiff one for lagged treads, a dig-in or torque drive
+    # (skidsteer.models.slip.method_for)
     tr_ = simulate(vehicle, inputs=inputs, duration=float(edges[-1]), initial=init,
                    model="slip", output_dt=dt / SUBSTEPS, max_evaluations=REPLAY_EVALUATIONS,
-                   backend=backend, method=method)
+                   backend=backend or default_backend())
     out = tr_.outputs
     need = m * SUBSTEPS + 1
     if len(tr_.t) < need:

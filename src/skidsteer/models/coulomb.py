@@ -79,8 +79,8 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
                              "and speed_ki the PI speed inputs need")
 
 
-def method_for(mode: str) -> str:
-    """The default scipy method, whatever the input mode."""
+def method_for(mode: str, vehicle) -> str:
+    """The default scipy method, whatever the input mode and vehicle."""
     return method
 
 

@@ -79,12 +79,17 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
     """Every mode runs on a vehicle with ``[contact]`` and ``[motor]`` (checked by params)."""
 
 
-def method_for(mode: str) -> str:
-    """The default scipy method for input ``mode``: LSODA where the wheels spin freely (torque
-    and PI drive: the contacts run on the smoothed law, whose wheel-spin mode is stiff inside
-    the band ``ε``); RK45 where the rims are held or prescribed, whose exact stick switches
+def method_for(mode: str, vehicle) -> str:
+    """The default scipy method for input ``mode``: LSODA where the contacts run on the
+    smoothed law, whose slip inside the band ``ε`` is stiff: where the wheels spin freely
+    (torque and PI drive), and on a vehicle whose treads lag the rims (``[contact]
+    tread_lag``: lagged treads are never exactly equal, so near straight driving the contacts
+    creep inside the band) or dig in (``dig_length``; neither has an exact stick). RK45 where
+    the rims are held or prescribed without them, whose exact stick switches
     (:mod:`skidsteer.contact`) LSODA's Jacobian reuse does not survive."""
-    return "LSODA" if mode in ("torque", "pid") else "RK45"
+    c = vehicle.contact
+    smoothed = c is not None and (c.tread_lag > 0 or c.dig_length > 0)
+    return "LSODA" if mode in ("torque", "pid") or smoothed else "RK45"
 
 
 def initial_state(initial, terrain, vehicle) -> np.ndarray:

@@ -226,8 +226,8 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
     """The listing takes side torques only (checked against :data:`modes`)."""
 
 
-def method_for(mode: str) -> str:
-    """The default scipy method, whatever the input mode."""
+def method_for(mode: str, vehicle) -> str:
+    """The default scipy method, whatever the input mode and vehicle."""
     return method
 
 
