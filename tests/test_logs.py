@@ -336,10 +336,10 @@ def test_mcap_records_are_rosbags_messages(tmp_path, compression):
         files = mcap.mcap_files(path, r)
         assert files == sorted(path.glob("*.mcap")) and len(files) == 1
         want = sorted((c.topic, t, bytes(raw)) for c, t, raw in r.messages())
-        wanted = {(c.topic, c.msgtype): c for c in r.connections}
+        wanted = {c.topic: c for c in r.connections}
         got = sorted((c.topic, t, bytes(raw)) for c, t, raw in mcap.messages(files[0], wanted))
         # a channel not asked for is left out
-        del wanted[("/cmd_vel", "geometry_msgs/msg/Twist")]
+        del wanted["/cmd_vel"]
         fewer = list(mcap.messages(files[0], wanted))
     assert got == want and len(got) == 4 * 300
     assert len(fewer) == 3 * 300 and all(c.topic != "/cmd_vel" for c, _, _ in fewer)
@@ -374,7 +374,7 @@ def test_mcap_reader_names_a_truncated_or_corrupt_file(tmp_path):
 
     _write_varied_mcap(tmp_path / "zs", "STORAGE", n=40)
     data = next((tmp_path / "zs").glob("*.mcap")).read_bytes()
-    wanted = {("/imu", "sensor_msgs/msg/Imu"): "imu"}
+    wanted = {"/imu": "imu"}
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(data[: len(data) // 2])
     with pytest.raises(LogError, match=r"bad\.mcap: MCAP file truncated at byte \d+"):

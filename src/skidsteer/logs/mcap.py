@@ -13,8 +13,8 @@ The layout is the MCAP specification, format version 0 (https://mcap.dev/spec): 
 content length (uint64) and the content; integers are little-endian and a string is a
 uint32 byte length and UTF-8. The records read here:
 
-* Schema (0x03): id (uint16), name, encoding, data (uint32 length + bytes);
-* Channel (0x04): id (uint16), schema id (uint16), topic, message encoding, metadata;
+* Channel (0x04): id (uint16), schema id (uint16), topic, message encoding, metadata (the
+  message type is rosbags' to know: a channel is matched by its topic);
 * Message (0x05): channel id (uint16), sequence (uint32), log time (uint64, ns), publish
   time (uint64, ns), then the payload to the record's end;
 * Chunk (0x06): message start and end time (uint64 each), uncompressed size (uint64),
@@ -42,11 +42,10 @@ MAGIC = b"\x89MCAP0\r\n"
 _OP_LEN = struct.Struct("<BQ")
 _MESSAGE = struct.Struct("<HIQQ")
 _U16 = struct.Struct("<H")
-_U16U16 = struct.Struct("<HH")
 _U32 = struct.Struct("<I")
 _CHUNK = struct.Struct("<QQQI")
 _U64 = struct.Struct("<Q")
-FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, DATA_END = 0x02, 0x03, 0x04, 0x05, 0x06, 0x0F
+FOOTER, CHANNEL, MESSAGE, CHUNK, DATA_END = 0x02, 0x04, 0x05, 0x06, 0x0F
 
 
 def _string(buf, pos: int) -> tuple[str, int]:
@@ -74,29 +73,28 @@ def _decompressor(where: str, compression: str):
 
 
 class _Scan:
-    """The records of one file; ``wanted`` maps (topic, schema name) to what each of its
-    messages is yielded with."""
+    """The records of one file; ``wanted`` maps a topic to what each of its messages is
+    yielded with."""
 
     def __init__(self, where: str, wanted: dict):
         self.where, self.wanted = where, wanted
-        self.schemas: dict[int, str] = {}
         self.channels: dict[int, object] = {}  # channel id -> the caller's connection
 
     def truncated(self, offset: int):
         return LogError(f"{self.where}: MCAP file truncated at byte {offset}")
 
-    def definition(self, op: int, buf, pos: int):
-        """A schema or channel record at ``pos`` (its content)."""
-        if op == SCHEMA:
-            (sid,) = _U16.unpack_from(buf, pos)
-            self.schemas[sid] = _string(buf, pos + 2)[0]
-        else:
-            cid, sid = _U16U16.unpack_from(buf, pos)
-            topic, q = _string(buf, pos + 4)
-            encoding = _string(buf, q)[0]
-            conn = self.wanted.get((topic, self.schemas.get(sid)))
-            if conn is not None and encoding == "cdr":
-                self.channels[cid] = conn
+    def definition(self, buf, pos: int):
+        """A channel record at ``pos`` (its content): its id, schema id, topic and message
+        encoding."""
+        (cid,) = _U16.unpack_from(buf, pos)
+        topic, q = _string(buf, pos + 4)
+        encoding = _string(buf, q)[0]
+        conn = self.wanted.get(topic)
+        if conn is not None:
+            if encoding != "cdr":
+                raise LogError(f"{self.where}: topic {topic!r} is encoded as {encoding!r}, "
+                               "not 'cdr' (ROS 2)")
+            self.channels[cid] = conn
 
     def records(self, buf) -> Iterator[tuple[object, int, bytes]]:
         """The messages of the records in ``buf`` (a chunk's uncompressed content)."""
@@ -115,8 +113,8 @@ class _Scan:
                 conn = channels.get(cid)
                 if conn is not None:
                     yield conn, stamp, bytes(buf[body + 22:pos])
-            elif op in (SCHEMA, CHANNEL):
-                self.definition(op, buf, body)
+            elif op == CHANNEL:
+                self.definition(buf, body)
 
 
 def mcap_files(path: Path, reader) -> list[Path]:
@@ -136,8 +134,8 @@ def mcap_files(path: Path, reader) -> list[Path]:
 
 def messages(path: str | Path, wanted: dict) -> Iterator[tuple[object, int, bytes]]:
     """``(connection, log time in ns, CDR payload)`` for every message of ``path`` (an MCAP
-    file) whose channel's (topic, schema name) is a key of ``wanted`` (the value is the
-    ``connection`` yielded) and whose encoding is ``cdr``, in file order."""
+    file) whose channel's topic is a key of ``wanted`` (the value is the ``connection``
+    yielded), in file order; such a channel must be encoded as ``cdr``."""
     where = str(path)
     scan = _Scan(where, wanted)
     with open(path, "rb") as f:
@@ -149,7 +147,7 @@ def messages(path: str | Path, wanted: dict) -> Iterator[tuple[object, int, byte
             if len(head) < 9:
                 raise scan.truncated(offset)
             op, n = _OP_LEN.unpack(head)
-            if op in (CHUNK, MESSAGE, SCHEMA, CHANNEL):
+            if op in (CHUNK, MESSAGE, CHANNEL):
                 content = f.read(n)
                 if len(content) < n:
                     raise scan.truncated(offset + 9 + len(content))

@@ -527,9 +527,11 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
         batches.update({c.id: [[], [], [], 0] for c in conns
                         if reader.is2 and fast_types.get(role_of[c.topic]) == c.msgtype})
         conn_of = {c.id: c for c in conns}
-        files = mcap_files(p, reader)
-        if files:  # MCAP: records read by logs.mcap, not rosbags' iterator (5 µs a message)
-            wanted = {(c.topic, c.msgtype): c for c in conns}
+        # MCAP: records read by logs.mcap, not rosbags' iterator (5 µs a message); a topic
+        # with several connections (types) is left to rosbags
+        files = mcap_files(p, reader) if len({c.topic for c in conns}) == len(conns) else []
+        if files:
+            wanted = {c.topic: c for c in conns}
             stream = itertools.chain.from_iterable(mcap_messages(f, wanted) for f in files)
         else:
             stream = reader.messages(connections=conns)
