@@ -387,6 +387,15 @@ def test_mcap_reader_names_a_truncated_or_corrupt_file(tmp_path):
     bad.write_bytes(b"not an mcap file")
     with pytest.raises(LogError, match="not an MCAP file"):
         list(mcap.messages(bad, wanted))
+    # a wanted topic whose channel is not CDR (uncompressed chunks: the channel records are
+    # plain bytes, so its encoding string can be rewritten in place)
+    _write_varied_mcap(tmp_path / "plain", None, n=5)
+    data = next((tmp_path / "plain").glob("*.mcap")).read_bytes()
+    cdr = b"\x03\x00\x00\x00cdr"
+    assert cdr in data
+    bad.write_bytes(data.replace(cdr, b"\x03\x00\x00\x00xyz"))
+    with pytest.raises(LogError, match="topic '/imu' is encoded as 'xyz', not 'cdr'"):
+        list(mcap.messages(bad, wanted))
 
 
 def test_a_large_bag_is_streamed_not_loaded(tmp_path):
