@@ -579,6 +579,47 @@ def test_round_trip_fit_finds_a_known_dig_in():
     assert fit.parameters["tread_lag"].value == pytest.approx(0.2, abs=0.02)
 
 
+def test_a_grid_point_that_cannot_be_simulated_is_held_at_the_lower_ratio(monkeypatch):
+    """The grid's high µy/µx end can ask for more lateral friction than the planar model can
+    carry (a dug-in vehicle tips over, and its solver stalls). Such a window keeps its
+    predictions at the next lower ratio, the fit says so in its notes, and the other windows
+    are simulated as ever; a window that fails at the lowest ratio still raises."""
+    from skidsteer.backends import SimulationError
+    from skidsteer.logs import fit as fit_mod
+
+    log = read_borealtc(DATA / "ICE" / "pro_04.csv")
+    real = fit_mod.replay_window
+    bad_start = windows(log, 6.0, 2)[1].t[0]
+
+    def tipping(vehicle, w, **kw):  # the second window fails above µy/µx = 2
+        rho = vehicle.contact.lateral_friction_coefficient / vehicle.tyre.friction_coefficient
+        if w.t[0] == bad_start and rho > 2.0:
+            raise SimulationError("solver stalled at t = 0.0007 s of 6 s")
+        return real(vehicle, w, **kw)
+
+    monkeypatch.setattr(fit_mod, "replay_window", tipping)
+    s = fit_mod.simulate_grid(husky(), [log], max_windows=2, lags=(0.0,))
+    rho = fit_mod.RHO_GRID
+    first_bad = int(np.argmax(rho > 2.0))
+    n0 = len(windows(log, 6.0, 2)[0]) - 1  # ticks of the first window
+    g = s.grid_wz[0]
+    # the failing window's ticks hold the last good ratio's values; the first window's move on
+    np.testing.assert_array_equal(g[first_bad:, n0:], np.broadcast_to(g[first_bad - 1, n0:],
+                                                                      g[first_bad:, n0:].shape))
+    assert not np.allclose(g[first_bad, :n0], g[first_bad - 1, :n0])
+    assert len(s.held) == len(rho) - first_bad
+    assert f"held at µy/µx = {rho[first_bad - 1]:.3g}" in s.held[0]
+    notes = fit_mod.fit_samples(husky(), s).notes
+    assert sum(n.startswith("grid point not simulated: ") for n in notes) == len(s.held)
+
+    def always(vehicle, w, **kw):
+        raise SimulationError("solver stalled")
+
+    monkeypatch.setattr(fit_mod, "replay_window", always)
+    with pytest.raises(SimulationError):
+        fit_mod.simulate_grid(husky(), [log], max_windows=1, lags=(0.0,))
+
+
 # ------------------------------------------------------------------------------------------
 # CLI
 

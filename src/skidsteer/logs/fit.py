@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..backends import SimulationError
 from ..vehicle import ParameterError, Vehicle
 from .drivelog import DriveLog
 from .replay import (
@@ -152,6 +153,7 @@ class Samples:
     grid_load: np.ndarray      # (L, G, M, 2) side loads, N
     windows: list = field(default_factory=list)  # (run index, window log)
     lags: np.ndarray = field(default_factory=lambda: np.zeros(1))  # (L,) s
+    held: list = field(default_factory=list)  # grid points held at a lower ρ (simulate_grid)
 
 
 def _base(vehicle: Vehicle) -> Vehicle:
@@ -238,7 +240,14 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
                   progress: Callable[[str], None] | None = None,
                   lags: tuple[float, ...] | None = LAG_GRID) -> Samples:
     """Simulate every window of ``logs`` at every (τ, ρ) of ``lags`` × :data:`RHO_GRID`
-    (stage 1's data; ``lags=None``: the start vehicle's τ only)."""
+    (stage 1's data; ``lags=None``: the start vehicle's τ only).
+
+    A window that cannot be simulated at a grid point (``SimulationError``: at the grid's
+    high end a dug-in vehicle's lateral friction can reach several times its weight, and the
+    planar model cannot follow a wheel lifting off as the robot would tip) keeps its
+    predictions at the next lower ρ of the same τ, so that the grid stays whole; the fit's
+    notes name each such point (``Samples.held``). A window that fails at the lowest ρ is an
+    error."""
     vehicle = _base(vehicle)
     for log in logs:
         if not log.has("wz"):
@@ -249,19 +258,34 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
     has_i = all(log.has("current_left") and log.has("current_right") for log in logs)
     lag_values = (vehicle.contact.tread_lag,) if lags is None else tuple(map(float, lags))
     rows = {"wz": [], "tau": [], "load": []}
+    held: list[str] = []
     total = len(lag_values) * len(RHO_GRID) * len(wins)
     done = 0
     for lag in lag_values:
         for lst in rows.values():
             lst.append([])
+        below = None  # the previous ρ's (wz, tau, load) of every window
         for rho in RHO_GRID:
             veh = _with(vehicle, rho, fr=0.0, tau=lag)
             wz_r, tau_r, load_r = [], [], []
-            for _, w in wins:
-                rp = replay_window(veh, w)
-                wz_r.append(rp.wz)
-                tau_r.append(np.column_stack([rp.tau_left, rp.tau_right]))
-                load_r.append(np.column_stack([rp.load_left, rp.load_right]))
+            for k, (_, w) in enumerate(wins):
+                try:
+                    rp = replay_window(veh, w)
+                except SimulationError as e:
+                    if below is None:
+                        raise
+                    held.append(f"{w.name} at t = {w.t[0]:.1f} s, µy/µx = {rho:.3g}, τ = "
+                                f"{lag:g} s, dig length {vehicle.contact.dig_length:g} m: "
+                                f"{e}; held at µy/µx = {below[3]:.3g}")
+                    if progress:
+                        progress(f"  grid point held: {held[-1]}")
+                    wz_r.append(below[0][k])
+                    tau_r.append(below[1][k])
+                    load_r.append(below[2][k])
+                else:
+                    wz_r.append(rp.wz)
+                    tau_r.append(np.column_stack([rp.tau_left, rp.tau_right]))
+                    load_r.append(np.column_stack([rp.load_left, rp.load_right]))
                 done += 1
                 if progress and (done % max(1, total // 20) == 0 or done == total):
                     progress(f"  grid simulations {done}/{total} (τ = {lag:g} s, "
@@ -269,6 +293,7 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
             rows["wz"][-1].append(np.concatenate(wz_r))
             rows["tau"][-1].append(np.concatenate(tau_r))
             rows["load"][-1].append(np.concatenate(load_r))
+            below = (wz_r, tau_r, load_r, rho)
     cur = (np.concatenate([np.column_stack([np.abs(w.current_left[1:]),
                                             np.abs(w.current_right[1:])]) for _, w in wins])
            if has_i else None)
@@ -280,7 +305,7 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
         sgn=np.concatenate([np.sign(np.column_stack([w.wheel_left[1:], w.wheel_right[1:]]))
                             for _, w in wins]),
         grid_wz=np.array(rows["wz"]), grid_tau=np.array(rows["tau"]),
-        grid_load=np.array(rows["load"]), windows=wins, lags=np.array(lag_values))
+        grid_load=np.array(rows["load"]), windows=wins, lags=np.array(lag_values), held=held)
 
 
 @dataclass
@@ -514,6 +539,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
     if not determined:
         notes.append("no currents in the logs: µx and f_r are kept from the start vehicle; "
                      "only the ratio µy/µx is measured")
+    notes += [f"grid point not simulated: {h}" for h in s.held]
     return TerrainFit(
         vehicle=fitted, runs=names or [str(i) for i in runs], parameters=params,
         chi=Estimate(chi, se_chi), ticks=n, at_bound=at_bound, notes=notes,
