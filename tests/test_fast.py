@@ -97,6 +97,25 @@ def test_a_switch_where_the_output_grid_rounds_past_it_runs_on_every_backend(p3a
     assert np.ptp(np.array(ends), axis=0).max() < 1e-5
 
 
+def test_both_backends_sample_one_grid_with_the_switches_added(p3at):
+    """Switches off the output grid (0.35 s and 1.234 s, output_dt 0.1 s): every backend
+    samples the run's grid ``0, 0.1, …`` plus the switch times, bit for bit the same times
+    (the fixed-step RK4 of both backends already did).
+    The scipy backend used to restart the grid at each switch (0.35, 0.45, …), so its
+    samples could not be compared with the compiled backend's one to one."""
+    inputs = ss.PrescribedSpeed((0.0, 0.35, 1.234), (0.2, 0.4, 0.1), (0.4, 0.2, 0.3))
+    want = np.sort(np.concatenate([0.1 * np.arange(21), [0.35, 1.234]]))
+    for backend, method in (("scipy", "RK45"), ("scipy", "LSODA"), ("compiled", "RK45"),
+                            ("compiled", "ROS")):
+        tr = ss.simulate(p3at, inputs=inputs, duration=2.0, model="slip", backend=backend,
+                         method=method, output_dt=0.1)
+        # the grid is 0.1·k (time_grid's own products), so compare to those within 1 ulp
+        np.testing.assert_allclose(tr.t, want, rtol=0, atol=1e-15), (backend, method)
+        assert np.array_equal(tr.t, ss.simulate(
+            p3at, inputs=inputs, duration=2.0, model="slip", backend="compiled",
+            output_dt=0.1).t), (backend, method)
+
+
 def test_the_compiled_derivative_refuses_a_state_of_another_length(p3at):
     """Compiled code checks no bounds: a state or output array of the wrong length (the slip
     model's 10 states of before its dig-in) must be refused, not written past."""

@@ -28,7 +28,6 @@ from . import (
     evaluation_cap,
     sample_times,
     segment_edges,
-    time_grid,
 )
 
 
@@ -86,9 +85,12 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
             seg_t, seg_x = _rk4(rhs, edges, x, dt, rtol, atol, output_dt)
             ts.append(seg_t)
             xs.append(seg_x)
+        # one output grid for the run, the compiled backend's (sample_times), cut at the
+        # switches: each segment samples the grid points inside it and its two ends
+        ts_all = sample_times(duration, output_dt, edges)
         for t0, t1 in ([] if method.upper() == "RK4" else itertools.pairwise(edges)):
-            seg_t, seg_x, hit = _adaptive(rhs, events, t0, t1, x, method, rtol, atol,
-                                          output_dt)
+            grid = ts_all[(ts_all >= t0) & (ts_all <= t1)]
+            seg_t, seg_x, hit = _adaptive(rhs, events, t0, t1, x, method, rtol, atol, grid)
             ts.append(seg_t)
             xs.append(seg_x)
             x = seg_x[-1]
@@ -111,8 +113,9 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
     return build_trajectory(model, run, t, states, cmds, outs, log, settings)
 
 
-def _adaptive(rhs, events, t0, t1, x0, method, rtol, atol, output_dt):
-    grid = time_grid(t0, t1, output_dt)
+def _adaptive(rhs, events, t0, t1, x0, method, rtol, atol, grid):
+    """One segment ``[t0, t1]`` sampled at ``grid`` (from ``t0`` to ``t1``); the samples
+    after the first, and the event hit ``(index, time)`` if any."""
     with warnings.catch_warnings(record=True) as caught:  # LSODA's warnings: in the error
         warnings.simplefilter("always")
         try:
