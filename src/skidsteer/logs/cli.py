@@ -210,10 +210,13 @@ def plot_predictions(preds, path: str | os.PathLike | None = None):
             a.grid(True, alpha=0.3)
     run_c = dict(zip((p.name for p in preds), plt.cm.viridis(np.linspace(0, 0.9, n))))
     ax = axes[-1][0]
-    lim = max(max(np.abs(p.wz).max(), np.abs(p.model).max()) for p in preds) * 1.05
+    both = np.concatenate([np.concatenate([p.wz, p.model]) for p in preds])
+    lo, hi = float(both.min()), float(both.max())
+    pad = 0.05 * max(hi - lo, 1e-3)  # the data's own range (a spin one way fills the panel)
     for p in preds:
         ax.plot(p.wz, p.model, ".", ms=2, color=run_c[p.name], label=p.name)
-    ax.plot([-lim, lim], [-lim, lim], "k-", lw=0.5, label="predicted = measured")
+    ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], "k-", lw=0.5,
+            label="predicted = measured")
     ax.set_xlabel("measured yaw rate (rad/s)")
     ax.set_ylabel("predicted yaw rate (rad/s)")
     ax.set_aspect("equal")
