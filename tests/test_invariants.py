@@ -130,6 +130,11 @@ def test_spin_in_place_of_a_symmetric_robot_keeps_its_cg(p3at):
 def test_solver_failure_is_a_clear_exception(p3at):
     with pytest.raises(ss.SimulationError, match="stalled"):
         ss.simulate(p3at, "straight", model="thesis-listing", max_evaluations=2000)
+    # the advice fits the method: a stiff one is suggested only to a run on a non-stiff one
+    with pytest.raises(ss.SimulationError, match=r"or use a stiff method such as 'LSODA'"):
+        ss.simulate(p3at, "straight", model="slip", method="RK45", max_evaluations=200)
+    with pytest.raises(ss.SimulationError, match=r"\(raise max_evaluations\)$"):
+        ss.simulate(p3at, "straight", model="slip", method="LSODA", max_evaluations=200)
 
 
 def test_lift_off_is_detected_and_can_stop_the_run(p3at):

@@ -580,8 +580,8 @@ def test_round_trip_fit_finds_a_known_dig_in():
 
 
 def test_a_grid_point_that_cannot_be_simulated_is_held_at_the_lower_ratio(monkeypatch):
-    """The grid's high µy/µx end can ask for more lateral friction than the planar model can
-    carry (a dug-in vehicle tips over, and its solver stalls). Such a window keeps its
+    """The grid's high µy/µx end can ask for more lateral friction than the model can be
+    integrated at (a dug-in vehicle there stalls its solver). Such a window keeps its
     predictions at the next lower ratio, the fit says so in its notes, and the other windows
     are simulated as ever; a window that fails at the lowest ratio still raises."""
     from skidsteer.backends import SimulationError

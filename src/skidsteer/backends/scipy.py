@@ -23,6 +23,7 @@ from ..contact import MODE_CODES
 from ..trajectory import Event
 from ..vehicle import ParameterError
 from . import (
+    STIFF_METHODS,
     SimulationError,
     build_trajectory,
     evaluation_cap,
@@ -44,10 +45,11 @@ def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_
     def rhs(t, x):
         evals[0] += 1
         if evals[0] > cap:
+            hint = ("raise max_evaluations" if method in STIFF_METHODS else
+                    "raise max_evaluations, or use a stiff method such as 'LSODA' or 'Radau'")
             raise SimulationError(
                 f"solver stalled: {cap} right-hand-side evaluations reached at t = {t:.6g} s "
-                f"of {duration:g} s (raise max_evaluations, or use a stiff method such as "
-                "'LSODA' or 'Radau')")
+                f"of {duration:g} s ({hint})")
         c = inputs(t)
         xdot = f(x.tolist(), float(c[0]), float(c[1]), mode, params)[0]
         if not all(math.isfinite(v) for v in xdot):

@@ -243,11 +243,11 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
     (stage 1's data; ``lags=None``: the start vehicle's τ only).
 
     A window that cannot be simulated at a grid point (``SimulationError``: at the grid's
-    high end a dug-in vehicle's lateral friction can reach several times its weight, and the
-    planar model cannot follow a wheel lifting off as the robot would tip) keeps its
-    predictions at the next lower ρ of the same τ, so that the grid stays whole; the fit's
-    notes name each such point (``Samples.held``). A window that fails at the lowest ρ is an
-    error."""
+    high end a dug-in vehicle's lateral friction coefficient can reach 8, where the forces
+    and the load transfer they cause swing faster than a solver can follow: docs/logs.md,
+    "A warm-up") keeps its predictions at the next lower ρ of the same τ, so that the grid
+    stays whole; the fit's notes name each such point (``Samples.held``). A window that
+    fails at the lowest ρ is an error."""
     vehicle = _base(vehicle)
     for log in logs:
         if not log.has("wz"):
