@@ -579,6 +579,38 @@ def test_round_trip_fit_finds_a_known_dig_in():
     assert fit.parameters["tread_lag"].value == pytest.approx(0.2, abs=0.02)
 
 
+def test_replay_windows_on_threads_are_a_loop_of_replays(monkeypatch):
+    """replay_windows runs the windows on one thread per core (compiled backend): each is
+    its own simulation, so the results must be the loop's to the bit, in order; a failing
+    window raises, or with errors="return" stands in its place as the error."""
+    from skidsteer.backends import SimulationError
+    from skidsteer.logs import replay as replay_mod
+
+    log = read_borealtc(DATA / "ICE" / "pro_06.csv")
+    wins = windows(log, 3.0)
+    assert len(wins) >= 3
+    v = husky().with_changes(**{"contact.tread_lag": 0.2})
+    got = replay_mod.replay_windows(v, wins)
+    for w, r in zip(wins, got):
+        want = replay_window(v, w)
+        assert np.array_equal(r.wz, want.wz) and np.array_equal(r.tau_left, want.tau_left)
+    real = replay_mod.replay_window
+
+    def second_fails(vehicle, w, *a, **kw):
+        if w.t[0] == wins[1].t[0]:
+            raise SimulationError("solver stalled")
+        return real(vehicle, w, *a, **kw)
+
+    monkeypatch.setattr(replay_mod, "replay_window", second_fails)
+    out = replay_mod.replay_windows(v, wins, errors="return")
+    assert isinstance(out[1], SimulationError)
+    assert all(np.array_equal(o.wz, g.wz) for i, (o, g) in enumerate(zip(out, got)) if i != 1)
+    with pytest.raises(SimulationError, match="stalled"):
+        replay_mod.replay_windows(v, wins)
+    with pytest.raises(ss.ParameterError, match="errors = 'skip'"):
+        replay_mod.replay_windows(v, wins, errors="skip")
+
+
 def test_a_grid_point_that_cannot_be_simulated_is_held_at_the_lower_ratio(monkeypatch):
     """The grid's high µy/µx end can ask for more lateral friction than the model can be
     integrated at (a dug-in vehicle there stalls its solver). Such a window keeps its
@@ -586,18 +618,19 @@ def test_a_grid_point_that_cannot_be_simulated_is_held_at_the_lower_ratio(monkey
     are simulated as ever; a window that fails at the lowest ratio still raises."""
     from skidsteer.backends import SimulationError
     from skidsteer.logs import fit as fit_mod
+    from skidsteer.logs import replay as replay_mod
 
     log = read_borealtc(DATA / "ICE" / "pro_04.csv")
-    real = fit_mod.replay_window
+    real = replay_mod.replay_window
     bad_start = windows(log, 6.0, 2)[1].t[0]
 
-    def tipping(vehicle, w, **kw):  # the second window fails above µy/µx = 2
+    def tipping(vehicle, w, *a, **kw):  # the second window fails above µy/µx = 2
         rho = vehicle.contact.lateral_friction_coefficient / vehicle.tyre.friction_coefficient
         if w.t[0] == bad_start and rho > 2.0:
             raise SimulationError("solver stalled at t = 0.0007 s of 6 s")
-        return real(vehicle, w, **kw)
+        return real(vehicle, w, *a, **kw)
 
-    monkeypatch.setattr(fit_mod, "replay_window", tipping)
+    monkeypatch.setattr(replay_mod, "replay_window", tipping)
     s = fit_mod.simulate_grid(husky(), [log], max_windows=2, lags=(0.0,))
     rho = fit_mod.RHO_GRID
     first_bad = int(np.argmax(rho > 2.0))
@@ -612,10 +645,10 @@ def test_a_grid_point_that_cannot_be_simulated_is_held_at_the_lower_ratio(monkey
     notes = fit_mod.fit_samples(husky(), s).notes
     assert sum(n.startswith("grid point not simulated: ") for n in notes) == len(s.held)
 
-    def always(vehicle, w, **kw):
+    def always(vehicle, w, *a, **kw):
         raise SimulationError("solver stalled")
 
-    monkeypatch.setattr(fit_mod, "replay_window", always)
+    monkeypatch.setattr(replay_mod, "replay_window", always)
     with pytest.raises(SimulationError):
         fit_mod.simulate_grid(husky(), [log], max_windows=1, lags=(0.0,))
 

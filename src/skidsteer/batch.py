@@ -104,8 +104,8 @@ def threads() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _run_all(n: int, run_one: Callable[[int], None], workers: int,
-             progress: Callable[[int, int], None] | None, every: float) -> None:
+def run_all(n: int, run_one: Callable[[int], None], workers: int,
+            progress: Callable[[int, int], None] | None = None, every: float = 0.5) -> None:
     """``run_one(i)`` for ``i < n`` on ``workers`` threads that each take the next run as they
     finish one (the compiled kernels release the GIL, so the threads run on all cores and a
     slow run does not hold up a fixed share of the others); ``progress(done, n)`` every
@@ -245,7 +245,7 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
         if trajectories:
             traj[i, :len(ts)] = out
 
-    _run_all(n, run_one, threads() if parallel else 1, progress, progress_every)
+    run_all(n, run_one, threads() if parallel else 1, progress, progress_every)
     bad = np.flatnonzero(status != _integrate.OK)
     if bad.size:
         i = int(bad[0])

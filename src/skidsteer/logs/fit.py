@@ -63,7 +63,7 @@ from .replay import (
     autocorrelation_inflation,
     default_backend,
     differential_drive,
-    replay_window,
+    replay_windows,
     rmse,
     windows,
 )
@@ -268,15 +268,14 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
         for rho in RHO_GRID:
             veh = _with(vehicle, rho, fr=0.0, tau=lag)
             wz_r, tau_r, load_r = [], [], []
-            for k, (_, w) in enumerate(wins):
-                try:
-                    rp = replay_window(veh, w)
-                except SimulationError as e:
+            reps = replay_windows(veh, [w for _, w in wins], errors="return")
+            for k, ((_, w), rp) in enumerate(zip(wins, reps)):
+                if isinstance(rp, SimulationError):
                     if below is None:
-                        raise
+                        raise rp
                     held.append(f"{w.name} at t = {w.t[0]:.1f} s, µy/µx = {rho:.3g}, τ = "
                                 f"{lag:g} s, dig length {vehicle.contact.dig_length:g} m: "
-                                f"{e}; held at µy/µx = {below[3]:.3g}")
+                                f"{rp}; held at µy/µx = {below[3]:.3g}")
                     if progress:
                         progress(f"  grid point held: {held[-1]}")
                     wz_r.append(below[0][k])
@@ -286,10 +285,11 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
                     wz_r.append(rp.wz)
                     tau_r.append(np.column_stack([rp.tau_left, rp.tau_right]))
                     load_r.append(np.column_stack([rp.load_left, rp.load_right]))
-                done += 1
-                if progress and (done % max(1, total // 20) == 0 or done == total):
-                    progress(f"  grid simulations {done}/{total} (τ = {lag:g} s, "
-                             f"µy/µx = {rho:.3g})")
+            step = max(1, total // 20)
+            before, done = done, done + len(wins)
+            if progress and (done // step > before // step or done == total):
+                progress(f"  grid simulations {done}/{total} (τ = {lag:g} s, "
+                         f"µy/µx = {rho:.3g})")
             rows["wz"][-1].append(np.concatenate(wz_r))
             rows["tau"][-1].append(np.concatenate(tau_r))
             rows["load"][-1].append(np.concatenate(load_r))
@@ -488,7 +488,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
         wins = [w for (i, w) in s.windows if i in runs]
         for _ in range(POLISH_STEPS):
             veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, t_hat)
-            res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
+            res = np.concatenate([r.wz for r in replay_windows(veh, wins)]) - y
             jac = jacobian(u_hat, t_hat)
             step = np.linalg.lstsq(jac, -res, rcond=None)[0]
             u_hat = float(np.clip(u_hat + step[0], lg[0], lg[-1]))
@@ -496,7 +496,7 @@ def fit_samples(vehicle: Vehicle, s: Samples, train: np.ndarray | None = None,
                 t_hat = float(np.clip(t_hat + step[1], lo_t, hi_t))
             k, se_k, fr, se_fr, determined = currents(u_hat, t_hat)
         veh = _with(vehicle, math.exp(u_hat), k * mu0, fr, t_hat)
-        res = np.concatenate([replay_window(veh, w).wz for w in wins]) - y
+        res = np.concatenate([r.wz for r in replay_windows(veh, wins)]) - y
     jac = jacobian(u_hat, t_hat)
     n = len(y)
     s2 = float(res @ res) / max(n - 1, 1)
@@ -618,7 +618,7 @@ def predict(vehicle: Vehicle, log: DriveLog, chi: float | None = None, *,
     steering efficiency, None to leave the constant-ICR baseline out)."""
     vehicle = _base(vehicle)
     wins = windows(log, window, max_windows)
-    reps = [replay_window(vehicle, w) for w in wins]
+    reps = replay_windows(vehicle, wins)
     cat = np.concatenate
     dd = cat([differential_drive(vehicle, w) for w in wins])
     has_i = log.has("current_left") and log.has("current_right")

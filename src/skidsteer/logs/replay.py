@@ -40,6 +40,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..backends import SimulationError
 from ..contact import DIG_MIN_SPEED
 from ..drive import PrescribedSpeed, SampledTorque
 from ..scenarios import InitialState
@@ -212,6 +213,32 @@ def replay_window(vehicle: Vehicle, w: DriveLog, drive: str = "speed",
         wheel_left=rim["left"], wheel_right=rim["right"])
 
 
+def replay_windows(vehicle: Vehicle, wins: list[DriveLog], drive: str = "speed",
+                   backend: str | None = None, errors: str = "raise") -> list:
+    """:func:`replay_window` of every window of ``wins``, in order. On the compiled backend
+    they run on one thread per core (:func:`skidsteer.batch.run_all`: its kernels release
+    the GIL; each window is its own simulation, so the results are those of a loop); the
+    scipy reference holds the GIL and runs them one by one. ``errors``: ``"raise"`` the
+    first window's ``SimulationError``, or ``"return"`` it in that window's place."""
+    from ..batch import run_all, threads
+
+    if errors not in ("raise", "return"):
+        raise ParameterError(f"errors = {errors!r}: must be 'raise' or 'return'")
+    backend = backend or default_backend()
+    out: list = [None] * len(wins)
+
+    def one(i):
+        try:
+            out[i] = replay_window(vehicle, wins[i], drive, backend)
+        except SimulationError as e:
+            if errors == "raise":
+                raise
+            out[i] = e
+
+    run_all(len(wins), one, threads() if backend == "compiled" else 1)
+    return out
+
+
 def differential_drive(vehicle: Vehicle, w: DriveLog) -> np.ndarray:
     """Ideal differential-drive yaw rate on ticks ``1..n-1``, rad/s: ``(v_R − v_L)/t``."""
     return (w.wheel_right[1:] - w.wheel_left[1:]) / vehicle.geometry.track
@@ -238,4 +265,5 @@ def rmse(a, b) -> float:
 
 
 __all__ = ["DEFAULT_WINDOW", "SUBSTEPS", "Replay", "autocorrelation_inflation", "default_backend",
-           "differential_drive", "dig_history", "replay_window", "rmse", "windows"]
+           "differential_drive", "dig_history", "replay_window", "replay_windows", "rmse",
+           "windows"]
