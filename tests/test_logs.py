@@ -353,6 +353,48 @@ def test_mcap_records_are_rosbags_messages(tmp_path, compression):
         assert a is not None and np.array_equal(a, b), ch
 
 
+def _recompress_chunks(data: bytes, codec: str, compress) -> bytes:
+    """``data`` (an MCAP file with uncompressed chunks) with every chunk's records compressed
+    by ``compress`` and labelled ``codec`` (the MCAP spec's Chunk layout; the summary's
+    chunk offsets go stale, which the record reader does not use)."""
+    import struct
+
+    out, pos = [data[:8]], 8
+    while True:
+        op, n = struct.unpack_from("<BQ", data, pos)
+        content = data[pos + 9:pos + 9 + n]
+        if op == 0x06:
+            head = content[:28]
+            (k,) = struct.unpack_from("<I", content, 28)
+            assert content[32:32 + k] == b""  # written uncompressed
+            (m,) = struct.unpack_from("<Q", content, 32 + k)
+            packed = compress(content[40 + k:40 + k + m])
+            content = (head + struct.pack("<I", len(codec)) + codec.encode()
+                       + struct.pack("<Q", len(packed)) + packed)
+        out.append(struct.pack("<BQ", op, len(content)) + content)
+        pos += 9 + n
+        if op == 0x02:  # the footer: the closing magic follows
+            out.append(data[pos:])
+            break
+    return b"".join(out)
+
+
+def test_mcap_reader_decodes_lz4_chunks(tmp_path):
+    """rosbags writes zstd chunks or none; MCAP also allows lz4. The same bag with its chunks
+    recompressed as lz4 yields the same messages as the uncompressed one."""
+    lz4_frame = pytest.importorskip("lz4.frame")
+    from skidsteer.logs import mcap
+
+    _write_varied_mcap(tmp_path / "plain", None, n=40)
+    src = next((tmp_path / "plain").glob("*.mcap"))
+    packed = tmp_path / "lz4.mcap"
+    packed.write_bytes(_recompress_chunks(src.read_bytes(), "lz4", lz4_frame.compress))
+    assert packed.stat().st_size < src.stat().st_size  # the chunks really are compressed
+    wanted = {"/imu": "imu", "/joint_states": "js"}
+    want = list(mcap.messages(src, wanted))
+    assert len(want) == 80 and list(mcap.messages(packed, wanted)) == want
+
+
 def test_mcap_reader_leaves_message_compressed_bags_to_rosbags(tmp_path):
     """rosbag2's per-message compression zstd-compresses each payload, which the record
     reader does not undo: such a bag must go through rosbags, and read the same as the
