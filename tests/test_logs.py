@@ -395,6 +395,93 @@ def test_mcap_reader_decodes_lz4_chunks(tmp_path):
     assert len(want) == 80 and list(mcap.messages(packed, wanted)) == want
 
 
+def _write_foxglove_mcap(path, compression: str, n=60):
+    """A bare ROS 2 MCAP file written by Foxglove's own ``mcap`` writer (not rosbags): ros2msg
+    schemas, CDR payloads from rosbags' serialiser, chunk CRCs on, ``compression`` one of
+    its ``CompressionType`` names."""
+    writer_mod = pytest.importorskip("mcap.writer")
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    T = store.types
+    rng = np.random.default_rng(3)
+    vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+    with open(path, "wb") as f:
+        w = writer_mod.Writer(f, compression=writer_mod.CompressionType[compression],
+                              chunk_size=4096)  # several chunks in a small file
+        w.start(profile="ros2", library="skidsteer tests")
+        ids = {}
+        for topic, typ in (("/joint_states", "sensor_msgs/msg/JointState"),
+                           ("/imu", "sensor_msgs/msg/Imu")):
+            sid = w.register_schema(name=typ, encoding="ros2msg",
+                                    data=store.generate_msgdef(typ, ros_version=2)[0].encode())
+            ids[topic] = (w.register_channel(topic=topic, message_encoding="cdr",
+                                             schema_id=sid), typ)
+        t_ns = 1_000_000_000
+        for _ in range(n):
+            t_ns += int(rng.integers(40_000_000, 60_000_000))
+            hd = T["std_msgs/msg/Header"](
+                stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9),
+                frame_id="base")
+            msgs = {"/joint_states": T["sensor_msgs/msg/JointState"](
+                        header=hd, name=["fl", "fr", "rl", "rr"], position=rng.normal(size=4),
+                        velocity=rng.normal(size=4), effort=np.zeros(0)),
+                    "/imu": T["sensor_msgs/msg/Imu"](
+                        header=hd, orientation=quat(0, 0, 0, 1),
+                        orientation_covariance=np.zeros(9),
+                        angular_velocity=vec(*rng.normal(size=3)),
+                        angular_velocity_covariance=np.zeros(9),
+                        linear_acceleration=vec(*rng.normal(size=3)),
+                        linear_acceleration_covariance=np.zeros(9))}
+            for j, (topic, msg) in enumerate(msgs.items()):
+                cid, typ = ids[topic]
+                w.add_message(channel_id=cid, log_time=t_ns + 1000 * j,
+                              publish_time=t_ns + 1000 * j,
+                              data=store.serialize_cdr(msg, typ))
+        w.finish()
+
+
+@pytest.mark.parametrize("compression", ["NONE", "LZ4", "ZSTD"])
+def test_mcap_reader_reads_another_writers_files(tmp_path, compression):
+    """A file from Foxglove's reference writer (chunk CRCs on, lz4 or zstd or no
+    compression, its own record order) yields rosbags' messages, and read_bag gives the
+    same log to the bit with and without the fast path."""
+    from rosbags.highlevel import AnyReader
+
+    from skidsteer.logs import mcap, readers
+
+    path = tmp_path / "run.mcap"
+    _write_foxglove_mcap(path, compression)
+    with AnyReader([path]) as r:
+        assert mcap.mcap_files(path, r) == [path]
+        want = sorted((c.topic, t, bytes(raw)) for c, t, raw in r.messages())
+        got = sorted((c.topic, t, raw) for c, t, raw in mcap.messages(
+            path, {c.topic: c for c in r.connections}))
+    assert got == want and len(got) == 120
+    m = {**BAG_MAP, "dt": 0.2}
+    fast = read_bag(path, m)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(readers, "mcap_files", lambda *a: [])
+        slow = read_bag(path, m)
+    for ch in ("wheel_left", "wheel_right", "wz", "ax", "ay"):
+        assert np.array_equal(getattr(fast, ch), getattr(slow, ch)), ch
+
+
+def test_mcap_reader_checks_the_chunk_crc(tmp_path):
+    """Foxglove's writer records each chunk's CRC-32. One byte changed inside an
+    uncompressed chunk's records still parses, so only the CRC can tell: it must."""
+    from skidsteer.logs import mcap
+
+    path = tmp_path / "run.mcap"
+    _write_foxglove_mcap(path, "NONE")
+    data = path.read_bytes()
+    at = data.index(b"base") + 2  # inside the first frame_id, in the first chunk
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(data[:at] + bytes([data[at] ^ 0x01]) + data[at + 1:])
+    with pytest.raises(LogError, match=r"MCAP chunk at byte \d+ is corrupt"):
+        list(mcap.messages(bad, {"/imu": "imu", "/joint_states": "js"}))
+
+
 def test_mcap_reader_leaves_message_compressed_bags_to_rosbags(tmp_path):
     """rosbag2's per-message compression zstd-compresses each payload, which the record
     reader does not undo: such a bag must go through rosbags, and read the same as the
