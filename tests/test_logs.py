@@ -398,7 +398,7 @@ def test_mcap_reader_decodes_lz4_chunks(tmp_path):
 def _write_foxglove_mcap(path, compression: str, n=60):
     """A bare ROS 2 MCAP file written by Foxglove's own ``mcap`` writer (not rosbags): ros2msg
     schemas, CDR payloads from rosbags' serialiser, chunk CRCs on, ``compression`` one of
-    its ``CompressionType`` names."""
+    its ``CompressionType`` names, or ``"UNCHUNKED"``: every record at the top level."""
     writer_mod = pytest.importorskip("mcap.writer")
     from rosbags.typesys import Stores, get_typestore
 
@@ -407,8 +407,10 @@ def _write_foxglove_mcap(path, compression: str, n=60):
     rng = np.random.default_rng(3)
     vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
     with open(path, "wb") as f:
-        w = writer_mod.Writer(f, compression=writer_mod.CompressionType[compression],
-                              chunk_size=4096)  # several chunks in a small file
+        w = writer_mod.Writer(  # several chunks in a small file, or none
+            f, chunk_size=4096, use_chunking=compression != "UNCHUNKED",
+            compression=writer_mod.CompressionType[
+                "NONE" if compression == "UNCHUNKED" else compression])
         w.start(profile="ros2", library="skidsteer tests")
         ids = {}
         for topic, typ in (("/joint_states", "sensor_msgs/msg/JointState"),
@@ -441,11 +443,11 @@ def _write_foxglove_mcap(path, compression: str, n=60):
         w.finish()
 
 
-@pytest.mark.parametrize("compression", ["NONE", "LZ4", "ZSTD"])
+@pytest.mark.parametrize("compression", ["NONE", "LZ4", "ZSTD", "UNCHUNKED"])
 def test_mcap_reader_reads_another_writers_files(tmp_path, compression):
     """A file from Foxglove's reference writer (chunk CRCs on, lz4 or zstd or no
-    compression, its own record order) yields rosbags' messages, and read_bag gives the
-    same log to the bit with and without the fast path."""
+    compression, or no chunks at all; its own record order) yields rosbags' messages, and
+    read_bag gives the same log to the bit with and without the fast path."""
     from rosbags.highlevel import AnyReader
 
     from skidsteer.logs import mcap, readers
