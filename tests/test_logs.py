@@ -824,3 +824,11 @@ def test_cli_bad_log_exits_2_and_writes_nothing(tmp_path, capsys):
     assert main(["logs", "fit", str(p), "-o", str(out)]) == 2
     assert "column 'velR' is missing" in capsys.readouterr().err
     assert not out.exists()
+    # a run that does not exist is named as such (not as a run without its IMU file)
+    gone = tmp_path / "pro_09.csv"
+    assert main(["logs", "fit", str(gone), "-o", str(out)]) == 2
+    assert f"{gone}: file not found" in capsys.readouterr().err
+    (tmp_path / "pro_08.csv").write_text(PRO_OK)  # its imu_08.csv is missing
+    assert main(["logs", "fit", str(tmp_path / "pro_08.csv"), "-o", str(out)]) == 2
+    assert "its IMU file 'imu_08.csv' is not beside it" in capsys.readouterr().err
+    assert not out.exists()

@@ -158,6 +158,8 @@ def borealtc_pair(pro: str | os.PathLike) -> tuple[Path, Path]:
     p = Path(pro)
     if not p.name.startswith("pro_"):
         raise LogError(f"{_where(p)}: a BorealTC run is named by its pro_NN.csv file")
+    if not p.is_file():
+        raise LogError(f"{_where(p)}: file not found")
     imu = p.with_name("imu_" + p.name[len("pro_"):])
     if not imu.is_file():
         raise LogError(f"{_where(p)}: its IMU file {imu.name!r} is not beside it")
