@@ -824,6 +824,12 @@ def test_cli_bad_log_exits_2_and_writes_nothing(tmp_path, capsys):
     assert main(["logs", "fit", str(p), "-o", str(out)]) == 2
     assert "column 'velR' is missing" in capsys.readouterr().err
     assert not out.exists()
+    # zero windows a run is refused before anything runs, in the CLI and the library
+    assert main(["logs", "fit", str(p), "-o", str(out), "--max-windows", "0"]) == 2
+    assert "--max-windows: '0': a whole number of windows per run" in capsys.readouterr().err
+    with pytest.raises(ss.ParameterError, match=r"max_windows = 0: must be a whole number"):
+        windows(read_borealtc(DATA / "ICE" / "pro_04.csv"), 6.0, 0)
+    assert len(windows(read_borealtc(DATA / "ICE" / "pro_04.csv"), 6.0, np.int64(1))) == 1
     # a run that does not exist is named as such (not as a run without its IMU file)
     gone = tmp_path / "pro_09.csv"
     assert main(["logs", "fit", str(gone), "-o", str(out)]) == 2

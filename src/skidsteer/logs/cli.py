@@ -265,7 +265,7 @@ def add_cli(subparsers) -> None:
     f.add_argument("runs", nargs="+", help="runs (BorealTC: the pro_NN.csv files)")
     f.add_argument("-o", "--output", required=True, help="vehicle TOML to write")
     f.add_argument("--vehicle", help=f"starting vehicle (default: the {PRESET} preset)")
-    f.add_argument("--max-windows", type=int, default=DEFAULT_MAX_WINDOWS,
+    f.add_argument("--max-windows", type=window_count, default=DEFAULT_MAX_WINDOWS,
                    help=f"windows per run (default {DEFAULT_MAX_WINDOWS})")
     dig_option(f)
     common(f)
@@ -285,13 +285,25 @@ def add_cli(subparsers) -> None:
     c = sub.add_parser("crossval", help="leave-one-run-out per terrain directory")
     c.add_argument("dirs", nargs="+", help="one directory per terrain")
     c.add_argument("--vehicle", help=f"starting vehicle (default: the {PRESET} preset)")
-    c.add_argument("--max-windows", type=int, default=DEFAULT_MAX_WINDOWS,
+    c.add_argument("--max-windows", type=window_count, default=DEFAULT_MAX_WINDOWS,
                    help=f"windows per run (default {DEFAULT_MAX_WINDOWS})")
     c.add_argument("-o", "--output", help="the results as JSON to write")
     c.add_argument("--json", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
     dig_option(c)
     common(c)
     c.set_defaults(func=cmd_crossval)
+
+
+def window_count(text: str) -> int:
+    """``--max-windows``: a whole number of at least 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: a whole number of windows per run, at "
+                                         "least 1")
+    return n
 
 
 def dig_lengths(text: str) -> tuple[float, ...]:

@@ -104,6 +104,9 @@ def windows(log: DriveLog, length: float = DEFAULT_WINDOW,
     that many spread evenly over the run (always the same ones: deterministic)."""
     if not length > 0:
         raise ParameterError(f"window = {length!r} s: must be positive")
+    if max_windows is not None and not (float(max_windows).is_integer() and max_windows >= 1):
+        raise ParameterError(f"max_windows = {max_windows!r}: must be a whole number of at "
+                             "least 1 (or None: every window)")
     n_tick = max(3, round(length / log.dt) + 1)
     starts = list(range(0, len(log) - n_tick + 1, n_tick - 1))
     if not starts:
