@@ -147,6 +147,33 @@ def test_replay_history_is_the_closed_form_of_a_logged_spin():
     assert dig_history(dug(v, 0.0), log) == (0.0, 0.0)
 
 
+def test_replay_history_is_the_interval_by_interval_recurrence():
+    """On a log with changing rim speeds and gyro, dig_history's sum equals stepping the
+    exact interval solution ``z ← z∞ + (z − z∞) e^(−s Δt/L)`` tick by tick (the two differ
+    in the order of round-off only: 1e-12)."""
+    v = dug(ss.load(Path(ss.__file__).parent / "data" / "husky_a200.toml"), 0.25)
+    rng = np.random.default_rng(5)
+    n = 400
+    t = np.cumsum(rng.uniform(0.1, 0.2, n))
+    log = DriveLog(t=t, wheel_left=rng.uniform(-0.6, 0.6, n),
+                   wheel_right=rng.uniform(-0.6, 0.6, n), wz=rng.normal(0, 0.5, n),
+                   name="random")
+    ht = v.geometry.track / 2
+    vbar = 0.5 * (log.wheel_left + log.wheel_right)
+    want = []
+    for u, sign in ((log.wheel_left, -1.0), (log.wheel_right, 1.0)):
+        z = 0.0
+        for k in range(1, n):
+            g = vbar[k] + sign * ht * log.wz[k]
+            a = abs(g - u[k])
+            s = a + abs(g) + DIG_MIN_SPEED
+            z = a / s + (z - a / s) * math.exp(-s * (t[k] - t[k - 1]) / 0.25)
+        want.append(z)
+    got = dig_history(v, log)
+    assert 0.05 < min(want)  # a history that dug in: the comparison means something
+    assert got == pytest.approx(tuple(want), rel=1e-12, abs=1e-15)
+
+
 def test_bad_dig_values_are_refused_by_name(p3at):
     with pytest.raises(ss.ParameterError, match=r"contact\.dig_length.*-0\.1"):
         dug(p3at, -0.1)

@@ -127,8 +127,11 @@ def dig_history(vehicle: Vehicle, log: DriveLog) -> tuple[float, float]:
     values held: the side's ground speed ``g = v̄ ∓ ψ̇ t/2`` from the mean rim speed ``v̄``
     (the replay's initial forward speed) and the gyro's ``ψ̇``, its slip ``σ = g − u``; the
     equation is linear in ``z`` with constant coefficients there, so each interval is
-    integrated exactly. Starts on fresh ground (``z = 0``) at the log's first tick; ``(0, 0)``
-    for a vehicle without a dig-in or a log without a gyro."""
+    integrated exactly: ``z_k = e_k z_(k−1) + (1 − e_k) z∞_k`` with ``z∞ = |σ|/(|σ| + |g| +
+    v_min)`` and ``e_k = exp(−(|σ| + |g| + v_min) Δt_k / L)``. Starts on fresh ground (``z =
+    0``) at the log's first tick, so the last tick's is the sum ``Σ_k (1 − e_k) z∞_k
+    Π_(j>k) e_j``, each product the exponential of a partial sum of ``log e`` (all ≤ 0: no
+    overflow). ``(0, 0)`` for a vehicle without a dig-in or a log without a gyro."""
     length = vehicle.contact.dig_length if vehicle.contact is not None else 0.0
     if length == 0.0 or not log.has("wz") or len(log) < 2:
         return 0.0, 0.0
@@ -140,11 +143,9 @@ def dig_history(vehicle: Vehicle, log: DriveLog) -> tuple[float, float]:
         g = (vbar + sign * ht * log.wz)[1:]
         a = np.abs(g - u[1:])
         s = a + np.abs(g) + DIG_MIN_SPEED
-        z = 0.0
-        for ak, sk, dk in zip(a, s, dts):
-            zinf = ak / sk
-            z = zinf + (z - zinf) * np.exp(-sk * dk / length)
-        out.append(float(z))
+        log_e = -s * dts / length
+        after = np.cumsum(log_e[::-1])[::-1] - log_e  # Σ_(j>k) log e_j
+        out.append(float(np.sum(-np.expm1(log_e) * (a / s) * np.exp(after))))
     return out[0], out[1]
 
 
