@@ -268,6 +268,53 @@ def test_bag_fields_decoded_in_batches_follow_each_messages_layout(tmp_path):
     np.testing.assert_allclose(log.ay, -0.2, rtol=1e-12)
 
 
+ROS2_TYPES = {"/joint_states": "sensor_msgs/msg/JointState", "/imu": "sensor_msgs/msg/Imu",
+              "/odom": "nav_msgs/msg/Odometry", "/cmd_vel": "geometry_msgs/msg/Twist"}
+"""The topics (and their ROS 2 types) of the bags the MCAP tests write."""
+
+
+def _random_messages(store, rng, n, topics):
+    """``n`` ticks at stamps 40–60 ms apart from 1 s: ``(stamp in ns, [(topic, type,
+    message), …])``, one message with random values for each of ``topics`` (keys of
+    :data:`ROS2_TYPES`), built with the rosbags typestore ``store``."""
+    T = store.types
+    vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+
+    def v3():
+        return vec(*rng.normal(size=3))
+
+    def odometry(hd):
+        return T[ROS2_TYPES["/odom"]](
+            header=hd, child_frame_id="base_link",
+            pose=T["geometry_msgs/msg/PoseWithCovariance"](
+                pose=T["geometry_msgs/msg/Pose"](
+                    position=T["geometry_msgs/msg/Point"](*rng.normal(size=3)),
+                    orientation=quat(0, 0, math.sin(h := rng.normal()), math.cos(h))),
+                covariance=np.zeros(36)),
+            twist=T["geometry_msgs/msg/TwistWithCovariance"](
+                twist=T["geometry_msgs/msg/Twist"](linear=v3(), angular=v3()),
+                covariance=np.zeros(36)))
+
+    make = {
+        "/joint_states": lambda hd: T[ROS2_TYPES["/joint_states"]](
+            header=hd, name=["fl", "fr", "rl", "rr"], position=rng.normal(size=4),
+            velocity=rng.normal(size=4), effort=np.zeros(0)),
+        "/imu": lambda hd: T[ROS2_TYPES["/imu"]](
+            header=hd, orientation=quat(0, 0, 0, 1), orientation_covariance=np.zeros(9),
+            angular_velocity=v3(), angular_velocity_covariance=np.zeros(9),
+            linear_acceleration=v3(), linear_acceleration_covariance=np.zeros(9)),
+        "/odom": odometry,
+        "/cmd_vel": lambda hd: T[ROS2_TYPES["/cmd_vel"]](linear=v3(), angular=v3()),
+    }
+    t_ns = 1_000_000_000
+    for _ in range(n):
+        t_ns += int(rng.integers(40_000_000, 60_000_000))
+        hd = T["std_msgs/msg/Header"](
+            stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9),
+            frame_id="base")
+        yield t_ns, [(topic, ROS2_TYPES[topic], make[topic](hd)) for topic in topics]
+
+
 def _write_varied_mcap(path, compression=None, n=300):
     """A ROS 2 MCAP bag of ``n`` JointState, Imu, Odometry and Twist messages each with
     random values, at jittered stamps; ``compression`` a rosbags ``CompressionMode`` name
@@ -277,45 +324,14 @@ def _write_varied_mcap(path, compression=None, n=300):
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
-    T = store.types
-    rng = np.random.default_rng(7)
-    vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
-    types = {"/joint_states": "sensor_msgs/msg/JointState", "/imu": "sensor_msgs/msg/Imu",
-             "/odom": "nav_msgs/msg/Odometry", "/cmd_vel": "geometry_msgs/msg/Twist"}
     w = Writer(path, version=8, storage_plugin=StoragePlugin.MCAP)
     if compression:
         w.set_compression(CompressionMode[compression], CompressionFormat.ZSTD)
     with w:
-        conns = {t: w.add_connection(t, ty, typestore=store) for t, ty in types.items()}
-        t_ns = 1_000_000_000
-        for k in range(n):
-            t_ns += int(rng.integers(40_000_000, 60_000_000))
-            hd = T["std_msgs/msg/Header"](
-                stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9),
-                frame_id="base")
-            v3 = lambda: vec(*rng.normal(size=3))
-            msgs = {
-                "/joint_states": T[types["/joint_states"]](
-                    header=hd, name=["fl", "fr", "rl", "rr"], position=rng.normal(size=4),
-                    velocity=rng.normal(size=4), effort=np.zeros(0)),
-                "/imu": T[types["/imu"]](
-                    header=hd, orientation=quat(0, 0, 0, 1), orientation_covariance=np.zeros(9),
-                    angular_velocity=v3(), angular_velocity_covariance=np.zeros(9),
-                    linear_acceleration=v3(), linear_acceleration_covariance=np.zeros(9)),
-                "/odom": T[types["/odom"]](
-                    header=hd, child_frame_id="base_link",
-                    pose=T["geometry_msgs/msg/PoseWithCovariance"](
-                        pose=T["geometry_msgs/msg/Pose"](
-                            position=T["geometry_msgs/msg/Point"](*rng.normal(size=3)),
-                            orientation=quat(0, 0, math.sin(h := rng.normal()), math.cos(h))),
-                        covariance=np.zeros(36)),
-                    twist=T["geometry_msgs/msg/TwistWithCovariance"](
-                        twist=T["geometry_msgs/msg/Twist"](linear=v3(), angular=v3()),
-                        covariance=np.zeros(36))),
-                "/cmd_vel": T[types["/cmd_vel"]](linear=v3(), angular=v3()),
-            }
-            for j, (topic, msg) in enumerate(msgs.items()):
-                w.write(conns[topic], t_ns + 1000 * j, store.serialize_cdr(msg, types[topic]))
+        conns = {t: w.add_connection(t, ty, typestore=store) for t, ty in ROS2_TYPES.items()}
+        for t_ns, msgs in _random_messages(store, np.random.default_rng(7), n, ROS2_TYPES):
+            for j, (topic, typ, msg) in enumerate(msgs):
+                w.write(conns[topic], t_ns + 1000 * j, store.serialize_cdr(msg, typ))
     return {**BAG_MAP, "topics": {"joint_states": "/joint_states", "imu": "/imu",
                                   "odometry": "/odom", "cmd_vel": "/cmd_vel"}}
 
@@ -403,9 +419,7 @@ def _write_foxglove_mcap(path, compression: str, n=60):
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
-    T = store.types
-    rng = np.random.default_rng(3)
-    vec, quat = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+    topics = ("/joint_states", "/imu")
     with open(path, "wb") as f:
         w = writer_mod.Writer(  # several chunks in a small file, or none
             f, chunk_size=4096, use_chunking=compression != "UNCHUNKED",
@@ -413,31 +427,14 @@ def _write_foxglove_mcap(path, compression: str, n=60):
                 "NONE" if compression == "UNCHUNKED" else compression])
         w.start(profile="ros2", library="skidsteer tests")
         ids = {}
-        for topic, typ in (("/joint_states", "sensor_msgs/msg/JointState"),
-                           ("/imu", "sensor_msgs/msg/Imu")):
+        for topic in topics:
+            typ = ROS2_TYPES[topic]
             sid = w.register_schema(name=typ, encoding="ros2msg",
                                     data=store.generate_msgdef(typ, ros_version=2)[0].encode())
-            ids[topic] = (w.register_channel(topic=topic, message_encoding="cdr",
-                                             schema_id=sid), typ)
-        t_ns = 1_000_000_000
-        for _ in range(n):
-            t_ns += int(rng.integers(40_000_000, 60_000_000))
-            hd = T["std_msgs/msg/Header"](
-                stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9),
-                frame_id="base")
-            msgs = {"/joint_states": T["sensor_msgs/msg/JointState"](
-                        header=hd, name=["fl", "fr", "rl", "rr"], position=rng.normal(size=4),
-                        velocity=rng.normal(size=4), effort=np.zeros(0)),
-                    "/imu": T["sensor_msgs/msg/Imu"](
-                        header=hd, orientation=quat(0, 0, 0, 1),
-                        orientation_covariance=np.zeros(9),
-                        angular_velocity=vec(*rng.normal(size=3)),
-                        angular_velocity_covariance=np.zeros(9),
-                        linear_acceleration=vec(*rng.normal(size=3)),
-                        linear_acceleration_covariance=np.zeros(9))}
-            for j, (topic, msg) in enumerate(msgs.items()):
-                cid, typ = ids[topic]
-                w.add_message(channel_id=cid, log_time=t_ns + 1000 * j,
+            ids[topic] = w.register_channel(topic=topic, message_encoding="cdr", schema_id=sid)
+        for t_ns, msgs in _random_messages(store, np.random.default_rng(3), n, topics):
+            for j, (topic, typ, msg) in enumerate(msgs):
+                w.add_message(channel_id=ids[topic], log_time=t_ns + 1000 * j,
                               publish_time=t_ns + 1000 * j,
                               data=store.serialize_cdr(msg, typ))
         w.finish()
