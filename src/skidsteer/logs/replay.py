@@ -4,8 +4,9 @@
 of :func:`skidsteer.simulate` (model ``"slip"``), started from the state the log gives at the
 window's first tick: forward speed the mean of the two rim speeds, yaw rate the gyro's,
 no side slip, and, for a vehicle with a dig-in (``[contact] dig_length``), the dig-in that
-the run's log up to that tick gives (:func:`dig_history`). Short windows keep an open-loop model from drifting away on a long run and
-bound the cost; the first tick of each window is the initial condition and is not scored.
+the run's log up to that tick gives (:func:`dig_history`). Short windows keep an open-loop
+model from drifting away on a long run and bound the cost; the first tick of each window is
+the initial condition and is not scored.
 
 **Timing (no look-ahead).** The log value at ``t_k`` describes the interval
 ``(t_{k-1}, t_k]`` (:mod:`skidsteer.logs.drivelog`). So the wheels are prescribed the rim
