@@ -535,6 +535,62 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
     return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n, w
 
 
+def _lateral_at_limit(n, xl, xr, yf, yb, p):
+    """Scale ``λ ∈ [0, 1)`` of the lateral sums that puts the worst contact on its limit.
+
+    Stick with free, massless rims failed only because a contact's lateral share does not fit
+    beside its traction: ``(X_side/(µx N_side))² + (λ Y_axle/(µy N_axle))² ≤ 1`` at every
+    loaded contact, the traction ``X`` kept (the massless wheel's balance fixes it). Returns
+    the largest such ``λ`` below 1, or ``-1`` where a contact's traction alone passes its
+    limit (the wheels then spin: sliding) or the stuck forces fit (``λ`` would be 1).
+    """
+    n1, n2, n3, n4 = n
+    nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    lam = 1.0
+    for ni, x, y, ns, na in ((n1, xl, yf, nl, nf), (n2, xr, yf, nr_, nf),
+                             (n3, xl, yb, nl, nb), (n4, xr, yb, nr_, nb)):
+        if ni <= 0.0:
+            continue
+        ux = x / (p.mu * ns)
+        uy = abs(y) / (p.mu_y * na)
+        room = 1.0 - ux * ux
+        if room <= 0.0:
+            return -1.0
+        if uy * uy > room:
+            lam = min(lam, math.sqrt(room) / uy)
+    return lam if lam < 1.0 else -1.0
+
+
+def _band_weight(sl, sr, sf, sb, eps):
+    """Weight ``1 − max|slip component|/ε`` (clipped at 0) of a contact state held at its
+    limit inside the band against the kinetic law: 1 at zero slip, where the saturated stick
+    force is Karnopp's (1985), 0 at the band's edge, where the smoothed law is exactly the
+    kinetic one, linear in between, so the friction force is continuous across both the
+    stick limit and the band's edge (a switch at either made the solver chatter)."""
+    worst = max(abs(sl), abs(sr), abs(sf), abs(sb))
+    return max(0.0, 1.0 - worst / eps)
+
+
+def _mix9(w, a, b):
+    """``w a + (1 − w) b`` for two 9-tuples (the derivatives of :func:`dynamics`)."""
+    c = 1.0 - w
+    return (w * a[0] + c * b[0], w * a[1] + c * b[1], w * a[2] + c * b[2],
+            w * a[3] + c * b[3], w * a[4] + c * b[4], w * a[5] + c * b[5],
+            w * a[6] + c * b[6], w * a[7] + c * b[7], w * a[8] + c * b[8])
+
+
+def _mix22(w, a, b):
+    """``w a + (1 − w) b`` for two 22-tuples (the outputs, :data:`OUTPUT_NAMES`)."""
+    c = 1.0 - w
+    return (w * a[0] + c * b[0], w * a[1] + c * b[1], w * a[2] + c * b[2],
+            w * a[3] + c * b[3], w * a[4] + c * b[4], w * a[5] + c * b[5],
+            w * a[6] + c * b[6], w * a[7] + c * b[7], w * a[8] + c * b[8],
+            w * a[9] + c * b[9], w * a[10] + c * b[10], w * a[11] + c * b[11],
+            w * a[12] + c * b[12], w * a[13] + c * b[13], w * a[14] + c * b[14],
+            w * a[15] + c * b[15], w * a[16] + c * b[16], w * a[17] + c * b[17],
+            w * a[18] + c * b[18], w * a[19] + c * b[19], w * a[20] + c * b[20],
+            w * a[21] + c * b[21])
+
 def _solve3(s11, s13, s22, s23, s33, q1, q2, q3):
     """Solve the symmetric system ``[[s11, 0, s13], [0, s22, s23], [s13, s23, s33]] λ = q``
     by eliminating λ₁, λ₂ (Schur complement); ``ok`` False where it is singular."""
@@ -658,6 +714,10 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
         tl, cur_l, dil = drive_torque(cmd_l, il, ul, mode, p)
         tr, cur_r, dir_ = drive_torque(cmd_r, ir, ur, mode, p)
 
+    band = 0.0  # weight of the Karnopp candidate (held, held_out) blended into sliding
+    held = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    held_out = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
     tol = _POWER_TOL * p.g * eps
     dig = p.dig_length > 0.0  # dig-in: the smoothed law throughout (its µ_y moves)
@@ -671,13 +731,33 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
             if k > 0.0:
                 ok, acc, sums, _, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz,
                                                        k, p)
+        karnopp = False
+        if not ok and massless:
+            # Karnopp inside the band: where the stuck lateral forces pass a contact's limit
+            # they saturate there (the applied force, not the residual slip, decides), and
+            # the body turns under the remainder; blended into the kinetic law over the band
+            # below (_band_weight)
+            lam = _lateral_at_limit(n, sums[0], sums[1], sums[2], sums[3], p)
+            if lam >= 0.0:
+                yf, yb = lam * sums[2], lam * sums[3]
+                sums = (sums[0], sums[1], yf, yb)
+                dwz = (p.a * yf - p.b * yb + ht * (sums[1] - sums[0])) / p.izz
+                acc = (acc[0], (yf + yb) / m + gy - wz * vx, dwz, acc[3], acc[4])
+                w = _powers(n, sums[0], sums[1], yf, yb, vxl - ul, vxr - ur, vyf, vyr,
+                            p) + (0.0, 0.0)
+                ok = karnopp = True
         if ok and max(w) <= tol:
             fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
             raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, acc[0] - wz * vy - gx,
                               acc[1] + wz * vx - gy)
-            out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 1.0,
+            out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur,
+                                 0.0 if karnopp else 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
-            return (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_, 0.0, 0.0), out
+            der = (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_, 0.0, 0.0)
+            band = _band_weight(vxl - ul, vxr - ur, vyf, vyr, eps) if karnopp else 1.0
+            if band >= 1.0:
+                return der, out
+            held, held_out = der, out
     elif slow and not free and not dig and ul == ur and p.tread_lag == 0.0:
         k = p.k_stick
         ok, acc, sums, n, w = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p)
@@ -757,4 +837,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
     out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 0.0,
                          min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
     dzl, dzr = dig_rate(zl, vxl - ul, vxl, p), dig_rate(zr, vxr - ur, vxr, p)  # 0 without
-    return (acc[0], acc[1], acc[2], dul, dur, dil, dir_, dzl, dzr), out
+    der = (acc[0], acc[1], acc[2], dul, dur, dil, dir_, dzl, dzr)
+    if band > 0.0:
+        return _mix9(band, held, der), _mix22(band, held_out, out)
+    return der, out
