@@ -1,7 +1,7 @@
 """The dig-in of the slip model (``[contact] dig_length`` L, :func:`skidsteer.contact.dig_rate`
 and :func:`skidsteer.contact.dug_in_lateral`): each side's state ``z`` relaxes towards its
-slip ratio, ``ż = (|σ|(1 − z) − (|g| + v_min) z)/L``, and its contacts' lateral coefficient
-is ``µ_y/(1 − z)``.
+slip ratio, ``ż = (|σ|(1 − z) − (|g| + min(|σ|, v_min)) z)/L``, and its contacts' lateral
+coefficient is ``µ_y/(1 − z)`` up to Rankine's passive limit ``µ_y K_p``.
 
 Checked here from those equations, not from the code: the rate at any state, side by side;
 the lateral coefficient (a dug-in robot feels what a robot with the raised ``µ_y`` feels); no
@@ -38,6 +38,7 @@ def state(v, vx, vy, wz, ul, ur, zl=0.0, zr=0.0):
 @pytest.mark.parametrize("body,rims,digs", [
     ((0.1, 0.02, 0.3), (-0.3, 0.35), (0.2, 0.6)),      # spinning, one side deeper
     ((0.3, 0.0, 0.05), (0.3, 0.32), (0.0, 0.0)),       # nearly rolling, fresh ground
+    ((0.3, 0.0, 0.05), (0.29, 0.3), (0.4, 0.7)),       # slips under v_min, dug in
     ((-0.2, 0.01, -0.4), (-0.5, 0.1), (0.9, 0.1)),     # reversing
 ])
 def test_dig_rate_is_the_relaxation_toward_the_slip_ratio(p3at, body, rims, digs):
@@ -52,7 +53,7 @@ def test_dig_rate_is_the_relaxation_toward_the_slip_ratio(p3at, body, rims, digs
     for k, (sign, u, z) in enumerate(zip((-1, 1), rims, digs)):
         g = vx + sign * wz * ht
         sigma = g - u
-        want = (abs(sigma) * (1 - z) - (abs(g) + DIG_MIN_SPEED) * z) / length
+        want = (abs(sigma) * (1 - z) - (abs(g) + min(abs(sigma), DIG_MIN_SPEED)) * z) / length
         assert dy[10 + k] == pytest.approx(want, rel=1e-12, abs=1e-12)
 
 
@@ -111,7 +112,7 @@ def test_a_spin_in_place_slows_down_as_the_sides_dig_in(p3at):
     assert np.abs(got.states[-1, 10:12] - got.states[-11, 10:12]).max() < 1e-4
     for side, sign, u in (("dig_left", -1, -0.3), ("dig_right", 1, 0.3)):
         g = vx + sign * wz * ht
-        want = abs(g - u) / (abs(g - u) + abs(g) + DIG_MIN_SPEED)
+        want = abs(g - u) / (abs(g - u) + abs(g) + min(abs(g - u), DIG_MIN_SPEED))
         assert got.state(side)[-1] == pytest.approx(want, abs=1e-3)
 
 
@@ -166,7 +167,7 @@ def test_replay_history_is_the_interval_by_interval_recurrence():
         for k in range(1, n):
             g = vbar[k] + sign * ht * log.wz[k]
             a = abs(g - u[k])
-            s = a + abs(g) + DIG_MIN_SPEED
+            s = a + abs(g) + min(a, DIG_MIN_SPEED)
             z = a / s + (z - a / s) * math.exp(-s * (t[k] - t[k - 1]) / 0.25)
         want.append(z)
     got = dig_history(v, log)
@@ -179,3 +180,72 @@ def test_bad_dig_values_are_refused_by_name(p3at):
         dug(p3at, -0.1)
     with pytest.raises(ss.ParameterError, match=r"initial\.dig_left = 1\.0"):
         ss.InitialState(dig_left=1.0)
+
+
+def _rankine_limit(muy):
+    """µ_y K_p, K_p = tan²(45° + φ/2) at φ = atan µ_y (Rankine's passive coefficient), written
+    out here from the textbook form, not taken from the code."""
+    phi = math.degrees(math.atan(muy))
+    return muy * math.tan(math.radians(45.0 + phi / 2)) ** 2
+
+
+@pytest.mark.parametrize("rims", [(0.0, 0.0), (0.2, 0.2)])
+def test_a_rut_does_not_heal_while_the_side_neither_slips_nor_travels(p3at, rims):
+    """Standing still on dug-in sides (rims and body at rest: σ = g = 0), ż is exactly 0, and
+    a 5 s hold keeps each z to round-off (before, ż = −v_min z/L: z fell by e^(−v_min t/L),
+    0.6 → 0.51 in 5 s at L = 0.3). Rolling without slip (σ = 0, g ≠ 0) it climbs out at
+    ż = −|g| z/L."""
+    v = dug(p3at, 0.3)
+    p = slip.params(v, ss.FLAT)
+    vx = rims[0]
+    dy, _ = slip.rhs(state(v, vx, 0.0, 0.0, *rims, 0.6, 0.2), *rims, SPEED, p)
+    want = (-abs(vx) * 0.6 / 0.3, -abs(vx) * 0.2 / 0.3)
+    assert (dy[10], dy[11]) == pytest.approx(want, abs=1e-12)
+    if rims == (0.0, 0.0):
+        tr = ss.simulate(v, inputs=ss.Hold(), duration=5.0, model="slip",
+                         initial=ss.InitialState(dig_left=0.6, dig_right=0.2))
+        assert tr.state("dig_left")[-1] == pytest.approx(0.6, abs=1e-9)
+        assert tr.state("dig_right")[-1] == pytest.approx(0.2, abs=1e-9)
+
+
+@pytest.mark.parametrize("z", [0.5, 0.67, 0.7, 0.97, 1.0, 1.3])
+def test_the_dug_in_lateral_coefficient_stops_at_rankines_passive_limit(p3at, z):
+    """``min(µ_y/(1 − z), µ_y K_p)``: below ``z = 1 − 1/K_p`` (0.673 for µ_y = 0.58775) the
+    rut's coefficient, above it, and past z = 1 where a step may overshoot, the passive
+    limit, never negative or infinite (round-off only)."""
+    from skidsteer.contact import dug_in_lateral
+    v = dug(p3at, 0.3)
+    p = slip.params(v, ss.FLAT)
+    muy = v.contact.lateral_friction_coefficient
+    limit = _rankine_limit(muy)
+    want = muy / (1 - z) if z < 1 and muy / (1 - z) < limit else limit
+    assert dug_in_lateral(z, p) == pytest.approx(want, rel=1e-12)
+    assert dug_in_lateral(z, p) <= limit * (1 + 1e-12)
+
+
+def test_left_and_right_dig_in_act_on_their_own_side(p3at):
+    """Sides dug in unequally (z_L 0.2, z_R 0.6), the robot sliding sideways at 0.5 m/s (every
+    contact's slip purely lateral, past ε): each contact's force per newton of load is the
+    anisotropic law's at its own side's coefficient, µ_y/(1 − z_side) — the left one 0.73,
+    the right one 1.47 (friction.anisotropic called directly); the mirrored state (y ↦ −y:
+    vy, digs swapped) gives the mirrored forces and accelerations (round-off only)."""
+    from skidsteer.friction import anisotropic
+    v = dug(p3at, 0.3)
+    p = slip.params(v, ss.FLAT)
+    names = slip.output_names
+    mu, muy = v.tyre.friction_coefficient, v.contact.lateral_friction_coefficient
+    dy, out = slip.rhs(state(v, 0.0, 0.5, 0.0, 0.0, 0.0, 0.2, 0.6), 0.0, 0.0, SPEED, p)
+    for wheel, z in ((1, 0.2), (2, 0.6), (3, 0.2), (4, 0.6)):
+        n = out[names.index(f"N{wheel}")]
+        fy = out[names.index(f"Fy{wheel}")]
+        want = anisotropic(0.0, 0.5, 1.0, mu, muy / (1 - z), p.eps)[1]
+        assert fy / n == pytest.approx(want, rel=1e-12)
+    per_n = [out[names.index(f"Fy{i}")] / out[names.index(f"N{i}")] for i in (1, 2)]
+    assert per_n[1] < 1.5 * per_n[0] < 0  # the deeper side: twice the coefficient
+    dm, om = slip.rhs(state(v, 0.0, -0.5, 0.0, 0.0, 0.0, 0.6, 0.2), 0.0, 0.0, SPEED, p)
+    assert dm[3] == pytest.approx(dy[3], rel=1e-12, abs=1e-12)
+    assert dm[4] == pytest.approx(-dy[4], rel=1e-12)
+    assert dm[5] == pytest.approx(-dy[5], rel=1e-12, abs=1e-12)
+    for a, b in (("Fy1", "Fy2"), ("Fy3", "Fy4"), ("N1", "N2"), ("N3", "N4")):
+        sign = -1.0 if a.startswith("F") else 1.0
+        assert om[names.index(a)] == pytest.approx(sign * out[names.index(b)], rel=1e-12)

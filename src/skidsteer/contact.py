@@ -228,17 +228,18 @@ def tread_relaxation(u, cmd, p):
 
 
 DIG_MIN_SPEED = 0.01
-"""``v_min``, m/s: ground speed added to a side's travel in :func:`dig_rate`, so that a wheel
-spinning on a robot that does not move at all digs in to ``|σ|/(|σ| + v_min)`` (0.97 at
-0.3 m/s of slip), not to ``z = 1``, where :func:`dug_in_lateral` is unbounded (a modelling
-choice, as :data:`skidsteer.friction.SHEAR_MIN_ROLLING_SPEED` is)."""
+"""``v_min``, m/s: the floor of a slipping side's climb-out speed in :func:`dig_rate`, so that
+a wheel spinning on a robot that does not move at all digs in to ``|σ|/(|σ| + v_min)``
+(0.97 at 0.3 m/s of slip), not straight to ``z = 1`` (a modelling choice, as
+:data:`skidsteer.friction.SHEAR_MIN_ROLLING_SPEED` is). It acts only while the side slips
+(``min(|σ|, v_min)``): a side that neither slips nor travels keeps its rut."""
 
 
 def dig_rate(z, slip, ground, p):
     """Rate (1/s) of a side's dig-in ``z`` (dimensionless, ``0 ≤ z < 1``), with the dig length
     ``L`` = ``p.dig_length`` (m; 0: no dig-in, rate 0)::
 
-        ż = (|σ| (1 − z) − (|g| + v_min) z) / L
+        ż = (|σ| (1 − z) − (|g| + min(|σ|, v_min)) z) / L
 
     ``σ = v_x ∓ ω t/2 − u`` (m/s) is the side's longitudinal slip speed and ``g = v_x ∓ ω t/2``
     (m/s) its contacts' ground speed, both along body x; ``v_min`` is :data:`DIG_MIN_SPEED`.
@@ -255,23 +256,53 @@ def dig_rate(z, slip, ground, p):
     over a slip travel of about ``L``. On the BorealTC snow runs the gyro shows it: spinning
     in place at constant rim speeds, the robot's yaw rate decays over seconds
     (docs/logs.md, section 3, and docs/notes/2026-12-23-drive-logs.md).
+
+    Standing still (``σ = g = 0``) the rate is 0: the rut does not heal. A soil's sinkage
+    under a wheel is mostly plastic, and its small elastic rebound needs the load taken off
+    (Wong 2008, 2.3, repetitive loading: unloading follows a steep line with little
+    recovery); a standing wheel keeps its load, so nothing restores the ground under it.
     """
     if p.dig_length == 0.0:
         return 0.0
-    return (abs(slip) * (1.0 - z) - (abs(ground) + DIG_MIN_SPEED) * z) / p.dig_length
+    a = abs(slip)
+    return (a * (1.0 - z) - (abs(ground) + min(a, DIG_MIN_SPEED)) * z) / p.dig_length
+
+
+def dig_lateral_limit(p):
+    """Largest lateral friction coefficient a dug-in side reaches: ``µ_y K_p``.
+
+    ``K_p = tan²(45° + φ/2)`` is Rankine's passive earth-pressure coefficient (Rankine 1857;
+    Terzaghi, "Theoretical Soil Mechanics", 1943, ch. 2), the most horizontal stress a soil
+    wall can push back with per unit of vertical stress before it fails in a passive wedge;
+    Wong ("Theory of Ground Vehicles", 4th ed., 2008, 2.6) takes the bulldozing resistance of
+    a sunken wheel from it. The rut's wall is loaded by the soil the wheel stands on, so the
+    wall adds at most ``K_p`` times the tread's friction on the floor: the coefficient rises
+    from ``µ_y`` on fresh ground to ``µ_y K_p`` when the rut holds the wheel entirely. The
+    soil's friction angle is taken as the tread's, ``φ = atan µ_y`` (the one friction angle
+    the model knows; a soil that shears more easily than the tread slides would fail first).
+    With ``µ_y = 0.58775`` (the Pioneer 3-AT file): ``K_p`` = 3.05, the limit 1.80.
+    """
+    phi = math.atan(p.mu_y)
+    k_p = math.tan(0.25 * math.pi + 0.5 * phi) ** 2
+    return p.mu_y * k_p
 
 
 def dug_in_lateral(z, p):
-    """Lateral friction coefficient of a side's contacts at dig-in ``z``: ``µ_y/(1 − z)``.
+    """Lateral friction coefficient of a side's contacts at dig-in ``z``:
+    ``min(µ_y/(1 − z), µ_y K_p)`` (:func:`dig_lateral_limit`).
 
     A sunken wheel moved sideways pushes the wall of its own rut: the bulldozing resistance,
     which grows with the sinkage (Bekker; Wong, "Theory of Ground Vehicles", 4th ed., 2.6),
     adds to the tread's friction. Its coefficient at ``z`` is modelled as ``µ_y z/(1 − z)``,
-    so the total is ``µ_y/(1 − z)``: ``µ_y`` on fresh ground and without bound as the wheel
-    digs in to the depth (``z → 1``) at which the walls hold it, where a spinning robot stops
-    turning. This form adds no parameter to fit beyond ``L``. ``z`` stays below 1
-    (:func:`dig_rate`). Without a dig-in (``L = 0``) ``z`` stays 0 and this is ``µ_y``.
+    so the total is ``µ_y/(1 − z)``: ``µ_y`` on fresh ground, rising as the wheel digs in,
+    until the rut's wall gives way at Rankine's passive limit ``µ_y K_p`` (reached at
+    ``z = 1 − 1/K_p``; also past ``z = 1``, where a solver's step may overshoot). This form adds
+    no parameter to fit beyond ``L``. Without a dig-in (``L = 0``) ``z`` stays 0 and this is
+    ``µ_y``.
     """
+    limit = dig_lateral_limit(p)
+    if p.mu_y >= limit * (1.0 - z):
+        return limit
     return p.mu_y / (1.0 - z)
 
 

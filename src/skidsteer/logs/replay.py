@@ -129,8 +129,8 @@ def dig_history(vehicle: Vehicle, log: DriveLog) -> tuple[float, float]:
     values held: the side's ground speed ``g = v̄ ∓ ψ̇ t/2`` from the mean rim speed ``v̄``
     (the replay's initial forward speed) and the gyro's ``ψ̇``, its slip ``σ = g − u``; the
     equation is linear in ``z`` with constant coefficients there, so each interval is
-    integrated exactly: ``z_k = e_k z_(k−1) + (1 − e_k) z∞_k`` with ``z∞ = |σ|/(|σ| + |g| +
-    v_min)`` and ``e_k = exp(−(|σ| + |g| + v_min) Δt_k / L)``. Starts on fresh ground (``z =
+    integrated exactly: ``z_k = e_k z_(k−1) + (1 − e_k) z∞_k`` with ``z∞ = |σ|/s`` and
+    ``e_k = exp(−s Δt_k / L)``, ``s = |σ| + |g| + min(|σ|, v_min)`` (``s = 0``: z kept). Starts on fresh ground (``z =
     0``) at the log's first tick, so the last tick's is the sum ``Σ_k (1 − e_k) z∞_k
     Π_(j>k) e_j``, each product the exponential of a partial sum of ``log e`` (all ≤ 0: no
     overflow). ``(0, 0)`` for a vehicle without a dig-in or a log without a gyro."""
@@ -144,10 +144,11 @@ def dig_history(vehicle: Vehicle, log: DriveLog) -> tuple[float, float]:
     for u, sign in ((log.wheel_left, -1.0), (log.wheel_right, 1.0)):
         g = (vbar + sign * ht * log.wz)[1:]
         a = np.abs(g - u[1:])
-        s = a + np.abs(g) + DIG_MIN_SPEED
+        s = a + np.abs(g) + np.minimum(a, DIG_MIN_SPEED)
         log_e = -s * dts / length
         after = np.cumsum(log_e[::-1])[::-1] - log_e  # Σ_(j>k) log e_j
-        out.append(float(np.sum(-np.expm1(log_e) * (a / s) * np.exp(after))))
+        ratio = np.divide(a, s, out=np.zeros_like(a), where=s > 0)  # no travel: e = 1 anyway
+        out.append(float(np.sum(-np.expm1(log_e) * ratio * np.exp(after))))
     return out[0], out[1]
 
 
