@@ -22,8 +22,8 @@ import numpy as np
 
 import skidsteer as ss
 from skidsteer import batch
+from skidsteer.physics.terrain import Heightmap
 from skidsteer.scenarios import get
-from skidsteer.terrain import Heightmap
 
 
 def heightmap(tilted: bool) -> Heightmap:

@@ -63,7 +63,7 @@ import numpy as np
 
 import skidsteer as ss
 from skidsteer import batch
-from skidsteer.drive import ConstantTorque, PrescribedSpeed, SpeedCommand
+from skidsteer.physics.drive import ConstantTorque, PrescribedSpeed, SpeedCommand
 from skidsteer.scenarios import get as get_scenario
 
 MODELS = ("coulomb", "slip")

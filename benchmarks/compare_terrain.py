@@ -1,4 +1,4 @@
-"""body3d against MuJoCo on 3-D ground, with MuJoCo's sensitivity band (skidsteer.compare):
+"""body3d against MuJoCo on 3-D ground, with MuJoCo's sensitivity band (skidsteer.workflows.compare):
 the Pioneer 3-AT under its PI loop at 0.3 m/s over a 2 cm ledge and over random bumps
 (RMS 1 cm, wavelength 0.6 m, seed 1), 2 s each. docs/terrain.md's table is its output.
 
@@ -6,8 +6,8 @@ the Pioneer 3-AT under its PI loop at 0.3 m/s over a 2 cm ledge and over random 
 """
 
 import skidsteer as ss
-from skidsteer.compare import compare, sensitivity_band
-from skidsteer.terrain import Bumps, Step
+from skidsteer.physics.terrain import Bumps, Step
+from skidsteer.workflows.compare import compare, sensitivity_band
 
 SCENARIOS = [
     ss.scenarios.Scenario("ledge-2cm", "a 2 cm ledge at 0.3 m/s",

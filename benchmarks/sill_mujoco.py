@@ -1,5 +1,5 @@
 """The largest ledge MuJoCo's Pioneer 3-AT climbs under its PI wheel-speed loop, at a crawl
-(0.1 m/s) and at 0.5 m/s: bisection to 2.5 mm (skidsteer.compare.largest_sill), each run a
+(0.1 m/s) and at 0.5 m/s: bisection to 2.5 mm (skidsteer.workflows.compare.largest_sill), each run a
 full MuJoCo simulation (about 20-40 s each on the shared 2-core machine). docs/terrain.md's
 table is its output.
 
@@ -9,8 +9,8 @@ table is its output.
 import numpy as np
 
 import skidsteer as ss
-from skidsteer.compare import largest_sill, sill_run
 from skidsteer.progress import Steps
+from skidsteer.workflows.compare import largest_sill, sill_run
 
 
 def main():

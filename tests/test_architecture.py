@@ -13,12 +13,16 @@ ROOT = Path(__file__).resolve().parent.parent / "src" / "skidsteer"
 
 LAYERS = [
     # 0: parameters, numerics and geometry with no physics dependencies
-    {"vehicle", "units", "frames", "friction", "integrate", "metrics", "identify", "progress"},
+    {"vehicle", "units", "physics.frames", "physics.friction", "integrate", "metrics",
+     "workflows.identify", "progress",
+     # the subpackages' own __init__ files import nothing
+     "physics", "workflows", "views"},
     # 1: ground, loads, drive laws, robot description, figures of results
-    {"terrain", "terrain.base", "terrain.kernel", "terrain.plane", "terrain.heightmap",
-     "terrain.shapes", "terrain.io", "loads", "drive", "export", "plots"},
+    {"physics.terrain", "physics.terrain.base", "physics.terrain.kernel",
+     "physics.terrain.plane", "physics.terrain.heightmap", "physics.terrain.shapes",
+     "physics.terrain.io", "physics.loads", "physics.drive", "views.export", "views.plots"},
     # 2: contact mechanics; the result type
-    {"contact", "trajectory"},
+    {"physics.contact", "trajectory"},
     # 3: the models (one file each) and the scenario registry
     {"models", "models.base", "models.options", "models.coulomb", "models.slip",
      "models.thesis_listing", "models.body3d", "scenarios"},
@@ -27,7 +31,8 @@ LAYERS = [
     # 5: the dispatcher and batches
     {"simulate", "batch"},
     # 6: workflows
-    {"calibrate", "predict", "validate", "compare", "sweep", "logs", "logs.drivelog",
+    {"workflows.calibrate", "workflows.predict", "workflows.validate", "workflows.compare",
+     "workflows.sweep", "logs", "logs.drivelog",
      "logs.mcap", "logs.readers", "logs.replay", "logs.kinematic", "logs.score", "logs.fit",
      "logs.current",
      "logs.cli",
@@ -38,9 +43,9 @@ LAYERS = [
      "control.loop", "control.plot", "control.track", "control.mpc", "control.linearize",
      "control.interfaces", "control.env",
      # runs you can watch: MCAP for Foxglove, rerun recordings (above models.base)
-     "watch"},
+     "views.watch"},
     # 7: views and entry points
-    {"report", "cli", "errors", "skidsteer", "__main__"},
+    {"views.report", "cli", "errors", "skidsteer", "__main__"},
 ]
 
 
@@ -81,7 +86,10 @@ def _imports(path, type_checking=False):
                 and (node.lineno in skip) == type_checking):
             base = package[:len(package) - (node.level - 1)] if node.level > 1 else package
             if node.module:
-                yield node.lineno, ".".join([*base, node.module])
+                target = ".".join([*base, node.module])
+                for alias in node.names:  # `from .physics import contact` names a module
+                    sub = f"{target}.{alias.name}"
+                    yield node.lineno, sub if _resolve(sub) == sub else target
             else:
                 for alias in node.names:
                     yield node.lineno, ".".join([*base, alias.name])
@@ -138,3 +146,29 @@ def test_no_import_circle_not_even_for_type_checkers():
                 bad.append(f"{path.relative_to(ROOT)}:{line}: {name} (layer {_layer(name)}) "
                            f"names {dep} (layer {_layer(dep)}) for type checkers")
     assert not bad, "\n".join(bad)
+
+
+def test_physics_knows_nothing_above_it():
+    """``physics/`` (frames, friction, loads, terrain, contact, drive) is plain physics: it
+    imports only itself and the parameter modules, never a model, backend, workflow or view,
+    so that each law can be read and tested on its own."""
+    allowed = {"vehicle", "units"}
+    bad = []
+    for path in sorted((ROOT / "physics").rglob("*.py")):
+        name, _ = _module_name(path)
+        for line, target in _imports(path):
+            dep = _resolve(target)
+            if not (dep == "physics" or dep.startswith("physics.") or dep in allowed):
+                bad.append(f"{path.relative_to(ROOT)}:{line}: {name} imports {dep}")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_top_level_holds_only_the_core():
+    """The package's top level keeps the core a newcomer meets first; everything else lives
+    in a subpackage that says what it is (docs/architecture.md, "Layout")."""
+    top = {p.stem for p in ROOT.glob("*.py")} - {"__init__", "__main__"}
+    assert top == {"vehicle", "units", "integrate", "metrics", "progress", "trajectory",
+                   "scenarios", "simulate", "batch", "errors", "cli"}, top
+    subpackages = {p.parent.name for p in ROOT.glob("*/__init__.py")}
+    assert subpackages == {"physics", "workflows", "views", "models", "backends", "logs",
+                           "control"}, subpackages

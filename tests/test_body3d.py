@@ -9,13 +9,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from skidsteer import scenarios
-from skidsteer.contact import MODE_CODES
-from skidsteer.drive import ConstantTorque, Hold, SpeedCommand
-from skidsteer.loads import static_loads
 from skidsteer.models import body3d
+from skidsteer.physics.contact import MODE_CODES
+from skidsteer.physics.drive import ConstantTorque, Hold, SpeedCommand
+from skidsteer.physics.loads import static_loads
+from skidsteer.physics.terrain import Bumps, Heightmap, Plane, Step
 from skidsteer.scenarios import InitialState
 from skidsteer.simulate import simulate
-from skidsteer.terrain import Bumps, Heightmap, Plane, Step
 from skidsteer.vehicle import Suspension
 
 TILT = math.tan(math.radians(10.0))

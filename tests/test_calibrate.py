@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer import calibrate, predict
 from skidsteer.cli import main
+from skidsteer.workflows import calibrate, predict
 
 # Small, fast fits: 2 grid points per parameter, 2 local fits, a step tolerance of 0.1 % in
 # ln p (two orders below the intervals the assumed σ allows, which are several percent)
@@ -16,7 +16,7 @@ MOTOR = ("no_load_speed_motor", "stall_torque")
 
 
 def test_equal_no_load_speed_and_stall_torque_give_the_same_runs(p3at):
-    """The identifiability claim of skidsteer.calibrate: two motors with different V, Kt, R
+    """The identifiability claim of skidsteer.workflows.calibrate: two motors with different V, Kt, R
     (and a current limit with the same torque n Kt G i_max) but the same v₀ = V r/(Kt G) and
     τ_s = n Kt G V/R drive identical runs, so the runs cannot tell V from Kt."""
     a = p3at

@@ -113,7 +113,7 @@ def test_validate_plot_naming_a_file_is_refused_before_any_run(capsys, tmp_path)
 
 
 def test_a_backend_that_is_not_installed_shows_as_not_run():
-    from skidsteer.validate import Row, format_table
+    from skidsteer.workflows.validate import Row, format_table
 
     row = Row("straight", "distance", "measured", 4.62, None, None, models={"mujoco": None},
               failures={"mujoco": "not run: the MuJoCo backend needs mujoco"})

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer import calibrate, predict
 from skidsteer.backends import liftoff_intervals
 from skidsteer.cli import build_parser, main
 from skidsteer.progress import Steps
+from skidsteer.workflows import calibrate, predict
 
 WRITES_NOTHING = {"scenarios", "vehicle check", "compare"}
 """The commands that write no data file (compare writes only its figure, --plot): every other

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.loads import static_loads
 from skidsteer.models import coulomb
+from skidsteer.physics.loads import static_loads
 from skidsteer.vehicle import STANDARD_GRAVITY as G
 
 MU, FR = 0.506, 0.043  # the preset's measured coefficients (thesis 2.3)

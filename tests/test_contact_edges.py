@@ -38,8 +38,8 @@ from test_model_terms import (
 )
 
 import skidsteer as ss
-from skidsteer.drive import envelope_clip
 from skidsteer.models import coulomb, slip
+from skidsteer.physics.drive import envelope_clip
 from skidsteer.vehicle import STANDARD_GRAVITY as G
 
 # ---- stick with an axle or a side lifted off --------------------------------------------------
@@ -311,7 +311,7 @@ def test_coulomb_rim_speed_root_is_found_superlinearly(p3at, monkeypatch, vel, c
     bisection of the last bracket (up to 3/4 of 2.5 m/s) to 1e-12 m/s would take another 40
     halvings, the Illinois method some 6–10 (the order's digits doubling about every two
     steps), so 20 leaves room while any loss of superlinear convergence exceeds it."""
-    from skidsteer import contact
+    from skidsteer.physics import contact
     model, v, p, mu, _ = variant(p3at, "coulomb")
     balance, root = contact._balance, contact._side_rim_speed
     counts = []

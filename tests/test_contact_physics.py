@@ -129,7 +129,7 @@ def test_energy_never_rises_with_the_drive_off(p3at, model, law, slope_deg, held
     flat ground and on 10°, through the stick–slip transitions to rest: kinetic + potential
     (+ wheel spin) energy never rises between samples by more than 1e-5 J. That bound:
     static friction's allowed work on a residual slip below 1e-3 ε is under 1e-5 J per
-    stop (skidsteer.contact), and the integration error is rtol 1e-6 of ~100 J, 1e-4 J, per
+    stop (skidsteer.physics.contact), and the integration error is rtol 1e-6 of ~100 J, 1e-4 J, per
     run, not per sample; planted positive work (a stick force along the slip) gives mJ."""
     v = variant(p3at, model, law)
     inputs = ss.Hold() if held else ss.ConstantTorque(0.0, 0.0)

@@ -17,7 +17,7 @@ from skidsteer.control import (
     time_parametrise,
 )
 from skidsteer.control import paths as P
-from skidsteer.drive import ConstantTorque, SpeedCommand
+from skidsteer.physics.drive import ConstantTorque, SpeedCommand
 from skidsteer.scenarios import InitialState
 from skidsteer.simulate import simulate
 from skidsteer.vehicle import ParameterError, pioneer3at

@@ -13,7 +13,7 @@ import pytest
 
 from skidsteer.control import paths as P
 from skidsteer.control.limits import steady_turn_state, turn_limits
-from skidsteer.terrain import FLAT, Plane
+from skidsteer.physics.terrain import FLAT, Plane
 from skidsteer.vehicle import pioneer3at, preset
 
 V = pioneer3at()
@@ -23,7 +23,7 @@ def test_turn_table_matches_a_simulated_steady_turn():
     """The table's balance solve is a steady state of the model: started there with the rims
     imposed, the slip model stays there (yaw rate and speed within 1 % after 3 s; a wrong
     balance drifts to another turn within the friction's ~0.01 s time scale)."""
-    from skidsteer.drive import PrescribedSpeed
+    from skidsteer.physics.drive import PrescribedSpeed
     from skidsteer.scenarios import InitialState
     from skidsteer.simulate import simulate
 
@@ -208,7 +208,7 @@ def test_linear_model_about_a_turn_matches_a_turning_step():
     from scipy.integrate import solve_ivp
 
     from skidsteer.control.linearize import gain_schedule, linearize_turn
-    from skidsteer.drive import PrescribedSpeed
+    from skidsteer.physics.drive import PrescribedSpeed
     from skidsteer.scenarios import InitialState
     from skidsteer.simulate import simulate
 

@@ -8,7 +8,7 @@ import pytest
 
 from skidsteer.control import Plant, run_closed_loop, time_parametrise
 from skidsteer.control import paths as P
-from skidsteer.drive import SpeedCommand
+from skidsteer.physics.drive import SpeedCommand
 from skidsteer.scenarios import InitialState
 from skidsteer.simulate import simulate
 from skidsteer.vehicle import pioneer3at
@@ -57,10 +57,10 @@ def test_linearize_internal_models_against_finite_differences():
 def test_linearize_slip_model_against_a_directional_difference():
     """The registered model's Jacobian (column-wise Richardson differences of its rhs) must
     predict the rhs's change along a random direction mixing every state and input."""
-    from skidsteer.contact import MODE_CODES
     from skidsteer.control.linearize import linearize
     from skidsteer.models import slip
-    from skidsteer.terrain import FLAT
+    from skidsteer.physics.contact import MODE_CODES
+    from skidsteer.physics.terrain import FLAT
 
     x = np.array([0.0, 0.0, 0.3, 0.4, 0.01, 0.5, 3.5, 4.2, 0.01, 0.02, 0.0, 0.0])  # sliding turn
     u = np.array([0.3, 0.5])

@@ -9,7 +9,7 @@ import pytest
 from skidsteer.backends import SimulationError
 from skidsteer.control import make, run_closed_loop, time_parametrise
 from skidsteer.control import paths as P
-from skidsteer.drive import PrescribedSpeed, SpeedCommand
+from skidsteer.physics.drive import PrescribedSpeed, SpeedCommand
 from skidsteer.scenarios import InitialState
 from skidsteer.simulate import simulate
 from skidsteer.vehicle import ParameterError, pioneer3at

@@ -1,5 +1,5 @@
-"""The dig-in of the slip model (``[contact] dig_length`` L, :func:`skidsteer.contact.dig_rate`
-and :func:`skidsteer.contact.dug_in_lateral`): each side's state ``z`` relaxes towards its
+"""The dig-in of the slip model (``[contact] dig_length`` L, :func:`skidsteer.physics.contact.dig_rate`
+and :func:`skidsteer.physics.contact.dug_in_lateral`): each side's state ``z`` relaxes towards its
 slip ratio, ``ż = (|σ|(1 − z) − (|g| + v_min) z)/L``, and its contacts' lateral coefficient
 is ``µ_y/(1 − z)``.
 
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.contact import DIG_MIN_SPEED, MODE_CODES
 from skidsteer.logs import DriveLog
 from skidsteer.logs.replay import dig_history
 from skidsteer.models import slip
+from skidsteer.physics.contact import DIG_MIN_SPEED, MODE_CODES
 
 SPEED = MODE_CODES["speed"]
 

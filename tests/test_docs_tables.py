@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 import skidsteer as ss
-from skidsteer import validate
+from skidsteer.workflows import validate
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,4 +1,4 @@
-"""The drive's input schedules and the envelope (skidsteer.drive): values over time, modes,
+"""The drive's input schedules and the envelope (skidsteer.physics.drive): values over time, modes,
 descriptions, and bad input named by field, value and what is allowed. Pure functions,
 milliseconds: part of the mutation run's selection."""
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.drive import (
+from skidsteer.physics.drive import (
     ConstantTorque,
     Hold,
     PiecewiseTorque,

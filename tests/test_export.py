@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer import export
-from skidsteer.compare import add_cli
 from skidsteer.vehicle import ParameterError
+from skidsteer.views import export
+from skidsteer.workflows.compare import add_cli
 
 
 def test_urdf_links_joints_and_masses(p3at):

@@ -14,9 +14,11 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer import cli, compare, plots, validate
+from skidsteer import cli
 from skidsteer.logs.fit import Estimate
 from skidsteer.progress import Steps
+from skidsteer.views import plots
+from skidsteer.workflows import compare, validate
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

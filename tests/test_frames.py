@@ -1,4 +1,4 @@
-"""Closed-form checks of the rotations (:mod:`skidsteer.frames`), REP-103 conventions.
+"""Closed-form checks of the rotations (:mod:`skidsteer.physics.frames`), REP-103 conventions.
 
 Expected values come from the right-hand rule, not from the module: a rotation by +90° about
 z takes x to y and y to −x; about x takes y to z; about y takes z to x (cyclic x → y → z).
@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from skidsteer.frames import matrix_from_rpy, rot_x, rot_y, rot_z, rpy_from_matrix
+from skidsteer.physics.frames import matrix_from_rpy, rot_x, rot_y, rot_z, rpy_from_matrix
 
 EX, EY, EZ = np.eye(3)
 Q = math.pi / 2
@@ -55,7 +55,7 @@ def test_plane_pose_is_the_attitude_of_the_plane_times_the_heading(slope_deg, up
     abbreviates: position ``P (x, y, h)``, attitude ``rpy(P Rz(ψ))``, one sample at a time
     (1e-12: round-off of the two orders of the same products)."""
     from skidsteer.models.base import plane_pose
-    from skidsteer.terrain import Plane
+    from skidsteer.physics.terrain import Plane
 
     plane = Plane(slope=math.radians(slope_deg), uphill=uphill)
     rng = np.random.default_rng(4)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from skidsteer import friction as fr
+from skidsteer.physics import friction as fr
 
 N, MU, MUY, EPS = 90.0, 0.506, 0.35, 0.01
 K, L = 0.01, 0.04

@@ -13,10 +13,10 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from skidsteer import identify as ident
 from skidsteer import units
 from skidsteer.vehicle import STANDARD_GRAVITY as G
 from skidsteer.vehicle import ParameterError, load
+from skidsteer.workflows import identify as ident
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "thesis_experiments.toml"

@@ -3,8 +3,8 @@
 The thesis example (tests/test_identify.py) was back-solved from the thesis's own results, so
 it shows reproduction, not identification. Here a robot with known parameters is "measured"
 by forward models of each chapter-2 experiment, derived below from first principles and
-independent of :mod:`skidsteer.identify`'s code; every reading gets Gaussian noise of its
-stated standard uncertainty, and :func:`skidsteer.identify.identify` must recover each
+independent of :mod:`skidsteer.workflows.identify`'s code; every reading gets Gaussian noise of its
+stated standard uncertainty, and :func:`skidsteer.workflows.identify.identify` must recover each
 parameter to within its reported uncertainty.
 
 Forward models (REP-103 body axes, CG origin, SI; ``g`` is standard gravity, which a spring
@@ -45,8 +45,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.special import ellipk
 
-from skidsteer import identify as ident
 from skidsteer.vehicle import STANDARD_GRAVITY as G
+from skidsteer.workflows import identify as ident
 
 # A Pioneer-like robot with physically consistent inertias (each below the sum of the others)
 TRUE = {

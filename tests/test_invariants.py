@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.contact import MODE_CODES
+from skidsteer.physics.contact import MODE_CODES
 
 
 def test_mirrored_torques_give_a_mirrored_path(p3at, fast_backend):

@@ -250,7 +250,7 @@ def test_item12_an_unwritable_directory_is_found_first(capsys, tmp_path):  # pra
 # 13 -----------------------------------------------------------------------------------------
 def test_item13_a_second_sweep_on_one_output_is_refused(tmp_path):
     pytest.importorskip("numba")
-    from skidsteer import sweep
+    from skidsteer.workflows import sweep
 
     spec = sweep.check_spec({"scenario": "curve", "samples": 2, "parameters": {
         "mass.mass": {"distribution": "uniform", "low": 11.0, "high": 12.0}}})
@@ -263,7 +263,7 @@ def test_item13_a_second_sweep_on_one_output_is_refused(tmp_path):
 
 
 def test_item13_a_truncated_chunk_is_dropped(tmp_path):
-    from skidsteer import sweep
+    from skidsteer.workflows import sweep
 
     good = tmp_path / "good.npz"
     sweep._save_part(good, {"end_x": np.arange(3.0)})
@@ -301,7 +301,7 @@ def test_item14_dev_full_is_refused_not_replaced(capsys):
 
 # 15 -----------------------------------------------------------------------------------------
 def test_item15_current_columns_are_nan_exactly_where_documented():
-    from skidsteer.drive import Hold, PrescribedSpeed
+    from skidsteer.physics.drive import Hold, PrescribedSpeed
 
     doc = ss.Trajectory.to_csv.__doc__
     assert "current_left" in doc and "hold" in doc and "speed" in doc
@@ -437,12 +437,12 @@ def test_item4_mujoco_refuses_what_it_cannot_honour(capsys, option):
     one_error(err, "backend = 'mujoco'", "scipy and compiled backends only")
 
 
-@pytest.mark.parametrize("reader", ["scenarios.from_dict", "sweep.check_spec",
+@pytest.mark.parametrize("reader", ["scenarios.from_dict", "workflows.sweep.check_spec",
                                     "vehicle.from_dict"])
 def test_item18_api_readers_refuse_a_non_table(reader):
     import importlib
 
-    module, fn = reader.split(".")
+    module, fn = reader.rsplit(".", 1)
     f = getattr(importlib.import_module(f"skidsteer.{module}"), fn)
     with pytest.raises(ss.ParameterError, match="expected a table, got list"):
         f([1, 2])

@@ -1,4 +1,4 @@
-"""Closed-form checks of the wheel normal loads (:mod:`skidsteer.loads`).
+"""Closed-form checks of the wheel normal loads (:mod:`skidsteer.physics.loads`).
 
 Every expected value below is derived in its test's docstring from rigid-body statics, not
 from the module's code. Common setting (REP-103 body axes, origin at the CG): wheels 1..4 =
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.loads import clip_liftoff, static_loads, wheel_loads
+from skidsteer.physics.loads import clip_liftoff, static_loads, wheel_loads
 from skidsteer.vehicle import STANDARD_GRAVITY
 
 M, G, A, B, T, H = 40.0, 10.0, 0.15, 0.10, 0.4, 0.2

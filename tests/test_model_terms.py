@@ -32,8 +32,8 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.contact import MODE_CODES, OUTPUT_NAMES
 from skidsteer.models import coulomb, slip
+from skidsteer.physics.contact import MODE_CODES, OUTPUT_NAMES
 from skidsteer.vehicle import STANDARD_GRAVITY as G
 
 TORQUE, HOLD, SPEED, PID = (MODE_CODES[k] for k in ("torque", "hold", "speed", "pid"))

@@ -1,11 +1,11 @@
-"""The DC drive with gear efficiency and motor friction (skidsteer.drive.motor_side_torque)."""
+"""The DC drive with gear efficiency and motor friction (skidsteer.physics.drive.motor_side_torque)."""
 
 import dataclasses
 
 import numpy as np
 import pytest
 
-from skidsteer.drive import motor_side_torque
+from skidsteer.physics.drive import motor_side_torque
 
 BAND = 0.05  # rad/s, the smoothing band passed to every call below
 

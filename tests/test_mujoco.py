@@ -7,9 +7,9 @@ import pytest
 
 import skidsteer as ss
 from skidsteer import SimulationError
-from skidsteer.export import ContactSettings
-from skidsteer.loads import static_loads
+from skidsteer.physics.loads import static_loads
 from skidsteer.vehicle import STANDARD_GRAVITY, ParameterError
+from skidsteer.views.export import ContactSettings
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -95,7 +95,7 @@ def test_states_follow_the_analytic_definitions(p3at):
 
 @pytest.mark.parametrize("drive", ["motor", "envelope"])
 def test_prescribed_speed_is_ideal_and_hold_reports_the_holding_torque(p3at, drive):
-    speeds = ss.drive.PrescribedSpeed.constant(0.3, 0.3)
+    speeds = ss.PrescribedSpeed.constant(0.3, 0.3)
     tr = simulate_mujoco(p3at, inputs=speeds, duration=1.0, drive=drive)
     w = np.array([tr.outputs[f"w{k}"][-1] for k in range(1, 5)])
     # 0.1 %: the wheel angles follow their targets through a stiff lock (2 ms), which leaves
@@ -172,7 +172,7 @@ def test_motor_drive_plateau_is_the_dc_motors(p3at):
 def test_pi_speed_command_tracks_without_steady_error(p3at):
     # SpeedCommand (mode "pid"): the PI loop's integral removes the steady error that rolling
     # resistance would leave a P controller (τ_rr / kp = 0.19 N·m / 20 = 9.6 mm/s).
-    tr = simulate_mujoco(p3at, inputs=ss.drive.SpeedCommand.constant(0.4, 0.4), duration=3.0)
+    tr = simulate_mujoco(p3at, inputs=ss.SpeedCommand.constant(0.4, 0.4), duration=3.0)
     rim = tr.outputs["w1"][-1] * p3at.geometry.wheel_radius
     # 1 mm/s: a tenth of the P-only error; the integral time 0.33 s has settled 9 times over
     assert rim == pytest.approx(0.4, abs=1e-3)
@@ -193,7 +193,7 @@ def test_straight_run_agrees_with_slip_model(p3at):
 
 def test_armature_makes_side_inertia_the_vehicles(p3at):
     # MuJoCo's own mass matrix: a side's two chained hinges together rotate with J.
-    from skidsteer.export import WHEEL_NAMES, to_mjcf, wheel_armature
+    from skidsteer.views.export import WHEEL_NAMES, to_mjcf, wheel_armature
 
     model = mujoco.MjModel.from_xml_string(to_mjcf(p3at))
     data = mujoco.MjData(model)
@@ -228,7 +228,7 @@ def test_drive_choice_is_checked(p3at):
     with pytest.raises(ParameterError, match="drive"):
         simulate_mujoco(p3at, "straight", drive="magic")
     with pytest.raises(ParameterError, match="PI"):
-        simulate_mujoco(p3at, inputs=ss.drive.SpeedCommand.constant(0.3, 0.3), duration=1,
+        simulate_mujoco(p3at, inputs=ss.SpeedCommand.constant(0.3, 0.3), duration=1,
                         drive="envelope")
     bare = ss.vehicle.from_dict({k: v for k, v in ss.vehicle.to_dict(p3at).items()
                                  if k != "motor"})
@@ -264,7 +264,7 @@ def test_energy_never_rises_with_the_drive_off(p3at, slope_deg, inputs):
 def test_steady_turns_agree_with_slip_friction_circle(p3at):
     # issue 9: MuJoCo and slip (friction circle) agree on steady yaw rate and radius within
     # 10 % over speed ratios; three ratios (spin-ish, inner wheel stopped, wide) on short runs.
-    from skidsteer.compare import steady_turns
+    from skidsteer.workflows.compare import steady_turns
 
     rows = steady_turns(p3at, (-0.5, 0.0, 3.0), duration=3.0, discard=1.5)
     for row in rows:
@@ -279,8 +279,8 @@ def test_steady_turns_agree_with_slip_friction_circle(p3at):
 def test_sensitivity_band_brackets_the_documented_run(p3at):
     import dataclasses
 
-    from skidsteer.compare import BAND_VARIANTS, sensitivity_band
     from skidsteer.scenarios import resolve
+    from skidsteer.workflows.compare import BAND_VARIANTS, sensitivity_band
 
     sc = dataclasses.replace(resolve("curve"), duration=1.5)  # short: the test stays fast
     band = sensitivity_band(p3at, sc)
@@ -313,8 +313,8 @@ def test_compare_runs_slip_with_mujocos_isotropic_friction(p3at):
     (MuJoCo's isotropic cone), not the preset's anisotropic µ_y = 0.588."""
     import dataclasses
 
-    from skidsteer.compare import compare
     from skidsteer.scenarios import resolve
+    from skidsteer.workflows.compare import compare
 
     assert p3at.contact.law == "anisotropic"
     res = compare(p3at, dataclasses.replace(resolve("curve"), duration=0.3), model="slip")

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer import drive, models
+from skidsteer import models
+from skidsteer.physics import drive
 from skidsteer.simulate import BACKENDS, simulate
 from skidsteer.trajectory import COMMAND_COLUMNS
 

@@ -12,9 +12,10 @@ from matplotlib.legend import Legend
 from matplotlib.patches import Circle, Polygon
 
 import skidsteer as ss
-from skidsteer import plots, report, sweep, validate
-from skidsteer.compare import ComparisonResult
 from skidsteer.logs import cli as logs_cli
+from skidsteer.views import plots, report
+from skidsteer.workflows import sweep, validate
+from skidsteer.workflows.compare import ComparisonResult
 
 matplotlib.use("Agg")
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer import plots
-from skidsteer.terrain import Bumps, FrictionMap, Heightmap, Plane
+from skidsteer.physics.terrain import Bumps, FrictionMap, Heightmap, Plane
+from skidsteer.views import plots
 
 matplotlib.use("Agg")
 

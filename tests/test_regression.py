@@ -69,7 +69,7 @@ def test_curve_run_predicts_the_measured_marker_circle(p3at):
 
 
 def test_validation_rows_cover_the_three_measured_runs(p3at):
-    from skidsteer.validate import format_table, validation_rows
+    from skidsteer.workflows.validate import format_table, validation_rows
 
     rows = validation_rows(p3at, models=("coulomb",), runs=("straight", "curve", "incline"))
     assert [(r.run, r.basis) for r in rows] == [

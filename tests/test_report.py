@@ -16,8 +16,9 @@ import pytest
 from matplotlib import image as mpimg
 
 import skidsteer as ss
-from skidsteer import report, validate
 from skidsteer.vehicle import dumps
+from skidsteer.views import report
+from skidsteer.workflows import validate
 
 SLIP = "slip:friction-circle"
 MODELS = ("coulomb", SLIP)
@@ -354,7 +355,7 @@ def test_terrain_runs_add_the_terrain_section(small):
     the CG, the largest roll and pitch) and an embedded figure; without one there is none."""
     import dataclasses
 
-    from skidsteer.terrain import Bumps
+    from skidsteer.physics.terrain import Bumps
 
     vehicle, rows, trajectories = small
     tr = ss.simulate(vehicle, "straight", duration=0.5)

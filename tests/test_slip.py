@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.drive import PrescribedSpeed, SpeedCommand, motor_side_torque
+from skidsteer.physics.drive import PrescribedSpeed, SpeedCommand, motor_side_torque
 from skidsteer.vehicle import CONTACT_LAWS, STANDARD_GRAVITY
 
 

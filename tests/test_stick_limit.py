@@ -14,8 +14,8 @@ import math
 import pytest
 
 import skidsteer as ss
-from skidsteer import contact
 from skidsteer import models as _models
+from skidsteer.physics import contact
 
 MARGIN = 1e-9
 

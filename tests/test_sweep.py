@@ -6,7 +6,7 @@ import pytest
 import skidsteer as ss
 
 pytest.importorskip("numba")
-from skidsteer import sweep
+from skidsteer.workflows import sweep
 
 SPEC = {"scenario": "curve", "samples": 12, "seed": 3,
         "parameters": {"tyre.friction_coefficient": {"distribution": "normal", "mean": 0.506,

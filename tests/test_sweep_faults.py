@@ -19,8 +19,8 @@ import tomli_w
 import skidsteer as ss
 
 pytest.importorskip("numba")
-from skidsteer import sweep
 from skidsteer import vehicle as vh
+from skidsteer.workflows import sweep
 
 SCENARIO = 'name = "short"\nduration = 0.3\n[inputs]\ntype = "constant"\nleft = -5.0\nright = 9.0\n'
 

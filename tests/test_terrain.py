@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.frames import matrix_from_rpy, rot_z, rpy_from_matrix
+from skidsteer.physics.frames import matrix_from_rpy, rot_z, rpy_from_matrix
 
 
 @pytest.mark.parametrize("slope,uphill,heading", [(10, 0, 0), (10, 0, 90), (15, 40, 200),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.terrain import Bumps, Heightmap, Plane, Ramp, Step, load_terrain
+from skidsteer.physics.terrain import Bumps, Heightmap, Plane, Ramp, Step, load_terrain
 
 
 def write(tmp_path, text, name="terrain.toml"):

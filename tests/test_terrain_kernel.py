@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.terrain import (
+from skidsteer.physics.terrain import (
     Bumps,
     FrictionMap,
     Heightmap,
@@ -221,7 +221,7 @@ def test_random_bumps_have_their_rms_height_and_come_from_their_seed():
 
 
 def test_existing_imports_still_work():
-    from skidsteer.terrain import FLAT, deg_to_rad  # noqa: F401
+    from skidsteer.physics.terrain import FLAT, deg_to_rad  # noqa: F401
     assert ss.Plane is Plane and ss.FLAT.is_plane and not Plane(friction_map=ICE).is_plane
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.export import HFIELD_REFINE, hfield_of, to_mjcf
-from skidsteer.terrain import Bumps, FrictionMap, Heightmap, Plane, Step
+from skidsteer.physics.terrain import Bumps, FrictionMap, Heightmap, Plane, Step
+from skidsteer.views.export import HFIELD_REFINE, hfield_of, to_mjcf
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -101,8 +101,8 @@ def test_compare_takes_any_model_with_a_mujoco_drive_law(monkeypatch):
     """compare goes through the protocol: a model module naming its ``mujoco_drive`` is
     comparable; one without is refused by name; a plane model refuses other ground."""
     from skidsteer.backends.mujoco import comparable_models, drive_for
-    from skidsteer.compare import compare
     from skidsteer.models import MODELS
+    from skidsteer.workflows.compare import compare
 
     assert comparable_models() == sorted(set(comparable_models()) | {"coulomb", "slip"})
     with pytest.raises(ss.ParameterError, match="'thesis-listing': MuJoCo has no drive law"):
@@ -120,7 +120,7 @@ def test_mujocos_p3at_at_0_5_m_s_climbs_a_5_5_cm_ledge_and_not_7_5_cm():
     """The two sides of the bracket benchmarks/sill_mujoco.py finds at 0.5 m/s (6.47 climbed,
     6.61 cm not, docs/terrain.md), a centimetre either side of it: the rear axle
     stalls at the 10 N*m side-torque limit on the higher one."""
-    from skidsteer.compare import sill_run
+    from skidsteer.workflows.compare import sill_run
 
     v = ss.pioneer3at()
     assert sill_run(v, 0.055, 0.5)[0]
@@ -154,7 +154,7 @@ def test_sensitivity_band_on_3d_ground_reports_height_and_pitch():
     carries the CG's final height and largest pitch. A 2 cm ledge at 0.3 m/s, 1.5 s: the robot
     is on top in every variant (z = cg_height + 2 cm within 5 mm: the settling sinkage and
     pitch), pitching by 2-15° on the way."""
-    from skidsteer.compare import sensitivity_band
+    from skidsteer.workflows.compare import sensitivity_band
 
     sc = ss.scenarios.Scenario("ledge", "", ss.SpeedCommand.constant(0.3, 0.3), 1.5,
                                terrain=Step(0.02, distance=0.3))

@@ -1,4 +1,4 @@
-"""The tread lag of the slip model (``[contact] tread_lag``, :func:`skidsteer.contact.
+"""The tread lag of the slip model (``[contact] tread_lag``, :func:`skidsteer.physics.contact.
 tread_relaxation`): with the rim speeds prescribed, each side's tread speed on the ground
 ``u`` follows its rim speed ``u*`` as ``u̇ = (u* − u)/τ``; the contact sees ``u``.
 
@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.contact import MODE_CODES
 from skidsteer.models import slip
+from skidsteer.physics.contact import MODE_CODES
 
 SPEED = MODE_CODES["speed"]
 

@@ -10,9 +10,10 @@ import pytest
 from scipy.integrate import cumulative_trapezoid
 
 import skidsteer as ss
-from skidsteer import metrics, scenarios, validate
-from skidsteer.validate import Row
+from skidsteer import metrics, scenarios
 from skidsteer.vehicle import CONTACT_LAWS
+from skidsteer.workflows import validate
+from skidsteer.workflows.validate import Row
 
 D = 0.23  # the thesis's marker offset behind the CG, m
 MARKER = (-D, 0.0)

@@ -1,4 +1,4 @@
-"""Runs you can watch (skidsteer.watch): the MCAP file opens with the `mcap` reader, every
+"""Runs you can watch (skidsteer.views.watch): the MCAP file opens with the `mcap` reader, every
 channel has its Foxglove schema and holds what the run computed, in REP-103 frames."""
 
 import json
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer import watch
 from skidsteer.cli import main
-from skidsteer.frames import rot_x, rot_y, rot_z
+from skidsteer.physics.frames import rot_x, rot_y, rot_z
+from skidsteer.views import watch
 
 pytest.importorskip("mcap")
 from mcap.reader import make_reader
@@ -76,7 +76,7 @@ def test_the_pose_is_the_runs_world_pose_as_a_transform_tree(slope_run, tmp_path
         assert base["parent_frame_id"] == "world"
         x, y, z, roll, pitch, yaw = slope_run.pose[j]
         assert [base["translation"][k] for k in "xyz"] == pytest.approx([x, y, z], abs=1e-12)
-        # R = Rz(yaw) Ry(pitch) Rx(roll) (skidsteer.frames), rebuilt from the quaternion
+        # R = Rz(yaw) Ry(pitch) Rx(roll) (skidsteer.physics.frames), rebuilt from the quaternion
         np.testing.assert_allclose(quat_matrix(base["rotation"]),
                                    rot_z(yaw) @ rot_y(pitch) @ rot_x(roll), atol=1e-12)
         pose = got["/pose"][3][j][1]
@@ -171,7 +171,7 @@ def test_the_terrain_mesh_follows_3d_ground(slope_run):
     vertex at the terrain's height there, the step's rise between its two sides."""
     import dataclasses
 
-    from skidsteer.terrain import Step
+    from skidsteer.physics.terrain import Step
 
     step = Step(rise=0.05, distance=0.5)
     run = dataclasses.replace(slope_run, terrain=step)

@@ -7,12 +7,12 @@ backend and MuJoCo; without numba or mujoco those variants show as stalled or no
 
 Writes, at 100 dpi:
 
-* ``validation.png`` — :func:`skidsteer.validate.figure` of every validation row and variant
+* ``validation.png`` — :func:`skidsteer.workflows.validate.figure` of every validation row and variant
   (the report's first figure);
 * ``curve-paths.png``, ``straight-distance.png`` — the report's path figures of the curve and
-  straight runs (:func:`skidsteer.report.draw_paths`);
+  straight runs (:func:`skidsteer.views.report.draw_paths`);
 * ``compare-curve.png`` — ``skidsteer compare curve --model slip``'s figure
-  (:meth:`skidsteer.compare.ComparisonResult.plot`), where mujoco is installed; it also prints
+  (:meth:`skidsteer.workflows.compare.ComparisonResult.plot`), where mujoco is installed; it also prints
   the spread of MuJoCo's wheel loads about their running mean that docs/mujoco.md quotes.
 """
 
@@ -23,7 +23,8 @@ import numpy as np
 from scipy.ndimage import uniform_filter1d
 
 import skidsteer as ss
-from skidsteer import plots, report, validate
+from skidsteer.views import plots, report
+from skidsteer.workflows import validate
 
 OUT = Path(__file__).resolve().parent
 DPI = 100
@@ -41,7 +42,7 @@ def main() -> None:
         fig, _ = report.draw_paths(run, trajectories[run])
         plots.save_figure(fig, OUT / f"{name}.png", dpi=DPI)
     try:
-        from skidsteer.compare import LOAD_WINDOW, compare
+        from skidsteer.workflows.compare import LOAD_WINDOW, compare
 
         result = compare(vehicle, "curve", model="slip")
     except ImportError as e:

@@ -21,13 +21,13 @@ __version__ = "0.1.0"
 _EXPORTS = {
     # public name: (module, name there); imported on first use (PEP 562), so that
     # `import skidsteer` and `skidsteer --help` load neither numpy nor the models
-    "ConstantTorque": ("drive", "ConstantTorque"),
-    "Hold": ("drive", "Hold"),
-    "PiecewiseTorque": ("drive", "PiecewiseTorque"),
-    "PrescribedSpeed": ("drive", "PrescribedSpeed"),
-    "SampledTorque": ("drive", "SampledTorque"),
-    "SpeedCommand": ("drive", "SpeedCommand"),
-    "read_torque_csv": ("drive", "read_torque_csv"),
+    "ConstantTorque": ("physics.drive", "ConstantTorque"),
+    "Hold": ("physics.drive", "Hold"),
+    "PiecewiseTorque": ("physics.drive", "PiecewiseTorque"),
+    "PrescribedSpeed": ("physics.drive", "PrescribedSpeed"),
+    "SampledTorque": ("physics.drive", "SampledTorque"),
+    "SpeedCommand": ("physics.drive", "SpeedCommand"),
+    "read_torque_csv": ("physics.drive", "read_torque_csv"),
     "MARKER": ("metrics", "MARKER"),
     "ModelOptions": ("models", "ModelOptions"),
     "SCENARIOS": ("scenarios", "REGISTRY"),
@@ -37,8 +37,8 @@ _EXPORTS = {
     "MODELS": ("simulate", "MODELS"),
     "SimulationError": ("simulate", "SimulationError"),
     "simulate": ("simulate", "simulate"),
-    "FLAT": ("terrain", "FLAT"),
-    "Plane": ("terrain", "Plane"),
+    "FLAT": ("physics.terrain", "FLAT"),
+    "Plane": ("physics.terrain", "Plane"),
     "Trajectory": ("trajectory", "Trajectory"),
     "ParameterError": ("vehicle", "ParameterError"),
     "Vehicle": ("vehicle", "Vehicle"),
@@ -48,7 +48,9 @@ _EXPORTS = {
 }
 
 if TYPE_CHECKING:  # the same names for type checkers and the API reference
-    from .drive import (
+    from .metrics import MARKER
+    from .models import ModelOptions
+    from .physics.drive import (
         ConstantTorque,
         Hold,
         PiecewiseTorque,
@@ -57,18 +59,16 @@ if TYPE_CHECKING:  # the same names for type checkers and the API reference
         SpeedCommand,
         read_torque_csv,
     )
-    from .metrics import MARKER
-    from .models import ModelOptions
+    from .physics.terrain import FLAT, Plane
     from .scenarios import REGISTRY as SCENARIOS
     from .scenarios import InitialState, Reference, Scenario
     from .simulate import MODELS, SimulationError, simulate
-    from .terrain import FLAT, Plane
     from .trajectory import Trajectory
     from .vehicle import ParameterError, Vehicle, load, pioneer3at, save
 
 
 def __getattr__(name: str):
-    """A public name (:data:`_EXPORTS`) or a submodule (``skidsteer.plots``), imported now."""
+    """A public name (:data:`_EXPORTS`) or a submodule (``skidsteer.views.plots``), imported now."""
     if name in _EXPORTS:
         module, attr = _EXPORTS[name]
         value = getattr(importlib.import_module(f".{module}", __name__), attr)

@@ -32,9 +32,9 @@ from . import integrate as _integrate
 from . import models as _models
 from .backends import compiled as _compiled
 from .backends import evaluation_cap, sample_times, segment_edges
-from .contact import MODE_CODES
+from .physics.contact import MODE_CODES
+from .physics.terrain import Terrain
 from .scenarios import InitialState, Scenario, check_run_size, prepare_run
-from .terrain import Terrain
 from .vehicle import ParameterError, Vehicle
 
 

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 
 def cmd_scenarios(args) -> int:
     from . import scenarios as _scenarios
-    from .terrain import Plane
+    from .physics.terrain import Plane
 
     print(f"{'name':16s} {'duration':>8s} {'slope':>6s}  inputs / description")
     for s in _scenarios.REGISTRY.values():
@@ -93,8 +93,8 @@ def _run_scenario(args) -> Scenario:
     inputs, terrain and duration in place of its own, or one built from them alone. The
     thesis's references stay only where nothing of the scenario was replaced."""
     from . import scenarios as _scenarios
-    from .drive import ConstantTorque, PrescribedSpeed, SpeedCommand
-    from .terrain import Plane, load_terrain
+    from .physics.drive import ConstantTorque, PrescribedSpeed, SpeedCommand
+    from .physics.terrain import Plane, load_terrain
 
     inputs = (ConstantTorque(*args.torque) if args.torque else
               PrescribedSpeed.constant(*args.speed) if args.speed else
@@ -234,8 +234,8 @@ def cmd_run(args) -> int:
 
 
 def _watch(traj, args) -> None:
-    """``--mcap`` and ``--rerun``: the run for Foxglove and rerun (:mod:`skidsteer.watch`)."""
-    from . import watch
+    """``--mcap`` and ``--rerun``: the run for Foxglove and rerun (:mod:`skidsteer.views.watch`)."""
+    from .views import watch
 
     if args.mcap:
         counts = watch.write_mcap(traj, args.mcap)
@@ -255,9 +255,9 @@ def _add_watch_options(parser) -> None:
 
 def cmd_validate(args) -> int:
     from . import scenarios as _scenarios
-    from . import validate
     from .progress import Steps
     from .simulate import SimulationError
+    from .workflows import validate
 
     check_output(args.output, "--output")
     vehicle = load_or_preset(args.vehicle)
@@ -285,7 +285,7 @@ def cmd_validate(args) -> int:
             atomic_write_text(args.output, validate.to_json(rows, preds) + "\n")
             print(f"wrote {args.output}")
     if args.plot:
-        from . import plots
+        from .views import plots
 
         out = Path(args.plot) / "validation.png"
         validate.figure(rows, out)
@@ -306,7 +306,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from . import calibrate as calibrate_mod
+    from .workflows import calibrate as calibrate_mod
 
     def progress(k, res):
         print(f"  simulation set {k}: residuals " + " ".join(f"{100 * v:+.2f}%" for v in res),
@@ -473,7 +473,7 @@ def cmd_track(args) -> int:
         tracking(res, args.plot)
         print(f"wrote {args.plot}")
     if args.mcap or args.rerun:
-        from .watch import from_tracking
+        from .views.watch import from_tracking
 
         _watch(from_tracking(res), args)
     return 0
@@ -552,8 +552,8 @@ def _add_validate(sub) -> None:
 
 
 def _add_calibrate(sub) -> None:
-    from . import calibrate as calibrate_mod
     from .simulate import MODELS
+    from .workflows import calibrate as calibrate_mod
 
     c = sub.add_parser("calibrate", help=COMMANDS["calibrate"],
                        description="Multi-start least squares in ln p; prints each fitted value "
@@ -682,13 +682,13 @@ COMMANDS = {
     "logs": "real robot drive logs: fit, predict, cross-validate (BorealTC, CSV, ROS bags)",
 }
 
-_add_compare = _module_cli("compare")  # registers export and compare
+_add_compare = _module_cli("workflows.compare")  # registers export and compare
 BUILDERS = {
     "scenarios": _add_scenarios, "run": _add_run, "validate": _add_validate,
     "calibrate": _add_calibrate, "vehicle": _add_vehicle, "track": _add_track,
-    "identify": _module_cli("identify"), "export": _add_compare,
-    "compare": _add_compare, "report": _module_cli("report"),
-    "sweep": _module_cli("sweep"), "logs": _module_cli("logs.cli"),
+    "identify": _module_cli("workflows.identify"), "export": _add_compare,
+    "compare": _add_compare, "report": _module_cli("views.report"),
+    "sweep": _module_cli("workflows.sweep"), "logs": _module_cli("logs.cli"),
 }
 """Who registers each sub-command's parser (compare's add_cli registers export too)."""
 

@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from .drive import (
+from .metrics import MARKER
+from .physics.drive import (
     ConstantTorque,
     Hold,
     PiecewiseTorque,
@@ -29,9 +30,8 @@ from .drive import (
     SpeedCommand,
     read_torque_csv,
 )
-from .metrics import MARKER
-from .terrain import FLAT, Bumps, FrictionMap, Plane, Ramp, Step, Terrain, deg_to_rad
-from .terrain.io import from_table as terrain_from_table
+from .physics.terrain import FLAT, Bumps, FrictionMap, Plane, Ramp, Step, Terrain, deg_to_rad
+from .physics.terrain.io import from_table as terrain_from_table
 from .trajectory import Trajectory
 from .vehicle import ParameterError, check_keys, in_file, read_toml
 
@@ -89,7 +89,7 @@ class InitialState:
     ``rim_left``, ``rim_right`` (m/s): the slip model's side rim speeds ``ω r`` at the start
     (None: rolling without slip at the initial velocity); ``dig_left``, ``dig_right``
     (dimensionless, in [0, 1)): the slip model's dig-in at the start
-    (:func:`skidsteer.contact.dig_rate`; 0, fresh ground, unless ``[contact] dig_length``
+    (:func:`skidsteer.physics.contact.dig_rate`; 0, fresh ground, unless ``[contact] dig_length``
     is set and the history is known)."""
 
     x: float = 0.0
@@ -383,7 +383,7 @@ def from_dict(data: dict[str, Any], base_dir: str | os.PathLike = ".") -> Scenar
         description = "..."          # optional
         duration = 5.0               # s
         model = "body3d"             # optional: the model it is meant for (skidsteer run)
-        [terrain]                    # optional; degrees (skidsteer.terrain.io for the rest:
+        [terrain]                    # optional; degrees (skidsteer.physics.terrain.io for the rest:
         slope_deg = 10.0             # heightmap, step, ramp, bumps, friction map)
         uphill_deg = 0.0
         [initial]                    # optional
@@ -515,7 +515,7 @@ def prepare_run(vehicle, scenario, inputs=None, terrain=None, duration=None,
         raise ParameterError("inputs: give a scenario or an input schedule")
     terrain = terrain or FLAT
     if not isinstance(terrain, Terrain):
-        raise ParameterError(f"terrain = {terrain!r}: must be a skidsteer.terrain.Terrain "
+        raise ParameterError(f"terrain = {terrain!r}: must be a skidsteer.physics.terrain.Terrain "
                              "(Plane, Heightmap, Step, Ramp, Bumps)")
     initial = initial or InitialState()
     terrain.check_covers(initial.x, initial.y)

@@ -15,8 +15,8 @@ from collections.abc import Callable
 from . import models as _models
 from .backends import SimulationError, compiled_method
 from .models.options import ModelOptions
+from .physics.terrain import Plane
 from .scenarios import InitialState, Scenario, check_run_size, positive_seconds, prepare_run
-from .terrain import Plane
 from .trajectory import Trajectory
 from .vehicle import ParameterError, Vehicle
 
@@ -41,10 +41,10 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
     vehicle : Vehicle, default the Pioneer 3-AT preset.
     scenario : Scenario or its registered name; its inputs, terrain, duration, initial state
         and drive overrides are used unless given explicitly below.
-    inputs : side commands (:mod:`skidsteer.drive`), one of four input modes:
+    inputs : side commands (:mod:`skidsteer.physics.drive`), one of four input modes:
 
         * ``"torque"``: side torques, N·m: ConstantTorque, PiecewiseTorque, SampledTorque
-          (a CSV time series, :func:`~skidsteer.drive.read_torque_csv`);
+          (a CSV time series, :func:`~skidsteer.physics.drive.read_torque_csv`);
         * ``"hold"``: Hold, the wheels locked (no command);
         * ``"speed"``: PrescribedSpeed, rim speeds ``ω r`` in m/s imposed by an ideal source
           (how the thesis drove ADAMS);
@@ -55,7 +55,7 @@ def simulate(vehicle: Vehicle | None = None, scenario: Scenario | str | None = N
         ``rim_left_cmd`` m/s; none under ``"hold"``: :data:`skidsteer.trajectory.
         COMMAND_COLUMNS`), and ``current_left``/``current_right`` are NaN where no motor
         model runs (``coulomb``; ``"hold"``, ``"speed"``).
-    terrain : any :class:`~skidsteer.terrain.Terrain` (default flat; other than a plane with one
+    terrain : any :class:`~skidsteer.physics.terrain.Terrain` (default flat; other than a plane with one
         µ, model ``"body3d"`` only).
     duration : s. initial : :class:`~skidsteer.scenarios.InitialState`.
     model : one of four (:mod:`skidsteer.models`):

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from . import metrics
-from .terrain import Plane
+from .physics.terrain import Plane
 from .vehicle import Vehicle, atomic_write_text
 
 POSE_NAMES = ("X", "Y", "Z", "roll", "pitch", "yaw_world")
@@ -24,7 +24,7 @@ COMMAND_COLUMNS: dict[str, tuple[tuple[str, ...], str]] = {
     "speed": (("rim_left_cmd", "rim_right_cmd"), "m/s"),
     "pid": (("rim_left_cmd", "rim_right_cmd"), "m/s"),
 }
-"""The command columns of each input mode (:mod:`skidsteer.drive`) and their unit: commanded
+"""The command columns of each input mode (:mod:`skidsteer.physics.drive`) and their unit: commanded
 side torques; none with the wheels held; prescribed rim speeds (``speed``) or the PI loop's
 rim-speed set-points (``pid``)."""
 
@@ -36,7 +36,7 @@ _OUTPUT_UNITS = (("N", "N"), ("Z", "N"), ("Fx", "N"), ("Fy", "N"), ("tau_", "N*m
 
 
 def output_unit(name: str) -> str:
-    """Unit of a model output by its name (:data:`skidsteer.contact.OUTPUT_NAMES`, the
+    """Unit of a model output by its name (:data:`skidsteer.physics.contact.OUTPUT_NAMES`, the
     listing's and the MuJoCo backend's outputs); ``"1"`` is dimensionless."""
     for prefix, unit in _OUTPUT_UNITS:
         if name.startswith(prefix) and (prefix.endswith("_") or len(prefix) > 2
@@ -187,10 +187,10 @@ class Trajectory:
 
         The torque envelope (``coulomb``, MuJoCo's ``envelope`` drive) is at its limit when
         the delivered torque sits on ``τ_hi(u) = min(τ_max, τ_max (1 − u/v₀))`` or
-        ``τ_lo(u)`` (:mod:`skidsteer.drive`) at the side's rim speed ``u``; the DC motor
+        ``τ_lo(u)`` (:mod:`skidsteer.physics.drive`) at the side's rim speed ``u``; the DC motor
         (``slip``, MuJoCo's ``motor`` drive) when its current sits on the current limit or
         on what the battery can drive against the back-EMF, ``(±V − Kt G ω)/R``
-        (:func:`skidsteer.drive.motor_side_torque`). ``tol`` is relative to the limit.
+        (:func:`skidsteer.physics.drive.motor_side_torque`). ``tol`` is relative to the limit.
         """
         if self.input_mode not in ("torque", "pid") or self.model == "thesis-listing":
             return {}
@@ -262,7 +262,7 @@ class Trajectory:
         return df
 
     def plot(self, path: str | os.PathLike | None = None, **kwargs):
-        """Summary figure (:func:`skidsteer.plots.summary`); saved if ``path`` is given."""
-        from . import plots
+        """Summary figure (:func:`skidsteer.views.plots.summary`); saved if ``path`` is given."""
+        from .views import plots
 
         return plots.summary(self, path=path, **kwargs)

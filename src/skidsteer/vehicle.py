@@ -113,7 +113,7 @@ class Drive:
 
     The delivered side torque is the commanded one clipped to a DC motor's envelope at full
     battery voltage: ``|τ| ≤ max_side_torque`` (current limit) and, in the direction of motion,
-    ``τ ≤ max_side_torque (1 − v/no_load_speed)`` (back-EMF), see :mod:`skidsteer.drive`.
+    ``τ ≤ max_side_torque (1 − v/no_load_speed)`` (back-EMF), see :mod:`skidsteer.physics.drive`.
 
     Attributes
     ----------
@@ -140,7 +140,7 @@ class Contact:
     Attributes
     ----------
     law : str
-        One of :data:`CONTACT_LAWS` (equations in :mod:`skidsteer.friction`).
+        One of :data:`CONTACT_LAWS` (equations in :mod:`skidsteer.physics.friction`).
     lateral_friction_coefficient : float
         ``µ_y``: sideways coefficient of the anisotropic and shear-displacement laws (the
         friction-circle law uses ``µ`` both ways).
@@ -152,10 +152,10 @@ class Contact:
         ``ε``, m/s: slip speed below which the Coulomb sign is smoothed (numerical).
     tread_lag : float
         ``τ``, s, ≥ 0: time constant with which the tread on the ground follows a prescribed
-        rim speed (:func:`skidsteer.contact.tread_relaxation`); 0, the default, is at once.
+        rim speed (:func:`skidsteer.physics.contact.tread_relaxation`); 0, the default, is at once.
     dig_length : float
         ``L``, m, ≥ 0: slip travel over which a side digs in on soft ground
-        (:func:`skidsteer.contact.dig_rate`); 0, the default, is no dig-in.
+        (:func:`skidsteer.physics.contact.dig_rate`); 0, the default, is no dig-in.
     """
 
     law: str
@@ -169,14 +169,14 @@ class Contact:
 
 @dataclass(frozen=True)
 class Motor:
-    """DC drive of the wheel-slip model (:mod:`skidsteer.drive`); optional table.
+    """DC drive of the wheel-slip model (:mod:`skidsteer.physics.drive`); optional table.
 
     Attributes
     ----------
     battery_voltage : float
         ``V``, volts: the largest voltage the controller applies to a motor (the battery's
         12 V, thesis 1.5.1, less the driver's drop and duty-cycle limit; calibrated as an
-        effective value, :mod:`skidsteer.calibrate`).
+        effective value, :mod:`skidsteer.workflows.calibrate`).
     torque_constant : float
         ``Kt``, N·m/A, equal to the back-EMF constant in V·s/rad (thesis 1.5.1: 0.023).
     winding_resistance : float
@@ -185,7 +185,7 @@ class Motor:
         ``G``, motor turns per wheel turn (thesis 1.5: 38.3).
     gear_efficiency : float
         ``η``, 0 < η ≤ 1: fraction of the power the gears and chain pass on, in whichever
-        direction it flows (:func:`skidsteer.drive.motor_side_torque`); 1 is lossless.
+        direction it flows (:func:`skidsteer.physics.drive.motor_side_torque`); 1 is lossless.
     friction_torque : float
         ``τ_f``, N·m, ≥ 0: Coulomb friction torque at each motor shaft (brushes, bearings),
         reflected to the wheel as ``n G τ_f``; 0 is none.

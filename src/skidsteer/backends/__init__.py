@@ -36,7 +36,7 @@ def time_grid(t0: float, t1: float, dt: float) -> np.ndarray:
 
 def segment_edges(inputs, duration: float) -> np.ndarray:
     """``[0, the schedule's switch times inside (0, duration), duration]`` (s): where an
-    integration restarts (:mod:`skidsteer.drive` ``breakpoints``)."""
+    integration restarts (:mod:`skidsteer.physics.drive` ``breakpoints``)."""
     return np.array([0.0, *(float(b) for b in inputs.breakpoints if 0 < b < duration),
                      float(duration)])
 

@@ -30,16 +30,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import contact as _contact
-from .. import drive as _drive
-from .. import friction as _friction
 from .. import integrate as _integrate
-from .. import loads as _loads
-from ..contact import MODE_CODES
-from ..drive import PiecewiseTorque, SampledTorque
 from ..models import body3d as _body3d
 from ..models import thesis_listing as _listing
-from ..terrain import kernel as _terrain
+from ..physics import contact as _contact
+from ..physics import drive as _drive
+from ..physics import friction as _friction
+from ..physics import loads as _loads
+from ..physics.contact import MODE_CODES
+from ..physics.drive import PiecewiseTorque, SampledTorque
+from ..physics.terrain import kernel as _terrain
 from ..vehicle import ParameterError
 from . import SimulationError, build_trajectory, evaluation_cap, sample_times, segment_edges
 
@@ -77,9 +77,10 @@ def digest() -> str:
     """Digest of every source file the compiled kernels are built from (the cache key)."""
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
-    for rel in ("friction.py", "drive.py", "loads.py", "contact.py", "integrate.py",
-                "models/coulomb.py", "models/slip.py", "models/thesis_listing.py",
-                "models/body3d.py", "terrain/kernel.py", "backends/compiled.py"):
+    for rel in ("physics/friction.py", "physics/drive.py", "physics/loads.py",
+                "physics/contact.py", "integrate.py", "models/coulomb.py", "models/slip.py",
+                "models/thesis_listing.py", "models/body3d.py", "physics/terrain/kernel.py",
+                "backends/compiled.py"):
         h.update((root / rel).read_bytes())
     return h.hexdigest()[:12]
 
@@ -227,8 +228,8 @@ def precompile(methods: dict[str, tuple[str, ...]]) -> None:
     processes start, instead of once per worker; a Dask cluster or a container image can
     call it the same way."""
     from ..models import get
+    from ..physics.terrain import FLAT
     from ..scenarios import InitialState
-    from ..terrain import FLAT
     from ..vehicle import pioneer3at
 
     vehicle = pioneer3at()
@@ -266,7 +267,7 @@ def jacobian_columns(model) -> tuple[int, int]:
 
 
 def schedule_arrays(inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """``(times, left, right, linear)`` of any input schedule (:mod:`skidsteer.drive`)."""
+    """``(times, left, right, linear)`` of any input schedule (:mod:`skidsteer.physics.drive`)."""
     if inputs.mode == "hold":
         return np.zeros(1), np.zeros(1), np.zeros(1), False
     if isinstance(inputs, (PiecewiseTorque, SampledTorque)):

@@ -1,7 +1,7 @@
 """MuJoCo backend: a multibody cross-check of the planar model, as the thesis used ADAMS (4.2).
 
 :func:`simulate_mujoco` builds the robot from the :class:`~skidsteer.vehicle.Vehicle` with
-:func:`skidsteer.export.to_mjcf` (chassis on a free joint, four wheels on hinges, mass split and
+:func:`skidsteer.views.export.to_mjcf` (chassis on a free joint, four wheels on hinges, mass split and
 inertia handling documented there), drives it with the same laws as the analytic model, and
 returns the same :class:`~skidsteer.trajectory.Trajectory`, ``model="mujoco"``.
 
@@ -19,33 +19,33 @@ two wheels are chained by a joint equality (``q_rear = q_front``, the Pioneer's 
 so the side speed is ``ω = (ω_front + ω_rear)/2`` and a side torque is split equally:
 
 * ``drive="motor"``: the ``slip`` model's drive (:mod:`skidsteer.models.slip`), from the same pure
-  functions: torque commands through the DC motor model :func:`skidsteer.drive.
-  motor_side_torque` at the side speed ``ω``; :class:`~skidsteer.drive.SpeedCommand` through
-  the PI loop :func:`skidsteer.drive.pi_speed_torque` (its integral state advanced by explicit
+  functions: torque commands through the DC motor model :func:`skidsteer.physics.drive.
+  motor_side_torque` at the side speed ``ω``; :class:`~skidsteer.physics.drive.SpeedCommand` through
+  the PI loop :func:`skidsteer.physics.drive.pi_speed_torque` (its integral state advanced by explicit
   Euler over each step). Needs the vehicle's ``[motor]`` table.
 * ``drive="envelope"``: the ``coulomb`` model's drive: each side's torque command clipped by
-  :func:`skidsteer.drive.envelope_clip` at the side's rim speed ``v = ω r``. PI speed commands
+  :func:`skidsteer.physics.drive.envelope_clip` at the side's rim speed ``v = ω r``. PI speed commands
   are refused (the envelope model has no motor to close the loop through).
 
-With either drive, :class:`~skidsteer.drive.Hold` locks every wheel by a joint equality, and
-:class:`~skidsteer.drive.PrescribedSpeed` is what that type defines, an ideal speed source:
+With either drive, :class:`~skidsteer.physics.drive.Hold` locks every wheel by a joint equality, and
+:class:`~skidsteer.physics.drive.PrescribedSpeed` is what that type defines, an ideal speed source:
 each wheel's lock target is advanced every step by ``(v_side / r) dt``, so the wheel follows
 the prescribed angle through a stiff constraint (no servo tracking error, no torque limit);
 the torque reported is the lock's constraint torque, the torque the wheels need.
 
-Rotating inertia: each hinge carries :func:`skidsteer.export.wheel_armature`, so that a side
+Rotating inertia: each hinge carries :func:`skidsteer.views.export.wheel_armature`, so that a side
 rotates with the vehicle's ``motor.side_inertia`` (wheels, gears and rotors), as in ``slip``.
 
 Rolling resistance is an explicit wheel torque ``−fr Nᵢ r s(ω r)`` (thesis 2.3 and 3.1.2:
 ``Rx = fr Z sign(vx)``), with ``Nᵢ`` the wheel's contact normal force from the previous step and
-``s`` the smoothed sign of :func:`skidsteer.friction.smooth_sign` at the vehicle's
+``s`` the smoothed sign of :func:`skidsteer.physics.friction.smooth_sign` at the vehicle's
 ``contact.slip_velocity`` (:data:`SLIP_VELOCITY` without a ``[contact]`` table), as ``slip``.
 condim-6 rolling friction is not used: it shares the friction cone with sliding and would not
 scale with the wheel's own load the way ``fr`` is defined (NOTES.md).
 
-Contact and solver settings: :class:`skidsteer.export.ContactSettings`; docs/mujoco.md,
+Contact and solver settings: :class:`skidsteer.views.export.ContactSettings`; docs/mujoco.md,
 "Contact setting", gives each value and why, and the sensitivity band of the results to them
-(:func:`skidsteer.compare.sensitivity_band`).
+(:func:`skidsteer.workflows.compare.sensitivity_band`).
 
 MuJoCo's warnings (unstable accelerations, non-finite or huge positions, velocities or
 controls, after which MuJoCo silently resets the state or zeroes the control) are caught by a
@@ -63,15 +63,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..drive import envelope_clip, motor_side_torque, pi_speed_torque
-from ..export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf, wheel_armature
-from ..frames import rot_z, rpy_from_matrix
-from ..friction import smooth_sign
+from ..physics.drive import envelope_clip, motor_side_torque, pi_speed_torque
+from ..physics.frames import rot_z, rpy_from_matrix
+from ..physics.friction import smooth_sign
+from ..physics.terrain import FLAT, Heightmap, Plane
+from ..physics.terrain.kernel import friction_factor
 from ..scenarios import InitialState, Scenario, positive_seconds, prepare_run
-from ..terrain import FLAT, Heightmap, Plane
-from ..terrain.kernel import friction_factor
 from ..trajectory import Trajectory
 from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
+from ..views.export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf, wheel_armature
 from . import SimulationError, liftoff_intervals
 
 STATE_NAMES = ("x", "y", "yaw", "vx", "vy", "wz")
@@ -236,9 +236,9 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
     scenario : Scenario or its registered name; its inputs, terrain, duration, initial state
         and drive overrides are used unless given explicitly below (as
         :func:`skidsteer.simulate.simulate`).
-    inputs : a schedule of :mod:`skidsteer.drive` (torque N·m, rim speed m/s, PI-tracked rim
+    inputs : a schedule of :mod:`skidsteer.physics.drive` (torque N·m, rim speed m/s, PI-tracked rim
         speed m/s, or hold).
-    terrain : :class:`~skidsteer.terrain.Plane`, default flat.
+    terrain : :class:`~skidsteer.physics.terrain.Plane`, default flat.
     duration : s. initial : :class:`~skidsteer.scenarios.InitialState` (plane frame).
     output_dt : spacing of the returned samples, s; a whole number of time steps. The wheel
         loads reported at a sample are the mean over the steps since the previous one: a rigid
@@ -247,9 +247,9 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
         short-time mean is steady.
     drive : ``"motor"`` (the ``slip`` model's DC motor and PI loop; for ``model="slip"``) or
         ``"envelope"`` (the ``coulomb`` model's torque envelope; for ``model="coulomb"``).
-    contact : contact and solver settings, default :class:`~skidsteer.export.ContactSettings`.
+    contact : contact and solver settings, default :class:`~skidsteer.views.export.ContactSettings`.
     extent : (x_min, x_max, y_min, y_max), m: the height field of a terrain other than a plane
-        (:func:`skidsteer.export.hfield_of`); default a heightmap's map, else the square the
+        (:func:`skidsteer.views.export.hfield_of`); default a heightmap's map, else the square the
         run can reach, ``duration × no_load_speed + 1 m`` around the start. A run that leaves
         it is a SimulationError naming the time and the position.
 
@@ -276,7 +276,7 @@ def simulate_mujoco(vehicle: Vehicle | None = None, scenario: Scenario | str | N
     _check_drive(drive, mode, vehicle, inputs)
     s = contact or ContactSettings()
     if not isinstance(s, ContactSettings):
-        raise ParameterError(f"contact = {s!r}: must be a skidsteer.export.ContactSettings")
+        raise ParameterError(f"contact = {s!r}: must be a skidsteer.views.export.ContactSettings")
     dt = s.timestep
     positive_seconds(output_dt, "output_dt")
     every = round(output_dt / dt)
@@ -609,7 +609,7 @@ def rollout_baseline(vehicle: Vehicle | None = None, terrain: Plane = FLAT, *,
                      nbatch: int = 1) -> RolloutBaseline:
     """The same generated robot at MuJoCo's **default** settings, stepped in C: a baseline.
 
-    The model is :func:`skidsteer.export.to_mjcf` with ``mujoco_defaults=True``: geometry,
+    The model is :func:`skidsteer.views.export.to_mjcf` with ``mujoco_defaults=True``: geometry,
     masses, armature and friction µ from the vehicle, everything else MuJoCo's default (Euler
     integrator, 2 ms step, pyramidal cone, Newton solver, default ``solref``/``solimp``, no
     noslip), wheels driven by plain motors with constant controls: ``side_torques`` (N·m, left,

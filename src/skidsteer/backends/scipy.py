@@ -21,7 +21,7 @@ import warnings
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..contact import MODE_CODES
+from ..physics.contact import MODE_CODES
 from ..trajectory import Event
 from ..vehicle import ParameterError
 from . import (

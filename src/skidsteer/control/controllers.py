@@ -6,7 +6,7 @@
 loop) or ``"torque"`` (side torques, N·m).
 
 Tracking error in the robot frame (Kanayama et al. 1990, eq. 6), plane frame of
-:mod:`skidsteer.terrain`::
+:mod:`skidsteer.physics.terrain`::
 
     e_x =  cos θ (x_r − x) + sin θ (y_r − y)
     e_y = −sin θ (x_r − x) + cos θ (y_r − y)

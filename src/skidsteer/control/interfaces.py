@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contact import MODE_CODES
 from ..models import get as get_model
-from ..terrain import FLAT
+from ..physics.contact import MODE_CODES
+from ..physics.terrain import FLAT
 from ..vehicle import ParameterError
 from .mpc import build_internal_model
 

@@ -1,7 +1,7 @@
 """What the robot can hold: the largest steady speed at each curvature and heading on a slope
 (:func:`turn_limits`, a :class:`TurnTable`), from the model's own equations.
 
-**Steady turn** (our derivation, from :func:`skidsteer.contact.dynamics`): a path of
+**Steady turn** (our derivation, from :func:`skidsteer.physics.contact.dynamics`): a path of
 curvature ``κ`` (1/m, positive left) driven at speed ``v`` (m/s) is a steady turn with
 ``v_x = v``, ``ω = v κ`` (body axes), the heading ``ψ`` frozen at one value relative to the
 uphill azimuth (``d = ψ − uphill``, rad; on flat ground it does not matter). With the rims
@@ -17,7 +17,7 @@ terms included), by :func:`scipy.optimize.root` (Powell hybrid). The model's out
 (Mandow et al., IROS 2007).
 
 **The drive's limit**: a side at rim speed ``u`` can deliver the torques between
-``τ_min(u)`` and ``τ_max(u)``: :func:`skidsteer.drive.motor_side_torque` with the command at
+``τ_min(u)`` and ``τ_max(u)``: :func:`skidsteer.physics.drive.motor_side_torque` with the command at
 its extremes (current limit, battery voltage against the back-EMF, gear losses, motor
 friction), i.e. the torque the PI loop can get from the motor when it saturates. A turn at
 ``(κ, d)`` is held at ``v`` where both sides' needed torques lie inside their envelopes
@@ -25,7 +25,7 @@ with :data:`TORQUE_HEADROOM`; the largest such ``v`` is found by fixed-point ite
 ``v ← v · u*/u`` on the binding side (``u*`` the largest rim speed at which the motor still
 delivers the torque; the needed torque depends on ``v`` only through the friction band and the
 centripetal term, so 4 iterations agree to 1e-3 m/s). Without a ``[motor]`` table, the
-``[drive]`` envelope (:func:`skidsteer.drive.envelope_clip`).
+``[drive]`` envelope (:func:`skidsteer.physics.drive.envelope_clip`).
 
 The table (:class:`TurnTable`) holds ``v_max`` over a grid of curvatures (both signs) and,
 on a slope, :data:`N_HEADINGS` headings; :meth:`TurnTable.speed` interpolates it (linear in
@@ -43,10 +43,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contact import MODE_CODES
 from ..models import get as get_model
+from ..physics.contact import MODE_CODES
+from ..physics.terrain import Plane
 from ..scenarios import InitialState
-from ..terrain import Plane
 from ..vehicle import Vehicle
 
 CURVATURES = (0.0, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0)
@@ -116,7 +116,7 @@ class TurnTable:
 
 def _envelope(vehicle: Vehicle):
     """``(τ_min(u), τ_max(u))`` of one side at rim speed ``u`` (m/s), N·m."""
-    from ..drive import envelope_clip, motor_side_torque
+    from ..physics.drive import envelope_clip, motor_side_torque
 
     r = vehicle.geometry.wheel_radius
     mo = vehicle.motor

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contact import MODE_CODES
 from ..models import get as get_model
-from ..terrain import FLAT
+from ..physics.contact import MODE_CODES
+from ..physics.terrain import FLAT
 from ..vehicle import ParameterError
 from .mpc import INTERNAL_MODELS, build_internal_model
 

@@ -33,17 +33,17 @@ same inputs). Internal models
   and lateral velocity ``v_y = −x_ICR ω`` (Kozłowski & Pazderski 2004's constraint), ``χ`` and
   ``x_ICR`` from the steady turns (:class:`skidsteer.control.limits.TurnTable`);
 * ``dynamic``: a smooth version of the slip model's equations (:mod:`skidsteer.models.slip`,
-  :func:`skidsteer.contact.dynamics`), written in CasADi: planar rigid body in body axes,
+  :func:`skidsteer.physics.contact.dynamics`), written in CasADi: planar rigid body in body axes,
   ``m (v̇_x − ω v_y) = ΣF_x + m g_x``, ``m (v̇_y + ω v_x) = ΣF_y + m g_y``,
   ``I_z ω̇ = Σ (x_i F_{y,i} − y_i F_{x,i})``; gravity in body axes as
-  :mod:`skidsteer.terrain`; loads from the static product split of :mod:`skidsteer.loads`
+  :mod:`skidsteer.physics.terrain`; loads from the static product split of :mod:`skidsteer.physics.loads`
   (no load transfer from acceleration); the anisotropic Coulomb law of
-  :func:`skidsteer.friction.anisotropic` with the sign smoothed as ``s/√(|Ms|² + (µ ε)²)``
+  :func:`skidsteer.physics.friction.anisotropic` with the sign smoothed as ``s/√(|Ms|² + (µ ε)²)``
   over ``ε`` = :data:`EPS` (wider than the plant's 1 mm/s so the optimiser sees a smooth
   problem), rolling resistance ``f_r N tanh(u/ε)``; the rims follow their commands with the PI
   loop's 0.1 s time constant (``[motor]`` gains, pioneer3at.toml), and the side torque they
   need, ``τ = r (ΣF_x,side + rolling) + J u̇ / r``, is kept inside the DC motor's envelope
-  ``−τ_s (1 + u/u₀) ≤ τ ≤ τ_s (1 − u/u₀)``, ``|τ| ≤ n K_t G i_max`` (:mod:`skidsteer.drive`).
+  ``−τ_s (1 + u/u₀) ≤ τ ≤ τ_s (1 − u/u₀)``, ``|τ| ≤ n K_t G i_max`` (:mod:`skidsteer.physics.drive`).
   Not modelled: stick (exact static friction), load transfer, wheel spin beyond the lag.
   Integrated by backward Euler in :data:`SUBSTEPS` step(s) per interval (the friction's
   lateral mode, rate ``µ g/ε`` ≈ 100 /s, is stiff for an explicit step of 0.1 s).
@@ -57,7 +57,7 @@ import math
 
 import numpy as np
 
-from ..terrain import FLAT
+from ..physics.terrain import FLAT
 from ..vehicle import STANDARD_GRAVITY, ParameterError
 from .paths import speed_limit
 
@@ -124,7 +124,7 @@ def build_internal_model(name: str, vehicle, terrain=None, chi: float = 1.0, x_i
     gx = -STANDARD_GRAVITY * sa * ca.cos(d)
     gy = STANDARD_GRAVITY * sa * ca.sin(d)
     gz = -STANDARD_GRAVITY * ca_
-    from ..loads import wheel_loads
+    from ..physics.loads import wheel_loads
 
     loads = wheel_loads(m, g.cg_to_front_axle, g.cg_to_rear_axle, t, g.cg_height, gz, -gx, -gy)
     fx_sum, fy_sum, mz = 0, 0, 0
@@ -155,7 +155,7 @@ def build_internal_model(name: str, vehicle, terrain=None, chi: float = 1.0, x_i
 def motor_envelope(vehicle):
     """``(τ_s, u₀, τ_i)``: stall side torque ``n K_t G V / R`` (N·m), no-load rim speed
     ``V r / (K_t G)`` (m/s) and current-limited side torque ``n K_t G i_max`` (N·m) of the
-    ``[motor]`` table (:func:`skidsteer.drive.motor_side_torque`, lossless form); the
+    ``[motor]`` table (:func:`skidsteer.physics.drive.motor_side_torque`, lossless form); the
     ``[drive]`` envelope where there is no motor table."""
     mo = vehicle.motor
     if mo is None:

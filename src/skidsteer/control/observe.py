@@ -1,7 +1,7 @@
 """What a controller sees: :class:`Observation`, and :class:`Sensor` (noise, quantisation,
 latency; seeded).
 
-Frames and units (REP-103): pose in the terrain-plane frame of :mod:`skidsteer.terrain`
+Frames and units (REP-103): pose in the terrain-plane frame of :mod:`skidsteer.physics.terrain`
 (``x, y`` m, ``yaw`` rad about the plane normal; on flat ground these are world coordinates),
 the world pose ``(X, Y, Z, roll, pitch, yaw)`` (m, rad), body velocities ``vx, vy`` (m/s) and
 ``wz`` (rad/s) in body axes, wheel angular speeds ``omega_left, omega_right`` (rad/s, one per

@@ -6,8 +6,8 @@ or the perfect-rolling unicycle, advanced one zero-order-hold interval at a time
 :class:`Plant` carries the model's full state from one controller interval to the next
 (wheel spin and PI integrals included), so a closed loop is the same physics as
 :func:`skidsteer.simulate.simulate` with a piecewise-constant input that is decided on line.
-Input modes are the models' own (:data:`skidsteer.contact.MODE_CODES`): ``"pid"`` (rim speeds,
-m/s, tracked by the vehicle's PI loop, :func:`skidsteer.drive.pi_speed_torque`), ``"speed"``
+Input modes are the models' own (:data:`skidsteer.physics.contact.MODE_CODES`): ``"pid"`` (rim speeds,
+m/s, tracked by the vehicle's PI loop, :func:`skidsteer.physics.drive.pi_speed_torque`), ``"speed"``
 (rim speeds imposed) and ``"torque"`` (side torques, N·m, through the motor model).
 
 The unicycle (:data:`UNICYCLE`) is the kinematic reference plant: no slip, the body moves at
@@ -25,11 +25,11 @@ from typing import NamedTuple
 import numpy as np
 
 from ..backends import SimulationError, compiled_method, time_grid
-from ..contact import MODE_CODES
 from ..models import get as get_model
 from ..models.base import plane_pose
+from ..physics.contact import MODE_CODES
+from ..physics.terrain import FLAT, Plane
 from ..scenarios import InitialState
-from ..terrain import FLAT, Plane
 from ..vehicle import ParameterError, Vehicle, pioneer3at
 
 
@@ -220,7 +220,7 @@ class MujocoPlant:
     ----------
     vehicle : default the Pioneer 3-AT preset. terrain : default flat.
     model : the analytic model whose drive laws MuJoCo runs (``slip`` or ``coulomb``).
-    contact : :class:`skidsteer.export.ContactSettings` (default the backend's).
+    contact : :class:`skidsteer.views.export.ContactSettings` (default the backend's).
     """
 
     backend = "mujoco"
@@ -229,7 +229,7 @@ class MujocoPlant:
     def __init__(self, vehicle: Vehicle | None = None, terrain: Plane | None = None,
                  model: str = "slip", contact=None):
         from ..backends.mujoco import DRIVE_FOR_MODEL, OUTPUT_NAMES, _import_mujoco
-        from ..export import ContactSettings
+        from ..views.export import ContactSettings
 
         self._mujoco = _import_mujoco()
         self.vehicle = vehicle or pioneer3at()

@@ -1,7 +1,7 @@
 """Figure of a closed-loop run (:func:`tracking`): the reference and the driven path with the
 robot's outline drawn at intervals, position and heading errors against time (steady-state
 part shaded), and the commands against their limits. Saved atomically
-(:func:`skidsteer.plots.save_figure`)."""
+(:func:`skidsteer.views.plots.save_figure`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import os
 
 import numpy as np
 
-from ..plots import _outline, plt, save_figure
+from ..views.plots import _outline, plt, save_figure
 from .paths import speed_limit
 
 

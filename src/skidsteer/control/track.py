@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from ..terrain import Plane
+from ..physics.terrain import Plane
 from ..vehicle import Vehicle, pioneer3at
 from .controllers import make
 from .limits import turn_limits

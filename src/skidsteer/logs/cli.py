@@ -234,14 +234,14 @@ def plot_predictions(preds, path: str | os.PathLike | None = None):
     baseline), the open-loop heading error at the end of every 5 s window
     (:func:`skidsteer.logs.score.heading_errors`, plotted at the window's end) and the
     currents against time; last row: predicted against measured yaw rate and current for
-    every run. The model is in the slip model's fixed colour (:func:`skidsteer.plots.
+    every run. The model is in the slip model's fixed colour (:func:`skidsteer.views.plots.
     colour_of`, a thick line), measurements black dots, differential drive grey (dashed), the
     best kinematic baseline pink (dots), runs in the last row told apart by a viridis scale
     (no model colour); panels without data (a log without currents) are left out. Saved (and
     closed) if ``path`` is given; returns the figure."""
     import matplotlib.pyplot as plt
 
-    from .. import plots
+    from ..views import plots
 
     model_c, chi_c = plots.colour_of("slip"), "#e377c2"
     n = len(preds)

@@ -11,7 +11,7 @@ What the logs determine (prescribed-speed replay, :mod:`skidsteer.logs.replay`):
   changes no slip (derivation in docs/logs.md, checked in tests/test_logs.py), so on
   prescribed-speed logs this model can differ from the constant-χ baseline only through
   transients and the window's initial state, unless the vehicle digs in;
-* the **dig-in** (``[contact] dig_length`` L, :func:`skidsteer.contact.dig_rate`): on soft
+* the **dig-in** (``[contact] dig_length`` L, :func:`skidsteer.physics.contact.dig_rate`): on soft
   ground a side that slips digs in over a slip travel of about L and its lateral friction
   rises, so a robot spinning in place turns less and less. It breaks the invariance above
   (the sinkage follows the slip *ratio*, not the slip). L is chosen among
@@ -76,14 +76,14 @@ end reaches the steering efficiency of about 0.03 that snow shows spinning in pl
 
 LAWS: tuple[tuple[str, float | None], ...] = (("anisotropic", None),)
 """Contact laws fitted per terrain, ``(law, shear modulus K in m)``
-(:mod:`skidsteer.friction`); with several, each law's µy/µx is fitted and the law with the
+(:mod:`skidsteer.physics.friction`); with several, each law's µy/µx is fitted and the law with the
 smallest training yaw-rate error is kept (:func:`fit_laws`). The default is the anisotropic
 Coulomb law alone: choosing among it and the shear-displacement law at K = 0.005, 0.015 and
 0.04 m lowered the training error but raised the held-out error on BorealTC (ICE 0.96 -> 1.03
 of the constant-χ baseline's, ASPHALT 1.00 -> 1.02; docs/notes/2026-12-23-drive-logs.md)."""
 
 DIG_LENGTHS: tuple[float, ...] = (0.0, 0.125, 0.25, 0.5, 1.0, 2.0)
-"""m: dig lengths L (``[contact] dig_length``, :func:`skidsteer.contact.dig_rate`; 0: no
+"""m: dig lengths L (``[contact] dig_length``, :func:`skidsteer.physics.contact.dig_rate`; 0: no
 dig-in) among which each fit chooses, with the contact law, by the training yaw-rate error
 (:func:`fit_laws`): soft ground that digs in under a spinning wheel (snow) and ground that
 does not (ice, sandy loam) are told apart by the logs. A factor-2 grid around the 0.5 m that
@@ -96,7 +96,7 @@ POLISH_STEPS = 2
 """Gauss–Newton steps on µy/µx from true simulations when a fit is polished."""
 
 LAG_GRID = (0.0, 0.1, 0.2, 0.35, 0.5)
-"""s: tread lags τ (``[contact] tread_lag``, :func:`skidsteer.contact.tread_relaxation`) at
+"""s: tread lags τ (``[contact] tread_lag``, :func:`skidsteer.physics.contact.tread_relaxation`) at
 which every window is simulated, each at every ρ of :data:`RHO_GRID`; τ and ρ are fitted
 together on the tensor-product cubic spline through the grid (module docstring). ``None``
 instead (``simulate_grid(lags=None)``) keeps the start vehicle's τ."""
@@ -760,7 +760,7 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
                       digs: tuple[float, ...] = DIG_LENGTHS) -> list[CrossValidation]:
     """:func:`crossval` of each terrain's runs, with one tread lag τ for the robot.
 
-    The lag is the drivetrain's and the tyres' (:func:`skidsteer.contact.tread_relaxation`),
+    The lag is the drivetrain's and the tyres' (:func:`skidsteer.physics.contact.tread_relaxation`),
     so with ``share_lag`` (and a lag grid) each fold's τ is fitted on every training run of
     every terrain: the held-out run's terrain without it, the other terrains whole
     (:func:`shared_lag`, from the first contact law's grid without a dig-in), and the fold's

@@ -11,11 +11,11 @@ the initial condition and is not scored.
 **Timing (no look-ahead).** The log value at ``t_k`` describes the interval
 ``(t_{k-1}, t_k]`` (:mod:`skidsteer.logs.drivelog`). So the wheels are prescribed the rim
 speeds ``v_k`` over ``(t_{k-1}, t_k]`` (piecewise constant,
-:class:`~skidsteer.drive.PrescribedSpeed`), and every model output is compared as its mean
+:class:`~skidsteer.physics.drive.PrescribedSpeed`), and every model output is compared as its mean
 over the same interval, sampled ``SUBSTEPS`` times within it.
 
 **Currents.** With prescribed wheels the model reports the side torque ``τ`` the wheels need
-(``tau_left``/``tau_right``); the DC motor (:func:`skidsteer.drive.motor_side_torque`,
+(``tau_left``/``tau_right``); the DC motor (:func:`skidsteer.physics.drive.motor_side_torque`,
 winding inductance neglected) carries ``i = τ / (n K_t G)`` in each of the side's ``n``
 motors. BorealTC logs the magnitude, so ``|i|`` is compared. The drivetrain's no-load
 current (about 1.35 A for the Husky: a torque ``i₀ K_t G`` opposing the rotation) has the
@@ -23,7 +23,7 @@ form of the rolling-resistance moment ``f_r N r`` and is absorbed by the fitted 
 
 **Torque replay** (``drive="current"``): the logged currents become side torques
 ``τ = n K_t G i`` (the sign of each side's rim speed, as BorealTC logs magnitudes) through the
-motor model (:class:`~skidsteer.drive.SampledTorque`); the model then predicts the wheel
+motor model (:class:`~skidsteer.physics.drive.SampledTorque`); the model then predicts the wheel
 speeds as well.
 
 **Baselines** (yaw rate from the two rim speeds ``v_L, v_R`` and the track ``t``):
@@ -43,8 +43,8 @@ import numpy as np
 
 from ..backends import SimulationError
 from ..backends import fastest_backend as default_backend
-from ..contact import DIG_MIN_SPEED
-from ..drive import PrescribedSpeed, SampledTorque
+from ..physics.contact import DIG_MIN_SPEED
+from ..physics.drive import PrescribedSpeed, SampledTorque
 from ..scenarios import InitialState
 from ..simulate import simulate
 from ..vehicle import ParameterError, Vehicle
@@ -125,7 +125,7 @@ def windows(log: DriveLog, length: float = DEFAULT_WINDOW,
 def dig_history(vehicle: Vehicle, log: DriveLog) -> tuple[float, float]:
     """The sides' dig-in at ``log``'s last tick, from its logged signals (the past only).
 
-    :func:`skidsteer.contact.dig_rate` on each interval ``(t_{k−1}, t_k]`` with the logged
+    :func:`skidsteer.physics.contact.dig_rate` on each interval ``(t_{k−1}, t_k]`` with the logged
     values held: the side's ground speed ``g = v̄ ∓ ψ̇ t/2`` from the mean rim speed ``v̄``
     (the replay's initial forward speed) and the gyro's ``ψ̇``, its slip ``σ = g − u``; the
     equation is linear in ``z`` with constant coefficients there, so each interval is

@@ -15,7 +15,7 @@ Data flow::
 
 ``rhs(y, cmd_left, cmd_right, mode, p)`` takes the state ``y`` (indexable, :attr:`state_names`
 order), the side commands (N·m for torque mode, rim speeds m/s for the speed modes), the mode
-code (:data:`skidsteer.contact.MODE_CODES`) and the parameters, and returns two tuples of floats:
+code (:data:`skidsteer.physics.contact.MODE_CODES`) and the parameters, and returns two tuples of floats:
 ``ẏ`` and the outputs (:attr:`output_names`). It is plain scalar Python so that
 :mod:`skidsteer.backends.compiled` compiles the same source with numba.
 """
@@ -69,8 +69,8 @@ def plane_pose(terrain, xy: np.ndarray, heading: np.ndarray, h: float) -> np.nda
     ``xy`` (m), height ``h`` (m) above the plane, in-plane heading ψ (rad).
 
     The body's attitude is ``R = P Rz(ψ)`` with ``P`` the plane's rotation
-    (:meth:`~skidsteer.terrain.Plane.rotation`); its ZYX angles
-    (:func:`skidsteer.frames.rpy_from_matrix`) need only five entries, in closed form
+    (:meth:`~skidsteer.physics.terrain.Plane.rotation`); its ZYX angles
+    (:func:`skidsteer.physics.frames.rpy_from_matrix`) need only five entries, in closed form
     (``c, s = cos ψ, sin ψ``)::
 
         R00 = P00 c + P01 s    R10 = P10 c + P11 s    R20 = P20 c + P21 s
@@ -91,7 +91,7 @@ def plane_pose(terrain, xy: np.ndarray, heading: np.ndarray, h: float) -> np.nda
 
 
 def contact_liftoff(outputs) -> float:
-    """:meth:`Model.liftoff` of a model whose outputs are :data:`skidsteer.contact.OUTPUT_NAMES`
+    """:meth:`Model.liftoff` of a model whose outputs are :data:`skidsteer.physics.contact.OUTPUT_NAMES`
     (the smallest raw load over weight comes last)."""
     return outputs[-1]
 

@@ -1,12 +1,12 @@
 """``body3d``: the chassis as a free rigid body (6 DOF) on any terrain, wheels as discs.
 
-The ``slip`` model's tyre, drive and wheel-spin physics (:mod:`skidsteer.contact`,
-:mod:`skidsteer.drive`) on ground that need not be a plane: each wheel meets the terrain at its
+The ``slip`` model's tyre, drive and wheel-spin physics (:mod:`skidsteer.physics.contact`,
+:mod:`skidsteer.physics.drive`) on ground that need not be a plane: each wheel meets the terrain at its
 own contact point with its own normal, the normal force comes from a compliant contact (the
 tyre, and a suspension where the vehicle file has a ``[suspension]`` table), and a wheel can
 leave the ground and land again. Derivations below are our own unless cited.
 
-State (SI; world frame W of :mod:`skidsteer.terrain`, REP-103, z up; body frame B at the CG)::
+State (SI; world frame W of :mod:`skidsteer.physics.terrain`, REP-103, z up; body frame B at the CG)::
 
     x, y [m]              CG position in W (horizontal)
     vx, vy, vz [m/s]      CG velocity in B
@@ -90,15 +90,15 @@ Tyre forces, in the contact's own tangent plane: ``t₁ = (e_y × n)/|e_y × n|`
 direction) and ``t₂ = n × t₁``. The slip velocity of the contact (thesis 3.1.2 in 3D) is the
 body's velocity at the contact point ``q`` less the rim's, ``s = (v_q·t₁ − u_side, v_q·t₂)``
 with ``v_q = R v + ω_W × (q − p)`` and the rim speed ``u = ω_side r``; the force
-``F = N µ_f f(s)`` is the vehicle's friction law (:func:`skidsteer.contact.unit_force`, one
+``F = N µ_f f(s)`` is the vehicle's friction law (:func:`skidsteer.physics.contact.unit_force`, one
 friction limit per contact) scaled by the terrain's local friction factor ``µ_f`` (the laws are
 linear in µ). The contact applies ``N n + F₁ t₁ + F₂ t₂`` at ``q``. Each side's spin::
 
-    j u̇ = τ/r − ΣF₁ − ρ,   ρ = f_r ΣN σ(u)        (:mod:`skidsteer.contact`, j = J/r²)
+    j u̇ = τ/r − ΣF₁ − ρ,   ρ = f_r ΣN σ(u)        (:mod:`skidsteer.physics.contact`, j = J/r²)
 
-with the drive torque ``τ`` of :func:`skidsteer.contact.drive_torque` (torque and PI modes;
+with the drive torque ``τ`` of :func:`skidsteer.physics.contact.drive_torque` (torque and PI modes;
 speed and hold modes prescribe ``u``). There is no exact stick: every mode uses the smoothed
-law (the stick tests of :mod:`skidsteer.contact` assume the body keeps its roll and pitch).
+law (the stick tests of :mod:`skidsteer.physics.contact` assume the body keeps its roll and pitch).
 
 Tip-over. ``tip_margin`` (m) is the static stability margin: the smallest signed horizontal
 distance from the CG's vertical projection to the edges of the wheels' footprint (the
@@ -117,8 +117,8 @@ from collections import namedtuple
 
 import numpy as np
 
-from .. import contact
-from ..contact import (
+from ..physics import contact
+from ..physics.contact import (
     MODE_HOLD,
     MODE_PID,
     MODE_SPEED,
@@ -127,8 +127,8 @@ from ..contact import (
     drive_torque,
     unit_force,
 )
-from ..friction import smooth_sign
-from ..terrain import Plane, surface
+from ..physics.friction import smooth_sign
+from ..physics.terrain import Plane, surface
 from ..vehicle import STANDARD_GRAVITY, Vehicle
 from .options import ModelOptions
 
@@ -140,7 +140,7 @@ state_units = ("m", "m", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m", "1
 output_names = contact.OUTPUT_NAMES[:-1] + (
     "contact_z1", "contact_z2", "contact_z3", "contact_z4", "tip_margin", "kinetic_energy",
     "potential_energy", "contact_energy", "min_load_ratio")
-""":data:`skidsteer.contact.OUTPUT_NAMES` (``Fx``/``Fy``: each contact's force along its own
+""":data:`skidsteer.physics.contact.OUTPUT_NAMES` (``Fx``/``Fy``: each contact's force along its own
 ``t₁``/``t₂``, N; ``stuck`` always 0) and: the contact points' terrain heights (m, W);
 ``tip_margin`` (m); kinetic energy (body, and the wheels' spin), potential energy ``m g z``
 and the contacts' stored energy (J); last, ``min_load_ratio``: the smallest wheel load over the
@@ -151,7 +151,7 @@ evaluation_rate = 100_000
 """Right-hand-side calls a simulated second before a run counts as stalled
 (:func:`skidsteer.backends.evaluation_cap`): every landing of a wheel is an impact the
 stiff solver resolves (the ``bumps`` run takes 27,000 a second)."""
-"""Runs on any :class:`~skidsteer.terrain.Terrain` (the plane models need a plane)."""
+"""Runs on any :class:`~skidsteer.physics.terrain.Terrain` (the plane models need a plane)."""
 tolerances = (1e-6, 1e-9)
 
 TYRE_DEFLECTION = 0.002
@@ -169,7 +169,7 @@ _EXTRA = ("ixx", "iyy", "k_tyre", "lam_tyre", "k_susp", "c_susp", "travel", "x_c
           "x_c3", "x_c4", "y_c1", "y_c2", "y_c3", "y_c4", "z_c1", "z_c2", "z_c3", "z_c4",
           "h_foot1", "h_foot2", "h_foot3", "h_foot4", "profile_samples", "grid")
 Body3dParams = namedtuple("Body3dParams", ContactParams._fields + _EXTRA)
-"""Flat parameters of :func:`rhs`: :class:`~skidsteer.contact.ContactParams` (the friction
+"""Flat parameters of :func:`rhs`: :class:`~skidsteer.physics.contact.ContactParams` (the friction
 law's and the drive's) and the body's: inertia, contact compliance, the wheel centres in B
 (m), the footprint's depth below each centre (m), the profile samples and the terrain's kernel
 grid (``grid``, read by :func:`surface`)."""
@@ -179,7 +179,7 @@ def sharpness(terrain, r: float) -> float:
     1/2 the nearest point is searched by sampling (module docstring). Steps and ramps: their
     arcs' radii; bumps: ``Σ|a| k²``; a heightmap: its nodes' largest second difference over
     the cell size squared (the bicubic's curvature is of that size)."""
-    from ..terrain import Bumps, Heightmap, Ramp, Step
+    from ..physics.terrain import Bumps, Heightmap, Ramp, Step
 
     if isinstance(terrain, Step):
         return r / terrain.edge_radius
@@ -216,8 +216,8 @@ def compression(load: float, k_tyre: float, suspension) -> float:
 
 def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None):
     """Flat parameters: those of :func:`skidsteer.models.slip.params` and the body's."""
-    from ..loads import static_loads
-    from ..terrain import FLAT
+    from ..physics.loads import static_loads
+    from ..physics.terrain import FLAT
     from . import slip
 
     base = slip.params(vehicle, FLAT, options)  # its plane fields are unused here
@@ -592,10 +592,10 @@ def _quaternion(rot: np.ndarray) -> np.ndarray:
 
 def static_loads_3d(vehicle, rot: np.ndarray) -> np.ndarray:
     """Static wheel loads (N, wheels 1..4) of the body at attitude ``rot`` (R_WB) on a plane
-    normal to its z axis: the thesis's split (:func:`skidsteer.loads.wheel_loads`) less its
+    normal to its z axis: the thesis's split (:func:`skidsteer.physics.loads.wheel_loads`) less its
     warp ``W = N₁ − N₂ − N₃ + N₄``, which four equal springs under a rigid body cannot
     carry (their loads are linear in the wheel positions): ``Nᵢ ∓ W/4``, − for 1 and 4."""
-    from ..loads import wheel_loads
+    from ..physics.loads import wheel_loads
 
     g, gb = vehicle.geometry, rot.T @ np.array([0.0, 0.0, -STANDARD_GRAVITY])
     n = np.array(wheel_loads(vehicle.mass.mass, g.cg_to_front_axle, g.cg_to_rear_axle,
@@ -629,7 +629,7 @@ def initial_state(initial, terrain, vehicle) -> np.ndarray:
     """The body at rest on the terrain (static compression) at the initial position and
     heading, moving at the initial body velocity and yaw rate; wheels as in ``slip``.
 
-    On a :class:`~skidsteer.terrain.Plane` the initial ``x, y`` and heading are plane
+    On a :class:`~skidsteer.physics.terrain.Plane` the initial ``x, y`` and heading are plane
     coordinates (as ``slip`` reads them) and are mapped to the world."""
     x, y, heading = initial.x, initial.y, initial.heading
     if isinstance(terrain, Plane):
@@ -663,7 +663,7 @@ def rotations(states: np.ndarray) -> np.ndarray:
 
 
 def geometry(states: np.ndarray, terrain, vehicle) -> tuple:
-    """Plane coordinates and heading (on a :class:`~skidsteer.terrain.Plane`: in its frame
+    """Plane coordinates and heading (on a :class:`~skidsteer.physics.terrain.Plane`: in its frame
     P, as ``slip`` reports them; else world x, y and yaw), the world pose (X, Y, Z; ZYX roll,
     pitch, yaw of ``R_WB``) and the body velocity (vx, vy, wz)."""
     rot = rotations(states)

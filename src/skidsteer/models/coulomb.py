@@ -7,7 +7,7 @@ Corrected where the thesis's equations break Coulomb's law: traction, lateral fo
 resistance of a contact share ONE friction circle ``|Fᵢ| ≤ µ Nᵢ`` (the thesis capped traction
 and lateral force separately and added rolling resistance on top, so a contact could pass
 1.24 µN and the robot could be held beyond the friction angle), and static friction is exact
-(:mod:`skidsteer.contact`, Karnopp stick generalised to the contacts).
+(:mod:`skidsteer.physics.contact`, Karnopp stick generalised to the contacts).
 
 The wheels are massless (the thesis has no wheel inertia): each side's rim speed ``u`` is
 algebraic, the speed at which the drive torque balances the tyre forces,
@@ -15,14 +15,14 @@ algebraic, the speed at which the drive torque balances the tyre forces,
 stuck case of this balance: a side whose torque is within the friction circle rolls without
 slip (``u = vx ∓ wz t/2``); beyond it the wheels spin (``u`` grows until the drive's envelope
 brings the torque down to what the contact can pass). The drive is the thesis's torque
-controller envelope (:func:`skidsteer.drive.envelope_clip`, τ_max and v₀ of ``[drive]``),
+controller envelope (:func:`skidsteer.physics.drive.envelope_clip`, τ_max and v₀ of ``[drive]``),
 or its PI wheel-speed loop (gains from ``[motor]``) through the same envelope.
 
-State (REP-103, plane frame of :mod:`skidsteer.terrain`)::
+State (REP-103, plane frame of :mod:`skidsteer.physics.terrain`)::
 
     x, y [m]  yaw [rad]  vx, vy [m/s]  wz [rad/s]  int_left, int_right [m] (PI integrals)
 
-Equations: :func:`skidsteer.contact.dynamics` with ``j = 0``, law friction circle, µx = µy = µ.
+Equations: :func:`skidsteer.physics.contact.dynamics` with ``j = 0``, law friction circle, µx = µy = µ.
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ import math
 
 import numpy as np
 
-from .. import contact
-from ..contact import ContactParams, dynamics
-from ..terrain.base import require_plane
+from ..physics import contact
+from ..physics.contact import ContactParams, dynamics
+from ..physics.terrain.base import require_plane
 from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 from .base import contact_liftoff, planar_geometry
 from .options import ModelOptions
@@ -92,7 +92,7 @@ def initial_state(initial, terrain, vehicle) -> np.ndarray:
 
 
 def rhs(y, cmd_left, cmd_right, mode, p):
-    """``(ẏ, outputs)``: kinematics on the plane plus :func:`skidsteer.contact.dynamics`."""
+    """``(ẏ, outputs)``: kinematics on the plane plus :func:`skidsteer.physics.contact.dynamics`."""
     psi, vx, vy, wz = y[2], y[3], y[4], y[5]
     acc, out = dynamics(psi, vx, vy, wz, 0.0, 0.0, y[6], y[7], 0.0, 0.0, cmd_left, cmd_right,
                         mode, p)

@@ -16,14 +16,14 @@ class ModelOptions:
     ----------
     slip_velocity : float or None
         ``ε``, m/s: below it Coulomb's sign is smoothed and the stick test applies
-        (:mod:`skidsteer.contact`). None takes the model's default: 1 cm/s for ``coulomb``,
+        (:mod:`skidsteer.physics.contact`). None takes the model's default: 1 cm/s for ``coulomb``,
         the vehicle's ``[contact] slip_velocity`` for ``slip``. Published results must not move
         when it is divided by 10 (``tests/test_contact_physics.py``).
     stick_time_constant : float
         ``τ_s``, s: while stuck, residual slip decays as ``e^(−t/τ_s)``.
     load_iterations : int
         Most passes of the load ↔ force solve while sliding (Newton steps on the product
-        split, :func:`skidsteer.contact.dynamics`); it stops once the tyre force per unit mass
+        split, :func:`skidsteer.physics.contact.dynamics`); it stops once the tyre force per unit mass
         is consistent to 1e-12 g.
     """
 

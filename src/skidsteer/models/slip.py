@@ -4,20 +4,20 @@ Beyond the thesis's chapter 3 (its chapter-5 future work): each side's two chain
 at ``ω`` with the side's rotating inertia ``J`` (``[motor] side_inertia``: wheels, chain,
 gears and rotors reflected through G²), so longitudinal slip exists and every tyre force comes
 from the contact's slip through the friction law of the vehicle's ``[contact]`` table
-(:mod:`skidsteer.friction`: friction circle, anisotropic Coulomb, Wong–Chiang shear
-displacement); one friction limit per contact, exact stick (:mod:`skidsteer.contact`). The
-drive is the DC motor model (:func:`skidsteer.drive.motor_side_torque`) under torque commands,
+(:mod:`skidsteer.physics.friction`: friction circle, anisotropic Coulomb, Wong–Chiang shear
+displacement); one friction limit per contact, exact stick (:mod:`skidsteer.physics.contact`). The
+drive is the DC motor model (:func:`skidsteer.physics.drive.motor_side_torque`) under torque commands,
 the PI wheel-speed controller (the robot's normal mode), or prescribed wheel speeds (how the
 thesis drove ADAMS); wheels can be held.
 
-State (REP-103, plane frame of :mod:`skidsteer.terrain`)::
+State (REP-103, plane frame of :mod:`skidsteer.physics.terrain`)::
 
     x, y [m]  yaw [rad]  vx, vy [m/s]  wz [rad/s]  omega_left, omega_right [rad/s]
     int_left, int_right [m]   (integrals of the PI controller's rim-speed errors)
-    dig_left, dig_right [1]   (each side's dig-in, :func:`skidsteer.contact.dig_rate`; they
+    dig_left, dig_right [1]   (each side's dig-in, :func:`skidsteer.physics.contact.dig_rate`; they
                                stay 0 unless ``[contact] dig_length`` is set)
 
-Equations: :func:`skidsteer.contact.dynamics` with ``j = J/r²``, rim speed ``u = ω r``.
+Equations: :func:`skidsteer.physics.contact.dynamics` with ``j = J/r²``, rim speed ``u = ω r``.
 With held or prescribed wheels, ``ω`` follows the command and ``tau_left``/``tau_right``
 report the torque the wheels need.
 """
@@ -28,9 +28,9 @@ import math
 
 import numpy as np
 
-from .. import contact
-from ..contact import ContactParams, dynamics
-from ..terrain.base import require_plane
+from ..physics import contact
+from ..physics.contact import ContactParams, dynamics
+from ..physics.terrain.base import require_plane
 from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 from .base import contact_liftoff, planar_geometry
 from .options import ModelOptions
@@ -96,7 +96,7 @@ def method_for(mode: str, vehicle, inputs=None) -> str:
     constant ``ε/(µ g)``, and RK45's stability bound sets its step: a spin in place at
     ±2 mm/s took 138,854 evaluations over 3 s against ROS34PW2's 476,
     ``tests/test_stalls.py``). RK45 where the rims are held or prescribed equal without
-    them, whose exact stick switches (:mod:`skidsteer.contact`) LSODA's Jacobian reuse does
+    them, whose exact stick switches (:mod:`skidsteer.physics.contact`) LSODA's Jacobian reuse does
     not survive."""
     c = vehicle.contact
     smoothed = c is not None and (c.tread_lag > 0 or c.dig_length > 0)
@@ -117,7 +117,7 @@ def initial_state(initial, terrain, vehicle) -> np.ndarray:
 
 
 def rhs(y, cmd_left, cmd_right, mode, p):
-    """``(ẏ, outputs)``: kinematics on the plane plus :func:`skidsteer.contact.dynamics`."""
+    """``(ẏ, outputs)``: kinematics on the plane plus :func:`skidsteer.physics.contact.dynamics`."""
     psi, vx, vy, wz, r = y[2], y[3], y[4], y[5], p.r
     acc, out = dynamics(psi, vx, vy, wz, y[6] * r, y[7] * r, y[8], y[9], y[10], y[11],
                         cmd_left, cmd_right, mode, p)

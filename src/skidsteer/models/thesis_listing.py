@@ -41,7 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..terrain.base import require_plane
+from ..physics.terrain.base import require_plane
 from ..vehicle import ParameterError, Vehicle
 from .base import plane_pose
 
@@ -221,7 +221,7 @@ tolerances = (1e-3, 1e-6)
 """ode45's own tolerances, as the thesis ran it."""
 max_evaluations = 20_000_000
 """Default evaluation cap of a listing run (Octave's ode45 has none; the flat runs need about
-8 million): the listing runs the way :mod:`skidsteer.validate` runs it."""
+8 million): the listing runs the way :mod:`skidsteer.workflows.validate` runs it."""
 
 
 def params(vehicle: Vehicle, terrain, options=None) -> ListingParams:

@@ -46,7 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .vehicle import (
+from ..vehicle import (
     FIGURE_SUFFIXES,
     ParameterError,
     atomic_output,
@@ -75,7 +75,7 @@ def load_spec(path: str | os.PathLike) -> dict:
 
 def check_spec(data: dict, base_dir: str | os.PathLike = ".") -> dict:
     """Validate a spec table (layout in the module docstring); returns a normalised copy."""
-    from .batch import BATCH_MODELS, METHODS, PARAMETERS
+    from ..batch import BATCH_MODELS, METHODS, PARAMETERS
 
     allowed = {"scenario", "samples", "vehicle", "model", "method", "dt", "rtol", "atol", "seed",
                "parameters"}
@@ -158,7 +158,7 @@ def run_chunk(spec: dict, samples: dict[str, np.ndarray], parallel: bool = True,
               progress: Callable[[int, int], None] | None = None) -> dict:
     """One chunk's result columns (the unit of work, local or a Dask task); ``progress(done,
     total)`` in runs of this chunk while it goes (:func:`skidsteer.batch.simulate_batch`)."""
-    from . import batch, vehicle
+    from .. import batch, vehicle
 
     v = vehicle.load_or_preset(spec["vehicle"])
     res = batch.simulate_batch(v, spec["scenario"], samples, model=spec["model"],
@@ -172,7 +172,7 @@ def _inputs_digest(spec: dict) -> dict:
     """What the sweep's results depend on beyond the spec's text: the vehicle and the
     scenario as loaded (file contents, a scenario's CSV inputs included; not their paths), so
     that an input edited between an interrupted run and its resumption is noticed."""
-    from . import scenarios, vehicle
+    from .. import scenarios, vehicle
 
     v = vehicle.load_or_preset(spec["vehicle"])
     sc = scenarios.resolve(spec["scenario"])
@@ -190,7 +190,7 @@ def _check_inputs(spec: dict, samples: dict[str, np.ndarray]) -> None:
     """Before any work or any file: the vehicle and scenario load, the run size is within
     limits, and each parameter's smallest and largest draw is a valid value of its field
     (with the others at the vehicle's), so a bad spec fails at once and leaves nothing."""
-    from . import scenarios, vehicle
+    from .. import scenarios, vehicle
 
     v = vehicle.load_or_preset(spec["vehicle"])
     run = scenarios.prepare_run(v, spec["scenario"])
@@ -453,9 +453,9 @@ def summary(cols: dict[str, np.ndarray]) -> str:
 def scatter(cols: dict[str, np.ndarray], path: str | os.PathLike | None = None,
             model: str = "coulomb"):
     """Scatter plot of the end positions in the model's colour
-    (:func:`skidsteer.plots.colour_of`); saved with :func:`skidsteer.plots.save_figure` (and
+    (:func:`skidsteer.views.plots.colour_of`); saved with :func:`skidsteer.views.plots.save_figure` (and
     closed) if ``path`` is given. Returns the figure."""
-    from . import plots  # first: it selects the Agg backend unless MPLBACKEND is set
+    from ..views import plots  # first: it selects the Agg backend unless MPLBACKEND is set
 
     fig, ax = plots.plt.subplots(figsize=(5, 5), layout="constrained")
     ax.scatter(cols["end_x"], cols["end_y"], s=4, alpha=0.5, color=plots.colour_of(model))
@@ -474,7 +474,7 @@ def cmd_sweep(args) -> int:
     """``skidsteer sweep``: run, print the summary, optionally plot."""
     spec = load_spec(args.spec)
     check_output(args.plot, "--plot", FIGURE_SUFFIXES)
-    from .progress import Steps
+    from ..progress import Steps
 
     with Steps("sweep runs") as steps:
         cols = run_sweep(spec, args.output, chunk=args.chunk, seed=args.seed,

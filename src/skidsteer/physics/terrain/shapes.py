@@ -3,8 +3,8 @@
 World frame (REP-103, z up), m and rad. The step and the ramp are profiles along a horizontal
 direction ``direction`` (rad from world +x): ``s = x cos θ + y sin θ − distance`` (m), constant
 across it. Their shapes and the derivations of their arcs are in
-:mod:`skidsteer.terrain.kernel` (:func:`~skidsteer.terrain.kernel.step_profile`,
-:func:`~skidsteer.terrain.kernel.ramp_profile`). Every shape is C¹ (heights and normals
+:mod:`skidsteer.physics.terrain.kernel` (:func:`~skidsteer.physics.terrain.kernel.step_profile`,
+:func:`~skidsteer.physics.terrain.kernel.ramp_profile`). Every shape is C¹ (heights and normals
 continuous).
 """
 
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..vehicle import ParameterError
+from ...vehicle import ParameterError
 from . import kernel as _k
 from .base import FrictionMap, Terrain, finite, friction_fields
 

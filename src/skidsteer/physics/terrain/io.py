@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from ..vehicle import ParameterError, check_keys, in_file, read_toml
+from ...vehicle import ParameterError, check_keys, in_file, read_toml
 from .base import FrictionMap, Terrain, finite, node_grid
 from .heightmap import Heightmap
 from .plane import Plane, deg_to_rad

@@ -43,11 +43,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .models.base import plane_pose
-from .vehicle import ParameterError, atomic_output
+from ..models.base import plane_pose
+from ..vehicle import ParameterError, atomic_output
 
 if TYPE_CHECKING:
-    from .trajectory import Trajectory
+    from ..trajectory import Trajectory
 
 WHEELS = ("wheel_1", "wheel_2", "wheel_3", "wheel_4")
 """Child frames of ``base_link``: front-left, front-right, rear-left, rear-right."""
@@ -171,7 +171,7 @@ def _footprint(traj: Trajectory) -> dict:
 def terrain_mesh(traj: Trajectory, margin: float = 1.0,
                  nodes: int = 41) -> tuple[np.ndarray, list[int]]:
     """The ground under the run as a triangle mesh: vertices (n, 3) in ``world`` (m) on the
-    terrain's surface (:meth:`skidsteer.terrain.Terrain.height`) over the square that holds
+    terrain's surface (:meth:`skidsteer.physics.terrain.Terrain.height`) over the square that holds
     the CG's world path with ``margin`` (m) around it, and the triangles' vertex indices. A
     plane is two triangles (exact); any other ground a ``nodes`` × ``nodes`` grid."""
     xy = np.asarray(traj.pose, float)[:, :2]

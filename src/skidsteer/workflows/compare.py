@@ -23,13 +23,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import scenarios as _scenarios
-from .backends.mujoco import DRIVE_FOR_MODEL, comparable_models, drive_for
-from .drive import PrescribedSpeed, SpeedCommand
-from .simulate import simulate
-from .terrain import Plane, load_terrain
-from .trajectory import Trajectory
-from .vehicle import (
+from .. import scenarios as _scenarios
+from ..backends.mujoco import DRIVE_FOR_MODEL, comparable_models, drive_for
+from ..physics.drive import PrescribedSpeed, SpeedCommand
+from ..physics.terrain import Plane, load_terrain
+from ..simulate import simulate
+from ..trajectory import Trajectory
+from ..vehicle import (
     FIGURE_SUFFIXES,
     ParameterError,
     Vehicle,
@@ -129,7 +129,7 @@ class ComparisonResult:
         import matplotlib.pyplot as plt
         from scipy.ndimage import uniform_filter1d
 
-        from . import plots
+        from ..views import plots
 
         a_label = plots.label_of(self.analytic)
         dt = float(np.median(np.diff(self.mujoco.t))) if len(self.mujoco.t) > 1 else 1.0
@@ -215,12 +215,12 @@ def compare(vehicle: Vehicle | None, scenario: _scenarios.Scenario | str, *,
 
     Any model through the protocol whose MuJoCo drive law is known
     (:func:`skidsteer.backends.mujoco.drive_for`), on any ground MuJoCo takes (a plane, or a
-    height field: :func:`skidsteer.export.hfield_of`). Like for like: MuJoCo's contact is an
+    height field: :func:`skidsteer.views.export.hfield_of`). Like for like: MuJoCo's contact is an
     isotropic friction cone (one µ, elliptic), so a model with the slip model's drive and tyre
     laws (``drive = "motor"``) runs with ``contact.law = "friction-circle"`` (isotropic µ)
     whatever the vehicle's law; the calibrated anisotropic preset (µ_y = 0.588 < µ) would
     otherwise be set against MuJoCo's µ both ways. ``coulomb`` is isotropic already."""
-    from .backends.mujoco import simulate_mujoco
+    from ..backends.mujoco import simulate_mujoco
 
     drive = drive_for(model)
     vehicle, sc = _resolve(vehicle, scenario)
@@ -241,13 +241,13 @@ def compare(vehicle: Vehicle | None, scenario: _scenarios.Scenario | str, *,
 # sensitivity of the MuJoCo answer to its numerical settings
 
 def band_variants(base=None) -> dict:
-    """The settings of :func:`sensitivity_band`: name → :class:`~skidsteer.export.
+    """The settings of :func:`sensitivity_band`: name → :class:`~skidsteer.views.export.
     ContactSettings`. Each moves one numerical setting by a factor of two either way (the
     impedance ratio from the documented 10 to MuJoCo's default 1): time step, impratio,
     contact time constant ``solref[0]``."""
     import dataclasses
 
-    from .export import ContactSettings
+    from ..views.export import ContactSettings
 
     b = base or ContactSettings()
     tc, damping = b.solref
@@ -309,7 +309,7 @@ def sensitivity_band(vehicle: Vehicle | None, scenario: _scenarios.Scenario | st
     """Rerun ``scenario`` in MuJoCo under each of :func:`band_variants` (six runs, about 3 s for
     a 5 s scenario) and collect its quantities: distance, path length, the circle diameters
     where the path turns, and the final heading."""
-    from .backends.mujoco import simulate_mujoco
+    from ..backends.mujoco import simulate_mujoco
 
     vehicle, sc = _resolve(vehicle, scenario)
     runs = {name: simulate_mujoco(vehicle, sc, drive=drive, contact=cs, output_dt=0.01)
@@ -387,7 +387,7 @@ def steady_turns(vehicle: Vehicle | None = None, ratios=TURN_RATIOS, *, v_left: 
     ``slip`` with contact law ``friction-circle`` (the friction circle MuJoCo's elliptic cone
     is) against MuJoCo, both ideal speed sources, from rest; means over ``t ≥ discard``
     (:data:`TURN_DISCARD`). One command regenerates the table: ``skidsteer compare --turns``."""
-    from .backends.mujoco import simulate_mujoco
+    from ..backends.mujoco import simulate_mujoco
 
     vehicle = vehicle or pioneer3at()
     if vehicle.contact is None:
@@ -442,12 +442,12 @@ SILL_RUN_UP = 0.1
 
 def sill_run(vehicle: Vehicle, height: float, speed: float) -> tuple[bool, Trajectory]:
     """MuJoCo's robot driven straight by its PI wheel-speed loop at ``speed`` (m/s, both sides)
-    against a ledge of ``height`` (m; :class:`~skidsteer.terrain.Step`, 80° face, edge radius
+    against a ledge of ``height`` (m; :class:`~skidsteer.physics.terrain.Step`, 80° face, edge radius
     min(1 cm, 0.4 h)) starting :data:`SILL_RUN_UP` before it. It has climbed when, at the end,
     its rear axle is 2 cm past the face and its CG ``cg_height + h`` high (within 1 cm). The run
     lasts until it could have gone ``SILL_RUN_UP`` + wheelbase + 0.3 m at ``speed``, plus 2 s."""
-    from .backends.mujoco import simulate_mujoco
-    from .terrain import Step
+    from ..backends.mujoco import simulate_mujoco
+    from ..physics.terrain import Step
 
     g = vehicle.geometry
     face = g.cg_to_front_axle + g.wheel_radius + SILL_RUN_UP
@@ -494,7 +494,7 @@ def largest_sill(vehicle: Vehicle, speed: float, low: float, high: float,
 
 def cmd_export(args) -> int:
     """``skidsteer export``: write the vehicle as MJCF or URDF."""
-    from . import export
+    from ..views import export
 
     check_output(args.output, "--output")
     if args.terrain and args.slope_deg:

@@ -20,7 +20,7 @@ Gravity in body axes (derivation): ``g_B = Rz(ψ)ᵀ R_WPᵀ (0, 0, −g)`` and
 The thesis (3.1) instead fixes pitch at the slope angle, which is right only for straight
 runs up or down the fall line.
 
-As a height field (:mod:`skidsteer.terrain.kernel`): the plane passes through the world origin
+As a height field (:mod:`skidsteer.physics.terrain.kernel`): the plane passes through the world origin
 with upward normal ``n = R_WP e_z = (−sin α cos β, −sin α sin β, cos α)``, so
 ``z = tan α (x cos β + y sin β)``, exactly (a plane code path, not rasterised).
 """
@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...vehicle import ParameterError
 from ..frames import rot_y, rot_z
-from ..vehicle import ParameterError
 from . import kernel as _k
 from .base import FrictionMap, Terrain, friction_fields
 

@@ -53,7 +53,7 @@ def smooth_sign(v: float, eps: float) -> float:
 
     C¹, odd, slope ``3/(2ε)`` at zero, and exactly ±1 for ``|v| ≥ ε``, so any creep it allows
     under a sub-critical load stays below ``ε``, where the stick model of
-    :mod:`skidsteer.contact` (Karnopp 1985) takes over.
+    :mod:`skidsteer.physics.contact` (Karnopp 1985) takes over.
     """
     if v >= eps:
         return 1.0

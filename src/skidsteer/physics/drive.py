@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..vehicle import ParameterError, read_text
 from .friction import smooth_sign
-from .vehicle import ParameterError, read_text
 
 MOTOR_SPEED_BAND = 0.05
 """Wheel speed, rad/s, over which :func:`motor_side_torque` smooths the sign of ``ω`` unless
@@ -69,7 +69,7 @@ def motor_side_torque(command: float, omega: float, motor,
         The vehicle's ``[motor]`` table (:class:`skidsteer.vehicle.Motor`).
     band : float
         Wheel speed, rad/s, over which the sign of ``ω`` is smoothed for the motor friction and
-        for the direction of power through the gears (:func:`skidsteer.friction.smooth_sign`,
+        for the direction of power through the gears (:func:`skidsteer.physics.friction.smooth_sign`,
         exact beyond ``band``). The slip model passes its contact band ``ε / r``; the default
         :data:`MOTOR_SPEED_BAND` is used otherwise. With ``η = 1`` and no friction the result
         does not depend on it.
@@ -108,7 +108,7 @@ def motor_side_torque(command: float, omega: float, motor,
     ``η (τ_s − n G τ_f) (1 − ω/ω₀')`` with stall torque ``τ_s = n Kt G V/R`` and
     ``ω₀' = (V/(Kt G)) (1 − n G τ_f/τ_s)``: a lossy drive and a lossless one with a smaller
     stall torque and no-load speed give the same speed plateaus, which is why the measured
-    runs determine only those two combinations (:mod:`skidsteer.calibrate`).
+    runs determine only those two combinations (:mod:`skidsteer.workflows.calibrate`).
     """
     n = motor.motors_per_side
     ktg = motor.torque_constant * motor.gear_ratio

@@ -11,7 +11,7 @@ height field ``z = h(x, y)``; :func:`surface` returns ``h`` and its gradient ``(
 * ``mu_factor``: the local friction coefficient over the vehicle's nominal one, µ(x, y) / µ₀
   (1.0 where no friction map covers the point). A model multiplies every friction coefficient of
   the contact (longitudinal and lateral alike) by it; ``µ₀`` is fixed when the grid is built
-  (:func:`~skidsteer.terrain.base.Terrain.grid`'s ``mu_nominal``, the vehicle's tyre µ).
+  (:func:`~skidsteer.physics.terrain.base.Terrain.grid`'s ``mu_nominal``, the vehicle's tyre µ).
 * ``inside``: 1 on the map, 0 off it (a heightmap covers the rectangle of its nodes; planes and
   the analytic shapes cover everything). Off the map the height and gradient are those of the
   nearest point of the map's edge, so that a trial step of an integrator stays finite; a model
@@ -36,7 +36,7 @@ Kinds (``TerrainGrid.kind``), every one on top of the plane ``z0 + gx x + gy y``
   distance along the direction from the face's mid-height; a sill with top width ``w > 0``
   comes back down (mirror image about ``s = w/2``).
 * :data:`BUMPS` -- a sum of plane waves ``Σ a cos(kx x + ky y + φ)`` (an egg-crate sine field
-  or random waves drawn from a seed; :mod:`skidsteer.terrain.shapes`).
+  or random waves drawn from a seed; :mod:`skidsteer.physics.terrain.shapes`).
 * :data:`RAMP` -- flat up to ``s = −T``, a circular arc of radius R tangent to both, then the
   slope ``tan α · s`` (``s = 0`` where the two straight lines meet, ``T = R tan(|α|/2)``).
 
@@ -46,9 +46,9 @@ ice patch is sharp, as it is on the ground); 1.0 outside it; none when ``mnx = 0
 
 Adding a terrain type: give it a kind code here and a branch in :func:`surface` (plain scalar
 Python: loops, ``math``, array indexing; no numpy calls, no objects), with its parameters in
-``prm`` (1-D) or ``waves`` (2-D); write its class in :mod:`skidsteer.terrain.shapes` (or its own
+``prm`` (1-D) or ``waves`` (2-D); write its class in :mod:`skidsteer.physics.terrain.shapes` (or its own
 file) with a ``grid()`` that fills those arrays; add its TOML keys in
-:mod:`skidsteer.terrain.io`; list any new helper in :data:`KERNEL_FUNCTIONS` (callees first) so
+:mod:`skidsteer.physics.terrain.io`; list any new helper in :data:`KERNEL_FUNCTIONS` (callees first) so
 that the compiled backend compiles it with the model. Test it against the vectorised API and
 numba (tests/test_terrain_kernel.py).
 """

@@ -1,7 +1,7 @@
 """One self-contained HTML page of the validation: tables, figures and the parameters used.
 
 :func:`build_html` turns the validation rows, the trajectories behind them and (optionally) the
-predictive results of :mod:`skidsteer.validate` into a single HTML page: inline CSS, figures
+predictive results of :mod:`skidsteer.workflows.validate` into a single HTML page: inline CSS, figures
 embedded as base64 PNG data URIs, no scripts and no external resources, so the file can be
 mailed or archived on its own. :func:`write_report` runs the validation and writes the page
 atomically; :func:`add_cli` registers the ``report`` sub-command.
@@ -19,14 +19,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import __version__, validate
-from .calibrate import MEASURED, PARAMETERS
-from .metrics import MARKER
-from .scenarios import QUANTITIES, get
-from .simulate import SimulationError
-from .trajectory import Trajectory
-from .validate import Prediction, Row, cell
-from .vehicle import (
+from .. import __version__
+from ..metrics import MARKER
+from ..scenarios import QUANTITIES, get
+from ..simulate import SimulationError
+from ..trajectory import Trajectory
+from ..vehicle import (
     Vehicle,
     atomic_write_text,
     check_output,
@@ -34,8 +32,11 @@ from .vehicle import (
     load_or_preset,
     pioneer3at,
 )
+from ..workflows import validate
+from ..workflows.calibrate import MEASURED, PARAMETERS
+from ..workflows.validate import Prediction, Row, cell
 
-if TYPE_CHECKING:  # matplotlib and skidsteer.plots are imported where a figure is drawn, so
+if TYPE_CHECKING:  # matplotlib and skidsteer.views.plots are imported where a figure is drawn, so
     from matplotlib.figure import Figure  # that building the CLI (`skidsteer --help`) is fast
 
 MEASURED_RUNS = tuple(MEASURED)
@@ -71,8 +72,8 @@ def _png_data_uri(fig: Figure) -> str:
 
 
 def _styles(labels) -> dict[str, dict]:
-    """Line colour (the model's fixed colour, :func:`skidsteer.plots.colour_of`) and width
-    (:func:`skidsteer.plots.widths`: thinner in the order drawn, so that a variant whose line
+    """Line colour (the model's fixed colour, :func:`skidsteer.views.plots.colour_of`) and width
+    (:func:`skidsteer.views.plots.widths`: thinner in the order drawn, so that a variant whose line
     coincides with an earlier one's, e.g. two contact laws that agree on a run, still shows as a
     thin line inside it) of each variant label."""
     from . import plots
@@ -232,7 +233,7 @@ def velocity_figure(run: str, results: dict[str, object]) -> tuple[str, str]:
 
 
 def validation_figure(rows: list[Row]) -> tuple[str, str]:
-    """Measured against simulated, one panel per row (:func:`skidsteer.validate.figure`).
+    """Measured against simulated, one panel per row (:func:`skidsteer.workflows.validate.figure`).
 
     Returns
     -------
@@ -268,7 +269,7 @@ def _e(text: object) -> str:
 
 
 def _swatch(label: str) -> str:
-    """A square in the model's figure colour (:func:`skidsteer.plots.colour_of`), before its
+    """A square in the model's figure colour (:func:`skidsteer.views.plots.colour_of`), before its
     name in a table head, so the table and the figures read alike."""
     from . import plots
 
@@ -282,7 +283,7 @@ def validation_table(rows: list[Row]) -> str:
     Parameters
     ----------
     rows : list of Row
-        From :func:`skidsteer.validate.validation_rows`.
+        From :func:`skidsteer.workflows.validate.validation_rows`.
 
     Returns
     -------
@@ -325,7 +326,7 @@ def prediction_table(predictions: list[Prediction]) -> str:
     Parameters
     ----------
     predictions : list of Prediction
-        From :func:`skidsteer.validate.predictive`.
+        From :func:`skidsteer.workflows.validate.predictive`.
 
     Returns
     -------
@@ -367,8 +368,8 @@ def _fitted_table(predictions: list[Prediction]) -> str:
 
 def terrain_figure(name: str, traj: Trajectory) -> tuple[str, str]:
     """The run on its ground: top view (hillshade, friction patches, CG path) and the side
-    profile of z, roll and pitch (:func:`skidsteer.plots.terrain_top_view`,
-    :func:`~skidsteer.plots.terrain_profile`)."""
+    profile of z, roll and pitch (:func:`skidsteer.views.plots.terrain_top_view`,
+    :func:`~skidsteer.views.plots.terrain_profile`)."""
     import matplotlib.pyplot as plt
 
     from . import plots
@@ -426,13 +427,13 @@ def build_html(vehicle: Vehicle, rows: list[Row], trajectories: dict,
         The vehicle the rows were simulated with (its TOML is printed; each slip variant uses
         it with ``contact.law`` set to the variant's law).
     rows : list of Row
-        From :func:`skidsteer.validate.validation_rows`.
+        From :func:`skidsteer.workflows.validate.validation_rows`.
     trajectories : dict
         ``{run: {variant: Trajectory or SimulationError}}`` as filled by
-        :func:`~skidsteer.validate.validation_rows`; each of :data:`MEASURED_RUNS` present gets
+        :func:`~skidsteer.workflows.validate.validation_rows`; each of :data:`MEASURED_RUNS` present gets
         a path figure and a velocity figure.
     predictions : list of Prediction, optional
-        From :func:`skidsteer.validate.predictive`; adds the predictive and fitted-value tables.
+        From :func:`skidsteer.workflows.validate.predictive`; adds the predictive and fitted-value tables.
     terrain_runs : dict, optional
         ``{name: Trajectory}`` of runs on ground other than one plane; adds the terrain section
         (:func:`terrain_table`, one :func:`terrain_figure` each).
@@ -492,19 +493,19 @@ def build_html(vehicle: Vehicle, rows: list[Row], trajectories: dict,
 def terrain_model() -> str:
     """The model the report runs terrain scenarios with: the 3-D body model where it is
     installed (``body3d``), else MuJoCo."""
-    from .simulate import MODELS
+    from ..simulate import MODELS
 
     return "body3d" if "body3d" in MODELS else "mujoco"
 
 
 def run_terrain(vehicle: Vehicle, scenario: str) -> Trajectory:
     """One terrain scenario (a built-in name or a TOML file) with :func:`terrain_model`."""
-    from .scenarios import resolve
-    from .simulate import simulate
+    from ..scenarios import resolve
+    from ..simulate import simulate
 
     sc = resolve(scenario)
     if terrain_model() == "mujoco":
-        from .backends.mujoco import simulate_mujoco
+        from ..backends.mujoco import simulate_mujoco
         return simulate_mujoco(vehicle, sc)
     return simulate(vehicle, sc, model=terrain_model())
 
@@ -535,7 +536,7 @@ def write_report(path: str | os.PathLike, vehicle: Vehicle | None = None, predic
     """
     check_output(path, "report path")
     vehicle = vehicle or pioneer3at()
-    from .scenarios import resolve
+    from ..scenarios import resolve
     for sc in terrain_scenarios:  # a bad name fails before any simulation
         resolve(sc)
     trajectories: dict = {}
@@ -557,7 +558,7 @@ def write_report(path: str | os.PathLike, vehicle: Vehicle | None = None, predic
 def run_cli(args: argparse.Namespace) -> int:
     """Run the ``report`` sub-command; returns the exit code 0 (errors raise ParameterError)."""
     vehicle = load_or_preset(args.vehicle)
-    from .progress import Steps
+    from ..progress import Steps
 
     with Steps("report") as steps:
         write_report(args.output, vehicle, predict=args.predict, progress=steps,

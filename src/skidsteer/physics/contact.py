@@ -27,7 +27,7 @@ Equations of motion (own derivation; thesis 3.1.3 with wheel spin added)::
     Izz ẇz         = a Y_f − b Y_b − (t/2) X_L + (t/2) X_R
     j u̇_side       = τ_side / r − X_side − ρ_side                 j = J / r²  (kg)
 
-with ``g_B`` gravity in body axes (:mod:`skidsteer.terrain`), ``τ`` the side's drive torque
+with ``g_B`` gravity in body axes (:mod:`skidsteer.physics.terrain`), ``τ`` the side's drive torque
 (N·m), ``J`` the side's rotating inertia (kg·m²) and ``ρ = fr N_side σ(u)`` the rolling
 resistance, a moment ``fr N r`` on the wheel opposing its rotation expressed as a rim force (it
 reaches the body only through the tyre force, so it shares that contact's friction limit).
@@ -36,7 +36,7 @@ reaches the body only through the tyre force, so it shares that contact's fricti
 left side decreases and the right side increases with ``u``).
 
 Sliding: every tyre force comes from its contact's slip through the friction law
-(:mod:`skidsteer.friction`), ``Fᵢ = Nᵢ f(sᵢ)``: one friction limit per contact, shared by
+(:mod:`skidsteer.physics.friction`), ``Fᵢ = Nᵢ f(sᵢ)``: one friction limit per contact, shared by
 traction, lateral force and rolling resistance; the force opposes the slip, so ``F·s ≤ 0``.
 
 Stick (Karnopp 1985, ASME J. Dyn. Sys. Meas. Control 107:100, generalised to the contacts):
@@ -69,7 +69,7 @@ utilisation exactly 1; the solver stalls; an event-driven hybrid integrator woul
 needed). Those runs use the smoothed law throughout, whose creep inside the band is
 the regularisation's (a stiff mode, so the slip model picks LSODA for them).
 
-Loads: the static split plus load transfer of :mod:`skidsteer.loads` with the tyre force per
+Loads: the static split plus load transfer of :mod:`skidsteer.physics.loads` with the tyre force per
 unit mass ``A = ΣF/m``; in sliding the loads and forces are solved together by fixed-point
 iteration (a Newton step on the product split, :func:`_load_step`, stopping once ``A`` is
 consistent to 1e-12 g), in stick ``A`` follows from the accelerations.
@@ -94,8 +94,8 @@ LAW_CODES = {"friction-circle": LAW_CIRCLE, "anisotropic": LAW_ANISOTROPIC,
              "shear-displacement": LAW_SHEAR}
 
 DRIVE_ENVELOPE, DRIVE_MOTOR = 0, 1
-"""Drive laws: the thesis's torque envelope (:func:`skidsteer.drive.envelope_clip`) or the DC
-motor model (:func:`skidsteer.drive.motor_side_torque`)."""
+"""Drive laws: the thesis's torque envelope (:func:`skidsteer.physics.drive.envelope_clip`) or the DC
+motor model (:func:`skidsteer.physics.drive.motor_side_torque`)."""
 
 OUTPUT_NAMES = (
     "N1", "N2", "N3", "N4", "Fx1", "Fx2", "Fx3", "Fx4", "Fy1", "Fy2", "Fy3", "Fy4",
@@ -118,7 +118,7 @@ _STICK_LOAD_PASSES = 3  # stick: loads enter only through rolling resistance; 3 
 
 class ContactParams(NamedTuple):
     """Flat parameters of :func:`dynamics` (SI). The motor fields carry the names of
-    :class:`skidsteer.vehicle.Motor` so that :func:`skidsteer.drive.motor_side_torque` reads
+    :class:`skidsteer.vehicle.Motor` so that :func:`skidsteer.physics.drive.motor_side_torque` reads
     them directly."""
 
     m: float
@@ -178,9 +178,9 @@ def drive_torque(cmd: float, integral: float, u: float, mode: int,
     """Side torque (N·m), motor current (A per motor, NaN for the envelope) and the PI
     integrator's rate (m/s) at rim speed ``u`` (m/s), for torque or PI modes.
 
-    The motor drive is :func:`skidsteer.drive.motor_side_torque` (its speed smoothing over
-    the contact's band ``ε/r``), under the PI loop :func:`skidsteer.drive.pi_speed_torque`.
-    The envelope drive (:func:`skidsteer.drive.envelope_clip`) takes the same PI law:
+    The motor drive is :func:`skidsteer.physics.drive.motor_side_torque` (its speed smoothing over
+    the contact's band ``ε/r``), under the PI loop :func:`skidsteer.physics.drive.pi_speed_torque`.
+    The envelope drive (:func:`skidsteer.physics.drive.envelope_clip`) takes the same PI law:
     ``τ* = kp (u* − u) + ki ∫(u* − u)``, back-calculation anti-windup ``İ = e + (τ − τ*)/kp``.
     """
     if p.drive == DRIVE_MOTOR:
@@ -231,7 +231,7 @@ DIG_MIN_SPEED = 0.01
 """``v_min``, m/s: ground speed added to a side's travel in :func:`dig_rate`, so that a wheel
 spinning on a robot that does not move at all digs in to ``|σ|/(|σ| + v_min)`` (0.97 at
 0.3 m/s of slip), not to ``z = 1``, where :func:`dug_in_lateral` is unbounded (a modelling
-choice, as :data:`skidsteer.friction.SHEAR_MIN_ROLLING_SPEED` is)."""
+choice, as :data:`skidsteer.physics.friction.SHEAR_MIN_ROLLING_SPEED` is)."""
 
 
 def dig_rate(z, slip, ground, p):
@@ -586,7 +586,7 @@ def _load_step(ax, ay, res_x, res_y, raw, u1, u2, u3, u4, gz, p):
 
     With the contact's force per newton ``fᵢ`` frozen (exact for the slip model, whose rim
     speeds are states; for massless wheels the rims are re-solved each pass), the map is the
-    thesis's product split, bilinear in ``(A_x, A_y)`` (:func:`skidsteer.loads.wheel_loads`:
+    thesis's product split, bilinear in ``(A_x, A_y)`` (:func:`skidsteer.physics.loads.wheel_loads`:
     ``N₁ = N_f(A_x) f_L(A_y)``…), so a Newton step with its exact 2×2 Jacobian converges
     quadratically where plain substitution contracts by only 0.55–0.7 a pass (both sides
     friction-limited). Where a wheel has lifted off (clipped loads) or the Jacobian is

@@ -23,8 +23,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from . import metrics
-from .metrics import MARKER
+from .. import metrics
+from ..metrics import MARKER
+from ..scenarios import BASES, CIRCLE_POINTS, QUANTITIES, get
+from ..simulate import MODELS, SimulationError, simulate
+from ..vehicle import CONTACT_LAWS, ParameterError, Vehicle, pioneer3at
 from .predict import (  # noqa: F401  (the predictive mode, re-exported for the CLI and report)
     CALIBRATION_SETS,
     PREDICTION_COLUMNS,
@@ -36,9 +39,6 @@ from .predict import (  # noqa: F401  (the predictive mode, re-exported for the 
     predictive,
     uncalibrated,
 )
-from .scenarios import BASES, CIRCLE_POINTS, QUANTITIES, get
-from .simulate import MODELS, SimulationError, simulate
-from .vehicle import CONTACT_LAWS, ParameterError, Vehicle, pioneer3at
 
 RUNS = ("straight", "curve", "incline", "listing-incline")
 
@@ -193,7 +193,7 @@ def validation_rows(vehicle: Vehicle | None = None, models=VARIANTS, runs=RUNS,
         if progress:
             progress(0, total, "compiling the listing's kernels (numba; cached after the "
                      "first time)")
-        from .backends.compiled import precompile
+        from ..backends.compiled import precompile
 
         precompile({LISTING["model"]: (LISTING["method"],)})
     for k, run in enumerate(runs, start=int(compile_first)):
@@ -364,12 +364,12 @@ def figure(rows: list[Row], path=None):
     """Measured against simulated: one panel per row (a run's quantity), one dot per model.
 
     Each panel has a line per model variant and per thesis model (MATLAB, ADAMS), the dot at
-    its result (m) in the model's fixed colour (:func:`skidsteer.plots.colour_of`), with its
+    its result (m) in the model's fixed colour (:func:`skidsteer.views.plots.colour_of`), with its
     error in percent where the target allows one (:meth:`Row.error`); a variant with no figure
     says why (``stalled``, ``not run``, ``no circle``) at the left edge, and one more than
     :data:`OFF_SCALE` from the target (and from the implied figures) is an arrowhead at the edge
     with its value. The target is a
-    vertical line styled by its basis (:func:`skidsteer.plots.target_style`: measured solid
+    vertical line styled by its basis (:func:`skidsteer.views.plots.target_style`: measured solid
     black, inferred dashed grey, published-model dotted); a figure the measurements imply beside
     it (:attr:`Row.implied`) is dash-dotted grey and named in the panel's title.
 
@@ -378,7 +378,7 @@ def figure(rows: list[Row], path=None):
     rows : list of Row
         From :func:`validation_rows`.
     path : str or path-like, optional
-        Where to save it (:func:`skidsteer.plots.save_figure`); the figure is closed then.
+        Where to save it (:func:`skidsteer.views.plots.save_figure`); the figure is closed then.
 
     Returns
     -------
@@ -386,7 +386,7 @@ def figure(rows: list[Row], path=None):
     """
     import matplotlib.pyplot as plt
 
-    from . import plots
+    from ..views import plots
 
     ncol = 2 if len(rows) > 1 else 1
     nrow = max(1, math.ceil(len(rows) / ncol))

@@ -1,6 +1,6 @@
 """What every terrain is: a height field with a unit normal and a friction coefficient per point
 (world frame, REP-103, z up; m). The vectorised methods loop over the scalar kernel
-(:func:`skidsteer.terrain.kernel.surface`), so a model that calls the kernel and a plot that calls
+(:func:`skidsteer.physics.terrain.kernel.surface`), so a model that calls the kernel and a plot that calls
 :meth:`Terrain.height` see the same ground."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..vehicle import ParameterError
+from ...vehicle import ParameterError
 from . import kernel as _k
 
 
@@ -77,7 +77,7 @@ class FrictionMap:
         object.__setattr__(self, "origin", xy_pair(self.origin, "terrain.origin"))
 
     def fields(self, mu_nominal) -> dict:
-        """The friction fields of :func:`~skidsteer.terrain.kernel.make_grid`."""
+        """The friction fields of :func:`~skidsteer.physics.terrain.kernel.make_grid`."""
         if mu_nominal is None:
             raise ParameterError("terrain.friction_map: building the kernel grid needs the "
                                  "vehicle's nominal µ (mu_nominal)")
@@ -97,7 +97,7 @@ class Terrain:
         return False
 
     def grid(self, mu_nominal: float | None = None) -> _k.TerrainGrid:
-        """The kernel's arrays (:class:`~skidsteer.terrain.kernel.TerrainGrid`); ``mu_nominal``
+        """The kernel's arrays (:class:`~skidsteer.physics.terrain.kernel.TerrainGrid`); ``mu_nominal``
         (the vehicle's tyre µ) turns a friction map into factors µ/µ₀ and is needed only then."""
         raise NotImplementedError
 

@@ -1,5 +1,5 @@
 """A heightmap: ground heights on a regular grid, interpolated bicubically (Keys' cubic
-convolution, C¹; :mod:`skidsteer.terrain.kernel` says why).
+convolution, C¹; :mod:`skidsteer.physics.terrain.kernel` says why).
 
 Grid layout (world frame, REP-103, z up; m): ``z[j, i]`` is the height of the node at
 ``(origin[0] + i·cell_size, origin[1] + j·cell_size)``: rows along y, columns along x, row 0 at
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..vehicle import ParameterError
+from ...vehicle import ParameterError
 from . import kernel as _k
 from .base import FrictionMap, Terrain, finite, friction_fields, node_grid, xy_pair
 
@@ -35,7 +35,7 @@ class Heightmap(Terrain):
         object.__setattr__(self, "origin", xy_pair(self.origin, "terrain.origin"))
         if self.friction_map is not None and not isinstance(self.friction_map, FrictionMap):
             raise ParameterError(f"terrain.friction_map = {self.friction_map!r}: must be a "
-                                 "skidsteer.terrain.FrictionMap")
+                                 "skidsteer.physics.terrain.FrictionMap")
 
     @property
     def shape(self) -> tuple[int, int]:

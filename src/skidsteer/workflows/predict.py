@@ -3,10 +3,10 @@
 For every contact law and every calibration set of :data:`CALIBRATION_SETS`, the slip model
 starts from the uncalibrated vehicle (:func:`uncalibrated`: no held-out run leaks in through
 the preset's calibrated values), fits one parameter per run (:func:`fit_names`) with the
-multi-start fit of :func:`skidsteer.calibrate.calibrate`, and simulates the held-out runs.
+multi-start fit of :func:`skidsteer.workflows.calibrate.calibrate`, and simulates the held-out runs.
 Each fitted value carries its 95 % interval from the assumed measurement uncertainty
-(:data:`skidsteer.calibrate.SIGMA`), and each prediction the interval that uncertainty
-propagates to (:func:`skidsteer.calibrate.propagate`), so a prediction error can be read
+(:data:`skidsteer.workflows.calibrate.SIGMA`), and each prediction the interval that uncertainty
+propagates to (:func:`skidsteer.workflows.calibrate.propagate`), so a prediction error can be read
 against what the calibrating runs allow.
 """
 
@@ -15,8 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ..vehicle import CONTACT_LAWS, Vehicle, pioneer3at
 from .calibrate import MEASURED, SIGMA, calibrate, measured_value, propagate
-from .vehicle import CONTACT_LAWS, Vehicle, pioneer3at
 
 CALIBRATION_SETS = (("straight", "incline"), ("straight", "curve"), ("curve", "incline"),
                     ("straight",), ("straight", "curve", "incline"))
@@ -28,7 +28,7 @@ _LATERAL = {"friction-circle": (), "anisotropic": ("lateral_friction",),
 """The law's lateral parameter, fitted where a turning run is among the calibration runs. For
 the shear-displacement law it is µ_y too, with K held at :data:`UNCALIBRATED`'s 1 mm: the
 runs do not determine K below about 2 mm (the curve's marker circle moves 1.3 % between
-K = 1 mm and 0.1 mm, :data:`skidsteer.calibrate.PARAMETERS`), and above 4–8 mm the law is on
+K = 1 mm and 0.1 mm, :data:`skidsteer.workflows.calibrate.PARAMETERS`), and above 4–8 mm the law is on
 its spin-in-place branch, so a K fit ends on its lower bound (issue 9, item 5)."""
 
 UNCALIBRATED = {"motor.battery_voltage": 12.0, "motor.torque_constant": 0.023,
@@ -89,7 +89,7 @@ def predictive(vehicle: Vehicle | None = None, laws=CONTACT_LAWS, sets=CALIBRATI
                progress=None, **fit_options) -> list[Prediction]:
     """Calibrate the slip model on each set of runs, for each law, and predict the rest.
 
-    ``fit_options`` go to :func:`skidsteer.calibrate.calibrate` (e.g. ``starts_per_parameter``);
+    ``fit_options`` go to :func:`skidsteer.workflows.calibrate.calibrate` (e.g. ``starts_per_parameter``);
     ``progress(done, total, what)`` is called before each calibration and at the end.
     """
     base = uncalibrated(vehicle or pioneer3at())
@@ -155,6 +155,6 @@ def format_predictions(preds: list[Prediction]) -> str:
     lines.append("")
     sigma = ", ".join(f"{r} ±{s:g} m" for r, s in SIGMA.items())
     lines.append(f"Intervals: 95 %, linearised, from the assumed uncertainty of each run ({sigma}; "
-                 "skidsteer.calibrate.SIGMA); (bound): the fit ended on the parameter's bound; "
+                 "skidsteer.workflows.calibrate.SIGMA); (bound): the fit ended on the parameter's bound; "
                  "k/n local fits: how many of the multi-start fits reached the kept solution.")
     return "\n".join(lines)

@@ -62,7 +62,7 @@ def clip_liftoff(n: tuple[float, float, float, float]) -> tuple[float, float, fl
 
 def static_loads(vehicle, terrain, heading: float) -> tuple[float, float, float, float]:
     """Loads N₁..N₄ (N) of the vehicle at rest on ``terrain`` at in-plane ``heading`` (rad)."""
-    from .vehicle import STANDARD_GRAVITY
+    from ..vehicle import STANDARD_GRAVITY
 
     gx, gy, gz = terrain.gravity_body(heading, STANDARD_GRAVITY)
     g = vehicle.geometry

@@ -5,7 +5,7 @@ distance, the curve's marker-circle diameter, the incline's distance. So at most
 parameters as runs can be fitted, and only combinations the runs actually determine.
 
 **Identifiable coordinates.** On the voltage limit a DC drive's side torque is the line
-``τ = τ_s (1 − v/v₀)`` in the rim speed ``v`` (:func:`skidsteer.drive.motor_side_torque`), with
+``τ = τ_s (1 − v/v₀)`` in the rim speed ``v`` (:func:`skidsteer.physics.drive.motor_side_torque`), with
 the no-load rim speed ``v₀ = V r/(Kt G)`` and the stall side torque ``τ_s = n Kt G V/R``. The
 straight and incline runs end on speed plateaus where that line meets the load, so they
 determine ``v₀`` and ``τ_s`` and nothing else of ``V``, ``Kt``, ``R`` (fitting ``Kt`` and ``R``
@@ -54,10 +54,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .scenarios import QUANTITIES, get
-from .scenarios import load as load_scenario
-from .simulate import SimulationError, simulate
-from .vehicle import ParameterError, Vehicle, atomic_write_text, from_dict, read_text, read_toml
+from ..scenarios import QUANTITIES, get
+from ..scenarios import load as load_scenario
+from ..simulate import SimulationError, simulate
+from ..vehicle import ParameterError, Vehicle, atomic_write_text, from_dict, read_text, read_toml
 
 
 def _field(path: str) -> tuple[Callable, Callable]:
@@ -562,7 +562,7 @@ PRESET_FITS = (("anisotropic", ("no_load_speed_motor", "stall_torque", "lateral_
 """How the preset's calibrated values are fitted, each on all three measured runs: the motor
 and µ_y with the anisotropic law (the preset's). The shear-displacement law's K is not
 fitted: with that µ_y the law meets the runs for any K below about 2 mm, so a fit ends on
-K's lower bound; the preset holds the assumed 1 mm (:mod:`skidsteer.predict`)."""
+K's lower bound; the preset holds the assumed 1 mm (:mod:`skidsteer.workflows.predict`)."""
 
 
 def set_toml_values(text: str, changes: dict[str, float]) -> str:

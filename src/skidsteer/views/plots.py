@@ -39,8 +39,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
-from .metrics import MARKER
-from .vehicle import atomic_output, pioneer3at
+from ..metrics import MARKER
+from ..vehicle import atomic_output, pioneer3at
 
 
 class Run(Protocol):
@@ -72,7 +72,7 @@ MODEL_COLOURS: dict[str, str] = {
     "thesis MATLAB": "#17becf",             # cyan
     "thesis ADAMS": "#bcbd22",              # olive
 }
-"""The one colour of each model variant (labels as :data:`skidsteer.validate.VARIANTS`, plus
+"""The one colour of each model variant (labels as :data:`skidsteer.workflows.validate.VARIANTS`, plus
 the thesis's own MATLAB and ADAMS models), in every figure and in the HTML report."""
 
 _SPARE_COLOURS = ("#e377c2", "#393b79", "#637939", "#8c6d31", "#843c39")
