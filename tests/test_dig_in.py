@@ -1,7 +1,7 @@
-"""The dig-in of the slip model (``[contact] dig_length`` L, :func:`skidsteer.contact.dig_rate`
-and :func:`skidsteer.contact.dug_in_lateral`): each side's state ``z`` relaxes towards its
-slip ratio, ``ż = (|σ|(1 − z) − (|g| + min(|σ|, v_min)) z)/L``, and its contacts' lateral
-coefficient is ``µ_y/(1 − z)`` up to Rankine's passive limit ``µ_y K_p``.
+"""The dig-in of the slip model (``[contact] dig_length`` L,
+:func:`skidsteer.physics.contact.dig_rate` and :func:`skidsteer.physics.contact.dug_in_lateral`):
+each side's state ``z`` relaxes towards its slip ratio,
+``ż = (|σ|(1 − z) − (|g| + min(|σ|, v_min)) z)/L``, and its contacts' lateral coefficient is ``µ_y/(1 − z)`` up to Rankine's passive limit ``µ_y K_p``.
 
 Checked here from those equations, not from the code: the rate at any state, side by side;
 the lateral coefficient (a dug-in robot feels what a robot with the raised ``µ_y`` feels); no
@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.contact import DIG_MIN_SPEED, MODE_CODES
 from skidsteer.logs import DriveLog
 from skidsteer.logs.replay import dig_history
 from skidsteer.models import slip
+from skidsteer.physics.contact import DIG_MIN_SPEED, MODE_CODES
 
 SPEED = MODE_CODES["speed"]
 
@@ -213,7 +213,7 @@ def test_the_dug_in_lateral_coefficient_stops_at_rankines_passive_limit(p3at, z)
     """``min(µ_y/(1 − z), µ_y K_p)``: below ``z = 1 − 1/K_p`` (0.673 for µ_y = 0.58775) the
     rut's coefficient, above it, and past z = 1 where a step may overshoot, the passive
     limit, never negative or infinite (round-off only)."""
-    from skidsteer.contact import dug_in_lateral
+    from skidsteer.physics.contact import dug_in_lateral
     v = dug(p3at, 0.3)
     p = slip.params(v, ss.FLAT)
     muy = v.contact.lateral_friction_coefficient
@@ -229,7 +229,7 @@ def test_left_and_right_dig_in_act_on_their_own_side(p3at):
     anisotropic law's at its own side's coefficient, µ_y/(1 − z_side) — the left one 0.73,
     the right one 1.47 (friction.anisotropic called directly); the mirrored state (y ↦ −y:
     vy, digs swapped) gives the mirrored forces and accelerations (round-off only)."""
-    from skidsteer.friction import anisotropic
+    from skidsteer.physics.friction import anisotropic
     v = dug(p3at, 0.3)
     p = slip.params(v, ss.FLAT)
     names = slip.output_names
