@@ -1,7 +1,8 @@
 """The dig-in of the slip model (``[contact] dig_length`` L,
 :func:`skidsteer.physics.contact.dig_rate` and :func:`skidsteer.physics.contact.dug_in_lateral`):
 each side's state ``z`` relaxes towards its slip ratio,
-``ż = (|σ|(1 − z) − (|g| + min(|σ|, v_min)) z)/L``, and its contacts' lateral coefficient is ``µ_y/(1 − z)`` up to Rankine's passive limit ``µ_y K_p``.
+``ż = (|σ|(1 − z) − (|g| + min(|σ|, v_min)) z)/L``, and its contacts' lateral coefficient
+is ``µ_y/(1 − z)`` up to Rankine's passive limit ``µ_y K_p``.
 
 Checked here from those equations, not from the code: the rate at any state, side by side;
 the lateral coefficient (a dug-in robot feels what a robot with the raised ``µ_y`` feels); no

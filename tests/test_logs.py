@@ -89,6 +89,10 @@ PRO_OK = "time,curL,curR,velL,velR\n" + "".join(
     (lambda s: s.replace("0.45,1,1", "0.2,1,1"), r"column 'time' row 5: time 0.2 s does not"),
     (lambda s: s.replace("0.60,1,1,0.2", "0.60,1,1,nan"), r"column 'velL' row 6: value nan"),
     (lambda s: s.replace("0.75,1,1,0.2", "0.75,1,1,fast"), r"column 'velL' row 7: 'fast' is"),
+    # a blank cell was skipped and the previous tick's value held in its place (issue 25)
+    (lambda s: s.replace("0.60,1,1,0.2", "0.60,1,1,"), r"pro_00.csv: column 'velL' row 6: empty"),
+    (lambda s: s.replace("0.60,1,1,0.2", "0.60,,1,0.2"), r"pro_00.csv: column 'curL' row 6: empty"),
+    (lambda s: s.replace("0.60,1,1,0.2", "0.60,1,1, "), r"pro_00.csv: column 'velL' row 6: empty"),
     (lambda s: s.replace("0.90,", "3.90,").replace("1.05,", "4.05,").replace("1.20,", "4.20,")
      .replace("1.35,", "4.35,").replace("1.50,", "4.50,").replace("1.65,", "4.65,"),
      r"column 'velL' row 8: gap of 3.15 s"),

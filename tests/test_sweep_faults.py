@@ -140,3 +140,26 @@ def test_sweep_killed_at_random_points_resumes_identically_or_refuses(tmp_path):
         sweep.run_sweep(sweep.load_spec(spec), out, chunk=1)  # the lock of the killed run
     assert out.read_bytes() == (tmp_path / "full.csv").read_bytes()
     assert not parts.exists() and full["sample"].size == 8
+
+
+def test_ctrl_c_while_the_sidecar_is_removed_leaves_nothing_half_deleted(tmp_path, monkeypatch):
+    """SIGINT arriving while the finished sweep removes its ``.parts`` sidecar used to stop the
+    removal half way (some chunks gone, the lock and fingerprint left: issue 25). The signal
+    now waits for the removal: the sweep still ends by KeyboardInterrupt, the output is
+    written and no sidecar is left. The signal is sent from inside the removal, after its
+    first file, so the test does not depend on timing."""
+    spec = inputs(tmp_path, samples=4)
+    out, parts = tmp_path / "r.csv", tmp_path / "r.csv.parts"
+    real = sweep.shutil.rmtree
+
+    def interrupted_rmtree(path, *args, **kwargs):
+        first = sorted(Path(path).iterdir())[0]
+        first.unlink()
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.1)  # the handler runs here: without the hold, KeyboardInterrupt
+        real(path, *args, **kwargs)
+
+    monkeypatch.setattr(sweep.shutil, "rmtree", interrupted_rmtree)
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_sweep(sweep.load_spec(spec), out, chunk=1)
+    assert out.exists() and not parts.exists()

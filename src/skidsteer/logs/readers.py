@@ -138,10 +138,12 @@ def column(path, header: list[str], table: np.ndarray, name: str,
     return out, present
 
 
-def _series(path, header, table, col: str, scale: float, max_gap: float, clock):
-    """(t, y) of one column on the file's ``clock``: empty cells skipped, gaps checked,
-    non-finite values rejected."""
-    y, present = column(path, header, table, col, allow_empty=True)
+def _series(path, header, table, col: str, scale: float, max_gap: float, clock,
+            allow_empty: bool = True):
+    """(t, y) of one column on the file's ``clock``: empty cells skipped (or, with
+    ``allow_empty`` False, an error naming the row), gaps checked, non-finite values
+    rejected."""
+    y, present = column(path, header, table, col, allow_empty=allow_empty)
     rows = np.flatnonzero(present)
     if rows.size < 2:
         raise LogError(f"{_where(path)}: column {col!r} has fewer than two values")
@@ -173,7 +175,9 @@ def read_borealtc(pro: str | os.PathLike, max_gap: float = DEFAULT_MAX_GAP) -> D
     The log clock is the ``pro`` file's (about 6.5 Hz, uniform): wheel speeds and currents as
     logged, the 100 Hz gyro and accelerometer as their mean over each preceding interval
     (:func:`~skidsteer.logs.drivelog.resample`), cropped to the span both files cover.
-    The terrain label is the folder's name.
+    The terrain label is the folder's name. Each file logs every column in every row at one
+    rate, so an empty cell is a value missing, not a sample of another rate: an error naming
+    the file, the column and the row (a generic CSV, :func:`read_csv`, skips them).
     """
     p, imu = borealtc_pair(pro)
     hp, tp = read_table(p)
@@ -185,9 +189,9 @@ def read_borealtc(pro: str | os.PathLike, max_gap: float = DEFAULT_MAX_GAP) -> D
     series = {}
     for ch, col in (("wheel_left", "velL"), ("wheel_right", "velR"),
                     ("current_left", "curL"), ("current_right", "curR")):
-        series[ch] = _series(p, hp, tp, col, 1.0, max_gap, clock=t_pro)
+        series[ch] = _series(p, hp, tp, col, 1.0, max_gap, clock=t_pro, allow_empty=False)
     for ch in ("wz", "ax", "ay"):
-        series[ch] = _series(imu, hi, ti, ch, 1.0, max_gap, clock=t_imu)
+        series[ch] = _series(imu, hi, ti, ch, 1.0, max_gap, clock=t_imu, allow_empty=False)
     return assemble(series, t_pro, name=f"{p.parent.name}/{p.stem}",
                     source=f"{p} + {imu.name}", terrain=p.parent.name,
                     meta={"format": "borealtc"})

@@ -478,7 +478,8 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
     ``X_side + ρ_side = τ_side/r + j k u_side`` and the body's x equation ``X_L + X_R``; the
     split ``d = X_L − X_R`` left free (the problem is statically indeterminate) is the one of
     least capacity-weighted norm ``Σ X²/µN + Y²/µN + ρ²/(fr N)`` (closed form: every force is
-    affine in d). Feasible while ``|ρ_side| ≤ fr N_side`` too; where it is not, the wheels
+    affine in d), taken within the static limits ``|ρ_side| ≤ fr N_side`` where that
+    interval of d is not empty. Feasible while those hold too; where they do not, the wheels
     roll against kinetic rolling resistance while the contacts may still stick.
 
     Returns ``(ok, (v̇x, v̇y, ẇz, u̇_L, u̇_R), (X_L, X_R, Y_f, Y_b), (ρ_L, ρ_R), loads,
@@ -520,10 +521,18 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
                 d = -q0[i] / q1[i]
         if math.isnan(d):
             d = -num / den if den > 0.0 else 0.0
+            # the least norm within the static rolling limits |ρ_side| ≤ fr N_side (the norm
+            # is convex in d, so the constrained minimum is the clipped one): a split that
+            # holds the wheels is not refused because the unconstrained one would not
+            lo = max(2.0 * (q0[4] - caps[4]), -2.0 * (caps[5] + q0[5]))
+            hi = min(2.0 * (q0[4] + caps[4]), 2.0 * (caps[5] - q0[5]))
+            if lo <= hi:
+                d = min(max(d, lo), hi)
         xl, xr = q0[0] + q1[0] * d, q0[1] + q1[1] * d
         yf, yb = q0[2] + q1[2] * d, q0[3] + q1[3] * d
         rho_l, rho_r = q0[4] + q1[4] * d, q0[5] + q1[5] * d
-        ok = abs(rho_l) <= p.fr * nl and abs(rho_r) <= p.fr * nr_
+        slack = 1.0 + 1e-12  # the clipped split puts ρ on its limit up to round-off
+        ok = abs(rho_l) <= p.fr * nl * slack and abs(rho_r) <= p.fr * nr_ * slack
         ok = ok and _feasible(n, xl, xr, yf, yb, p)
         dz = _DEAD_SLIP * p.eps
         w = _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p) + (
@@ -763,6 +772,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
                 ok, acc, sums, _, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz,
                                                        k, p)
         karnopp = False
+        lam = 1.0
         if not ok and massless:
             # Karnopp inside the band: where the stuck lateral forces pass a contact's limit
             # they saturate there (the applied force, not the residual slip, decides), and
@@ -785,7 +795,9 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
                                  0.0 if karnopp else 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
             der = (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_, 0.0, 0.0)
-            band = _band_weight(vxl - ul, vxr - ur, vyf, vyr, eps) if karnopp else 1.0
+            # weighted by λ too: 1 at the stick limit, 0 where a contact's traction alone
+            # reaches its limit (the wheels spin: the kinetic law), continuous at both
+            band = lam * _band_weight(vxl - ul, vxr - ur, vyf, vyr, eps) if karnopp else 1.0
             if band >= 1.0:
                 return der, out
             held, held_out = der, out

@@ -40,6 +40,7 @@ import math
 import os
 import pickle
 import shutil
+import signal
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -322,10 +323,36 @@ def run_sweep(spec: dict, output: str | os.PathLike, *, chunk: int = 1000,
             write_table(cols, out)
     except BaseException:  # the lock not taken (a full disk) or the run failed
         if made and not any(parts.glob("chunk-*.npz")):
-            shutil.rmtree(parts, ignore_errors=True)  # nothing worth keeping for a retry
+            with _signals_held():
+                shutil.rmtree(parts, ignore_errors=True)  # nothing worth keeping for a retry
         raise
-    shutil.rmtree(parts)
+    with _signals_held():  # a Ctrl-C here would leave the sidecar half deleted
+        shutil.rmtree(parts)
     return cols
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Hold SIGINT and SIGTERM over a short step that must not be cut in half (removing the
+    sidecar: a few files): a signal that arrives is delivered as the step ends, so the
+    command still stops, with nothing half deleted. Outside the main thread, where Python
+    lets no handler be set, the step runs as it is."""
+    got = []
+
+    def hold(signum, frame):
+        got.append(signum)
+
+    try:
+        before = [(s, signal.signal(s, hold)) for s in (signal.SIGINT, signal.SIGTERM)]
+    except ValueError:
+        before = []
+    try:
+        yield
+    finally:
+        for s, handler in before:
+            signal.signal(s, handler)
+        if got:
+            signal.raise_signal(got[0])
 
 
 def _run_locked(spec, seed, chunk, parts, bounds, samples, scheduler, progress, on_chunk):
