@@ -180,3 +180,46 @@ def test_ctrl_c_ends_a_compiled_run_within_2_s(tmp_path, sig, code):
     assert proc.returncode == code, (proc.returncode, err)
     assert "Traceback" not in err
     assert took < 2.0, took
+
+
+_SWEEP_SPEC = ('scenario = "sc.toml"\nsamples = 100000\nseed = 7\n'
+               '[parameters."tyre.friction_coefficient"]\n'
+               'distribution = "normal"\nmean = 0.506\nstd = 0.02\n')
+_SWEEP_SCENARIO = ('name = "long"\nduration = 30.0\n[inputs]\ntype = "constant"\n'
+                   'left = -5.0\nright = 9.0\n')
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "--torque", "3", "3", "--duration", "600", "--backend", "scipy"],
+    ["track", "circle", "--duration", "20000", "--backend", "scipy"],
+    ["validate", "--plots", "figs"],
+    ["logs", "fit", str(ROOT / "tests/data/borealtc/ICE/pro_04.csv"), "-o", "fit.toml"],
+    ["sweep", "spec.toml", "-o", "out.csv"],
+], ids=["run", "track", "validate", "logs-fit", "sweep"])
+def test_ctrl_c_ends_any_long_command_within_2_s(tmp_path, argv):
+    """Ctrl-C (SIGINT) sent to each long command while it works: exit 130 within the issue's
+    2 s, the last line ``error: interrupted``, no traceback. Each is started well past its
+    start-up (5 s) and would run minutes on; a command that had already finished would exit
+    0 and fail here, so each is sized to be still working then."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    (tmp_path / "spec.toml").write_text(_SWEEP_SPEC, encoding="utf-8")
+    (tmp_path / "sc.toml").write_text(_SWEEP_SCENARIO, encoding="utf-8")
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", ("import sys; from skidsteer.cli import main; "
+                                f"print('ready', flush=True); sys.exit(main({argv!r}))")],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(5.0)  # parsing and loading done, the work going
+    assert proc.poll() is None, proc.communicate()
+    t = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    took = time.perf_counter() - t
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: interrupted"
+    assert took < 2.0, took

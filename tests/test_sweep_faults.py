@@ -153,7 +153,7 @@ def test_ctrl_c_while_the_sidecar_is_removed_leaves_nothing_half_deleted(tmp_pat
     real = sweep.shutil.rmtree
 
     def interrupted_rmtree(path, *args, **kwargs):
-        first = sorted(Path(path).iterdir())[0]
+        first = min(Path(path).iterdir())
         first.unlink()
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(0.1)  # the handler runs here: without the hold, KeyboardInterrupt

@@ -23,7 +23,6 @@ import math
 import os
 import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,12 +127,19 @@ def run_all(n: int, run_one: Callable[[int], None], workers: int,
     finish one (the compiled kernels release the GIL, so the threads run on all cores and a
     slow run does not hold up a fixed share of the others); ``progress(done, n)`` every
     ``every`` seconds and at the end. An exception in a worker, or an interrupt of the
-    caller, stops every worker before its next run and is raised here."""
+    caller, stops every worker before its next run and is raised here at once: the workers
+    are daemon threads, so a Ctrl-C does not wait for the runs they are in (a compiled kernel
+    does not return to Python before it ends; each runs on to its end or until the process
+    exits, as :func:`skidsteer.backends.compiled.run_model`'s does)."""
     counter = itertools.count()
     counts = [0] * workers
     stop = threading.Event()
+    finished = threading.Event()
+    errors: list[BaseException] = []
+    alive = [workers]
+    lock = threading.Lock()
 
-    def work(w):
+    def loop(w):
         while not stop.is_set():
             i = next(counter)
             if i >= n:
@@ -142,22 +148,35 @@ def run_all(n: int, run_one: Callable[[int], None], workers: int,
             counts[w] += 1
 
     if workers == 1 and progress is None:
-        work(0)
+        loop(0)
         return
-    pool = ThreadPoolExecutor(max_workers=workers)
-    futures = [pool.submit(work, w) for w in range(workers)]
+
+    def work(w):
+        try:
+            loop(w)
+        except BaseException as e:  # noqa: BLE001 - handed to the caller, raised there
+            errors.append(e)
+            stop.set()
+        finally:
+            with lock:
+                alive[0] -= 1
+                if alive[0] == 0:
+                    finished.set()
+
+    for w in range(workers):
+        threading.Thread(target=work, args=(w,), daemon=True, name=f"skidsteer-run-{w}").start()
     try:
-        pending = futures
-        while pending:
-            pending = list(wait(pending, timeout=every)[1])
-            for f in futures:
-                if f.done() and f.exception() is not None:
-                    raise f.exception()
+        while not finished.wait(every):
+            if errors:
+                raise errors[0]
             if progress is not None:
                 progress(sum(counts), n)
     finally:
         stop.set()
-        pool.shutdown(wait=True)
+    if errors:
+        raise errors[0]
+    if progress is not None:
+        progress(sum(counts), n)
 
 
 def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | None = None,
