@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib.util
 import math
 
+import numpy as np
 import pytest
 
 import skidsteer as ss
@@ -55,3 +56,37 @@ def test_run_runs_the_listing_as_validate_does(run, capsys):
     out = capsys.readouterr().out
     assert "final pose" in out
 
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="the compiled backend needs numba")
+@pytest.mark.parametrize("left", [0.0, 0.25, 0.5])
+def test_coulomb_from_rest_with_one_side_driven_runs_through(p3at, left):
+    """The issue's case: ``coulomb`` from rest with side torques (0–0.5, 6.94) N·m stalled at
+    t = 25 µs after 100,000 evaluations: the stuck lateral forces put the front-right contact
+    at utilisation 1.01–1.04 and, past it, the smoothed law's forces at slips far inside ε
+    were nearly zero, so stick and slide alternated at every step. With the stuck lateral
+    forces saturated at the limit inside the band (Karnopp) and blended into the kinetic law
+    over it, 1,160–1,256 evaluations (2026-12-23). Budget 5,000. The robot drives off
+    nearly straight (the right side's 64.6 N against 7.6 N of rolling resistance a side):
+    at 3 s it is 2.1–2.3 m ahead and has turned under 0.02 rad, as the smoothed law alone
+    (no stick, LSODA) gives 2.15–2.28 m and 0.024–0.036 rad."""
+    traj = ss.simulate(p3at, inputs=ss.ConstantTorque(left, 6.94), duration=3.0,
+                       model="coulomb", backend="compiled", max_evaluations=5_000)
+    assert 2.0 < traj.plane_xy[-1, 0] < 2.4
+    assert 0.0 < traj.heading[-1] < 0.05
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="the compiled backend needs numba")
+@pytest.mark.parametrize("torques", [(-3.774, 3.105), (2.897, -2.423), (3.014, -3.59)])
+def test_coulomb_held_in_a_spin_it_cannot_start_stays_put(p3at, torques):
+    """Opposite side torques from rest on the flat whose yaw moment the lateral friction
+    holds: the wheels' static rolling resistance holds the small net push too
+    (|τ_L + τ_R|/r = 4–6 N < 2 fr N_side ≈ 15 N). The parked
+    split of least norm put a side's rolling resistance past fr N, so stick was refused
+    there, and the rolling stick's sign test chattered on a rim speed of 1e-8 m/s: 100,000
+    evaluations by t = 2–7 ms. The least norm is now taken within the static limits: held,
+    50 evaluations (2026-12-23). Budget 1,000; the robot does not move (1e-6 m)."""
+    traj = ss.simulate(p3at, inputs=ss.ConstantTorque(*torques), duration=3.0,
+                       model="coulomb", backend="compiled", max_evaluations=1_000)
+    assert np.abs(traj.plane_xy - traj.plane_xy[0]).max() < 1e-6
+    assert abs(traj.heading[-1] - traj.heading[0]) < 1e-6
