@@ -683,21 +683,19 @@ def sigma(v, eps):
 
 
 @pytest.mark.parametrize("tau,w", [(0.2, 0.5), (-0.3, -0.6)])
-def test_coulomb_side_with_one_contact_inside_the_band_creeps_on_the_smoothed_law(p3at, tau, w):
+def test_coulomb_side_with_one_contact_inside_the_band_is_held_by_static_rolling(p3at, tau, w):
     """Coulomb model, the body turning at ``w`` rad/s about a point under the left front
     wheel (``vx = w t/2``, ``vy = −w a``, so at rest rims that wheel's slip is zero and the
     left rear's ``(0, −w L)`` is far outside ε), a small torque on the left (``|τ|/r`` under
-    the side's static rolling resistance ``fr N_L``), none on the right. The left side's
-    rolling stick (wheels held still by static rolling resistance) is for sides whose two
-    contacts both slide beyond ε; with one inside, that contact's regularised force decides,
-    and the side creeps at the rim speed ``u`` inside ε where the drive balances the tyre
-    forces and the smoothed rolling resistance,
-    ``τ/r = Σ_side Fxᵢ(u) + fr N_L σ(u)``, ``Fxᵢ = −µNᵢ σ(|sᵢ|) sₓ/|sᵢ|`` (the regularised
-    circle, ``sᵢ = (vx_L − u, vyᵢ)``, σ the cubic inside ε): in the direction of the torque,
-    not stuck at 0. Checked on the model's own loads and rim speed (residual 1e-8 N: the
-    root is found to 1e-10 N or 1e-12 m/s)."""
-    model, v, p, mu, _ = variant(p3at, "coulomb")
-    eps = p.eps
+    the side's static rolling resistance ``fr N_L``), none on the right. At ``u = 0`` the
+    side's contacts pass no longitudinal force (their slips have no x component), so the
+    wheel's balance needs ``ρ = τ/r``, within ``fr N_L``: Coulomb's static rolling resistance
+    holds the wheels still, whatever the contacts' slip speeds. (The rolling stick was once
+    tried only where both contacts slid beyond ε; with one inside, the side crept at a rim
+    speed inside ε on the smoothed rolling resistance, and the rim jumped between that creep
+    and 0 where a contact's slip crossed ε: a stall, issue 25.) The left contacts' forces are
+    the regularised circle's at ``u = 0`` (no x component; round-off only)."""
+    model, v, p, _, _ = variant(p3at, "coulomb")
     x, y = geometry(v)
     a, ht = x[0], y[0]
     vx, vy, wz = w * ht, -w * a, w
@@ -705,17 +703,9 @@ def test_coulomb_side_with_one_contact_inside_the_band_creeps_on_the_smoothed_la
     o = named(out)
     n, fx = wheel(o, "N"), wheel(o, "Fx")
     r, fr = v.geometry.wheel_radius, v.tyre.rolling_resistance
-    assert abs(tau) / r < fr * (n[0] + n[2])  # the rolling stick's test would hold the wheels
-    u = o["rim_left"]
-    assert 0.0 < u * math.copysign(1.0, tau) < eps  # creeping, with the torque, inside the band
-    vxs = vx - wz * ht
-    pull = 0.0
-    for i in (0, 2):
-        sx, sy = vxs - u, vy + wz * x[i]
-        f = -mu * n[i] * sigma(math.hypot(sx, sy), eps) * sx / math.hypot(sx, sy)
-        assert fx[i] == pytest.approx(f, rel=1e-9, abs=ABS_N)
-        pull += f
-    assert tau / r - pull - fr * (n[0] + n[2]) * sigma(u, eps) == pytest.approx(0.0, abs=1e-8)
+    assert abs(tau) / r < fr * (n[0] + n[2])  # the static rolling resistance can hold it
+    assert o["rim_left"] == 0.0
+    assert fx[0] == pytest.approx(0.0, abs=ABS_N) and fx[2] == pytest.approx(0.0, abs=ABS_N)
     assert o["stuck"] == 0.0
 
 

@@ -51,11 +51,21 @@ contact ``i``'s utilisation is ``√((X_side/(µx N_side))² + (Y_axle/(µy N_ax
 forces are used only if every contact is within its friction limit and they do no positive
 work on the residual slip (``Fᵢ·sᵢ ≤ 0`` at every contact and ``ρ u ≥ 0`` on every side:
 static friction never adds energy);
-otherwise the contacts slide. A parked robot with free wheels also sticks in rolling: its
+otherwise the contacts slide. With massless rims, where the stuck forces fail only because a
+contact's lateral share does not fit beside its traction, the contacts are held at their limit
+inside the band as in Karnopp's model (the applied force, not the residual slip, decides): the
+lateral sums are scaled by the ``λ < 1`` that puts the worst contact on its ellipse
+(:func:`_lateral_at_limit`), the traction kept, and the body turns under the remainder. That
+state is blended with the kinetic law by ``λ (1 − max|slip|/ε)`` (:func:`_band_weight`), so
+the contact force is continuous at the stick limit (``λ → 1`` at zero slip), at the band's
+edge and where traction alone reaches the limit (``λ → 0``): a switch between the stuck
+forces and the smoothed law's, nearly zero at slips far inside ``ε``, made the solver
+chatter on the boundary (issue 25). A parked robot with free wheels also sticks in rolling: its
 rolling resistance is then static, ``|ρ| ≤ fr N_side``, and the body's velocity decays. The
 rotation of a massless side whose contacts slide sticks the same way
 (:func:`_side_rim_speed`): in the thesis's curve the inner wheels stand still while their
-contacts skid.
+contacts skid. The parked split of least norm is taken within the static rolling limits, so
+a robot the wheels can hold is not refused because the unconstrained split would not.
 
 Where the stick test applies: with massless wheels (the ``coulomb`` model) in every mode, and
 with held or prescribed rim speeds in both models; not with wheel inertia under torque or PI
@@ -318,19 +328,19 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
 
     Rolling stick first (Karnopp on the wheels' rotation): at ``u = 0`` the rolling
     resistance is static, any ``|ρ| ≤ fr N_side``; if ``τ(0)/r − X_side(0)`` is within that,
-    the wheels stand still while their contacts slide (tested only where both contacts would
-    slide faster than ε; slower, the contact stick of :func:`dynamics` decides). Otherwise the balance is
+    the wheels stand still while their contacts slide, whatever the contacts' slip speed (a
+    test on it, ``|sᵢ| ≥ ε``, made the rim jump between 0 and the balance's root on that
+    surface and the solver chatter there). Otherwise the balance is
     non-increasing in ``u`` (the drive's torque falls or stays with speed, tyre force and
     rolling resistance rise), so the root is bracketed by expanding steps from the contact's
     own speed and found by the Illinois variant of regula falsi (superlinear, never leaves the
     bracket), to 1e-12 m/s or 1e-10 N.
     """
-    if math.hypot(vxs, vyf) >= p.eps and math.hypot(vxs, vyr) >= p.eps:
-        tau0 = drive_torque(cmd, integral, 0.0, mode, p)[0]
-        xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
-        need = tau0 / p.r - xf0 - xr0
-        if abs(need) <= p.fr * (nf + nr):
-            return 0.0
+    tau0 = drive_torque(cmd, integral, 0.0, mode, p)[0]
+    xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
+    need = tau0 / p.r - xf0 - xr0
+    if abs(need) <= p.fr * (nf + nr):
+        return 0.0
     lo = hi = vxs
     g0 = _balance(vxs, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
     if g0 == 0.0:
