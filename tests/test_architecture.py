@@ -27,7 +27,7 @@ LAYERS = [
     {"models", "models.base", "models.options", "models.coulomb", "models.slip",
      "models.thesis_listing", "models.body3d", "scenarios"},
     # 4: backends, each consuming the Model protocol
-    {"backends", "backends.scipy", "backends.compiled", "backends.mujoco"},
+    {"backends", "backends.common", "backends.scipy", "backends.compiled", "backends.mujoco"},
     # 5: the dispatcher and batches
     {"simulate", "batch"},
     # 6: workflows
@@ -45,7 +45,7 @@ LAYERS = [
      # runs you can watch: MCAP for Foxglove, rerun recordings (above models.base)
      "views.watch"},
     # 7: views and entry points
-    {"views.report", "cli", "errors", "skidsteer", "__main__"},
+    {"views.report", "cli", "workflows.cli", "errors", "skidsteer", "__main__"},
 ]
 
 
@@ -172,3 +172,12 @@ def test_the_top_level_holds_only_the_core():
     subpackages = {p.parent.name for p in ROOT.glob("*/__init__.py")}
     assert subpackages == {"physics", "workflows", "views", "models", "backends", "logs",
                            "control"}, subpackages
+
+
+def test_control_names_every_export():
+    """The control package names its public objects lazily; the list may not drift."""
+    from skidsteer import control
+
+    assert set(control.__all__) == {"CONTROLLERS", "INTERNAL_MODELS", *control._EXPORTS}
+    for name in control.__all__:
+        assert getattr(control, name) is not None

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.backends import liftoff_intervals
+from skidsteer.backends.common import liftoff_intervals
 from skidsteer.cli import build_parser, main
 from skidsteer.progress import Steps
 from skidsteer.workflows import calibrate, predict

@@ -183,7 +183,7 @@ def test_compiled_backend_samples_the_commands_as_the_schedule_does(inputs):
 
 
 def test_sample_times_never_pass_the_end_and_merge_a_switch_with_its_grid_point():
-    from skidsteer.backends import sample_times, time_grid
+    from skidsteer.backends.common import sample_times, time_grid
 
     assert time_grid(0.0, 0.7, 0.01)[-1] == 0.7  # 0.01 · 70 rounds to 0.7000000000000001
     assert len(time_grid(0.0, 0.7, 0.01)) == 71

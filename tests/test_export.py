@@ -9,7 +9,7 @@ import pytest
 import skidsteer as ss
 from skidsteer.vehicle import ParameterError
 from skidsteer.views import export
-from skidsteer.workflows.compare import add_cli
+from skidsteer.workflows.cli import add_compare
 
 
 def test_urdf_links_joints_and_masses(p3at):
@@ -74,7 +74,7 @@ def test_cli_export(p3at, tmp_path):
     import argparse
 
     parser = argparse.ArgumentParser()
-    add_cli(parser.add_subparsers(dest="command"))
+    add_compare(parser.add_subparsers(dest="command"))
     out = tmp_path / "p3at.xml"
     args = parser.parse_args(["export", "--format", "mjcf", "--slope-deg", "10", "-o", str(out)])
     assert args.func(args) == 0

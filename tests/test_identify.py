@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import copy
 import math
 import tomllib
@@ -357,9 +356,10 @@ def test_empty_period_rule_is_the_inertia_balance():
 
 
 def _run(argv):
-    parser = argparse.ArgumentParser(prog="skidsteer")
-    ident.add_cli(parser.add_subparsers(dest="command"))
-    return ident.run_cli(parser.parse_args(argv))
+    from skidsteer.cli import build_parser
+
+    args = build_parser(argv).parse_args(argv)
+    return args.func(args)
 
 
 def test_cli_prints_table_and_writes_vehicle(tmp_path, capsys):

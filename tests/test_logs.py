@@ -806,7 +806,8 @@ def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
     js = tmp_path / "pred.json"
     csv_out = tmp_path / "pred.csv"
     assert main(["logs", "predict", str(out), runs[0], "-o", str(js),
-                 "--plot", str(tmp_path / "p.png"), "--csv", str(csv_out)]) == 0
+                 "--plot", str(tmp_path / "p.png"), "--csv", str(csv_out),
+                 "--mcap", str(tmp_path / "pred.mcap")]) == 0
     row = json.loads(js.read_text())["runs"][0]
     # every predictor, fitted by `logs fit` on the same runs, and the intervals
     assert set(row["yaw_rate_rmse"]) == set(PREDICTORS) | {"ci95"}
@@ -822,6 +823,7 @@ def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
         assert f"{k}_wz_rad_per_s" in table.dtype.names and f"{k}_heading_rad" in table.dtype.names
     err = table["model_wz_rad_per_s"] - table["gyro_wz_rad_per_s"]
     assert np.sqrt(np.mean(err ** 2)) == pytest.approx(row["yaw_rate_rmse"]["model"], rel=1e-12)
+    _check_prediction_mcap(tmp_path / "pred.mcap", log, table)
     cj = tmp_path / "cv.json"
     assert main(["logs", "crossval", str(DATA / "ICE"), "--max-windows", "1",
                  "--dig-lengths", "0,0.5", "-o", str(cj)]) == 0
@@ -833,6 +835,37 @@ def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
     assert t["ticks"] == sum(len(read_borealtc(DATA / "ICE" / f"pro_{n}.csv")) - 1
                              for n in ("04", "06", "07"))
     assert "| ICE |" in capsys.readouterr().out
+
+
+def _check_prediction_mcap(path, log, table):
+    """``logs predict --mcap``: per tick a transform per heading (the gyro's and each
+    predictor's), each robot's yaw the CSV's integrated heading, the yaw rates as plots."""
+    from mcap.reader import make_reader
+
+    run = log.name
+    with open(path, "rb") as f:
+        msgs = [(s.name, c.topic, json.loads(m.data))
+                for s, c, m in make_reader(f).iter_messages()]
+    topics = {t: n for n, t, _ in msgs}
+    assert topics == {f"/{run}/tf": "foxglove.FrameTransforms",
+                      f"/{run}/footprint": "foxglove.SceneUpdate",
+                      f"/{run}/yaw_rate": "skidsteer.YawRates",
+                      f"/{run}/heading": "skidsteer.YawRates",
+                      f"/{run}/wheels": "skidsteer.LoggedWheels"}
+    tfs = [m for _, t, m in msgs if t == f"/{run}/tf"]
+    assert len(tfs) == len(table)
+    last = {tf["child_frame_id"]: tf for tf in tfs[-1]["transforms"]}
+    assert set(last) == {f"{run}/{k}" for k in ("gyro", *PREDICTORS)}
+    for k in ("gyro", *PREDICTORS):
+        q = last[f"{run}/{k}"]["rotation"]
+        yaw = 2 * math.atan2(q["z"], q["w"])  # a rotation about z only
+        want = table[f"{k}_heading_rad"][-1]
+        assert math.remainder(yaw - want, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+    rates = [m for _, t, m in msgs if t == f"/{run}/yaw_rate"]
+    np.testing.assert_allclose([r["model"] for r in rates], table["model_wz_rad_per_s"],
+                               rtol=1e-12)
+    footprints = [m for _, t, m in msgs if t == f"/{run}/footprint"]
+    assert {e["frame_id"] for f in footprints for e in f["entities"]} == set(last)
 
 
 def test_cli_bad_log_exits_2_and_writes_nothing(tmp_path, capsys):

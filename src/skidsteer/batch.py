@@ -31,7 +31,8 @@ import numpy as np
 from . import integrate as _integrate
 from . import models as _models
 from .backends import compiled as _compiled
-from .backends import evaluation_cap, sample_times, segment_edges
+from .backends import evaluation_cap
+from .backends.common import sample_times, segment_edges
 from .physics.contact import MODE_CODES
 from .physics.terrain import Terrain
 from .scenarios import InitialState, Scenario, check_run_size, prepare_run

@@ -485,7 +485,8 @@ def _add_scenarios(sub) -> None:
 
 
 def _add_run(sub) -> None:
-    from .simulate import BACKENDS, MODELS
+    from .backends import BACKENDS
+    from .models import MODELS
 
     r = sub.add_parser("run", help=COMMANDS["run"],
                        description="Simulate a built-in or file scenario, or inputs given "
@@ -552,8 +553,8 @@ def _add_validate(sub) -> None:
 
 
 def _add_calibrate(sub) -> None:
-    from .simulate import MODELS
-    from .workflows import calibrate as calibrate_mod
+    from .backends import ODE_BACKENDS
+    from .models import MODELS
 
     c = sub.add_parser("calibrate", help=COMMANDS["calibrate"],
                        description="Multi-start least squares in ln p; prints each fitted value "
@@ -569,7 +570,7 @@ def _add_calibrate(sub) -> None:
                    help="model the fit simulates (default slip)")
     c.add_argument("--law", choices=vehicle_mod.CONTACT_LAWS,
                    help="contact law of the slip model (default: the vehicle's)")
-    c.add_argument("--backend", default="scipy", choices=calibrate_mod.BACKENDS,
+    c.add_argument("--backend", default="scipy", choices=ODE_BACKENDS,
                    help="backend of every simulation of the fit (default scipy, the "
                    "reference; compiled: numba, 20-30x faster)")
     c.add_argument("-o", "--output", metavar="FILE", help="fitted vehicle TOML to write")
@@ -606,9 +607,8 @@ def _add_vehicle(sub) -> None:
 
 
 def _add_track(sub) -> None:
-    from .control.controllers import CONTROLLERS
-    from .control.mpc import INTERNAL_MODELS
-    from .simulate import MODELS
+    from .control import CONTROLLERS, INTERNAL_MODELS
+    from .models import MODELS
 
     k = sub.add_parser("track", help=COMMANDS["track"])
     k.add_argument("path", help="line, circle, lemniscate, square, or a waypoint CSV (x,y in m)")
@@ -655,12 +655,13 @@ def _add_track(sub) -> None:
     k.set_defaults(func=cmd_track)
 
 
-def _module_cli(module: str):
-    """The ``add_cli(subparsers)`` of ``skidsteer.<module>``, imported when called."""
+def _module_cli(module: str, name: str = "add_cli"):
+    """``skidsteer.<module>.<name>(subparsers)``, the parser of a command, imported when
+    called (those of the workflows live in :mod:`skidsteer.workflows.cli`)."""
     def add(sub) -> None:
         import importlib
 
-        importlib.import_module(f".{module}", __package__).add_cli(sub)
+        getattr(importlib.import_module(f".{module}", __package__), name)(sub)
     return add
 
 
@@ -682,13 +683,13 @@ COMMANDS = {
     "logs": "real robot drive logs: fit, predict, cross-validate (BorealTC, CSV, ROS bags)",
 }
 
-_add_compare = _module_cli("workflows.compare")  # registers export and compare
+_add_compare = _module_cli("workflows.cli", "add_compare")  # export and compare
 BUILDERS = {
     "scenarios": _add_scenarios, "run": _add_run, "validate": _add_validate,
     "calibrate": _add_calibrate, "vehicle": _add_vehicle, "track": _add_track,
-    "identify": _module_cli("workflows.identify"), "export": _add_compare,
-    "compare": _add_compare, "report": _module_cli("views.report"),
-    "sweep": _module_cli("workflows.sweep"), "logs": _module_cli("logs.cli"),
+    "identify": _module_cli("workflows.cli", "add_identify"), "export": _add_compare,
+    "compare": _add_compare, "report": _module_cli("workflows.cli", "add_report"),
+    "sweep": _module_cli("workflows.cli", "add_sweep"), "logs": _module_cli("workflows.cli", "add_logs"),
 }
 """Who registers each sub-command's parser (compare's add_cli registers export too)."""
 

@@ -13,14 +13,13 @@ import math
 from collections.abc import Callable
 
 from . import models as _models
-from .backends import SimulationError, compiled_method
+from .backends import BACKENDS, SimulationError, compiled_method
 from .models.options import ModelOptions
 from .physics.terrain import Plane
 from .scenarios import InitialState, Scenario, check_run_size, positive_seconds, prepare_run
 from .trajectory import Trajectory
 from .vehicle import ParameterError, Vehicle
 
-BACKENDS = ("scipy", "compiled", "mujoco")
 MODELS = _models.MODELS
 
 __all__ = ["BACKENDS", "MODELS", "SimulationError", "simulate"]

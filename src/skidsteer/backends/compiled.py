@@ -41,7 +41,8 @@ from ..physics.contact import MODE_CODES
 from ..physics.drive import PiecewiseTorque, SampledTorque
 from ..physics.terrain import kernel as _terrain
 from ..vehicle import ParameterError
-from . import SimulationError, build_trajectory, evaluation_cap, sample_times, segment_edges
+from . import SimulationError, evaluation_cap
+from .common import build_trajectory, sample_times, segment_edges
 
 PHYSICS = (
     (_friction, ("_norm", "smooth_sign", "friction_circle", "anisotropic", "shear_saturation",

@@ -72,7 +72,8 @@ from ..scenarios import InitialState, Scenario, positive_seconds, prepare_run
 from ..trajectory import Trajectory
 from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 from ..views.export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf, wheel_armature
-from . import SimulationError, liftoff_intervals
+from . import SimulationError
+from .common import liftoff_intervals
 
 STATE_NAMES = ("x", "y", "yaw", "vx", "vy", "wz")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")

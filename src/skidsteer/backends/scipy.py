@@ -24,14 +24,8 @@ from scipy.integrate import solve_ivp
 from ..physics.contact import MODE_CODES
 from ..trajectory import Event
 from ..vehicle import ParameterError
-from . import (
-    STIFF_METHODS,
-    SimulationError,
-    build_trajectory,
-    evaluation_cap,
-    sample_times,
-    segment_edges,
-)
+from . import STIFF_METHODS, SimulationError, evaluation_cap
+from .common import build_trajectory, sample_times, segment_edges
 
 
 def run_model(model, run, params, *, method, rtol, atol, dt, output_dt, stop_on_liftoff,

@@ -18,11 +18,9 @@ from __future__ import annotations
 import math
 
 from ..vehicle import ParameterError
+from . import CONTROLLERS
 from .observe import Observation
 from .paths import Reference
-
-CONTROLLERS = ("pure-pursuit", "kanayama", "kozlowski", "caracciolo", "mpc")
-"""Controller names of :func:`make` (and the CLI's ``--controller``)."""
 
 
 def wrap(angle: float) -> float:

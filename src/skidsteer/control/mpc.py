@@ -59,9 +59,9 @@ import numpy as np
 
 from ..physics.terrain import FLAT
 from ..vehicle import STANDARD_GRAVITY, ParameterError
+from . import INTERNAL_MODELS
 from .paths import speed_limit
 
-INTERNAL_MODELS = ("unicycle", "icr", "dynamic")
 NLP_SOLVERS = ("ipopt", "sqpmethod")
 """IPOPT (interior point) or CasADi's SQP with its active-set QP solver ``qrqp``."""
 EPS = 0.02

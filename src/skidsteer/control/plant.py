@@ -24,7 +24,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..backends import SimulationError, compiled_method, time_grid
+from ..backends import SimulationError, compiled_method
+from ..backends.common import time_grid
 from ..models import get as get_model
 from ..models.base import plane_pose
 from ..physics.contact import MODE_CODES

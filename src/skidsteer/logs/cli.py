@@ -7,7 +7,6 @@ baseline.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -24,20 +23,16 @@ from ..vehicle import (
     dumps,
     load,
 )
+from . import DEFAULT_MAX_WINDOWS, DEFAULT_WINDOW, DIG_LENGTHS
 from .fit import (
-    DEFAULT_MAX_WINDOWS,
-    DIG_LENGTHS,
     crossval_terrains,
     fit_logs,
     predict,
     stderr_progress,
 )
 from .kinematic import Kinematic, KinematicFit
-from .readers import FORMATS, read_log
-from .replay import DEFAULT_WINDOW
+from .readers import read_log
 from .score import PREDICTORS, format_table, heading_errors, summarize
-
-PRESET = "husky_a200"
 
 
 def _vehicle(path):
@@ -101,6 +96,7 @@ def cmd_predict(args) -> int:
     check_output(args.output, "--output")
     check_output(args.plot, "--plot", FIGURE_SUFFIXES)
     check_output(args.csv, "--csv", (".csv",))
+    check_output(args.mcap, "--mcap", (".mcap",))
     vehicle = load(args.vehicle)
     kin = baselines_of(args.vehicle, args.chi)
     logs = _read(args.runs, args)
@@ -134,6 +130,13 @@ def cmd_predict(args) -> int:
     if args.plot:
         plot_predictions(preds, args.plot)
         print(f"wrote {args.plot}")
+    if args.mcap:
+        from ..views.watch import write_log_mcap
+
+        names = [k for k in PREDICTORS if all(k in p.predictions for p in preds)]
+        counts = write_log_mcap(preds, names, vehicle, args.mcap)
+        print(f"wrote {args.mcap} ({sum(counts.values())} messages on {len(counts)} "
+              "channels; open it in Foxglove)")
     return 0
 
 
@@ -154,9 +157,8 @@ def predictions_csv(preds) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
     for p in preds:
-        dts = p.series().intervals()
-        head = {k: np.cumsum(p.predictions[k] * dts) for k in names}
-        gyro = np.cumsum(p.wz * dts)
+        head = p.series().headings()
+        gyro = head["gyro"]
         m = len(p.t)
         nan = np.full((m, 2), np.nan)
         cur = p.current if p.current is not None else nan
@@ -263,7 +265,7 @@ def plot_predictions(preds, path: str | os.PathLike | None = None):
         ax.set_title(f"{p.name}: yaw rate", fontsize=9)
         plots.legend_outside(ax, markerscale=4)
         ax = row[1]
-        dts = np.diff(np.concatenate([[p.t[0] - p.dt], p.t]))
+        dts = p.series().intervals()
         styles = {"model": {"ls": "-", "lw": 2.0, "color": model_c, "label": "model"},
                   "differential_drive": {"ls": "--", "lw": 1.0, "color": "0.5",
                                          "label": "differential drive"},
@@ -325,87 +327,5 @@ def plot_predictions(preds, path: str | os.PathLike | None = None):
     return fig
 
 
-def add_cli(subparsers) -> None:
-    """Register ``skidsteer logs fit|predict|crossval``."""
-    lp = subparsers.add_parser("logs", help="real robot drive logs: fit, predict, "
-                               "cross-validate (BorealTC, CSV, ROS bags)")
-    sub = lp.add_subparsers(dest="logs_command", required=True)
-
-    def dig_option(p):
-        p.add_argument("--dig-lengths", type=dig_lengths, default=DIG_LENGTHS,
-                       metavar="L,L,...",
-                       help="dig lengths (m) to choose among, 0 for no dig-in (default "
-                       f"{','.join(f'{d:g}' for d in DIG_LENGTHS)}; '0': none, 6 times faster)")
-
-    def common(p):
-        p.add_argument("--format", choices=FORMATS,
-                       help="log format (default: borealtc for pro_*.csv, csv for other "
-                       ".csv, else bag)")
-        p.add_argument("--map", help="column/topic map TOML for csv and bag logs")
-        p.add_argument("--window", type=float, default=DEFAULT_WINDOW,
-                       help=f"replay window, s (default {DEFAULT_WINDOW:g})")
-
-    f = sub.add_parser("fit", help="fit a vehicle to runs of one terrain")
-    f.add_argument("runs", nargs="+", help="runs (BorealTC: the pro_NN.csv files)")
-    f.add_argument("-o", "--output", required=True, help="vehicle TOML to write")
-    f.add_argument("--vehicle", help=f"starting vehicle (default: the {PRESET} preset)")
-    f.add_argument("--max-windows", type=window_count, default=DEFAULT_MAX_WINDOWS,
-                   help="fit on this many windows per run, spread over it (default: every "
-                   "window, the last partial one included)")
-    dig_option(f)
-    common(f)
-    f.set_defaults(func=cmd_fit)
-
-    p = sub.add_parser("predict", help="replay runs with a fitted vehicle and score them")
-    p.add_argument("vehicle", help="vehicle TOML (from logs fit)")
-    p.add_argument("runs", nargs="+", help="runs to replay (BorealTC: the pro_NN.csv files)")
-    p.add_argument("--chi", type=float, help="steering efficiency of the constant-ICR "
-                   "baseline, the only one then (default: every baseline from the vehicle's "
-                   ".fit.json)")
-    p.add_argument("-o", "--output", help="the scores as JSON to write")
-    p.add_argument("--json", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
-    p.add_argument("--plot", help="figure to write (PNG, PDF or SVG)")
-    p.add_argument("--csv", help="the predicted time series of every predictor beside the "
-                   "logged signals, to write (.csv; units in the header)")
-    common(p)
-    p.set_defaults(func=cmd_predict)
-
-    c = sub.add_parser("crossval", help="leave-one-run-out per terrain directory")
-    c.add_argument("dirs", nargs="+", help="one directory per terrain")
-    c.add_argument("--vehicle", help=f"starting vehicle (default: the {PRESET} preset)")
-    c.add_argument("--max-windows", type=window_count, default=DEFAULT_MAX_WINDOWS,
-                   help="fit on this many windows per run, spread over it (default: every "
-                   "window, the last partial one included)")
-    c.add_argument("-o", "--output", help="the results as JSON to write")
-    c.add_argument("--json", dest="output", help=argparse.SUPPRESS)  # old spelling of -o
-    dig_option(c)
-    common(c)
-    c.set_defaults(func=cmd_crossval)
-
-
-def window_count(text: str) -> int:
-    """``--max-windows``: a whole number of at least 1."""
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: a whole number of windows per run, at "
-                                         "least 1")
-    return n
-
-
-def dig_lengths(text: str) -> tuple[float, ...]:
-    """``--dig-lengths``: comma-separated non-negative metres."""
-    try:
-        out = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        out = ()
-    if not out or any(not (math.isfinite(d) and d >= 0) for d in out):
-        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated non-negative lengths in "
-                                         "m, e.g. 0,0.5,1")
-    return out
-
-
-__all__ = ["add_cli", "baselines_of", "crossval_dirs", "format_parameters", "plot_predictions",
+__all__ = ["baselines_of", "crossval_dirs", "format_parameters", "plot_predictions",
            "predictions_csv"]

@@ -57,6 +57,7 @@ import numpy as np
 
 from ..backends import SimulationError
 from ..vehicle import ParameterError, Vehicle
+from . import DEFAULT_MAX_WINDOWS, DIG_LENGTHS
 from .drivelog import DriveLog
 from .kinematic import KinematicFit, fit_kinematic
 from .replay import (
@@ -82,16 +83,6 @@ Coulomb law alone: choosing among it and the shear-displacement law at K = 0.005
 0.04 m lowered the training error but raised the held-out error on BorealTC (ICE 0.96 -> 1.03
 of the constant-χ baseline's, ASPHALT 1.00 -> 1.02; docs/notes/2026-12-23-drive-logs.md)."""
 
-DIG_LENGTHS: tuple[float, ...] = (0.0, 0.125, 0.25, 0.5, 1.0, 2.0)
-"""m: dig lengths L (``[contact] dig_length``, :func:`skidsteer.physics.contact.dig_rate`; 0: no
-dig-in) among which each fit chooses, with the contact law, by the training yaw-rate error
-(:func:`fit_laws`): soft ground that digs in under a spinning wheel (snow) and ground that
-does not (ice, sandy loam) are told apart by the logs. A factor-2 grid around the 0.5 m that
-a kinematic surrogate chose on snow (docs/notes/2026-12-23-drive-logs.md; that study saw every
-run, so the grid is not blind to the held-out runs, though every choice within it is made
-per fold on the training runs only). 0.125 m was added when the snow folds' training runs
-chose the grid's shortest length then, 0.25 m, in 8 of 9 folds."""
-
 POLISH_STEPS = 2
 """Gauss–Newton steps on µy/µx from true simulations when a fit is polished."""
 
@@ -100,11 +91,6 @@ LAG_GRID = (0.0, 0.1, 0.2, 0.35, 0.5)
 which every window is simulated, each at every ρ of :data:`RHO_GRID`; τ and ρ are fitted
 together on the tensor-product cubic spline through the grid (module docstring). ``None``
 instead (``simulate_grid(lags=None)``) keeps the start vehicle's τ."""
-
-DEFAULT_MAX_WINDOWS: int | None = None
-"""Windows per run used by fit and cross-validation: None, every window of every run, the
-last partial one included (a number: that many full windows spread over each run, for a
-quick look; docs/logs.md)."""
 
 Z95 = 1.959964  # two-sided 95 % normal quantile
 

@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from ..vehicle import check_keys, read_text, read_toml
+from . import FORMATS
 from .drivelog import (
     CHANNELS,
     DEFAULT_MAX_GAP,
@@ -611,9 +612,6 @@ def read_bag(path: str | os.PathLike, mapping: dict | str | os.PathLike) -> Driv
     clock = uniform_clock(series["wheel_left"][0], m.get("dt"))
     return assemble(series, clock, name=p.stem, source=where, terrain=m.get("terrain", ""),
                     meta={"format": "bag"})
-
-
-FORMATS = ("borealtc", "csv", "bag")
 
 
 def read_log(path: str | os.PathLike, fmt: str | None = None, mapping=None,

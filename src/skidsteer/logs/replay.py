@@ -48,6 +48,7 @@ from ..physics.drive import PrescribedSpeed, SampledTorque
 from ..scenarios import InitialState
 from ..simulate import simulate
 from ..vehicle import ParameterError, Vehicle
+from . import DEFAULT_WINDOW
 from .drivelog import DriveLog
 from .kinematic import side_difference
 
@@ -59,10 +60,6 @@ SUBSTEPS = 4
 
 CLOCK_QUANTUM = 4096
 """1/s: the replay clock's resolution (see :func:`replay_window`)."""
-
-DEFAULT_WINDOW = 6.0
-"""s: length of one replay window."""
-
 
 @dataclass(frozen=True)
 class Replay:

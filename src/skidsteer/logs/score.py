@@ -75,6 +75,13 @@ class RunSeries:
         """Δt_k (s) of every scored tick."""
         return np.diff(np.concatenate([[self.t[0] - self.dt], self.t]))
 
+    def headings(self) -> dict[str, np.ndarray]:
+        """Heading ``ψ_k = Σ_{j≤k} ψ̇_j Δt_j`` (rad, (M,)) from the run's first scored tick,
+        of the gyro (``"gyro"``) and of every predictor: what the heading drift scores."""
+        dts = self.intervals()
+        return {k: np.cumsum(np.asarray(v, float) * dts)
+                for k, v in {"gyro": self.wz, **self.predictions}.items()}
+
 
 def heading_errors(t_intervals: np.ndarray, err: np.ndarray,
                    window: float = HEADING_WINDOW) -> np.ndarray:

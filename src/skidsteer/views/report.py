@@ -567,29 +567,3 @@ def run_cli(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Register ``report -o PATH [--vehicle F.toml] [--no-predict]``.
-
-    Parameters
-    ----------
-    subparsers : argparse._SubParsersAction
-        The main parser's sub-command collection.
-
-    Returns
-    -------
-    argparse.ArgumentParser
-        The ``report`` parser, with ``func`` set to :func:`run_cli`.
-    """
-    p = subparsers.add_parser(
-        "report", help="write the validation as one self-contained HTML page",
-        description="Validation table, predictive table, path and velocity figures and the "
-                    "parameters used, as one HTML file with the figures embedded.")
-    p.add_argument("-o", "--output", required=True, help="HTML file to write")
-    p.add_argument("--vehicle", help="vehicle TOML file or preset name (default pioneer3at)")
-    p.add_argument("--no-predict", dest="predict", action="store_false",
-                   help="skip the predictive mode (which takes a few minutes)")
-    p.add_argument("--terrain-run", action="append", metavar="SCENARIO",
-                   help="a scenario on ground other than one plane for the terrain section "
-                   "(repeatable; run with body3d where installed, else MuJoCo)")
-    p.set_defaults(func=run_cli)
-    return p

@@ -100,6 +100,15 @@ SCHEMAS = {
             for i in range(1, 5)},
             **{f"{q}_{s}": {"type": ["number", "null"]}
                for q in ("tau", "rim", "current") for s in ("left", "right")}}},
+    "skidsteer.YawRates": {
+        "type": "object", "title": "skidsteer.YawRates",
+        "properties": {"timestamp": _TIME},
+        "additionalProperties": {"type": ["number", "null"]}},
+    "skidsteer.LoggedWheels": {
+        "type": "object", "title": "skidsteer.LoggedWheels",
+        "properties": {"timestamp": _TIME, **{k: {"type": ["number", "null"]} for k in (
+            "wheel_left", "wheel_right", "current_left", "current_right", "model_current_left",
+            "model_current_right")}}},
 }
 """JSON schemas of the messages, Foxglove's where one exists (the fields skidsteer fills, as
 Foxglove's JSON schemas name them; `foxglove/schemas <https://github.com/foxglove/schemas>`_)."""
@@ -146,10 +155,11 @@ def wheel_angles(traj: Trajectory) -> np.ndarray:
     return out
 
 
-def _footprint(traj: Trajectory) -> dict:
+def _footprint(traj: Trajectory, frame: str = "base_link", colour: dict | None = None) -> dict:
+    """The body box and the four wheels as one entity locked to ``frame``."""
     g = traj.vehicle.geometry
     body_z = g.wheel_radius - g.cg_height + g.body_height / 2
-    grey = {"r": 0.55, "g": 0.57, "b": 0.6, "a": 0.8}
+    grey = colour or {"r": 0.55, "g": 0.57, "b": 0.6, "a": 0.8}
     black = {"r": 0.1, "g": 0.1, "b": 0.1, "a": 1.0}
     # a cylinder's axis is its z: turn it onto the axle (body y) by -90° about x
     axle = quaternion(-math.pi / 2, 0.0, 0.0)
@@ -161,7 +171,7 @@ def _footprint(traj: Trajectory) -> dict:
                      "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
             "size": {"x": g.body_length, "y": g.body_width, "z": g.body_height}, "color": grey}
     return {"deletions": [], "entities": [{
-        "timestamp": _stamp(float(traj.t[0])), "frame_id": "base_link", "id": "footprint",
+        "timestamp": _stamp(float(traj.t[0])), "frame_id": frame, "id": f"footprint {frame}",
         "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": True,
         "metadata": [{"key": "vehicle", "value": traj.vehicle.name}],
         "arrows": [], "spheres": [], "lines": [], "texts": [], "models": [], "triangles": [],
@@ -260,23 +270,30 @@ def from_tracking(res) -> SimpleNamespace:
 def write_mcap(traj: Trajectory, path: str | os.PathLike) -> dict[str, int]:
     """Write ``traj`` to ``path`` as MCAP (module docstring: channels, schemas, frames),
     atomically; returns the number of messages per topic."""
+    return write_messages(path, TOPICS, _messages(traj))
+
+
+def write_messages(path: str | os.PathLike, topics: dict[str, str], messages) -> dict[str, int]:
+    """Write ``messages`` (``(topic, time s, message dict)``, in time order) to ``path`` as
+    MCAP, atomically: each topic a JSON channel of its schema in :data:`SCHEMAS`
+    (``topics``: topic → schema name). Returns the number of messages per topic."""
     try:
         from mcap.writer import Writer
     except ImportError as e:
         raise ImportError("--mcap needs the mcap package: pip install 'skidsteer[watch]'") from e
     if not str(path).endswith(".mcap"):
         raise ParameterError(f"--mcap = {str(path)!r}: the file name must end in .mcap")
-    counts = dict.fromkeys(TOPICS, 0)
+    counts = dict.fromkeys(topics, 0)
     with atomic_output(path) as tmp, open(tmp, "wb") as f:
         w = Writer(f)
         w.start(profile="", library="skidsteer")
         schema_ids = {name: w.register_schema(name=name, encoding="jsonschema",
-                                              data=json.dumps(s).encode())
-                      for name, s in SCHEMAS.items()}
+                                              data=json.dumps(SCHEMAS[name]).encode())
+                      for name in sorted(set(topics.values()))}
         channels = {topic: w.register_channel(topic=topic, message_encoding="json",
                                               schema_id=schema_ids[name])
-                    for topic, name in TOPICS.items()}
-        for topic, t, msg in _messages(traj):
+                    for topic, name in topics.items()}
+        for topic, t, msg in messages:
             ns = round(t * 1e9)
             w.add_message(channels[topic], log_time=ns, publish_time=ns,
                           data=json.dumps(msg, allow_nan=False).encode(),
@@ -284,6 +301,83 @@ def write_mcap(traj: Trajectory, path: str | os.PathLike) -> dict[str, int]:
             counts[topic] += 1
         w.finish()
     return counts
+
+
+ROBOT_COLOURS = ({"r": 0.1, "g": 0.1, "b": 0.1, "a": 0.5},  # the log: dark
+                 {"r": 0.84, "g": 0.15, "b": 0.16, "a": 0.8},  # the model: red
+                 {"r": 0.12, "g": 0.47, "b": 0.71, "a": 0.6},  # kinematic baselines: blue
+                 {"r": 0.17, "g": 0.63, "b": 0.17, "a": 0.6},
+                 {"r": 1.0, "g": 0.5, "b": 0.05, "a": 0.6},
+                 {"r": 0.58, "g": 0.4, "b": 0.74, "a": 0.6},
+                 {"r": 0.55, "g": 0.34, "b": 0.29, "a": 0.6})
+"""Footprint colours of a drive-log MCAP's robots, in the order of their frames."""
+
+
+def log_topics(run: str, names) -> dict[str, str]:
+    """The channels of one run of :func:`prediction_messages` (topic → schema name)."""
+    return {f"/{run}/tf": "foxglove.FrameTransforms",
+            f"/{run}/footprint": "foxglove.SceneUpdate",
+            f"/{run}/yaw_rate": "skidsteer.YawRates",
+            f"/{run}/heading": "skidsteer.YawRates",
+            f"/{run}/wheels": "skidsteer.LoggedWheels"}
+
+
+def prediction_messages(pred, names, vehicle, t_offset: float = 0.0):
+    """``(topic, time s, message)`` of one replayed drive log (:class:`skidsteer.logs.fit.
+    Prediction`) for Foxglove: one robot per heading, ``<run>/gyro`` (the logged gyro's) and
+    ``<run>/<name>`` for each predictor in ``names``, each driven at the logged mean wheel
+    speed ``(v_L + v_R)/2`` (m/s) along its own heading ``ψ_k = Σ ψ̇_j Δt_j`` (rad, integrated
+    from the run's first scored tick, as the heading drift is scored;
+    :mod:`skidsteer.logs.score`): the robots start together and part as their headings
+    drift, the picture of the 5 s heading drift. The positions share the wheel odometry's
+    speed, slip included, so only their headings are predictions. Also: the yaw rates and
+    headings (rad/s, rad) as plots, and the logged wheel speeds (m/s) and motor currents (A)
+    beside the model's currents."""
+    t = np.asarray(pred.t, float)
+    series = pred.series()
+    dts = series.intervals()
+    rates = {"gyro": np.asarray(pred.wz, float), **{k: pred.predictions[k] for k in names}}
+    heads = {k: v for k, v in series.headings().items() if k in rates}
+    speed = 0.5 * (np.asarray(pred.wheel_left, float) + np.asarray(pred.wheel_right, float))
+    xy = {k: np.column_stack([np.cumsum(speed * np.cos(h) * dts),
+                              np.cumsum(speed * np.sin(h) * dts)]) for k, h in heads.items()}
+    run = pred.name
+    shape = SimpleNamespace(vehicle=vehicle, t=t)
+    for i, k in enumerate(heads):
+        yield (f"/{run}/footprint", t_offset + t[0],
+               _footprint(shape, f"{run}/{k}", ROBOT_COLOURS[i % len(ROBOT_COLOURS)]))
+    z = vehicle.geometry.cg_height
+    nan = np.full((len(t), 2), np.nan)
+    cur = pred.current if pred.current is not None else nan
+    mcur = pred.model_current if pred.model_current is not None else nan
+    for j in range(len(t)):
+        tj = t_offset + float(t[j])
+        stamp = _stamp(tj)
+        yield f"/{run}/tf", tj, {"transforms": [
+            {"timestamp": stamp, "parent_frame_id": "world", "child_frame_id": f"{run}/{k}",
+             "translation": {"x": float(xy[k][j, 0]), "y": float(xy[k][j, 1]), "z": z},
+             "rotation": quaternion(0.0, 0.0, float(heads[k][j]))} for k in heads]}
+        yield f"/{run}/yaw_rate", tj, {"timestamp": stamp,
+                                       **{k: _number(v[j]) for k, v in rates.items()}}
+        yield f"/{run}/heading", tj, {"timestamp": stamp,
+                                      **{k: _number(v[j]) for k, v in heads.items()}}
+        yield f"/{run}/wheels", tj, {
+            "timestamp": stamp, "wheel_left": _number(pred.wheel_left[j]),
+            "wheel_right": _number(pred.wheel_right[j]),
+            "current_left": _number(cur[j, 0]), "current_right": _number(cur[j, 1]),
+            "model_current_left": _number(mcur[j, 0]),
+            "model_current_right": _number(mcur[j, 1])}
+
+
+def write_log_mcap(preds, names, vehicle, path: str | os.PathLike) -> dict[str, int]:
+    """Replayed drive logs (:func:`prediction_messages`, one run after another on the clock:
+    each starts where the last ended) to ``path`` as MCAP, atomically."""
+    topics, parts, offset = {}, [], 0.0
+    for p in preds:
+        topics.update(log_topics(p.name, names))
+        parts.append(list(prediction_messages(p, names, vehicle, offset - float(p.t[0]))))
+        offset += float(p.t[-1] - p.t[0]) + 1.0  # 1 s apart
+    return write_messages(path, topics, (m for part in parts for m in part))
 
 
 def log_rerun(traj: Trajectory, path: str | os.PathLike) -> None:

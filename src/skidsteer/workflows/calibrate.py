@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..backends import ODE_BACKENDS
 from ..scenarios import QUANTITIES, get
 from ..scenarios import load as load_scenario
 from ..simulate import SimulationError, simulate
@@ -212,8 +213,9 @@ def run_sigma(run: str) -> float:
     return float(_file_run(run)[1].sigma) if is_scenario_file(run) else SIGMA[run]
 
 
-BACKENDS = ("scipy", "compiled")
-"""Backends a calibration simulates on, each with the model's default method."""
+BACKENDS = ODE_BACKENDS
+"""Backends a calibration simulates on (the model's own equations), each with the model's
+default method."""
 
 
 def simulate_quantity(vehicle: Vehicle, run: str, model: str, backend: str = "scipy") -> float:

@@ -16,7 +16,6 @@
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 from dataclasses import dataclass
@@ -24,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import scenarios as _scenarios
-from ..backends.mujoco import DRIVE_FOR_MODEL, comparable_models, drive_for
+from ..backends.mujoco import DRIVE_FOR_MODEL, drive_for
 from ..physics.drive import PrescribedSpeed, SpeedCommand
 from ..physics.terrain import Plane, load_terrain
 from ..simulate import simulate
@@ -537,39 +536,6 @@ def _figure(value: float, width: int) -> str:
     return f"{value:{width}.3f}" if math.isfinite(value) else f"{'no circle':>{width}s}"
 
 
-def add_cli(subparsers) -> None:
-    """Register the ``export`` and ``compare`` sub-commands on an argparse sub-parser set."""
-    e = subparsers.add_parser("export", help="write the vehicle as MJCF (MuJoCo) or URDF")
-    e.add_argument("--format", required=True, choices=("mjcf", "urdf"),
-                   help="mjcf (MuJoCo) or urdf (Gazebo, ROS)")
-    e.add_argument("--vehicle", help="vehicle TOML file or preset name (default pioneer3at)")
-    e.add_argument("--slope-deg", type=float, default=0.0,
-                   help="tilt the MJCF ground plane by this slope, degrees (uphill along x)")
-    e.add_argument("--terrain", metavar="FILE", help="a TOML file with a [terrain] table: the "
-                   "MJCF ground becomes its height field (docs/terrain.md)")
-    e.add_argument("--extent", type=float, nargs=4, metavar=("X0", "X1", "Y0", "Y1"),
-                   help="the height field's extent, m (default: a heightmap's own; required "
-                   "for a step, ramp or bumps)")
-    e.add_argument("-o", "--output", required=True, help="MJCF or URDF file to write")
-    e.set_defaults(func=cmd_export)
-
-    c = subparsers.add_parser("compare", help="analytic model vs MuJoCo on one scenario "
-                              "(with MuJoCo's sensitivity band), or --turns")
-    c.add_argument("scenario", nargs="?", help="built-in scenario name or a scenario TOML file")
-    c.add_argument("--model", choices=comparable_models(), default="coulomb",
-                   help="analytic model; MuJoCo runs its drive law (default coulomb)")
-    c.add_argument("--turns", action="store_true",
-                   help="steady turns over speed ratios: slip (friction circle) vs MuJoCo")
-    c.add_argument("--no-band", action="store_true",
-                   help="skip the sensitivity band (five extra MuJoCo runs)")
-    c.add_argument("--vehicle", help="vehicle TOML file or preset name (default pioneer3at)")
-    c.add_argument("--plot", dest="output", metavar="FILE",
-                   help="comparison figure to write (PNG, PDF or SVG)")
-    # -o/--output names a command's data file everywhere else (docs/getting-started.md)
-    c.add_argument("-o", "--output", dest="output", help=argparse.SUPPRESS)
-    c.set_defaults(func=cmd_compare)
-
-
 __all__ = ["BAND_VARIANTS", "DRIVE_FOR_MODEL", "TURN_RATIOS", "ComparisonResult",
-           "SensitivityBand", "TurnRow", "add_cli", "band_variants", "compare", "format_turns",
+           "SensitivityBand", "TurnRow", "band_variants", "compare", "format_turns",
            "sensitivity_band", "steady_turns"]

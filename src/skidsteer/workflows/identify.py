@@ -1122,22 +1122,6 @@ def format_table(rows: list[Row]) -> str:
     return "\n".join([fmt(head), fmt(["-" * w for w in widths]), *(fmt(b) for b in body)])
 
 
-def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Register ``identify EXPERIMENTS -o VEHICLE.toml [--monte-carlo N] [--seed S]``."""
-    p = subparsers.add_parser(
-        "identify", help="identify vehicle parameters from lab experiments",
-        description="Turn lab readings (an experiments TOML file) into a vehicle file, with a "
-                    "table of identified parameters and their uncertainties.")
-    p.add_argument("experiments", help="experiments TOML file (see docs/identify.md)")
-    p.add_argument("-o", "--output", required=True, help="vehicle TOML file to write")
-    p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
-                   help="also propagate uncertainties by Monte Carlo with N draws")
-    p.add_argument("--seed", type=int, default=None, metavar="N",
-                   help="seed of the Monte Carlo generator")
-    p.set_defaults(func=run_cli)
-    return p
-
-
 def run_cli(args: argparse.Namespace) -> int:
     """Run the ``identify`` sub-command: print the table and warnings, write the vehicle.
 
@@ -1159,7 +1143,7 @@ def run_cli(args: argparse.Namespace) -> int:
 
 
 __all__ = [
-    "Experiments", "Reading", "Row", "add_cli", "agreement_warning", "amplitude_factor",
+    "Experiments", "Reading", "Row", "agreement_warning", "amplitude_factor",
     "cg_height_axle_raise", "cg_height_tilt", "cg_lateral", "cg_longitudinal",
     "compound_pendulum_inertia", "format_table", "friction_coefficient", "identify",
     "mass_from_hanging_scale", "mass_from_wheel_scales", "monte_carlo", "parse_experiments",

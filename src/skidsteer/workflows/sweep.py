@@ -487,14 +487,3 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-def add_cli(subparsers) -> None:
-    """Register ``sweep`` on the ``skidsteer`` command line."""
-    s = subparsers.add_parser("sweep", help="Monte Carlo over parameter uncertainty (resumable)")
-    s.add_argument("spec", help="sweep spec TOML (scenario, samples, [parameters.*])")
-    s.add_argument("-o", "--output", required=True, help="results .csv or .parquet")
-    s.add_argument("--chunk", type=int, default=1000, help="samples per chunk (default 1000)")
-    s.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: "
-                   "in-process on all local cores)")
-    s.add_argument("--seed", type=int, help="random seed (overrides the spec's)")
-    s.add_argument("--plot", help="scatter plot of the end positions (PNG, PDF or SVG)")
-    s.set_defaults(func=cmd_sweep)
