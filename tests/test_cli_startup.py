@@ -1,8 +1,9 @@
 """Instant start-up (issue 26, item 5) and one help vocabulary (item 6), as the parser builds.
 
 The CPU times are measured by ``benchmarks/bench_startup.py``; here, what makes them small:
-``skidsteer --help`` and ``--version`` build no sub-command (numpy not even imported), and no
-sub-command's parser imports matplotlib, scipy, numba or the control package. Each check runs
+``skidsteer --help`` and ``--version`` build no sub-command, and no sub-command's parser
+imports numpy, matplotlib, scipy, numba or the control package (numpy alone costs about
+0.14 s of CPU, half the 0.3 s budget). Each check runs
 in a fresh interpreter, since this one has imported everything already.
 """
 
@@ -37,9 +38,9 @@ def test_help_and_version_build_no_sub_command_and_import_no_numpy():
 
 
 @pytest.mark.parametrize("command", sorted(cli.COMMANDS))
-def test_no_sub_command_parser_imports_a_heavy_package(command):
+def test_no_sub_command_parser_imports_numpy_or_a_heavy_package(command):
     mods = imported_by([command, "--help"])
-    assert not mods & set(HEAVY), mods & set(HEAVY)
+    assert not mods & {"numpy", *HEAVY}, mods & {"numpy", *HEAVY}
 
 
 def leaves(parser, path=()):
