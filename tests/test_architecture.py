@@ -13,8 +13,8 @@ ROOT = Path(__file__).resolve().parent.parent / "src" / "skidsteer"
 
 LAYERS = [
     # 0: parameters, numerics and geometry with no physics dependencies
-    {"vehicle", "units", "physics.frames", "physics.friction", "integrate", "metrics",
-     "workflows.identify", "progress",
+    {"vehicle", "units", "physics.frames", "physics.friction", "physics.lab", "integrate",
+     "metrics", "workflows.identify", "progress",
      # the subpackages' own __init__ files import nothing
      "physics", "workflows", "views"},
     # 1: ground, loads, drive laws, robot description, figures of results

@@ -13,6 +13,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from skidsteer import units
+from skidsteer.physics import lab
 from skidsteer.vehicle import STANDARD_GRAVITY as G
 from skidsteer.vehicle import ParameterError, load
 from skidsteer.workflows import identify as ident
@@ -66,10 +67,10 @@ def test_to_si_dispatches_and_refuses_unknown_or_wrong_kind():
 
 def test_thesis_cg_from_its_scale_readings():
     # thesis 2.1.1 rounds to the millimetre, so half a millimetre
-    a, b = ident.cg_longitudinal(0.26, 37.0, 42.0)
+    a, b = lab.cg_longitudinal(0.26, 37.0, 42.0)
     assert a == pytest.approx(0.138, abs=5e-4)
     assert b == pytest.approx(0.122, abs=5e-4)
-    y_left, y_right, y = ident.cg_lateral(0.395, 38.0, 41.0)
+    y_left, y_right, y = lab.cg_lateral(0.395, 38.0, 41.0)
     assert y_left == pytest.approx(0.205, abs=5e-4)
     assert y_right == pytest.approx(0.19, abs=5e-4)
     assert y < 0  # heavier on the right: CG right of the centreline (REP-103 y left)
@@ -90,7 +91,7 @@ def test_tilt_height_matches_rotated_geometry():
     cg_from_pivot = (-d, h)  # (horizontal, vertical), pivot at the origin
     angle = brentq(lambda th: _rotate(cg_from_pivot, -th)[0], 1e-6, math.pi / 2 - 1e-6)
     # brentq's default xtol is 2e-12 rad; h follows to ~1e-11 m
-    assert ident.cg_height_tilt(d, angle) == pytest.approx(h, abs=1e-9)
+    assert lab.cg_height_tilt(d, angle) == pytest.approx(h, abs=1e-9)
 
 
 def test_axle_raise_height_matches_rigid_body_statics():
@@ -104,7 +105,7 @@ def test_axle_raise_height_matches_rigid_body_statics():
     rear_contact_x = rear_c[0]  # round wheel: contact directly below the centre
     front_raised = m * (rear_contact_x - cg[0]) / (rear_contact_x - front_c[0])
     front_level = m * (L - a) / L
-    got = ident.cg_height_axle_raise(L, r, dz, front_level, front_raised, m)
+    got = lab.cg_height_axle_raise(L, r, dz, front_level, front_raised, m)
     assert got == pytest.approx(h, rel=1e-12)  # exact algebra: float rounding only
 
 
@@ -149,8 +150,8 @@ def trifilar_period(inertia, mass, radius, length, amplitude):
 def test_compound_pendulum_round_trip_and_amplitude_correction():
     m, d, i_cg = 12.0, 0.35, 0.45
     period = pendulum_period(i_cg + m * d**2, m * d, AMPLITUDE)
-    naive = ident.compound_pendulum_inertia(period, m, d)
-    corrected = ident.compound_pendulum_inertia(ident.small_angle_period(period, AMPLITUDE),
+    naive = lab.compound_pendulum_inertia(period, m, d)
+    corrected = lab.compound_pendulum_inertia(lab.small_angle_period(period, AMPLITUDE),
                                                 m, d)
     # small-angle formula at 15°: I_A is 0.86 % high (2 θ0²/16) and I_A/I_cg = 4.3 here, so
     # the error is ~3.7 %; asserting > 2 % shows it, < 0.5 % (the brief's bound) shows the fix.
@@ -165,9 +166,9 @@ def test_swing_platform_round_trip():
     i_empty_pivot = i_empty_cg + me * de**2
     t_empty = pendulum_period(i_empty_pivot, me * de, AMPLITUDE)
     t_loaded = pendulum_period(i_empty_pivot + i_body + m * d**2, me * de + m * d, AMPLITUDE)
-    naive = ident.swing_platform_inertia(t_loaded, t_empty, m, me, d, de)
-    corrected = ident.swing_platform_inertia(ident.small_angle_period(t_loaded, AMPLITUDE),
-                                             ident.small_angle_period(t_empty, AMPLITUDE),
+    naive = lab.swing_platform_inertia(t_loaded, t_empty, m, me, d, de)
+    corrected = lab.swing_platform_inertia(lab.small_angle_period(t_loaded, AMPLITUDE),
+                                             lab.small_angle_period(t_empty, AMPLITUDE),
                                              m, me, d, de)
     assert abs(naive / i_body - 1) > 0.01  # the uncorrected periods are visibly off
     assert corrected == pytest.approx(i_body, rel=5e-3)  # the brief's 0.5 %
@@ -177,17 +178,17 @@ def test_trifilar_round_trip_with_platform_lift():
     m, i_body, mf, i_frame, radius, length = 20.0, 0.6, 6.0, 0.25, 0.3, 1.2
     t_empty = trifilar_period(i_frame, mf, radius, length, AMPLITUDE)
     t_loaded = trifilar_period(i_frame + i_body, mf + m, radius, length, AMPLITUDE)
-    naive = ident.trifilar_body_inertia(t_loaded, t_empty, m, mf, radius, length)
-    corrected = ident.trifilar_body_inertia(
-        ident.trifilar_small_angle_period(t_loaded, AMPLITUDE, radius, length),
-        ident.trifilar_small_angle_period(t_empty, AMPLITUDE, radius, length),
+    naive = lab.trifilar_body_inertia(t_loaded, t_empty, m, mf, radius, length)
+    corrected = lab.trifilar_body_inertia(
+        lab.trifilar_small_angle_period(t_loaded, AMPLITUDE, radius, length),
+        lab.trifilar_small_angle_period(t_empty, AMPLITUDE, radius, length),
         m, mf, radius, length)
     assert abs(naive / i_body - 1) > 0.01
     assert corrected == pytest.approx(i_body, rel=5e-3)  # the brief's 0.5 %
     # the pendulum-only correction (no platform lift terms) is not enough for a trifilar
-    pendulum_only = ident.trifilar_body_inertia(
-        ident.small_angle_period(t_loaded, AMPLITUDE),
-        ident.small_angle_period(t_empty, AMPLITUDE), m, mf, radius, length)
+    pendulum_only = lab.trifilar_body_inertia(
+        lab.small_angle_period(t_loaded, AMPLITUDE),
+        lab.small_angle_period(t_empty, AMPLITUDE), m, mf, radius, length)
     assert abs(pendulum_only / i_body - 1) > abs(corrected / i_body - 1)
 
 
@@ -197,7 +198,7 @@ def test_amplitude_factor_matches_elliptic_integral():
         th = math.radians(deg)
         exact = 2 * ellipk(math.sin(th / 2) ** 2) / math.pi
         # the first omitted series term is 22931 θ0⁸/1321205760 < 1e-6 at 30°
-        assert ident.amplitude_factor(th) == pytest.approx(exact, rel=1e-6)
+        assert lab.amplitude_factor(th) == pytest.approx(exact, rel=1e-6)
 
 
 # --------------------------------------------------------------------------------------------
