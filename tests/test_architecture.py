@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parent.parent / "src" / "skidsteer"
 
 LAYERS = [
     # 0: parameters, numerics and geometry with no physics dependencies
-    {"vehicle", "units", "physics.frames", "physics.friction", "physics.lab", "integrate",
+    {"vehicle", "vehicle.params", "vehicle.files", "vehicle.keys", "units", "physics.frames", "physics.friction", "physics.lab", "integrate",
      "metrics", "workflows.identify", "progress",
      # the subpackages' own __init__ files import nothing
      "physics", "workflows", "views"},
@@ -167,11 +167,11 @@ def test_the_top_level_holds_only_the_core():
     """The package's top level keeps the core a newcomer meets first; everything else lives
     in a subpackage that says what it is (docs/architecture.md, "Layout")."""
     top = {p.stem for p in ROOT.glob("*.py")} - {"__init__", "__main__"}
-    assert top == {"vehicle", "units", "integrate", "metrics", "progress", "trajectory",
+    assert top == {"units", "integrate", "metrics", "progress", "trajectory",
                    "scenarios", "simulate", "batch", "errors", "cli"}, top
     subpackages = {p.parent.name for p in ROOT.glob("*/__init__.py")}
-    assert subpackages == {"physics", "workflows", "views", "models", "backends", "logs",
-                           "control"}, subpackages
+    assert subpackages == {"vehicle", "physics", "workflows", "views", "models", "backends",
+                           "logs", "control"}, subpackages
 
 
 def test_control_names_every_export():

@@ -109,7 +109,7 @@ def test_a_fifo_or_a_device_is_refused_not_read(capsys, tmp_path):
 def test_an_input_file_over_the_size_cap_is_refused(tmp_path, monkeypatch):
     big = tmp_path / "v.toml"
     big.write_bytes(b"#" * 2048)
-    monkeypatch.setattr(vh, "MAX_INPUT_BYTES", 1024)
+    monkeypatch.setattr("skidsteer.vehicle.files.MAX_INPUT_BYTES", 1024)
     with pytest.raises(ss.ParameterError, match="larger than"):
         vh.read_text(big, "vehicle file")
 

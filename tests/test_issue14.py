@@ -281,7 +281,7 @@ def test_item14_disk_full_is_exit_4_naming_the_output(capsys, tmp_path, monkeypa
     def full(fd):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(vh.os, "fsync", full)
+    monkeypatch.setattr("skidsteer.vehicle.files.os.fsync", full)
     out = tmp_path / "o.csv"
     rc, _, err = cli(capsys, "run", "straight", "--duration", "0.05", "--csv", out)
     assert rc == 4

@@ -214,7 +214,7 @@ def test_huge_torque_limit_raises_and_leaves_no_log(p3at, tmp_path, monkeypatch,
     monkeypatch.chdir(tmp_path)
     # the vehicle file now refuses a stall torque past 100 m g r (issue 25); the backend's
     # own guard is tested past that bound
-    monkeypatch.setattr("skidsteer.vehicle.MAX_TORQUE_WEIGHTS", math.inf)
+    monkeypatch.setattr("skidsteer.vehicle.params.MAX_TORQUE_WEIGHTS", math.inf)
     wild = p3at.with_changes(**{"drive.max_side_torque": 1e30})
     with pytest.raises(SimulationError, match="huge value"):
         simulate_mujoco(wild, "curve", drive="envelope")

@@ -376,7 +376,9 @@ def cmd_vehicle_inertia(args) -> int:
     values = vehicle_mod.estimate_inertia(vehicle.mass.mass, vehicle.geometry, args.wheel_mass)
     text = Path(args.file).read_text(encoding="utf-8")
     new = vehicle_mod.write_inertia(text, values, args.wheel_mass)
-    vehicle_mod.from_dict(vehicle_mod.tomllib.loads(new), source=out)  # stays valid
+    import tomllib
+
+    vehicle_mod.from_dict(tomllib.loads(new), source=out)  # stays valid
     for n, v in zip(("ixx", "iyy", "izz"), values):
         print(f"mass.{n} = {v:.4g} kg*m^2 (estimate)")
     atomic_write_text(out, new)
