@@ -125,10 +125,8 @@ def drive_for(model: str) -> str:
 
     drive = DRIVE_FOR_MODEL.get(model) or getattr(MODELS.get(model), "mujoco_drive", None)
     if drive not in DRIVES:
-        known = sorted(set(DRIVE_FOR_MODEL) | {n for n, m in MODELS.items()
-                                                if getattr(m, "mujoco_drive", None) in DRIVES})
         raise ParameterError(f"model = {model!r}: MuJoCo has no drive law matching it; "
-                             f"models with one: {known}")
+                             f"models with one: {comparable_models()}")
     return drive
 
 
