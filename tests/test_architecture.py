@@ -13,8 +13,8 @@ ROOT = Path(__file__).resolve().parent.parent / "src" / "skidsteer"
 
 LAYERS = [
     # 0: parameters, numerics and geometry with no physics dependencies
-    {"vehicle", "units", "physics.frames", "physics.friction", "integrate", "metrics",
-     "workflows.identify", "progress",
+    {"vehicle", "vehicle.params", "vehicle.files", "vehicle.keys", "units", "physics.frames", "physics.friction", "physics.lab", "integrate",
+     "metrics", "workflows.identify", "progress",
      # the subpackages' own __init__ files import nothing
      "physics", "workflows", "views"},
     # 1: ground, loads, drive laws, robot description, figures of results
@@ -27,7 +27,7 @@ LAYERS = [
     {"models", "models.base", "models.options", "models.coulomb", "models.slip",
      "models.thesis_listing", "models.body3d", "scenarios"},
     # 4: backends, each consuming the Model protocol
-    {"backends", "backends.scipy", "backends.compiled", "backends.mujoco"},
+    {"backends", "backends.common", "backends.scipy", "backends.compiled", "backends.mujoco"},
     # 5: the dispatcher and batches
     {"simulate", "batch"},
     # 6: workflows
@@ -45,7 +45,7 @@ LAYERS = [
      # runs you can watch: MCAP for Foxglove, rerun recordings (above models.base)
      "views.watch"},
     # 7: views and entry points
-    {"views.report", "cli", "errors", "skidsteer", "__main__"},
+    {"views.report", "cli", "workflows.cli", "errors", "skidsteer", "__main__"},
 ]
 
 
@@ -167,8 +167,17 @@ def test_the_top_level_holds_only_the_core():
     """The package's top level keeps the core a newcomer meets first; everything else lives
     in a subpackage that says what it is (docs/architecture.md, "Layout")."""
     top = {p.stem for p in ROOT.glob("*.py")} - {"__init__", "__main__"}
-    assert top == {"vehicle", "units", "integrate", "metrics", "progress", "trajectory",
+    assert top == {"units", "integrate", "metrics", "progress", "trajectory",
                    "scenarios", "simulate", "batch", "errors", "cli"}, top
     subpackages = {p.parent.name for p in ROOT.glob("*/__init__.py")}
-    assert subpackages == {"physics", "workflows", "views", "models", "backends", "logs",
-                           "control"}, subpackages
+    assert subpackages == {"vehicle", "physics", "workflows", "views", "models", "backends",
+                           "logs", "control"}, subpackages
+
+
+def test_control_names_every_export():
+    """The control package names its public objects lazily; the list may not drift."""
+    from skidsteer import control
+
+    assert set(control.__all__) == {"CONTROLLERS", "INTERNAL_MODELS", *control._EXPORTS}
+    for name in control.__all__:
+        assert getattr(control, name) is not None
