@@ -127,9 +127,9 @@ def dig_history(vehicle: Vehicle, log: DriveLog) -> tuple[float, float]:
     (the replay's initial forward speed) and the gyro's ``ψ̇``, its slip ``σ = g − u``; the
     equation is linear in ``z`` with constant coefficients there, so each interval is
     integrated exactly: ``z_k = e_k z_(k−1) + (1 − e_k) z∞_k`` with ``z∞ = |σ|/s`` and
-    ``e_k = exp(−s Δt_k / L)``, ``s = |σ| + |g| + min(|σ|, v_min)`` (``s = 0``: z kept). Starts on fresh ground (``z =
-    0``) at the log's first tick, so the last tick's is the sum ``Σ_k (1 − e_k) z∞_k
-    Π_(j>k) e_j``, each product the exponential of a partial sum of ``log e`` (all ≤ 0: no
+    ``e_k = exp(−s Δt_k / L)``, ``s = |σ| + |g| + min(|σ|, v_min)`` (``s = 0``: z kept).
+    Starts on fresh ground (``z = 0``) at the log's first tick, so the last tick's is the sum
+    ``Σ_k (1 − e_k) z∞_k Π_(j>k) e_j``, each product the exponential of a partial sum of ``log e`` (all ≤ 0: no
     overflow). ``(0, 0)`` for a vehicle without a dig-in or a log without a gyro."""
     length = vehicle.contact.dig_length if vehicle.contact is not None else 0.0
     if length == 0.0 or not log.has("wz") or len(log) < 2:

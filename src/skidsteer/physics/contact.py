@@ -641,6 +641,7 @@ def _mix22(w, a, b):
             w * a[18] + c * b[18], w * a[19] + c * b[19], w * a[20] + c * b[20],
             w * a[21] + c * b[21])
 
+
 def _solve3(s11, s13, s22, s23, s33, q1, q2, q3):
     """Solve the symmetric system ``[[s11, 0, s13], [0, s22, s23], [s13, s23, s33]] λ = q``
     by eliminating λ₁, λ₂ (Schur complement); ``ok`` False where it is singular."""
