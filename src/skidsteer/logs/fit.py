@@ -585,6 +585,9 @@ def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_
                           progress=progress, digs=digs)
     fit = fit_laws(vehicle, grids, names=[log.name for log in logs], polish=polish)
     fit.kinematic = fit_kinematic(logs, vehicle.geometry.track)
+    fit.kinematic.stack_weight, fit.kinematic.stack_inner_rmse = stack_weight(
+        vehicle, grids, logs, list(range(len(logs))), fit.kinematic.best,
+        lag=fit.parameters["tread_lag"].value, window=window)
     return fit
 
 
@@ -659,6 +662,9 @@ def predict(vehicle: Vehicle, log: DriveLog, kinematic: KinematicFit | None = No
              "differential_drive": (log.wheel_right[1:] - log.wheel_left[1:]) / track}
     if kinematic is not None:
         preds.update(kinematic.predictions(log, track))
+        stacked = kinematic.stacked(preds["model"], preds["best_kinematic"])
+        if stacked is not None:
+            preds["stacked"] = stacked
     has_i = log.has("current_left") and log.has("current_right")
     cur = (np.column_stack([np.abs(log.current_left[1:]), np.abs(log.current_right[1:])])
            if has_i else None)
@@ -794,6 +800,10 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
             # the baselines on every tick of the training runs, best_kinematic by an inner
             # leave-one-run-out over them: nothing of the held-out run
             fit.kinematic = fit_kinematic([logs[j] for j in train], vehicle.geometry.track)
+            # the stacked predictor's weight by a leave-one-run-out inside the training runs
+            w, inner = stack_weight(vehicle, g, logs, train, fit.kinematic.best, lag=lag,
+                                    window=window)
+            fit.kinematic.stack_weight, fit.kinematic.stack_inner_rmse = w, inner
             pred = predict(fit.vehicle, log, fit.kinematic, window=window)
             sc = pred.scores()
             sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
@@ -816,6 +826,55 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
     return out
 
 
+def stack_weight(vehicle: Vehicle, grids: dict[tuple, Samples], logs: list[DriveLog],
+                 train: list[int], kinematic: str, *, lag: float | None = None,
+                 window: float = DEFAULT_WINDOW) -> tuple[float, dict]:
+    """The weight ``w`` (1) of the stacked predictor ``w ψ̇_model + (1 − w) ψ̇_kin``, with
+    ``ψ̇_kin`` the baseline named ``kinematic`` (the fold's ``best_kinematic``), from an inner
+    leave-one-run-out over the runs ``train`` of ``logs`` (Breiman, "Stacked regressions",
+    Machine Learning 24(1), 1996: the combination weights are fitted on predictions of data
+    each predictor was not fitted to, and kept in [0, 1]).
+
+    For each run ``j`` of ``train``, the slip model is fitted on the others
+    (:func:`fit_laws` on ``grids``, not polished: the inner fits cost no simulation but the
+    replay of ``j``; its contact law and dig length chosen there;
+    the tread lag ``lag`` as given, s) and replays every tick of ``j``
+    (:func:`predict`), and the baseline ``kinematic`` is fitted on the same others. ``w``
+    minimises the squared yaw-rate error of the combination over all those held-out ticks:
+    ``w = Σ (p − k)(y − k) / Σ (p − k)²`` (p, k the two predictions, y the gyro, rad/s),
+    clipped to [0, 1]. Returns ``(w, inner)``, ``inner`` the pooled inner held-out RMSEs
+    (rad/s) of ``model``, ``kinematic`` and ``stacked``. With fewer than two runs, ``w = 1``
+    (the model alone)."""
+    from .kinematic import fit_one
+
+    if len(train) < 2:
+        return 1.0, {}
+    track = vehicle.geometry.track
+    p_all, k_all, y_all = [], [], []
+    for j in train:
+        inner = [i for i in train if i != j]
+        f = fit_laws(vehicle, grids, train=inner, lag=lag)
+        kin = fit_one(kinematic, [logs[i] for i in inner], track)
+        pr = predict(f.vehicle, logs[j], window=window)
+        p_all.append(pr.model)
+        k_all.append(kin.predict(logs[j], track))
+        y_all.append(pr.wz)
+    p, k, y = (np.concatenate(a) for a in (p_all, k_all, y_all))
+    w = combination_weight(p, k, y)
+    return w, {"model": rmse(p, y), "kinematic": rmse(k, y),
+               "stacked": rmse(w * p + (1 - w) * k, y)}
+
+
+def combination_weight(p: np.ndarray, k: np.ndarray, y: np.ndarray) -> float:
+    """``w`` in [0, 1] minimising ``Σ (w p + (1 − w) k − y)²``: ``Σ (p − k)(y − k) / Σ (p −
+    k)²``, clipped (the quadratic's minimum on the interval); 1 where ``p = k``."""
+    dp = np.asarray(p, float) - np.asarray(k, float)
+    den = float(dp @ dp)
+    if den == 0.0:
+        return 1.0
+    return float(np.clip(dp @ (np.asarray(y, float) - np.asarray(k, float)) / den, 0.0, 1.0))
+
+
 def stderr_progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
@@ -823,4 +882,4 @@ def stderr_progress(msg: str) -> None:
 __all__ = ["DEFAULT_MAX_WINDOWS", "DIG_LENGTHS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
            "Prediction", "Samples", "TerrainFit", "crossval", "crossval_terrains", "fit_laws", "fit_logs",
            "fit_samples", "law_label", "law_vehicle", "predict", "simulate_grid",
-           "simulate_laws", "stderr_progress"]
+           "simulate_laws", "stack_weight", "combination_weight", "stderr_progress"]

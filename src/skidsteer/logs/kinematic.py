@@ -20,6 +20,16 @@ the log interval ``(t_{k−1}, t_k]``, as the gyro's value there is its box mean
   ``x_0 = d_0``. ``τ_k = 0`` is ``constant_icr``. For fixed ``τ_k`` χ is linear least
   squares; ``τ_k`` is the minimiser of the profile SSE (a grid, then a bounded scalar
   search between the grid neighbours of the best point).
+* ``chi_turn``: ``ψ̇ = (χ₀ + χ₁ κ) x`` with ``x`` the lagged side-speed difference of
+  ``chi_lag`` and ``κ = |x| t/2 / (|v̄| + |x| t/2 + ε)`` the turn ratio of the lagged rim
+  speeds (0 driving straight, 1 spinning in place; ``v̄`` the mean rim speed ``(v_L +
+  v_R)/2`` through the same lag, ``ε`` = :data:`TURN_EPS`, so that κ = 0 at rest). The ICR
+  of each side moves with the turning radius (Mandow et al., "Experimental kinematics for
+  wheeled skid-steer mobile robots", IROS 2007, their table of ICR positions against the
+  turn radius; Martínez et al. 2005), so χ is a function of κ; ``χ₀ + χ₁ κ`` is its first
+  order in κ (own choice). For fixed ``τ_k``, ``(χ₀, χ₁)`` is linear least squares on ``[x,
+  κ x]``; ``τ_k`` as for ``chi_lag``. On BorealTC, χ grows from about 0.5 in gentle turns to
+  0.7 spinning in place on FLOORING and ICE (lagged speeds, ``|x| > 0.05`` rad/s, every run).
 * ``extended_dd``: the extended differential drive with a per-side effective radius factor
   ``α_L, α_R`` and an ICR factor (Martínez et al. 2005; Baril et al., "Evaluation of
   skid-steering kinematic models for subarctic environments", CRV 2020, arXiv 2004.05131:
@@ -29,7 +39,7 @@ the log interval ``(t_{k−1}, t_k]``, as the gyro's value there is its box mean
   ``[v_R/t, −v_L/t]``); they are reported with the normalisation ``α_L + α_R = 2``
   (``χ = (c_L + c_R)/2``), the forward speed (not logged as truth here) would fix the scale.
 
-``best_kinematic`` is the one of these four with the lowest leave-one-run-out yaw-rate error
+``best_kinematic`` is the one of these five with the lowest leave-one-run-out yaw-rate error
 on the runs it is fitted on (:func:`fit_kinematic`: pooled RMSE over the held-out ticks of
 an inner leave-one-run-out; nested inside an outer cross-validation fold, it sees that
 fold's training runs only), refitted on all of them.
@@ -48,7 +58,7 @@ import numpy as np
 from ..vehicle import ParameterError
 from .drivelog import DriveLog
 
-NAMES = ("differential_drive", "constant_icr", "chi_lag", "extended_dd")
+NAMES = ("differential_drive", "constant_icr", "chi_lag", "extended_dd", "chi_turn")
 """The kinematic baselines, simplest first (a tie in :func:`fit_kinematic` keeps the first)."""
 
 LAG_BOUNDS = (0.0, 2.0)
@@ -56,6 +66,10 @@ LAG_BOUNDS = (0.0, 2.0)
 
 LAG_GRID = np.concatenate([[0.0], np.geomspace(0.02, LAG_BOUNDS[1], 24)])
 """s: the grid on which ``chi_lag``'s profile SSE is evaluated before the bounded search."""
+
+
+TURN_EPS = 1e-3
+"""m/s: added to the denominator of ``chi_turn``'s turn ratio κ (κ = 0 at rest, not 0/0)."""
 
 
 def side_difference(log: DriveLog, track: float) -> np.ndarray:
@@ -81,6 +95,16 @@ def lagged(d: np.ndarray, t: np.ndarray, tau: float) -> np.ndarray:
     return out
 
 
+def turn_features(log: DriveLog, track: float, tau: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, κ)`` of ``chi_turn`` on ticks ``1 .. n−1`` (rad/s, 1): the lagged side-speed
+    difference and the turn ratio of the lagged rim speeds (module docstring)."""
+    x = lagged(side_difference(log, track), log.t, tau)
+    mean = lagged((np.asarray(log.wheel_left, float) + np.asarray(log.wheel_right, float)) / 2,
+                  log.t, tau)
+    half = np.abs(x) * track / 2
+    return x, half / (np.abs(mean) + half + TURN_EPS)
+
+
 @dataclass(frozen=True)
 class Kinematic:
     """One fitted baseline: ``name`` (of :data:`NAMES`) and its parameters
@@ -98,6 +122,9 @@ class Kinematic:
             return p["chi"] * side_difference(log, track)[1:]
         if self.name == "chi_lag":
             return p["chi"] * lagged(side_difference(log, track), log.t, p["lag_s"])
+        if self.name == "chi_turn":
+            x, kappa = turn_features(log, track, p["lag_s"])
+            return (p["chi"] + p["chi_turn"] * kappa) * x
         if self.name == "extended_dd":
             return p["chi"] * (p["alpha_right"] * np.asarray(log.wheel_right[1:], float)
                                - p["alpha_left"] * np.asarray(log.wheel_left[1:], float)) / track
@@ -123,10 +150,30 @@ def _ls1(x: np.ndarray, y: np.ndarray) -> float:
     return float(x @ y) / sxx if sxx > 0 else 1.0
 
 
-def fit_one(name: str, logs: list[DriveLog], track: float) -> Kinematic:
-    """Fit baseline ``name`` on every tick ``1 .. n−1`` of ``logs`` (module docstring)."""
+def _lag_fit(design, y: np.ndarray) -> tuple[float, np.ndarray]:
+    """``(τ_k, c)``: the lag (s) minimising the profile SSE of the linear least squares
+    ``design(τ_k) c ≈ y`` (a grid, then a bounded scalar search between the grid neighbours
+    of the best point, kept only where it is lower), and ``c`` at it."""
     from scipy.optimize import minimize_scalar
 
+    def solve(tau):
+        a = design(tau)
+        c = np.linalg.lstsq(a, y, rcond=None)[0] if np.any(a) else np.ones(a.shape[1])
+        r = y - a @ c
+        return float(r @ r), c
+
+    prof = [solve(tau)[0] for tau in LAG_GRID]
+    j = int(np.argmin(prof))
+    lo, hi = LAG_GRID[max(j - 1, 0)], LAG_GRID[min(j + 1, len(LAG_GRID) - 1)]
+    tau = float(minimize_scalar(lambda t: solve(t)[0], bounds=(lo, hi), method="bounded",
+                                options={"xatol": 1e-4}).x) if hi > lo else float(lo)
+    if solve(tau)[0] > prof[j]:
+        tau = float(LAG_GRID[j])
+    return tau, solve(tau)[1]
+
+
+def fit_one(name: str, logs: list[DriveLog], track: float) -> Kinematic:
+    """Fit baseline ``name`` on every tick ``1 .. n−1`` of ``logs`` (module docstring)."""
     if not logs:
         raise ParameterError("fitting a kinematic baseline needs at least one run")
     y = np.concatenate([_gyro(lg) for lg in logs])
@@ -138,20 +185,19 @@ def fit_one(name: str, logs: list[DriveLog], track: float) -> Kinematic:
     if name == "chi_lag":
         ds = [(side_difference(lg, track), lg.t) for lg in logs]
 
-        def sse(tau):
-            x = np.concatenate([lagged(d, t, tau) for d, t in ds])
-            r = y - _ls1(x, y) * x
-            return float(r @ r)
+        def design(tau):
+            return np.concatenate([lagged(d, t, tau) for d, t in ds])[:, None]
 
-        prof = [sse(tau) for tau in LAG_GRID]
-        j = int(np.argmin(prof))
-        lo, hi = LAG_GRID[max(j - 1, 0)], LAG_GRID[min(j + 1, len(LAG_GRID) - 1)]
-        tau = float(minimize_scalar(sse, bounds=(lo, hi), method="bounded",
-                                    options={"xatol": 1e-4}).x) if hi > lo else float(lo)
-        if sse(tau) > prof[j]:
-            tau = float(LAG_GRID[j])
-        x = np.concatenate([lagged(d, t, tau) for d, t in ds])
-        return Kinematic(name, {"chi": _ls1(x, y), "lag_s": tau})
+        tau, c = _lag_fit(design, y)
+        return Kinematic(name, {"chi": float(c[0]), "lag_s": tau})
+    if name == "chi_turn":
+        def design(tau):
+            xk = [turn_features(lg, track, tau) for lg in logs]
+            x = np.concatenate([a for a, _ in xk])
+            return np.column_stack([x, x * np.concatenate([k for _, k in xk])])
+
+        tau, c = _lag_fit(design, y)
+        return Kinematic(name, {"chi": float(c[0]), "chi_turn": float(c[1]), "lag_s": tau})
     if name == "extended_dd":
         a = np.column_stack([np.concatenate([lg.wheel_right[1:] for lg in logs]) / track,
                              -np.concatenate([lg.wheel_left[1:] for lg in logs]) / track])
@@ -175,6 +221,8 @@ class KinematicFit:
     best: str
     loro_rmse: dict[str, float]
     selection: str
+    stack_weight: float | None = None
+    stack_inner_rmse: dict[str, float] = field(default_factory=dict)
 
     def predictions(self, log: DriveLog, track: float) -> dict[str, np.ndarray]:
         """Every baseline's yaw rate on ticks ``1 .. n−1`` of ``log``, and ``best_kinematic``."""
@@ -182,16 +230,26 @@ class KinematicFit:
         out["best_kinematic"] = out[self.best]
         return out
 
+    def stacked(self, model: np.ndarray, best: np.ndarray) -> np.ndarray | None:
+        """The stacked predictor ``w ψ̇_model + (1 − w) ψ̇_best`` (rad/s) with this fit's
+        :attr:`stack_weight` ``w`` (:func:`skidsteer.logs.fit.stack_weight`); None without
+        one."""
+        if self.stack_weight is None:
+            return None
+        return self.stack_weight * model + (1.0 - self.stack_weight) * best
+
     def to_dict(self) -> dict:
         return {"baselines": {n: k.to_dict() for n, k in self.baselines.items()},
                 "best_kinematic": self.best, "loro_yaw_rate_rmse": self.loro_rmse,
-                "selection": self.selection}
+                "selection": self.selection, "stack_weight": self.stack_weight,
+                "stack_inner_loro_yaw_rate_rmse": self.stack_inner_rmse}
 
     @classmethod
     def from_dict(cls, d: dict) -> KinematicFit:
         return cls({n: Kinematic.from_dict(k) for n, k in d["baselines"].items()},
                    d["best_kinematic"], dict(d.get("loro_yaw_rate_rmse", {})),
-                   d.get("selection", ""))
+                   d.get("selection", ""), d.get("stack_weight"),
+                   dict(d.get("stack_inner_loro_yaw_rate_rmse", {})))
 
 
 def fit_kinematic(logs: list[DriveLog], track: float) -> KinematicFit:
@@ -218,5 +276,5 @@ def fit_kinematic(logs: list[DriveLog], track: float) -> KinematicFit:
                         f"lowest leave-one-run-out yaw-rate RMSE over {len(logs)} runs")
 
 
-__all__ = ["LAG_BOUNDS", "LAG_GRID", "NAMES", "Kinematic", "KinematicFit", "fit_kinematic",
-           "fit_one", "lagged", "side_difference"]
+__all__ = ["LAG_BOUNDS", "LAG_GRID", "NAMES", "TURN_EPS", "Kinematic", "KinematicFit",
+           "fit_kinematic", "fit_one", "lagged", "side_difference", "turn_features"]

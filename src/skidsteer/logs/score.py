@@ -46,11 +46,12 @@ BOOTSTRAP_RESAMPLES = 2000
 BOOTSTRAP_SEED = 0
 """Seed of ``numpy.random.default_rng`` for every bootstrap (the intervals are reproducible)."""
 
-PREDICTORS = ("model", "differential_drive", "constant_icr", "chi_lag", "extended_dd",
-              "best_kinematic")
+PREDICTORS = ("model", "stacked", "differential_drive", "constant_icr", "chi_lag",
+              "extended_dd", "chi_turn", "best_kinematic")
 """The yaw-rate predictors of every table and JSON, in this order."""
 
-RATIOS = (("model", "best_kinematic"), ("model", "differential_drive"))
+RATIOS = (("model", "best_kinematic"), ("model", "differential_drive"),
+          ("stacked", "best_kinematic"), ("stacked", "differential_drive"))
 """Paired ratios reported with intervals: ``a / b``."""
 
 
@@ -242,37 +243,47 @@ def _fmt(v: float, ci: list[float], digits: int = 2) -> str:
 TABLE_HEADER = ("| terrain | runs | ticks | model / best kinematic, run mean | pooled | "
                 "model / ideal DD, run mean | pooled | best kinematic (folds) | "
                 "heading drift 5 s (°), model | best kinematic | ideal DD |")
+STACKED_HEADER = ("| terrain | runs | ticks | model / best kinematic, run mean | pooled | "
+                  "stacked / best kinematic, run mean | pooled | model / ideal DD, run mean | "
+                  "pooled | stacked / ideal DD, run mean | pooled | best kinematic (folds) | "
+                  "stack weight w, mean [min, max] | heading drift 5 s (°), model | stacked | "
+                  "best kinematic | ideal DD |")
+"""The table's header without and with the ``stacked`` predictor (its columns appear where
+every terrain has it)."""
 
 
 def format_table(terrains: list[dict]) -> str:
     """Markdown: per terrain (dicts of :meth:`skidsteer.logs.fit.CrossValidation.to_dict`,
     or the same read back from ``cv.json``), the paired ratios with their 95 % bootstrap
-    intervals over runs, the baseline the folds chose, and the RMS 5 s heading drift (pooled
-    over windows, with intervals)."""
-    lines = [TABLE_HEADER, "|" + "---|" * 11]
+    intervals over runs, the baseline the folds chose, the stacked predictor's weight over
+    the folds (where there is one), and the RMS 5 s heading drift (pooled over windows, with
+    intervals)."""
+    stacked = all("stacked" in t["yaw_rate_rmse"] for t in terrains)
+    whos = ("model", "stacked") if stacked else ("model",)
+    header = STACKED_HEADER if stacked else TABLE_HEADER
+    lines = [header, "|" + "---|" * (header.count("|") - 1)]
     for t in terrains:
         y, h = t["yaw_rate_rmse"], t["heading_drift_5s_deg"]
-        ratio = {m: {k: y[m]["ratios"][k] if m == "run_mean" else y["ratios"][k]
-                     for k in ("model/best_kinematic", "model/differential_drive")}
-                 for m in ("run_mean", "pooled")}
+
+        def ratio(who, base, m):
+            r = (y[m] if m == "run_mean" else y)["ratios"][f"{who}/{base}"]
+            return _fmt(r["value"], r["ci95"])
+
         chosen = ", ".join(f"{k} {v}" for k, v in t["best_kinematic_choice"].items())
-        cells = [t["terrain"], str(t["runs"]), str(t["ticks"]),
-                 _fmt(ratio["run_mean"]["model/best_kinematic"]["value"],
-                      ratio["run_mean"]["model/best_kinematic"]["ci95"]),
-                 _fmt(ratio["pooled"]["model/best_kinematic"]["value"],
-                      ratio["pooled"]["model/best_kinematic"]["ci95"]),
-                 _fmt(ratio["run_mean"]["model/differential_drive"]["value"],
-                      ratio["run_mean"]["model/differential_drive"]["ci95"]),
-                 _fmt(ratio["pooled"]["model/differential_drive"]["value"],
-                      ratio["pooled"]["model/differential_drive"]["ci95"]),
-                 chosen]
-        cells += [_fmt(h[k], h["ci95"][k], 1)
-                  for k in ("model", "best_kinematic", "differential_drive")]
+        cells = [t["terrain"], str(t["runs"]), str(t["ticks"])]
+        for base in ("best_kinematic", "differential_drive"):
+            cells += [ratio(who, base, m) for who in whos for m in ("run_mean", "pooled")]
+        cells.append(chosen)
+        if stacked:
+            w = [f["kinematic"]["stack_weight"] for f in t["folds"]]
+            cells.append(f"{np.mean(w):.2f} [{min(w):.2f}, {max(w):.2f}]")
+        cells += [_fmt(h[k], h["ci95"][k], 1) for k in (*whos, "best_kinematic",
+                                                         "differential_drive")]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 __all__ = ["BOOTSTRAP_RESAMPLES", "BOOTSTRAP_SEED", "HEADING_WINDOW", "PREDICTORS", "RATIOS",
-           "TABLE_HEADER", "RunSeries", "block_rms_ci", "current_driven_scores",
+           "STACKED_HEADER", "TABLE_HEADER", "RunSeries", "block_rms_ci", "current_driven_scores",
            "current_hook", "format_table", "heading_errors", "score_run", "series_rmse",
            "summarize"]
