@@ -66,6 +66,7 @@ def test_lag_interval_means_match_a_fine_integration_of_the_lag():
     kin.Kinematic("constant_icr", {"chi": 0.62}),
     kin.Kinematic("chi_lag", {"chi": 0.7, "lag_s": 0.25}),
     kin.Kinematic("extended_dd", {"chi": 0.55, "alpha_left": 0.9, "alpha_right": 1.1}),
+    kin.Kinematic("chi_turn", {"chi": 0.5, "chi_turn": 0.25, "lag_s": 0.25}),
 ])
 def test_each_fit_recovers_known_parameters(truth):
     rng = np.random.default_rng(3)
@@ -89,6 +90,41 @@ def test_chi_lag_fits_no_lag_where_there_is_none_and_extended_dd_equal_sides():
     assert e["alpha_right"] == pytest.approx(1.0, abs=0.01)
 
 
+def test_chi_turn_fits_no_turn_dependence_where_there_is_none():
+    """On data of a lagged constant χ, chi_turn's slope in the turn ratio comes back near 0
+    and its χ₀ and lag near chi_lag's (so a fit that always found a slope would fail)."""
+    rng = np.random.default_rng(6)
+    truth = kin.Kinematic("chi_lag", {"chi": 0.65, "lag_s": 0.3})
+    got = kin.fit_one("chi_turn", [_log(rng, truth) for _ in range(3)], TRACK).params
+    # 900 ticks, 0.01 rad/s of noise: the slope to ±0.01 (the issue's FLOORING slope is 0.2)
+    assert got["chi_turn"] == pytest.approx(0.0, abs=0.01)
+    assert got["chi"] == pytest.approx(0.65, abs=0.01)
+    assert got["lag_s"] == pytest.approx(0.3, abs=0.01)
+
+
+def test_turn_ratio_is_zero_straight_one_spinning_and_zero_at_rest():
+    t = DT * np.arange(4)
+    one = np.ones(4)
+    for (vl, vr), want in (((0.5, 0.5), 0.0), ((-0.4, 0.4), 1.0), ((0.0, 0.0), 0.0),
+                           ((0.2, 0.6), 1 / 3)):
+        log = DriveLog(t=t, wheel_left=vl * one, wheel_right=vr * one, wz=0 * one)
+        x, kappa = kin.turn_features(log, TRACK, 0.0)
+        np.testing.assert_allclose(x, (vr - vl) / TRACK)
+        # κ = |v_R − v_L|/2 / (|v̄| + |v_R − v_L|/2 + 1e-3 m/s): the guard moves it by < 3e-3
+        np.testing.assert_allclose(kappa, want, atol=3e-3)
+
+
+def test_combination_weight_recovers_a_known_blend_and_stays_in_zero_one():
+    from skidsteer.logs.fit import combination_weight
+
+    rng = np.random.default_rng(8)
+    p, k = rng.normal(0, 1, 500), rng.normal(0, 1, 500)
+    assert combination_weight(p, k, 0.3 * p + 0.7 * k) == pytest.approx(0.3, abs=1e-12)
+    assert combination_weight(p, k, 2 * p - k) == 1.0  # the optimum 2 is outside [0, 1]
+    assert combination_weight(p, k, 2 * k - p) == 0.0  # and -1
+    assert combination_weight(p, p, k) == 1.0  # nothing to combine: the model
+
+
 def test_best_kinematic_follows_the_data_by_leave_one_run_out():
     rng = np.random.default_rng(7)
     lagged = [_log(rng, kin.Kinematic("chi_lag", {"chi": 0.7, "lag_s": 0.3})) for _ in range(4)]
@@ -98,6 +134,9 @@ def test_best_kinematic_follows_the_data_by_leave_one_run_out():
     sided = [_log(rng, kin.Kinematic("extended_dd", {"chi": 0.6, "alpha_left": 0.8,
                                                      "alpha_right": 1.2})) for _ in range(4)]
     assert kin.fit_kinematic(sided, TRACK).best == "extended_dd"
+    turning = [_log(rng, kin.Kinematic("chi_turn", {"chi": 0.5, "chi_turn": 0.3,
+                                                    "lag_s": 0.2})) for _ in range(4)]
+    assert kin.fit_kinematic(turning, TRACK).best == "chi_turn"
     # the inner leave-one-run-out never sees a run it predicts: its error for a baseline is
     # above the in-sample error of the same baseline fitted on every run
     res = np.concatenate([r.wz[1:] - fit.baselines["chi_lag"].predict(r, TRACK) for r in lagged])

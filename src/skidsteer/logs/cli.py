@@ -71,6 +71,10 @@ def cmd_fit(args) -> int:
         lines.append(f"# {k} = {e.value:.5g}: {e.how}{ci}")
     lines.append(f"# contact law {fit.law}: the smallest in-sample yaw-rate error of "
                  + ", ".join(f"{k} {v:.4f}" for k, v in fit.law_rmse.items()) + " rad/s")
+    if fit.kinematic is not None and fit.kinematic.stack_weight is not None:
+        lines.append(f"# stacked yaw rate = {fit.kinematic.stack_weight:.3f} model + "
+                     f"{1 - fit.kinematic.stack_weight:.3f} {fit.kinematic.best} "
+                     f"(weight by leave-one-run-out; in {sidecar(args.output).name})")
     text = "\n".join(lines) + "\n" + dumps(fit.vehicle)
     side = sidecar(args.output)
     with atomic_output(side) as tmp:

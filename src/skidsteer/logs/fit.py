@@ -365,6 +365,12 @@ class TerrainFit:
             lines.append(f"  best_kinematic: {k.best} ({k.selection}"
                          + (f"; leave-one-run-out yaw-rate RMSE, rad/s: {loro}" if loro else "")
                          + ")")
+            if k.stack_weight is not None:
+                inner = ", ".join(f"{n} {v:.4f}" for n, v in k.stack_inner_rmse.items())
+                lines.append(f"  stacked: {k.stack_weight:.3f} model + "
+                             f"{1 - k.stack_weight:.3f} {k.best}"
+                             + (f" (leave-one-run-out yaw-rate RMSE, rad/s: {inner})"
+                                if inner else " (one run: the model alone)"))
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -879,7 +885,8 @@ def stderr_progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-__all__ = ["DEFAULT_MAX_WINDOWS", "DIG_LENGTHS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
-           "Prediction", "Samples", "TerrainFit", "crossval", "crossval_terrains", "fit_laws", "fit_logs",
-           "fit_samples", "law_label", "law_vehicle", "predict", "simulate_grid",
-           "simulate_laws", "stack_weight", "combination_weight", "stderr_progress"]
+__all__ = ["DEFAULT_MAX_WINDOWS", "DIG_LENGTHS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation",
+           "Estimate", "Prediction", "Samples", "TerrainFit", "combination_weight", "crossval",
+           "crossval_terrains", "fit_laws", "fit_logs", "fit_samples", "law_label",
+           "law_vehicle", "predict", "simulate_grid", "simulate_laws", "stack_weight",
+           "stderr_progress"]

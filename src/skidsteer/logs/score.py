@@ -265,7 +265,7 @@ def format_table(terrains: list[dict]) -> str:
     for t in terrains:
         y, h = t["yaw_rate_rmse"], t["heading_drift_5s_deg"]
 
-        def ratio(who, base, m):
+        def ratio(who, base, m, y=y):
             r = (y[m] if m == "run_mean" else y)["ratios"][f"{who}/{base}"]
             return _fmt(r["value"], r["ci95"])
 
