@@ -12,7 +12,7 @@ skid-steered wheeled vehicles", 2010). Frames REP-103 (x forward, y left, z up),
 
 Side ``s`` (L, R) carries the motor torque ``τ_s = η n K_t G i_s`` at its wheels (N·m; the
 current ``i_s`` in A through the torque constant ``K_t``, the gear ratio ``G``, ``n`` motors a
-side, the vehicle's ``[motor]`` table, :func:`skidsteer.physics.drive.motor_side_torque` without its
+side, the vehicle's ``[motor]`` table, :func:`skidsteer.drive.motor_side_torque` without its
 voltage limit, which the logged current already obeys; ``η`` is fitted). BorealTC logs
 current magnitudes, so the sign of ``τ_s`` is the sign of the side's logged rim speed in the
 same interval, and the same signed current ``s_s |i_s|`` is given to the ARX baseline.
@@ -342,52 +342,34 @@ def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None) -> Arx
 def select_drive_model(vehicle: Vehicle, runs: list[list[DriveLog]]
                        ) -> tuple[DriveModel, dict]:
     """:func:`fit_drive_model` on every window of ``runs`` (one list of windows a training
-    run), with each mode held (its ``η = c = b = 0``: the window's first ``v`` or ``d`` kept,
-    as :class:`Hold` does) where its currents do not carry to runs the fit did not see.
-    Chosen per mode by an inner leave-one-run-out over ``runs``: the forward mode is held
-    where the hold's RMSE of ``v = (u_L + u_R)/2`` is below the fit's on the held-out runs'
-    ticks, the turning mode where the hold's RMSE of ``d = (u_R − u_L)/2`` and of the yaw
-    rate are both below the fit's (m/s, rad/s, pooled; all returned, with the rim speeds'
-    ``wheel``: ``Σ (u_L − û_L)² + (u_R − û_R)² = 2 Σ (e_v² + e_d²)``, so the rim-speed error
-    is the two modes' sum and each mode is chosen on its own part). With one run, the fit."""
+    run), or, where the currents do not carry to runs the fit did not see, the drive model
+    with no current and no loss (``η = c = b = 0``: each window's first speeds held,
+    :class:`Hold`). Chosen by an inner leave-one-run-out over ``runs``: the hold only where
+    it beats the fit on the held-out runs' ticks in both the rim speeds' and the yaw rate's
+    pooled RMSE (m/s, rad/s; both returned). With one run, the fit."""
     flat = [w for ws in runs for w in ws]
     fit = fit_drive_model(vehicle, flat)
     if len(runs) < 2:
         return fit, {}
     hold = Hold(fit.chi, fit.track)
-    sse = {f"{who}_{sig}": 0.0 for who in ("fit", "hold")
-           for sig in ("mean", "difference", "yaw")}
+    sse = {f"{who}_{sig}": 0.0 for who in ("fit", "hold") for sig in ("wheel", "yaw")}
     n_w = n_y = 0
     for i, held in enumerate(runs):
         m = fit_drive_model(vehicle, [w for j, ws in enumerate(runs) if j != i for w in ws],
                             chi=fit.chi)
         for w in held:
-            n_w += len(w) - 1
-            v_obs = (w.wheel_left[1:] + w.wheel_right[1:]) / 2
-            d_obs = (w.wheel_right[1:] - w.wheel_left[1:]) / 2
-            if w.has("wz"):
-                n_y += len(w) - 1
+            obs = np.concatenate([w.wheel_left[1:], w.wheel_right[1:]])
+            n_w += obs.size
+            n_y += len(w) - 1
             for who, pr in (("fit", m), ("hold", hold)):
                 ul, ur, wz = pr.predict(w)
-                sse[f"{who}_mean"] += float(np.sum(((ul + ur) / 2 - v_obs) ** 2))
-                sse[f"{who}_difference"] += float(np.sum(((ur - ul) / 2 - d_obs) ** 2))
+                sse[f"{who}_wheel"] += float(np.sum((np.concatenate([ul, ur]) - obs) ** 2))
                 if w.has("wz"):
                     sse[f"{who}_yaw"] += float(np.sum((wz - w.wz[1:]) ** 2))
-    inner = {k: math.sqrt(v / max(n_y if k.endswith("yaw") else n_w, 1))
-             for k, v in sse.items()}
-    for who in ("fit", "hold"):
-        inner[f"{who}_wheel"] = math.sqrt(inner[f"{who}_mean"] ** 2
-                                          + inner[f"{who}_difference"] ** 2)
-    hold_v = inner["hold_mean"] < inner["fit_mean"]
-    hold_d = inner["hold_difference"] < inner["fit_difference"] and (
-        n_y == 0 or inner["hold_yaw"] < inner["fit_yaw"])
-    inner["held_modes"] = [name for name, h in (("forward", hold_v), ("turning", hold_d)) if h]
-    v_par = (0.0, 0.0, 0.0, 0.0) if hold_v else (fit.efficiency_sum, fit.gain_sum,
-                                                fit.coulomb_sum, fit.viscous_sum)
-    d_par = (0.0, 0.0, 0.0, 0.0) if hold_d else (fit.efficiency_diff, fit.gain_diff,
-                                                fit.coulomb_diff, fit.viscous_diff)
-    return DriveModel(v_par[0], d_par[0], v_par[1], d_par[1], v_par[2], v_par[3], d_par[2],
-                      d_par[3], fit.chi, fit.track), inner
+    inner = {k: math.sqrt(v / (n_w if k.endswith("wheel") else n_y)) for k, v in sse.items()}
+    if inner["hold_wheel"] < inner["fit_wheel"] and inner["hold_yaw"] < inner["fit_yaw"]:
+        return DriveModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, fit.chi, fit.track), inner
+    return fit, inner
 
 
 @dataclass(frozen=True)
