@@ -12,7 +12,7 @@ skid-steered wheeled vehicles", 2010). Frames REP-103 (x forward, y left, z up),
 
 Side ``s`` (L, R) carries the motor torque ``τ_s = η n K_t G i_s`` at its wheels (N·m; the
 current ``i_s`` in A through the torque constant ``K_t``, the gear ratio ``G``, ``n`` motors a
-side, the vehicle's ``[motor]`` table, :func:`skidsteer.drive.motor_side_torque` without its
+side, the vehicle's ``[motor]`` table, :func:`skidsteer.physics.drive.motor_side_torque` without its
 voltage limit, which the logged current already obeys; ``η`` is fitted). BorealTC logs
 current magnitudes, so the sign of ``τ_s`` is the sign of the side's logged rim speed in the
 same interval, and the same signed current ``s_s |i_s|`` is given to the ARX baseline.
