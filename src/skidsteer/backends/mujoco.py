@@ -72,7 +72,8 @@ from ..scenarios import InitialState, Scenario, positive_seconds, prepare_run
 from ..trajectory import Trajectory
 from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 from ..views.export import WHEEL_NAMES, ContactSettings, mass_layout, to_mjcf, wheel_armature
-from . import SimulationError, liftoff_intervals
+from . import SimulationError
+from .common import liftoff_intervals
 
 STATE_NAMES = ("x", "y", "yaw", "vx", "vy", "wz")
 STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
@@ -124,10 +125,8 @@ def drive_for(model: str) -> str:
 
     drive = DRIVE_FOR_MODEL.get(model) or getattr(MODELS.get(model), "mujoco_drive", None)
     if drive not in DRIVES:
-        known = sorted(set(DRIVE_FOR_MODEL) | {n for n, m in MODELS.items()
-                                                if getattr(m, "mujoco_drive", None) in DRIVES})
         raise ParameterError(f"model = {model!r}: MuJoCo has no drive law matching it; "
-                             f"models with one: {known}")
+                             f"models with one: {comparable_models()}")
     return drive
 
 
