@@ -740,6 +740,28 @@ def test_replay_windows_on_threads_are_a_loop_of_replays(monkeypatch):
         replay_mod.replay_windows(v, wins, errors="skip")
 
 
+def test_the_grid_count_runs_over_every_law_and_dig_length_at_once(monkeypatch):
+    """``logs fit`` shows one count with time left over the whole grid (issue 26: it counted
+    per grid): one total, every replay counted once, in order, ending at the total."""
+    from skidsteer.logs import fit as fit_mod
+    from skidsteer.logs import replay as replay_mod
+
+    log = read_borealtc(DATA / "ICE" / "pro_04.csv")
+    # the replays stubbed (what is counted, not what is simulated, is under test)
+    stub = replay_mod.replay_window(husky(), windows(log, 6.0, 1)[0])
+    monkeypatch.setattr(replay_mod, "replay_window", lambda *a, **kw: stub)
+    calls = []
+    laws, digs = fit_mod.LAWS[:2], (0.0, 0.5)
+    total = fit_mod.grid_simulations([log], max_windows=1, lags=(0.0, 0.2), laws=laws,
+                                     digs=digs)
+    assert total == 1 * 2 * len(fit_mod.RHO_GRID) * len(laws) * len(digs)
+    count = fit_mod.GridCount(lambda d, t, what: calls.append((d, t)), total)
+    fit_mod.simulate_laws(husky(), [log], laws=laws, max_windows=1, lags=(0.0, 0.2),
+                          digs=digs, count=count)
+    assert {t for _, t in calls} == {total}
+    assert [d for d, _ in calls] == list(range(1, total + 1))  # one window a grid point
+
+
 def test_a_grid_point_that_cannot_be_simulated_is_held_at_the_lower_ratio(monkeypatch):
     """The grid's high µy/µx end can ask for more lateral friction than the model can be
     integrated at (a dug-in vehicle there stalls its solver). Such a window keeps its

@@ -56,8 +56,11 @@ def cmd_fit(args) -> int:
     check_output(args.output, "-o")
     logs = _read(args.runs, args)
     start = _vehicle(args.vehicle)
-    fit = fit_logs(start, logs, window=args.window, max_windows=args.max_windows,
-                   progress=stderr_progress, digs=args.dig_lengths)
+    from ..progress import Steps
+
+    with Steps("grid simulations") as steps:
+        fit = fit_logs(start, logs, window=args.window, max_windows=args.max_windows,
+                       progress=stderr_progress, digs=args.dig_lengths, steps=steps)
     print(fit.report())
     lines = [f"# fitted by `skidsteer logs fit` on {', '.join(fit.runs)}"]
     for k, e in fit.parameters.items():
@@ -191,8 +194,11 @@ def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
         if not files:
             raise ParameterError(f"crossval: no runs in {str(p)!r}")
         terrains.append([read_log(f, fmt, mapping) for f in files])
-    return crossval_terrains(vehicle, terrains, window=window, max_windows=max_windows,
-                             progress=progress, digs=digs)
+    from ..progress import Steps
+
+    with Steps("grid simulations") as steps:
+        return crossval_terrains(vehicle, terrains, window=window, max_windows=max_windows,
+                                 progress=progress, digs=digs, steps=steps)
 
 
 def format_parameters(terrains) -> str:

@@ -180,14 +180,41 @@ def law_label(law: str, shear_modulus: float | None, dig_length: float = 0.0) ->
     return label if not dig_length else f"{label}, dig-in L={dig_length:g} m"
 
 
+class GridCount:
+    """One count over every grid simulation of a fit or a cross-validation (the bulk of its
+    time: one replay of each window at each grid point), shown by ``steps(done, total,
+    what)``, e.g. :class:`skidsteer.progress.Steps` (time left over the whole grid)."""
+
+    def __init__(self, steps: Callable[[int, int, str], None], total: int):
+        self.steps, self.total, self.done = steps, int(total), 0
+        self.what = "grid simulations"  # the grid under way (:func:`simulate_laws` names it)
+
+    def add(self, n: int) -> None:
+        self.done += n
+        self.steps(self.done, self.total, self.what)
+
+
+def grid_simulations(logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
+                     max_windows: int | None = DEFAULT_MAX_WINDOWS,
+                     lags: tuple[float, ...] | None = LAG_GRID,
+                     laws: tuple[tuple[str, float | None], ...] = LAWS,
+                     digs: tuple[float, ...] = DIG_LENGTHS) -> int:
+    """How many window replays :func:`simulate_laws` runs on ``logs``: windows × lags ×
+    :data:`RHO_GRID` × laws × dig lengths."""
+    wins = sum(len(windows(log, window, max_windows)) for log in logs)
+    return wins * (1 if lags is None else len(lags)) * len(RHO_GRID) * len(laws) * len(digs)
+
+
 def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
                   laws: tuple[tuple[str, float | None], ...] = LAWS,
                   window: float = DEFAULT_WINDOW, max_windows: int | None = DEFAULT_MAX_WINDOWS,
                   progress: Callable[[str], None] | None = None,
                   lags: tuple[float, ...] | None = LAG_GRID,
-                  digs: tuple[float, ...] = DIG_LENGTHS) -> dict[tuple, Samples]:
+                  digs: tuple[float, ...] = DIG_LENGTHS,
+                  count: GridCount | None = None) -> dict[tuple, Samples]:
     """:func:`simulate_grid` for every contact law of ``laws`` at every dig length of
-    ``digs`` (m); keys ``(law, K, L)``, the first one's L the first of ``digs``."""
+    ``digs`` (m); keys ``(law, K, L)``, the first one's L the first of ``digs``; ``count``
+    counts the replays (:func:`grid_simulations` of them)."""
     vehicle = _base(vehicle)
     if not laws:
         raise ParameterError("laws: at least one (law, shear_modulus) pair is needed")
@@ -199,9 +226,11 @@ def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
         for dig in digs:
             if progress:
                 progress(f"  contact law {law_label(law, k, dig)}")
+            if count is not None:
+                count.what = f"grid simulations, {law_label(law, k, dig)}"
             out[(law, k, float(dig))] = simulate_grid(
                 law_vehicle(vehicle, law, k, dig), logs, window=window,
-                max_windows=max_windows, progress=progress, lags=lags)
+                max_windows=max_windows, progress=progress, lags=lags, count=count)
     return out
 
 
@@ -228,7 +257,8 @@ def fit_laws(vehicle: Vehicle, grids: dict[tuple, Samples], train: np.ndarray | 
 def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
                   max_windows: int | None = DEFAULT_MAX_WINDOWS,
                   progress: Callable[[str], None] | None = None,
-                  lags: tuple[float, ...] | None = LAG_GRID) -> Samples:
+                  lags: tuple[float, ...] | None = LAG_GRID,
+                  count: GridCount | None = None) -> Samples:
     """Simulate every window of ``logs`` at every (τ, ρ) of ``lags`` × :data:`RHO_GRID`
     (stage 1's data; ``lags=None``: the start vehicle's τ only).
 
@@ -249,8 +279,6 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
     lag_values = (vehicle.contact.tread_lag,) if lags is None else tuple(map(float, lags))
     rows = {"wz": [], "tau": [], "load": []}
     held: list[str] = []
-    total = len(lag_values) * len(RHO_GRID) * len(wins)
-    done = 0
     for lag in lag_values:
         for lst in rows.values():
             lst.append([])
@@ -275,11 +303,8 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
                     wz_r.append(rp.wz)
                     tau_r.append(np.column_stack([rp.tau_left, rp.tau_right]))
                     load_r.append(np.column_stack([rp.load_left, rp.load_right]))
-            step = max(1, total // 20)
-            before, done = done, done + len(wins)
-            if progress and (done // step > before // step or done == total):
-                progress(f"  grid simulations {done}/{total} (τ = {lag:g} s, "
-                         f"µy/µx = {rho:.3g})")
+            if count is not None:
+                count.add(len(wins))
             rows["wz"][-1].append(np.concatenate(wz_r))
             rows["tau"][-1].append(np.concatenate(tau_r))
             rows["load"][-1].append(np.concatenate(load_r))
@@ -570,11 +595,15 @@ def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_
              max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
              laws: tuple[tuple[str, float | None], ...] = LAWS,
              progress: Callable[[str], None] | None = None,
-             digs: tuple[float, ...] = DIG_LENGTHS) -> TerrainFit:
+             digs: tuple[float, ...] = DIG_LENGTHS,
+             steps: Callable[[int, int, str], None] | None = None) -> TerrainFit:
     """Fit ``vehicle`` to ``logs`` (one terrain), choosing the contact law among ``laws``
-    and the dig length among ``digs``. See the module docstring."""
+    and the dig length among ``digs``. See the module docstring. ``progress`` gets the
+    fit's messages; ``steps(done, total, what)`` counts its grid simulations."""
+    count = None if steps is None else GridCount(steps, grid_simulations(
+        logs, window=window, max_windows=max_windows, laws=laws, digs=digs))
     grids = simulate_laws(vehicle, logs, laws=laws, window=window, max_windows=max_windows,
-                          progress=progress, digs=digs)
+                          progress=progress, digs=digs, count=count)
     fit = fit_laws(vehicle, grids, names=[log.name for log in logs], polish=polish)
     fit.kinematic = fit_kinematic(logs, vehicle.geometry.track)
     fit.kinematic.stack_weight, fit.kinematic.stack_inner_rmse = stack_weight(
@@ -755,7 +784,9 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
                       progress: Callable[[str], None] | None = None,
                       lags: tuple[float, ...] | None = LAG_GRID,
                       share_lag: bool = True,
-                      digs: tuple[float, ...] = DIG_LENGTHS) -> list[CrossValidation]:
+                      digs: tuple[float, ...] = DIG_LENGTHS,
+                      steps: Callable[[int, int, str], None] | None = None,
+                      ) -> list[CrossValidation]:
     """:func:`crossval` of each terrain's runs, with one tread lag τ for the robot.
 
     The lag is the drivetrain's and the tyres' (:func:`skidsteer.physics.contact.tread_relaxation`),
@@ -763,11 +794,15 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
     every terrain: the held-out run's terrain without it, the other terrains whole
     (:func:`shared_lag`, from the first contact law's grid without a dig-in), and the fold's
     contact law, dig length, µy/µx, µx and f_r on its own terrain at that τ. Nothing of the
-    held-out run enters its fit."""
+    held-out run enters its fit. ``steps(done, total, what)`` counts the grid simulations of
+    every terrain together."""
     for logs in terrains:
         if len(logs) < 2:
             raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
     say = progress or (lambda msg: None)
+    count = None if steps is None else GridCount(steps, sum(grid_simulations(
+        logs, window=window, max_windows=max_windows, lags=lags, laws=laws, digs=digs)
+        for logs in terrains))
     grids = []
     for logs in terrains:
         say(f"{logs[0].terrain or '?'}: {len(logs)} runs, simulating the (τ, µy/µx) grid of "
@@ -775,7 +810,7 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
             f"{default_backend()})")
         grids.append(simulate_laws(vehicle, logs, laws=laws, window=window,
                                    max_windows=max_windows, progress=progress, lags=lags,
-                                   digs=digs))
+                                   digs=digs, count=count))
     shared = share_lag and lags is not None and len(lags) > 1
     whole = [lag_profile(next(iter(g.values())), range(len(logs)))
              for g, logs in zip(grids, terrains)] if shared else []
@@ -871,8 +906,30 @@ def stderr_progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-__all__ = ["DEFAULT_MAX_WINDOWS", "DIG_LENGTHS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation",
-           "Estimate", "Prediction", "Samples", "TerrainFit", "combination_weight", "crossval",
-           "crossval_terrains", "fit_laws", "fit_logs", "fit_samples", "law_label",
-           "law_vehicle", "predict", "simulate_grid", "simulate_laws", "stack_weight",
-           "stderr_progress"]
+__all__ = [
+    "DEFAULT_MAX_WINDOWS",
+    "DIG_LENGTHS",
+    "LAG_GRID",
+    "LAWS",
+    "RHO_GRID",
+    "CrossValidation",
+    "Estimate",
+    "GridCount",
+    "Prediction",
+    "Samples",
+    "TerrainFit",
+    "combination_weight",
+    "crossval",
+    "crossval_terrains",
+    "fit_laws",
+    "fit_logs",
+    "fit_samples",
+    "grid_simulations",
+    "law_label",
+    "law_vehicle",
+    "predict",
+    "simulate_grid",
+    "simulate_laws",
+    "stack_weight",
+    "stderr_progress",
+]
