@@ -2,7 +2,6 @@
 empty, legends sit outside the data, and each model has one colour in every figure."""
 
 import re
-from types import SimpleNamespace
 
 import matplotlib
 import numpy as np
@@ -13,6 +12,7 @@ from matplotlib.patches import Circle, Polygon
 
 import skidsteer as ss
 from skidsteer.logs import cli as logs_cli
+from skidsteer.logs.fit import Prediction
 from skidsteer.views import plots, report
 from skidsteer.workflows import sweep, validate
 from skidsteer.workflows.compare import ComparisonResult
@@ -83,11 +83,12 @@ def figures(runs, rows):
     # drive-log predictions, synthetic: one log with currents and one without (whose current
     # panels must then be left out, not drawn empty)
     t = np.linspace(0, 5, 51)
-    logs = [SimpleNamespace(name=n, t=t, dt=0.1, wz=0.2 + 0.01 * rng.normal(size=51),
-                            model=0.2 + 0 * t, best_kinematic=None if c is None else "chi_lag",
-                            predictions={"model": 0.2 + 0 * t, "differential_drive": 0.3 + 0 * t,
-                                         **({} if c is None else {"best_kinematic": c})},
-                            current=cur, model_current=None if cur is None else cur + 0.1)
+    logs = [Prediction(name=n, terrain="ICE", t=t, dt=0.1, wz=0.2 + 0.01 * rng.normal(size=51),
+                       best_kinematic=None if c is None else "chi_lag", vx=0.5 + 0 * t,
+                       predictions={"model": 0.2 + 0 * t, "differential_drive": 0.3 + 0 * t,
+                                    **({} if c is None else {"best_kinematic": c})},
+                       current=cur, model_current=None if cur is None else cur + 0.1,
+                       turning_fraction=1.0)
             for n, c, cur in (("ICE/a", 0.21 + 0 * t, np.full((51, 2), 3.0)),
                               ("ICE/b", None, None))]
     figs["logs"] = logs_cli.plot_predictions(logs)

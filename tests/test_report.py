@@ -19,6 +19,7 @@ import skidsteer as ss
 from skidsteer.vehicle import dumps
 from skidsteer.views import report
 from skidsteer.workflows import validate
+from skidsteer.workflows.cli import add_report
 
 SLIP = "slip:friction-circle"
 MODELS = ("coulomb", SLIP)
@@ -228,7 +229,7 @@ def test_a_stalled_variant_is_marked_and_named_in_the_captions(small):
 
 def _cli(argv):
     parser = argparse.ArgumentParser()
-    report.add_cli(parser.add_subparsers(dest="command", required=True))
+    add_report(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(argv)
     return args.func(args)
 
