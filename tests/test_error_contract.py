@@ -190,7 +190,9 @@ _SWEEP_SCENARIO = ('name = "long"\nduration = 30.0\n[inputs]\ntype = "constant"\
 
 
 @pytest.mark.parametrize("argv", [
-    ["run", "--torque", "3", "3", "--duration", "600", "--backend", "scipy"],
+    # the thesis's curve torques for 3,000 s on scipy's RK45 (its right-hand side Python):
+    # about 300,000 evaluations, minutes (straight at 3 / 3 N·m RK45 strides: 2.5 s)
+    ["run", "--torque", "9", "-5", "--duration", "3000", "--backend", "scipy"],
     ["track", "circle", "--duration", "20000", "--backend", "scipy"],
     ["validate", "--plots", "figs"],
     ["logs", "fit", str(ROOT / "tests/data/borealtc/ICE/pro_04.csv"), "-o", "fit.toml"],
