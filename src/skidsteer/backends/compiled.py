@@ -56,7 +56,8 @@ PHYSICS = (
     (_listing, ("_sign", "_mdiv", "sind", "cosd", "diffa1a12")),
     (_terrain, _terrain.KERNEL_FUNCTIONS),
     (_body3d, ("rotation", "profile_point", "nearest_point", "local_minimum",
-                "wheel_contacts", "normal_force")),
+                "wheel_contacts", "normal_force", "wheel", "load_ratio", "foot",
+                "edge_margin")),
 )
 """Physics functions compiled, callees first, by module."""
 
@@ -254,11 +255,17 @@ def jacobian_columns(model) -> tuple[int, int]:
     rates, so ROS34PW2, a W-method, keeps its order with those columns left out (each
     left-out column saves one evaluation a Jacobian). A model without these state names
     (the thesis listing) gets every column.
+
+    A model on any terrain (``any_terrain``, :mod:`skidsteer.models.body3d`) starts at column
+    0: its horizontal position sets the ground height under each wheel, so ``x`` and ``y``
+    enter the contact's stiff normal force (``∂N/∂x = −k_t ∂S/∂x`` at every contact, 0.18
+    ``k_t`` on a 10° incline). Left out, the W-method's Jacobian misses that coupling and the
+    incline's run took 15,568 steps instead of 1,035 (2026-12-23, ``benchmarks/bench_body3d.py``).
     """
     names = model.state_names
     if "vx" not in names:
         return 0, len(names)
-    lo = names.index("vx")
+    lo = 0 if getattr(model, "any_terrain", False) else names.index("vx")
     hi = lo
     while hi < len(names) and not names[hi].startswith("int_"):
         hi += 1

@@ -162,6 +162,7 @@ TYRE_DAMPING_RATIO = 0.3
 PROFILE_SAMPLES = 9
 """Profile points sampled over ``|u| ≤ r`` on terrain sharper than the wheel."""
 _GN_STEPS = 3  # Gauss–Newton steps of the nearest point: exact after 1 on a plane
+_SAME_POINT = 1e-13  # m: a point moved less than this is the same point (round-off of 0.1 m)
 _BRACKET_STEPS = 40  # most regula falsi steps of a sampled local minimum (to 1e-12 m)
 _QUAT_GAIN = 1.0  # k_q, 1/s
 
@@ -261,10 +262,14 @@ def profile_point(cx, cy, cz, u, e1x, e1y, e2x, e2y, e2z, g):
     bx, by = cx + u * e1x, cy + u * e1y
     v = 0.0
     zs = sx = sy = mu = 0.0
+    lean = math.sqrt(e2x * e2x + e2y * e2y)  # metres the sample moves per metre of v
     for _ in range(2):
         zs, sx, sy, mu, _inside = surface(bx + v * e2x, by + v * e2y, g)
         fv = e2z - (sx * e2x + sy * e2y)
-        v -= (cz + v * e2z - zs) / fv
+        step = (cz + v * e2z - zs) / fv
+        v -= step
+        if abs(step) * lean < _SAME_POINT:  # the next sample would be this one
+            break
     fv = e2z - (sx * e2x + sy * e2y)
     return v, (sx * e1x + sy * e1y) / fv, zs, mu
 
@@ -278,6 +283,8 @@ def nearest_point(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, g):
     for _ in range(_GN_STEPS):
         un = dv * (dv * u - v) / (1.0 + dv * dv)
         un = min(max(un, -r), r)
+        if abs(un - u) < _SAME_POINT:  # converged: the step would not move the point
+            break
         vn, dvn, zn, mun = profile_point(cx, cy, cz, un, e1x, e1y, e2x, e2y, e2z, g)
         if un * un + vn * vn >= best:
             break
@@ -373,6 +380,90 @@ def normal_force(delta, rate, p):
     return max(n, 0.0), energy
 
 
+def wheel(bx, by, bz, rim, px, py, pz, vwx, vwy, vwz, owx, owy, owz, r00, r01, r02, r10, r11,
+          r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y, e2x, e2y, e2z, p):
+    """One wheel's contacts (module docstring), its centre at ``(bx, by, bz)`` in B and its
+    side's rim speed ``rim`` (m/s): ``(N, F₁, F₂, terrain z under it, force on the body in W
+    (3), its moment about the CG in W (3), stored energy, deepest penetration)`` summed over
+    the wheel's contacts (SI; ``F₁``, ``F₂`` along each contact's own ``t₁``, ``t₂``)."""
+    r = p.r
+    # wheel centre offset from the CG in W, and the centre
+    ox = r00 * bx + r01 * by + r02 * bz
+    oy = r10 * bx + r11 * by + r12 * bz
+    oz = r20 * bx + r21 * by + r22 * bz
+    cx, cy, cz = px + ox, py + oy, pz + oz
+    count, c0, c1, c2 = wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r,
+                                       p.profile_samples, p.grid)
+    # centre velocity in W (ω × offset)
+    vcx = vwx + owy * oz - owz * oy
+    vcy = vwy + owz * ox - owx * oz
+    vcz = vwz + owx * oy - owy * ox
+    n_sum = f1_sum = f2_sum = 0.0
+    fwx = fwy = fwz = mwx = mwy = mwz = 0.0
+    e_contact = 0.0
+    deepest = -math.inf
+    for j in range(count):
+        u, v, _zs, muf = c0 if j == 0 else (c1 if j == 1 else c2)
+        dx, dy, dz = u * e1x + v * e2x, u * e1y + v * e2y, v * e2z  # q − c
+        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        delta = r - d
+        deepest = max(deepest, delta)
+        if delta <= 0.0:
+            continue
+        nx, ny, nz = -dx / d, -dy / d, -dz / d
+        rate = -(vcx * nx + vcy * ny + vcz * nz)
+        nf, energy = normal_force(delta, rate, p)
+        e_contact += energy
+        qox, qoy, qoz = ox + dx, oy + dy, oz + dz  # contact point − CG
+        vqx = vwx + owy * qoz - owz * qoy
+        vqy = vwy + owz * qox - owx * qoz
+        vqz = vwz + owx * qoy - owy * qox
+        # tangent plane: t1 = e_y × n (rolling direction), t2 = n × t1
+        t1x, t1y, t1z = eyy * nz - eyz * ny, eyz * nx - eyx * nz, eyx * ny - eyy * nx
+        tn = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+        t1x, t1y, t1z = t1x / tn, t1y / tn, t1z / tn
+        t2x, t2y, t2z = ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
+        sx = vqx * t1x + vqy * t1y + vqz * t1z - rim
+        sy = vqx * t2x + vqy * t2y + vqz * t2z
+        fu = unit_force(sx, sy, rim, p.mu_y, p.eps, p)
+        f1, f2 = nf * muf * fu[0], nf * muf * fu[1]
+        n_sum += nf
+        f1_sum += f1
+        f2_sum += f2
+        fcx = nf * nx + f1 * t1x + f2 * t2x
+        fcy = nf * ny + f1 * t1y + f2 * t2y
+        fcz = nf * nz + f1 * t1z + f2 * t2z
+        fwx += fcx
+        fwy += fcy
+        fwz += fcz
+        mwx += qoy * fcz - qoz * fcy
+        mwy += qoz * fcx - qox * fcz
+        mwz += qox * fcy - qoy * fcx
+    return (n_sum, f1_sum, f2_sum, c0[2], fwx, fwy, fwz, mwx, mwy, mwz, e_contact, deepest)
+
+
+def load_ratio(n, deepest, weight, r):
+    """A wheel's load over the weight, or, off the ground, its clearance over ``r`` (< 0)."""
+    return n / weight if n > 0.0 else min(deepest, 0.0) / r
+
+
+def foot(bx, by, bz, r00, r01, r02, r10, r11, r12):
+    """Horizontal world offset ``(x, y)`` (m) from the CG of the body point ``(bx, by, bz)``
+    (B)."""
+    return r00 * bx + r01 * by + r02 * bz, r10 * bx + r11 * by + r12 * bz
+
+
+def edge_margin(a, b):
+    """Signed horizontal distance (m) of the CG (the origin of the offsets ``a``, ``b``) left
+    of the footprint edge from ``a`` to ``b``: positive inside a counter-clockwise footprint
+    (``inf`` for a degenerate edge)."""
+    ex, ey = b[0] - a[0], b[1] - a[1]
+    le = math.sqrt(ex * ex + ey * ey)
+    if le > 0.0:
+        return (ex * (0.0 - a[1]) - ey * (0.0 - a[0])) / le
+    return math.inf
+
+
 def rhs(y, cmd_left, cmd_right, mode, p):
     """``(ẏ, outputs)`` of the 3D body (module docstring)."""
     px, py, pz = y[0], y[1], y[8]
@@ -408,79 +499,31 @@ def rhs(y, cmd_left, cmd_right, mode, p):
         eyx, eyy, h1 = eyx + 1e-9 * r10, eyy - 1e-9 * r00, 1e-9 * math.hypot(r00, r10)
     e1x, e1y = eyy / h1, -eyx / h1
     e2x, e2y, e2z = e1y * eyz, -e1x * eyz, e1x * eyy - e1y * eyx
-    fwx = fwy = fwz = 0.0
-    mwx = mwy = mwz = 0.0
-    n_out = [0.0, 0.0, 0.0, 0.0]
-    fx_out = [0.0, 0.0, 0.0, 0.0]
-    fy_out = [0.0, 0.0, 0.0, 0.0]
-    zc_out = [0.0, 0.0, 0.0, 0.0]
-    side_x = [0.0, 0.0]
-    side_n = [0.0, 0.0]
-    e_contact = 0.0
+    # each wheel's contacts (1 FL, 2 FR, 3 RL, 4 RR: wheels 1 and 3 on the left side)
+    w1 = wheel(p.x_c1, p.y_c1, p.z_c1, ul, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
+               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
+               e2x, e2y, e2z, p)
+    w2 = wheel(p.x_c2, p.y_c2, p.z_c2, ur, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
+               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
+               e2x, e2y, e2z, p)
+    w3 = wheel(p.x_c3, p.y_c3, p.z_c3, ul, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
+               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
+               e2x, e2y, e2z, p)
+    w4 = wheel(p.x_c4, p.y_c4, p.z_c4, ur, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
+               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
+               e2x, e2y, e2z, p)
+    fwx = w1[4] + w2[4] + w3[4] + w4[4]
+    fwy = w1[5] + w2[5] + w3[5] + w4[5]
+    fwz = w1[6] + w2[6] + w3[6] + w4[6]
+    mwx = w1[7] + w2[7] + w3[7] + w4[7]
+    mwy = w1[8] + w2[8] + w3[8] + w4[8]
+    mwz = w1[9] + w2[9] + w3[9] + w4[9]
+    e_contact = w1[10] + w2[10] + w3[10] + w4[10]
+    side_x = (w1[1] + w3[1], w2[1] + w4[1])
+    side_n = (w1[0] + w3[0], w2[0] + w4[0])
     weight = m * p.g
-    min_ratio = math.inf
-    xcs = (p.x_c1, p.x_c2, p.x_c3, p.x_c4)
-    ycs = (p.y_c1, p.y_c2, p.y_c3, p.y_c4)
-    zcs = (p.z_c1, p.z_c2, p.z_c3, p.z_c4)
-    for i in range(4):
-        bx, by, bz = xcs[i], ycs[i], zcs[i]
-        # wheel centre offset from the CG in W, and the centre
-        ox = r00 * bx + r01 * by + r02 * bz
-        oy = r10 * bx + r11 * by + r12 * bz
-        oz = r20 * bx + r21 * by + r22 * bz
-        cx, cy, cz = px + ox, py + oy, pz + oz
-        count, c0, c1, c2 = wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r,
-                                           p.profile_samples, p.grid)
-        zc_out[i] = c0[2]
-        # centre velocity in W (ω × offset)
-        vcx = vwx + owy * oz - owz * oy
-        vcy = vwy + owz * ox - owx * oz
-        vcz = vwz + owx * oy - owy * ox
-        rim = ul if i % 2 == 0 else ur
-        deepest = -math.inf
-        for j in range(count):
-            u, v, _zs, muf = c0 if j == 0 else (c1 if j == 1 else c2)
-            dx, dy, dz = u * e1x + v * e2x, u * e1y + v * e2y, v * e2z  # q − c
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            delta = r - d
-            deepest = max(deepest, delta)
-            if delta <= 0.0:
-                continue
-            nx, ny, nz = -dx / d, -dy / d, -dz / d
-            rate = -(vcx * nx + vcy * ny + vcz * nz)
-            nf, energy = normal_force(delta, rate, p)
-            e_contact += energy
-            qox, qoy, qoz = ox + dx, oy + dy, oz + dz  # contact point − CG
-            vqx = vwx + owy * qoz - owz * qoy
-            vqy = vwy + owz * qox - owx * qoz
-            vqz = vwz + owx * qoy - owy * qox
-            # tangent plane: t1 = e_y × n (rolling direction), t2 = n × t1
-            t1x, t1y, t1z = eyy * nz - eyz * ny, eyz * nx - eyx * nz, eyx * ny - eyy * nx
-            tn = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
-            t1x, t1y, t1z = t1x / tn, t1y / tn, t1z / tn
-            t2x, t2y, t2z = ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
-            sx = vqx * t1x + vqy * t1y + vqz * t1z - rim
-            sy = vqx * t2x + vqy * t2y + vqz * t2z
-            fu = unit_force(sx, sy, rim, p.mu_y, eps, p)
-            f1, f2 = nf * muf * fu[0], nf * muf * fu[1]
-            n_out[i] += nf
-            fx_out[i] += f1
-            fy_out[i] += f2
-            side_x[i % 2] += f1
-            side_n[i % 2] += nf
-            fcx = nf * nx + f1 * t1x + f2 * t2x
-            fcy = nf * ny + f1 * t1y + f2 * t2y
-            fcz = nf * nz + f1 * t1z + f2 * t2z
-            fwx += fcx
-            fwy += fcy
-            fwz += fcz
-            mwx += qoy * fcz - qoz * fcy
-            mwy += qoz * fcx - qox * fcz
-            mwz += qox * fcy - qoy * fcx
-        if n_out[i] > 0.0:
-            min_ratio = min(min_ratio, n_out[i] / weight)
-        else:
-            min_ratio = min(min_ratio, min(deepest, 0.0) / r)
+    min_ratio = min(load_ratio(w1[0], w1[11], weight, r), load_ratio(w2[0], w2[11], weight, r),
+                    load_ratio(w3[0], w3[11], weight, r), load_ratio(w4[0], w4[11], weight, r))
     # wheel spin (rim speed rates) and the torques
     rho_l = rho_r = 0.0
     if mode != MODE_HOLD:
@@ -514,29 +557,19 @@ def rhs(y, cmd_left, cmd_right, mode, p):
     dqy = 0.5 * (qw * wy + qz * wx - qx * wz) + k * qy
     dqz = 0.5 * (qw * wz + qx * wy - qy * wx) + k * qz
     # tip margin: signed distance of the CG's vertical projection inside the footprint
-    hf = (p.h_foot1, p.h_foot2, p.h_foot3, p.h_foot4)
-    fx_ = [0.0, 0.0, 0.0, 0.0]
-    fy_ = [0.0, 0.0, 0.0, 0.0]
-    for i in range(4):
-        bx, by, bz = xcs[i], ycs[i], zcs[i] - hf[i]
-        fx_[i] = r00 * bx + r01 * by + r02 * bz
-        fy_[i] = r10 * bx + r11 * by + r12 * bz
-    margin = math.inf
+    f1 = foot(p.x_c1, p.y_c1, p.z_c1 - p.h_foot1, r00, r01, r02, r10, r11, r12)
+    f2 = foot(p.x_c2, p.y_c2, p.z_c2 - p.h_foot2, r00, r01, r02, r10, r11, r12)
+    f3 = foot(p.x_c3, p.y_c3, p.z_c3 - p.h_foot3, r00, r01, r02, r10, r11, r12)
+    f4 = foot(p.x_c4, p.y_c4, p.z_c4 - p.h_foot4, r00, r01, r02, r10, r11, r12)
     # edges FL→RL→RR→FR→FL (counter-clockwise seen from above when upright)
-    order = (0, 2, 3, 1)
-    for k_ in range(4):
-        a_, b_ = order[k_], order[(k_ + 1) % 4]
-        ex, ey_ = fx_[b_] - fx_[a_], fy_[b_] - fy_[a_]
-        le = math.sqrt(ex * ex + ey_ * ey_)
-        if le > 0.0:
-            # the CG is at the origin of these offsets: left of the edge is inside
-            margin = min(margin, (ex * (0.0 - fy_[a_]) - ey_ * (0.0 - fx_[a_])) / le)
+    margin = min(edge_margin(f1, f3), edge_margin(f3, f4), edge_margin(f4, f2),
+                 edge_margin(f2, f1))
     ke = 0.5 * (m * (vx * vx + vy * vy + vz * vz) + ix * wx * wx + iy * wy * wy
                 + iz * wz * wz + p.j * (ul * ul + ur * ur))
-    out = (n_out[0], n_out[1], n_out[2], n_out[3], fx_out[0], fx_out[1], fx_out[2],
-           fx_out[3], fy_out[0], fy_out[1], fy_out[2], fy_out[3], tl, tr, cur_l, cur_r, ul,
-           ur, vx - wz * p.half_track - ul, vx + wz * p.half_track - ur, 0.0, zc_out[0],
-           zc_out[1], zc_out[2], zc_out[3], margin, ke, m * p.g * pz, e_contact, min_ratio)
+    out = (w1[0], w2[0], w3[0], w4[0], w1[1], w2[1], w3[1], w4[1], w1[2], w2[2], w3[2], w4[2],
+           tl, tr, cur_l, cur_r, ul, ur, vx - wz * p.half_track - ul,
+           vx + wz * p.half_track - ur, 0.0, w1[3], w2[3], w3[3], w4[3], margin, ke,
+           m * p.g * pz, e_contact, min_ratio)
     if margin < -p.half_track:  # on its side, past the footprint by half a track: over
         return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 0.0), out
