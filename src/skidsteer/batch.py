@@ -164,7 +164,7 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
                    param_samples: dict | None = None, *, inputs=None, model: str = "coulomb",
                    terrain: Terrain | None = None, duration: float | None = None,
                    initial: InitialState | None = None, method: str = "RK45",
-                   rtol: float = 1e-6, atol: float = 1e-9, dt: float = 1e-3,
+                   rtol: float | None = None, atol: float | None = None, dt: float = 1e-3,
                    output_dt: float = 0.01, options=None, trajectories: bool = False,
                    parallel: bool = True, max_evaluations: int | None = None,
                    progress: Callable[[int, int], None] | None = None,
@@ -179,7 +179,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     inputs : one schedule for all, or a sequence of N schedules (any one input mode).
     model : ``"coulomb"``, ``"slip"`` or ``"body3d"`` (any terrain; the others: a plane).
     method : ``"RK45"``, ``"ROS"`` or ``"RK4"`` (step ``dt``, s, guarded).
-    rtol, atol : tolerances (of the adaptive methods, and of RK4's guard).
+    rtol, atol : tolerances (of the adaptive methods, and of RK4's guard); default the
+        model's (:attr:`~skidsteer.models.base.Model.tolerances`).
     output_dt : spacing of the stored samples, s.
     trajectories : also return the sampled states, (N, M, n).
     parallel : spread the runs over all cores (:func:`threads` worker threads); False runs
@@ -203,6 +204,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     if method not in METHODS:
         raise ParameterError(f"method = {method!r}: a batch runs one of {list(METHODS)}")
     m = _models.get(model)
+    rtol = m.tolerances[0] if rtol is None else rtol
+    atol = m.tolerances[1] if atol is None else atol
     samples = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in (param_samples or {}).items()}
     schedules = list(inputs) if isinstance(inputs, (list, tuple)) else None
     run = prepare_run(vehicle, scenario, schedules[0] if schedules else inputs, terrain,

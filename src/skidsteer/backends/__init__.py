@@ -146,6 +146,10 @@ def build_trajectory(model, run, t, states, cmds, outs, events, settings) -> Tra
     if "min_load_ratio" in outputs and not log:
         log.extend(liftoff_intervals(t, outputs))
     log.extend(tipover_event(t, outputs))
+    off = getattr(model, "off_map", None)
+    why = off(t, states, run.terrain, run.vehicle) if off else None
+    if why:
+        raise SimulationError(why)
     xy, heading, pose, velocity = model.geometry(states, run.terrain, run.vehicle)
     for what, arr in (("position", xy), ("heading", heading), ("pose", pose),
                       ("velocity", velocity)):

@@ -17,9 +17,9 @@ State (SI; world frame W of :mod:`skidsteer.physics.terrain`, REP-103, z up; bod
     omega_left, omega_right [rad/s]   each side's wheel spin (two chained wheels a side)
     int_left, int_right [m]           integrals of the PI loop's rim-speed errors
 
-(``vx`` … ``omega_right`` are consecutive: the Rosenbrock method's Jacobian columns,
+(``x`` … ``omega_right`` are consecutive: the Rosenbrock method's Jacobian columns,
 :func:`skidsteer.backends.compiled.jacobian_columns`, cover the contact's stiff modes in
-``z`` and the attitude.)
+``z``, the attitude and the position, which sets the ground height under each wheel.)
 
 Rigid body (Newton–Euler in B; Greenwood, "Principles of Dynamics", 2nd ed., 1988, 7.2)::
 
@@ -128,7 +128,7 @@ from ..physics.contact import (
     unit_force,
 )
 from ..physics.friction import smooth_sign
-from ..physics.terrain import Plane, surface
+from ..physics.terrain import FLAT, Plane, surface
 from ..vehicle import STANDARD_GRAVITY, Vehicle
 from .options import ModelOptions
 
@@ -147,12 +147,19 @@ and the contacts' stored energy (J); last, ``min_load_ratio``: the smallest whee
 weight, or a lifted wheel's clearance over ``r`` (negative: off the ground)."""
 modes = ("torque", "hold", "speed", "pid")
 any_terrain = True
+"""Runs on any :class:`~skidsteer.physics.terrain.Terrain` (the plane models need a plane)."""
 evaluation_rate = 100_000
 """Right-hand-side calls a simulated second before a run counts as stalled
 (:func:`skidsteer.backends.evaluation_cap`): every landing of a wheel is an impact the
-stiff solver resolves (the ``bumps`` run takes 27,000 a second)."""
-"""Runs on any :class:`~skidsteer.physics.terrain.Terrain` (the plane models need a plane)."""
-tolerances = (1e-6, 1e-9)
+stiff solver resolves (the ``bumps`` run takes about 3,000 a second)."""
+tolerances = (1e-6, 1e-6)
+"""``(rtol, atol)``. The absolute tolerance is the plane models' 1e-9 raised to 1e-6: the
+body's own states ring about zero after every torque step (pitch rate, heave: the tyres'
+modes near 70 rad/s), and an atol of 1e-9 rad/s resolves that ringing to 1e-9 at 3.6 times
+the evaluations (straight: 5,590 against 1,569) for no figure's sake. At 1e-6 (1 µm,
+1 µm/s, 1 µrad/s) the figures stay as close to a 1e-10/1e-13 reference as ``slip``'s at its
+1e-9 (straight distance 3e-9 against 3e-8 relative, incline 8e-9 against 8e-9; the curve's
+circle 9e-6, 6 µm; ``benchmarks/bench_body3d.py accuracy``)."""
 
 TYRE_DEFLECTION = 0.002
 """``d_t``, m: tyre deflection under the mean static wheel load (the preset's
@@ -218,7 +225,6 @@ def compression(load: float, k_tyre: float, suspension) -> float:
 def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None):
     """Flat parameters: those of :func:`skidsteer.models.slip.params` and the body's."""
     from ..physics.loads import static_loads
-    from ..physics.terrain import FLAT
     from . import slip
 
     base = slip.params(vehicle, FLAT, options)  # its plane fields are unused here
@@ -590,8 +596,9 @@ def _level_pose(terrain, vehicle, x, y, heading):
     grid = terrain.grid(vehicle.tyre.friction_coefficient)
     c, s = math.cos(heading), math.sin(heading)
     pts = []
-    for bx, by in vehicle.wheel_positions():
+    for i, (bx, by) in enumerate(vehicle.wheel_positions()):
         wx_, wy_ = x + c * bx - s * by, y + s * bx + c * by
+        terrain.check_covers(wx_, wy_, f"wheel {i + 1} at the start:")
         pts.append((wx_, wy_, surface(wx_, wy_, grid)[0]))
     a = np.array([[1.0, px_ - x, py_ - y] for px_, py_, _ in pts])
     z0, gx, gy = np.linalg.lstsq(a, np.array([p_[2] for p_ in pts]), rcond=None)[0]
@@ -693,6 +700,39 @@ def rotations(states: np.ndarray) -> np.ndarray:
         np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
         np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)],
         axis=1)
+
+
+def off_map(t: np.ndarray, states: np.ndarray, terrain, vehicle) -> str | None:
+    """Why the run is not on ``terrain``'s map, or None: the first sample at which a wheel's
+    profile (its centre ± ``r`` along the body's x axis, the reach of the contact search,
+    module docstring) leaves the map (a heightmap covers the rectangle of its nodes; off it
+    the kernel extends the edge's height, which is not the user's ground)."""
+    if terrain.is_plane or not hasattr(terrain, "extent"):
+        return None
+    rot = rotations(states)
+    r = vehicle.geometry.wheel_radius
+    h = params_centres(vehicle)
+    for i, c in enumerate(h):
+        centre = states[:, [0, 1, 8]] + rot @ c
+        fwd = rot[:, :, 0]
+        for sgn in (-1.0, 0.0, 1.0):
+            pts = centre + sgn * r * fwd
+            on = terrain.covers(pts[:, 0], pts[:, 1])
+            if not on.all():
+                k = int(np.argmin(on))
+                x0, x1, y0, y1 = terrain.extent
+                return (f"wheel {i + 1} left the terrain map at t = {t[k]:.3f} s, at (x, y) "
+                        f"= ({pts[k, 0]:.3f}, {pts[k, 1]:.3f}) m; the map covers x in "
+                        f"[{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m: extend the map or "
+                        "shorten the run")
+    return None
+
+
+def params_centres(vehicle) -> np.ndarray:
+    """The wheel centres in B (m, (4, 3)) at level static compression (:func:`params`)."""
+    p = params(vehicle, FLAT)
+    return np.array([[p.x_c1, p.y_c1, p.z_c1], [p.x_c2, p.y_c2, p.z_c2],
+                     [p.x_c3, p.y_c3, p.z_c3], [p.x_c4, p.y_c4, p.z_c4]])
 
 
 def geometry(states: np.ndarray, terrain, vehicle) -> tuple:
