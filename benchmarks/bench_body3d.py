@@ -4,13 +4,17 @@ of the same scenario (measured side by side), and a batch of ``bumps`` runs.
 Usage::
 
     PYTHONPATH=src python benchmarks/bench_body3d.py ratio [REPEATS]
+    PYTHONPATH=src python benchmarks/bench_body3d.py accuracy
     PYTHONPATH=src python benchmarks/bench_body3d.py batch [N] [DURATION_S]
 
 ``ratio``: the thesis's ``straight``, ``incline`` and ``curve`` runs, each on its Plane with
 ``slip`` and on a heightmap of the same ground (0.25 m cells; flat, or the incline's plane
 sampled) with ``body3d``, both compiled at their default methods (ROS) and tolerances,
 alternating, best of REPEATS (default 5) after a warm-up; prints each pair's wall times and
-their ratio (target: at most 3). ``batch``: N (default 10,000) ``bumps`` runs, each its own
+their ratio (target: at most 3), and each run's right-hand-side evaluations. ``accuracy``:
+each pair's figure (distance; the curve's circle diameter) at the default tolerances and at
+ROS's rtol 1e-6 with atol 1e-9 (the plane models' default) and 1e-6 (body3d's), as the
+relative error against the same model at rtol 1e-10, atol 1e-13. ``batch``: N (default 10,000) ``bumps`` runs, each its own
 PI speed command (0.3-0.7 m/s a side, seed 7), compiled, on all cores; prints the wall and
 CPU time, the runs per second and the evaluations per run.
 """
@@ -33,31 +37,51 @@ def heightmap(tilted: bool) -> Heightmap:
     return Heightmap(z, 0.25, (-2.0, -2.0))
 
 
-def best(fn, repeats):
-    out = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t)
-    return min(out)
+def cpu_time(fn):
+    """Process CPU time of ``fn()`` (s): every thread's, the compiled kernel's worker too; the
+    shared machine's load moves it far less than wall time."""
+    t = time.process_time()
+    fn()
+    return time.process_time() - t
 
 
 def ratio(repeats: int) -> None:
     for name in ("straight", "incline", "curve"):
         hm = heightmap(name == "incline")
+
         def plane(name=name):
             return ss.simulate(scenario=name, model="slip", backend="compiled")
 
         def body(name=name, hm=hm):
             return ss.simulate(scenario=name, model="body3d", terrain=hm, backend="compiled")
 
-        plane(), body()  # compile or load the cache
+        ep, eb = (r.settings["evaluations"] for r in (plane(), body()))  # compile or load
         tp, tb = [], []
         for _ in range(repeats):  # alternate, so that load drifts hit both
-            tp.append(best(plane, 1))
-            tb.append(best(body, 1))
-        print(f"{name:9s} slip on its plane {1e3 * min(tp):7.2f} ms, body3d on a heightmap "
-              f"{1e3 * min(tb):7.2f} ms: ratio {min(tb) / min(tp):.2f}")
+            tp.append(cpu_time(plane))
+            tb.append(cpu_time(body))
+        print(f"{name:9s} slip on its plane {1e3 * min(tp):6.2f} ms CPU, body3d on a heightmap "
+              f"{1e3 * min(tb):6.2f} ms: ratio {min(tb) / min(tp):.2f} (median of the pairs "
+              f"{np.median(np.array(tb) / np.array(tp)):.2f}; evaluations {ep} and {eb})")
+
+
+def figure(tr, name):
+    return tr.circle_diameter() if name == "curve" else tr.distance()
+
+
+def accuracy() -> None:
+    for name in ("straight", "incline", "curve"):
+        hm = heightmap(name == "incline")
+        for model, kw in (("slip", {}), ("body3d", {"terrain": hm})):
+            def run(**tol):
+                return ss.simulate(scenario=name, model=model, backend="compiled", **kw, **tol)
+            ref = figure(run(rtol=1e-10, atol=1e-13), name)
+            for label, tol in (("default", {}), ("atol 1e-9", {"atol": 1e-9}),
+                               ("atol 1e-6", {"atol": 1e-6})):
+                tr = run(**tol)
+                print(f"{name:9s} {model:7s} {label:10s} evaluations "
+                      f"{tr.settings['evaluations']:6d}, relative error "
+                      f"{abs(figure(tr, name) / ref - 1):.1e}")
 
 
 def batch_run(n: int, duration: float | None) -> None:
@@ -82,6 +106,8 @@ if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "ratio"
     if what == "ratio":
         ratio(int(sys.argv[2]) if len(sys.argv) > 2 else 5)
+    elif what == "accuracy":
+        accuracy()
     else:
         batch_run(int(sys.argv[2]) if len(sys.argv) > 2 else 10_000,
                   float(sys.argv[3]) if len(sys.argv) > 3 else None)

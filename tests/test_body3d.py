@@ -16,7 +16,8 @@ from skidsteer.physics.loads import static_loads
 from skidsteer.physics.terrain import Bumps, Heightmap, Plane, Step
 from skidsteer.scenarios import InitialState
 from skidsteer.simulate import simulate
-from skidsteer.vehicle import Suspension
+from skidsteer.backends import SimulationError
+from skidsteer.vehicle import ParameterError, Suspension
 
 TILT = math.tan(math.radians(10.0))
 
@@ -319,3 +320,30 @@ def test_the_terrain_scenarios_as_files_are_the_built_ins(name):
         assert np.array_equal(np.asarray(x), np.asarray(y))
     assert (filed.inputs.describe(), filed.duration) == (built.inputs.describe(), built.duration)
     assert scenarios.default_model(filed) == scenarios.default_model(built) == "body3d"
+
+
+def test_a_wheel_off_the_map_at_the_start_is_a_parameter_error(p3at):
+    """The CG on the map (x in [-2, 6] m) but the rear wheels 0.05 m behind its edge: one
+    clear error naming the wheel before any work (not the edge's height extended)."""
+    ground = _heightmap(tilted=False)
+    x = -2.0 + p3at.geometry.cg_to_rear_axle - 0.05
+    with pytest.raises(ParameterError, match=r"wheel 3 at the start.*off the terrain map"):
+        simulate(model="body3d", terrain=ground, inputs=SpeedCommand.constant(0.3, 0.3),
+                 duration=0.5, initial=InitialState(x=x), backend="scipy")
+
+
+def test_a_run_that_leaves_the_map_is_an_error_naming_when_and_where(p3at, fast_backend):
+    """The thesis's straight run (4.6 m in 5 s) on a flat map that ends at x = 3 m: an
+    error naming a front wheel and the time its disc's front reached the edge, which the same
+    run on a map long enough gives (the first sample with CG x + a + r past 3 m; the error
+    names a sample, so they agree to the 0.01 s output spacing)."""
+    a, r = p3at.geometry.cg_to_front_axle, p3at.geometry.wheel_radius
+    z = np.zeros((17, 21))  # x in [-2, 3], y in [-2, 2], 0.25 m cells
+    short = Heightmap(z, 0.25, (-2.0, -2.0))
+    full = simulate(scenario="straight", model="body3d", terrain=_heightmap(tilted=False),
+                    backend=fast_backend)
+    k = int(np.argmax(full.pose[:, 0] + a + r > 3.0))
+    with pytest.raises(SimulationError, match=r"wheel [12] left the terrain map") as err:
+        simulate(scenario="straight", model="body3d", terrain=short, backend=fast_backend)
+    t = float(str(err.value).split("t = ")[1].split(" s")[0])
+    assert abs(t - full.t[k]) <= 0.0101

@@ -224,17 +224,14 @@ def compression(load: float, k_tyre: float, suspension) -> float:
 
 def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None):
     """Flat parameters: those of :func:`skidsteer.models.slip.params` and the body's."""
-    from ..physics.loads import static_loads
     from . import slip
 
     base = slip.params(vehicle, FLAT, options)  # its plane fields are unused here
     g, ms = vehicle.geometry, vehicle.mass
     k_t, lam = _stiffness(vehicle)
     s = vehicle.suspension
-    loads = static_loads(vehicle, FLAT, 0.0)
-    dz = [compression(n, k_t, s) for n in loads]
-    (xs, ys) = zip(*vehicle.wheel_positions())
-    zc = [-(g.cg_height - g.wheel_radius) - d for d in dz]
+    centres, dz = wheel_centres(vehicle)
+    xs, ys, zc = centres.T
     return Body3dParams(
         *base, ms.ixx, ms.iyy, k_t, lam, 0.0 if s is None else s.stiffness,
         0.0 if s is None else s.damping, 0.0 if s is None else s.travel, *xs, *ys, *zc,
@@ -711,28 +708,35 @@ def off_map(t: np.ndarray, states: np.ndarray, terrain, vehicle) -> str | None:
         return None
     rot = rotations(states)
     r = vehicle.geometry.wheel_radius
-    h = params_centres(vehicle)
-    for i, c in enumerate(h):
+    x0, x1, y0, y1 = terrain.extent
+    first = None  # (sample, wheel, x, y) of the earliest point off the map
+    for i, c in enumerate(wheel_centres(vehicle)[0]):
         centre = states[:, [0, 1, 8]] + rot @ c
-        fwd = rot[:, :, 0]
         for sgn in (-1.0, 0.0, 1.0):
-            pts = centre + sgn * r * fwd
-            on = terrain.covers(pts[:, 0], pts[:, 1])
-            if not on.all():
-                k = int(np.argmin(on))
-                x0, x1, y0, y1 = terrain.extent
-                return (f"wheel {i + 1} left the terrain map at t = {t[k]:.3f} s, at (x, y) "
-                        f"= ({pts[k, 0]:.3f}, {pts[k, 1]:.3f}) m; the map covers x in "
-                        f"[{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m: extend the map or "
-                        "shorten the run")
-    return None
+            pts = centre + sgn * r * rot[:, :, 0]
+            off = (pts[:, 0] < x0) | (pts[:, 0] > x1) | (pts[:, 1] < y0) | (pts[:, 1] > y1)
+            if off.any():
+                k = int(np.argmax(off))
+                if first is None or k < first[0]:
+                    first = (k, i + 1, pts[k, 0], pts[k, 1])
+    if first is None:
+        return None
+    k, wheel, x, y = first
+    return (f"wheel {wheel} left the terrain map at t = {t[k]:.3f} s, at (x, y) = ({x:.3f}, "
+            f"{y:.3f}) m; the map covers x in [{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m: "
+            "extend the map or shorten the run")
 
 
-def params_centres(vehicle) -> np.ndarray:
-    """The wheel centres in B (m, (4, 3)) at level static compression (:func:`params`)."""
-    p = params(vehicle, FLAT)
-    return np.array([[p.x_c1, p.y_c1, p.z_c1], [p.x_c2, p.y_c2, p.z_c2],
-                     [p.x_c3, p.y_c3, p.z_c3], [p.x_c4, p.y_c4, p.z_c4]])
+def wheel_centres(vehicle) -> tuple[np.ndarray, list[float]]:
+    """The wheel centres in B (m, (4, 3)), each ``δ₀ᵢ`` below its uncompressed place (module
+    docstring), and the static compressions ``δ₀ᵢ`` (m) of the level ground's load split."""
+    from ..physics.loads import static_loads
+
+    g = vehicle.geometry
+    k_t, _ = _stiffness(vehicle)
+    dz = [compression(n, k_t, vehicle.suspension) for n in static_loads(vehicle, FLAT, 0.0)]
+    return np.array([(x, y, -(g.cg_height - g.wheel_radius) - d)
+                     for (x, y), d in zip(vehicle.wheel_positions(), dz)]), dz
 
 
 def geometry(states: np.ndarray, terrain, vehicle) -> tuple:
