@@ -5,6 +5,7 @@ Usage::
 
     PYTHONPATH=src python benchmarks/bench_body3d.py ratio [REPEATS]
     PYTHONPATH=src python benchmarks/bench_body3d.py accuracy
+    PYTHONPATH=src python benchmarks/bench_body3d.py cost
     PYTHONPATH=src python benchmarks/bench_body3d.py batch [N] [DURATION_S]
 
 ``ratio``: the thesis's ``straight``, ``incline`` and ``curve`` runs, each on its Plane with
@@ -14,10 +15,14 @@ alternating, best of REPEATS (default 5) after a warm-up; prints each pair's wal
 their ratio (target: at most 3), and each run's right-hand-side evaluations. ``accuracy``:
 each pair's figure (distance; the curve's circle diameter) at the default tolerances and at
 ROS's rtol 1e-6 with atol 1e-9 (the plane models' default) and 1e-6 (body3d's), as the
-relative error against the same model at rtol 1e-10, atol 1e-13. ``batch``: N (default 10,000) ``bumps`` runs, each its own
+relative error against the same model at rtol 1e-10, atol 1e-13. ``cost``: the compiled
+derivative's time a call, ``slip`` on the plane and ``body3d`` on the flat heightmap, over
+the states of their ``straight`` runs (best of 1000 passes of 200 calls: short enough that
+the shared machine rarely preempts one). ``batch``: N (default 10,000) ``bumps`` runs, each its own
 PI speed command (0.3-0.7 m/s a side, seed 7), compiled, on all cores; prints the wall and
 CPU time, the runs per second and the evaluations per run.
 """
+import math
 import os
 import sys
 import time
@@ -27,6 +32,7 @@ import numpy as np
 import skidsteer as ss
 from skidsteer import batch
 from skidsteer.physics.terrain import Heightmap
+from skidsteer.progress import Steps
 from skidsteer.scenarios import get
 
 
@@ -73,7 +79,7 @@ def accuracy() -> None:
     for name in ("straight", "incline", "curve"):
         hm = heightmap(name == "incline")
         for model, kw in (("slip", {}), ("body3d", {"terrain": hm})):
-            def run(**tol):
+            def run(name=name, model=model, kw=kw, **tol):
                 return ss.simulate(scenario=name, model=model, backend="compiled", **kw, **tol)
             ref = figure(run(rtol=1e-10, atol=1e-13), name)
             for label, tol in (("default", {}), ("atol 1e-9", {"atol": 1e-9}),
@@ -82,6 +88,37 @@ def accuracy() -> None:
                 print(f"{name:9s} {model:7s} {label:10s} evaluations "
                       f"{tr.settings['evaluations']:6d}, relative error "
                       f"{abs(figure(tr, name) / ref - 1):.1e}")
+
+
+def cost() -> None:
+    import numba
+
+    from skidsteer.backends import compiled
+    from skidsteer.models import get as get_model
+    from skidsteer.scenarios import prepare_run
+
+    @numba.njit
+    def sweep(d, states, out, ctx):
+        s = 0.0
+        for k in range(states.shape[0]):
+            d(0.1, states[k], out, ctx)
+            s += out[2]
+        return s
+
+    for model, terrain in (("slip", None), ("body3d", heightmap(False))):
+        m = get_model(model)
+        run = prepare_run(ss.pioneer3at(), get("straight"), None, terrain, None, None)
+        ctx = compiled.context(run.inputs, m.params(run.vehicle, run.terrain))
+        tr = ss.simulate(scenario="straight", model=model, terrain=terrain, backend="compiled")
+        states = np.ascontiguousarray(tr.states[::2][:200])
+        d, out = compiled.kernels(m).derivative, np.empty(states.shape[1])
+        sweep(d, states[:2], out, ctx)
+        best = math.inf
+        for _ in range(1000):
+            t = time.perf_counter()
+            sweep(d, states, out, ctx)
+            best = min(best, time.perf_counter() - t)
+        print(f"{model:7s} {1e6 * best / len(states):.2f} µs a derivative call")
 
 
 def batch_run(n: int, duration: float | None) -> None:
@@ -93,8 +130,10 @@ def batch_run(n: int, duration: float | None) -> None:
     speeds = rng.uniform(0.3, 0.7, (n, 2))
     sched = [ss.SpeedCommand.constant(float(a), float(b)) for a, b in speeds]
     t, c = time.perf_counter(), time.process_time()
-    r = batch.simulate_batch(v, scenario=sc, inputs=sched, duration=duration, model="body3d",
-                             method="ROS")
+    with Steps("bumps runs") as steps:
+        r = batch.simulate_batch(v, scenario=sc, inputs=sched, duration=duration,
+                                 model="body3d", method="ROS",
+                                 progress=lambda done, total: steps(done, total))
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     cores = len(os.sched_getaffinity(0))
     print(f"{n} body3d bumps runs of {duration or sc.duration:g} s on {cores} cores: {wall:.1f} s "
@@ -108,6 +147,8 @@ if __name__ == "__main__":
         ratio(int(sys.argv[2]) if len(sys.argv) > 2 else 5)
     elif what == "accuracy":
         accuracy()
+    elif what == "cost":
+        cost()
     else:
         batch_run(int(sys.argv[2]) if len(sys.argv) > 2 else 10_000,
                   float(sys.argv[3]) if len(sys.argv) > 3 else None)

@@ -9,6 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from skidsteer import scenarios
+from skidsteer.backends import SimulationError
 from skidsteer.models import body3d
 from skidsteer.physics.contact import MODE_CODES
 from skidsteer.physics.drive import ConstantTorque, Hold, SpeedCommand
@@ -16,7 +17,6 @@ from skidsteer.physics.loads import static_loads
 from skidsteer.physics.terrain import Bumps, Heightmap, Plane, Step
 from skidsteer.scenarios import InitialState
 from skidsteer.simulate import simulate
-from skidsteer.backends import SimulationError
 from skidsteer.vehicle import ParameterError, Suspension
 
 TILT = math.tan(math.radians(10.0))
