@@ -164,3 +164,42 @@ def test_sensitivity_band_on_3d_ground_reports_height_and_pitch():
         assert z == pytest.approx(h + 0.02, abs=0.005)
     for p in band.values["max_abs_pitch"].values():
         assert math.radians(2) < p < math.radians(15)
+
+
+def test_the_suspension_is_exported_as_sprung_slide_joints():
+    """A ``[suspension]`` becomes one slide joint per wheel with the spring's stiffness,
+    damping and travel; held on level ground in MuJoCo, each compresses by its sprung load
+    over the stiffness (the static split less the wheel's own weight), so the chassis stands
+    where the rigid one stands. 2 % covers MuJoCo's soft contact (the tyre's penetration
+    moves the whole body, not the springs) and the settling left after 3 s (damping ratio
+    about 0.3 at this stiffness)."""
+    import dataclasses
+
+    from skidsteer.physics.loads import static_loads
+    from skidsteer.vehicle import STANDARD_GRAVITY, Suspension
+    from skidsteer.views.export import mass_layout
+
+    k_s = 20_000.0
+    vehicle = dataclasses.replace(ss.pioneer3at(), suspension=Suspension(k_s, 300.0, 0.03))
+    xml = to_mjcf(vehicle, mode="hold")
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    for i in range(4):
+        j = model.joint(f"susp{i + 1}")
+        assert j.type[0] == mujoco.mjtJoint.mjJNT_SLIDE
+        assert model.jnt_stiffness[j.id] == k_s and model.dof_damping[j.dofadr[0]] == 300.0
+        assert tuple(model.jnt_range[j.id]) == (0.0, 0.03)
+    mujoco.mj_forward(model, data)
+    while data.time < 3.0:
+        mujoco.mj_step(model, data)
+    m_w = mass_layout(vehicle).wheel_mass
+    want = [(n - m_w * STANDARD_GRAVITY) / k_s for n in static_loads(vehicle, ss.FLAT, 0.0)]
+    got = [data.qpos[model.joint(f"susp{i + 1}").qposadr[0]] for i in range(4)]
+    np.testing.assert_allclose(got, want, rtol=0.02)
+    # the chassis at rest where the rigid vehicle's stands: within 0.5 mm, a third of the
+    # 1.5 mm the springs' compression would lower it if the wheels were not placed at droop
+    rigid = mujoco.MjModel.from_xml_string(to_mjcf(ss.pioneer3at(), mode="hold"))
+    rest = mujoco.MjData(rigid)
+    while rest.time < 3.0:
+        mujoco.mj_step(rigid, rest)
+    assert abs(data.qpos[2] - rest.qpos[2]) < 5e-4

@@ -129,7 +129,7 @@ from ..physics.contact import (
 )
 from ..physics.friction import smooth_sign
 from ..physics.terrain import FLAT, Plane, surface
-from ..vehicle import STANDARD_GRAVITY, Vehicle
+from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 from .options import ModelOptions
 
 name = "body3d"
@@ -595,8 +595,11 @@ def _level_pose(terrain, vehicle, x, y, heading):
     pts = []
     for i, (bx, by) in enumerate(vehicle.wheel_positions()):
         wx_, wy_ = x + c * bx - s * by, y + s * bx + c * by
-        terrain.check_covers(wx_, wy_, f"wheel {i + 1} at the start:")
-        pts.append((wx_, wy_, surface(wx_, wy_, grid)[0]))
+        zs, _, _, _, inside = surface(wx_, wy_, grid)
+        if not inside:
+            raise ParameterError(f"wheel {i + 1} at the start: (x, y) = ({wx_:g}, {wy_:g}) m "
+                                 f"is off the terrain map ({terrain.describe()})")
+        pts.append((wx_, wy_, zs))
     a = np.array([[1.0, px_ - x, py_ - y] for px_, py_, _ in pts])
     z0, gx, gy = np.linalg.lstsq(a, np.array([p_[2] for p_ in pts]), rcond=None)[0]
     n = np.array([-gx, -gy, 1.0]) / math.sqrt(1 + gx * gx + gy * gy)
