@@ -347,3 +347,23 @@ def test_a_run_that_leaves_the_map_is_an_error_naming_when_and_where(p3at, fast_
         simulate(scenario="straight", model="body3d", terrain=short, backend=fast_backend)
     t = float(str(err.value).split("t = ")[1].split(" s")[0])
     assert abs(t - full.t[k]) <= 0.0101
+
+
+def test_a_pi_turn_in_3d_keeps_the_plane_models_chi_and_every_wheel_loaded(p3at, fast_backend):
+    """The drive-in-the-loop turn of docs/mujoco.md (PI, left 0.3 m/s, right commanded to
+    stop, friction circle) with the body's vertical dynamics (compliant tyres, roll, pitch,
+    heave): χ = ψ̇ t/(v_R − v_L) over 2-4 s is slip's (0.701, to 1 %: both are 0.701 to three
+    figures), and no wheel comes near lifting (every load above a quarter of the mean, where
+    MuJoCo's wheels carry under 1 N for 20-44 % of the time and its χ falls to 0.613). So
+    vertical dynamics alone do not lower χ; MuJoCo's hop does."""
+    v = p3at.with_changes(**{"contact.law": "friction-circle"})
+    cmd = SpeedCommand.constant(0.3, 0.0)
+    chi = {}
+    for model in ("slip", "body3d"):
+        tr = simulate(v, inputs=cmd, duration=4.0, model=model, backend=fast_backend)
+        sel = tr.t >= 2.0
+        chi[model] = float(tr.velocity[sel, 2].mean()) * v.geometry.track / -0.3
+        if model == "body3d":
+            loads = np.column_stack([tr.outputs[f"N{i}"][sel] for i in range(1, 5)])
+            assert loads.min() > 0.25 * v.weight / 4
+    assert chi["body3d"] == pytest.approx(chi["slip"], rel=0.01)
