@@ -367,3 +367,18 @@ def test_a_pi_turn_in_3d_keeps_the_plane_models_chi_and_every_wheel_loaded(p3at,
             loads = np.column_stack([tr.outputs[f"N{i}"][sel] for i in range(1, 5)])
             assert loads.min() > 0.25 * v.weight / 4
     assert chi["body3d"] == pytest.approx(chi["slip"], rel=0.01)
+
+
+def test_a_batch_run_that_leaves_the_map_fails_with_the_reason(p3at):
+    """In a batch, of two PI runs on a flat map ending at x = 3 m (4 s from x = 0), the one
+    at 0.2 m/s stays on it (ok) and the one at 1 m/s leaves it (failed, the reason naming
+    a front wheel and the map)."""
+    pytest.importorskip("numba")
+    from skidsteer.batch import simulate_batch
+
+    short = Heightmap(np.zeros((17, 21)), 0.25, (-2.0, -2.0))  # x in [-2, 3], y in [-2, 2]
+    res = simulate_batch(p3at, inputs=[SpeedCommand.constant(0.2, 0.2),
+                                       SpeedCommand.constant(1.0, 1.0)],
+                         model="body3d", terrain=short, duration=4.0, method="ROS")
+    assert list(res.status) == ["ok", "failed"]
+    assert "left the terrain map" in res.reasons[1] and res.reasons[1].startswith("wheel ")

@@ -256,6 +256,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     mt = max(len(r) for r in ts_rows)
     traj = np.empty((n, mt, nx)) if trajectories else None
     cap = evaluation_cap(duration, max_evaluations, m)
+    off_map = getattr(m, "off_map", None)  # body3d: a run must stay on a heightmap
+    left = np.full(n, "", dtype=object)
 
     def run_one(i):
         si = min(i, len(schedules) - 1)
@@ -268,13 +270,15 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
             st = STEP_TOO_LARGE
         ends[i] = out[-1]
         status[i] = st
+        if off_map is not None and st == _integrate.OK:
+            left[i] = off_map(ts, out, run.terrain, vehicle) or ""
         evals[i] = stats[_integrate.EVALS]
         reached[i] = stats[_integrate.T_REACHED]
         if trajectories:
             traj[i, :len(ts)] = out
 
     run_all(n, run_one, threads() if parallel else 1, progress, progress_every)
-    names, reasons = _run_status(status, reached, evals, cap, duration)
+    names, reasons = _run_status(status, reached, evals, cap, duration, left)
     bad = names != "ok"
     ends[bad] = np.nan
     if trajectories:
@@ -293,10 +297,14 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
                        method=method, status=names, reasons=reasons)
 
 
-def _run_status(codes, reached, evals, cap, duration):
-    """Each run's :data:`RUN_STATUS` name and reason from its kernel status code."""
+def _run_status(codes, reached, evals, cap, duration, left=None):
+    """Each run's :data:`RUN_STATUS` name and reason from its kernel status code; a run with
+    a reason in ``left`` (it left the terrain map: :func:`skidsteer.models.body3d.off_map`)
+    failed, whatever its code."""
     names = np.full(codes.size, "ok", dtype=object)
     reasons = np.full(codes.size, "", dtype=object)
+    for i in np.flatnonzero(left != "") if left is not None else ():
+        names[i], reasons[i] = "failed", left[i]
     for i in np.flatnonzero(codes != _integrate.OK):
         at = f"at t = {reached[i]:.6g} s of {duration:g} s"
         if codes[i] == _integrate.STALLED:
