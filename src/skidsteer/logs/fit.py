@@ -180,14 +180,41 @@ def law_label(law: str, shear_modulus: float | None, dig_length: float = 0.0) ->
     return label if not dig_length else f"{label}, dig-in L={dig_length:g} m"
 
 
+class GridCount:
+    """One count over every grid simulation of a fit or a cross-validation (the bulk of its
+    time: one replay of each window at each grid point), shown by ``steps(done, total,
+    what)``, e.g. :class:`skidsteer.progress.Steps` (time left over the whole grid)."""
+
+    def __init__(self, steps: Callable[[int, int, str], None], total: int):
+        self.steps, self.total, self.done = steps, int(total), 0
+        self.what = "grid simulations"  # the grid under way (:func:`simulate_laws` names it)
+
+    def add(self, n: int) -> None:
+        self.done += n
+        self.steps(self.done, self.total, self.what)
+
+
+def grid_simulations(logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
+                     max_windows: int | None = DEFAULT_MAX_WINDOWS,
+                     lags: tuple[float, ...] | None = LAG_GRID,
+                     laws: tuple[tuple[str, float | None], ...] = LAWS,
+                     digs: tuple[float, ...] = DIG_LENGTHS) -> int:
+    """How many window replays :func:`simulate_laws` runs on ``logs``: windows × lags ×
+    :data:`RHO_GRID` × laws × dig lengths."""
+    wins = sum(len(windows(log, window, max_windows)) for log in logs)
+    return wins * (1 if lags is None else len(lags)) * len(RHO_GRID) * len(laws) * len(digs)
+
+
 def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
                   laws: tuple[tuple[str, float | None], ...] = LAWS,
                   window: float = DEFAULT_WINDOW, max_windows: int | None = DEFAULT_MAX_WINDOWS,
                   progress: Callable[[str], None] | None = None,
                   lags: tuple[float, ...] | None = LAG_GRID,
-                  digs: tuple[float, ...] = DIG_LENGTHS) -> dict[tuple, Samples]:
+                  digs: tuple[float, ...] = DIG_LENGTHS,
+                  count: GridCount | None = None) -> dict[tuple, Samples]:
     """:func:`simulate_grid` for every contact law of ``laws`` at every dig length of
-    ``digs`` (m); keys ``(law, K, L)``, the first one's L the first of ``digs``."""
+    ``digs`` (m); keys ``(law, K, L)``, the first one's L the first of ``digs``; ``count``
+    counts the replays (:func:`grid_simulations` of them)."""
     vehicle = _base(vehicle)
     if not laws:
         raise ParameterError("laws: at least one (law, shear_modulus) pair is needed")
@@ -199,9 +226,11 @@ def simulate_laws(vehicle: Vehicle, logs: list[DriveLog], *,
         for dig in digs:
             if progress:
                 progress(f"  contact law {law_label(law, k, dig)}")
+            if count is not None:
+                count.what = f"grid simulations, {law_label(law, k, dig)}"
             out[(law, k, float(dig))] = simulate_grid(
                 law_vehicle(vehicle, law, k, dig), logs, window=window,
-                max_windows=max_windows, progress=progress, lags=lags)
+                max_windows=max_windows, progress=progress, lags=lags, count=count)
     return out
 
 
@@ -228,7 +257,8 @@ def fit_laws(vehicle: Vehicle, grids: dict[tuple, Samples], train: np.ndarray | 
 def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_WINDOW,
                   max_windows: int | None = DEFAULT_MAX_WINDOWS,
                   progress: Callable[[str], None] | None = None,
-                  lags: tuple[float, ...] | None = LAG_GRID) -> Samples:
+                  lags: tuple[float, ...] | None = LAG_GRID,
+                  count: GridCount | None = None) -> Samples:
     """Simulate every window of ``logs`` at every (τ, ρ) of ``lags`` × :data:`RHO_GRID`
     (stage 1's data; ``lags=None``: the start vehicle's τ only).
 
@@ -249,8 +279,6 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
     lag_values = (vehicle.contact.tread_lag,) if lags is None else tuple(map(float, lags))
     rows = {"wz": [], "tau": [], "load": []}
     held: list[str] = []
-    total = len(lag_values) * len(RHO_GRID) * len(wins)
-    done = 0
     for lag in lag_values:
         for lst in rows.values():
             lst.append([])
@@ -275,11 +303,8 @@ def simulate_grid(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEF
                     wz_r.append(rp.wz)
                     tau_r.append(np.column_stack([rp.tau_left, rp.tau_right]))
                     load_r.append(np.column_stack([rp.load_left, rp.load_right]))
-            step = max(1, total // 20)
-            before, done = done, done + len(wins)
-            if progress and (done // step > before // step or done == total):
-                progress(f"  grid simulations {done}/{total} (τ = {lag:g} s, "
-                         f"µy/µx = {rho:.3g})")
+            if count is not None:
+                count.add(len(wins))
             rows["wz"][-1].append(np.concatenate(wz_r))
             rows["tau"][-1].append(np.concatenate(tau_r))
             rows["load"][-1].append(np.concatenate(load_r))
@@ -351,6 +376,12 @@ class TerrainFit:
             lines.append(f"  best_kinematic: {k.best} ({k.selection}"
                          + (f"; leave-one-run-out yaw-rate RMSE, rad/s: {loro}" if loro else "")
                          + ")")
+            if k.stack_weight is not None:
+                inner = ", ".join(f"{n} {v:.4f}" for n, v in k.stack_inner_rmse.items())
+                lines.append(f"  stacked: {k.stack_weight:.3f} model + "
+                             f"{1 - k.stack_weight:.3f} {k.best}"
+                             + (f" (leave-one-run-out yaw-rate RMSE, rad/s: {inner})"
+                                if inner else " (one run: the model alone)"))
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -564,13 +595,20 @@ def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_
              max_windows: int | None = DEFAULT_MAX_WINDOWS, polish: bool = True,
              laws: tuple[tuple[str, float | None], ...] = LAWS,
              progress: Callable[[str], None] | None = None,
-             digs: tuple[float, ...] = DIG_LENGTHS) -> TerrainFit:
+             digs: tuple[float, ...] = DIG_LENGTHS,
+             steps: Callable[[int, int, str], None] | None = None) -> TerrainFit:
     """Fit ``vehicle`` to ``logs`` (one terrain), choosing the contact law among ``laws``
-    and the dig length among ``digs``. See the module docstring."""
+    and the dig length among ``digs``. See the module docstring. ``progress`` gets the
+    fit's messages; ``steps(done, total, what)`` counts its grid simulations."""
+    count = None if steps is None else GridCount(steps, grid_simulations(
+        logs, window=window, max_windows=max_windows, laws=laws, digs=digs))
     grids = simulate_laws(vehicle, logs, laws=laws, window=window, max_windows=max_windows,
-                          progress=progress, digs=digs)
+                          progress=progress, digs=digs, count=count)
     fit = fit_laws(vehicle, grids, names=[log.name for log in logs], polish=polish)
     fit.kinematic = fit_kinematic(logs, vehicle.geometry.track)
+    fit.kinematic.stack_weight, fit.kinematic.stack_inner_rmse = stack_weight(
+        vehicle, grids, logs, list(range(len(logs))), fit.kinematic.best,
+        lag=fit.parameters["tread_lag"].value, window=window)
     return fit
 
 
@@ -645,6 +683,9 @@ def predict(vehicle: Vehicle, log: DriveLog, kinematic: KinematicFit | None = No
              "differential_drive": (log.wheel_right[1:] - log.wheel_left[1:]) / track}
     if kinematic is not None:
         preds.update(kinematic.predictions(log, track))
+        stacked = kinematic.stacked(preds["model"], preds["best_kinematic"])
+        if stacked is not None:
+            preds["stacked"] = stacked
     has_i = log.has("current_left") and log.has("current_right")
     cur = (np.column_stack([np.abs(log.current_left[1:]), np.abs(log.current_right[1:])])
            if has_i else None)
@@ -743,7 +784,9 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
                       progress: Callable[[str], None] | None = None,
                       lags: tuple[float, ...] | None = LAG_GRID,
                       share_lag: bool = True,
-                      digs: tuple[float, ...] = DIG_LENGTHS) -> list[CrossValidation]:
+                      digs: tuple[float, ...] = DIG_LENGTHS,
+                      steps: Callable[[int, int, str], None] | None = None,
+                      ) -> list[CrossValidation]:
     """:func:`crossval` of each terrain's runs, with one tread lag τ for the robot.
 
     The lag is the drivetrain's and the tyres' (:func:`skidsteer.physics.contact.tread_relaxation`),
@@ -751,11 +794,15 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
     every terrain: the held-out run's terrain without it, the other terrains whole
     (:func:`shared_lag`, from the first contact law's grid without a dig-in), and the fold's
     contact law, dig length, µy/µx, µx and f_r on its own terrain at that τ. Nothing of the
-    held-out run enters its fit."""
+    held-out run enters its fit. ``steps(done, total, what)`` counts the grid simulations of
+    every terrain together."""
     for logs in terrains:
         if len(logs) < 2:
             raise ParameterError(f"cross-validation needs at least two runs, got {len(logs)}")
     say = progress or (lambda msg: None)
+    count = None if steps is None else GridCount(steps, sum(grid_simulations(
+        logs, window=window, max_windows=max_windows, lags=lags, laws=laws, digs=digs)
+        for logs in terrains))
     grids = []
     for logs in terrains:
         say(f"{logs[0].terrain or '?'}: {len(logs)} runs, simulating the (τ, µy/µx) grid of "
@@ -763,7 +810,7 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
             f"{default_backend()})")
         grids.append(simulate_laws(vehicle, logs, laws=laws, window=window,
                                    max_windows=max_windows, progress=progress, lags=lags,
-                                   digs=digs))
+                                   digs=digs, count=count))
     shared = share_lag and lags is not None and len(lags) > 1
     whole = [lag_profile(next(iter(g.values())), range(len(logs)))
              for g, logs in zip(grids, terrains)] if shared else []
@@ -780,6 +827,10 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
             # the baselines on every tick of the training runs, best_kinematic by an inner
             # leave-one-run-out over them: nothing of the held-out run
             fit.kinematic = fit_kinematic([logs[j] for j in train], vehicle.geometry.track)
+            # the stacked predictor's weight by a leave-one-run-out inside the training runs
+            w, inner = stack_weight(vehicle, g, logs, train, fit.kinematic.best, lag=lag,
+                                    window=window)
+            fit.kinematic.stack_weight, fit.kinematic.stack_inner_rmse = w, inner
             pred = predict(fit.vehicle, log, fit.kinematic, window=window)
             sc = pred.scores()
             sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
@@ -802,11 +853,83 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
     return out
 
 
+def stack_weight(vehicle: Vehicle, grids: dict[tuple, Samples], logs: list[DriveLog],
+                 train: list[int], kinematic: str, *, lag: float | None = None,
+                 window: float = DEFAULT_WINDOW) -> tuple[float, dict]:
+    """The weight ``w`` (1) of the stacked predictor ``w ψ̇_model + (1 − w) ψ̇_kin``, with
+    ``ψ̇_kin`` the baseline named ``kinematic`` (the fold's ``best_kinematic``), from an inner
+    leave-one-run-out over the runs ``train`` of ``logs`` (Breiman, "Stacked regressions",
+    Machine Learning 24(1), 1996: the combination weights are fitted on predictions of data
+    each predictor was not fitted to, and kept in [0, 1]).
+
+    For each run ``j`` of ``train``, the slip model is fitted on the others
+    (:func:`fit_laws` on ``grids``, not polished: the inner fits cost no simulation but the
+    replay of ``j``; its contact law and dig length chosen there;
+    the tread lag ``lag`` as given, s) and replays every tick of ``j``
+    (:func:`predict`), and the baseline ``kinematic`` is fitted on the same others. ``w``
+    minimises the squared yaw-rate error of the combination over all those held-out ticks:
+    ``w = Σ (p − k)(y − k) / Σ (p − k)²`` (p, k the two predictions, y the gyro, rad/s),
+    clipped to [0, 1]. Returns ``(w, inner)``, ``inner`` the pooled inner held-out RMSEs
+    (rad/s) of ``model``, ``kinematic`` and ``stacked``. With fewer than two runs, ``w = 1``
+    (the model alone)."""
+    from .kinematic import fit_one
+
+    if len(train) < 2:
+        return 1.0, {}
+    track = vehicle.geometry.track
+    p_all, k_all, y_all = [], [], []
+    for j in train:
+        inner = [i for i in train if i != j]
+        f = fit_laws(vehicle, grids, train=inner, lag=lag)
+        kin = fit_one(kinematic, [logs[i] for i in inner], track)
+        pr = predict(f.vehicle, logs[j], window=window)
+        p_all.append(pr.model)
+        k_all.append(kin.predict(logs[j], track))
+        y_all.append(pr.wz)
+    p, k, y = (np.concatenate(a) for a in (p_all, k_all, y_all))
+    w = combination_weight(p, k, y)
+    return w, {"model": rmse(p, y), "kinematic": rmse(k, y),
+               "stacked": rmse(w * p + (1 - w) * k, y)}
+
+
+def combination_weight(p: np.ndarray, k: np.ndarray, y: np.ndarray) -> float:
+    """``w`` in [0, 1] minimising ``Σ (w p + (1 − w) k − y)²``: ``Σ (p − k)(y − k) / Σ (p −
+    k)²``, clipped (the quadratic's minimum on the interval); 1 where ``p = k``."""
+    dp = np.asarray(p, float) - np.asarray(k, float)
+    den = float(dp @ dp)
+    if den == 0.0:
+        return 1.0
+    return float(np.clip(dp @ (np.asarray(y, float) - np.asarray(k, float)) / den, 0.0, 1.0))
+
+
 def stderr_progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-__all__ = ["DEFAULT_MAX_WINDOWS", "DIG_LENGTHS", "LAG_GRID", "LAWS", "RHO_GRID", "CrossValidation", "Estimate",
-           "Prediction", "Samples", "TerrainFit", "crossval", "crossval_terrains", "fit_laws", "fit_logs",
-           "fit_samples", "law_label", "law_vehicle", "predict", "simulate_grid",
-           "simulate_laws", "stderr_progress"]
+__all__ = [
+    "DEFAULT_MAX_WINDOWS",
+    "DIG_LENGTHS",
+    "LAG_GRID",
+    "LAWS",
+    "RHO_GRID",
+    "CrossValidation",
+    "Estimate",
+    "GridCount",
+    "Prediction",
+    "Samples",
+    "TerrainFit",
+    "combination_weight",
+    "crossval",
+    "crossval_terrains",
+    "fit_laws",
+    "fit_logs",
+    "fit_samples",
+    "grid_simulations",
+    "law_label",
+    "law_vehicle",
+    "predict",
+    "simulate_grid",
+    "simulate_laws",
+    "stack_weight",
+    "stderr_progress",
+]
