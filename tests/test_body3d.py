@@ -9,6 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from skidsteer import scenarios
+from skidsteer.backends import SimulationError
 from skidsteer.models import body3d
 from skidsteer.physics.contact import MODE_CODES
 from skidsteer.physics.drive import ConstantTorque, Hold, SpeedCommand
@@ -16,7 +17,7 @@ from skidsteer.physics.loads import static_loads
 from skidsteer.physics.terrain import Bumps, Heightmap, Plane, Step
 from skidsteer.scenarios import InitialState
 from skidsteer.simulate import simulate
-from skidsteer.vehicle import Suspension
+from skidsteer.vehicle import ParameterError, Suspension
 
 TILT = math.tan(math.radians(10.0))
 
@@ -319,3 +320,65 @@ def test_the_terrain_scenarios_as_files_are_the_built_ins(name):
         assert np.array_equal(np.asarray(x), np.asarray(y))
     assert (filed.inputs.describe(), filed.duration) == (built.inputs.describe(), built.duration)
     assert scenarios.default_model(filed) == scenarios.default_model(built) == "body3d"
+
+
+def test_a_wheel_off_the_map_at_the_start_is_a_parameter_error(p3at):
+    """The CG on the map (x in [-2, 6] m) but the rear wheels 0.05 m behind its edge: one
+    clear error naming the wheel before any work (not the edge's height extended)."""
+    ground = _heightmap(tilted=False)
+    x = -2.0 + p3at.geometry.cg_to_rear_axle - 0.05
+    with pytest.raises(ParameterError, match=r"wheel 3 at the start.*off the terrain map"):
+        simulate(model="body3d", terrain=ground, inputs=SpeedCommand.constant(0.3, 0.3),
+                 duration=0.5, initial=InitialState(x=x), backend="scipy")
+
+
+def test_a_run_that_leaves_the_map_is_an_error_naming_when_and_where(p3at, fast_backend):
+    """The thesis's straight run (4.6 m in 5 s) on a flat map that ends at x = 3 m: an
+    error naming a front wheel and the time its disc's front reached the edge, which the same
+    run on a map long enough gives (the first sample with CG x + a + r past 3 m; the error
+    names a sample, so they agree to the 0.01 s output spacing)."""
+    a, r = p3at.geometry.cg_to_front_axle, p3at.geometry.wheel_radius
+    z = np.zeros((17, 21))  # x in [-2, 3], y in [-2, 2], 0.25 m cells
+    short = Heightmap(z, 0.25, (-2.0, -2.0))
+    full = simulate(scenario="straight", model="body3d", terrain=_heightmap(tilted=False),
+                    backend=fast_backend)
+    k = int(np.argmax(full.pose[:, 0] + a + r > 3.0))
+    with pytest.raises(SimulationError, match=r"wheel [12] left the terrain map") as err:
+        simulate(scenario="straight", model="body3d", terrain=short, backend=fast_backend)
+    t = float(str(err.value).split("t = ")[1].split(" s")[0])
+    assert abs(t - full.t[k]) <= 0.0101
+
+
+def test_a_pi_turn_in_3d_keeps_the_plane_models_chi_and_every_wheel_loaded(p3at, fast_backend):
+    """The drive-in-the-loop turn of docs/mujoco.md (PI, left 0.3 m/s, right commanded to
+    stop, friction circle) with the body's vertical dynamics (compliant tyres, roll, pitch,
+    heave): χ = ψ̇ t/(v_R − v_L) over 2-4 s is slip's (0.701, to 1 %: both are 0.701 to three
+    figures), and no wheel comes near lifting (every load above a quarter of the mean, where
+    MuJoCo's wheels carry under 1 N for 20-44 % of the time and its χ falls to 0.613). So
+    vertical dynamics alone do not lower χ; MuJoCo's hop does."""
+    v = p3at.with_changes(**{"contact.law": "friction-circle"})
+    cmd = SpeedCommand.constant(0.3, 0.0)
+    chi = {}
+    for model in ("slip", "body3d"):
+        tr = simulate(v, inputs=cmd, duration=4.0, model=model, backend=fast_backend)
+        sel = tr.t >= 2.0
+        chi[model] = float(tr.velocity[sel, 2].mean()) * v.geometry.track / -0.3
+        if model == "body3d":
+            loads = np.column_stack([tr.outputs[f"N{i}"][sel] for i in range(1, 5)])
+            assert loads.min() > 0.25 * v.weight / 4
+    assert chi["body3d"] == pytest.approx(chi["slip"], rel=0.01)
+
+
+def test_a_batch_run_that_leaves_the_map_fails_with_the_reason(p3at):
+    """In a batch, of two PI runs on a flat map ending at x = 3 m (4 s from x = 0), the one
+    at 0.2 m/s stays on it (ok) and the one at 1 m/s leaves it (failed, the reason naming
+    a front wheel and the map)."""
+    pytest.importorskip("numba")
+    from skidsteer.batch import simulate_batch
+
+    short = Heightmap(np.zeros((17, 21)), 0.25, (-2.0, -2.0))  # x in [-2, 3], y in [-2, 2]
+    res = simulate_batch(p3at, inputs=[SpeedCommand.constant(0.2, 0.2),
+                                       SpeedCommand.constant(1.0, 1.0)],
+                         model="body3d", terrain=short, duration=4.0, method="ROS")
+    assert list(res.status) == ["ok", "failed"]
+    assert "left the terrain map" in res.reasons[1] and res.reasons[1].startswith("wheel ")

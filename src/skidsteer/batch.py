@@ -184,7 +184,7 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
                    param_samples: dict | None = None, *, inputs=None, model: str = "coulomb",
                    terrain: Terrain | None = None, duration: float | None = None,
                    initial: InitialState | None = None, method: str = "RK45",
-                   rtol: float = 1e-6, atol: float = 1e-9, dt: float = 1e-3,
+                   rtol: float | None = None, atol: float | None = None, dt: float = 1e-3,
                    output_dt: float = 0.01, options=None, trajectories: bool = False,
                    parallel: bool = True, max_evaluations: int | None = None,
                    progress: Callable[[int, int], None] | None = None,
@@ -199,7 +199,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     inputs : one schedule for all, or a sequence of N schedules (any one input mode).
     model : ``"coulomb"``, ``"slip"`` or ``"body3d"`` (any terrain; the others: a plane).
     method : ``"RK45"``, ``"ROS"`` or ``"RK4"`` (step ``dt``, s, guarded).
-    rtol, atol : tolerances (of the adaptive methods, and of RK4's guard).
+    rtol, atol : tolerances (of the adaptive methods, and of RK4's guard); default the
+        model's (:attr:`~skidsteer.models.base.Model.tolerances`).
     output_dt : spacing of the stored samples, s.
     trajectories : also return the sampled states, (N, M, n).
     parallel : spread the runs over all cores (:func:`threads` worker threads); False runs
@@ -223,6 +224,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     if method not in METHODS:
         raise ParameterError(f"method = {method!r}: a batch runs one of {list(METHODS)}")
     m = _models.get(model)
+    rtol = m.tolerances[0] if rtol is None else rtol
+    atol = m.tolerances[1] if atol is None else atol
     samples = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in (param_samples or {}).items()}
     schedules = list(inputs) if isinstance(inputs, (list, tuple)) else None
     run = prepare_run(vehicle, scenario, schedules[0] if schedules else inputs, terrain,
@@ -272,6 +275,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     mt = max(len(r) for r in ts_rows)
     traj = np.empty((n, mt, nx)) if trajectories else None
     cap = evaluation_cap(duration, max_evaluations, m)
+    off_map = getattr(m, "off_map", None)  # body3d: a run must stay on a heightmap
+    left = np.full(n, "", dtype=object)
 
     def run_one(i):
         si = min(i, len(schedules) - 1)
@@ -284,13 +289,15 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
             st = STEP_TOO_LARGE
         ends[i] = out[-1]
         status[i] = st
+        if off_map is not None and st == _integrate.OK:
+            left[i] = off_map(ts, out, run.terrain, vehicle) or ""
         evals[i] = stats[_integrate.EVALS]
         reached[i] = stats[_integrate.T_REACHED]
         if trajectories:
             traj[i, :len(ts)] = out
 
     run_all(n, run_one, threads() if parallel else 1, progress, progress_every)
-    names, reasons = _run_status(status, reached, evals, cap, duration)
+    names, reasons = _run_status(status, reached, evals, cap, duration, left)
     bad = names != "ok"
     ends[bad] = np.nan
     if trajectories:
@@ -309,10 +316,14 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
                        method=method, status=names, reasons=reasons)
 
 
-def _run_status(codes, reached, evals, cap, duration):
-    """Each run's :data:`RUN_STATUS` name and reason from its kernel status code."""
+def _run_status(codes, reached, evals, cap, duration, left=None):
+    """Each run's :data:`RUN_STATUS` name and reason from its kernel status code; a run with
+    a reason in ``left`` (it left the terrain map: :func:`skidsteer.models.body3d.off_map`)
+    failed, whatever its code."""
     names = np.full(codes.size, "ok", dtype=object)
     reasons = np.full(codes.size, "", dtype=object)
+    for i in np.flatnonzero(left != "") if left is not None else ():
+        names[i], reasons[i] = "failed", left[i]
     for i in np.flatnonzero(codes != _integrate.OK):
         at = f"at t = {reached[i]:.6g} s of {duration:g} s"
         if codes[i] == _integrate.STALLED:
