@@ -16,11 +16,21 @@ def test_compiled_rk45_follows_the_reference_step_for_step(p3at, model, scenario
     got = ss.simulate(p3at, scenario, model=model, method="RK45", backend="compiled")
     # same tableau, error control and initial step: the same steps, so the same number of
     # right-hand-side evaluations, and states equal to accumulated round-off (1e-8: far below
-    # rtol 1e-6); outputs from the same model function, compiled
+    # rtol 1e-6) at the end; outputs from the same model function, compiled. On the way,
+    # 1e-6: a start from rest crosses the stick-limit band (physics.contact, Karnopp's blend,
+    # weight slope 1/eps), which amplifies the ulps by which compiled math differs from
+    # Python's for as long as the transient lasts (coulomb curve: 2.3e-7 rad/s in wz at
+    # t = 0.29 s, decayed to 4e-11 by the end), as test_every_input_mode states.
     assert got.settings["evaluations"] == ref.settings["evaluations"]
-    np.testing.assert_allclose(got.states, ref.states, atol=1e-8)
+    np.testing.assert_allclose(got.states, ref.states, atol=1e-6)
+    np.testing.assert_allclose(got.states[-1], ref.states[-1], atol=1e-8)
     for name in ref.outputs:
-        np.testing.assert_allclose(got.outputs[name], ref.outputs[name], atol=1e-6,
+        # the forces feel the same transient, steeply (a contact force's slope in the slip
+        # speed is N mu / eps inside the band): 8.5e-7 relative measured on a 77 N wheel
+        # force; 1e-5 leaves a decade for another host's libm, and 1e-6 N at the end
+        np.testing.assert_allclose(got.outputs[name], ref.outputs[name], rtol=1e-5,
+                                   atol=1e-6, equal_nan=True)
+        np.testing.assert_allclose(got.outputs[name][-1], ref.outputs[name][-1], atol=1e-6,
                                    equal_nan=True)
     np.testing.assert_array_equal(got.t, ref.t)
 
