@@ -236,3 +236,115 @@ def turn_limits(vehicle: Vehicle, terrain: Plane, model: str = "slip") -> TurnTa
             vm[i, j], chi[i, j], xi[i, j], tq[i, j] = _vmax_one(
                 vehicle, terrain, model, float(k), float(d + terrain.uphill), env, v_cap)
     return TurnTable(ks, heads, vm, chi, xi, tq, float(terrain.uphill), v_cap)
+
+
+FEEDFORWARD_SPACING = 0.05
+"""Arc length between the steady turns :func:`steady_feedforward` solves along a path, m
+(the lemniscate's curvature changes by under 0.1 1/m over it)."""
+
+
+@dataclass(frozen=True)
+class SteadyFeedforward:
+    """The steady turn along a reference (:func:`steady_feedforward`), for the cmd_vel loop.
+
+    A skid-steer holding the path's turn at ``(κ, ψ)`` on a slope slides: its CG moves at the
+    sideslip angle ``β = atan2(v_y, v_x)`` off its heading (rad; ``v_y = −x_ICR ω`` in a
+    flat turn, plus the downhill creep on a slope), and its rims run at ``u_l, u_r`` (m/s)
+    that no single ``χ`` gives (on 10° the steady turns' χ runs 1.18–1.61 with the heading).
+    A kinematic law assumes a unicycle (``v_y = 0``, ``u = v ∓ χ ω t/2``); fed forward:
+
+    * **course frame** (:meth:`course`): the law sees the heading ``θ + β_ss`` (the CG's
+      course in the steady turn) and the body velocities rotated by ``−β_ss``, so that in
+      the steady turn its unicycle is the CG's motion exactly (``ẋ = v cos(θ + β)``, ...);
+    * **rims** (:meth:`rims`): the command ``(v, ω)`` is mapped about the steady turn,
+      ``u_{l,r} = (v_r/v_ss) u_{l,r}^ss + (v − v_r) ∓ χ (ω − v_r dβ_ss/ds − ω_r) t/2``: the
+      steady turn's rim speeds at zero tracking error (scaled by the reference's speed over
+      the speed solved at), the ROS mapping with the path's median ``χ`` for the
+      correction; the law's ``ω`` is the course's turn rate, the body turns slower by the
+      rate at which the sideslip changes along the path.
+
+    Arrays over one lap's arc length ``s`` (m, closed path; the whole path when open):
+    ``speed`` (m/s, the profile's speed each turn was solved at), ``rim_left``,
+    ``rim_right`` (m/s), ``beta`` (rad). ``chi``: median χ; ``half_track`` m.
+    """
+
+    s: np.ndarray
+    speed: np.ndarray
+    rim_left: np.ndarray
+    rim_right: np.ndarray
+    beta: np.ndarray
+    chi: float
+    half_track: float
+    length: float
+    closed: bool
+
+    def _at(self, s: float):
+        s = s % self.length if self.closed else min(max(s, 0.0), self.length)
+        return tuple(float(np.interp(s, self.s, a))
+                     for a in (self.speed, self.rim_left, self.rim_right, self.beta))
+
+    def _at_slope(self, s: float) -> float:
+        """``dβ_ss/ds`` (rad/m) at arc length ``s``."""
+        s = s % self.length if self.closed else min(max(s, 0.0), self.length)
+        return float(np.interp(s, self.s, np.gradient(self.beta, self.s)))
+
+    def course(self, obs, ref):
+        """``obs`` (:class:`~skidsteer.control.observe.Observation`) in the course frame of
+        the steady turn at the reference point ``ref`` (:class:`~skidsteer.control.paths.
+        RefPoint`): heading ``θ + β_ss``, ``(v_x, v_y)`` rotated by ``−β_ss``."""
+        from dataclasses import replace
+
+        b = self._at(ref.s)[3]
+        c, s = math.cos(b), math.sin(b)
+        return replace(obs, yaw=obs.yaw + b, vx=c * obs.vx + s * obs.vy,
+                       vy=-s * obs.vx + c * obs.vy)
+
+    def rims(self, v: float, w: float, ref):
+        """Rim speeds (m/s, left, right) for the command ``(v, ω)`` (m/s, rad/s) at the
+        reference point ``ref`` (class docstring)."""
+        v_ss, ul, ur, _ = self._at(ref.s)
+        k = ref.v / v_ss if v_ss > 1e-6 else 0.0
+        w_body = w - ref.v * self._at_slope(ref.s)  # the course turns at ω + dβ/dt
+        dv, dw = v - k * v_ss, (w_body - ref.w) * self.chi * self.half_track
+        return (k * ul + dv - dw, k * ur + dv + dw)
+
+
+def steady_feedforward(reference, vehicle: Vehicle, terrain: Plane, model: str = "slip",
+                       chi: float = 1.0) -> SteadyFeedforward:
+    """The :class:`SteadyFeedforward` of ``reference`` (:class:`~skidsteer.control.paths.
+    Reference`): :func:`steady_turn_state` of ``vehicle`` on ``terrain`` under ``model`` at
+    every :data:`FEEDFORWARD_SPACING` of one lap, at the point's curvature, heading and the
+    profile's speed there (the drive limit of the profile, ``min(asked, cap)``; each solve
+    starts from its neighbour's). ``chi``: the correction's χ (the path's median). A point
+    whose solve fails keeps the unicycle's rims and ``β = 0``."""
+    path = reference.path
+    n = max(int(math.ceil(path.length / FEEDFORWARD_SPACING)), 2)
+    s = np.linspace(0.0, path.length, n + 1)
+    cap = (np.full(len(reference.s), reference.speed) if reference.cap is None
+           else np.minimum(reference.speed, reference.cap))
+    lap = reference.s <= path.length
+    v = np.maximum(np.interp(s, reference.s[lap], cap[lap]), 0.02)
+    _, _, th, kap = path.at(s)
+    ht = vehicle.geometry.track / 2
+    iv = get_model(model).state_names.index("vy")
+    ul, ur, beta = np.empty(len(s)), np.empty(len(s)), np.empty(len(s))
+    guess = None
+    for i in range(len(s)):
+        w = v[i] * kap[i]
+        nominal = (v[i] - chi * w * ht, v[i] + chi * w * ht)
+        for g in ((guess, None) if guess is not None else (None,)):
+            x, (a, b), _, ok = steady_turn_state(vehicle, terrain, float(kap[i]), float(v[i]),
+                                                 float(th[i]), model, g)
+            # the balance has spurious roots (the body sliding sideways, rims far off): a
+            # steady turn's rims lie within the unicycle's by twice its speed
+            ok = ok and abs(x[iv]) < v[i] and max(abs(a - nominal[0]),
+                                                  abs(b - nominal[1])) < 2 * v[i]
+            if ok:
+                break
+        if ok:
+            ul[i], ur[i], beta[i] = a, b, math.atan2(x[iv], v[i])
+            guess = [a, b, x[iv]]
+        else:
+            (ul[i], ur[i]), beta[i], guess = nominal, 0.0, None
+    return SteadyFeedforward(s, v, ul, ur, beta, float(chi), ht, float(path.length),
+                             bool(path.closed))

@@ -260,7 +260,7 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
                     wheel_mode: str = "pid",
                     wheel_separation_multiplier: float = 1.0,
                     rim_speed_limit: float | None = None,
-                    retime: bool = False, estimator=None,
+                    retime: bool = False, estimator=None, feedforward=None,
                     progress=None) -> TrackingResult:
     """Run ``controller`` on ``plant`` along ``reference`` (module docstring).
 
@@ -289,6 +289,10 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
     retime : follow the path rather than the clock (module docstring).
     estimator : called on each (corrupted) observation, returns what the controller sees
         (e.g. :class:`skidsteer.control.estimate.IcrEkf`); None: the sensor's observation.
+    feedforward : a :class:`skidsteer.control.limits.SteadyFeedforward` of the reference
+        (cmd_vel controllers): the controller sees the observation in the steady turn's
+        course frame and its ``(v, ω)`` is mapped to rims about the steady turn (replacing
+        the ``χ`` mapping); None: the unicycle's view and the ``χ`` mapping.
     """
     plant = plant or Plant()
     sensor = sensor or Sensor()
@@ -361,6 +365,10 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
             if controller.command == "cmd_vel":
                 rim_cap = _saturation_cap(rim_cap, last_cmd, obs, vehicle, period, static_cap)
         clocks.append(t0 - (reference.delay if retime else 0.0))
+        ff = feedforward if controller.command == "cmd_vel" else None
+        if ff is not None:
+            r_ff = reference.at(obs.t)
+            obs = ff.course(obs, r_ff)
         c0, w0 = time.process_time(), time.perf_counter()
         a, b = controller(obs, reference)
         solve.append(time.process_time() - c0)
@@ -370,7 +378,7 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
             raise SimulationError(f"controller {controller.name!r} returned ({a}, {b}) at "
                                   f"t = {t0:.6g} s")
         if controller.command == "cmd_vel":
-            cmd = (a - b * hte, a + b * hte)
+            cmd = (a - b * hte, a + b * hte) if ff is None else ff.rims(a, b, r_ff)
             if rim_cap < math.inf:
                 cmd = _turn_priority(cmd, rim_cap)
         else:
@@ -425,7 +433,8 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
                   "latency_s": lag * output_dt, "speed_mps": reference.speed,
                   "wheel_separation_multiplier": wheel_separation_multiplier,
                   "acceleration_mps2": reference.acceleration, "retime": bool(retime),
-                  "rescued_solves": int(getattr(controller, "rescued", 0))},
+                  "rescued_solves": int(getattr(controller, "rescued", 0)),
+                  "feedforward": feedforward is not None and controller.command == "cmd_vel"},
         reference_obj=base_ref, clock=clock,
         solver_failures=list(getattr(controller, "failures", [])))
 

@@ -22,7 +22,7 @@ import math
 from ..terrain import Plane
 from ..vehicle import Vehicle, pioneer3at
 from .controllers import make
-from .limits import turn_limits
+from .limits import steady_feedforward, turn_limits
 from .loop import TrackingResult, run_closed_loop
 from .paths import named, speed_limit, time_parametrise
 from .plant import make_plant
@@ -63,7 +63,8 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
           vehicle: Vehicle | None = None, backend: str = "scipy", rate: float = 10.0,
           output_dt: float | None = None, wheel_mode: str = "pid", retime: bool = False,
           mismatch: float = 1.0, plant_vehicle: Vehicle | None = None,
-          estimator: bool = False, sensor=None, progress=None) -> TrackingResult:
+          estimator: bool = False, sensor=None, feedforward: bool = True,
+          progress=None) -> TrackingResult:
     """Run ``controller`` along ``path`` (a built-in shape or a waypoint CSV) on ``model``.
 
     ``duration`` defaults to two laps' time of a closed path (the second lap is faster, with
@@ -82,6 +83,10 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
     ``estimator``: the controller sees :class:`~skidsteer.control.estimate.IcrEkf`'s
     estimate (started at the table's χ and ICR offset) instead of the sensor's observation;
     ``sensor``: :class:`~skidsteer.control.observe.Sensor` (default perfect).
+    ``feedforward``: cmd_vel controllers get the steady turn along the path
+    (:func:`~skidsteer.control.limits.steady_feedforward` of the controller's vehicle,
+    terrain and model: course frame and rim speeds); False: the unicycle's view and the
+    ``χ`` mapping (what issue 12's loop did).
     """
     from ..vehicle import ParameterError
 
@@ -130,6 +135,10 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
                    rate=rate, chi=chi, x_icr=x_icr, rim_speed_limit=limit,
                    imposed=wheel_mode == "speed")
     ctl = make(controller, **ckw)
+    ff = None
+    if feedforward and table is not None and ctl.command == "cmd_vel":
+        ff = steady_feedforward(ref, vehicle, terrain, "slip" if backend == "mujoco" else model,
+                                chi)
     ekf = None
     if estimator:
         from .estimate import IcrEkf
@@ -138,7 +147,7 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
     res = run_closed_loop(ctl, ref, plant, duration=duration, rate=rate, output_dt=output_dt,
                           wheel_mode=wheel_mode, wheel_separation_multiplier=chi,
                           rim_speed_limit=limit, retime=retime, sensor=sensor,
-                          estimator=ekf, progress=progress)
+                          estimator=ekf, feedforward=ff, progress=progress)
     if ekf is not None and ekf.history:
         res.settings.update({"estimated_chi": ekf.history[-1][1],
                              "estimated_x_icr_m": ekf.history[-1][2]})
