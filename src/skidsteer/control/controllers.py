@@ -44,6 +44,10 @@ def _gain(value, name, unit):
     return float(value)
 
 
+SCHEDULE_FLOOR = 0.2
+"""Kanayama's gain schedule holds its gains below this fraction of the design speed."""
+
+
 class Kanayama:
     """Kanayama, Kimura, Miyazaki & Noguchi, "A stable tracking control method for an
     autonomous mobile robot", IEEE ICRA 1990, 384–389, eq. (11)::
@@ -61,17 +65,24 @@ class Kanayama:
     command = "cmd_vel"
     name = "kanayama"
 
-    def __init__(self, kx: float = 1.5, ky: float = 8.0, ktheta: float = 5.0):
+    def __init__(self, kx: float = 1.5, ky: float = 8.0, ktheta: float = 5.0,
+                 design_speed: float | None = 0.5):
         self.kx = _gain(kx, "kanayama.kx", "1/s")
         self.ky = _gain(ky, "kanayama.ky", "1/m²")
         self.ktheta = _gain(ktheta, "kanayama.ktheta", "1/m")
+        self.design_speed = (None if design_speed is None or design_speed <= 0 else
+                             _gain(design_speed, "kanayama.design_speed", "m/s"))
 
     def reset(self, reference: Reference, vehicle) -> None:
         pass
 
     def law(self, ex, ey, eth, vr, wr):
+        ky, kth = self.ky, self.ktheta
+        if self.design_speed is not None:
+            q = self.design_speed / max(vr, SCHEDULE_FLOOR * self.design_speed)
+            ky, kth = ky * q * q, kth * q
         v = vr * math.cos(eth) + self.kx * ex
-        w = wr + vr * (self.ky * ey + self.ktheta * math.sin(eth))
+        w = wr + vr * (ky * ey + kth * math.sin(eth))
         return v, w
 
     def __call__(self, obs: Observation, ref: Reference):
@@ -137,6 +148,10 @@ class Kozlowski(Kanayama):
     """
 
     name = "kozlowski"
+    own_sideslip = True
+    """Its ICR constraint is its model of the sideslip: the loop's steady-turn feed-forward
+    (:class:`skidsteer.control.limits.SteadyFeedforward`) maps its rims but does not turn
+    its observation into the course frame (that would count the slide twice)."""
 
     def __init__(self, x0: float = 0.017, **gains):
         super().__init__(**gains)

@@ -368,7 +368,8 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
         ff = feedforward if controller.command == "cmd_vel" else None
         if ff is not None:
             r_ff = reference.at(obs.t)
-            obs = ff.course(obs, r_ff)
+            if not getattr(controller, "own_sideslip", False):
+                obs = ff.course(obs, r_ff)
         c0, w0 = time.process_time(), time.perf_counter()
         a, b = controller(obs, reference)
         solve.append(time.process_time() - c0)
