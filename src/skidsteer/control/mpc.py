@@ -8,7 +8,12 @@ intervals of ``Δ = 1/rate`` s (default 2 s, N = 20), with a solver of :data:`NL
          (dynamic model) the side torque it needs within the motor's envelope
 
 with ``|u_k − u_{k−1}| ≤ a_rim Δ`` (:data:`RIM_ACCELERATION`), and sends ``u_0``, the rim
-speeds for the vehicle's PI loop (``command = "wheel_speed"``); the solution, shifted by one
+speeds for the vehicle's PI loop (``command = "wheel_speed"``); the ``unicycle`` model's
+``u`` are a unicycle's rims, not the skid-steer's, so it sends the unicycle's
+``(v, ω) = ((u_l + u_r)/2, (u_r − u_l)/t)`` as ``cmd_vel``, which the loop maps to the
+skid-steer's rims as ROS's ``diff_drive_controller`` does (``χ``, or the steady-turn
+feed-forward, :class:`skidsteer.control.limits.SteadyFeedforward`), as a nav2 MPPI
+controller with its DiffDrive model is used on a skid-steer; the solution, shifted by one
 interval, warm-starts the next call (primal and, for IPOPT, dual). A solve that fails or does
 not converge within ``max_iter`` is recorded in :attr:`MPC.failures` (time, solver status,
 input applied) and not applied: the last good plan's next step is (it met the constraints
@@ -27,7 +32,9 @@ otherwise (``codegen=False`` forces it; ``tests/test_control_mpc.py`` checks bot
 same inputs). Internal models
 (:data:`INTERNAL_MODELS`, all with inputs ``u = (u_l, u_r)``, rim speeds, m/s):
 
-* ``unicycle``: ``v = (u_l + u_r)/2``, ``ω = (u_r − u_l)/t``, no slip;
+* ``unicycle``: ``v = (u_l + u_r)/2``, ``ω = (u_r − u_l)/t``, no slip (commands
+  ``cmd_vel``, above; its ``|u| ≤ u_max`` bounds the unicycle's rims, the loop's
+  turn-priority limit the skid-steer's);
 * ``icr``: the constant-ICR kinematics of a skid-steer (Mandow et al., "Experimental
   kinematics for wheeled skid-steer mobile robots", IROS 2007): ``ω = (u_r − u_l)/(χ t)``
   and lateral velocity ``v_y = −x_ICR ω`` (Kozłowski & Pazderski 2004's constraint), ``χ`` and
@@ -202,6 +209,7 @@ class MPC:
         self.vehicle = vehicle or pioneer3at()
         self.terrain = terrain or FLAT
         self.internal = internal_model
+        self.command = "cmd_vel" if internal_model == "unicycle" else "wheel_speed"
         self.dt = 1.0 / rate
         self.n = round(horizon * rate)
         if self.n < 1:
@@ -377,10 +385,17 @@ class MPC:
             self.failures.append({"t_s": float(obs.t), "status": stats["return_status"],
                                   "applied": [float(u[0]), float(u[1])]})
             self._u_prev = u
-            return float(u[0]), float(u[1])
+            return self._out(u)
         self._u_prev = U[0].copy()
         self._plan = U.copy()
-        return float(U[0, 0]), float(U[0, 1])
+        return self._out(U[0])
+
+    def _out(self, u):
+        """The command of rims ``u`` (m/s): themselves, or the unicycle's ``(v, ω)``."""
+        if self.command == "cmd_vel":
+            return (0.5 * float(u[0] + u[1]),
+                    float(u[1] - u[0]) / self.vehicle.geometry.track)
+        return float(u[0]), float(u[1])
 
 
 def _cache_dir() -> str:
