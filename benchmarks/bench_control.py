@@ -11,7 +11,7 @@ can hold it and slows the turns to the steady turns it can hold
 solve time per step is the process's CPU time (one core; OMP_NUM_THREADS=1). Usage::
 
     OMP_NUM_THREADS=1 PYTHONPATH=src python benchmarks/bench_control.py [out.json] [--plots DIR]
-        [--imposed | --mismatch | --speed]
+        [--imposed | --mismatch | --speed | --gym] [--no-feedforward]
 
 ``--mismatch``: the plant's friction coefficients 30 % above the controller's model, P3-AT
 flat, every controller on the clock and re-timed (path following).
@@ -21,12 +21,18 @@ Prints a Markdown table (the one in docs/control.md) and writes the figures as J
 ADAMS drive: no motor limit), where the requested 0.5 m/s is drivable, for the kinematic laws,
 Caracciolo and the constant-ICR and dynamic (imposed-rim internal model) MPCs.
 
+``--no-feedforward``: the kinematic laws without the steady-turn feed-forward
+(:func:`skidsteer.control.limits.steady_feedforward`; the unicycle's view and the χ
+mapping, as issue 12's loop ran them).
+
 ``--speed`` instead measures the MPC's solve time (CasADi's virtual machine against the
 generated, compiled C; IPOPT against SQP with qrqp; every internal model) on the same 100
 warm-started calls along a lemniscate (A = 2 m, 0.3 m/s, the robot 2 cm off the reference;
 10 Hz, N = 20), as CPU time per call (``time.process_time``; median and p95), and the
 default Gymnasium environment's steps per second (2,000 uniform random actions with resets,
-CPU time)::
+CPU time) and, in the same run, the single, synchronous-vector and thread-vector
+environments' steps per wall-clock second side by side (4 copies; ``--gym`` runs only
+this part)::
 
     OMP_NUM_THREADS=1 PYTHONPATH=src python benchmarks/bench_control.py out.json --speed
 """
@@ -82,30 +88,62 @@ def speed_tables():
                 print(f"| {model} | {solver} | {'generated C' if codegen else 'CasADi VM'} | "
                       f"{r['median_ms']:.2f} | {r['p95_ms']:.2f} | {r['failed']} |", flush=True)
 
+    speed["gym"] = gym_speed()
+    return speed
+
+
+def gym_speed(n=2000, num_envs=4):
+    """Steps per second of the default environment (CPU time, one core) and, in the same
+    run, environment steps per wall-clock second of the single environment, the synchronous
+    vector of ``num_envs`` copies and the thread-pool one (:class:`ThreadVectorEnv`, one
+    worker per core this process may use), each under the same uniform random actions."""
     import gymnasium as gym
 
     import skidsteer  # noqa: F401
 
+    out = {}
     env = gym.make("skidsteer/SkidSteer-v0")
     env.reset(seed=0)
     env.step(env.action_space.sample())  # compile / warm up
     rng = np.random.default_rng(0)
-    n = 2000
-    c = time.process_time()
+    c, w = time.process_time(), time.perf_counter()
     for _ in range(n):
         _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
         if term or trunc:
             env.reset()
-    cpu = time.process_time() - c
-    speed["gym"] = {"steps": n, "cpu_s": cpu, "steps_per_s": n / cpu,
-                  "backend": env.unwrapped.plant.backend}
-    print(f"\nGymnasium skidsteer/SkidSteer-v0 ({speed['gym']['backend']}): "
+    cpu, wall = time.process_time() - c, time.perf_counter() - w
+    out["single"] = {"steps": n, "cpu_s": cpu, "wall_s": wall, "steps_per_cpu_s": n / cpu,
+                     "steps_per_wall_s": n / wall, "backend": env.unwrapped.plant.backend}
+    print(f"\nGymnasium skidsteer/SkidSteer-v0 ({out['single']['backend']}): "
           f"{n / cpu:.0f} steps/s (CPU, one core)")
-    return speed
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    print("\n| environment | copies | workers | env steps / s (wall) | ratio to single |")
+    print("|---|---|---|---|---|")
+    print(f"| single | 1 | 1 | {n / wall:.0f} | 1.00 |")
+    for mode in ("sync", "vector_entry_point"):
+        vec = gym.make_vec("skidsteer/SkidSteer-v0", num_envs=num_envs, vectorization_mode=mode)
+        vec.reset(seed=0)
+        vec.step(vec.action_space.sample())
+        steps = max(n // num_envs, 1)
+        w = time.perf_counter()
+        for _ in range(steps):
+            vec.step(rng.uniform(-1, 1, (num_envs, 2)).astype(np.float32))
+        wall_v = time.perf_counter() - w
+        vec.close()
+        rate = steps * num_envs / wall_v
+        name = "SyncVectorEnv" if mode == "sync" else "ThreadVectorEnv"
+        out[name] = {"copies": num_envs, "workers": 1 if mode == "sync" else cores,
+                     "env_steps": steps * num_envs, "wall_s": wall_v, "steps_per_wall_s": rate,
+                     "ratio_to_single": rate / out["single"]["steps_per_wall_s"]}
+        print(f"| {name} | {num_envs} | {out[name]['workers']} | {rate:.0f} | "
+              f"{out[name]['ratio_to_single']:.2f} |", flush=True)
+    out["load_average"] = os.getloadavg()
+    print(f"(load average {out['load_average'][0]:.1f} over {cores} cores)")
+    return out
 
 
-if "--speed" in sys.argv:
-    res = speed_tables()
+if "--speed" in sys.argv or "--gym" in sys.argv:
+    res = speed_tables() if "--speed" in sys.argv else {"gym": gym_speed()}
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     if args:
         with open(args[0], "w") as f:
@@ -137,15 +175,17 @@ if plots:
     os.makedirs(plots, exist_ok=True)
 out = {}
 lines = [("| vehicle | controller | internal model | backend | slope | plant µ | timing | "
+          "feed-forward | "
           "steady RMS (cm) | max (cm) | RMS heading (°) | mean speed (m/s) | "
           "MPC solve median / p95 (ms CPU) | failed solves | infeasible stretches | run (s) |"),
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 for veh, slope, mu, retime in CASES:
     for ctl, im, backend in ROWS:
         t0 = time.perf_counter()
         res = track("lemniscate", ctl, internal_model=im, model="slip", slope_deg=slope,
                     speed=0.5, backend=backend, wheel_mode="speed" if imposed else "pid",
-                    vehicle=preset(veh), mismatch=mu, retime=retime)
+                    vehicle=preset(veh), mismatch=mu, retime=retime,
+                    feedforward="--no-feedforward" not in sys.argv)
         m = res.metrics()
         wall = time.perf_counter() - t0
         key = (f"{veh}/{ctl}{'/' + im if im else ''}{'/mujoco' if backend == 'mujoco' else ''}"
@@ -159,6 +199,7 @@ for veh, slope, mu, retime in CASES:
                           if any(s["kind"] == k for s in segs)) or "none"
         lines.append(f"| {veh} | {ctl} | {im or '–'} | {backend} | {slope:g}° | ×{mu:g} | "
                      f"{'re-timed' if retime else 'clock'} | "
+                     f"{res.settings.get('feedforward') or '–'} | "
                      f"{100 * m['rms_position_error_m']:.2f} | "
                      f"{100 * m['max_position_error_m']:.2f} | "
                      f"{m['rms_heading_error_rad'] * 57.29578:.2f} | "

@@ -63,26 +63,64 @@ def test_profile_runs_straights_at_the_asked_speed():
     assert ref.v[k > 0].max() < 0.35
 
 
-@pytest.mark.parametrize("vehicle, slope_deg, controller, bound", [
-    ("pioneer3at", 0.0, "kanayama", 0.03), ("pioneer3at", 10.0, "caracciolo", 0.05),
-    ("husky_a200", 0.0, "kozlowski", 0.03)])
+@pytest.mark.parametrize("vehicle, slope_deg, controller, internal, bound", [
+    ("pioneer3at", 0.0, "kanayama", None, 0.03),
+    ("pioneer3at", 10.0, "caracciolo", None, 0.05),
+    ("pioneer3at", 10.0, "kanayama", None, 0.05),
+    ("pioneer3at", 10.0, "pure-pursuit", None, 0.05),
+    ("pioneer3at", 10.0, "mpc", "unicycle", 0.05),
+    ("husky_a200", 0.0, "kozlowski", None, 0.03),
+    ("husky_a200", 0.0, "kanayama", None, 0.03),
+    ("husky_a200", 0.0, "mpc", "unicycle", 0.03)])
 def test_lemniscate_at_the_asked_speed_under_the_pi_loop(vehicle, slope_deg, controller,
-                                                          bound):
+                                                          internal, bound):
     """Issue 24's figures: asked 0.5 m/s on the PI loop, RMS position error under 3 cm flat
-    and 5 cm on 10° (uphill across), Husky under 3 cm (measured 2.41, 3.77, 2.77 cm); the
-    robot's speed reaches the profile's (the P3-AT's motor caps its turns near 0.3 m/s,
-    docs/control.md)."""
+    and 5 cm on 10° (uphill across), Husky under 3 cm (the bounds are the issue's; measured
+    1.10, 3.77, 1.73, 2.85, 1.70, 1.52, 2.13, 1.21 cm with the steady-turn feed-forward and
+    Kanayama's speed schedule; without them the 10° and Husky kinematic rows missed:
+    5.4–9.1 cm); the robot's speed reaches the profile's (the P3-AT's motor caps its turns
+    near 0.3 m/s, docs/control.md)."""
     from skidsteer.control.track import track
 
     pytest.importorskip("numba")
-    res = track("lemniscate", controller, vehicle=preset(vehicle), slope_deg=slope_deg,
-                speed=0.5, backend="compiled")
+    if controller == "mpc":
+        pytest.importorskip("casadi")
+    res = track("lemniscate", controller, internal_model=internal, vehicle=preset(vehicle),
+                slope_deg=slope_deg, speed=0.5, backend="compiled")
     m = res.metrics()
     assert m["rms_position_error_m"] < bound
     assert m["asked_speed_m_s"] == 0.5
     assert m["max_speed_m_s"] > 0.9 * res.reference[:, 3].max()
     assert m["infeasible_segments"] == [] or all(s["kind"] == "run"
                                                  for s in m["infeasible_segments"])
+
+
+def test_feedforward_is_the_models_steady_sideslip():
+    """Along a 1 m circle at 0.5 m/s the Husky's feed-forward rims, imposed on the slip model
+    from its steady state, keep it there: yaw rate v κ within 1 % and the CG sliding at the
+    feed-forward's sideslip β within 2 % after 3 s (a wrong balance drifts to another turn
+    within the friction's ~0.01 s time scale). β is several degrees (the ICR 7 cm ahead of
+    the CG): what the course frame turns a kinematic law's heading by."""
+    from skidsteer.control.limits import steady_feedforward
+    from skidsteer.drive import PrescribedSpeed
+    from skidsteer.scenarios import InitialState
+    from skidsteer.simulate import simulate
+
+    pytest.importorskip("numba")
+    husky = preset("husky_a200")
+    ref = P.time_parametrise(P.circle(1.0), husky, 0.5, 30.0)
+    ff = steady_feedforward(ref, husky, FLAT)
+    i = len(ff.s) // 2
+    beta, ul, ur = ff.beta[i], ff.rim_left[i], ff.rim_right[i]
+    assert ff.speed[i] == pytest.approx(0.5)
+    assert math.degrees(abs(beta)) > 2.0
+    tr = simulate(husky, inputs=PrescribedSpeed.constant(ul, ur), duration=3.0, model="slip",
+                  initial=InitialState(vx=0.5, vy=0.5 * math.tan(beta), yaw_rate=0.5,
+                                       rim_left=ul, rim_right=ur),
+                  output_dt=0.05, backend="compiled")
+    vx, vy, wz = tr.velocity[-1]
+    assert wz == pytest.approx(0.5, rel=0.01)
+    assert math.atan2(vy, vx) == pytest.approx(beta, rel=0.02)
 
 
 def test_mismatched_friction_is_reported_not_silent():

@@ -148,7 +148,7 @@ class Kozlowski(Kanayama):
     """
 
     name = "kozlowski"
-    own_sideslip = True
+    feedforward = "rims"
     """Its ICR constraint is its model of the sideslip: the loop's steady-turn feed-forward
     (:class:`skidsteer.control.limits.SteadyFeedforward`) maps its rims but does not turn
     its observation into the course frame (that would count the slide twice)."""
@@ -238,6 +238,12 @@ class Caracciolo:
 
     command = "cmd_vel"
     name = "caracciolo"
+    feedforward = None
+    """No steady-turn feed-forward (:class:`skidsteer.control.limits.SteadyFeedforward`):
+    the law feeds back the measured ``Ṗ`` (the slide included) and integrates the error.
+    With it (course frame and rims) it tracked the 10° lemniscate to 8.3 cm RMS (3.8 cm
+    without): its linearising inverse saturates the outer motor in the fastest downhill
+    turn, and the steady turn's extra rim speed saturates it sooner (benchmarks/bench_control.py)."""
 
     def __init__(self, x0: float = 0.0, kp: float = 6.75, kd: float = 4.5, ki: float = 3.375,
                  v_min: float = 0.05, v_max: float = 1.0, w_max: float = 2.0,

@@ -318,7 +318,7 @@ def steady_feedforward(reference, vehicle: Vehicle, terrain: Plane, model: str =
     starts from its neighbour's). ``chi``: the correction's χ (the path's median). A point
     whose solve fails keeps the unicycle's rims and ``β = 0``."""
     path = reference.path
-    n = max(int(math.ceil(path.length / FEEDFORWARD_SPACING)), 2)
+    n = max(math.ceil(path.length / FEEDFORWARD_SPACING), 2)
     s = np.linspace(0.0, path.length, n + 1)
     cap = (np.full(len(reference.s), reference.speed) if reference.cap is None
            else np.minimum(reference.speed, reference.cap))

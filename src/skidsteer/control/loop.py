@@ -292,7 +292,9 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
     feedforward : a :class:`skidsteer.control.limits.SteadyFeedforward` of the reference
         (cmd_vel controllers): the controller sees the observation in the steady turn's
         course frame and its ``(v, ω)`` is mapped to rims about the steady turn (replacing
-        the ``χ`` mapping); None: the unicycle's view and the ``χ`` mapping.
+        the ``χ`` mapping); None: the unicycle's view and the ``χ`` mapping. A controller's
+        ``feedforward`` attribute narrows it: ``"rims"`` (the mapping only: a law with its
+        own sideslip model), None (neither); default ``"course"`` (both).
     """
     plant = plant or Plant()
     sensor = sensor or Sensor()
@@ -341,6 +343,8 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
     rng = sensor.rng()
     lag = round(sensor.latency / output_dt)
 
+    ff_mode = getattr(controller, "feedforward", "course")
+    ff = feedforward if controller.command == "cmd_vel" and ff_mode else None
     x = plant.start(initial, mode)
     static_cap = math.inf if rim_speed_limit is None else float(rim_speed_limit)
     rim_cap = static_cap
@@ -365,10 +369,9 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
             if controller.command == "cmd_vel":
                 rim_cap = _saturation_cap(rim_cap, last_cmd, obs, vehicle, period, static_cap)
         clocks.append(t0 - (reference.delay if retime else 0.0))
-        ff = feedforward if controller.command == "cmd_vel" else None
         if ff is not None:
             r_ff = reference.at(obs.t)
-            if not getattr(controller, "own_sideslip", False):
+            if ff_mode == "course":
                 obs = ff.course(obs, r_ff)
         c0, w0 = time.process_time(), time.perf_counter()
         a, b = controller(obs, reference)
@@ -435,7 +438,7 @@ def run_closed_loop(controller, reference: Reference, plant: Plant | None = None
                   "wheel_separation_multiplier": wheel_separation_multiplier,
                   "acceleration_mps2": reference.acceleration, "retime": bool(retime),
                   "rescued_solves": int(getattr(controller, "rescued", 0)),
-                  "feedforward": feedforward is not None and controller.command == "cmd_vel"},
+                  "feedforward": ff_mode if ff is not None else None},
         reference_obj=base_ref, clock=clock,
         solver_failures=list(getattr(controller, "failures", [])))
 

@@ -136,7 +136,8 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
                    imposed=wheel_mode == "speed")
     ctl = make(controller, **ckw)
     ff = None
-    if feedforward and table is not None and ctl.command == "cmd_vel":
+    if (feedforward and table is not None and ctl.command == "cmd_vel"
+            and getattr(ctl, "feedforward", "course")):
         ff = steady_feedforward(ref, vehicle, terrain, "slip" if backend == "mujoco" else model,
                                 chi)
     ekf = None
