@@ -102,7 +102,7 @@ def test_feedforward_is_the_models_steady_sideslip():
     within the friction's ~0.01 s time scale). β is several degrees (the ICR 7 cm ahead of
     the CG): what the course frame turns a kinematic law's heading by."""
     from skidsteer.control.limits import steady_feedforward
-    from skidsteer.drive import PrescribedSpeed
+    from skidsteer.physics.drive import PrescribedSpeed
     from skidsteer.scenarios import InitialState
     from skidsteer.simulate import simulate
 
