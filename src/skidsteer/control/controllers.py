@@ -229,21 +229,25 @@ class Caracciolo:
     (second-order accurate in ``h``). Output: ``cmd_vel`` ``(ξ, ω)``.
 
     ``x₀`` (m, default 0: the constraint ``v_y = 0`` at the CG). In the paper the constraint
-    is *operational*, imposed by the controller, so ``x₀`` is a design choice rather than a
-    measured property; the ICR offset of a steady turn (:mod:`skidsteer.control.limits`;
-    about −1 cm flat, up to −10 cm turning across a 10° slope) is what the plant does under
-    one steady turn, not a constant of the body. Measured in issue 12 (docs/notes/2026-12-23-control.md):
-    with −10 cm the 10° imposed-speed lemniscate was tracked to 20 cm RMS, with 0 to 3 cm.
+    is *operational*, imposed by the controller, so ``x₀`` is a design choice; the point P is
+    a unicycle where it sits at the plant's ICR offset, so :func:`skidsteer.control.track.
+    track` passes the median of the steady turns' ICR offsets over the path
+    (:meth:`skidsteer.control.limits.TurnTable.path_medians`, as for :class:`Kozlowski`):
+    +5.8 cm on the Husky's lemniscate, −1.0 cm on the P3-AT's, +3.9 cm on 10°. Measured
+    (benchmarks/bench_control.py, issue 24): the Husky 6.16 cm RMS with x₀ = 0, 1.21 cm with
+    the median; the P3-AT on 10° 3.77 and 3.07 cm. (Issue 12's −10 cm, one tight turn's
+    offset across the slope, not the path's, gave 20 cm; docs/notes/2026-12-23-control.md.)
     """
 
     command = "cmd_vel"
     name = "caracciolo"
-    feedforward = None
-    """No steady-turn feed-forward (:class:`skidsteer.control.limits.SteadyFeedforward`):
-    the law feeds back the measured ``Ṗ`` (the slide included) and integrates the error.
-    With it (course frame and rims) it tracked the 10° lemniscate to 8.3 cm RMS (3.8 cm
-    without): its linearising inverse saturates the outer motor in the fastest downhill
-    turn, and the steady turn's extra rim speed saturates it sooner (benchmarks/bench_control.py)."""
+    feedforward = "rims"
+    """As :class:`Kozlowski`: the ICR constraint at ``x₀`` is its model of the sideslip, so
+    the loop's steady-turn feed-forward (:class:`skidsteer.control.limits.SteadyFeedforward`)
+    maps its rims but leaves its observation in the body frame. Measured (issue 24, with
+    x₀ the path's median ICR offset): Husky 1.21 → 0.82 cm, P3-AT 10° 3.07 → 2.64 cm; with
+    the course frame too (x₀ = 0) it saturated the outer motor in the fastest downhill turn
+    (8.3 cm on 10°)."""
 
     def __init__(self, x0: float = 0.0, kp: float = 6.75, kd: float = 4.5, ki: float = 3.375,
                  v_min: float = 0.05, v_max: float = 1.0, w_max: float = 2.0,

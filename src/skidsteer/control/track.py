@@ -7,8 +7,8 @@ terrain and the model (MuJoCo runs the slip model's drive laws, so it gets the s
 table; with ``mismatch`` or ``plant_vehicle`` the plant differs from it): straights
 run at the requested speed wherever the motor makes it, turns slow down to the largest steady
 speed that leaves :data:`~skidsteer.control.limits.TORQUE_HEADROOM` of the motor's torque to
-the feedback. χ and the ICR offset of the cmd_vel mapping, Kozłowski's x₀ and the MPC's
-``icr`` model are the table's, medians over the path's turning samples.
+the feedback. χ and the ICR offset of the cmd_vel mapping, Kozłowski's and Caracciolo's x₀
+and the MPC's ``icr`` model are the table's, medians over the path's turning samples.
 With imposed rims (``speed``) or the unicycle there is no motor: the profile keeps the outer
 rim under the vehicle's rim-speed limit (:func:`~skidsteer.control.paths.speed_limit`).
 Caracciolo's law gets the rim-speed limit as its speed limit and the yaw rate of both rims
@@ -127,6 +127,7 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
     if controller == "kozlowski":
         ckw["x0"] = x_icr
     if controller == "caracciolo":
+        ckw["x0"] = x_icr
         ckw["rate"] = rate
         ckw["w_max"] = 2.0 * limit / (chi * vehicle.geometry.track)  # both rims at the limit
         ckw["v_max"] = limit
