@@ -71,14 +71,15 @@ def test_profile_runs_straights_at_the_asked_speed():
     ("pioneer3at", 10.0, "mpc", "unicycle", 0.05),
     ("husky_a200", 0.0, "kozlowski", None, 0.03),
     ("husky_a200", 0.0, "kanayama", None, 0.03),
+    ("husky_a200", 0.0, "caracciolo", None, 0.03),
     ("husky_a200", 0.0, "mpc", "unicycle", 0.03)])
 def test_lemniscate_at_the_asked_speed_under_the_pi_loop(vehicle, slope_deg, controller,
                                                           internal, bound):
     """Issue 24's figures: asked 0.5 m/s on the PI loop, RMS position error under 3 cm flat
     and 5 cm on 10° (uphill across), Husky under 3 cm (the bounds are the issue's; measured
-    1.10, 3.77, 1.73, 2.85, 1.70, 1.52, 2.13, 1.21 cm with the steady-turn feed-forward and
-    Kanayama's speed schedule; without them the 10° and Husky kinematic rows missed:
-    5.4–9.1 cm); the robot's speed reaches the profile's (the P3-AT's motor caps its turns
+    1.10, 2.64, 1.73, 2.46, 1.70, 1.52, 2.13, 0.82, 1.21 cm with the steady-turn feed-forward,
+    Kanayama's speed schedule and Caracciolo's x₀ at the path's ICR offset; without them
+    the 10° and Husky rows missed: 5.4–9.1 cm); the robot's speed reaches the profile's (the P3-AT's motor caps its turns
     near 0.3 m/s, docs/control.md)."""
     from skidsteer.control.track import track
 
