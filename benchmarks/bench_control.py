@@ -11,7 +11,7 @@ can hold it and slows the turns to the steady turns it can hold
 solve time per step is the process's CPU time (one core; OMP_NUM_THREADS=1). Usage::
 
     OMP_NUM_THREADS=1 PYTHONPATH=src python benchmarks/bench_control.py [out.json] [--plots DIR]
-        [--imposed | --mismatch | --speed | --gym] [--no-feedforward]
+        [--imposed | --mismatch | --speed | --gym] [--no-feedforward] [--only ROWS]
 
 ``--mismatch``: the plant's friction coefficients 30 % above the controller's model, P3-AT
 flat, every controller on the clock and re-timed (path following).
@@ -21,7 +21,8 @@ Prints a Markdown table (the one in docs/control.md) and writes the figures as J
 ADAMS drive: no motor limit), where the requested 0.5 m/s is drivable, for the kinematic laws,
 Caracciolo and the constant-ICR and dynamic (imposed-rim internal model) MPCs.
 
-``--no-feedforward``: the kinematic laws without the steady-turn feed-forward
+``--only caracciolo,mpc/dynamic``: only those rows (controller, or controller/internal
+model). ``--no-feedforward``: the kinematic laws without the steady-turn feed-forward
 (:func:`skidsteer.control.limits.steady_feedforward`; the unicycle's view and the χ
 mapping, as issue 12's loop ran them).
 
@@ -168,10 +169,15 @@ if imposed:
 if mismatch:
     ROWS = [r for r in ROWS if r[2] == "compiled" and r[1] != "unicycle"]
     CASES = [("pioneer3at", 0.0, 1.3, False), ("pioneer3at", 0.0, 1.3, True)]
+if "--only" in sys.argv:  # e.g. --only caracciolo,mpc/dynamic
+    only = sys.argv[sys.argv.index("--only") + 1].split(",")
+    ROWS = [r for r in ROWS if r[0] in only or f"{r[0]}/{r[1]}" in only]
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
 plots = sys.argv[sys.argv.index("--plots") + 1] if "--plots" in sys.argv else None
 if plots:
     args = [a for a in args if a != plots]
+if "--only" in sys.argv:
+    args = [a for a in args if a != sys.argv[sys.argv.index("--only") + 1]]
     os.makedirs(plots, exist_ok=True)
 out = {}
 lines = [("| vehicle | controller | internal model | backend | slope | plant µ | timing | "

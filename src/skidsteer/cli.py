@@ -437,7 +437,7 @@ def cmd_track(args) -> int:
                     vehicle=load_or_preset(args.vehicle), backend=backend, rate=args.rate,
                     wheel_mode="speed" if args.imposed else "pid", progress=steps,
                     retime=args.retime, mismatch=args.mismatch, estimator=args.estimator,
-                    plant_vehicle=load_or_preset(args.plant_vehicle) if args.plant_vehicle
+                    feedforward=not args.no_feedforward, plant_vehicle=load_or_preset(args.plant_vehicle) if args.plant_vehicle
                     else None)
     m = res.metrics()
     s = res.settings
@@ -643,6 +643,9 @@ def _add_track(sub) -> None:
     k.add_argument("--estimator", action="store_true",
                    help="controllers see the ICR EKF's estimate (wheel odometry, gyro, pose "
                    "fix), not the true state")
+    k.add_argument("--no-feedforward", action="store_true",
+                   help="kinematic laws without the steady-turn feed-forward (sideslip and rim "
+                   "speeds of the model's steady turns along the path; docs/control.md)")
     k.add_argument("--backend", default="auto", choices=("auto", "scipy", "compiled", "mujoco"),
                    help="the plant's backend: auto (default: compiled where numba is "
                    "installed, else scipy), scipy, compiled, or mujoco (the multibody model, "
