@@ -168,7 +168,7 @@ if imposed:
     CASES = CASES[:2]
 if mismatch:
     ROWS = [r for r in ROWS if r[2] == "compiled" and r[1] != "unicycle"]
-    CASES = [("pioneer3at", 0.0, 1.3, False), ("pioneer3at", 0.0, 1.3, True)]
+    CASES = [("pioneer3at", 0.0, 1.3, True), ("pioneer3at", 0.0, 1.3, False)]  # re-timed first
 if "--only" in sys.argv:  # e.g. --only caracciolo,mpc/dynamic
     only = sys.argv[sys.argv.index("--only") + 1].split(",")
     ROWS = [r for r in ROWS if r[0] in only or f"{r[0]}/{r[1]}" in only]
