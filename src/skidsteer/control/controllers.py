@@ -58,8 +58,16 @@ class Kanayama:
     Lyapunov-stable for the unicycle with ``K_x, K_y, K_θ > 0`` and ``v_r > 0``. Linearised
     about zero error, ``ë_y + v_r K_θ ė_y + v_r² K_y e_y = 0``: natural frequency
     ``v_r √K_y`` and damping ``K_θ / (2 √K_y)``. Defaults: ``K_x = 1.5`` 1/s, ``K_y = 8``
-    1/m², ``K_θ = 5`` 1/m (damping 0.88; 1.4 rad/s at 0.5 m/s, well under the 10 Hz loop's
-    Nyquist rate and the PI wheel loop's 10 rad/s bandwidth).
+    1/m², ``K_θ = 5`` 1/m at ``design_speed`` ``v₀ = 0.5`` m/s (damping 0.88; 1.41 rad/s,
+    well under the 10 Hz loop's Nyquist rate and the PI wheel loop's 10 rad/s bandwidth).
+
+    Gain schedule (ours; the rule: hold the linearised error dynamics at every speed): with
+    fixed gains the natural frequency falls with the speed (0.7 rad/s at the P3-AT's
+    0.25 m/s turns), so ``K_y(v_r) = K_y (v₀/v_r)²`` and ``K_θ(v_r) = K_θ v₀/v_r`` keep
+    ``v_r √K_y`` and the damping at their design values; below :data:`SCHEDULE_FLOOR` ``v₀``
+    the gains are held (a robot at rest gets finite gains). ``design_speed=None``: fixed
+    gains, Kanayama's original law. Measured (issue 24, docs/notes/2026-12-23-control.md):
+    the P3-AT on 10° 5.42 → 4.86 cm RMS from the schedule alone.
     """
 
     command = "cmd_vel"
@@ -70,8 +78,12 @@ class Kanayama:
         self.kx = _gain(kx, "kanayama.kx", "1/s")
         self.ky = _gain(ky, "kanayama.ky", "1/m²")
         self.ktheta = _gain(ktheta, "kanayama.ktheta", "1/m")
-        self.design_speed = (None if design_speed is None or design_speed <= 0 else
-                             _gain(design_speed, "kanayama.design_speed", "m/s"))
+        self.design_speed = None
+        if design_speed is not None:
+            self.design_speed = _gain(design_speed, "kanayama.design_speed", "m/s")
+            if self.design_speed == 0:
+                raise ParameterError("kanayama.design_speed = 0 m/s: must be positive (or None "
+                                     "for fixed gains)")
 
     def reset(self, reference: Reference, vehicle) -> None:
         pass
