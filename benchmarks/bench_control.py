@@ -176,9 +176,9 @@ args = [a for a in sys.argv[1:] if not a.startswith("--")]
 plots = sys.argv[sys.argv.index("--plots") + 1] if "--plots" in sys.argv else None
 if plots:
     args = [a for a in args if a != plots]
+    os.makedirs(plots, exist_ok=True)
 if "--only" in sys.argv:
     args = [a for a in args if a != sys.argv[sys.argv.index("--only") + 1]]
-    os.makedirs(plots, exist_ok=True)
 out = {}
 lines = [("| vehicle | controller | internal model | backend | slope | plant µ | timing | "
           "feed-forward | "
