@@ -59,35 +59,41 @@ R = V.geometry.wheel_radius
 
 
 def speed_tables():
-    """MPC solve times and Gymnasium steps/s (``--speed``; module docstring)."""
+    """MPC solve times and Gymnasium steps/s (``--speed``; module docstring). The CasADi VM
+    and the generated C of one (model, solver) are called alternately, call by call, on the
+    same observations (each its own warm start), so that a changing load on a shared machine
+    falls on both alike."""
 
-
-    def mpc_times(model, solver, codegen, calls=100):
-        m = MPC(V, internal_model=model, chi=1.57, nlp_solver=solver, codegen=codegen)
-        ts = []
+    def mpc_times(model, solver, calls=100):
+        ms = {cg: MPC(V, internal_model=model, chi=1.57, nlp_solver=solver, codegen=cg)
+              for cg in (False, True)}
+        ts = {False: [], True: []}
         for k in range(calls):
             r = REF.at(1.0 + 0.1 * k)
             obs = Observation(t=1.0 + 0.1 * k, x=r.x + 0.02, y=r.y, yaw=r.yaw, vx=r.v, vy=0.0,
                               wz=r.w, omega_left=r.v / R, omega_right=r.v / R)
-            c = time.process_time()
-            m(obs, REF)
-            ts.append(time.process_time() - c)
-        ms = 1e3 * np.array(ts)
-        return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)),
-                "failed": len(m.failures), "calls": calls}
+            for cg, m in ms.items():
+                c = time.process_time()
+                m(obs, REF)
+                ts[cg].append(time.process_time() - c)
+        out = {}
+        for cg, m in ms.items():
+            t = 1e3 * np.array(ts[cg])
+            out[cg] = {"median_ms": float(np.median(t)), "p95_ms": float(np.percentile(t, 95)),
+                       "failed": len(m.failures), "rescued": m.rescued, "calls": calls}
+        return out
 
-
-    speed = {"mpc": {}, "gym": {}}
+    speed = {"mpc": {}, "gym": {}, "load_average_before": os.getloadavg()}
     print("| internal model | NLP solver | code | median (ms CPU) | p95 (ms CPU) | failed |")
     print("|---|---|---|---|---|---|")
     for model in ("unicycle", "icr", "dynamic"):
         for solver in ("ipopt", "sqpmethod"):
-            for codegen in (False, True):
-                r = mpc_times(model, solver, codegen)
+            for codegen, r in mpc_times(model, solver).items():
                 key = f"{model}/{solver}/{'C' if codegen else 'python'}"
                 speed["mpc"][key] = r
                 print(f"| {model} | {solver} | {'generated C' if codegen else 'CasADi VM'} | "
                       f"{r['median_ms']:.2f} | {r['p95_ms']:.2f} | {r['failed']} |", flush=True)
+    print(f"(load average {os.getloadavg()[0]:.1f})")
 
     speed["gym"] = gym_speed()
     return speed
