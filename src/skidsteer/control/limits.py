@@ -33,6 +33,11 @@ on a slope, :data:`N_HEADINGS` headings; :meth:`TurnTable.speed` interpolates it
 :func:`functools.lru_cache` (vehicles and planes are frozen dataclasses, hashed by value), so
 the benchmark's rows for one slope build it once (about 1 s flat, 3 s on a slope, quiet
 machine).
+
+**Along a path** (:func:`steady_feedforward`, a :class:`SteadyFeedforward`): the same steady
+turn solved every :data:`FEEDFORWARD_SPACING` of the reference at its curvature, heading and
+speed, for the loop to feed forward to kinematic laws: the sideslip ``β = atan2(v_y, v_x)``
+the CG runs at and the rim speeds the turn needs (the class docstring derives their use).
 """
 
 from __future__ import annotations
@@ -265,7 +270,8 @@ class SteadyFeedforward:
 
     Arrays over one lap's arc length ``s`` (m, closed path; the whole path when open):
     ``speed`` (m/s, the profile's speed each turn was solved at), ``rim_left``,
-    ``rim_right`` (m/s), ``beta`` (rad). ``chi``: median χ; ``half_track`` m.
+    ``rim_right`` (m/s), ``beta`` (rad), ``dbeta_ds`` (rad/m). ``chi``: median χ;
+    ``half_track`` m.
     """
 
     s: np.ndarray
@@ -273,20 +279,17 @@ class SteadyFeedforward:
     rim_left: np.ndarray
     rim_right: np.ndarray
     beta: np.ndarray
+    dbeta_ds: np.ndarray
     chi: float
     half_track: float
     length: float
     closed: bool
 
     def _at(self, s: float):
+        """``(v_ss, u_l, u_r, β, dβ/ds)`` at arc length ``s`` (m, laps folded)."""
         s = s % self.length if self.closed else min(max(s, 0.0), self.length)
-        return tuple(float(np.interp(s, self.s, a))
-                     for a in (self.speed, self.rim_left, self.rim_right, self.beta))
-
-    def _at_slope(self, s: float) -> float:
-        """``dβ_ss/ds`` (rad/m) at arc length ``s``."""
-        s = s % self.length if self.closed else min(max(s, 0.0), self.length)
-        return float(np.interp(s, self.s, np.gradient(self.beta, self.s)))
+        return tuple(float(np.interp(s, self.s, a)) for a in
+                     (self.speed, self.rim_left, self.rim_right, self.beta, self.dbeta_ds))
 
     def course(self, obs, ref):
         """``obs`` (:class:`~skidsteer.control.observe.Observation`) in the course frame of
@@ -302,9 +305,9 @@ class SteadyFeedforward:
     def rims(self, v: float, w: float, ref):
         """Rim speeds (m/s, left, right) for the command ``(v, ω)`` (m/s, rad/s) at the
         reference point ``ref`` (class docstring)."""
-        v_ss, ul, ur, _ = self._at(ref.s)
+        v_ss, ul, ur, _, db = self._at(ref.s)
         k = ref.v / v_ss if v_ss > 1e-6 else 0.0
-        w_body = w - ref.v * self._at_slope(ref.s)  # the course turns at ω + dβ/dt
+        w_body = w - ref.v * db  # the course turns at ω + dβ/dt
         dv, dw = v - k * v_ss, (w_body - ref.w) * self.chi * self.half_track
         return (k * ul + dv - dw, k * ur + dv + dw)
 
@@ -346,5 +349,5 @@ def steady_feedforward(reference, vehicle: Vehicle, terrain: Plane, model: str =
             guess = [a, b, x[iv]]
         else:
             (ul[i], ur[i]), beta[i], guess = nominal, 0.0, None
-    return SteadyFeedforward(s, v, ul, ur, beta, float(chi), ht, float(path.length),
-                             bool(path.closed))
+    return SteadyFeedforward(s, v, ul, ur, beta, np.gradient(beta, s), float(chi), ht,
+                             float(path.length), bool(path.closed))
