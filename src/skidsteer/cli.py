@@ -437,7 +437,8 @@ def cmd_track(args) -> int:
                     vehicle=load_or_preset(args.vehicle), backend=backend, rate=args.rate,
                     wheel_mode="speed" if args.imposed else "pid", progress=steps,
                     retime=args.retime, mismatch=args.mismatch, estimator=args.estimator,
-                    feedforward=not args.no_feedforward, plant_vehicle=load_or_preset(args.plant_vehicle) if args.plant_vehicle
+                    feedforward=not args.no_feedforward,
+                    plant_vehicle=load_or_preset(args.plant_vehicle) if args.plant_vehicle
                     else None)
     m = res.metrics()
     s = res.settings
