@@ -218,10 +218,13 @@ for veh, slope, mu, retime in CASES:
                      f"{m['mean_speed_m_s']:.3f} | {solve} | "
                      f"{m.get('failed_solves', '–')} | {kinds} | {wall:.0f} |")
         print(lines[-1], flush=True)
+        if "retime_delay_s" in m:
+            print(f"  behind schedule at the end: {m['retime_delay_s']:.1f} s", flush=True)
+        if args:  # after every row (a long run stopped early keeps what it measured)
+            with open(args[0] + ".tmp", "w") as f:
+                json.dump(out, f, indent=2)
+            os.replace(args[0] + ".tmp", args[0])
         if plots:
             tracking(res, os.path.join(plots, key.replace("/", "-") + ".png"))
 print()
 print("\n".join(lines))
-if args:
-    with open(args[0], "w") as f:
-        json.dump(out, f, indent=2)
