@@ -56,8 +56,11 @@ def cmd_fit(args) -> int:
     check_output(args.output, "-o")
     logs = _read(args.runs, args)
     start = _vehicle(args.vehicle)
-    fit = fit_logs(start, logs, window=args.window, max_windows=args.max_windows,
-                   progress=stderr_progress, digs=args.dig_lengths)
+    from ..progress import Steps
+
+    with Steps("grid simulations") as steps:
+        fit = fit_logs(start, logs, window=args.window, max_windows=args.max_windows,
+                       progress=stderr_progress, digs=args.dig_lengths, steps=steps)
     print(fit.report())
     lines = [f"# fitted by `skidsteer logs fit` on {', '.join(fit.runs)}"]
     for k, e in fit.parameters.items():
@@ -66,6 +69,10 @@ def cmd_fit(args) -> int:
         lines.append(f"# {k} = {e.value:.5g}: {e.how}{ci}")
     lines.append(f"# contact law {fit.law}: the smallest in-sample yaw-rate error of "
                  + ", ".join(f"{k} {v:.4f}" for k, v in fit.law_rmse.items()) + " rad/s")
+    if fit.kinematic is not None and fit.kinematic.stack_weight is not None:
+        lines.append(f"# stacked yaw rate = {fit.kinematic.stack_weight:.3f} model + "
+                     f"{1 - fit.kinematic.stack_weight:.3f} {fit.kinematic.best} "
+                     f"(weight by leave-one-run-out; in {sidecar(args.output).name})")
     text = "\n".join(lines) + "\n" + dumps(fit.vehicle)
     side = sidecar(args.output)
     with atomic_output(side) as tmp:
@@ -187,8 +194,11 @@ def crossval_dirs(vehicle, dirs, fmt=None, mapping=None, window=DEFAULT_WINDOW,
         if not files:
             raise ParameterError(f"crossval: no runs in {str(p)!r}")
         terrains.append([read_log(f, fmt, mapping) for f in files])
-    return crossval_terrains(vehicle, terrains, window=window, max_windows=max_windows,
-                             progress=progress, digs=digs)
+    from ..progress import Steps
+
+    with Steps("grid simulations") as steps:
+        return crossval_terrains(vehicle, terrains, window=window, max_windows=max_windows,
+                                 progress=progress, digs=digs, steps=steps)
 
 
 def format_parameters(terrains) -> str:
