@@ -23,7 +23,6 @@ import math
 import os
 import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,12 +128,19 @@ def run_all(n: int, run_one: Callable[[int], None], workers: int,
     finish one (the compiled kernels release the GIL, so the threads run on all cores and a
     slow run does not hold up a fixed share of the others); ``progress(done, n)`` every
     ``every`` seconds and at the end. An exception in a worker, or an interrupt of the
-    caller, stops every worker before its next run and is raised here."""
+    caller, stops every worker before its next run and is raised here at once: the workers
+    are daemon threads, so a Ctrl-C does not wait for the runs they are in (a compiled kernel
+    does not return to Python before it ends; each runs on to its end or until the process
+    exits, as :func:`skidsteer.backends.compiled.run_model`'s does)."""
     counter = itertools.count()
     counts = [0] * workers
     stop = threading.Event()
+    finished = threading.Event()
+    errors: list[BaseException] = []
+    alive = [workers]
+    lock = threading.Lock()
 
-    def work(w):
+    def loop(w):
         while not stop.is_set():
             i = next(counter)
             if i >= n:
@@ -143,29 +149,42 @@ def run_all(n: int, run_one: Callable[[int], None], workers: int,
             counts[w] += 1
 
     if workers == 1 and progress is None:
-        work(0)
+        loop(0)
         return
-    pool = ThreadPoolExecutor(max_workers=workers)
-    futures = [pool.submit(work, w) for w in range(workers)]
+
+    def work(w):
+        try:
+            loop(w)
+        except BaseException as e:  # noqa: BLE001 - handed to the caller, raised there
+            errors.append(e)
+            stop.set()
+        finally:
+            with lock:
+                alive[0] -= 1
+                if alive[0] == 0:
+                    finished.set()
+
+    for w in range(workers):
+        threading.Thread(target=work, args=(w,), daemon=True, name=f"skidsteer-run-{w}").start()
     try:
-        pending = futures
-        while pending:
-            pending = list(wait(pending, timeout=every)[1])
-            for f in futures:
-                if f.done() and f.exception() is not None:
-                    raise f.exception()
+        while not finished.wait(every):
+            if errors:
+                raise errors[0]
             if progress is not None:
                 progress(sum(counts), n)
     finally:
         stop.set()
-        pool.shutdown(wait=True)
+    if errors:
+        raise errors[0]
+    if progress is not None:
+        progress(sum(counts), n)
 
 
 def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | None = None,
                    param_samples: dict | None = None, *, inputs=None, model: str = "coulomb",
                    terrain: Terrain | None = None, duration: float | None = None,
                    initial: InitialState | None = None, method: str = "RK45",
-                   rtol: float = 1e-6, atol: float = 1e-9, dt: float = 1e-3,
+                   rtol: float | None = None, atol: float | None = None, dt: float = 1e-3,
                    output_dt: float = 0.01, options=None, trajectories: bool = False,
                    parallel: bool = True, max_evaluations: int | None = None,
                    progress: Callable[[int, int], None] | None = None,
@@ -180,7 +199,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     inputs : one schedule for all, or a sequence of N schedules (any one input mode).
     model : ``"coulomb"``, ``"slip"`` or ``"body3d"`` (any terrain; the others: a plane).
     method : ``"RK45"``, ``"ROS"`` or ``"RK4"`` (step ``dt``, s, guarded).
-    rtol, atol : tolerances (of the adaptive methods, and of RK4's guard).
+    rtol, atol : tolerances (of the adaptive methods, and of RK4's guard); default the
+        model's (:attr:`~skidsteer.models.base.Model.tolerances`).
     output_dt : spacing of the stored samples, s.
     trajectories : also return the sampled states, (N, M, n).
     parallel : spread the runs over all cores (:func:`threads` worker threads); False runs
@@ -204,6 +224,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     if method not in METHODS:
         raise ParameterError(f"method = {method!r}: a batch runs one of {list(METHODS)}")
     m = _models.get(model)
+    rtol = m.tolerances[0] if rtol is None else rtol
+    atol = m.tolerances[1] if atol is None else atol
     samples = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in (param_samples or {}).items()}
     schedules = list(inputs) if isinstance(inputs, (list, tuple)) else None
     run = prepare_run(vehicle, scenario, schedules[0] if schedules else inputs, terrain,
@@ -253,6 +275,8 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
     mt = max(len(r) for r in ts_rows)
     traj = np.empty((n, mt, nx)) if trajectories else None
     cap = evaluation_cap(duration, max_evaluations, m)
+    off_map = getattr(m, "off_map", None)  # body3d: a run must stay on a heightmap
+    left = np.full(n, "", dtype=object)
 
     def run_one(i):
         si = min(i, len(schedules) - 1)
@@ -265,13 +289,15 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
             st = STEP_TOO_LARGE
         ends[i] = out[-1]
         status[i] = st
+        if off_map is not None and st == _integrate.OK:
+            left[i] = off_map(ts, out, run.terrain, vehicle) or ""
         evals[i] = stats[_integrate.EVALS]
         reached[i] = stats[_integrate.T_REACHED]
         if trajectories:
             traj[i, :len(ts)] = out
 
     run_all(n, run_one, threads() if parallel else 1, progress, progress_every)
-    names, reasons = _run_status(status, reached, evals, cap, duration)
+    names, reasons = _run_status(status, reached, evals, cap, duration, left)
     bad = names != "ok"
     ends[bad] = np.nan
     if trajectories:
@@ -290,10 +316,14 @@ def simulate_batch(vehicle: Vehicle | None = None, scenario: Scenario | str | No
                        method=method, status=names, reasons=reasons)
 
 
-def _run_status(codes, reached, evals, cap, duration):
-    """Each run's :data:`RUN_STATUS` name and reason from its kernel status code."""
+def _run_status(codes, reached, evals, cap, duration, left=None):
+    """Each run's :data:`RUN_STATUS` name and reason from its kernel status code; a run with
+    a reason in ``left`` (it left the terrain map: :func:`skidsteer.models.body3d.off_map`)
+    failed, whatever its code."""
     names = np.full(codes.size, "ok", dtype=object)
     reasons = np.full(codes.size, "", dtype=object)
+    for i in np.flatnonzero(left != "") if left is not None else ():
+        names[i], reasons[i] = "failed", left[i]
     for i in np.flatnonzero(codes != _integrate.OK):
         at = f"at t = {reached[i]:.6g} s of {duration:g} s"
         if codes[i] == _integrate.STALLED:

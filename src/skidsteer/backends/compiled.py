@@ -49,15 +49,19 @@ PHYSICS = (
                  "shear_displacement")),
     (_drive, ("envelope_clip", "motor_side_torque", "pi_speed_torque")),
     (_loads, ("wheel_loads", "clip_liftoff")),
-    (_contact, ("unit_force", "drive_torque", "tread_relaxation", "dig_rate", "dug_in_lateral",
+    (_contact, ("unit_force", "drive_torque", "tread_relaxation", "dig_rate",
+                "dig_lateral_limit", "dug_in_lateral",
                 "_side_force", "_balance",
                 "_side_rim_speed",
                 "_contact_ok", "_shares", "_feasible", "_powers", "_decay_rate",
+                "_lateral_at_limit", "_band_weight", "_mix9",
+                "_mix22",
                 "_stick_free", "_solve3", "_stick_prescribed", "_load_step", "dynamics")),
     (_listing, ("_sign", "_mdiv", "sind", "cosd", "diffa1a12")),
     (_terrain, _terrain.KERNEL_FUNCTIONS),
     (_body3d, ("rotation", "profile_point", "nearest_point", "local_minimum",
-                "wheel_contacts", "normal_force")),
+                "wheel_contacts", "normal_force", "wheel", "load_ratio", "foot",
+                "edge_margin")),
 )
 """Physics functions compiled, callees first, by module."""
 
@@ -256,11 +260,17 @@ def jacobian_columns(model) -> tuple[int, int]:
     rates, so ROS34PW2, a W-method, keeps its order with those columns left out (each
     left-out column saves one evaluation a Jacobian). A model without these state names
     (the thesis listing) gets every column.
+
+    A model on any terrain (``any_terrain``, :mod:`skidsteer.models.body3d`) starts at column
+    0: its horizontal position sets the ground height under each wheel, so ``x`` and ``y``
+    enter the contact's stiff normal force (``∂N/∂x = −k_t ∂S/∂x`` at every contact, 0.18
+    ``k_t`` on a 10° incline). Left out, the W-method's Jacobian misses that coupling and the
+    incline's run took 15,568 steps instead of 1,035 (2026-12-23, ``benchmarks/bench_body3d.py``).
     """
     names = model.state_names
     if "vx" not in names:
         return 0, len(names)
-    lo = names.index("vx")
+    lo = 0 if getattr(model, "any_terrain", False) else names.index("vx")
     hi = lo
     while hi < len(names) and not names[hi].startswith("int_"):
         hi += 1

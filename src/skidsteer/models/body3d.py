@@ -17,9 +17,9 @@ State (SI; world frame W of :mod:`skidsteer.physics.terrain`, REP-103, z up; bod
     omega_left, omega_right [rad/s]   each side's wheel spin (two chained wheels a side)
     int_left, int_right [m]           integrals of the PI loop's rim-speed errors
 
-(``vx`` … ``omega_right`` are consecutive: the Rosenbrock method's Jacobian columns,
+(``x`` … ``omega_right`` are consecutive: the Rosenbrock method's Jacobian columns,
 :func:`skidsteer.backends.compiled.jacobian_columns`, cover the contact's stiff modes in
-``z`` and the attitude.)
+``z``, the attitude and the position, which sets the ground height under each wheel.)
 
 Rigid body (Newton–Euler in B; Greenwood, "Principles of Dynamics", 2nd ed., 1988, 7.2)::
 
@@ -128,8 +128,8 @@ from ..physics.contact import (
     unit_force,
 )
 from ..physics.friction import smooth_sign
-from ..physics.terrain import Plane, surface
-from ..vehicle import STANDARD_GRAVITY, Vehicle
+from ..physics.terrain import FLAT, Plane, surface
+from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 from .options import ModelOptions
 
 name = "body3d"
@@ -147,12 +147,19 @@ and the contacts' stored energy (J); last, ``min_load_ratio``: the smallest whee
 weight, or a lifted wheel's clearance over ``r`` (negative: off the ground)."""
 modes = ("torque", "hold", "speed", "pid")
 any_terrain = True
+"""Runs on any :class:`~skidsteer.physics.terrain.Terrain` (the plane models need a plane)."""
 evaluation_rate = 100_000
 """Right-hand-side calls a simulated second before a run counts as stalled
 (:func:`skidsteer.backends.evaluation_cap`): every landing of a wheel is an impact the
-stiff solver resolves (the ``bumps`` run takes 27,000 a second)."""
-"""Runs on any :class:`~skidsteer.physics.terrain.Terrain` (the plane models need a plane)."""
-tolerances = (1e-6, 1e-9)
+stiff solver resolves (the ``bumps`` run takes about 3,000 a second)."""
+tolerances = (1e-6, 1e-6)
+"""``(rtol, atol)``. The absolute tolerance is the plane models' 1e-9 raised to 1e-6: the
+body's own states ring about zero after every torque step (pitch rate, heave: the tyres'
+modes near 70 rad/s), and an atol of 1e-9 rad/s resolves that ringing to 1e-9 at 3.6 times
+the evaluations (straight: 5,590 against 1,569) for no figure's sake. At 1e-6 (1 µm,
+1 µm/s, 1 µrad/s) the figures stay as close to a 1e-10/1e-13 reference as ``slip``'s at its
+1e-9 (straight distance 3e-9 against 3e-8 relative, incline 8e-9 against 8e-9; the curve's
+circle 9e-6, 6 µm; ``benchmarks/bench_body3d.py accuracy``)."""
 
 TYRE_DEFLECTION = 0.002
 """``d_t``, m: tyre deflection under the mean static wheel load (the preset's
@@ -162,6 +169,7 @@ TYRE_DAMPING_RATIO = 0.3
 PROFILE_SAMPLES = 9
 """Profile points sampled over ``|u| ≤ r`` on terrain sharper than the wheel."""
 _GN_STEPS = 3  # Gauss–Newton steps of the nearest point: exact after 1 on a plane
+_SAME_POINT = 1e-13  # m: a point moved less than this is the same point (round-off of 0.1 m)
 _BRACKET_STEPS = 40  # most regula falsi steps of a sampled local minimum (to 1e-12 m)
 _QUAT_GAIN = 1.0  # k_q, 1/s
 
@@ -216,18 +224,14 @@ def compression(load: float, k_tyre: float, suspension) -> float:
 
 def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None):
     """Flat parameters: those of :func:`skidsteer.models.slip.params` and the body's."""
-    from ..physics.loads import static_loads
-    from ..physics.terrain import FLAT
     from . import slip
 
     base = slip.params(vehicle, FLAT, options)  # its plane fields are unused here
     g, ms = vehicle.geometry, vehicle.mass
     k_t, lam = _stiffness(vehicle)
     s = vehicle.suspension
-    loads = static_loads(vehicle, FLAT, 0.0)
-    dz = [compression(n, k_t, s) for n in loads]
-    (xs, ys) = zip(*vehicle.wheel_positions())
-    zc = [-(g.cg_height - g.wheel_radius) - d for d in dz]
+    centres, dz = wheel_centres(vehicle)
+    xs, ys, zc = centres.T
     return Body3dParams(
         *base, ms.ixx, ms.iyy, k_t, lam, 0.0 if s is None else s.stiffness,
         0.0 if s is None else s.damping, 0.0 if s is None else s.travel, *xs, *ys, *zc,
@@ -261,10 +265,14 @@ def profile_point(cx, cy, cz, u, e1x, e1y, e2x, e2y, e2z, g):
     bx, by = cx + u * e1x, cy + u * e1y
     v = 0.0
     zs = sx = sy = mu = 0.0
+    lean = math.sqrt(e2x * e2x + e2y * e2y)  # metres the sample moves per metre of v
     for _ in range(2):
         zs, sx, sy, mu, _inside = surface(bx + v * e2x, by + v * e2y, g)
         fv = e2z - (sx * e2x + sy * e2y)
-        v -= (cz + v * e2z - zs) / fv
+        step = (cz + v * e2z - zs) / fv
+        v -= step
+        if abs(step) * lean < _SAME_POINT:  # the next sample would be this one
+            break
     fv = e2z - (sx * e2x + sy * e2y)
     return v, (sx * e1x + sy * e1y) / fv, zs, mu
 
@@ -278,6 +286,8 @@ def nearest_point(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, g):
     for _ in range(_GN_STEPS):
         un = dv * (dv * u - v) / (1.0 + dv * dv)
         un = min(max(un, -r), r)
+        if abs(un - u) < _SAME_POINT:  # converged: the step would not move the point
+            break
         vn, dvn, zn, mun = profile_point(cx, cy, cz, un, e1x, e1y, e2x, e2y, e2z, g)
         if un * un + vn * vn >= best:
             break
@@ -373,6 +383,90 @@ def normal_force(delta, rate, p):
     return max(n, 0.0), energy
 
 
+def wheel(bx, by, bz, rim, px, py, pz, vwx, vwy, vwz, owx, owy, owz, r00, r01, r02, r10, r11,
+          r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y, e2x, e2y, e2z, p):
+    """One wheel's contacts (module docstring), its centre at ``(bx, by, bz)`` in B and its
+    side's rim speed ``rim`` (m/s): ``(N, F₁, F₂, terrain z under it, force on the body in W
+    (3), its moment about the CG in W (3), stored energy, deepest penetration)`` summed over
+    the wheel's contacts (SI; ``F₁``, ``F₂`` along each contact's own ``t₁``, ``t₂``)."""
+    r = p.r
+    # wheel centre offset from the CG in W, and the centre
+    ox = r00 * bx + r01 * by + r02 * bz
+    oy = r10 * bx + r11 * by + r12 * bz
+    oz = r20 * bx + r21 * by + r22 * bz
+    cx, cy, cz = px + ox, py + oy, pz + oz
+    count, c0, c1, c2 = wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r,
+                                       p.profile_samples, p.grid)
+    # centre velocity in W (ω × offset)
+    vcx = vwx + owy * oz - owz * oy
+    vcy = vwy + owz * ox - owx * oz
+    vcz = vwz + owx * oy - owy * ox
+    n_sum = f1_sum = f2_sum = 0.0
+    fwx = fwy = fwz = mwx = mwy = mwz = 0.0
+    e_contact = 0.0
+    deepest = -math.inf
+    for j in range(count):
+        u, v, _zs, muf = c0 if j == 0 else (c1 if j == 1 else c2)
+        dx, dy, dz = u * e1x + v * e2x, u * e1y + v * e2y, v * e2z  # q − c
+        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        delta = r - d
+        deepest = max(deepest, delta)
+        if delta <= 0.0:
+            continue
+        nx, ny, nz = -dx / d, -dy / d, -dz / d
+        rate = -(vcx * nx + vcy * ny + vcz * nz)
+        nf, energy = normal_force(delta, rate, p)
+        e_contact += energy
+        qox, qoy, qoz = ox + dx, oy + dy, oz + dz  # contact point − CG
+        vqx = vwx + owy * qoz - owz * qoy
+        vqy = vwy + owz * qox - owx * qoz
+        vqz = vwz + owx * qoy - owy * qox
+        # tangent plane: t1 = e_y × n (rolling direction), t2 = n × t1
+        t1x, t1y, t1z = eyy * nz - eyz * ny, eyz * nx - eyx * nz, eyx * ny - eyy * nx
+        tn = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+        t1x, t1y, t1z = t1x / tn, t1y / tn, t1z / tn
+        t2x, t2y, t2z = ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
+        sx = vqx * t1x + vqy * t1y + vqz * t1z - rim
+        sy = vqx * t2x + vqy * t2y + vqz * t2z
+        fu = unit_force(sx, sy, rim, p.mu_y, p.eps, p)
+        f1, f2 = nf * muf * fu[0], nf * muf * fu[1]
+        n_sum += nf
+        f1_sum += f1
+        f2_sum += f2
+        fcx = nf * nx + f1 * t1x + f2 * t2x
+        fcy = nf * ny + f1 * t1y + f2 * t2y
+        fcz = nf * nz + f1 * t1z + f2 * t2z
+        fwx += fcx
+        fwy += fcy
+        fwz += fcz
+        mwx += qoy * fcz - qoz * fcy
+        mwy += qoz * fcx - qox * fcz
+        mwz += qox * fcy - qoy * fcx
+    return (n_sum, f1_sum, f2_sum, c0[2], fwx, fwy, fwz, mwx, mwy, mwz, e_contact, deepest)
+
+
+def load_ratio(n, deepest, weight, r):
+    """A wheel's load over the weight, or, off the ground, its clearance over ``r`` (< 0)."""
+    return n / weight if n > 0.0 else min(deepest, 0.0) / r
+
+
+def foot(bx, by, bz, r00, r01, r02, r10, r11, r12):
+    """Horizontal world offset ``(x, y)`` (m) from the CG of the body point ``(bx, by, bz)``
+    (B)."""
+    return r00 * bx + r01 * by + r02 * bz, r10 * bx + r11 * by + r12 * bz
+
+
+def edge_margin(a, b):
+    """Signed horizontal distance (m) of the CG (the origin of the offsets ``a``, ``b``) left
+    of the footprint edge from ``a`` to ``b``: positive inside a counter-clockwise footprint
+    (``inf`` for a degenerate edge)."""
+    ex, ey = b[0] - a[0], b[1] - a[1]
+    le = math.sqrt(ex * ex + ey * ey)
+    if le > 0.0:
+        return (ex * (0.0 - a[1]) - ey * (0.0 - a[0])) / le
+    return math.inf
+
+
 def rhs(y, cmd_left, cmd_right, mode, p):
     """``(ẏ, outputs)`` of the 3D body (module docstring)."""
     px, py, pz = y[0], y[1], y[8]
@@ -408,79 +502,31 @@ def rhs(y, cmd_left, cmd_right, mode, p):
         eyx, eyy, h1 = eyx + 1e-9 * r10, eyy - 1e-9 * r00, 1e-9 * math.hypot(r00, r10)
     e1x, e1y = eyy / h1, -eyx / h1
     e2x, e2y, e2z = e1y * eyz, -e1x * eyz, e1x * eyy - e1y * eyx
-    fwx = fwy = fwz = 0.0
-    mwx = mwy = mwz = 0.0
-    n_out = [0.0, 0.0, 0.0, 0.0]
-    fx_out = [0.0, 0.0, 0.0, 0.0]
-    fy_out = [0.0, 0.0, 0.0, 0.0]
-    zc_out = [0.0, 0.0, 0.0, 0.0]
-    side_x = [0.0, 0.0]
-    side_n = [0.0, 0.0]
-    e_contact = 0.0
+    # each wheel's contacts (1 FL, 2 FR, 3 RL, 4 RR: wheels 1 and 3 on the left side)
+    w1 = wheel(p.x_c1, p.y_c1, p.z_c1, ul, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
+               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
+               e2x, e2y, e2z, p)
+    w2 = wheel(p.x_c2, p.y_c2, p.z_c2, ur, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
+               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
+               e2x, e2y, e2z, p)
+    w3 = wheel(p.x_c3, p.y_c3, p.z_c3, ul, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
+               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
+               e2x, e2y, e2z, p)
+    w4 = wheel(p.x_c4, p.y_c4, p.z_c4, ur, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
+               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
+               e2x, e2y, e2z, p)
+    fwx = w1[4] + w2[4] + w3[4] + w4[4]
+    fwy = w1[5] + w2[5] + w3[5] + w4[5]
+    fwz = w1[6] + w2[6] + w3[6] + w4[6]
+    mwx = w1[7] + w2[7] + w3[7] + w4[7]
+    mwy = w1[8] + w2[8] + w3[8] + w4[8]
+    mwz = w1[9] + w2[9] + w3[9] + w4[9]
+    e_contact = w1[10] + w2[10] + w3[10] + w4[10]
+    side_x = (w1[1] + w3[1], w2[1] + w4[1])
+    side_n = (w1[0] + w3[0], w2[0] + w4[0])
     weight = m * p.g
-    min_ratio = math.inf
-    xcs = (p.x_c1, p.x_c2, p.x_c3, p.x_c4)
-    ycs = (p.y_c1, p.y_c2, p.y_c3, p.y_c4)
-    zcs = (p.z_c1, p.z_c2, p.z_c3, p.z_c4)
-    for i in range(4):
-        bx, by, bz = xcs[i], ycs[i], zcs[i]
-        # wheel centre offset from the CG in W, and the centre
-        ox = r00 * bx + r01 * by + r02 * bz
-        oy = r10 * bx + r11 * by + r12 * bz
-        oz = r20 * bx + r21 * by + r22 * bz
-        cx, cy, cz = px + ox, py + oy, pz + oz
-        count, c0, c1, c2 = wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r,
-                                           p.profile_samples, p.grid)
-        zc_out[i] = c0[2]
-        # centre velocity in W (ω × offset)
-        vcx = vwx + owy * oz - owz * oy
-        vcy = vwy + owz * ox - owx * oz
-        vcz = vwz + owx * oy - owy * ox
-        rim = ul if i % 2 == 0 else ur
-        deepest = -math.inf
-        for j in range(count):
-            u, v, _zs, muf = c0 if j == 0 else (c1 if j == 1 else c2)
-            dx, dy, dz = u * e1x + v * e2x, u * e1y + v * e2y, v * e2z  # q − c
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            delta = r - d
-            deepest = max(deepest, delta)
-            if delta <= 0.0:
-                continue
-            nx, ny, nz = -dx / d, -dy / d, -dz / d
-            rate = -(vcx * nx + vcy * ny + vcz * nz)
-            nf, energy = normal_force(delta, rate, p)
-            e_contact += energy
-            qox, qoy, qoz = ox + dx, oy + dy, oz + dz  # contact point − CG
-            vqx = vwx + owy * qoz - owz * qoy
-            vqy = vwy + owz * qox - owx * qoz
-            vqz = vwz + owx * qoy - owy * qox
-            # tangent plane: t1 = e_y × n (rolling direction), t2 = n × t1
-            t1x, t1y, t1z = eyy * nz - eyz * ny, eyz * nx - eyx * nz, eyx * ny - eyy * nx
-            tn = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
-            t1x, t1y, t1z = t1x / tn, t1y / tn, t1z / tn
-            t2x, t2y, t2z = ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
-            sx = vqx * t1x + vqy * t1y + vqz * t1z - rim
-            sy = vqx * t2x + vqy * t2y + vqz * t2z
-            fu = unit_force(sx, sy, rim, p.mu_y, eps, p)
-            f1, f2 = nf * muf * fu[0], nf * muf * fu[1]
-            n_out[i] += nf
-            fx_out[i] += f1
-            fy_out[i] += f2
-            side_x[i % 2] += f1
-            side_n[i % 2] += nf
-            fcx = nf * nx + f1 * t1x + f2 * t2x
-            fcy = nf * ny + f1 * t1y + f2 * t2y
-            fcz = nf * nz + f1 * t1z + f2 * t2z
-            fwx += fcx
-            fwy += fcy
-            fwz += fcz
-            mwx += qoy * fcz - qoz * fcy
-            mwy += qoz * fcx - qox * fcz
-            mwz += qox * fcy - qoy * fcx
-        if n_out[i] > 0.0:
-            min_ratio = min(min_ratio, n_out[i] / weight)
-        else:
-            min_ratio = min(min_ratio, min(deepest, 0.0) / r)
+    min_ratio = min(load_ratio(w1[0], w1[11], weight, r), load_ratio(w2[0], w2[11], weight, r),
+                    load_ratio(w3[0], w3[11], weight, r), load_ratio(w4[0], w4[11], weight, r))
     # wheel spin (rim speed rates) and the torques
     rho_l = rho_r = 0.0
     if mode != MODE_HOLD:
@@ -514,29 +560,19 @@ def rhs(y, cmd_left, cmd_right, mode, p):
     dqy = 0.5 * (qw * wy + qz * wx - qx * wz) + k * qy
     dqz = 0.5 * (qw * wz + qx * wy - qy * wx) + k * qz
     # tip margin: signed distance of the CG's vertical projection inside the footprint
-    hf = (p.h_foot1, p.h_foot2, p.h_foot3, p.h_foot4)
-    fx_ = [0.0, 0.0, 0.0, 0.0]
-    fy_ = [0.0, 0.0, 0.0, 0.0]
-    for i in range(4):
-        bx, by, bz = xcs[i], ycs[i], zcs[i] - hf[i]
-        fx_[i] = r00 * bx + r01 * by + r02 * bz
-        fy_[i] = r10 * bx + r11 * by + r12 * bz
-    margin = math.inf
+    f1 = foot(p.x_c1, p.y_c1, p.z_c1 - p.h_foot1, r00, r01, r02, r10, r11, r12)
+    f2 = foot(p.x_c2, p.y_c2, p.z_c2 - p.h_foot2, r00, r01, r02, r10, r11, r12)
+    f3 = foot(p.x_c3, p.y_c3, p.z_c3 - p.h_foot3, r00, r01, r02, r10, r11, r12)
+    f4 = foot(p.x_c4, p.y_c4, p.z_c4 - p.h_foot4, r00, r01, r02, r10, r11, r12)
     # edges FL→RL→RR→FR→FL (counter-clockwise seen from above when upright)
-    order = (0, 2, 3, 1)
-    for k_ in range(4):
-        a_, b_ = order[k_], order[(k_ + 1) % 4]
-        ex, ey_ = fx_[b_] - fx_[a_], fy_[b_] - fy_[a_]
-        le = math.sqrt(ex * ex + ey_ * ey_)
-        if le > 0.0:
-            # the CG is at the origin of these offsets: left of the edge is inside
-            margin = min(margin, (ex * (0.0 - fy_[a_]) - ey_ * (0.0 - fx_[a_])) / le)
+    margin = min(edge_margin(f1, f3), edge_margin(f3, f4), edge_margin(f4, f2),
+                 edge_margin(f2, f1))
     ke = 0.5 * (m * (vx * vx + vy * vy + vz * vz) + ix * wx * wx + iy * wy * wy
                 + iz * wz * wz + p.j * (ul * ul + ur * ur))
-    out = (n_out[0], n_out[1], n_out[2], n_out[3], fx_out[0], fx_out[1], fx_out[2],
-           fx_out[3], fy_out[0], fy_out[1], fy_out[2], fy_out[3], tl, tr, cur_l, cur_r, ul,
-           ur, vx - wz * p.half_track - ul, vx + wz * p.half_track - ur, 0.0, zc_out[0],
-           zc_out[1], zc_out[2], zc_out[3], margin, ke, m * p.g * pz, e_contact, min_ratio)
+    out = (w1[0], w2[0], w3[0], w4[0], w1[1], w2[1], w3[1], w4[1], w1[2], w2[2], w3[2], w4[2],
+           tl, tr, cur_l, cur_r, ul, ur, vx - wz * p.half_track - ul,
+           vx + wz * p.half_track - ur, 0.0, w1[3], w2[3], w3[3], w4[3], margin, ke,
+           m * p.g * pz, e_contact, min_ratio)
     if margin < -p.half_track:  # on its side, past the footprint by half a track: over
         return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                 0.0), out
@@ -557,9 +593,13 @@ def _level_pose(terrain, vehicle, x, y, heading):
     grid = terrain.grid(vehicle.tyre.friction_coefficient)
     c, s = math.cos(heading), math.sin(heading)
     pts = []
-    for bx, by in vehicle.wheel_positions():
+    for i, (bx, by) in enumerate(vehicle.wheel_positions()):
         wx_, wy_ = x + c * bx - s * by, y + s * bx + c * by
-        pts.append((wx_, wy_, surface(wx_, wy_, grid)[0]))
+        zs, _, _, _, inside = surface(wx_, wy_, grid)
+        if not inside:
+            raise ParameterError(f"wheel {i + 1} at the start: (x, y) = ({wx_:g}, {wy_:g}) m "
+                                 f"is off the terrain map ({terrain.describe()})")
+        pts.append((wx_, wy_, zs))
     a = np.array([[1.0, px_ - x, py_ - y] for px_, py_, _ in pts])
     z0, gx, gy = np.linalg.lstsq(a, np.array([p_[2] for p_ in pts]), rcond=None)[0]
     n = np.array([-gx, -gy, 1.0]) / math.sqrt(1 + gx * gx + gy * gy)
@@ -660,6 +700,46 @@ def rotations(states: np.ndarray) -> np.ndarray:
         np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
         np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)],
         axis=1)
+
+
+def off_map(t: np.ndarray, states: np.ndarray, terrain, vehicle) -> str | None:
+    """Why the run is not on ``terrain``'s map, or None: the first sample at which a wheel's
+    profile (its centre ± ``r`` along the body's x axis, the reach of the contact search,
+    module docstring) leaves the map (a heightmap covers the rectangle of its nodes; off it
+    the kernel extends the edge's height, which is not the user's ground)."""
+    if terrain.is_plane or not hasattr(terrain, "extent"):
+        return None
+    rot = rotations(states)
+    r = vehicle.geometry.wheel_radius
+    x0, x1, y0, y1 = terrain.extent
+    first = None  # (sample, wheel, x, y) of the earliest point off the map
+    for i, c in enumerate(wheel_centres(vehicle)[0]):
+        centre = states[:, [0, 1, 8]] + rot @ c
+        for sgn in (-1.0, 0.0, 1.0):
+            pts = centre + sgn * r * rot[:, :, 0]
+            off = (pts[:, 0] < x0) | (pts[:, 0] > x1) | (pts[:, 1] < y0) | (pts[:, 1] > y1)
+            if off.any():
+                k = int(np.argmax(off))
+                if first is None or k < first[0]:
+                    first = (k, i + 1, pts[k, 0], pts[k, 1])
+    if first is None:
+        return None
+    k, wheel, x, y = first
+    return (f"wheel {wheel} left the terrain map at t = {t[k]:.3f} s, at (x, y) = ({x:.3f}, "
+            f"{y:.3f}) m; the map covers x in [{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m: "
+            "extend the map or shorten the run")
+
+
+def wheel_centres(vehicle) -> tuple[np.ndarray, list[float]]:
+    """The wheel centres in B (m, (4, 3)), each ``δ₀ᵢ`` below its uncompressed place (module
+    docstring), and the static compressions ``δ₀ᵢ`` (m) of the level ground's load split."""
+    from ..physics.loads import static_loads
+
+    g = vehicle.geometry
+    k_t, _ = _stiffness(vehicle)
+    dz = [compression(n, k_t, vehicle.suspension) for n in static_loads(vehicle, FLAT, 0.0)]
+    return np.array([(x, y, -(g.cg_height - g.wheel_radius) - d)
+                     for (x, y), d in zip(vehicle.wheel_positions(), dz)]), dz
 
 
 def geometry(states: np.ndarray, terrain, vehicle) -> tuple:

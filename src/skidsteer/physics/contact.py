@@ -51,11 +51,21 @@ contact ``i``'s utilisation is ``√((X_side/(µx N_side))² + (Y_axle/(µy N_ax
 forces are used only if every contact is within its friction limit and they do no positive
 work on the residual slip (``Fᵢ·sᵢ ≤ 0`` at every contact and ``ρ u ≥ 0`` on every side:
 static friction never adds energy);
-otherwise the contacts slide. A parked robot with free wheels also sticks in rolling: its
+otherwise the contacts slide. With massless rims, where the stuck forces fail only because a
+contact's lateral share does not fit beside its traction, the contacts are held at their limit
+inside the band as in Karnopp's model (the applied force, not the residual slip, decides): the
+lateral sums are scaled by the ``λ < 1`` that puts the worst contact on its ellipse
+(:func:`_lateral_at_limit`), the traction kept, and the body turns under the remainder. That
+state is blended with the kinetic law by ``λ (1 − max|slip|/ε)`` (:func:`_band_weight`), so
+the contact force is continuous at the stick limit (``λ → 1`` at zero slip), at the band's
+edge and where traction alone reaches the limit (``λ → 0``): a switch between the stuck
+forces and the smoothed law's, nearly zero at slips far inside ``ε``, made the solver
+chatter on the boundary (issue 25). A parked robot with free wheels also sticks in rolling: its
 rolling resistance is then static, ``|ρ| ≤ fr N_side``, and the body's velocity decays. The
 rotation of a massless side whose contacts slide sticks the same way
 (:func:`_side_rim_speed`): in the thesis's curve the inner wheels stand still while their
-contacts skid.
+contacts skid. The parked split of least norm is taken within the static rolling limits, so
+a robot the wheels can hold is not refused because the unconstrained split would not.
 
 Where the stick test applies: with massless wheels (the ``coulomb`` model) in every mode, and
 with held or prescribed rim speeds in both models; not with wheel inertia under torque or PI
@@ -228,17 +238,18 @@ def tread_relaxation(u, cmd, p):
 
 
 DIG_MIN_SPEED = 0.01
-"""``v_min``, m/s: ground speed added to a side's travel in :func:`dig_rate`, so that a wheel
-spinning on a robot that does not move at all digs in to ``|σ|/(|σ| + v_min)`` (0.97 at
-0.3 m/s of slip), not to ``z = 1``, where :func:`dug_in_lateral` is unbounded (a modelling
-choice, as :data:`skidsteer.physics.friction.SHEAR_MIN_ROLLING_SPEED` is)."""
+"""``v_min``, m/s: the floor of a slipping side's climb-out speed in :func:`dig_rate`, so that
+a wheel spinning on a robot that does not move at all digs in to ``|σ|/(|σ| + v_min)``
+(0.97 at 0.3 m/s of slip), not straight to ``z = 1`` (a modelling choice, as
+:data:`skidsteer.physics.friction.SHEAR_MIN_ROLLING_SPEED` is). It acts only while the side slips
+(``min(|σ|, v_min)``): a side that neither slips nor travels keeps its rut."""
 
 
 def dig_rate(z, slip, ground, p):
     """Rate (1/s) of a side's dig-in ``z`` (dimensionless, ``0 ≤ z < 1``), with the dig length
     ``L`` = ``p.dig_length`` (m; 0: no dig-in, rate 0)::
 
-        ż = (|σ| (1 − z) − (|g| + v_min) z) / L
+        ż = (|σ| (1 − z) − (|g| + min(|σ|, v_min)) z) / L
 
     ``σ = v_x ∓ ω t/2 − u`` (m/s) is the side's longitudinal slip speed and ``g = v_x ∓ ω t/2``
     (m/s) its contacts' ground speed, both along body x; ``v_min`` is :data:`DIG_MIN_SPEED`.
@@ -255,23 +266,53 @@ def dig_rate(z, slip, ground, p):
     over a slip travel of about ``L``. On the BorealTC snow runs the gyro shows it: spinning
     in place at constant rim speeds, the robot's yaw rate decays over seconds
     (docs/logs.md, section 3, and docs/notes/2026-12-23-drive-logs.md).
+
+    Standing still (``σ = g = 0``) the rate is 0: the rut does not heal. A soil's sinkage
+    under a wheel is mostly plastic, and its small elastic rebound needs the load taken off
+    (Wong 2008, 2.3, repetitive loading: unloading follows a steep line with little
+    recovery); a standing wheel keeps its load, so nothing restores the ground under it.
     """
     if p.dig_length == 0.0:
         return 0.0
-    return (abs(slip) * (1.0 - z) - (abs(ground) + DIG_MIN_SPEED) * z) / p.dig_length
+    a = abs(slip)
+    return (a * (1.0 - z) - (abs(ground) + min(a, DIG_MIN_SPEED)) * z) / p.dig_length
+
+
+def dig_lateral_limit(p):
+    """Largest lateral friction coefficient a dug-in side reaches: ``µ_y K_p``.
+
+    ``K_p = tan²(45° + φ/2)`` is Rankine's passive earth-pressure coefficient (Rankine 1857;
+    Terzaghi, "Theoretical Soil Mechanics", 1943, ch. 2), the most horizontal stress a soil
+    wall can push back with per unit of vertical stress before it fails in a passive wedge;
+    Wong ("Theory of Ground Vehicles", 4th ed., 2008, 2.6) takes the bulldozing resistance of
+    a sunken wheel from it. The rut's wall is loaded by the soil the wheel stands on, so the
+    wall adds at most ``K_p`` times the tread's friction on the floor: the coefficient rises
+    from ``µ_y`` on fresh ground to ``µ_y K_p`` when the rut holds the wheel entirely. The
+    soil's friction angle is taken as the tread's, ``φ = atan µ_y`` (the one friction angle
+    the model knows; a soil that shears more easily than the tread slides would fail first).
+    With ``µ_y = 0.58775`` (the Pioneer 3-AT file): ``K_p`` = 3.05, the limit 1.80.
+    """
+    phi = math.atan(p.mu_y)
+    k_p = math.tan(0.25 * math.pi + 0.5 * phi) ** 2
+    return p.mu_y * k_p
 
 
 def dug_in_lateral(z, p):
-    """Lateral friction coefficient of a side's contacts at dig-in ``z``: ``µ_y/(1 − z)``.
+    """Lateral friction coefficient of a side's contacts at dig-in ``z``:
+    ``min(µ_y/(1 − z), µ_y K_p)`` (:func:`dig_lateral_limit`).
 
     A sunken wheel moved sideways pushes the wall of its own rut: the bulldozing resistance,
     which grows with the sinkage (Bekker; Wong, "Theory of Ground Vehicles", 4th ed., 2.6),
     adds to the tread's friction. Its coefficient at ``z`` is modelled as ``µ_y z/(1 − z)``,
-    so the total is ``µ_y/(1 − z)``: ``µ_y`` on fresh ground and without bound as the wheel
-    digs in to the depth (``z → 1``) at which the walls hold it, where a spinning robot stops
-    turning. This form adds no parameter to fit beyond ``L``. ``z`` stays below 1
-    (:func:`dig_rate`). Without a dig-in (``L = 0``) ``z`` stays 0 and this is ``µ_y``.
+    so the total is ``µ_y/(1 − z)``: ``µ_y`` on fresh ground, rising as the wheel digs in,
+    until the rut's wall gives way at Rankine's passive limit ``µ_y K_p`` (reached at
+    ``z = 1 − 1/K_p``; also past ``z = 1``, where a solver's step may overshoot). This form adds
+    no parameter to fit beyond ``L``. Without a dig-in (``L = 0``) ``z`` stays 0 and this is
+    ``µ_y``.
     """
+    limit = dig_lateral_limit(p)
+    if p.mu_y >= limit * (1.0 - z):
+        return limit
     return p.mu_y / (1.0 - z)
 
 
@@ -287,19 +328,19 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
 
     Rolling stick first (Karnopp on the wheels' rotation): at ``u = 0`` the rolling
     resistance is static, any ``|ρ| ≤ fr N_side``; if ``τ(0)/r − X_side(0)`` is within that,
-    the wheels stand still while their contacts slide (tested only where both contacts would
-    slide faster than ε; slower, the contact stick of :func:`dynamics` decides). Otherwise the balance is
+    the wheels stand still while their contacts slide, whatever the contacts' slip speed (a
+    test on it, ``|sᵢ| ≥ ε``, made the rim jump between 0 and the balance's root on that
+    surface and the solver chatter there). Otherwise the balance is
     non-increasing in ``u`` (the drive's torque falls or stays with speed, tyre force and
     rolling resistance rise), so the root is bracketed by expanding steps from the contact's
     own speed and found by the Illinois variant of regula falsi (superlinear, never leaves the
     bracket), to 1e-12 m/s or 1e-10 N.
     """
-    if math.hypot(vxs, vyf) >= p.eps and math.hypot(vxs, vyr) >= p.eps:
-        tau0 = drive_torque(cmd, integral, 0.0, mode, p)[0]
-        xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
-        need = tau0 / p.r - xf0 - xr0
-        if abs(need) <= p.fr * (nf + nr):
-            return 0.0
+    tau0 = drive_torque(cmd, integral, 0.0, mode, p)[0]
+    xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
+    need = tau0 / p.r - xf0 - xr0
+    if abs(need) <= p.fr * (nf + nr):
+        return 0.0
     lo = hi = vxs
     g0 = _balance(vxs, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p)
     if g0 == 0.0:
@@ -447,7 +488,8 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
     ``X_side + ρ_side = τ_side/r + j k u_side`` and the body's x equation ``X_L + X_R``; the
     split ``d = X_L − X_R`` left free (the problem is statically indeterminate) is the one of
     least capacity-weighted norm ``Σ X²/µN + Y²/µN + ρ²/(fr N)`` (closed form: every force is
-    affine in d). Feasible while ``|ρ_side| ≤ fr N_side`` too; where it is not, the wheels
+    affine in d), taken within the static limits ``|ρ_side| ≤ fr N_side`` where that
+    interval of d is not empty. Feasible while those hold too; where they do not, the wheels
     roll against kinetic rolling resistance while the contacts may still stick.
 
     Returns ``(ok, (v̇x, v̇y, ẇz, u̇_L, u̇_R), (X_L, X_R, Y_f, Y_b), (ρ_L, ρ_R), loads,
@@ -489,10 +531,18 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
                 d = -q0[i] / q1[i]
         if math.isnan(d):
             d = -num / den if den > 0.0 else 0.0
+            # the least norm within the static rolling limits |ρ_side| ≤ fr N_side (the norm
+            # is convex in d, so the constrained minimum is the clipped one): a split that
+            # holds the wheels is not refused because the unconstrained one would not
+            lo = max(2.0 * (q0[4] - caps[4]), -2.0 * (caps[5] + q0[5]))
+            hi = min(2.0 * (q0[4] + caps[4]), 2.0 * (caps[5] - q0[5]))
+            if lo <= hi:
+                d = min(max(d, lo), hi)
         xl, xr = q0[0] + q1[0] * d, q0[1] + q1[1] * d
         yf, yb = q0[2] + q1[2] * d, q0[3] + q1[3] * d
         rho_l, rho_r = q0[4] + q1[4] * d, q0[5] + q1[5] * d
-        ok = abs(rho_l) <= p.fr * nl and abs(rho_r) <= p.fr * nr_
+        slack = 1.0 + 1e-12  # the clipped split puts ρ on its limit up to round-off
+        ok = abs(rho_l) <= p.fr * nl * slack and abs(rho_r) <= p.fr * nr_ * slack
         ok = ok and _feasible(n, xl, xr, yf, yb, p)
         dz = _DEAD_SLIP * p.eps
         w = _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p) + (
@@ -533,6 +583,63 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
     ok = _feasible(n, xl, xr, yf, yb, p)
     w = _powers(n, xl, xr, yf, yb, sl, sr, sf, sb, p) + (0.0, 0.0)
     return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n, w
+
+
+def _lateral_at_limit(n, xl, xr, yf, yb, p):
+    """Scale ``λ ∈ [0, 1)`` of the lateral sums that puts the worst contact on its limit.
+
+    Stick with free, massless rims failed only because a contact's lateral share does not fit
+    beside its traction: ``(X_side/(µx N_side))² + (λ Y_axle/(µy N_axle))² ≤ 1`` at every
+    loaded contact, the traction ``X`` kept (the massless wheel's balance fixes it). Returns
+    the largest such ``λ`` below 1, or ``-1`` where a contact's traction alone passes its
+    limit (the wheels then spin: sliding) or the stuck forces fit (``λ`` would be 1).
+    """
+    n1, n2, n3, n4 = n
+    nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    lam = 1.0
+    for ni, x, y, ns, na in ((n1, xl, yf, nl, nf), (n2, xr, yf, nr_, nf),
+                             (n3, xl, yb, nl, nb), (n4, xr, yb, nr_, nb)):
+        if ni <= 0.0:
+            continue
+        ux = x / (p.mu * ns)
+        uy = abs(y) / (p.mu_y * na)
+        room = 1.0 - ux * ux
+        if room <= 0.0:
+            return -1.0
+        if uy * uy > room:
+            lam = min(lam, math.sqrt(room) / uy)
+    return lam if lam < 1.0 else -1.0
+
+
+def _band_weight(sl, sr, sf, sb, eps):
+    """Weight ``1 − max|slip component|/ε`` (clipped at 0) of a contact state held at its
+    limit inside the band against the kinetic law: 1 at zero slip, where the saturated stick
+    force is Karnopp's (1985), 0 at the band's edge, where the smoothed law is exactly the
+    kinetic one, linear in between, so the friction force is continuous across both the
+    stick limit and the band's edge (a switch at either made the solver chatter)."""
+    worst = max(abs(sl), abs(sr), abs(sf), abs(sb))
+    return max(0.0, 1.0 - worst / eps)
+
+
+def _mix9(w, a, b):
+    """``w a + (1 − w) b`` for two 9-tuples (the derivatives of :func:`dynamics`)."""
+    c = 1.0 - w
+    return (w * a[0] + c * b[0], w * a[1] + c * b[1], w * a[2] + c * b[2],
+            w * a[3] + c * b[3], w * a[4] + c * b[4], w * a[5] + c * b[5],
+            w * a[6] + c * b[6], w * a[7] + c * b[7], w * a[8] + c * b[8])
+
+
+def _mix22(w, a, b):
+    """``w a + (1 − w) b`` for two 22-tuples (the outputs, :data:`OUTPUT_NAMES`)."""
+    c = 1.0 - w
+    return (w * a[0] + c * b[0], w * a[1] + c * b[1], w * a[2] + c * b[2],
+            w * a[3] + c * b[3], w * a[4] + c * b[4], w * a[5] + c * b[5],
+            w * a[6] + c * b[6], w * a[7] + c * b[7], w * a[8] + c * b[8],
+            w * a[9] + c * b[9], w * a[10] + c * b[10], w * a[11] + c * b[11],
+            w * a[12] + c * b[12], w * a[13] + c * b[13], w * a[14] + c * b[14],
+            w * a[15] + c * b[15], w * a[16] + c * b[16], w * a[17] + c * b[17],
+            w * a[18] + c * b[18], w * a[19] + c * b[19], w * a[20] + c * b[20],
+            w * a[21] + c * b[21])
 
 
 def _solve3(s11, s13, s22, s23, s33, q1, q2, q3):
@@ -658,6 +765,10 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
         tl, cur_l, dil = drive_torque(cmd_l, il, ul, mode, p)
         tr, cur_r, dir_ = drive_torque(cmd_r, ir, ur, mode, p)
 
+    band = 0.0  # weight of the Karnopp candidate (held, held_out) blended into sliding
+    held = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    held_out = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     slow = (abs(vyf) < eps and abs(vyr) < eps and abs(vxl - ul) < eps and abs(vxr - ur) < eps)
     tol = _POWER_TOL * p.g * eps
     dig = p.dig_length > 0.0  # dig-in: the smoothed law throughout (its µ_y moves)
@@ -671,13 +782,36 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
             if k > 0.0:
                 ok, acc, sums, _, n, w = _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz,
                                                        k, p)
+        karnopp = False
+        lam = 1.0
+        if not ok and massless:
+            # Karnopp inside the band: where the stuck lateral forces pass a contact's limit
+            # they saturate there (the applied force, not the residual slip, decides), and
+            # the body turns under the remainder; blended into the kinetic law over the band
+            # below (_band_weight)
+            lam = _lateral_at_limit(n, sums[0], sums[1], sums[2], sums[3], p)
+            if lam >= 0.0:
+                yf, yb = lam * sums[2], lam * sums[3]
+                sums = (sums[0], sums[1], yf, yb)
+                dwz = (p.a * yf - p.b * yb + ht * (sums[1] - sums[0])) / p.izz
+                acc = (acc[0], (yf + yb) / m + gy - wz * vx, dwz, acc[3], acc[4])
+                w = _powers(n, sums[0], sums[1], yf, yb, vxl - ul, vxr - ur, vyf, vyr,
+                            p) + (0.0, 0.0)
+                ok = karnopp = True
         if ok and max(w) <= tol:
             fx, fy = _shares(n, sums[0], sums[1], sums[2], sums[3])
             raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, acc[0] - wz * vy - gx,
                               acc[1] + wz * vx - gy)
-            out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 1.0,
+            out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur,
+                                 0.0 if karnopp else 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
-            return (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_, 0.0, 0.0), out
+            der = (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_, 0.0, 0.0)
+            # weighted by λ too: 1 at the stick limit, 0 where a contact's traction alone
+            # reaches its limit (the wheels spin: the kinetic law), continuous at both
+            band = lam * _band_weight(vxl - ul, vxr - ur, vyf, vyr, eps) if karnopp else 1.0
+            if band >= 1.0:
+                return der, out
+            held, held_out = der, out
     elif slow and not free and not dig and ul == ur and p.tread_lag == 0.0:
         k = p.k_stick
         ok, acc, sums, n, w = _stick_prescribed(vx, vy, wz, ul, ur, gx, gy, gz, k, p)
@@ -757,4 +891,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
     out = n + fx + fy + (tl, tr, cur_l, cur_r, ul, ur, vxl - ul, vxr - ur, 0.0,
                          min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
     dzl, dzr = dig_rate(zl, vxl - ul, vxl, p), dig_rate(zr, vxr - ur, vxr, p)  # 0 without
-    return (acc[0], acc[1], acc[2], dul, dur, dil, dir_, dzl, dzr), out
+    der = (acc[0], acc[1], acc[2], dul, dur, dil, dir_, dzl, dzr)
+    if band > 0.0:
+        return _mix9(band, held, der), _mix22(band, held_out, out)
+    return der, out
