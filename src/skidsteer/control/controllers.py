@@ -42,6 +42,10 @@ def _gain(value, name, unit):
     return float(value)
 
 
+SCHEDULE_FLOOR = 0.2
+"""Kanayama's gain schedule holds its gains below this fraction of the design speed."""
+
+
 class Kanayama:
     """Kanayama, Kimura, Miyazaki & Noguchi, "A stable tracking control method for an
     autonomous mobile robot", IEEE ICRA 1990, 384–389, eq. (11)::
@@ -52,24 +56,43 @@ class Kanayama:
     Lyapunov-stable for the unicycle with ``K_x, K_y, K_θ > 0`` and ``v_r > 0``. Linearised
     about zero error, ``ë_y + v_r K_θ ė_y + v_r² K_y e_y = 0``: natural frequency
     ``v_r √K_y`` and damping ``K_θ / (2 √K_y)``. Defaults: ``K_x = 1.5`` 1/s, ``K_y = 8``
-    1/m², ``K_θ = 5`` 1/m (damping 0.88; 1.4 rad/s at 0.5 m/s, well under the 10 Hz loop's
-    Nyquist rate and the PI wheel loop's 10 rad/s bandwidth).
+    1/m², ``K_θ = 5`` 1/m at ``design_speed`` ``v₀ = 0.5`` m/s (damping 0.88; 1.41 rad/s,
+    well under the 10 Hz loop's Nyquist rate and the PI wheel loop's 10 rad/s bandwidth).
+
+    Gain schedule (ours; the rule: hold the linearised error dynamics at every speed): with
+    fixed gains the natural frequency falls with the speed (0.7 rad/s at the P3-AT's
+    0.25 m/s turns), so ``K_y(v_r) = K_y (v₀/v_r)²`` and ``K_θ(v_r) = K_θ v₀/v_r`` keep
+    ``v_r √K_y`` and the damping at their design values; below :data:`SCHEDULE_FLOOR` ``v₀``
+    the gains are held (a robot at rest gets finite gains). ``design_speed=None``: fixed
+    gains, Kanayama's original law. Measured (issue 24, docs/notes/2026-12-23-control.md):
+    the P3-AT on 10° 5.42 → 4.86 cm RMS from the schedule alone.
     """
 
     command = "cmd_vel"
     name = "kanayama"
 
-    def __init__(self, kx: float = 1.5, ky: float = 8.0, ktheta: float = 5.0):
+    def __init__(self, kx: float = 1.5, ky: float = 8.0, ktheta: float = 5.0,
+                 design_speed: float | None = 0.5):
         self.kx = _gain(kx, "kanayama.kx", "1/s")
         self.ky = _gain(ky, "kanayama.ky", "1/m²")
         self.ktheta = _gain(ktheta, "kanayama.ktheta", "1/m")
+        self.design_speed = None
+        if design_speed is not None:
+            self.design_speed = _gain(design_speed, "kanayama.design_speed", "m/s")
+            if self.design_speed == 0:
+                raise ParameterError("kanayama.design_speed = 0 m/s: must be positive (or None "
+                                     "for fixed gains)")
 
     def reset(self, reference: Reference, vehicle) -> None:
         pass
 
     def law(self, ex, ey, eth, vr, wr):
+        ky, kth = self.ky, self.ktheta
+        if self.design_speed is not None:
+            q = self.design_speed / max(vr, SCHEDULE_FLOOR * self.design_speed)
+            ky, kth = ky * q * q, kth * q
         v = vr * math.cos(eth) + self.kx * ex
-        w = wr + vr * (self.ky * ey + self.ktheta * math.sin(eth))
+        w = wr + vr * (ky * ey + kth * math.sin(eth))
         return v, w
 
     def __call__(self, obs: Observation, ref: Reference):
@@ -135,6 +158,10 @@ class Kozlowski(Kanayama):
     """
 
     name = "kozlowski"
+    feedforward = "rims"
+    """Its ICR constraint is its model of the sideslip: the loop's steady-turn feed-forward
+    (:class:`skidsteer.control.limits.SteadyFeedforward`) maps its rims but does not turn
+    its observation into the course frame (that would count the slide twice)."""
 
     def __init__(self, x0: float = 0.017, **gains):
         super().__init__(**gains)
@@ -212,15 +239,25 @@ class Caracciolo:
     (second-order accurate in ``h``). Output: ``cmd_vel`` ``(ξ, ω)``.
 
     ``x₀`` (m, default 0: the constraint ``v_y = 0`` at the CG). In the paper the constraint
-    is *operational*, imposed by the controller, so ``x₀`` is a design choice rather than a
-    measured property; the ICR offset of a steady turn (:mod:`skidsteer.control.limits`;
-    about −1 cm flat, up to −10 cm turning across a 10° slope) is what the plant does under
-    one steady turn, not a constant of the body. Measured in issue 12 (docs/notes/2026-12-23-control.md):
-    with −10 cm the 10° imposed-speed lemniscate was tracked to 20 cm RMS, with 0 to 3 cm.
+    is *operational*, imposed by the controller, so ``x₀`` is a design choice; the point P is
+    a unicycle where it sits at the plant's ICR offset, so :func:`skidsteer.control.track.
+    track` passes the median of the steady turns' ICR offsets over the path
+    (:meth:`skidsteer.control.limits.TurnTable.path_medians`, as for :class:`Kozlowski`):
+    +5.8 cm on the Husky's lemniscate, −1.0 cm on the P3-AT's, +3.9 cm on 10°. Measured
+    (benchmarks/bench_control.py, issue 24): the Husky 6.16 cm RMS with x₀ = 0, 1.21 cm with
+    the median; the P3-AT on 10° 3.77 and 3.07 cm. (Issue 12's −10 cm, one tight turn's
+    offset across the slope, not the path's, gave 20 cm; docs/notes/2026-12-23-control.md.)
     """
 
     command = "cmd_vel"
     name = "caracciolo"
+    feedforward = "rims"
+    """As :class:`Kozlowski`: the ICR constraint at ``x₀`` is its model of the sideslip, so
+    the loop's steady-turn feed-forward (:class:`skidsteer.control.limits.SteadyFeedforward`)
+    maps its rims but leaves its observation in the body frame. Measured (issue 24, with
+    x₀ the path's median ICR offset): Husky 1.21 → 0.82 cm, P3-AT 10° 3.07 → 2.64 cm; with
+    the course frame too (x₀ = 0) it saturated the outer motor in the fastest downhill turn
+    (8.3 cm on 10°)."""
 
     def __init__(self, x0: float = 0.0, kp: float = 6.75, kd: float = 4.5, ki: float = 3.375,
                  v_min: float = 0.05, v_max: float = 1.0, w_max: float = 2.0,

@@ -7,8 +7,8 @@ terrain and the model (MuJoCo runs the slip model's drive laws, so it gets the s
 table; with ``mismatch`` or ``plant_vehicle`` the plant differs from it): straights
 run at the requested speed wherever the motor makes it, turns slow down to the largest steady
 speed that leaves :data:`~skidsteer.control.limits.TORQUE_HEADROOM` of the motor's torque to
-the feedback. χ and the ICR offset of the cmd_vel mapping, Kozłowski's x₀ and the MPC's
-``icr`` model are the table's, medians over the path's turning samples.
+the feedback. χ and the ICR offset of the cmd_vel mapping, Kozłowski's and Caracciolo's x₀
+and the MPC's ``icr`` model are the table's, medians over the path's turning samples.
 With imposed rims (``speed``) or the unicycle there is no motor: the profile keeps the outer
 rim under the vehicle's rim-speed limit (:func:`~skidsteer.control.paths.speed_limit`).
 Caracciolo's law gets the rim-speed limit as its speed limit and the yaw rate of both rims
@@ -22,7 +22,7 @@ import math
 from ..physics.terrain import Plane
 from ..vehicle import Vehicle, pioneer3at
 from .controllers import make
-from .limits import turn_limits
+from .limits import steady_feedforward, turn_limits
 from .loop import TrackingResult, run_closed_loop
 from .paths import named, speed_limit, time_parametrise
 from .plant import make_plant
@@ -63,7 +63,8 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
           vehicle: Vehicle | None = None, backend: str = "scipy", rate: float = 10.0,
           output_dt: float | None = None, wheel_mode: str = "pid", retime: bool = False,
           mismatch: float = 1.0, plant_vehicle: Vehicle | None = None,
-          estimator: bool = False, sensor=None, progress=None) -> TrackingResult:
+          estimator: bool = False, sensor=None, feedforward: bool = True,
+          progress=None) -> TrackingResult:
     """Run ``controller`` along ``path`` (a built-in shape or a waypoint CSV) on ``model``.
 
     ``duration`` defaults to two laps' time of a closed path (the second lap is faster, with
@@ -82,6 +83,10 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
     ``estimator``: the controller sees :class:`~skidsteer.control.estimate.IcrEkf`'s
     estimate (started at the table's χ and ICR offset) instead of the sensor's observation;
     ``sensor``: :class:`~skidsteer.control.observe.Sensor` (default perfect).
+    ``feedforward``: cmd_vel controllers get the steady turn along the path
+    (:func:`~skidsteer.control.limits.steady_feedforward` of the controller's vehicle,
+    terrain and model: course frame and rim speeds); False: the unicycle's view and the
+    ``χ`` mapping (what issue 12's loop did).
     """
     from ..vehicle import ParameterError
 
@@ -122,6 +127,7 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
     if controller == "kozlowski":
         ckw["x0"] = x_icr
     if controller == "caracciolo":
+        ckw["x0"] = x_icr
         ckw["rate"] = rate
         ckw["w_max"] = 2.0 * limit / (chi * vehicle.geometry.track)  # both rims at the limit
         ckw["v_max"] = limit
@@ -130,6 +136,11 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
                    rate=rate, chi=chi, x_icr=x_icr, rim_speed_limit=limit,
                    imposed=wheel_mode == "speed")
     ctl = make(controller, **ckw)
+    ff = None
+    if (feedforward and table is not None and ctl.command == "cmd_vel"
+            and getattr(ctl, "feedforward", "course")):
+        ff = steady_feedforward(ref, vehicle, terrain, "slip" if backend == "mujoco" else model,
+                                chi)
     ekf = None
     if estimator:
         from .estimate import IcrEkf
@@ -138,7 +149,7 @@ def track(path: str = "lemniscate", controller: str = "kanayama", *,
     res = run_closed_loop(ctl, ref, plant, duration=duration, rate=rate, output_dt=output_dt,
                           wheel_mode=wheel_mode, wheel_separation_multiplier=chi,
                           rim_speed_limit=limit, retime=retime, sensor=sensor,
-                          estimator=ekf, progress=progress)
+                          estimator=ekf, feedforward=ff, progress=progress)
     if ekf is not None and ekf.history:
         res.settings.update({"estimated_chi": ekf.history[-1][1],
                              "estimated_x_icr_m": ekf.history[-1][2]})
