@@ -313,7 +313,7 @@ ROBOT_COLOURS = ({"r": 0.1, "g": 0.1, "b": 0.1, "a": 0.5},  # the log: dark
 """Footprint colours of a drive-log MCAP's robots, in the order of their frames."""
 
 
-def log_topics(run: str, names) -> dict[str, str]:
+def log_topics(run: str) -> dict[str, str]:
     """The channels of one run of :func:`prediction_messages` (topic → schema name)."""
     return {f"/{run}/tf": "foxglove.FrameTransforms",
             f"/{run}/footprint": "foxglove.SceneUpdate",
@@ -374,7 +374,7 @@ def write_log_mcap(preds, names, vehicle, path: str | os.PathLike) -> dict[str, 
     each starts where the last ended) to ``path`` as MCAP, atomically."""
     topics, parts, offset = {}, [], 0.0
     for p in preds:
-        topics.update(log_topics(p.name, names))
+        topics.update(log_topics(p.name))
         parts.append(list(prediction_messages(p, names, vehicle, offset - float(p.t[0]))))
         offset += float(p.t[-1] - p.t[0]) + 1.0  # 1 s apart
     return write_messages(path, topics, (m for part in parts for m in part))
