@@ -276,3 +276,58 @@ def test_a_folds_fit_does_not_see_its_held_out_run():
         # as JSON text: the unfitted parameters' NaN intervals compare equal there
         assert json.dumps(a[key], sort_keys=True) == json.dumps(b[key], sort_keys=True), key
     assert a["yaw_rate_rmse"]["best_kinematic"] != b["yaw_rate_rmse"]["best_kinematic"]
+
+
+def _physics_runs(rng, factors, coef=(1.0, 0.0, 0.0), lag=0.25, noise=0.01):
+    """Runs with a stand-in physics prediction p (a lagged χ = 0.7 yaw rate, rad/s) and a gyro
+    ``f (c₀ + c₁ κ + c₂ |v̄|) p`` plus white noise, ``f`` one factor per run."""
+    phys = kin.Kinematic("chi_lag", {"chi": 0.7, "lag_s": lag})
+    runs = []
+    for f in factors:
+        log = _log(rng, phys, noise=0.0)
+        p = phys.predict(log, TRACK)
+        wz = f * (kin.residual_design(p, log, TRACK, lag) @ np.asarray(coef))
+        wz = np.concatenate([[0.0], wz]) + rng.normal(0, noise, len(log))
+        runs.append((replace(log, wz=wz), p))
+    return runs
+
+
+def test_residual_recovers_a_known_turn_and_speed_dependence_and_is_kept():
+    rng = np.random.default_rng(11)
+    truth = (0.9, 0.3, -0.2)
+    r = kin.fit_residual(_physics_runs(rng, (1, 1, 1), truth), TRACK, 0.25)
+    assert r.kept
+    # 900 ticks, 0.01 rad/s of noise on a yaw rate of about 1 rad/s: each coefficient to
+    # ±0.01, a thirtieth of the smallest dependence put in
+    np.testing.assert_allclose(r.coef, truth, atol=0.01)
+    assert r.inner_rmse["residual"] < r.inner_rmse["model"]
+
+
+def test_residual_stays_the_identity_where_the_physics_is_right():
+    """Gyro = physics + noise: the correction comes back within the noise of (1, 0, 0), so a
+    fit that always found a dependence would fail; whether it is kept is the inner
+    leave-one-run-out's call, and either way it moves the prediction by less than 1 %."""
+    rng = np.random.default_rng(12)
+    runs = _physics_runs(rng, (1, 1, 1))
+    r = kin.fit_residual(runs, TRACK, 0.25)
+    if r.kept:
+        # the same tolerance as the recovery test: ±0.01 a coefficient
+        np.testing.assert_allclose(r.coef, (1.0, 0.0, 0.0), atol=0.01)
+    log, p = runs[0]
+    assert np.max(np.abs(r.predict(p, log, TRACK) - p)) < 0.01 * np.max(np.abs(p))
+
+
+def test_residual_is_not_kept_where_it_does_not_carry_from_run_to_run():
+    """Runs whose gyro is 1.1, 0.9 and 1.0 times the physics: a correction fitted on two of
+    them misses the third by more than the physics does (0.15 against 0.1 of p for the
+    first two, 0 against 0 for the last), so the inner leave-one-run-out leaves it out and
+    the prediction is the physics'."""
+    rng = np.random.default_rng(13)
+    runs = _physics_runs(rng, (1.1, 0.9, 1.0))
+    r = kin.fit_residual(runs, TRACK, 0.25)
+    assert not r.kept
+    assert r.inner_rmse["residual"] > r.inner_rmse["model"]
+    log, p = runs[0]
+    np.testing.assert_array_equal(r.predict(p, log, TRACK), p)
+    assert kin.Residual.from_dict(r.to_dict()) == r
+    assert not kin.fit_residual(runs[:2], TRACK, 0.25).kept  # two runs: too few to judge

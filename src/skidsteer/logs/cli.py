@@ -73,6 +73,7 @@ def cmd_fit(args) -> int:
         lines.append(f"# stacked yaw rate = {fit.kinematic.stack_weight:.3f} model + "
                      f"{1 - fit.kinematic.stack_weight:.3f} {fit.kinematic.best} "
                      f"(weight by leave-one-run-out; in {sidecar(args.output).name})")
+    lines.append("# yaw rate used: " + yaw_rate_used(fit.kinematic))
     text = "\n".join(lines) + "\n" + dumps(fit.vehicle)
     side = sidecar(args.output)
     with atomic_output(side) as tmp:
@@ -80,6 +81,23 @@ def cmd_fit(args) -> int:
         atomic_write_text(args.output, text)
     print(f"wrote {args.output} and {side}")
     return 0
+
+
+def yaw_rate_used(kin: KinematicFit | None) -> str:
+    """What the fitted vehicle's yaw rate is, for its file's comments: physics + residual
+    where the residual was kept (its coefficients), else the physics alone and why."""
+    r = None if kin is None else kin.residual
+    if r is None:
+        return "physics alone (no residual fitted)"
+    if not r.kept:
+        inner = ", ".join(f"{k} {v:.4f}" for k, v in r.inner_rmse.items())
+        return ("physics alone: the residual did not lower the leave-one-run-out yaw-rate "
+                "error" + (f" ({inner} rad/s)" if inner else " (fewer than three runs)"))
+    c0, c1, c2 = r.coef
+    return (f"physics + residual, ({c0:.4f} + {c1:.4f} κ + {c2:.4f} s/m · |v̄|) × physics, "
+            f"κ and v̄ through a {r.lag_s:.3f} s lag (leave-one-run-out yaw-rate RMSE model "
+            f"{r.inner_rmse['model']:.4f}, residual {r.inner_rmse['residual']:.4f} rad/s; "
+            "`logs predict` scores both)")
 
 
 def baselines_of(vehicle_path, chi: float | None) -> KinematicFit | None:
@@ -338,4 +356,4 @@ def plot_predictions(preds, path: str | os.PathLike | None = None):
 
 
 __all__ = ["baselines_of", "crossval_dirs", "format_parameters", "plot_predictions",
-           "predictions_csv"]
+           "predictions_csv", "yaw_rate_used"]

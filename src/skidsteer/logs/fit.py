@@ -382,6 +382,13 @@ class TerrainFit:
                              f"{1 - k.stack_weight:.3f} {k.best}"
                              + (f" (leave-one-run-out yaw-rate RMSE, rad/s: {inner})"
                                 if inner else " (one run: the model alone)"))
+            if k.residual is not None:
+                r = k.residual
+                inner = ", ".join(f"{n} {v:.4f}" for n, v in r.inner_rmse.items())
+                lines.append(f"  residual: {'kept' if r.kept else 'not kept'}, coefficients "
+                             + ", ".join(f"{v:.4f}" for v in r.coef)
+                             + (f" (leave-one-run-out yaw-rate RMSE, rad/s: {inner})"
+                                if inner else " (fewer than three runs)"))
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -606,9 +613,8 @@ def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_
                           progress=progress, digs=digs, count=count)
     fit = fit_laws(vehicle, grids, names=[log.name for log in logs], polish=polish)
     fit.kinematic = fit_kinematic(logs, vehicle.geometry.track)
-    fit.kinematic.stack_weight, fit.kinematic.stack_inner_rmse = stack_weight(
-        vehicle, grids, logs, list(range(len(logs))), fit.kinematic.best,
-        lag=fit.parameters["tread_lag"].value, window=window)
+    fit_extras(vehicle, grids, logs, list(range(len(logs))), fit.kinematic,
+               lag=fit.parameters["tread_lag"].value, window=window)
     return fit
 
 
@@ -686,6 +692,9 @@ def predict(vehicle: Vehicle, log: DriveLog, kinematic: KinematicFit | None = No
         stacked = kinematic.stacked(preds["model"], preds["best_kinematic"])
         if stacked is not None:
             preds["stacked"] = stacked
+        residual = kinematic.with_residual(preds["model"], log, track)
+        if residual is not None:
+            preds["residual"] = residual
     has_i = log.has("current_left") and log.has("current_right")
     cur = (np.column_stack([np.abs(log.current_left[1:]), np.abs(log.current_right[1:])])
            if has_i else None)
@@ -827,10 +836,9 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
             # the baselines on every tick of the training runs, best_kinematic by an inner
             # leave-one-run-out over them: nothing of the held-out run
             fit.kinematic = fit_kinematic([logs[j] for j in train], vehicle.geometry.track)
-            # the stacked predictor's weight by a leave-one-run-out inside the training runs
-            w, inner = stack_weight(vehicle, g, logs, train, fit.kinematic.best, lag=lag,
-                                    window=window)
-            fit.kinematic.stack_weight, fit.kinematic.stack_inner_rmse = w, inner
+            # the stacked predictor's weight and the residual by a leave-one-run-out inside
+            # the training runs
+            fit_extras(vehicle, g, logs, train, fit.kinematic, lag=lag, window=window)
             pred = predict(fit.vehicle, log, fit.kinematic, window=window)
             sc = pred.scores()
             sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
@@ -853,25 +861,38 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
     return out
 
 
-def stack_weight(vehicle: Vehicle, grids: dict[tuple, Samples], logs: list[DriveLog],
-                 train: list[int], kinematic: str, *, lag: float | None = None,
-                 window: float = DEFAULT_WINDOW) -> tuple[float, dict]:
+def inner_predictions(vehicle: Vehicle, grids: dict[tuple, Samples], logs: list[DriveLog],
+                      train: list[int], *, lag: float | None = None,
+                      window: float = DEFAULT_WINDOW) -> dict[int, Prediction]:
+    """An inner leave-one-run-out over the runs ``train`` of ``logs``: for each run ``j``,
+    the slip model fitted on the others (:func:`fit_laws` on ``grids``, not polished, so the
+    inner fits cost no simulation but the replay of ``j``; contact law and dig length chosen
+    there; the tread lag ``lag`` as given, s) replays every tick of ``j`` (:func:`predict`,
+    the physics alone). Keys: the indices ``j``. What :func:`stack_weight` and the residual
+    (:func:`skidsteer.logs.kinematic.fit_residual`) are fitted on: predictions of runs the
+    physics did not see."""
+    out = {}
+    for j in train:
+        f = fit_laws(vehicle, grids, train=[i for i in train if i != j], lag=lag)
+        out[j] = predict(f.vehicle, logs[j], window=window)
+    return out
+
+
+def stack_weight(vehicle: Vehicle, logs: list[DriveLog], train: list[int], kinematic: str,
+                 inner: dict[int, Prediction]) -> tuple[float, dict]:
     """The weight ``w`` (1) of the stacked predictor ``w ψ̇_model + (1 − w) ψ̇_kin``, with
     ``ψ̇_kin`` the baseline named ``kinematic`` (the fold's ``best_kinematic``), from an inner
     leave-one-run-out over the runs ``train`` of ``logs`` (Breiman, "Stacked regressions",
     Machine Learning 24(1), 1996: the combination weights are fitted on predictions of data
     each predictor was not fitted to, and kept in [0, 1]).
 
-    For each run ``j`` of ``train``, the slip model is fitted on the others
-    (:func:`fit_laws` on ``grids``, not polished: the inner fits cost no simulation but the
-    replay of ``j``; its contact law and dig length chosen there;
-    the tread lag ``lag`` as given, s) and replays every tick of ``j``
-    (:func:`predict`), and the baseline ``kinematic`` is fitted on the same others. ``w``
-    minimises the squared yaw-rate error of the combination over all those held-out ticks:
-    ``w = Σ (p − k)(y − k) / Σ (p − k)²`` (p, k the two predictions, y the gyro, rad/s),
-    clipped to [0, 1]. Returns ``(w, inner)``, ``inner`` the pooled inner held-out RMSEs
-    (rad/s) of ``model``, ``kinematic`` and ``stacked``. With fewer than two runs, ``w = 1``
-    (the model alone)."""
+    ``inner`` holds, for each run ``j`` of ``train``, the physics' prediction of ``j`` by a
+    model fitted on the others (:func:`inner_predictions`); the baseline ``kinematic`` is
+    fitted on the same others. ``w`` minimises the squared yaw-rate error of the combination
+    over all those held-out ticks: ``w = Σ (p − k)(y − k) / Σ (p − k)²`` (p, k the two
+    predictions, y the gyro, rad/s), clipped to [0, 1]. Returns ``(w, inner)``, ``inner``
+    the pooled inner held-out RMSEs (rad/s) of ``model``, ``kinematic`` and ``stacked``.
+    With fewer than two runs, ``w = 1`` (the model alone)."""
     from .kinematic import fit_one
 
     if len(train) < 2:
@@ -879,17 +900,33 @@ def stack_weight(vehicle: Vehicle, grids: dict[tuple, Samples], logs: list[Drive
     track = vehicle.geometry.track
     p_all, k_all, y_all = [], [], []
     for j in train:
-        inner = [i for i in train if i != j]
-        f = fit_laws(vehicle, grids, train=inner, lag=lag)
-        kin = fit_one(kinematic, [logs[i] for i in inner], track)
-        pr = predict(f.vehicle, logs[j], window=window)
-        p_all.append(pr.model)
+        kin = fit_one(kinematic, [logs[i] for i in train if i != j], track)
+        p_all.append(inner[j].model)
         k_all.append(kin.predict(logs[j], track))
-        y_all.append(pr.wz)
+        y_all.append(inner[j].wz)
     p, k, y = (np.concatenate(a) for a in (p_all, k_all, y_all))
     w = combination_weight(p, k, y)
     return w, {"model": rmse(p, y), "kinematic": rmse(k, y),
                "stacked": rmse(w * p + (1 - w) * k, y)}
+
+
+def fit_extras(vehicle: Vehicle, grids: dict[tuple, Samples], logs: list[DriveLog],
+               train: list[int], kinematic: KinematicFit, *, lag: float | None = None,
+               window: float = DEFAULT_WINDOW) -> None:
+    """Fit the predictors built on the physics' out-of-sample predictions of the runs
+    ``train`` (:func:`inner_predictions`) into ``kinematic`` (fitted on the same runs): the
+    stacked predictor's weight (:func:`stack_weight`) and the residual
+    (:func:`skidsteer.logs.kinematic.fit_residual`, its κ and ``v̄`` through
+    ``chi_turn``'s fitted lag)."""
+    from .kinematic import fit_residual
+
+    inner = (inner_predictions(vehicle, grids, logs, train, lag=lag, window=window)
+             if len(train) >= 2 else {})
+    kinematic.stack_weight, kinematic.stack_inner_rmse = stack_weight(
+        vehicle, logs, train, kinematic.best, inner)
+    kinematic.residual = fit_residual([(logs[j], inner[j].model) for j in inner],
+                                      vehicle.geometry.track,
+                                      kinematic.baselines["chi_turn"].params["lag_s"])
 
 
 def combination_weight(p: np.ndarray, k: np.ndarray, y: np.ndarray) -> float:
@@ -923,8 +960,10 @@ __all__ = [
     "crossval_terrains",
     "fit_laws",
     "fit_logs",
+    "fit_extras",
     "fit_samples",
     "grid_simulations",
+    "inner_predictions",
     "law_label",
     "law_vehicle",
     "predict",

@@ -223,6 +223,7 @@ class KinematicFit:
     selection: str
     stack_weight: float | None = None
     stack_inner_rmse: dict[str, float] = field(default_factory=dict)
+    residual: Residual | None = None
 
     def predictions(self, log: DriveLog, track: float) -> dict[str, np.ndarray]:
         """Every baseline's yaw rate on ticks ``1 .. n−1`` of ``log``, and ``best_kinematic``."""
@@ -238,18 +239,110 @@ class KinematicFit:
             return None
         return self.stack_weight * model + (1.0 - self.stack_weight) * best
 
+    def with_residual(self, model: np.ndarray, log: DriveLog, track: float) -> np.ndarray | None:
+        """Physics + residual (:class:`Residual`, rad/s) on the model's ``model``; None
+        without a fitted residual."""
+        return None if self.residual is None else self.residual.predict(model, log, track)
+
     def to_dict(self) -> dict:
         return {"baselines": {n: k.to_dict() for n, k in self.baselines.items()},
                 "best_kinematic": self.best, "loro_yaw_rate_rmse": self.loro_rmse,
                 "selection": self.selection, "stack_weight": self.stack_weight,
-                "stack_inner_loro_yaw_rate_rmse": self.stack_inner_rmse}
+                "stack_inner_loro_yaw_rate_rmse": self.stack_inner_rmse,
+                "residual": None if self.residual is None else self.residual.to_dict()}
 
     @classmethod
     def from_dict(cls, d: dict) -> KinematicFit:
         return cls({n: Kinematic.from_dict(k) for n, k in d["baselines"].items()},
                    d["best_kinematic"], dict(d.get("loro_yaw_rate_rmse", {})),
                    d.get("selection", ""), d.get("stack_weight"),
-                   dict(d.get("stack_inner_loro_yaw_rate_rmse", {})))
+                   dict(d.get("stack_inner_loro_yaw_rate_rmse", {})),
+                   Residual.from_dict(d["residual"]) if d.get("residual") else None)
+
+
+RESIDUAL_FEATURES = ("model", "turn_ratio_model", "speed_model")
+"""The columns of :class:`Residual`'s regression, each a product with the physics yaw rate
+``p`` (rad/s): ``p``, ``κ p`` (κ the turn ratio of :func:`turn_features`, 1) and ``|v̄| p``
+(``v̄`` the lagged mean rim speed, m/s; the column is rad/s · m/s)."""
+
+
+def residual_design(model: np.ndarray, log: DriveLog, track: float, lag: float) -> np.ndarray:
+    """``(M, 3)`` columns of :data:`RESIDUAL_FEATURES` on ticks ``1 .. n−1`` of ``log``:
+    the physics yaw rate ``model`` (rad/s, (M,)) times ``1``, ``κ`` and ``|v̄|`` (m/s), with
+    κ and ``v̄`` through the first-order lag ``lag`` (s) of :func:`turn_features`. Causal:
+    tick k uses the rim speeds up to k and the model's prediction at k, no gyro."""
+    p = np.asarray(model, float)
+    x, kappa = turn_features(log, track, lag)
+    vbar = np.abs(lagged((np.asarray(log.wheel_left, float)
+                          + np.asarray(log.wheel_right, float)) / 2, log.t, lag))
+    if p.shape != x.shape:
+        raise ParameterError(f"{log.name}: {p.shape} model values for {x.shape} ticks")
+    return np.column_stack([p, kappa * p, vbar * p])
+
+
+@dataclass(frozen=True)
+class Residual:
+    """The physics + residual yaw rate ``ψ̇ = (c₀ + c₁ κ + c₂ |v̄|) p`` (rad/s): the slip
+    model's prediction ``p`` with a steering-efficiency correction that moves with the turn
+    ratio κ and the speed ``|v̄|`` (:func:`residual_design`). Steady-turn physics of the
+    anisotropic Coulomb contact makes χ independent of the turn ratio (docs/logs.md, "Why
+    the model can tie a kinematic model"), while skid-steer studies report the ICR moving
+    with the turning radius and speed (Mandow et al., IROS 2007; Martínez et al., IJRR
+    2005): the residual carries that dependence on top of the physics. ``coef`` =
+    ``(c₀, c₁, c₂)`` (1, 1, s/m), ``lag_s`` the lag of κ and ``v̄`` (s). ``kept`` False: the
+    inner leave-one-run-out found the physics alone better (``coef`` is then ``(1, 0, 0)``,
+    the prediction the model's). ``inner_rmse``: that leave-one-run-out's pooled yaw-rate
+    RMSE (rad/s) of ``model`` and ``residual``."""
+
+    coef: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    lag_s: float = 0.0
+    kept: bool = False
+    inner_rmse: dict = field(default_factory=dict)
+
+    def predict(self, model: np.ndarray, log: DriveLog, track: float) -> np.ndarray:
+        """The yaw rate (rad/s) on ticks ``1 .. n−1`` of ``log`` from the model's ``model``."""
+        if not self.kept:
+            return np.asarray(model, float).copy()
+        return residual_design(model, log, track, self.lag_s) @ np.asarray(self.coef, float)
+
+    def to_dict(self) -> dict:
+        return {"features": list(RESIDUAL_FEATURES), "coef": list(self.coef),
+                "lag_s": self.lag_s, "kept": self.kept,
+                "inner_loro_yaw_rate_rmse": self.inner_rmse}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Residual:
+        return cls(tuple(float(c) for c in d["coef"]), float(d["lag_s"]), bool(d["kept"]),
+                   dict(d.get("inner_loro_yaw_rate_rmse", {})))
+
+
+def fit_residual(runs: list[tuple[DriveLog, np.ndarray]], track: float,
+                 lag: float) -> Residual:
+    """:class:`Residual` by linear least squares on every tick of ``runs``: each a training
+    run and the physics yaw rate (rad/s) predicted for it by a model *not fitted to it*
+    (:func:`skidsteer.logs.fit.inner_predictions`), so that the correction learns the
+    physics' out-of-sample error. Kept only where an inner leave-one-run-out over ``runs``
+    (each run's correction fitted on the others) gives a lower pooled yaw-rate RMSE than the
+    physics alone; with fewer than three runs it is not kept (two runs leave one to fit a
+    three-column correction on and one to judge it by, too few to trust)."""
+    if len(runs) < 3:
+        return Residual(lag_s=float(lag), inner_rmse={})
+    a = [residual_design(p, lg, track, lag) for lg, p in runs]
+    y = [_gyro(lg) for lg, _ in runs]
+    sse_m = sse_r = 0.0
+    n = 0
+    for j in range(len(runs)):
+        o = [i for i in range(len(runs)) if i != j]
+        c = np.linalg.lstsq(np.concatenate([a[i] for i in o]),
+                            np.concatenate([y[i] for i in o]), rcond=None)[0]
+        sse_r += float(np.sum((a[j] @ c - y[j]) ** 2))
+        sse_m += float(np.sum((a[j][:, 0] - y[j]) ** 2))
+        n += len(y[j])
+    inner = {"model": math.sqrt(sse_m / n), "residual": math.sqrt(sse_r / n)}
+    if sse_r >= sse_m:
+        return Residual(lag_s=float(lag), inner_rmse=inner)
+    c = np.linalg.lstsq(np.concatenate(a), np.concatenate(y), rcond=None)[0]
+    return Residual(tuple(float(v) for v in c), float(lag), True, inner)
 
 
 def fit_kinematic(logs: list[DriveLog], track: float) -> KinematicFit:
@@ -276,5 +369,6 @@ def fit_kinematic(logs: list[DriveLog], track: float) -> KinematicFit:
                         f"lowest leave-one-run-out yaw-rate RMSE over {len(logs)} runs")
 
 
-__all__ = ["LAG_BOUNDS", "LAG_GRID", "NAMES", "TURN_EPS", "Kinematic", "KinematicFit",
-           "fit_kinematic", "fit_one", "lagged", "side_difference", "turn_features"]
+__all__ = ["LAG_BOUNDS", "LAG_GRID", "NAMES", "RESIDUAL_FEATURES", "TURN_EPS", "Kinematic",
+           "KinematicFit", "Residual", "fit_kinematic", "fit_one", "fit_residual", "lagged",
+           "residual_design", "side_difference", "turn_features"]

@@ -46,12 +46,15 @@ BOOTSTRAP_RESAMPLES = 2000
 BOOTSTRAP_SEED = 0
 """Seed of ``numpy.random.default_rng`` for every bootstrap (the intervals are reproducible)."""
 
-PREDICTORS = ("model", "stacked", "differential_drive", "constant_icr", "chi_lag",
+PREDICTORS = ("model", "residual", "stacked", "differential_drive", "constant_icr", "chi_lag",
               "extended_dd", "chi_turn", "best_kinematic")
 """The yaw-rate predictors of every table and JSON, in this order."""
 
-RATIOS = (("model", "best_kinematic"), ("model", "differential_drive"),
-          ("stacked", "best_kinematic"), ("stacked", "differential_drive"))
+PHYSICS = ("model", "residual", "stacked")
+"""The predictors built on the replayed physics: the slip model alone, physics + residual
+(:class:`skidsteer.logs.kinematic.Residual`) and the stacked blend."""
+
+RATIOS = tuple((a, b) for a in PHYSICS for b in ("best_kinematic", "differential_drive"))
 """Paired ratios reported with intervals: ``a / b``."""
 
 
@@ -247,16 +250,22 @@ def _fmt(v: float, ci: list[float], digits: int = 2) -> str:
     return f"{v:.{digits}f} [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
 
 
-TABLE_HEADER = ("| terrain | runs | ticks | model / best kinematic, run mean | pooled | "
-                "model / ideal DD, run mean | pooled | best kinematic (folds) | "
-                "heading drift 5 s (°), model | best kinematic | ideal DD |")
-STACKED_HEADER = ("| terrain | runs | ticks | model / best kinematic, run mean | pooled | "
-                  "stacked / best kinematic, run mean | pooled | model / ideal DD, run mean | "
-                  "pooled | stacked / ideal DD, run mean | pooled | best kinematic (folds) | "
-                  "stack weight w, mean [min, max] | heading drift 5 s (°), model | stacked | "
-                  "best kinematic | ideal DD |")
-"""The table's header without and with the ``stacked`` predictor (its columns appear where
-every terrain has it)."""
+def table_header(whos: tuple[str, ...]) -> str:
+    """The header of :func:`format_table` for the physics predictors ``whos`` (of
+    :data:`PHYSICS`, those every terrain has)."""
+    label = {"model": "model", "residual": "physics + residual", "stacked": "stacked"}
+    cells = ["terrain", "runs", "ticks"]
+    for base in ("best kinematic", "ideal DD"):
+        for who in whos:
+            cells += [f"{label[who]} / {base}, run mean", "pooled"]
+    cells.append("best kinematic (folds)")
+    if "residual" in whos:
+        cells.append("residual kept (folds)")
+    if "stacked" in whos:
+        cells.append("stack weight w, mean [min, max]")
+    cells += [f"heading drift 5 s (°), {label[whos[0]]}", *(label[w] for w in whos[1:]),
+              "best kinematic", "ideal DD"]
+    return "| " + " | ".join(cells) + " |"
 
 
 def format_table(terrains: list[dict]) -> str:
@@ -265,9 +274,8 @@ def format_table(terrains: list[dict]) -> str:
     intervals over runs, the baseline the folds chose, the stacked predictor's weight over
     the folds (where there is one), and the RMS 5 s heading drift (pooled over windows, with
     intervals)."""
-    stacked = all("stacked" in t["yaw_rate_rmse"] for t in terrains)
-    whos = ("model", "stacked") if stacked else ("model",)
-    header = STACKED_HEADER if stacked else TABLE_HEADER
+    whos = tuple(k for k in PHYSICS if all(k in t["yaw_rate_rmse"] for t in terrains))
+    header = table_header(whos)
     lines = [header, "|" + "---|" * (header.count("|") - 1)]
     for t in terrains:
         y, h = t["yaw_rate_rmse"], t["heading_drift_5s_deg"]
@@ -281,7 +289,10 @@ def format_table(terrains: list[dict]) -> str:
         for base in ("best_kinematic", "differential_drive"):
             cells += [ratio(who, base, m) for who in whos for m in ("run_mean", "pooled")]
         cells.append(chosen)
-        if stacked:
+        if "residual" in whos:
+            kept = [bool((f["kinematic"].get("residual") or {}).get("kept")) for f in t["folds"]]
+            cells.append(f"{sum(kept)} of {len(kept)}")
+        if "stacked" in whos:
             w = [f["kinematic"]["stack_weight"] for f in t["folds"]]
             cells.append(f"{np.mean(w):.2f} [{min(w):.2f}, {max(w):.2f}]")
         cells += [_fmt(h[k], h["ci95"][k], 1) for k in (*whos, "best_kinematic",
@@ -290,7 +301,7 @@ def format_table(terrains: list[dict]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["BOOTSTRAP_RESAMPLES", "BOOTSTRAP_SEED", "HEADING_WINDOW", "PREDICTORS", "RATIOS",
-           "STACKED_HEADER", "TABLE_HEADER", "RunSeries", "block_rms_ci", "current_driven_scores",
+__all__ = ["BOOTSTRAP_RESAMPLES", "BOOTSTRAP_SEED", "HEADING_WINDOW", "PHYSICS", "PREDICTORS",
+           "RATIOS", "RunSeries", "block_rms_ci", "current_driven_scores",
            "current_hook", "format_table", "heading_errors", "score_run", "series_rmse",
-           "summarize"]
+           "summarize", "table_header"]
