@@ -828,6 +828,8 @@ def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
     assert "# dig_length = 0.5: given, not fitted" in text
     # fitted from the logs, not measured (issue 26)
     assert "# lateral_ratio = " in text and "fitted, 95% CI [" in text
+    # and which yaw rate it uses: two runs are too few to judge a residual by
+    assert "# yaw rate used: physics alone" in text and "(fewer than three runs)" in text
     assert (tmp_path / "ice.fit.json").is_file()
     js = tmp_path / "pred.json"
     csv_out = tmp_path / "pred.csv"
