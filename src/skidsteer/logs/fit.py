@@ -613,7 +613,7 @@ def fit_logs(vehicle: Vehicle, logs: list[DriveLog], *, window: float = DEFAULT_
                           progress=progress, digs=digs, count=count)
     fit = fit_laws(vehicle, grids, names=[log.name for log in logs], polish=polish)
     fit.kinematic = fit_kinematic(logs, vehicle.geometry.track)
-    fit_extras(vehicle, grids, logs, list(range(len(logs))), fit.kinematic,
+    fit_extras(vehicle, grids, logs, list(range(len(logs))), fit.kinematic, fit.vehicle,
                lag=fit.parameters["tread_lag"].value, window=window)
     return fit
 
@@ -838,7 +838,8 @@ def crossval_terrains(vehicle: Vehicle, terrains: list[list[DriveLog]], *,
             fit.kinematic = fit_kinematic([logs[j] for j in train], vehicle.geometry.track)
             # the stacked predictor's weight and the residual by a leave-one-run-out inside
             # the training runs
-            fit_extras(vehicle, g, logs, train, fit.kinematic, lag=lag, window=window)
+            fit_extras(vehicle, g, logs, train, fit.kinematic, fit.vehicle, lag=lag,
+                       window=window)
             pred = predict(fit.vehicle, log, fit.kinematic, window=window)
             sc = pred.scores()
             sc["parameters"] = {k: v.to_dict() for k, v in fit.parameters.items()}
@@ -911,22 +912,32 @@ def stack_weight(vehicle: Vehicle, logs: list[DriveLog], train: list[int], kinem
 
 
 def fit_extras(vehicle: Vehicle, grids: dict[tuple, Samples], logs: list[DriveLog],
-               train: list[int], kinematic: KinematicFit, *, lag: float | None = None,
-               window: float = DEFAULT_WINDOW) -> None:
-    """Fit the predictors built on the physics' out-of-sample predictions of the runs
-    ``train`` (:func:`inner_predictions`) into ``kinematic`` (fitted on the same runs): the
-    stacked predictor's weight (:func:`stack_weight`) and the residual
-    (:func:`skidsteer.logs.kinematic.fit_residual`, its κ and ``v̄`` through
-    ``chi_turn``'s fitted lag)."""
+               train: list[int], kinematic: KinematicFit, fitted: Vehicle, *,
+               lag: float | None = None, window: float = DEFAULT_WINDOW) -> None:
+    """Fit the predictors built on the physics into ``kinematic`` (fitted on the runs
+    ``train`` of ``logs``): the stacked predictor's weight (:func:`stack_weight`, on the
+    physics' out-of-sample predictions of those runs, :func:`inner_predictions`) and the
+    residual (:func:`skidsteer.logs.kinematic.fit_residual`, its κ and ``v̄`` through
+    ``chi_turn``'s fitted lag) on the predictions of ``fitted``, the vehicle fitted on all
+    of ``train``, replayed on each of them.
+
+    The residual learns the error of the physics it will be applied to. The inner
+    leave-one-run-out physics is fitted on one run fewer, and where a terrain has few runs
+    of a kind (ICE: 3 spins in 8 runs) it is worse on that kind than ``fitted``: a
+    correction learnt on it over-corrects ``fitted`` (ICE pooled 1.78 times
+    ``best_kinematic``, docs/notes/2026-12-24-drive-log-predictors.md). The physics has
+    four parameters over thousands of ticks, so its in-sample predictions are nearly its
+    out-of-sample ones; whether the residual carries to other runs is judged by
+    ``fit_residual``'s own leave-one-run-out."""
     from .kinematic import fit_residual
 
     inner = (inner_predictions(vehicle, grids, logs, train, lag=lag, window=window)
              if len(train) >= 2 else {})
     kinematic.stack_weight, kinematic.stack_inner_rmse = stack_weight(
         vehicle, logs, train, kinematic.best, inner)
-    kinematic.residual = fit_residual([(logs[j], inner[j].model) for j in inner],
-                                      vehicle.geometry.track,
-                                      kinematic.baselines["chi_turn"].params["lag_s"])
+    kinematic.residual = fit_residual(
+        [(logs[j], predict(fitted, logs[j], window=window).model) for j in train],
+        vehicle.geometry.track, kinematic.baselines["chi_turn"].params["lag_s"])
 
 
 def combination_weight(p: np.ndarray, k: np.ndarray, y: np.ndarray) -> float:

@@ -319,9 +319,8 @@ class Residual:
 def fit_residual(runs: list[tuple[DriveLog, np.ndarray]], track: float,
                  lag: float) -> Residual:
     """:class:`Residual` by linear least squares on every tick of ``runs``: each a training
-    run and the physics yaw rate (rad/s) predicted for it by a model *not fitted to it*
-    (:func:`skidsteer.logs.fit.inner_predictions`), so that the correction learns the
-    physics' out-of-sample error. Kept only where an inner leave-one-run-out over ``runs``
+    run and the physics yaw rate (rad/s) predicted for it by the vehicle the residual will
+    correct (:func:`skidsteer.logs.fit.fit_extras` says why that one). Kept only where an inner leave-one-run-out over ``runs``
     (each run's correction fitted on the others) gives a lower pooled yaw-rate RMSE than the
     physics alone; with fewer than three runs it is not kept (two runs leave one to fit a
     three-column correction on and one to judge it by, too few to trust)."""
