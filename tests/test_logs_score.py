@@ -331,3 +331,27 @@ def test_residual_is_not_kept_where_it_does_not_carry_from_run_to_run():
     np.testing.assert_array_equal(r.predict(p, log, TRACK), p)
     assert kin.Residual.from_dict(r.to_dict()) == r
     assert not kin.fit_residual(runs[:2], TRACK, 0.25).kept  # two runs: too few to judge
+
+
+def test_residual_gives_no_coefficient_to_round_off_speeds():
+    """Spins in place whose mean rim speed is round-off (1e-15 m/s, random sign): the speed
+    column is below TURN_EPS, so it is zero and its coefficient 0, not the 1e9 that a least
+    squares on round-off returns (SANDY_LOAM, 2026-12-24)."""
+    rng = np.random.default_rng(14)
+    runs = []
+    for _ in range(3):
+        n = 200
+        v = np.repeat(rng.uniform(0.1, 0.5, n // 10), 10) * np.sign(rng.normal(size=n))
+        off = rng.normal(0, 1e-15, n)
+        log = DriveLog(t=DT * np.arange(n), wheel_left=-v + off, wheel_right=v + off,
+                       wz=np.concatenate([[0.0], 0.7 * 2 * v[1:] / TRACK])
+                       + rng.normal(0, 0.01, n))
+        runs.append((log, 0.6 * 2 * v[1:] / TRACK))
+    r = kin.fit_residual(runs, TRACK, 0.0)
+    assert r.coef[2] == 0.0
+    # what the data fixes is the correction 0.7/0.6 (κ ≈ 1 in every tick): within 1 %. Its
+    # mean to 4e-4 (600 ticks of 0.01 rad/s noise on about 1 rad/s), but κ spans under 0.01
+    # here (1e-3 m/s over rim speeds of 0.1-0.5 m/s), so the slope c₁ is loose and the factor
+    # moves by a few 1e-3 between speed levels
+    log, p = runs[0]
+    np.testing.assert_allclose(r.predict(p, log, TRACK) / p, 0.7 / 0.6, rtol=0.01)

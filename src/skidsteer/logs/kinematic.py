@@ -270,11 +270,15 @@ def residual_design(model: np.ndarray, log: DriveLog, track: float, lag: float) 
     """``(M, 3)`` columns of :data:`RESIDUAL_FEATURES` on ticks ``1 .. n−1`` of ``log``:
     the physics yaw rate ``model`` (rad/s, (M,)) times ``1``, ``κ`` and ``|v̄|`` (m/s), with
     κ and ``v̄`` through the first-order lag ``lag`` (s) of :func:`turn_features`. Causal:
-    tick k uses the rim speeds up to k and the model's prediction at k, no gyro."""
+    tick k uses the rim speeds up to k and the model's prediction at k, no gyro. ``|v̄|``
+    below :data:`TURN_EPS` is 0."""
     p = np.asarray(model, float)
     x, kappa = turn_features(log, track, lag)
     vbar = np.abs(lagged((np.asarray(log.wheel_left, float)
                           + np.asarray(log.wheel_right, float)) / 2, log.t, lag))
+    # a spin in place leaves round-off in v̄ (1e-17 m/s), which a least-squares fit would
+    # scale up by 1e9 (seen on SANDY_LOAM): below TURN_EPS, as for κ, the robot is at rest
+    vbar[vbar < TURN_EPS] = 0.0
     if p.shape != x.shape:
         raise ParameterError(f"{log.name}: {p.shape} model values for {x.shape} ticks")
     return np.column_stack([p, kappa * p, vbar * p])
@@ -316,6 +320,21 @@ class Residual:
                    dict(d.get("inner_loro_yaw_rate_rmse", {})))
 
 
+RESIDUAL_RCOND = 1e-6
+"""Relative singular-value cutoff of :class:`Residual`'s least squares on unit-norm columns:
+a column that another one (or their combination) repeats to one part in a million is
+dropped rather than given an arbitrary coefficient."""
+
+
+def _lstsq_scaled(a: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Least squares ``a c ≈ y`` on the columns of ``a`` scaled to unit norm (cutoff
+    :data:`RESIDUAL_RCOND`), a zero column's coefficient 0."""
+    norm = np.sqrt(np.sum(a * a, axis=0))
+    scale = np.where(norm > 0, norm, 1.0)
+    c = np.linalg.lstsq(a / scale, y, rcond=RESIDUAL_RCOND)[0]
+    return np.where(norm > 0, c / scale, 0.0)
+
+
 def fit_residual(runs: list[tuple[DriveLog, np.ndarray]], track: float,
                  lag: float) -> Residual:
     """:class:`Residual` by linear least squares on every tick of ``runs``: each a training
@@ -332,15 +351,14 @@ def fit_residual(runs: list[tuple[DriveLog, np.ndarray]], track: float,
     n = 0
     for j in range(len(runs)):
         o = [i for i in range(len(runs)) if i != j]
-        c = np.linalg.lstsq(np.concatenate([a[i] for i in o]),
-                            np.concatenate([y[i] for i in o]), rcond=None)[0]
+        c = _lstsq_scaled(np.concatenate([a[i] for i in o]), np.concatenate([y[i] for i in o]))
         sse_r += float(np.sum((a[j] @ c - y[j]) ** 2))
         sse_m += float(np.sum((a[j][:, 0] - y[j]) ** 2))
         n += len(y[j])
     inner = {"model": math.sqrt(sse_m / n), "residual": math.sqrt(sse_r / n)}
     if sse_r >= sse_m:
         return Residual(lag_s=float(lag), inner_rmse=inner)
-    c = np.linalg.lstsq(np.concatenate(a), np.concatenate(y), rcond=None)[0]
+    c = _lstsq_scaled(np.concatenate(a), np.concatenate(y))
     return Residual(tuple(float(v) for v in c), float(lag), True, inner)
 
 
