@@ -44,6 +44,9 @@ on the runs it is fitted on (:func:`fit_kinematic`: pooled RMSE over the held-ou
 an inner leave-one-run-out; nested inside an outer cross-validation fold, it sees that
 fold's training runs only), refitted on all of them.
 
+:class:`Residual` is not a baseline: it corrects the replayed physics' yaw rate by a
+steering-efficiency factor linear in κ and ``|v̄|`` (``residual``, "physics + residual").
+
 Fitted and scored on the same ticks as the replayed model: ``1 .. n−1`` of each run (tick 0
 is the replay's initial condition). Only the rim speeds enter a prediction: no gyro.
 """
@@ -321,27 +324,24 @@ class Residual:
 
 
 RESIDUAL_RCOND = 1e-6
-"""Relative singular-value cutoff of :class:`Residual`'s least squares on unit-norm columns:
-a column that another one (or their combination) repeats to one part in a million is
-dropped rather than given an arbitrary coefficient."""
+"""Relative singular-value cutoff of :class:`Residual`'s least squares. Its columns share one
+scale (the physics yaw rate, times κ in [0, 1] and ``|v̄|`` of a few tenths of m/s), so a
+direction of the design a million times weaker than the strongest is noise, not a
+dependence, and is left out instead of given an arbitrary coefficient (in a SANDY_LOAM fold,
+a speed column of 1e-12 of the others got a coefficient of −2e9 without the cutoff)."""
 
 
-def _lstsq_scaled(a: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Least squares ``a c ≈ y`` on the columns of ``a`` scaled to unit norm (cutoff
-    :data:`RESIDUAL_RCOND`), a zero column's coefficient 0."""
-    norm = np.sqrt(np.sum(a * a, axis=0))
-    scale = np.where(norm > 0, norm, 1.0)
-    c = np.linalg.lstsq(a / scale, y, rcond=RESIDUAL_RCOND)[0]
-    return np.where(norm > 0, c / scale, 0.0)
+def _lstsq(a: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.linalg.lstsq(a, y, rcond=RESIDUAL_RCOND)[0]
 
 
 def fit_residual(runs: list[tuple[DriveLog, np.ndarray]], track: float,
                  lag: float) -> Residual:
     """:class:`Residual` by linear least squares on every tick of ``runs``: each a training
     run and the physics yaw rate (rad/s) predicted for it by the vehicle the residual will
-    correct (:func:`skidsteer.logs.fit.fit_extras` says why that one). Kept only where an inner leave-one-run-out over ``runs``
-    (each run's correction fitted on the others) gives a lower pooled yaw-rate RMSE than the
-    physics alone; with fewer than three runs it is not kept (two runs leave one to fit a
+    correct (:func:`skidsteer.logs.fit.fit_extras` says why that one). Kept only where an
+    inner leave-one-run-out over ``runs`` (each run's correction fitted on the others) gives
+    a lower pooled yaw-rate RMSE than the physics alone; with fewer than three runs it is not kept (two runs leave one to fit a
     three-column correction on and one to judge it by, too few to trust)."""
     if len(runs) < 3:
         return Residual(lag_s=float(lag), inner_rmse={})
@@ -351,14 +351,14 @@ def fit_residual(runs: list[tuple[DriveLog, np.ndarray]], track: float,
     n = 0
     for j in range(len(runs)):
         o = [i for i in range(len(runs)) if i != j]
-        c = _lstsq_scaled(np.concatenate([a[i] for i in o]), np.concatenate([y[i] for i in o]))
+        c = _lstsq(np.concatenate([a[i] for i in o]), np.concatenate([y[i] for i in o]))
         sse_r += float(np.sum((a[j] @ c - y[j]) ** 2))
         sse_m += float(np.sum((a[j][:, 0] - y[j]) ** 2))
         n += len(y[j])
     inner = {"model": math.sqrt(sse_m / n), "residual": math.sqrt(sse_r / n)}
     if sse_r >= sse_m:
         return Residual(lag_s=float(lag), inner_rmse=inner)
-    c = _lstsq_scaled(np.concatenate(a), np.concatenate(y))
+    c = _lstsq(np.concatenate(a), np.concatenate(y))
     return Residual(tuple(float(v) for v in c), float(lag), True, inner)
 
 
