@@ -471,9 +471,12 @@ def test_free_wheels_creeping_up_a_slope_are_stopped_without_positive_work(p3at,
     margin the code keeps; as for held wheels, ``test_model_terms``). Creeping downhill
     (heading π) the holding force would oppose the creep, but the default decay
     ``v̇x = −k₀ vx`` would need ``m (g sin α + k₀ vx)`` = 21 N of it, beyond the static
-    rolling resistance ``fr m g cos α`` = 15 N: the wheels roll on against the full kinetic
-    rolling resistance (contacts still stuck), ``v̇x = g sin α − fr g cos α``, and each
-    side's contacts carry ``X_side = −fr N_side``."""
+    rolling resistance ``fr m g cos α`` = 15 N: the wheels roll on (contacts still stuck)
+    against the full rolling resistance (Karnopp's, the static limit on the side the hold
+    needed) faded into the smoothed kinetic one over the rotation's band, by
+    ``f = 1 − |u|/ε = 1/2``: ``ρ_side = fr N_side (f + (1 − f) σ(1/2))`` with the smoothed
+    sign ``σ(1/2) = 1.5/2 − 0.5/8 = 0.6875``, so ``v̇x = g sin α − 0.84375 fr g cos α`` and
+    each side's contacts carry ``X_side = −ρ_side``."""
     plane = ss.Plane.from_degrees(2.0)
     model, v, p, _mu, _ = variant(p3at, "coulomb", plane)
     gb = gravity_body(plane, heading)
@@ -489,7 +492,8 @@ def test_free_wheels_creeping_up_a_slope_are_stopped_without_positive_work(p3at,
     else:
         fr, m = v.tyre.rolling_resistance, v.mass.mass
         assert m * (gb[0] + p.k_stick * creep) > fr * m * -gb[2]  # cannot be held
-        assert dy[3] == pytest.approx(gb[0] + fr * gb[2], rel=REL)
+        share = 0.5 + 0.5 * 0.6875
+        assert dy[3] == pytest.approx(gb[0] + share * fr * gb[2], rel=REL)
         n = wheel(o, "N")
-        close((fx[0] + fx[2], fx[1] + fx[3]), (-fr * (n[0] + n[2]), -fr * (n[1] + n[3])),
-              ABS_N)
+        close((fx[0] + fx[2], fx[1] + fx[3]),
+              (-share * fr * (n[0] + n[2]), -share * fr * (n[1] + n[3])), ABS_N)

@@ -103,3 +103,144 @@ def test_stuck_forces_that_would_do_positive_work_are_refused(p3at):
                    contact.MODE_HOLD, p)
     assert out[contact.OUTPUT_NAMES.index("stuck")] == 1.0
     assert d[3] == pytest.approx(-p.k_stick * eps / 2, rel=1e-9)  # σ̇ = −σ/τ_s
+
+
+# ---- the wheels' rotation at its stick limit (massless sides, torque drive; issue 25) ----
+#
+# With every contact stuck the two massless sides turn together: their rim speeds are their
+# contacts' ground speeds, whose difference the lateral rows fix (u̇_L − u̇_R = −t (ẇz + k wz)
+# = 0), so only the common motion v̇x is free, driven by ρ_L + ρ_R. "One side held, the
+# other rolling" is therefore the hold with one side's rolling resistance on its limit
+# (the split clipped to it); past the limit of the sum both sides roll against their full
+# rolling resistance. At rest on the flat the loads are N_side = m g / 2 on each side
+# whatever the load transfer (it moves load between the axles), so c = fr m g / 2 a side.
+
+def _rest(p3at, tau_l, tau_r, vx=0.0, wz=0.0):
+    p = _params(p3at)
+    d, out = _models.get("coulomb").rhs([0.0, 0.0, 0.0, vx, 0.0, wz, 0.0, 0.0], tau_l, tau_r,
+                                        contact.MODE_TORQUE, p)
+    return p, d, dict(zip(contact.OUTPUT_NAMES, out))
+
+
+def test_parked_wheels_roll_against_the_full_rolling_resistance_past_the_hold(p3at):
+    """Equal side torques τ from rest on the flat: held while 2τ/r ≤ 2c = fr m g (v̇x = 0);
+    past it the wheels roll and the body accelerates at ``2τ/(m r) − fr g`` with every
+    contact still stuck (closed form: the body's x equation with ρ = c on each side). At
+    the limit (1 ± 1e-9) the two agree to 1e-9 of the push: continuous, no switch."""
+    p = _params(p3at)
+    c = p.fr * p.m * p.g / 2
+    for factor in (1.0 - MARGIN, 1.0 + MARGIN, 1.5):
+        tau = factor * c * p.r
+        _, d, out = _rest(p3at, tau, tau)
+        assert out["stuck"] == 1.0
+        expected = max(0.0, 2 * tau / (p.m * p.r) - p.fr * p.g)
+        # 1e-12 m/s²: round-off of forces of ~10 N over 36 kg, far below the 4e-10 m/s² of
+        # the 1e-9 step past the limit
+        assert d[3] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+        assert out["Fx1"] + out["Fx3"] == pytest.approx(tau / p.r - min(factor, 1.0) * c,
+                                                        rel=1e-9)
+
+
+@pytest.mark.parametrize("vx", [1e-9, -1e-9])
+def test_a_residual_rotation_against_the_drive_keeps_the_rolling_resistance(p3at, vx):
+    """The same rolling state (τ = 1.5 c r a side) with a residual body speed of ±1e-9 m/s,
+    the wheels' rotation crossing zero as an integrator's step leaves it. The rolling
+    resistance may do no positive work on that rotation, so its bound against the rotation
+    fades out over the dead zone δ = 1e-3 ε (:func:`contact._rolling_range`: at
+    ``|u| = 1e-9`` it is ``c (1 − 1e-9/δ)``); v̇x stays ``2τ/(m r) − fr g`` to
+    ``fr g |u|/δ`` = 4e-5 m/s². Before, the rolling resistance switched to the smoothed
+    kinetic value (≈ 0) for a residual against the drive: v̇x jumped by fr g = 0.42 m/s²
+    at u = 0, where the solver chattered (the stalls of the benchmark's nearly-stuck runs)."""
+    p = _params(p3at)
+    c = p.fr * p.m * p.g / 2
+    tau = 1.5 * c * p.r
+    _, d, out = _rest(p3at, tau, tau, vx=vx)
+    delta = contact._DEAD_SLIP * p.eps
+    assert out["stuck"] == 1.0
+    # bound: the faded range's share fr g |u|/δ, plus the rotation band's fade |u|/ε of it
+    assert d[3] == pytest.approx(2 * tau / (p.m * p.r) - p.fr * p.g,
+                                 abs=1.01 * p.fr * p.g * abs(vx) / delta)
+
+
+def test_one_sides_rolling_resistance_on_its_limit_while_the_hold_holds(p3at):
+    """Opposite torques from rest: τ_L/r = 4c, τ_R/r = (2f − 4)c. The hold needs
+    ρ_L + ρ_R = (τ_L + τ_R)/r = 2fc; the split of least norm would put ρ_L past c (the
+    capacities weight ρ by 1/(fr N), so it evens ρ out but leans with the torques'
+    difference), so it is clipped: ρ_L = c exactly (the left side on its rolling limit),
+    ρ_R = (2f − 1)c within its own, and the traction is each side's τ/r − ρ (the massless
+    wheel's balance). Held at f = 1 − 1e-9 (every acceleration 0: at rest); at
+    f = 1 + 1e-9 both sides roll against c, v̇x = 2c·1e-9/m, the traction unchanged to 1e-9:
+    the held and rolling states meet at the limit."""
+    p = _params(p3at)
+    c = p.fr * p.m * p.g / 2
+    for f in (1.0 - MARGIN, 1.0 + MARGIN):
+        tau_l, tau_r = 4 * c * p.r, (2 * f - 4) * c * p.r
+        _, d, out = _rest(p3at, tau_l, tau_r)
+        assert out["stuck"] == 1.0
+        assert out["Fx1"] + out["Fx3"] == pytest.approx(3 * c, rel=1e-12)  # τ_L/r − c
+        rho_r = (2 * f - 1) * c if f < 1 else c
+        assert out["Fx2"] + out["Fx4"] == pytest.approx(tau_r / p.r - rho_r, rel=1e-12)
+        # 1e-12 m/s²: round-off, against the 4e-10 m/s² of the step past the limit
+        assert d[3] == pytest.approx(max(0.0, 2 * (f - 1) * c / p.m), abs=1e-12)
+        assert abs(d[5]) < 1e-12
+    # the split itself: the left side's ρ on its limit, the right's the rest of the sum
+    tau_l, tau_r = 4 * c * p.r, -2.2 * c * p.r
+    ok, _, _, rho, _, _ = contact._stick_free(0.0, 0.0, 0.0, 0.0, 0.0, tau_l, tau_r, 0.0, 0.0,
+                                              -p.g, p.k_stick, p)
+    assert ok
+    assert rho[0] == pytest.approx(c, rel=1e-12)
+    assert rho[1] == pytest.approx(0.8 * c, rel=1e-12)
+
+
+def test_rolling_range_fades_the_bound_against_the_rotation(p3at):
+    """A parked side's static rolling resistance ρ lies in ``[−c, c]`` at zero rim speed
+    and may not do positive work on a residual rotation u (``ρ u ≥ 0``): the bound against
+    u is ``c (1 − |u|/δ)`` over the dead zone δ = 1e-3 ε, and 0 beyond it. Continuous in u,
+    so a rotation crossing zero moves the held split continuously."""
+    p = _params(p3at)
+    c, delta = 7.5, contact._DEAD_SLIP * p.eps
+    assert contact._rolling_range(c, 0.0, p) == (-c, c)
+    assert contact._rolling_range(c, 0.25 * delta, p) == pytest.approx((-0.75 * c, c))
+    assert contact._rolling_range(c, -0.25 * delta, p) == pytest.approx((-c, 0.75 * c))
+    assert contact._rolling_range(c, 2 * delta, p) == (0.0, c)
+    assert contact._rolling_range(c, -2 * delta, p) == (-c, 0.0)
+
+
+@pytest.mark.parametrize(("lam", "x", "expected"), [
+    (1.0 - 1e-12, 0.5, 1.0), (1.0 - 1e-12, 0.0, 1.0), (0.5, 1.0, 0.0), (0.5, 3.0, 0.0),
+    (0.0, 0.3, 0.0), (0.7, 0.0, 0.7), (0.5, 0.5, 1.0 / 3.0)])
+def test_band_weight_is_one_at_the_stick_limit_and_zero_at_the_bands_edge(lam, x, expected):
+    """``λ (1 − x)/(1 − λ x)``, x = the largest slip component over ε: 1 at the stick limit
+    (λ → 1) whatever the residual slip, 0 at the band's edge and where traction alone is at
+    the limit (λ = 0), λ at zero slip; 0.5·0.5/0.75 = 1/3 in between."""
+    eps = 0.01
+    got = contact._band_weight(lam, 0.0, -x * eps, 0.0, 0.0, eps)
+    assert got == pytest.approx(expected, rel=1e-9, abs=1e-12)
+
+
+def test_a_spin_held_at_the_contacts_limit_with_a_residual_yaw_is_continuous(p3at):
+    """Opposite torques ∓τ from rest on the flat with a residual yaw rate of 1e-3 rad/s (the
+    lateral slips 1e-4 m/s, a hundredth of ε, not yet decayed): bisect τ for the stick
+    limit of the contacts (``stuck`` 1 below, 0 above) and compare the accelerations 1e-9
+    either side. Held, the yaw rate decays, ẇz = −k wz; just past, the lateral forces are
+    held on the worst contact's ellipse (λ → 1) at weight → 1, so ẇz moves by the 1e-9 step's
+    share (1.5e-7 rad/s², the slope there is ~150 rad/s² per unit of τ/τ*). Before, the weight
+    λ (1 − x) left the kinetic law's share x = 1.3 % at the limit: ẇz jumped from −0.05 to
+    +0.35 rad/s²."""
+    wz = 1e-3
+    lo, hi = 0.1, 20.0
+    assert _rest(p3at, -lo, lo, wz=wz)[2]["stuck"] == 1.0
+    assert _rest(p3at, -hi, hi, wz=wz)[2]["stuck"] == 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _rest(p3at, -mid, mid, wz=wz)[2]["stuck"] == 1.0:
+            lo = mid
+        else:
+            hi = mid
+    p, d_in, _ = _rest(p3at, -lo * (1 - MARGIN), lo * (1 - MARGIN), wz=wz)
+    _, d_out, out = _rest(p3at, -hi * (1 + MARGIN), hi * (1 + MARGIN), wz=wz)
+    assert out["stuck"] < 1.0
+    assert d_in[5] == pytest.approx(-p.k_stick * wz, rel=1e-9)
+    # 1e-5 rad/s²: 60 times the 1e-9 step's share, 35,000 times below the jump before
+    assert abs(d_out[5] - d_in[5]) < 1e-5
+    assert abs(d_out[3] - d_in[3]) < 1e-5

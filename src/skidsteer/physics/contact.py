@@ -469,6 +469,24 @@ def _decay_rate(k0, w0, w1, p):
     return k
 
 
+def _rolling_range(cap, u, p):
+    """Range ``[lo, hi]`` (N) of a parked side's static rolling resistance ρ at residual rim
+    speed ``u`` (m/s), ``cap = fr N_side``: ``|ρ| ≤ cap`` (Coulomb) and no positive work on
+    the residual rotation, ``ρ u ≥ 0``, faded in over the dead zone ``δ = 10⁻³ ε`` of
+    :func:`_powers`: the bound on the side against ``u`` is ``cap (1 − |u|/δ)``, 0 from
+    ``|u| = δ``. Continuous in ``u``, so the rolling resistance of a side not held moves
+    continuously as a residual rotation crosses zero (a switch there, of the full ``cap``,
+    made the solver chatter, issue 25); the work it allows, at most ``cap δ/4`` W, is within
+    :func:`_powers`' dead zone, which counts it as none.
+    """
+    fade = max(0.0, 1.0 - abs(u) / (_DEAD_SLIP * p.eps))
+    if u > 0.0:
+        return -cap * fade, cap
+    if u < 0.0:
+        return -cap, cap * fade
+    return -cap, cap
+
+
 def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
     """Stick with free rim speeds (torque or PI drive): accelerations and force sums.
 
@@ -529,6 +547,7 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
                 den += q1[i] * q1[i] / caps[i]
             elif q1[i] != 0.0:
                 d = -q0[i] / q1[i]
+        rolling = False
         if math.isnan(d):
             d = -num / den if den > 0.0 else 0.0
             # the least norm within the static rolling limits |ρ_side| ≤ fr N_side (the norm
@@ -538,6 +557,9 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
             hi = min(2.0 * (q0[4] + caps[4]), 2.0 * (caps[5] - q0[5]))
             if lo <= hi:
                 d = min(max(d, lo), hi)
+            else:
+                # the sum ρ_L + ρ_R = q0[4] + q0[5] the hold needs passes the limits' sum
+                rolling = True
         xl, xr = q0[0] + q1[0] * d, q0[1] + q1[1] * d
         yf, yb = q0[2] + q1[2] * d, q0[3] + q1[3] * d
         rho_l, rho_r = q0[4] + q1[4] * d, q0[5] + q1[5] * d
@@ -550,15 +572,30 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
             (-rho_r * ur / nr_ if nr_ > 0 and abs(ur) >= dz else 0.0))
         if ok or p.j > 0.0:
             return ok, (dvx, dvy, dwz, dul, dur), (xl, xr, yf, yb), (rho_l, rho_r), n, w
-        # the rotation cannot be held: the wheels turn against the full rolling resistance,
-        # in the direction the holding one had (Karnopp), while the contacts may still stick
-        # (only where that resists the residual rolling: never positive work)
-        sat_l = min(max(rho_l, -p.fr * nl), p.fr * nl)
-        sat_r = min(max(rho_r, -p.fr * nr_), p.fr * nr_)
-        static = (sat_l if sat_l * ul >= 0.0 else math.nan,
-                  sat_r if sat_r * ur >= 0.0 else math.nan)
+        # not held: the wheels keep a static rolling resistance while the contacts may still
+        # stick, within each side's range that does no positive work on its residual
+        # rotation (_rolling_range, continuous as the rotation crosses zero; a sign test
+        # there, of the full fr N, made the solver chatter, issue 25)
+        lo_l, hi_l = _rolling_range(caps[4], ul, p)
+        lo_r, hi_r = _rolling_range(caps[5], ur, p)
+        if rolling:
+            # the rotation cannot be held: with the contacts stuck both massless sides turn
+            # together (u̇_L − u̇_R is fixed by the lateral rows), so both roll against their
+            # range's bound on the side the hold needed (Karnopp: the applied force decides,
+            # continuous where the hold reaches its limit), faded into the kinetic law over
+            # the rotation's band by the side nearer its edge, continuous where a rim speed
+            # leaves the band
+            up = q0[4] + q0[5] > 0.0
+            static = (hi_l if up else lo_l, hi_r if up else lo_r)
+            fade = 1.0 - max(abs(ul), abs(ur)) / p.eps
+        else:
+            # held, but the contacts cannot be: the hold's split (continuous at the
+            # contacts' limit)
+            static = (min(max(rho_l, lo_l), hi_l), min(max(rho_r, lo_r), hi_r))
+            fade = 1.0
     else:
         static = (math.nan, math.nan)
+        fade = 0.0
     ax = -gx  # first guess for the loads: static split
     n = clip_liftoff(wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay))
     dvx = rho_l = rho_r = 0.0
@@ -566,9 +603,9 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
         rho_l = p.fr * (n[0] + n[2]) * smooth_sign(ul, p.eps)
         rho_r = p.fr * (n[1] + n[3]) * smooth_sign(ur, p.eps)
         if static[0] == static[0]:
-            rho_l = static[0]
+            rho_l = fade * static[0] + (1.0 - fade) * rho_l
         if static[1] == static[1]:
-            rho_r = static[1]
+            rho_r = fade * static[1] + (1.0 - fade) * rho_r
         drive = m * wz * vy + m * gx + (tl + tr) / r - j * k * (sl + sr)
         dvx = (drive - rho_l - rho_r) / (m + 2 * j)
         ax = dvx - wz * vy - gx
@@ -611,14 +648,18 @@ def _lateral_at_limit(n, xl, xr, yf, yb, p):
     return lam if lam < 1.0 else -1.0
 
 
-def _band_weight(sl, sr, sf, sb, eps):
-    """Weight ``1 − max|slip component|/ε`` (clipped at 0) of a contact state held at its
-    limit inside the band against the kinetic law: 1 at zero slip, where the saturated stick
-    force is Karnopp's (1985), 0 at the band's edge, where the smoothed law is exactly the
-    kinetic one, linear in between, so the friction force is continuous across both the
-    stick limit and the band's edge (a switch at either made the solver chatter)."""
-    worst = max(abs(sl), abs(sr), abs(sf), abs(sb))
-    return max(0.0, 1.0 - worst / eps)
+def _band_weight(lam, sl, sr, sf, sb, eps):
+    """Weight of a contact state held at its limit inside the band against the kinetic law:
+    ``λ (1 − x)/(1 − λ x)`` with ``x = max|slip component|/ε`` (clipped at 1) and ``λ`` the
+    lateral scale of :func:`_lateral_at_limit`. 1 at the stick limit (``λ → 1``) whatever the
+    residual slip, where the saturated force is the stuck one (Karnopp 1985); 0 at the band's
+    edge (``x = 1``, ``λ < 1``), where the smoothed law is exactly the kinetic one, and where a
+    contact's traction alone reaches its limit (``λ = 0``); between them monotone in both. So
+    the friction force is continuous across the stick limit and the band's edge (a switch at
+    either made the solver chatter; ``λ (1 − x)`` left a jump of ``λ x`` at the stick limit
+    while stuck slips had not yet decayed, issue 25)."""
+    x = min(1.0, max(abs(sl), abs(sr), abs(sf), abs(sb)) / eps)
+    return lam * (1.0 - x) / (1.0 - lam * x)
 
 
 def _mix9(w, a, b):
@@ -806,9 +847,9 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
                                  0.0 if karnopp else 1.0,
                                  min(raw[0], raw[1], raw[2], raw[3]) / (-m * gz))
             der = (acc[0], acc[1], acc[2], acc[3], acc[4], dil, dir_, 0.0, 0.0)
-            # weighted by λ too: 1 at the stick limit, 0 where a contact's traction alone
-            # reaches its limit (the wheels spin: the kinetic law), continuous at both
-            band = lam * _band_weight(vxl - ul, vxr - ur, vyf, vyr, eps) if karnopp else 1.0
+            # 1 at the stick limit, 0 at the band's edge and where a contact's traction
+            # alone reaches its limit (the wheels spin: the kinetic law), continuous at each
+            band = _band_weight(lam, vxl - ul, vxr - ur, vyf, vyr, eps) if karnopp else 1.0
             if band >= 1.0:
                 return der, out
             held, held_out = der, out
