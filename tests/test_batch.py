@@ -72,13 +72,13 @@ def test_progress_counts_every_run_once(p3at):
 def test_a_batch_survives_its_worst_run(p3at):
     """Issue 25: one run that stalls must not cost the others. Three coulomb runs on the
     flat, 1 s: two held at rest (44 evaluations each: torques within the friction of the
-    parked robot) and one driven straight (116 evaluations), under a cap of 60: the driven
-    run is marked stalled with its reason and NaN, the two others are returned as they ran
-    (bit for bit the same as without the cap)."""
+    parked robot) and one driven straight (140 evaluations since the 2026-12-24 contact law;
+    116 before), under a cap of 60: the driven run is marked stalled with its reason and NaN,
+    the two others are returned as they ran (bit for bit the same as without the cap)."""
     inputs = [ss.ConstantTorque(0.0, 0.0), ss.ConstantTorque(5.0, -5.0),
               ss.ConstantTorque(3.0, 3.0)]
     free = batch.simulate_batch(p3at, inputs=inputs, duration=1.0, model="coulomb")
-    assert free.status.tolist() == ["ok"] * 3 and free.evaluations.tolist() == [44, 44, 116]
+    assert free.status.tolist() == ["ok"] * 3 and free.evaluations.tolist() == [44, 44, 140]
     capped = batch.simulate_batch(p3at, inputs=inputs, duration=1.0, model="coulomb",
                                   max_evaluations=60)
     assert capped.status.tolist() == ["ok", "ok", "stalled"]

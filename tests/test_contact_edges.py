@@ -497,3 +497,71 @@ def test_free_wheels_creeping_up_a_slope_are_stopped_without_positive_work(p3at,
         n = wheel(o, "N")
         close((fx[0] + fx[2], fx[1] + fx[3]),
               (-share * fr * (n[0] + n[2]), -share * fr * (n[1] + n[3])), ABS_N)
+
+
+# ---- the band's blend and the small solvers, closed forms (survivors of the 2026-12-24 run) ----
+
+def test_band_blend_is_the_weighted_mean_of_every_component():
+    """``_mix9``/``_mix22`` (the stick candidate blended into sliding inside the band):
+    ``w a + (1 − w) b`` component by component. Distinct values in every slot (a_k = k + 1,
+    b_k = −10 (k + 1)) and w = 0.25, so a dropped, swapped or mis-weighted slot changes
+    that slot; exact in binary floating point (quarters of integers)."""
+    from skidsteer.physics import contact
+    for mix, size in ((contact._mix9, 9), (contact._mix22, 22)):
+        a = tuple(float(k + 1) for k in range(size))
+        b = tuple(-10.0 * (k + 1) for k in range(size))
+        got = mix(0.25, a, b)
+        assert got == tuple(0.25 * x + 0.75 * y for x, y in zip(a, b))
+        assert mix(1.0, a, b) == a and mix(0.0, a, b) == b
+
+
+def test_solve3_solves_the_stick_system_and_refuses_a_singular_one():
+    """``_solve3``: the symmetric system ``[[s11, 0, s13], [0, s22, s23], [s13, s23, s33]]``
+    against numpy's solve (1e-12: a 3×3 of order-one entries); singular where a capacity sum
+    is zero (a lifted pair of wheels: s11 or s22 = 0) or the Schur complement vanishes."""
+    from skidsteer.physics import contact
+    s11, s13, s22, s23, s33, q = 2.0, 0.3, 1.5, -0.4, 3.0, (1.0, -2.0, 0.5)
+    ok, l1, l2, l3 = contact._solve3(s11, s13, s22, s23, s33, *q)
+    want = np.linalg.solve([[s11, 0.0, s13], [0.0, s22, s23], [s13, s23, s33]], q)
+    assert ok
+    np.testing.assert_allclose((l1, l2, l3), want, rtol=1e-12)
+    assert not contact._solve3(0.0, s13, s22, s23, s33, *q)[0]
+    assert not contact._solve3(s11, s13, 0.0, s23, s33, *q)[0]
+    assert not contact._solve3(s11, s13, -1.0, s23, s33, *q)[0]
+    # s33 = s13²/s11 + s23²/s22 exactly: the Schur complement is 0
+    assert not contact._solve3(2.0, 1.0, 2.0, 1.0, 1.0, *q)[0]
+    # 1e-13 s33 of Schur complement, under the 1e-12 s33 guard: singular; 1e-11 is solved
+    assert not contact._solve3(2.0, 1.0, 2.0, 1.0, 1.0 + 1e-13, *q)[0]
+    assert contact._solve3(2.0, 1.0, 2.0, 1.0, 1.0 + 1e-11, *q)[0]
+
+
+def test_lateral_at_limit_closed_forms(p3at):
+    """``_lateral_at_limit``: equal loads N = 50 on the four contacts, so each contact's
+    utilisation is ``(X/(µ 2N))² + (λ Y/(µy 2N))²``: with traction at ux = 0.6 of the limit
+    and lateral at uy = 1.0, the largest λ is ``√(1 − 0.36)/1.0 = 0.8``. Traction exactly
+    at the limit (ux = 1: no room) or past it: −1 (the wheels spin). Fitting already
+    (uy² = room exactly: λ would be 1): −1. A contact with no load is skipped, the others
+    still decide (a lifted front-left wheel, the rest as above: 0.8)."""
+    from skidsteer.physics import contact
+    p = coulomb.params(p3at, ss.FLAT, None)
+    n = (50.0, 50.0, 50.0, 50.0)
+    cx, cy = p.mu * 100.0, p.mu_y * 100.0
+    assert contact._lateral_at_limit(n, 0.6 * cx, 0.6 * cx, cy, cy, p) == pytest.approx(0.8)
+    assert contact._lateral_at_limit(n, cx, cx, 0.1 * cy, 0.1 * cy, p) == -1.0
+    assert contact._lateral_at_limit(n, 1.1 * cx, 0.0, 0.1 * cy, 0.1 * cy, p) == -1.0
+    assert contact._lateral_at_limit(n, 0.6 * cx, 0.6 * cx, 0.8 * cy, 0.8 * cy, p) == -1.0
+    lifted = (0.0, 50.0, 50.0, 50.0)  # left side 50, right 100; front axle 50, rear 100
+    # front-right: X_R/(µ 100) = 0.6, Y_f/(µy 50) = 1 -> λ = 0.8; the lifted one is skipped
+    got = contact._lateral_at_limit(lifted, 0.0, 0.6 * cx, 0.5 * cy, 0.1 * cy, p)
+    assert got == pytest.approx(0.8)
+
+
+@pytest.mark.parametrize("slot", [0, 1, 2, 3])
+def test_band_weight_reads_every_slip_component(slot):
+    """``_band_weight`` takes the largest of the four slip components (σ_L, σ_R, σ_f, σ_b):
+    the same slip x ε = ε/2 in any one slot gives λ (1 − x⁴) = 0.5 (1 − 1/16)."""
+    from skidsteer.physics import contact
+    eps = 0.01
+    slips = [0.0, 0.0, 0.0, 0.0]
+    slips[slot] = -0.5 * eps
+    assert contact._band_weight(0.5, *slips, eps) == pytest.approx(0.5 * 15 / 16, rel=1e-12)

@@ -207,12 +207,14 @@ def test_rolling_range_fades_the_bound_against_the_rotation(p3at):
 
 
 @pytest.mark.parametrize(("lam", "x", "expected"), [
-    (1.0 - 1e-12, 0.5, 1.0), (1.0 - 1e-12, 0.0, 1.0), (0.5, 1.0, 0.0), (0.5, 3.0, 0.0),
-    (0.0, 0.3, 0.0), (0.7, 0.0, 0.7), (0.5, 0.5, 1.0 / 3.0)])
-def test_band_weight_is_one_at_the_stick_limit_and_zero_at_the_bands_edge(lam, x, expected):
-    """``λ (1 − x)/(1 − λ x)``, x = the largest slip component over ε: 1 at the stick limit
-    (λ → 1) whatever the residual slip, 0 at the band's edge and where traction alone is at
-    the limit (λ = 0), λ at zero slip; 0.5·0.5/0.75 = 1/3 in between."""
+    (1.0, 0.5, 1.0 - 0.5 ** 4), (1.0, 0.0, 1.0), (0.5, 1.0, 0.0), (0.5, 3.0, 0.0),
+    (0.0, 0.3, 0.0), (0.7, 0.0, 0.7), (0.5, 0.5, 0.5 * (1.0 - 0.5 ** 4)),
+    (1.0, 0.02, 1.0 - 1.6e-7)])
+def test_band_weight_is_nearly_one_at_the_stick_limit_and_zero_at_the_bands_edge(lam, x,
+                                                                                 expected):
+    """``λ (1 − x⁴)``, x = the largest slip component over ε (clipped at 1): 0 at the band's
+    edge and where traction alone is at the limit (λ = 0), λ at zero slip, and at the stick
+    limit (λ = 1) within 1.6e-7 of the stuck state's 1 at a residual slip of ε/50."""
     eps = 0.01
     got = contact._band_weight(lam, 0.0, -x * eps, 0.0, 0.0, eps)
     assert got == pytest.approx(expected, rel=1e-9, abs=1e-12)
@@ -224,9 +226,9 @@ def test_a_spin_held_at_the_contacts_limit_with_a_residual_yaw_is_continuous(p3a
     limit of the contacts (``stuck`` 1 below, 0 above) and compare the accelerations 1e-9
     either side. Held, the yaw rate decays, ẇz = −k wz; just past, the lateral forces are
     held on the worst contact's ellipse (λ → 1) at weight → 1, so ẇz moves by the 1e-9 step's
-    share (1.5e-7 rad/s², the slope there is ~150 rad/s² per unit of τ/τ*). Before, the weight
-    λ (1 − x) left the kinetic law's share x = 1.3 % at the limit: ẇz jumped from −0.05 to
-    +0.35 rad/s²."""
+    share (1.5e-7 rad/s², the slope there is ~150 rad/s² per unit of τ/τ*) and the band
+    weight's ``x⁴`` = 3e-8. Before, the weight λ (1 − x) left the kinetic law's share
+    x = 1.3 % at the limit: ẇz jumped from −0.05 to +0.35 rad/s²."""
     wz = 1e-3
     lo, hi = 0.1, 20.0
     assert _rest(p3at, -lo, lo, wz=wz)[2]["stuck"] == 1.0

@@ -56,12 +56,17 @@ contact's lateral share does not fit beside its traction, the contacts are held 
 inside the band as in Karnopp's model (the applied force, not the residual slip, decides): the
 lateral sums are scaled by the ``λ < 1`` that puts the worst contact on its ellipse
 (:func:`_lateral_at_limit`), the traction kept, and the body turns under the remainder. That
-state is blended with the kinetic law by ``λ (1 − max|slip|/ε)`` (:func:`_band_weight`), so
-the contact force is continuous at the stick limit (``λ → 1`` at zero slip), at the band's
-edge and where traction alone reaches the limit (``λ → 0``): a switch between the stuck
-forces and the smoothed law's, nearly zero at slips far inside ``ε``, made the solver
-chatter on the boundary (issue 25). A parked robot with free wheels also sticks in rolling: its
-rolling resistance is then static, ``|ρ| ≤ fr N_side``, and the body's velocity decays. The
+state is blended with the kinetic law by ``λ (1 − x⁴)``, ``x = max|slip|/ε``
+(:func:`_band_weight`), so the contact force is continuous at the band's edge and where
+traction alone reaches the limit (``λ → 0``), and within ``x⁴`` of continuous at the stick
+limit (``λ → 1``): a switch between the stuck forces and the smoothed law's, nearly zero at
+slips far inside ``ε``, made the solver chatter on the boundary (issue 25). A parked robot
+with free wheels also sticks in rolling: its rolling resistance is then static,
+``|ρ| ≤ fr N_side``, and the body's velocity decays; where the wheels cannot hold it, they
+roll against a static rolling resistance within each side's range that does no positive
+work on its residual rotation (:func:`_rolling_range`; at the range's bound on the side
+the hold needed where the hold's sum passes the limits, faded into the kinetic value over
+the rotation's band), continuous as a residual rotation crosses zero. The
 rotation of a massless side whose contacts slide sticks the same way
 (:func:`_side_rim_speed`): in the thesis's curve the inner wheels stand still while their
 contacts skid. The parked split of least norm is taken within the static rolling limits, so
@@ -650,16 +655,20 @@ def _lateral_at_limit(n, xl, xr, yf, yb, p):
 
 def _band_weight(lam, sl, sr, sf, sb, eps):
     """Weight of a contact state held at its limit inside the band against the kinetic law:
-    ``λ (1 − x)/(1 − λ x)`` with ``x = max|slip component|/ε`` (clipped at 1) and ``λ`` the
-    lateral scale of :func:`_lateral_at_limit`. 1 at the stick limit (``λ → 1``) whatever the
-    residual slip, where the saturated force is the stuck one (Karnopp 1985); 0 at the band's
-    edge (``x = 1``, ``λ < 1``), where the smoothed law is exactly the kinetic one, and where a
-    contact's traction alone reaches its limit (``λ = 0``); between them monotone in both. So
-    the friction force is continuous across the stick limit and the band's edge (a switch at
-    either made the solver chatter; ``λ (1 − x)`` left a jump of ``λ x`` at the stick limit
-    while stuck slips had not yet decayed, issue 25)."""
+    ``λ (1 − x⁴)`` with ``x = max|slip component|/ε`` (clipped at 1) and ``λ`` the lateral
+    scale of :func:`_lateral_at_limit`. 0 at the band's edge (``x = 1``), where the smoothed
+    law is exactly the kinetic one, and where a contact's traction alone reaches its limit
+    (``λ = 0``); at the stick limit (``λ → 1``) ``1 − x⁴``, within 1e-7 of the stuck state's 1
+    while the residual slips that stick leaves are under ε/50 (Karnopp 1985: there the
+    saturated force is the stuck one). So the friction force is continuous across the band's
+    edge and nearly so across the stick limit (``λ (1 − x)`` left a jump of ``x`` there, 2 %
+    at a residual slip of ε/50, on which a PI-driven run chattered, issue 25), with a slope
+    in x bounded by 4 (a weight exact at the stick limit must be discontinuous where it
+    meets the band's edge, and its slope near there amplified the round-off by which the
+    compiled model differs from Python's into different steps, tests/test_fast.py)."""
     x = min(1.0, max(abs(sl), abs(sr), abs(sf), abs(sb)) / eps)
-    return lam * (1.0 - x) / (1.0 - lam * x)
+    x2 = x * x
+    return lam * (1.0 - x2 * x2)
 
 
 def _mix9(w, a, b):
