@@ -90,3 +90,22 @@ def test_coulomb_held_in_a_spin_it_cannot_start_stays_put(p3at, torques):
                        model="coulomb", backend="compiled", max_evaluations=1_000)
     assert np.abs(traj.plane_xy - traj.plane_xy[0]).max() < 1e-6
     assert abs(traj.heading[-1] - traj.heading[0]) < 1e-6
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="the compiled backend needs numba")
+@pytest.mark.parametrize("slope,heading,torques", [
+    (26.11, 1.48, (0.6959, -0.738)), (25.80, 2.14, (-4.883, -0.08075))])
+def test_coulomb_nearly_stuck_on_a_slope_from_rest_runs_through(p3at, slope, heading,
+                                                                 torques):
+    """The stall benchmark's two `coulomb` torque stalls: from rest on a slope within 1° of
+    the friction angle (26.84°), side torques below and near the rolling threshold. The
+    parked wheels cannot hold the robot, and their rolling resistance switched between the
+    static limit and the smoothed kinetic value ≈ 0 as the residual rim speed crossed zero
+    (±1e-8 m/s): 100,000 evaluations by t = 1.2 ms. With it kept within the range that does
+    no positive work on the residual rotation (continuous in it), 3,056 and 3,200
+    (2026-12-24). Budget 10,000. The robot slides down the slope (uphill is +x)."""
+    traj = ss.simulate(p3at, inputs=ss.ConstantTorque(*torques), duration=3.0,
+                       terrain=ss.Plane.from_degrees(slope),
+                       initial=ss.InitialState(heading=heading), model="coulomb",
+                       backend="compiled", max_evaluations=10_000)
+    assert traj.plane_xy[-1, 0] < -1.0
