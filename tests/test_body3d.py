@@ -181,11 +181,80 @@ def test_tip_over_past_the_static_limit_and_none_below(margin_deg, tips, p3at, f
         assert abs(roll[-1] - a) < math.radians(1.0)
 
 
-def test_a_wheel_meets_a_step_at_its_edges_geometric_contact_point(p3at):
-    """A wheel standing against a 5 cm step, its centre 3 cm before the top edge's arc
-    centre and 1 mm nearer than r: the contact is the point of the edge arc on the line from
-    the arc's centre to the wheel centre (the nearest point), found to 1 µm, and a second
-    contact with the ground below (the wheel bears on both)."""
+def _profile_v(step, c, e1, e2, u):
+    """The profile's ``v`` at each ``u`` (arrays, m): ``f(v) = c_z + v e2z − S(xy(v))`` rises
+    with v; bisection over [−2r, r/2] to 1e-14 m on the vectorised terrain (independent of
+    the kernel's Newton steps and of its pieces)."""
+    lo, hi = np.full(u.shape, -0.25), np.full(u.shape, 0.06)
+    for _ in range(45):
+        mid = 0.5 * (lo + hi)
+        x = c[0] + u * e1[0] + mid * e2[0]
+        y = c[1] + u * e1[1] + mid * e2[1]
+        above = c[2] + mid * e2[2] - step.height(x, y) > 0
+        hi, lo = np.where(above, mid, hi), np.where(above, lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _dense_nearest(step, c, e1, e2, r, n=8001):
+    """Every local minimum (u, v, distance) of a wheel plane's profile's distance from the
+    centre ``c`` over ``|u| ≤ r``, by brute force: ``n`` points in u, and around each discrete
+    minimum 4,801 more over its two neighbours' span (12 nm apart)."""
+    u = np.linspace(-r, r, n)
+    v = _profile_v(step, c, e1, e2, u)
+    d = u * u + v * v
+    out = []
+    for i in np.flatnonzero((d[1:-1] < d[:-2]) & (d[1:-1] <= d[2:])) + 1:
+        uf = np.linspace(u[i - 1], u[i + 1], 4801)  # above COMPILE_ABOVE: the compiled kernel
+        vf = _profile_v(step, c, e1, e2, uf)
+        k = int(np.argmin(uf * uf + vf * vf))
+        out.append((uf[k], vf[k], math.hypot(uf[k], vf[k])))
+    return out
+
+
+@pytest.mark.parametrize("heading_deg, roll_deg", [(0.0, 0.0), (30.0, 0.0), (20.0, 8.0)])
+def test_a_wheel_meets_a_step_at_its_edges_geometric_contact_point(heading_deg, roll_deg, p3at):
+    """A wheel against a 5 cm sill 15 cm wide (both faces, both edges), its centre swept
+    along the sill at heights from touching the top to 3 cm into the ground, straight at it,
+    30° oblique and rolled 8°: every local minimum of the centre's distance to the profile
+    within r (a brute-force search over 8,001 points of it) is a contact found by the
+    piecewise search, at the same point to 1 µm (the brute force's spacing, 12 nm, on a
+    minimum as flat as an edge's arc seen from near its centre) and the same distance to
+    1e-10 m; the nearest of them the first. The
+    9-sample search it replaced lost the far edge's minimum (docs/notes/2026-12-24)."""
+    r = p3at.geometry.wheel_radius
+    step = Step(0.05, distance=0.0, width=0.15)
+    g = step.grid(1.0)
+    psi, phi = math.radians(heading_deg), math.radians(roll_deg)
+    # axle e_y: body y of a body at yaw psi, rolled phi; e1 = (e_y × z)/|·|, e2 = e1 × e_y
+    ey = np.array([-math.sin(psi) * math.cos(phi), math.cos(psi) * math.cos(phi),
+                   math.sin(phi)])
+    e1 = np.cross(ey, [0.0, 0.0, 1.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(e1, ey)
+    checked = 0
+    for s in np.linspace(-0.12, 0.27, 14):
+        for cz in (r - 0.03, r + 0.01, r + 0.045, r + 0.049):
+            c = np.array([s, 0.3, cz])
+            count, *cands = body3d.wheel_contacts(*c, e1[0], e1[1], e2[0], e2[1], e2[2], r, 1,
+                                                  g)
+            found = [(u, v, math.hypot(u, v)) for u, v, _, _ in cands[:count]]
+            want = sorted((m for m in _dense_nearest(step, c, e1, e2, r) if m[2] < r),
+                          key=lambda m: m[2])[:3]
+            for u, v, d in want:
+                near = min(found, key=lambda f: math.hypot(f[0] - u, f[1] - v))
+                assert math.hypot(near[0] - u, near[1] - v) < 1e-6, (s, cz, want, found)
+                assert near[2] == pytest.approx(d, abs=1e-10)
+                checked += 1
+            if want:
+                assert found[0][2] == pytest.approx(want[0][2], abs=1e-10)
+    assert checked > 30  # the sweep did put the wheel against edges, faces and flats
+
+
+def test_the_edge_contact_is_on_the_arcs_radius(p3at):
+    """The geometric contact point itself: a wheel whose centre is 40° from the vertical over
+    the top edge's arc centre, 1 mm nearer than r + ρ, meets the edge where the line from the
+    arc's centre to the wheel centre cuts the arc (to 1 µm: the regula falsi's 1e-12 m
+    bracket), at distance r − 1 mm, its normal along that radius."""
     r = p3at.geometry.wheel_radius
     rise, rho, phi = 0.05, 0.01, math.radians(80)
     step = Step(rise, distance=0.0, edge_radius=rho, face_angle=phi)
@@ -194,19 +263,14 @@ def test_a_wheel_meets_a_step_at_its_edges_geometric_contact_point(p3at):
     ang = math.radians(40)  # direction from the arc centre to the wheel centre, from up
     c = o + (rho + r - 0.001) * np.array([-math.sin(ang), math.cos(ang)])
     want = o + rho * np.array([-math.sin(ang), math.cos(ang)])
-    g = step.grid(1.0)
-    count, *cands = body3d.wheel_contacts(c[0], 0.0, c[1], 1.0, 0.0, 0.0, 0.0, 1.0, r,
-                                          body3d.PROFILE_SAMPLES, g)
+    count, *cands = body3d.wheel_contacts(c[0], 0.0, c[1], 1.0, 0.0, 0.0, 0.0, 1.0, r, 1,
+                                          step.grid(1.0))
     points = [np.array([c[0] + u, c[1] + v]) for u, v, _, _ in cands[:count]]
-    dist = [np.linalg.norm(pt - want) for pt in points]
-    assert min(dist) < 1e-6
-    edge = points[int(np.argmin(dist))]
+    edge = min(points, key=lambda pt: np.linalg.norm(pt - want))
+    assert np.linalg.norm(edge - want) < 1e-6
     assert np.linalg.norm(c - edge) == pytest.approx(r - 0.001, abs=1e-6)
-    # the normal, centre minus contact, points back and up along the arc's radius
     n = (c - edge) / np.linalg.norm(c - edge)
     assert n == pytest.approx([-math.sin(ang), math.cos(ang)], abs=1e-6)
-    if c[1] - r < 0.0:  # the wheel dips into the ground too: a second contact below
-        assert count >= 2
 
 
 def _energy(tr):

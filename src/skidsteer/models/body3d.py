@@ -40,9 +40,10 @@ wheel is a disc of radius ``r`` in the plane through ``c`` normal to its axle ``
 (body y in W). In that plane take the orthonormal axes ``e₁ = (e_y × ẑ)/|e_y × ẑ|``
 (horizontal, forward) and ``e₂ = e₁ × e_y`` (upward); the terrain ``z = S(x, y)`` cuts the
 plane in the profile ``q(u) = c + u e₁ + v(u) e₂`` where ``v`` solves
-``f(u, v) = c_z + v e₂z − S(c_xy + u e₁xy + v e₂xy) = 0`` (two Newton steps in ``v`` from
-``v = 0``, with ``∂f/∂v = e₂z − ∇S·e₂xy``: exact after the first on a plane, which is linear
-in ``v``). The contact point is the point of the profile nearest the centre (Wong, "Theory of
+``f(u, v) = c_z + v e₂z − S(c_xy + u e₁xy + v e₂xy) = 0`` (Newton steps in ``v`` from
+``v = 0``, with ``∂f/∂v = e₂z − ∇S·e₂xy``, until the point moves less than 1e-13 m, at most
+8: exact after the first on a plane, which is linear in ``v``, and on a level wheel, whose
+``e₂`` is vertical; a rolled wheel against a steep face needs several). The contact point is the point of the profile nearest the centre (Wong, "Theory of
 Ground Vehicles", 4th ed., 2008, 5.1: a rigid wheel on an obstacle is loaded along the line
 from the point of contact to its centre)::
 
@@ -55,14 +56,18 @@ found by Gauss–Newton on the profile's tangent line, ``v ≈ vₖ + v′ₖ (u
 nearest point of the profile is the edge itself as soon as the edge is nearer than the ground
 below the centre, so the edge pushes the wheel along the line from the edge to the centre,
 not only up. Where the terrain has features sharper than the wheel (a curvature radius below
-``r``, e.g. a sill's edge: :func:`sharpness`), the profile is sampled at
-``p.profile_samples`` points over ``|u| ≤ r`` and every sampled local minimum of ``D`` is a
-contact, refined by regula falsi inside its bracket (:func:`wheel_contacts`, at most three a
-wheel): a wheel against a step bears on the ground below and on the edge at once, each with
-its own normal, force and friction limit, and an edge ahead is found before the wheel is on
-it. On a smooth profile (curvature radius above ``r`` everywhere: planes, ramps, gentle bumps)
-the nearest point is unique within reach of the centre and one contact, found from under the
-centre, is the wheel's.
+``r``, e.g. a sill's edge: :func:`sharpness`), the terrain itself cuts ``|u| ≤ r`` into the
+smooth pieces of its profile (a step's flats, arcs and face, a heightmap's cells:
+:func:`skidsteer.physics.terrain.kernel.next_break`; a step's breaks exact), on each of which
+``D`` has at most one minimum; every piece whose ends bracket a sign change of ``D′`` from − to
++ holds one, refined by regula falsi (:func:`wheel_contacts`), and each is a contact (the
+nearest three a wheel): a wheel against a step bears on the ground below and on the edge at
+once, each with its own normal, force and friction limit, and an edge ahead is found, at its
+geometric nearest point, as soon as it is the nearest point of its piece (no samples to fall
+between: a contact appears at zero penetration and does not vanish while it penetrates, as it
+did from 9 samples, docs/notes/2026-12-24-body3d-sill-stall.md). On a smooth profile (curvature
+radius above ``r`` everywhere: planes, ramps, gentle bumps) the nearest point is unique within
+reach of the centre and one contact, found from under the centre, is the wheel's.
 
 Normal force (compliant contact). Without ``[suspension]`` the tyre is the only compliance:
 Hunt & Crossley's (1975, ASME J. Appl. Mech. 42:440) contact with exponent 1, in the form of
@@ -129,6 +134,7 @@ from ..physics.contact import (
 )
 from ..physics.friction import smooth_sign
 from ..physics.terrain import FLAT, Plane, surface
+from ..physics.terrain.kernel import next_break
 from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
 from .options import ModelOptions
 
@@ -166,20 +172,19 @@ TYRE_DEFLECTION = 0.002
 ``patch_length`` assumes the same 2 mm)."""
 TYRE_DAMPING_RATIO = 0.3
 """ζ of a corner's vertical mode on the tyre at the static load (a rubber tyre's; chosen)."""
-PROFILE_SAMPLES = 9
-"""Profile points sampled over ``|u| ≤ r`` on terrain sharper than the wheel."""
 _GN_STEPS = 3  # Gauss–Newton steps of the nearest point: exact after 1 on a plane
+_V_STEPS = 8  # most Newton steps of a profile point's v: exact after 1 on a level wheel
 _SAME_POINT = 1e-13  # m: a point moved less than this is the same point (round-off of 0.1 m)
-_BRACKET_STEPS = 40  # most regula falsi steps of a sampled local minimum (to 1e-12 m)
+_BRACKET_STEPS = 40  # most regula falsi steps of a piece's local minimum (to 1e-12 m)
 _QUAT_GAIN = 1.0  # k_q, 1/s
 
 _EXTRA = ("ixx", "iyy", "k_tyre", "lam_tyre", "k_susp", "c_susp", "travel", "x_c1", "x_c2",
           "x_c3", "x_c4", "y_c1", "y_c2", "y_c3", "y_c4", "z_c1", "z_c2", "z_c3", "z_c4",
-          "h_foot1", "h_foot2", "h_foot3", "h_foot4", "profile_samples", "grid")
+          "h_foot1", "h_foot2", "h_foot3", "h_foot4", "pieces", "grid")
 Body3dParams = namedtuple("Body3dParams", ContactParams._fields + _EXTRA)
 """Flat parameters of :func:`rhs`: :class:`~skidsteer.physics.contact.ContactParams` (the friction
 law's and the drive's) and the body's: inertia, contact compliance, the wheel centres in B
-(m), the footprint's depth below each centre (m), the profile samples and the terrain's kernel
+(m), the footprint's depth below each centre (m), whether the contact search goes piece by piece (:func:`wheel_contacts`) and the terrain's kernel
 grid (``grid``, read by :func:`surface`)."""
 
 def sharpness(terrain, r: float) -> float:
@@ -236,7 +241,7 @@ def params(vehicle: Vehicle, terrain, options: ModelOptions | None = None):
         *base, ms.ixx, ms.iyy, k_t, lam, 0.0 if s is None else s.stiffness,
         0.0 if s is None else s.damping, 0.0 if s is None else s.travel, *xs, *ys, *zc,
         *(g.wheel_radius - d for d in dz),
-        PROFILE_SAMPLES if sharpness(terrain, g.wheel_radius) > 0.5 else 0,
+        1 if sharpness(terrain, g.wheel_radius) > 0.5 else 0,
         terrain.grid(vehicle.tyre.friction_coefficient))
 
 
@@ -266,7 +271,7 @@ def profile_point(cx, cy, cz, u, e1x, e1y, e2x, e2y, e2z, g):
     v = 0.0
     zs = sx = sy = mu = 0.0
     lean = math.sqrt(e2x * e2x + e2y * e2y)  # metres the sample moves per metre of v
-    for _ in range(2):
+    for _ in range(_V_STEPS):
         zs, sx, sy, mu, _inside = surface(bx + v * e2x, by + v * e2y, g)
         fv = e2z - (sx * e2x + sy * e2y)
         step = (cz + v * e2z - zs) / fv
@@ -323,35 +328,33 @@ def local_minimum(cx, cy, cz, lo, hi, glo, ghi, e1x, e1y, e2x, e2y, e2z, g):
     return u, v, zs, mu
 
 
-def wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, samples, g):
+def wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, pieces, g):
     """The wheel's contact candidates: ``(count, (u, v, z, µ factor) × 3)``.
 
-    A smooth profile (``samples`` = 0): one, the nearest point (:func:`nearest_point`). A
-    sharper one: the profile is sampled at ``samples`` points over ``|u| ≤ r``; every interior
-    sample nearer the centre than both neighbours brackets a local minimum of the distance,
+    A smooth profile (``pieces`` = 0): one, the nearest point (:func:`nearest_point`). A
+    sharper one: the terrain cuts ``|u| ≤ r`` into its smooth pieces
+    (:func:`skidsteer.physics.terrain.kernel.next_break`), on each of which the distance has
+    at most one minimum; a piece whose ends have ``D′ < 0`` and ``D′ ≥ 0`` holds one,
     refined by :func:`local_minimum`; the nearest three are kept (module docstring: a wheel
     against a step's face bears on the ground and on the edge at once)."""
-    if samples == 0:
+    if pieces == 0:
         u, v, zs, mu = nearest_point(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, g)
         return 1, (u, v, zs, mu), (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)
     found = [(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)]
     dist = [math.inf, math.inf, math.inf]
-    h = 2.0 * r / (samples - 1)
-    um = -r
-    vm, dvm, _z, _m = profile_point(cx, cy, cz, um, e1x, e1y, e2x, e2y, e2z, g)
-    u0 = um + h
-    v0, dv0, z0, m0 = profile_point(cx, cy, cz, u0, e1x, e1y, e2x, e2y, e2z, g)
+    lo = -r
+    vlo, dvlo, _z, _m = profile_point(cx, cy, cz, lo, e1x, e1y, e2x, e2y, e2z, g)
+    glo = lo + vlo * dvlo
     count = 0
-    for k in range(2, samples):
-        up = -r + k * h
-        vp, dvp, zp, mp = profile_point(cx, cy, cz, up, e1x, e1y, e2x, e2y, e2z, g)
-        d0 = u0 * u0 + v0 * v0
-        if um * um + vm * vm > d0 and d0 <= up * up + vp * vp:
-            glo, ghi = um + vm * dvm, up + vp * dvp
-            if glo < 0.0 < ghi:
-                c = local_minimum(cx, cy, cz, um, up, glo, ghi, e1x, e1y, e2x, e2y, e2z, g)
+    while lo < r:
+        hi = min(next_break(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, lo, g), r)
+        vhi, dvhi, zhi, mhi = profile_point(cx, cy, cz, hi, e1x, e1y, e2x, e2y, e2z, g)
+        ghi = hi + vhi * dvhi
+        if glo < 0.0 <= ghi:
+            if ghi == 0.0:
+                c = (hi, vhi, zhi, mhi)
             else:
-                c = (u0, v0, z0, m0)
+                c = local_minimum(cx, cy, cz, lo, hi, glo, ghi, e1x, e1y, e2x, e2y, e2z, g)
             dc = c[0] * c[0] + c[1] * c[1]
             # keep the nearest three, nearest first
             if dc < dist[2]:
@@ -361,8 +364,7 @@ def wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, samples, g):
                     j -= 1
                 dist[j], found[j] = dc, c
                 count = min(count + 1, 3)
-        um, vm, dvm = u0, v0, dv0
-        u0, v0, dv0, z0, m0 = up, vp, dvp, zp, mp
+        lo, glo = hi, ghi
     if count == 0:  # off the ground: the nearest point still gives the clearance
         found[0] = nearest_point(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, g)
         count = 1
@@ -395,8 +397,8 @@ def wheel(bx, by, bz, rim, px, py, pz, vwx, vwy, vwz, owx, owy, owz, r00, r01, r
     oy = r10 * bx + r11 * by + r12 * bz
     oz = r20 * bx + r21 * by + r22 * bz
     cx, cy, cz = px + ox, py + oy, pz + oz
-    count, c0, c1, c2 = wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r,
-                                       p.profile_samples, p.grid)
+    count, c0, c1, c2 = wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, p.pieces,
+                                       p.grid)
     # centre velocity in W (ω × offset)
     vcx = vwx + owy * oz - owz * oy
     vcy = vwy + owz * ox - owx * oz
@@ -764,15 +766,17 @@ def geometry(states: np.ndarray, terrain, vehicle) -> tuple:
     return xy, heading, pose, states[:, [2, 3, 7]]
 
 
-def _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit):
-    """Whether an axle of rigid wheels can start up a sill of height ``h`` (m) at a crawl:
-    ``rear`` False, the front axle against its edge with the rear on the ground below; True,
-    the rear against it with the front on the top. docs/terrain.md derives it."""
+def _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit, rho=0.0):
+    """Whether an axle of rigid wheels can start up a sill of height ``h`` (m) whose top edge
+    is rounded with radius ``rho`` (m; 0: sharp) at a crawl: ``rear`` False, the front axle
+    against its edge with the rear on the ground below; True, the rear against it with the
+    front on the top. docs/terrain.md derives it."""
     g = vehicle.geometry
     r, big_l, w = g.wheel_radius, g.wheelbase, vehicle.weight
     if not 0.0 < h < r:
         return h <= 0.0
-    cos_t = (r - h) / r
+    # the wheel centre (height r) is r + ρ from the edge arc's centre (height h − ρ)
+    cos_t = (r - h + rho) / (r + rho)
     sin_t = math.sqrt(1.0 - cos_t * cos_t)
     if rear:  # rear centre on the ground, front centre on the top, wheelbase apart
         run = math.sqrt(big_l * big_l - h * h)
@@ -811,25 +815,29 @@ def _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit):
     return False
 
 
-def climbable_sill(vehicle, mu: float | None = None, mu_edge: float | None = None) -> dict:
+def climbable_sill(vehicle, mu: float | None = None, mu_edge: float | None = None,
+                   edge_radius: float = 0.0) -> dict:
     """The highest sill (m) a four-wheel skid-steer of rigid wheels climbs quasi-statically:
     ``{"front": h_f, "rear": h_r, "limit": min}``, for the front axle starting up with the rear
     on the ground, and the rear starting up with the front on the top (docs/terrain.md,
     "Contact geometry, suspension and the climbable sill", derives the conditions). ``mu``:
     the ground's µ under the other axle (default the vehicle's), ``mu_edge``: at the edge
-    (default ``mu``); every wheel driven, the drive's torque limit of both sides together."""
+    (default ``mu``), ``edge_radius``: the top edge's radius (m; 0, sharp; a
+    :class:`~skidsteer.physics.terrain.Step`'s ``edge_radius``); every wheel driven, the
+    drive's torque limit of both sides together."""
     mu = vehicle.tyre.friction_coefficient if mu is None else mu
     mu_edge = mu if mu_edge is None else mu_edge
     limit = 2 * vehicle.drive.max_side_torque
     out = {}
     for name, rear in (("front", False), ("rear", True)):
         lo, hi = 0.0, vehicle.geometry.wheel_radius * (1 - 1e-9)
-        if _sill_feasible(hi, rear, vehicle, mu, mu_edge, limit):
+        if _sill_feasible(hi, rear, vehicle, mu, mu_edge, limit, edge_radius):
             out[name] = hi
             continue
         for _ in range(40):
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if _sill_feasible(mid, rear, vehicle, mu, mu_edge, limit) else (
+            lo, hi = (mid, hi) if _sill_feasible(mid, rear, vehicle, mu, mu_edge, limit,
+                                                 edge_radius) else (
                 lo, mid)
         out[name] = lo
     out["limit"] = min(out["front"], out["rear"])

@@ -275,6 +275,85 @@ def surface(x, y, g):
     return z, zx, zy, friction_factor(x, y, g), inside
 
 
+def _break_at(sk, zk, sc, a, b, pu, pv, rz):
+    """``u`` of the wheel-plane point whose profile coordinate is ``sk`` (m) on ground
+    ``zk`` (m) above the base plane: the 2×2 system ``a u + b v = sk − sc``,
+    ``pu u + pv v = rz + zk`` (:func:`next_break`), or ``inf`` if the plane runs along the
+    profile's lines (no crossing)."""
+    det = a * pv - b * pu
+    if abs(det) < 1e-12:
+        return math.inf
+    return ((sk - sc) * pv - b * (rz + zk)) / det
+
+
+def next_break(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, u, g):
+    """The first ``u' > u`` (m) at which the terrain's profile in a wheel's plane starts a
+    new smooth piece, or ``inf``: the points ``c + u e₁ + v e₂`` of the plane through the
+    wheel centre ``c`` (m, W) spanned by the horizontal ``e₁`` and ``e₂`` (the plane's
+    upward axis, ``e₂xy ⊥ e₁``; :mod:`skidsteer.models.body3d`), ``r`` the wheel radius (m).
+
+    Pieces (own derivation): a step's profile is flat, arc, line, arc, flat (and mirrored
+    for a sill), a ramp's flat, arc, slope; each piece is a line or a circular arc of less
+    than 90° in (s, z), whose image in the wheel plane (an affine map of (s, z)) is a line or
+    an arc of an ellipse: the distance from the centre has at most one minimum on it. The
+    breaks are exact: a break at profile coordinate ``s_k`` and height ``z_k`` over the base
+    plane ``z0 + gx x + gy y`` is the wheel-plane point with ``s = s_k`` on that ground, two
+    linear equations in ``(u, v)`` (:func:`_break_at`). A heightmap's pieces are its cells
+    (each one bicubic polynomial), crossed by the line ``c + u e₁ − r e₂`` (the wheel's
+    lowest points; off by ``|v + r| |e₂xy|`` elsewhere, a fraction of a cell). Planes and
+    bumps are one piece."""
+    kind = g.kind
+    best = math.inf
+    if kind == STEP or kind == RAMP:
+        a = g.cx * e1x + g.cy * e1y
+        b = g.cx * e2x + g.cy * e2y
+        sc = g.cx * cx + g.cy * cy - g.prm[0]
+        pu = -(g.gx * e1x + g.gy * e1y)
+        pv = e2z - (g.gx * e2x + g.gy * e2y)
+        rz = g.z0 + g.gx * cx + g.gy * cy - cz
+        if kind == STEP:
+            h, rho, phi, w = g.prm[1], g.prm[2], g.prm[3], g.prm[4]
+            lift = rho * (1.0 - math.cos(phi))
+            half = 0.5 * (h - 2.0 * lift) / math.tan(phi)
+            run = rho * math.sin(phi)
+            faces = 2 if w > 0.0 else 1
+            for f in range(faces):
+                for k in range(4):
+                    sk = -half - run if k == 0 else (-half if k == 1 else (
+                        half if k == 2 else half + run))
+                    zk = 0.0 if k == 0 else (lift if k == 1 else (h - lift if k == 2 else h))
+                    if f == 1:
+                        sk = w - sk
+                    uk = _break_at(sk, zk, sc, a, b, pu, pv, rz)
+                    if u < uk < best:
+                        best = uk
+        else:
+            tan_a, radius = g.prm[1], g.prm[2]
+            al = math.atan(abs(tan_a))
+            tt = radius * math.tan(0.5 * al)
+            for k in range(2):
+                sk = -tt if k == 0 else tt * math.cos(al)
+                zk = 0.0 if k == 0 else tan_a * sk
+                uk = _break_at(sk, zk, sc, a, b, pu, pv, rz)
+                if u < uk < best:
+                    best = uk
+    elif kind == GRID:
+        for axis in range(2):
+            d = e1x if axis == 0 else e1y
+            if d == 0.0:
+                continue
+            p0 = (cx - r * e2x if axis == 0 else cy - r * e2y)
+            o = g.x0 if axis == 0 else g.y0
+            f = (p0 + u * d - o) / g.dx  # cell coordinate at u
+            k = math.floor(f) + 1.0 if d > 0.0 else math.ceil(f) - 1.0
+            uk = (o + k * g.dx - p0) / d
+            if uk <= u:  # round-off put u on the line itself
+                uk = (o + (k + (1.0 if d > 0.0 else -1.0)) * g.dx - p0) / d
+            if uk < best:
+                best = uk
+    return best
+
+
 def unit_normal(dz_dx, dz_dy):
     """Unit upward normal (world frame) of a height field with gradient (∂z/∂x, ∂z/∂y)."""
     k = 1.0 / math.sqrt(1.0 + dz_dx * dz_dx + dz_dy * dz_dy)
@@ -282,7 +361,7 @@ def unit_normal(dz_dx, dz_dy):
 
 
 KERNEL_FUNCTIONS = ("keys_weights", "bicubic", "step_profile", "ramp_profile",
-                    "friction_factor", "surface", "unit_normal")
+                    "friction_factor", "surface", "_break_at", "next_break", "unit_normal")
 """The kernel's functions, callees first: what a compiled model must compile with its ``rhs``
 (``backends.compiled.PHYSICS``)."""
 
