@@ -346,31 +346,78 @@ def test_the_trajectory_carries_z_roll_pitch_and_contact_heights(fast_backend):
     assert np.ptp(cols["contact_z1"]) > 0.005  # the wheel's ground height follows the bumps
 
 
+def _crawl_at(step, duration=10.0):
+    """The ``sill`` scenario's PI crawl (0.1 m/s) against ``step``, compiled."""
+    sc = dataclasses.replace(scenarios.get("sill"), terrain=step, duration=duration)
+    return simulate(scenario=sc, model="body3d", backend="compiled")
+
+
 def test_the_simulated_sill_limit_brackets_the_quasi_static_one(p3at):
-    """At the ``sill`` scenario's crawl the robot climbs a sill 15 % below the derived
-    rigid-wheel limit (docs/terrain.md: its rear axle's, 2.06 cm on the lab floor's µ) and
-    not one 15 % above. The lower one: 8 s after the start the CG is past the top edge by
-    more than the rear overhang b (the rear axle is up). The higher one: the rear axle
-    reaches the edge at 5.3 s and, 0.6 s later, is still in front of it, the CG within 3 cm
-    of where it met it (it rocks against the edge; the stiff solver stalls on that rocking
-    past 6.1 s, so the run ends at 6 s)."""
+    """At the ``sill`` scenario's crawl the robot climbs a ledge 15 % below the derived
+    rigid-wheel limit for its 1 cm edge radius (docs/terrain.md: the rear axle's, 2.24 cm on
+    the lab floor's µ) and not one 15 % above it. A ledge, not the scenario's 15 cm sill: the
+    derivation has the front axle on the top while the rear climbs, which a sill narrower
+    than the wheelbase does not (its front comes down the far side as the rear goes up). The
+    lower one: after 10 s the rear axle is past the top edge by 10 cm. The higher one: the
+    rear axle stops in front of the edge and stays there (the CG moves under 3 cm in the last
+    4.6 s: it rocks against the edge, the drive at its limit), and the run goes its 10 s well
+    inside the evaluation cap (the 9-sample search stalled it at 6.09 s)."""
     pytest.importorskip("numba")
-    limit = body3d.climbable_sill(p3at)
+    limit = body3d.climbable_sill(p3at, edge_radius=0.01)
     assert limit["limit"] == limit["rear"] < limit["front"]
-    sc = scenarios.get("sill")
-    edge = sc.terrain.distance + sc.terrain.footprint() / 2  # the top edge's far end, m
+    assert limit["limit"] > body3d.climbable_sill(p3at)["limit"]  # the round edge helps
     b = p3at.geometry.cg_to_rear_axle
-    runs = []
-    for factor, duration in ((0.85, 8.0), (1.15, 6.0)):
-        step = dataclasses.replace(sc.terrain, rise=factor * limit["limit"])
-        runs.append(simulate(scenario=dataclasses.replace(sc, terrain=step, duration=duration),
-                             model="body3d", backend="compiled"))
-    low, high = runs
-    assert low.pose[-1, 0] - b - edge > 0.1  # the rear axle over, 10 cm on
-    x = high.pose[:, 0]
-    late = high.t >= 5.4
-    assert np.all(x - b < edge)  # the rear axle never over the edge
-    assert np.ptp(x[late]) < 0.03  # held at it, rocking
+    ledge = dataclasses.replace(scenarios.get("sill").terrain, width=0.0, edge_radius=0.01)
+    over = {}
+    for factor in (0.85, 1.15):
+        step = dataclasses.replace(ledge, rise=factor * limit["limit"])
+        tr = _crawl_at(step)
+        assert tr.t[-1] == pytest.approx(10.0)
+        assert tr.settings["evaluations"] < 100_000  # 10,000 a simulated second
+        edge = step.distance + step.footprint() / 2  # the top edge's far end, m
+        over[factor] = tr.pose[:, 0] - b - edge
+        if factor > 1:
+            assert np.ptp(tr.pose[tr.t >= 5.4, 0]) < 0.03  # held at it, rocking
+    assert over[0.85][-1] > 0.1  # the rear axle over, 10 cm on
+    assert np.all(over[1.15] < 0)  # the rear axle never over the edge
+
+
+def test_the_simulated_sill_limit_is_the_quasi_static_one_of_its_compliant_tyre(p3at):
+    """With the tyre's own compliance in the derivation (each climbing wheel pressed
+    ``N_e/(2 k_t)``, 2.7 mm, into the edge, so it meets it at a smaller angle) the limit is
+    2.46 cm, and the simulated crawl climbs a ledge 5 % below it and not one 5 % above (the
+    simulated largest is 2.51 cm, 2 % above: 5 % leaves room for what the quasi-static
+    picture leaves out, the PI loop's rocking against the edge and the other axle's
+    deflection)."""
+    pytest.importorskip("numba")
+    k_t, _ = body3d._stiffness(p3at)
+    limit = body3d.climbable_sill(p3at, edge_radius=0.01, tyre_stiffness=k_t)["limit"]
+    assert limit > 1.05 * body3d.climbable_sill(p3at, edge_radius=0.01)["limit"]
+    b = p3at.geometry.cg_to_rear_axle
+    ledge = dataclasses.replace(scenarios.get("sill").terrain, width=0.0, edge_radius=0.01)
+    for factor, climbs in ((0.95, True), (1.05, False)):
+        step = dataclasses.replace(ledge, rise=factor * limit)
+        tr = _crawl_at(step)
+        edge = step.distance + step.footprint() / 2
+        assert bool(tr.pose[-1, 0] - b - edge > 0.1) is climbs, factor
+
+
+@pytest.mark.parametrize("factor", [1.15, 1.5, 2.0])
+def test_the_sill_scenario_runs_its_course_against_sills_above_the_limit(factor, p3at):
+    """The ``sill`` scenario (a 15 cm sill) at 1.15, 1.5 and 2 times the derived limit
+    (2.6 to 4.5 cm): each run goes its 10 s inside 5,000 evaluations a simulated second
+    (the 9-sample search stalled the 1.15 one at 6.09 s, 1,000,000 evaluations), and the
+    4.5 cm one is not climbed (the rear axle stays in front of the near edge)."""
+    pytest.importorskip("numba")
+    limit = body3d.climbable_sill(p3at, edge_radius=0.01)["limit"]
+    sill = scenarios.get("sill").terrain
+    step = dataclasses.replace(sill, rise=factor * limit)
+    tr = _crawl_at(step)
+    assert tr.t[-1] == pytest.approx(10.0)
+    assert tr.settings["evaluations"] < 50_000
+    if factor == 2.0:
+        edge = step.distance + step.footprint() / 2
+        assert np.all(tr.pose[:, 0] - p3at.geometry.cg_to_rear_axle < edge)
 
 
 @pytest.mark.parametrize("name", ["sill", "bumps", "ramp-entry", "side-slope", "ice-curve"])

@@ -238,3 +238,101 @@ def test_large_vectorised_calls_run_the_compiled_kernel_and_equal_the_python_one
     slow = np.array([surface(a, b, g) for a, b in zip(x, y)]).T
     for f, s_ in zip(fast, slow):
         np.testing.assert_allclose(np.asarray(f, dtype=float), s_, rtol=1e-12, atol=1e-14)
+
+
+def _wheel_plane(heading_deg, roll_deg):
+    """``e1`` (horizontal) and ``e2`` (the plane's up axis) of a wheel at that yaw and roll,
+    as models.body3d builds them from its axle."""
+    psi, phi = math.radians(heading_deg), math.radians(roll_deg)
+    ey = np.array([-math.sin(psi) * math.cos(phi), math.cos(psi) * math.cos(phi),
+                   math.sin(phi)])
+    e1 = np.cross(ey, [0.0, 0.0, 1.0])
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(e1, ey)
+
+
+def _profile_v(terrain, c, e1, e2, u):
+    """v of the wheel-plane profile point at u (bisection on the terrain, to 1e-14 m)."""
+    lo, hi = -1.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        p = c + u * e1 + mid * e2
+        lo, hi = (lo, mid) if p[2] - float(terrain.height(p[0], p[1])) > 0 else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
+def _walk(grid, c, e1, e2, r, reach):
+    u, out = -reach, []
+    while True:
+        u = kernel.next_break(*c, e1[0], e1[1], e2[0], e2[1], e2[2], r, u, grid)
+        if u >= reach:
+            return out
+        out.append(u)
+
+
+@pytest.mark.parametrize("terrain", [TERRAINS[3], TERRAINS[4], TERRAINS[5], TERRAINS[6]],
+                         ids=lambda t: t.describe()[:30])
+def test_profile_breaks_are_the_shapes_own_piece_ends(terrain):
+    """A wheel plane 25° oblique to a step or ramp and rolled 6°: every break next_break
+    gives lies where the profile's own coordinate s is one of the shape's piece ends (a
+    step's foot, face and top-edge ends, both faces of a sill; a ramp's arc ends), to 1e-9 m
+    (the independent bisection's point), and none is missed (as many breaks as piece ends
+    within reach: s runs monotonically along the plane)."""
+    g = terrain.grid(1.0)
+    prm = g.prm
+    if g.kind == kernel.STEP:
+        h, rho, phi, w = prm[1], prm[2], prm[3], prm[4]
+        half = 0.5 * (h - 2 * rho * (1 - math.cos(phi))) / math.tan(phi)
+        ends = [-half - rho * math.sin(phi), -half, half, half + rho * math.sin(phi)]
+        ends += [w - e for e in ends] if w > 0 else []
+    else:
+        a = math.atan(abs(prm[1]))
+        tt = prm[2] * math.tan(a / 2)
+        ends = [-tt, tt * math.cos(a)]
+    direction = math.atan2(g.cy, g.cx)
+    e1, e2 = _wheel_plane(math.degrees(direction) + 25.0, 6.0)
+    reach = 0.4
+    for along in np.linspace(-0.6, 0.6, 7):
+        base = np.array([g.cx, g.cy]) * (prm[0] + along) + np.array([-g.cy, g.cx]) * 0.7
+        c = np.array([*base, float(terrain.height(*base)) + 0.1])
+        breaks = _walk(g, c, e1, e2, 0.1, reach)
+        s_at = []
+        for u in breaks:
+            q = c + u * e1 + _profile_v(terrain, c, e1, e2, u) * e2
+            s_at.append(g.cx * q[0] + g.cy * q[1] - prm[0])
+        for s in s_at:
+            assert min(abs(s - e) for e in ends) < 1e-9, (s, ends)
+        d = np.array([g.cx, g.cy])
+        lo, hi = sorted((c[:2] + k * reach * e1[:2]) @ d - prm[0] for k in (-1, 1))
+        # a break's s is within the reach's s-range give or take the roll's lean (< 2 cm)
+        assert len(breaks) >= sum(lo + 0.02 < e < hi - 0.02 for e in ends)
+        assert len(breaks) <= sum(lo - 0.02 < e < hi + 0.02 for e in ends)
+
+
+def test_a_heightmaps_profile_breaks_are_its_cell_edges():
+    """On a heightmap the breaks are where the wheel's lowest line ``c − r e2 + u e1``
+    crosses a cell edge (x or y on a node line, to 1e-12 m), every crossing in reach
+    once; the compiled next_break gives the same breaks."""
+    hm = TERRAINS[2]
+    g = hm.grid(1.0)
+    e1, e2 = _wheel_plane(33.0, 4.0)
+    c, r, reach = np.array([0.37, -0.21, 0.5]), 0.1, 1.3
+    breaks = _walk(g, c, e1, e2, r, reach)
+    foot = c - r * e2
+    crossings = 0
+    for axis in (0, 1):
+        a, b = sorted(((foot[axis] - reach * e1[axis]), (foot[axis] + reach * e1[axis])))
+        o = (g.x0, g.y0)[axis]
+        crossings += len(np.arange(math.floor((a - o) / g.dx) + 1,
+                                   math.floor((b - o) / g.dx) + 1))
+    assert len(breaks) == crossings and np.all(np.diff(breaks) > 0)
+    for u in breaks:
+        p = (foot + u * e1)[:2]
+        off = (p - (g.x0, g.y0)) / g.dx
+        assert np.min(np.abs(off - np.round(off))) * g.dx < 1e-12
+    pytest.importorskip("numba")
+    from skidsteer.backends import compiled
+    nb = compiled.jit(kernel.next_break, name="next_break_probe")
+    for u in [-reach, *breaks[:-1]]:
+        assert nb(*c, e1[0], e1[1], e2[0], e2[1], e2[2], r, u, g) == pytest.approx(
+            kernel.next_break(*c, e1[0], e1[1], e2[0], e2[1], e2[2], r, u, g), abs=1e-14)

@@ -766,17 +766,19 @@ def geometry(states: np.ndarray, terrain, vehicle) -> tuple:
     return xy, heading, pose, states[:, [2, 3, 7]]
 
 
-def _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit, rho=0.0):
-    """Whether an axle of rigid wheels can start up a sill of height ``h`` (m) whose top edge
-    is rounded with radius ``rho`` (m; 0: sharp) at a crawl: ``rear`` False, the front axle
-    against its edge with the rear on the ground below; True, the rear against it with the
-    front on the top. docs/terrain.md derives it."""
+def _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit, rho=0.0, delta=0.0):
+    """``(climbable, N_e)``: whether an axle of wheels can start up a sill of height ``h``
+    (m) whose top edge is rounded with radius ``rho`` (m; 0: sharp) at a crawl, each wheel
+    pressed ``delta`` (m; 0: rigid) into the edge, and the edge's load ``N_e`` (N, the axle's)
+    at the edge friction ``µ_e`` (what the tyre's deflection follows). ``rear`` False: the
+    front axle against the edge with the rear on the ground below; True: the rear against it
+    with the front on the top. docs/terrain.md derives it."""
     g = vehicle.geometry
     r, big_l, w = g.wheel_radius, g.wheelbase, vehicle.weight
     if not 0.0 < h < r:
-        return h <= 0.0
-    # the wheel centre (height r) is r + ρ from the edge arc's centre (height h − ρ)
-    cos_t = (r - h + rho) / (r + rho)
+        return h <= 0.0, 0.0
+    # the wheel centre (height r) is r + ρ − δ from the edge arc's centre (height h − ρ)
+    cos_t = (r - h + rho) / (r + rho - delta)
     sin_t = math.sqrt(1.0 - cos_t * cos_t)
     if rear:  # rear centre on the ground, front centre on the top, wheelbase apart
         run = math.sqrt(big_l * big_l - h * h)
@@ -790,7 +792,7 @@ def _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit, rho=0.0):
     rear_centre = c_climb if rear else c_other
     cg = (rear_centre + cg_along * np.array([math.cos(beta), math.sin(beta)])
           + (g.cg_height - r) * np.array([-math.sin(beta), math.cos(beta)]))
-    edge = c_climb + r * np.array([ahead * sin_t, -cos_t])
+    edge = c_climb + (r - delta) * np.array([ahead * sin_t, -cos_t])
     foot = c_other + np.array([0.0, -r])  # the other axle's ground contact
     n_dir = np.array([-ahead * sin_t, cos_t])
     t_dir = np.array([ahead * cos_t, sin_t])
@@ -799,6 +801,7 @@ def _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit, rho=0.0):
         d = point - foot
         return d[0] * force[1] - d[1] * force[0]
 
+    n_e = 0.0
     for t in np.linspace(-mu_edge, mu_edge, 81):
         f_edge = n_dir + t * t_dir  # per newton of N_e
         # unknowns N_o (up), F_o (forward), N_e: Σx, Σz, Σ moments about the foot
@@ -811,19 +814,37 @@ def _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit, rho=0.0):
             continue
         torque = r * (f_o + t * n_e)
         if n_o >= 0 and n_e >= 0 and abs(f_o) <= mu * n_o and torque <= torque_limit:
-            return True
-    return False
+            return True, n_e
+    return False, n_e
+
+
+def _sill_climbable(h, rear, vehicle, mu, mu_edge, torque_limit, rho, stiffness):
+    """:func:`_sill_feasible` with the tyre's deflection at the edge ``δ = N_e/(2k)`` (two
+    wheels share it; ``stiffness`` k in N/m, None: rigid) found by fixed-point iteration."""
+    delta = 0.0
+    ok, n_e = _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit, rho)
+    if stiffness is None:
+        return ok
+    for _ in range(50):
+        new = max(n_e, 0.0) / (2.0 * stiffness)
+        ok, n_e = _sill_feasible(h, rear, vehicle, mu, mu_edge, torque_limit, rho, new)
+        if abs(new - delta) < 1e-10:
+            break
+        delta = new
+    return ok
 
 
 def climbable_sill(vehicle, mu: float | None = None, mu_edge: float | None = None,
-                   edge_radius: float = 0.0) -> dict:
+                   edge_radius: float = 0.0, tyre_stiffness: float | None = None) -> dict:
     """The highest sill (m) a four-wheel skid-steer of rigid wheels climbs quasi-statically:
     ``{"front": h_f, "rear": h_r, "limit": min}``, for the front axle starting up with the rear
     on the ground, and the rear starting up with the front on the top (docs/terrain.md,
     "Contact geometry, suspension and the climbable sill", derives the conditions). ``mu``:
     the ground's µ under the other axle (default the vehicle's), ``mu_edge``: at the edge
     (default ``mu``), ``edge_radius``: the top edge's radius (m; 0, sharp; a
-    :class:`~skidsteer.physics.terrain.Step`'s ``edge_radius``); every wheel driven, the
+    :class:`~skidsteer.physics.terrain.Step`'s ``edge_radius``), ``tyre_stiffness``: the
+    climbing wheels' radial stiffness (N/m; None: rigid wheels), with which each is pressed
+    ``N_e/(2k)`` into the edge and meets it at a smaller angle; every wheel driven, the
     drive's torque limit of both sides together."""
     mu = vehicle.tyre.friction_coefficient if mu is None else mu
     mu_edge = mu if mu_edge is None else mu_edge
@@ -831,14 +852,14 @@ def climbable_sill(vehicle, mu: float | None = None, mu_edge: float | None = Non
     out = {}
     for name, rear in (("front", False), ("rear", True)):
         lo, hi = 0.0, vehicle.geometry.wheel_radius * (1 - 1e-9)
-        if _sill_feasible(hi, rear, vehicle, mu, mu_edge, limit, edge_radius):
+        if _sill_climbable(hi, rear, vehicle, mu, mu_edge, limit, edge_radius, tyre_stiffness):
             out[name] = hi
             continue
         for _ in range(40):
             mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if _sill_feasible(mid, rear, vehicle, mu, mu_edge, limit,
-                                                 edge_radius) else (
-                lo, mid)
+            ok = _sill_climbable(mid, rear, vehicle, mu, mu_edge, limit, edge_radius,
+                                 tyre_stiffness)
+            lo, hi = (mid, hi) if ok else (lo, mid)
         out[name] = lo
     out["limit"] = min(out["front"], out["rear"])
     return out

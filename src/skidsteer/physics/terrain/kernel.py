@@ -349,8 +349,7 @@ def next_break(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, u, g):
             uk = (o + k * g.dx - p0) / d
             if uk <= u:  # round-off put u on the line itself
                 uk = (o + (k + (1.0 if d > 0.0 else -1.0)) * g.dx - p0) / d
-            if uk < best:
-                best = uk
+            best = min(best, uk)
     return best
 
 
