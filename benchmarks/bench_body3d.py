@@ -7,6 +7,7 @@ Usage::
     PYTHONPATH=src python benchmarks/bench_body3d.py accuracy
     PYTHONPATH=src python benchmarks/bench_body3d.py cost
     PYTHONPATH=src python benchmarks/bench_body3d.py batch [N] [DURATION_S]
+    PYTHONPATH=src python benchmarks/bench_body3d.py sill
 
 ``ratio``: the thesis's ``straight``, ``incline`` and ``curve`` runs, each on its Plane with
 ``slip`` and on a heightmap of the same ground (0.25 m cells; flat, or the incline's plane
@@ -20,7 +21,11 @@ derivative's time a call, ``slip`` on the plane and ``body3d`` on the flat heigh
 the states of their ``straight`` runs (best of 1000 passes of 200 calls: short enough that
 the shared machine rarely preempts one). ``batch``: N (default 10,000) ``bumps`` runs, each its own
 PI speed command (0.3-0.7 m/s a side, seed 7), compiled, on all cores; prints the wall and
-CPU time, the runs per second and the evaluations per run.
+CPU time, the runs per second and the evaluations per run. ``sill``: the largest sill the
+``sill`` scenario's PI crawl climbs (the rear axle 5 cm past the top edge after 10 s), by
+bisection over 1.9-5 cm (7 halvings, 2.4 mm), on a ledge (width 0) and on the scenario's 15 cm
+sill, beside the derived quasi-static limits (``body3d.climbable_sill``: rigid wheels with a
+sharp and with the 1 cm edge, and the compliant tyre).
 """
 import math
 import os
@@ -141,6 +146,34 @@ def batch_run(n: int, duration: float | None) -> None:
           f"{np.mean(r.evaluations):.0f} (max {np.max(r.evaluations):.0f})")
 
 
+def sill() -> None:
+    import dataclasses
+
+    from skidsteer.models import body3d
+
+    v = ss.pioneer3at()
+    k_t, _ = body3d._stiffness(v)
+    for label, kw in (("rigid, sharp edge", {}), ("rigid, 1 cm edge", {"edge_radius": 0.01}),
+                      ("compliant tyre, 1 cm edge", {"edge_radius": 0.01,
+                                                     "tyre_stiffness": k_t})):
+        print(f"derived limit, {label}: {100 * body3d.climbable_sill(v, **kw)['limit']:.3f} cm")
+    sc = get("sill")
+    b = v.geometry.cg_to_rear_axle
+
+    def climbs(h, width):
+        step = dataclasses.replace(sc.terrain, rise=h, width=width)
+        tr = ss.simulate(scenario=dataclasses.replace(sc, terrain=step, duration=10.0),
+                         model="body3d", backend="compiled")
+        return tr.pose[-1, 0] - b - (step.distance + step.footprint() / 2) > 0.05
+
+    for width in (0.0, sc.terrain.width):
+        lo, hi = 0.019, 0.05
+        for _ in range(7):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if climbs(mid, width) else (lo, mid)
+        print(f"width {width:g} m: climbs {100 * lo:.3f} cm, not {100 * hi:.3f} cm")
+
+
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "ratio"
     if what == "ratio":
@@ -149,6 +182,8 @@ if __name__ == "__main__":
         accuracy()
     elif what == "cost":
         cost()
+    elif what == "sill":
+        sill()
     else:
         batch_run(int(sys.argv[2]) if len(sys.argv) > 2 else 10_000,
                   float(sys.argv[3]) if len(sys.argv) > 3 else None)

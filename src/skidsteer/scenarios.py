@@ -293,8 +293,9 @@ REGISTRY: dict[str, Scenario] = {
 
 
 SILL_HEIGHT = 0.02
-"""m: the ``sill`` scenario's sill (the P3-AT's rigid-wheel limit on the lab floor is about
-2.4 cm, docs/terrain.md "Contact geometry, suspension and the climbable sill")."""
+"""m: the ``sill`` scenario's sill (the P3-AT's rigid-wheel limit on the lab floor is 2.24 cm
+for the sill's 1 cm edge radius, docs/terrain.md "Contact geometry, suspension and the
+climbable sill")."""
 
 
 def _ice_patch() -> FrictionMap:

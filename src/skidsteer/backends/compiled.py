@@ -65,6 +65,14 @@ PHYSICS = (
 )
 """Physics functions compiled, callees first, by module."""
 
+INLINE = frozenset({"keys_weights", "bicubic", "friction_factor", "surface", "profile_point",
+                    "nearest_point", "wheel_contacts", "normal_force"})
+"""Physics functions numba inlines into their callers (``inline="always"``, at its IR level):
+the contact search's small calls, four a wheel and evaluation, each passing a terrain grid of
+20 fields. Inlined, ``body3d``'s derivative costs 1.30 µs a call on a flat heightmap instead of
+1.87 µs (2026-12-24, a sweep of its straight run's states); inlining the rest of the search
+too (the piecewise search, the bicubic) gained 0.16 µs more at 2.8 times the compile time."""
+
 METHODS = {"RK45": "dp45", "ode45": "ode45", "ROS": "ros", "RK4": "rk4"}
 """Methods of this backend and the :mod:`skidsteer.integrate` kernel each runs."""
 
@@ -107,17 +115,19 @@ def jit(fn, extra: dict | None = None, name: str | None = None):
     if not _compiled:
         for module, names in PHYSICS:
             for n in names:
-                _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n)
+                _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n, n in INLINE)
     return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__)
 
 
-def _clone_and_jit(nb, fn, extra, name):
+def _clone_and_jit(nb, fn, extra, name, inline=False):
     g = dict(fn.__globals__)
     g.update(_compiled)
     g.update(extra)
     clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
     clone.__module__ = fn.__module__
     clone.__qualname__ = f"{name}_{digest()}"
+    if inline:
+        return nb.njit(inline="always", **_integrate.NJIT_OPTIONS)(clone)
     return nb.njit(**_integrate.NJIT_OPTIONS)(clone)
 
 

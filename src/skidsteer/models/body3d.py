@@ -711,11 +711,17 @@ def off_map(t: np.ndarray, states: np.ndarray, terrain, vehicle) -> str | None:
     the kernel extends the edge's height, which is not the user's ground)."""
     if terrain.is_plane or not hasattr(terrain, "extent"):
         return None
-    rot = rotations(states)
     r = vehicle.geometry.wheel_radius
     x0, x1, y0, y1 = terrain.extent
+    centres = wheel_centres(vehicle)[0]
+    reach = float(np.linalg.norm(centres, axis=1).max()) + r  # no profile point is farther
+    lo, hi = states[:, [0, 1]].min(axis=0), states[:, [0, 1]].max(axis=0)
+    if lo[0] - reach >= x0 and hi[0] + reach <= x1 and lo[1] - reach >= y0 and (
+            hi[1] + reach <= y1):
+        return None
+    rot = rotations(states)
     first = None  # (sample, wheel, x, y) of the earliest point off the map
-    for i, c in enumerate(wheel_centres(vehicle)[0]):
+    for i, c in enumerate(centres):
         centre = states[:, [0, 1, 8]] + rot @ c
         for sgn in (-1.0, 0.0, 1.0):
             pts = centre + sgn * r * rot[:, :, 0]
