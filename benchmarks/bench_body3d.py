@@ -13,7 +13,8 @@ Usage::
 ``slip`` and on a heightmap of the same ground (0.25 m cells; flat, or the incline's plane
 sampled) with ``body3d``, both compiled at their default methods (ROS) and tolerances,
 alternating, best of REPEATS (default 5) after a warm-up; prints each pair's wall times and
-their ratio (target: at most 3), and each run's right-hand-side evaluations. ``accuracy``:
+their ratio (target: at most 3), and each run's right-hand-side evaluations; and ``body3d`` on
+the plane itself, which parts the heightmap's own cost from the 3-D body's. ``accuracy``:
 each pair's figure (distance; the curve's circle diameter) at the default tolerances and at
 ROS's rtol 1e-6 with atol 1e-9 (the plane models' default) and 1e-6 (body3d's), as the
 relative error against the same model at rtol 1e-10, atol 1e-13. ``cost``: the compiled
@@ -66,14 +67,20 @@ def ratio(repeats: int) -> None:
         def body(name=name, hm=hm):
             return ss.simulate(scenario=name, model="body3d", terrain=hm, backend="compiled")
 
-        ep, eb = (r.settings["evaluations"] for r in (plane(), body()))  # compile or load
-        tp, tb = [], []
-        for _ in range(repeats):  # alternate, so that load drifts hit both
+        def body_plane(name=name):
+            return ss.simulate(scenario=name, model="body3d", backend="compiled")
+
+        ep, eb, eq = (r.settings["evaluations"] for r in (plane(), body(), body_plane()))
+        tp, tb, tq = [], [], []
+        for _ in range(repeats):  # alternate, so that load drifts hit all three
             tp.append(cpu_time(plane))
             tb.append(cpu_time(body))
+            tq.append(cpu_time(body_plane))
         print(f"{name:9s} slip on its plane {1e3 * min(tp):6.2f} ms CPU, body3d on a heightmap "
               f"{1e3 * min(tb):6.2f} ms: ratio {min(tb) / min(tp):.2f} (median of the pairs "
-              f"{np.median(np.array(tb) / np.array(tp)):.2f}; evaluations {ep} and {eb})")
+              f"{np.median(np.array(tb) / np.array(tp)):.2f}; evaluations {ep} and {eb}); "
+              f"body3d on the plane {1e3 * min(tq):6.2f} ms ({eq} evaluations): the heightmap "
+              f"costs {min(tb) / min(tq):.2f} times it")
 
 
 def figure(tr, name):

@@ -68,10 +68,14 @@ PHYSICS = (
 INLINE = frozenset({"keys_weights", "bicubic", "friction_factor", "surface", "profile_point",
                     "nearest_point", "wheel_contacts", "normal_force"})
 """Physics functions numba inlines into their callers (``inline="always"``, at its IR level):
-the contact search's small calls, four a wheel and evaluation, each passing a terrain grid of
-20 fields. Inlined, ``body3d``'s derivative costs 1.30 µs a call on a flat heightmap instead of
-1.87 µs (2026-12-24, a sweep of its straight run's states); inlining the rest of the search
-too (the piecewise search, the bicubic) gained 0.16 µs more at 2.8 times the compile time."""
+the contact search's chain, wheel → candidates → nearest point → profile point → terrain
+kernel, four wheels an evaluation, each call passing a terrain grid of 20 fields. Inlined,
+``body3d``'s derivative costs 1.06–1.14 µs a call on the plane and 1.19–1.29 µs on a flat
+heightmap instead of 1.56 and 1.73 µs (2026-12-24, ``benchmarks/bench_body3d.py cost``'s
+sweep, repeated runs), at 2.9 times the cold compile of its kernels (27 → 79 s of CPU, once
+per source change: the disk cache keeps them). Part of the chain is not enough: the terrain
+kernel and the profile point alone give 1.66 µs (47 s), the candidates and the nearest point
+alone 1.55 µs (30 s)."""
 
 METHODS = {"RK45": "dp45", "ode45": "ode45", "ROS": "ros", "RK4": "rk4"}
 """Methods of this backend and the :mod:`skidsteer.integrate` kernel each runs."""
