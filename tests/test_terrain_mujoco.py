@@ -168,9 +168,9 @@ def test_sensitivity_band_on_3d_ground_reports_height_and_pitch():
 
 def test_the_suspension_is_exported_as_sprung_slide_joints():
     """A ``[suspension]`` becomes one slide joint per wheel with the spring's stiffness,
-    damping and travel; held on level ground in MuJoCo, each compresses by its sprung load
-    over the stiffness (the static split less the wheel's own weight), so the chassis stands
-    where the rigid one stands. 2 % covers MuJoCo's soft contact (the tyre's penetration
+    damping and travel, starting at its static compression, the sprung load over the
+    stiffness (the static split less the wheel's own weight); held on level ground in MuJoCo it
+    stays there, and the chassis stands where the rigid one stands. 2 % covers MuJoCo's soft contact (the tyre's penetration
     moves the whole body, not the springs) and the settling left after 3 s (damping ratio
     about 0.3 at this stiffness)."""
     import dataclasses
@@ -189,17 +189,28 @@ def test_the_suspension_is_exported_as_sprung_slide_joints():
         assert j.type[0] == mujoco.mjtJoint.mjJNT_SLIDE
         assert model.jnt_stiffness[j.id] == k_s and model.dof_damping[j.dofadr[0]] == 300.0
         assert tuple(model.jnt_range[j.id]) == (0.0, 0.03)
-    mujoco.mj_forward(model, data)
-    while data.time < 3.0:
-        mujoco.mj_step(model, data)
     m_w = mass_layout(vehicle).wheel_mass
     want = [(n - m_w * STANDARD_GRAVITY) / k_s for n in static_loads(vehicle, ss.FLAT, 0.0)]
-    got = [data.qpos[model.joint(f"susp{i + 1}").qposadr[0]] for i in range(4)]
-    np.testing.assert_allclose(got, want, rtol=0.02)
+    susp = [model.joint(f"susp{i + 1}").qposadr[0] for i in range(4)]
+    # the model starts at its static compression (qpos0 = ref), the chassis at cg_height
+    np.testing.assert_allclose(data.qpos[susp], want, rtol=1e-9)
+    assert data.qpos[2] == pytest.approx(vehicle.geometry.cg_height, abs=1e-12)
+    mujoco.mj_forward(model, data)
+    z = []
+    while data.time < 3.0:
+        mujoco.mj_step(model, data)
+        z.append(data.qpos[2])
+    np.testing.assert_allclose(data.qpos[susp], want, rtol=0.02)
     # the chassis at rest where the rigid vehicle's stands: within 0.5 mm, a third of the
-    # 1.5 mm the springs' compression would lower it if the wheels were not placed at droop
+    # 1.5 mm the springs' compression would lower it if the wheels were not at its rest
     rigid = mujoco.MjModel.from_xml_string(to_mjcf(ss.pioneer3at(), mode="hold"))
     rest = mujoco.MjData(rigid)
+    rz = []
     while rest.time < 3.0:
         mujoco.mj_step(rigid, rest)
+        rz.append(rest.qpos[2])
     assert abs(data.qpos[2] - rest.qpos[2]) < 5e-4
+    # and it starts there: over the 3 s it moves under a quarter of the springs' 3.5-4.1 mm
+    # compression (0.65 mm: the contacts' own 0.3 mm sink, which the rigid one shows too,
+    # rings on the springs), where from full droop it fell through 2.3 mm and rose again
+    assert np.ptp(z) < 0.25 * min(want)

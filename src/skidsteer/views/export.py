@@ -329,30 +329,32 @@ def hfield_of(terrain: Terrain, extent=None, cell=None) -> HField:
     return HField(terrain.height(xx, yy), x0, y0, xs[1] - xs[0], ys[1] - ys[0])
 
 
-def suspension_slides(vehicle: Vehicle, wheel_mass: float) -> tuple[list[float], list[str]]:
-    """The ``[suspension]`` as MJCF: per wheel (1..4) its droop (m) below the rigid layout's
-    centre and a slide joint (text, empty without a suspension).
+def suspension_slides(vehicle: Vehicle, wheel_mass: float) -> list[str]:
+    """The ``[suspension]`` as MJCF: per wheel (1..4) a slide joint (text, empty without a
+    suspension).
 
     Each wheel body slides along chassis z on ``<joint name="suspN" type="slide">`` with the
     spring's ``stiffness`` (N/m) and ``damping`` (N·s/m) about ``springref = 0`` at full droop
     (no preload, as :class:`~skidsteer.vehicle.Suspension` says), and ``range = [0, travel]``:
-    ``q`` is the compression, the bump stop its upper limit. The wheel body is placed at full
-    droop, its static compression ``(Nᵢ − m_w g)/k_s`` (the sprung load: the static split
-    :func:`~skidsteer.physics.loads.static_loads` less the wheel's own weight) below the rigid
-    layout, so that at rest the CG stands at the vehicle's ``cg_height``, as in
-    :mod:`skidsteer.models.body3d` (which lumps the wheels with the chassis: there is no wheel
-    hop in it; MuJoCo's wheel bodies are unsprung masses on the springs)."""
+    ``q`` is the compression, the bump stop its upper limit. The wheel body stays at the rigid
+    layout's centre, and that is the joint's ``ref``: the static compression
+    ``(Nᵢ − m_w g)/k_s`` (the sprung load: the static split
+    :func:`~skidsteer.physics.loads.static_loads` less the wheel's own weight; at most the
+    travel), so the model starts (``qpos0 = ref``) at its static equilibrium, the CG at the
+    vehicle's ``cg_height`` as in :mod:`skidsteer.models.body3d` (which lumps the wheels with
+    the chassis: there is no wheel hop in it; MuJoCo's wheel bodies are unsprung masses on the
+    springs), and full droop is ``ref`` below it."""
     s = vehicle.suspension
     if s is None:
-        return [0.0] * 4, [""] * 4
+        return [""] * 4
     from ..physics.loads import static_loads
 
     sprung = [n - wheel_mass * STANDARD_GRAVITY for n in static_loads(vehicle, FLAT, 0.0)]
-    droop = [min(max(n, 0.0) / s.stiffness, s.travel) for n in sprung]
-    slides = [f'        <joint name="susp{i + 1}" type="slide" axis="0 0 1" '
-              f'range="0 {s.travel:.10g}" stiffness="{s.stiffness:.10g}" '
-              f'damping="{s.damping:.10g}" springref="0"/>\n' for i in range(4)]
-    return droop, slides
+    rest = [min(max(n, 0.0) / s.stiffness, s.travel) for n in sprung]
+    return [f'        <joint name="susp{i + 1}" type="slide" axis="0 0 1" '
+            f'range="0 {s.travel:.10g}" stiffness="{s.stiffness:.10g}" '
+            f'damping="{s.damping:.10g}" springref="0" ref="{rest[i]:.10g}"/>\n'
+            for i in range(4)]
 
 
 def to_mjcf(vehicle: Vehicle, terrain: Terrain = FLAT, *, mode: str = "torque",
@@ -442,10 +444,10 @@ def to_mjcf(vehicle: Vehicle, terrain: Terrain = FLAT, *, mode: str = "torque",
         return (f'contype="{2 << i}" conaffinity="0"' if wheel_grounds else
                 'contype="2" conaffinity="1"')
 
-    droop, slides = suspension_slides(vehicle, lay.wheel_mass)
+    slides = suspension_slides(vehicle, lay.wheel_mass)
     for i, (name, c) in enumerate(zip(WHEEL_NAMES, lay.wheel_centres)):
         wheels.append(
-            f'      <body name="{name}" pos="{_f(c[0], c[1], c[2] - droop[i])}">\n'
+            f'      <body name="{name}" pos="{_f(*c)}">\n'
             f'{slides[i]}'
             f'        <joint name="{name}" type="hinge" axis="0 1 0" '
             f'armature="{armature:.10g}"/>\n'
