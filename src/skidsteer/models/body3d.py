@@ -39,13 +39,13 @@ level ground, so that the CG stands at the vehicle's measured ``cg_height`` ``h`
 wheel is a disc of radius ``r`` in the plane through ``c`` normal to its axle ``e_y``
 (body y in W). In that plane take the orthonormal axes ``e₁ = (e_y × ẑ)/|e_y × ẑ|``
 (horizontal, forward) and ``e₂ = e₁ × e_y`` (upward); the terrain ``z = S(x, y)`` cuts the
-plane in the profile ``q(u) = c + u e₁ + v(u) e₂`` where ``v`` solves
-``f(u, v) = c_z + v e₂z − S(c_xy + u e₁xy + v e₂xy) = 0`` (Newton steps in ``v`` from
-``v = 0``, with ``∂f/∂v = e₂z − ∇S·e₂xy``, until the point moves less than 1e-13 m, at most
-8: exact after the first on a plane, which is linear in ``v``, and on a level wheel, whose
-``e₂`` is vertical; a rolled wheel against a steep face needs several). The contact point is the point of the profile nearest the centre (Wong, "Theory of
-Ground Vehicles", 4th ed., 2008, 5.1: a rigid wheel on an obstacle is loaded along the line
-from the point of contact to its centre)::
+plane in the profile ``q(u) = c + u e₁ + v(u) e₂`` where ``v`` solves ``f(u, v) = c_z + v e₂z −
+S(c_xy + u e₁xy + v e₂xy) = 0`` (Newton steps in ``v`` from ``v = 0``, with ``∂f/∂v = e₂z −
+∇S·e₂xy``, until the point moves less than 1e-13 m, at most 8: exact after the first on a
+plane, which is linear in ``v``, and on a level wheel, whose ``e₂`` is vertical; a rolled wheel
+against a steep face needs several). The contact point is the point of the profile nearest the
+centre (Wong, "Theory of Ground Vehicles", 4th ed., 2008, 5.1: a rigid wheel on an obstacle is
+loaded along the line from the point of contact to its centre)::
 
     u* = argmin D(u),   D = u² + v(u)²,   d = √D(u*),   δ = r − d (penetration)
     n = (c − q(u*))/d   (contact normal, in the wheel plane, from the ground to the centre)
@@ -57,17 +57,18 @@ nearest point of the profile is the edge itself as soon as the edge is nearer th
 below the centre, so the edge pushes the wheel along the line from the edge to the centre,
 not only up. Where the terrain has features sharper than the wheel (a curvature radius below
 ``r``, e.g. a sill's edge: :func:`sharpness`), the terrain itself cuts ``|u| ≤ r`` into the
-smooth pieces of its profile (a step's flats, arcs and face, a heightmap's cells:
-:func:`skidsteer.physics.terrain.kernel.next_break`; a step's breaks exact), on each of which
-``D`` has at most one minimum; every piece whose ends bracket a sign change of ``D′`` from − to
-+ holds one, refined by regula falsi (:func:`wheel_contacts`), and each is a contact (the
-nearest three a wheel): a wheel against a step bears on the ground below and on the edge at
-once, each with its own normal, force and friction limit, and an edge ahead is found, at its
-geometric nearest point, as soon as it is the nearest point of its piece (no samples to fall
-between: a contact appears at zero penetration and does not vanish while it penetrates, as it
-did from 9 samples, docs/notes/2026-12-24-body3d-sill-stall.md). On a smooth profile (curvature
-radius above ``r`` everywhere: planes, ramps, gentle bumps) the nearest point is unique within
-reach of the centre and one contact, found from under the centre, is the wheel's.
+smooth pieces of its profile (a step's flats, arcs and face, exactly; a heightmap's cells:
+:func:`skidsteer.physics.terrain.kernel.next_break`), on each of which ``D`` has at most one
+minimum (a cell: unless a crest sharper than the wheel lies inside it); every piece whose ends
+bracket a sign change of ``D′`` from − to + holds one, refined by regula falsi
+(:func:`wheel_contacts`), and each is a contact (the nearest three a wheel): a wheel against a
+step bears on the ground below and on the edge at once, each with its own normal, force and
+friction limit, and an edge ahead is found, at its geometric nearest point, as soon as it is
+the nearest point of its piece (no samples to fall between: a contact appears at zero
+penetration and does not vanish while it penetrates, as it did from 9 samples,
+docs/notes/2026-12-24-body3d-sill-stall.md). On a smooth profile (curvature radius above ``r``
+everywhere: planes, ramps, gentle bumps) the nearest point is unique within reach of the centre
+and one contact, found from under the centre, is the wheel's.
 
 Normal force (compliant contact). Without ``[suspension]`` the tyre is the only compliance:
 Hunt & Crossley's (1975, ASME J. Appl. Mech. 42:440) contact with exponent 1, in the form of
@@ -182,10 +183,11 @@ _EXTRA = ("ixx", "iyy", "k_tyre", "lam_tyre", "k_susp", "c_susp", "travel", "x_c
           "x_c3", "x_c4", "y_c1", "y_c2", "y_c3", "y_c4", "z_c1", "z_c2", "z_c3", "z_c4",
           "h_foot1", "h_foot2", "h_foot3", "h_foot4", "pieces", "grid")
 Body3dParams = namedtuple("Body3dParams", ContactParams._fields + _EXTRA)
-"""Flat parameters of :func:`rhs`: :class:`~skidsteer.physics.contact.ContactParams` (the friction
-law's and the drive's) and the body's: inertia, contact compliance, the wheel centres in B
-(m), the footprint's depth below each centre (m), whether the contact search goes piece by piece (:func:`wheel_contacts`) and the terrain's kernel
-grid (``grid``, read by :func:`surface`)."""
+"""Flat parameters of :func:`rhs`: :class:`~skidsteer.physics.contact.ContactParams` (the
+friction law's and the drive's) and the body's: inertia, contact compliance, the wheel centres
+in B (m), the footprint's depth below each centre (m), whether the contact search goes piece by
+piece (:func:`wheel_contacts`) and the terrain's kernel grid (``grid``, read by
+:func:`surface`)."""
 
 def sharpness(terrain, r: float) -> float:
     """The largest curvature of ``terrain``'s profiles times the wheel radius ``r`` (m): above

@@ -44,8 +44,15 @@ Friction map (any kind): a grid of µ factors ``mu[j, i]`` at ``(mx0 + i mdx, my
 constant over each cell around its node (nearest node: a class boundary such as the edge of an
 ice patch is sharp, as it is on the ground); 1.0 outside it; none when ``mnx = 0``.
 
+Contact candidates: :func:`next_break` gives the ends of the smooth pieces of the ground's
+profile in a wheel's plane (a step's flats, arcs and face, a ramp's arc: on each the distance
+from the wheel centre has at most one minimum; a heightmap's cells: each one polynomial, which a
+crest sharper than the wheel inside one cell could still give two), so a model finds a wheel's
+contacts piece by piece (:func:`skidsteer.models.body3d.wheel_contacts`).
+
 Adding a terrain type: give it a kind code here and a branch in :func:`surface` (plain scalar
-Python: loops, ``math``, array indexing; no numpy calls, no objects), with its parameters in
+Python: loops, ``math``, array indexing; no numpy calls, no objects) and, where its profile has
+features sharper than a wheel, its piece ends in :func:`next_break`, with its parameters in
 ``prm`` (1-D) or ``waves`` (2-D); write its class in :mod:`skidsteer.physics.terrain.shapes` (or its own
 file) with a ``grid()`` that fills those arrays; add its TOML keys in
 :mod:`skidsteer.physics.terrain.io`; list any new helper in :data:`KERNEL_FUNCTIONS` (callees first) so
