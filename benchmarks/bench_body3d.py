@@ -24,7 +24,7 @@ the shared machine rarely preempts one). ``batch``: N (default 10,000) ``bumps``
 PI speed command (0.3-0.7 m/s a side, seed 7), compiled, on all cores; prints the wall and
 CPU time, the runs per second and the evaluations per run. ``sill``: the largest sill the
 ``sill`` scenario's PI crawl climbs (the rear axle 5 cm past the top edge after 10 s), by
-bisection over 1.9-5 cm (7 halvings, 2.4 mm), on a ledge (width 0) and on the scenario's 15 cm
+bisection over 1.9-5 cm (7 halvings, to 0.24 mm), on a ledge (width 0) and on the scenario's 15 cm
 sill, beside the derived quasi-static limits (``body3d.climbable_sill``: rigid wheels with a
 sharp and with the 1 cm edge, and the compliant tyre).
 """
