@@ -7,12 +7,14 @@ Usage::
     PYTHONPATH=src python benchmarks/bench_body3d.py accuracy
     PYTHONPATH=src python benchmarks/bench_body3d.py cost
     PYTHONPATH=src python benchmarks/bench_body3d.py batch [N] [DURATION_S]
+    PYTHONPATH=src python benchmarks/bench_body3d.py sill
 
 ``ratio``: the thesis's ``straight``, ``incline`` and ``curve`` runs, each on its Plane with
 ``slip`` and on a heightmap of the same ground (0.25 m cells; flat, or the incline's plane
 sampled) with ``body3d``, both compiled at their default methods (ROS) and tolerances,
 alternating, best of REPEATS (default 5) after a warm-up; prints each pair's wall times and
-their ratio (target: at most 3), and each run's right-hand-side evaluations. ``accuracy``:
+their ratio (target: at most 3), and each run's right-hand-side evaluations; and ``body3d`` on
+the plane itself, which parts the heightmap's own cost from the 3-D body's. ``accuracy``:
 each pair's figure (distance; the curve's circle diameter) at the default tolerances and at
 ROS's rtol 1e-6 with atol 1e-9 (the plane models' default) and 1e-6 (body3d's), as the
 relative error against the same model at rtol 1e-10, atol 1e-13. ``cost``: the compiled
@@ -20,7 +22,11 @@ derivative's time a call, ``slip`` on the plane and ``body3d`` on the flat heigh
 the states of their ``straight`` runs (best of 1000 passes of 200 calls: short enough that
 the shared machine rarely preempts one). ``batch``: N (default 10,000) ``bumps`` runs, each its own
 PI speed command (0.3-0.7 m/s a side, seed 7), compiled, on all cores; prints the wall and
-CPU time, the runs per second and the evaluations per run.
+CPU time, the runs per second and the evaluations per run. ``sill``: the largest sill the
+``sill`` scenario's PI crawl climbs (the rear axle 5 cm past the top edge after 10 s), by
+bisection over 1.9-5 cm (7 halvings, to 0.24 mm), on a ledge (width 0) and on the scenario's 15 cm
+sill, beside the derived quasi-static limits (``body3d.climbable_sill``: rigid wheels with a
+sharp and with the 1 cm edge, and the compliant tyre).
 """
 import math
 import os
@@ -61,14 +67,20 @@ def ratio(repeats: int) -> None:
         def body(name=name, hm=hm):
             return ss.simulate(scenario=name, model="body3d", terrain=hm, backend="compiled")
 
-        ep, eb = (r.settings["evaluations"] for r in (plane(), body()))  # compile or load
-        tp, tb = [], []
-        for _ in range(repeats):  # alternate, so that load drifts hit both
+        def body_plane(name=name):
+            return ss.simulate(scenario=name, model="body3d", backend="compiled")
+
+        ep, eb, eq = (r.settings["evaluations"] for r in (plane(), body(), body_plane()))
+        tp, tb, tq = [], [], []
+        for _ in range(repeats):  # alternate, so that load drifts hit all three
             tp.append(cpu_time(plane))
             tb.append(cpu_time(body))
+            tq.append(cpu_time(body_plane))
         print(f"{name:9s} slip on its plane {1e3 * min(tp):6.2f} ms CPU, body3d on a heightmap "
               f"{1e3 * min(tb):6.2f} ms: ratio {min(tb) / min(tp):.2f} (median of the pairs "
-              f"{np.median(np.array(tb) / np.array(tp)):.2f}; evaluations {ep} and {eb})")
+              f"{np.median(np.array(tb) / np.array(tp)):.2f}; evaluations {ep} and {eb}); "
+              f"body3d on the plane {1e3 * min(tq):6.2f} ms ({eq} evaluations): the heightmap "
+              f"costs {min(tb) / min(tq):.2f} times it")
 
 
 def figure(tr, name):
@@ -141,6 +153,34 @@ def batch_run(n: int, duration: float | None) -> None:
           f"{np.mean(r.evaluations):.0f} (max {np.max(r.evaluations):.0f})")
 
 
+def sill() -> None:
+    import dataclasses
+
+    from skidsteer.models import body3d
+
+    v = ss.pioneer3at()
+    k_t, _ = body3d._stiffness(v)
+    for label, kw in (("rigid, sharp edge", {}), ("rigid, 1 cm edge", {"edge_radius": 0.01}),
+                      ("compliant tyre, 1 cm edge", {"edge_radius": 0.01,
+                                                     "tyre_stiffness": k_t})):
+        print(f"derived limit, {label}: {100 * body3d.climbable_sill(v, **kw)['limit']:.3f} cm")
+    sc = get("sill")
+    b = v.geometry.cg_to_rear_axle
+
+    def climbs(h, width):
+        step = dataclasses.replace(sc.terrain, rise=h, width=width)
+        tr = ss.simulate(scenario=dataclasses.replace(sc, terrain=step, duration=10.0),
+                         model="body3d", backend="compiled")
+        return tr.pose[-1, 0] - b - (step.distance + step.footprint() / 2) > 0.05
+
+    for width in (0.0, sc.terrain.width):
+        lo, hi = 0.019, 0.05
+        for _ in range(7):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if climbs(mid, width) else (lo, mid)
+        print(f"width {width:g} m: climbs {100 * lo:.3f} cm, not {100 * hi:.3f} cm")
+
+
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "ratio"
     if what == "ratio":
@@ -149,6 +189,8 @@ if __name__ == "__main__":
         accuracy()
     elif what == "cost":
         cost()
+    elif what == "sill":
+        sill()
     else:
         batch_run(int(sys.argv[2]) if len(sys.argv) > 2 else 10_000,
                   float(sys.argv[3]) if len(sys.argv) > 3 else None)

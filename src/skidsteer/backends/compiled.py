@@ -65,6 +65,18 @@ PHYSICS = (
 )
 """Physics functions compiled, callees first, by module."""
 
+INLINE = frozenset({"keys_weights", "bicubic", "friction_factor", "surface", "profile_point",
+                    "nearest_point", "wheel_contacts", "normal_force"})
+"""Physics functions numba inlines into their callers (``inline="always"``, at its IR level):
+the contact search's chain, wheel → candidates → nearest point → profile point → terrain
+kernel, four wheels an evaluation, each call passing a terrain grid of 20 fields. Inlined,
+``body3d``'s derivative costs 1.06–1.14 µs a call on the plane and 1.19–1.29 µs on a flat
+heightmap instead of 1.56 and 1.73 µs (2026-12-24, ``benchmarks/bench_body3d.py cost``'s
+sweep, repeated runs), at 2.9 times the cold compile of its kernels (27 → 79 s of CPU, once
+per source change: the disk cache keeps them). Part of the chain is not enough: the terrain
+kernel and the profile point alone give 1.66 µs (47 s), the candidates and the nearest point
+alone 1.55 µs (30 s)."""
+
 METHODS = {"RK45": "dp45", "ode45": "ode45", "ROS": "ros", "RK4": "rk4"}
 """Methods of this backend and the :mod:`skidsteer.integrate` kernel each runs."""
 
@@ -107,17 +119,19 @@ def jit(fn, extra: dict | None = None, name: str | None = None):
     if not _compiled:
         for module, names in PHYSICS:
             for n in names:
-                _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n)
+                _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n, n in INLINE)
     return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__)
 
 
-def _clone_and_jit(nb, fn, extra, name):
+def _clone_and_jit(nb, fn, extra, name, inline=False):
     g = dict(fn.__globals__)
     g.update(_compiled)
     g.update(extra)
     clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
     clone.__module__ = fn.__module__
     clone.__qualname__ = f"{name}_{digest()}"
+    if inline:
+        return nb.njit(inline="always", **_integrate.NJIT_OPTIONS)(clone)
     return nb.njit(**_integrate.NJIT_OPTIONS)(clone)
 
 
