@@ -503,13 +503,14 @@ def test_free_wheels_creeping_up_a_slope_are_stopped_without_positive_work(p3at,
 
 def test_band_blend_is_the_weighted_mean_of_every_component():
     """``_mix9``/``_mix22`` (the stick candidate blended into sliding inside the band):
-    ``w a + (1 − w) b`` component by component. Distinct values in every slot (a_k = k + 1,
-    b_k = −10 (k + 1)) and w = 0.25, so a dropped, swapped or mis-weighted slot changes
-    that slot; exact in binary floating point (quarters of integers)."""
+    ``w a + (1 − w) b`` component by component. Distinct values in every slot (a_k = k + 2,
+    b_k = −10 (k + 2)) and w = 0.25, so a dropped, swapped or mis-weighted slot changes
+    that slot; exact in binary floating point (quarters of integers; none is 1, where
+    ``w a`` and ``w / a`` agree)."""
     from skidsteer.physics import contact
     for mix, size in ((contact._mix9, 9), (contact._mix22, 22)):
-        a = tuple(float(k + 1) for k in range(size))
-        b = tuple(-10.0 * (k + 1) for k in range(size))
+        a = tuple(float(k + 2) for k in range(size))
+        b = tuple(-10.0 * (k + 2) for k in range(size))
         got = mix(0.25, a, b)
         assert got == tuple(0.25 * x + 0.75 * y for x, y in zip(a, b))
         assert mix(1.0, a, b) == a and mix(0.0, a, b) == b
@@ -520,7 +521,8 @@ def test_solve3_solves_the_stick_system_and_refuses_a_singular_one():
     against numpy's solve (1e-12: a 3×3 of order-one entries); singular where a capacity sum
     is zero (a lifted pair of wheels: s11 or s22 = 0) or the Schur complement vanishes."""
     from skidsteer.physics import contact
-    s11, s13, s22, s23, s33, q = 2.0, 0.3, 1.5, -0.4, 3.0, (1.0, -2.0, 0.5)
+    # s11, s22 under 1: a guard against 1 instead of 0 refuses it
+    s11, s13, s22, s23, s33, q = 0.5, 0.3, 0.75, -0.4, 3.0, (1.0, -2.0, 0.5)
     ok, l1, l2, l3 = contact._solve3(s11, s13, s22, s23, s33, *q)
     want = np.linalg.solve([[s11, 0.0, s13], [0.0, s22, s23], [s13, s23, s33]], q)
     assert ok
