@@ -658,8 +658,8 @@ def _band_weight(lam, sl, sr, sf, sb, eps):
     ``λ (1 − x⁴)`` with ``x = max|slip component|/ε`` (clipped at 1) and ``λ`` the lateral
     scale of :func:`_lateral_at_limit`. 0 at the band's edge (``x = 1``), where the smoothed
     law is exactly the kinetic one, and where a contact's traction alone reaches its limit
-    (``λ = 0``); at the stick limit (``λ → 1``) ``1 − x⁴``, within 1e-7 of the stuck state's 1
-    while the residual slips that stick leaves are under ε/50 (Karnopp 1985: there the
+    (``λ = 0``); at the stick limit (``λ → 1``) ``1 − x⁴``, within 1.6e-7 of the stuck state's
+    1 while the residual slips that stick leaves are under ε/50 (Karnopp 1985: there the
     saturated force is the stuck one). So the friction force is continuous across the band's
     edge and nearly so across the stick limit (``λ (1 − x)`` left a jump of ``x`` there, 2 %
     at a residual slip of ε/50, on which a PI-driven run chattered, issue 25), with a slope
