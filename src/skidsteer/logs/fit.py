@@ -59,7 +59,7 @@ from ..backends import SimulationError
 from ..vehicle import ParameterError, Vehicle
 from . import DEFAULT_MAX_WINDOWS, DIG_LENGTHS
 from .drivelog import DriveLog
-from .kinematic import KinematicFit, fit_kinematic
+from .kinematic import KinematicFit, fit_kinematic, fit_one, fit_residual
 from .replay import (
     DEFAULT_WINDOW,
     autocorrelation_inflation,
@@ -894,8 +894,6 @@ def stack_weight(vehicle: Vehicle, logs: list[DriveLog], train: list[int], kinem
     predictions, y the gyro, rad/s), clipped to [0, 1]. Returns ``(w, inner)``, ``inner``
     the pooled inner held-out RMSEs (rad/s) of ``model``, ``kinematic`` and ``stacked``.
     With fewer than two runs, ``w = 1`` (the model alone)."""
-    from .kinematic import fit_one
-
     if len(train) < 2:
         return 1.0, {}
     track = vehicle.geometry.track
@@ -929,8 +927,6 @@ def fit_extras(vehicle: Vehicle, grids: dict[tuple, Samples], logs: list[DriveLo
     four parameters over thousands of ticks, so its in-sample predictions are nearly its
     out-of-sample ones; whether the residual carries to other runs is judged by
     ``fit_residual``'s own leave-one-run-out."""
-    from .kinematic import fit_residual
-
     inner = (inner_predictions(vehicle, grids, logs, train, lag=lag, window=window)
              if len(train) >= 2 else {})
     kinematic.stack_weight, kinematic.stack_inner_rmse = stack_weight(

@@ -136,7 +136,7 @@ from ..physics.contact import (
 from ..physics.friction import smooth_sign
 from ..physics.terrain import FLAT, Plane, surface
 from ..physics.terrain.kernel import next_break
-from ..vehicle import STANDARD_GRAVITY, ParameterError, Vehicle
+from ..vehicle import STANDARD_GRAVITY, Vehicle
 from .options import ModelOptions
 
 name = "body3d"
@@ -601,8 +601,7 @@ def _level_pose(terrain, vehicle, x, y, heading):
         wx_, wy_ = x + c * bx - s * by, y + s * bx + c * by
         zs, _, _, _, inside = surface(wx_, wy_, grid)
         if not inside:
-            raise ParameterError(f"wheel {i + 1} at the start: (x, y) = ({wx_:g}, {wy_:g}) m "
-                                 f"is off the terrain map ({terrain.describe()})")
+            raise terrain.off_map_error(wx_, wy_, f"wheel {i + 1} at the start:")
         pts.append((wx_, wy_, zs))
     a = np.array([[1.0, px_ - x, py_ - y] for px_, py_, _ in pts])
     z0, gx, gy = np.linalg.lstsq(a, np.array([p_[2] for p_ in pts]), rcond=None)[0]

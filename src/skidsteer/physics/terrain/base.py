@@ -128,8 +128,12 @@ class Terrain:
     def check_covers(self, x: float, y: float, what: str = "initial position") -> None:
         """ParameterError unless world (x, y) is on the map (a start pose check, before work)."""
         if not bool(self.covers(x, y)):
-            raise ParameterError(f"{what} (x, y) = ({x:g}, {y:g}) m is off the terrain map "
-                                 f"({self.describe()})")
+            raise self.off_map_error(x, y, what)
+
+    def off_map_error(self, x: float, y: float, what: str) -> ParameterError:
+        """The error for world (x, y) off the map, ``what`` naming the point."""
+        return ParameterError(f"{what} (x, y) = ({x:g}, {y:g}) m is off the terrain map "
+                              f"({self.describe()})")
 
     def describe(self) -> str:
         """One line for a person."""
