@@ -42,9 +42,15 @@ cross-validation's ``model`` and ``best_kinematic`` (read from ``--cv``, default
 ``docs/data/logs-crossval.json``), and the ratios to ideal differential drive. The physics
 model is nonlinear (the dig-in), so on SNOW it can go below the linear oracle.
 
-Usage (about 10 s)::
+``--delays 0,0.1,0.2``: is there a transport lag between the encoders and the gyro? Every
+run's wheel speeds delayed by each ``d`` s (``v(t_k − d)``, linear between ticks: causal),
+the kinematic baselines ``constant_icr``, ``chi_lag`` and ``chi_turn`` fitted leave one run
+out on the delayed runs, and their held-out yaw-rate RMSE (run mean / pooled) printed: a
+pure delay that the first-order lags lack would lower ``chi_lag``'s and ``chi_turn``'s.
 
-    PYTHONPATH=src python benchmarks/logs_floor.py /path/to/borealtc
+Usage (about 10 s of CPU; 50 s more with ``--delays``)::
+
+    PYTHONPATH=src python benchmarks/logs_floor.py /path/to/borealtc [--delays 0,0.1,0.2]
 """
 
 from __future__ import annotations
@@ -54,6 +60,7 @@ import glob
 import json
 import math
 import os
+from dataclasses import replace
 from importlib import resources
 
 import numpy as np
@@ -61,7 +68,7 @@ from scipy import signal
 
 import skidsteer as ss
 from skidsteer.logs import drivelog, readers
-from skidsteer.logs.kinematic import side_difference
+from skidsteer.logs.kinematic import fit_one, side_difference
 
 ORACLE_SPAN = 3.0
 """s: the past of the wheel speeds the oracle FIR sees (``chi_lag``'s fitted lags are 1 s
@@ -178,6 +185,60 @@ def terrain_floor(root: str, terrain: str, track: float, cv: dict,
     return summarise(runs, ("model", "best_kinematic", *PARTS))
 
 
+RATIO_COLUMNS = {
+    "white": "gyro white noise in the tick mean",
+    "above_nyquist": "gyro above the ticks' Nyquist",
+    "oracle_run": "linear FIR, each run fitted on itself",
+    "oracle_run_turn": "+ turn terms",
+    "oracle_terrain": "one linear FIR per terrain, fitted on all its runs",
+    "oracle_terrain_turn": "+ turn terms",
+    "best_kinematic": "best kinematic (held out)",
+    "model": "model (held out)",
+}
+"""The columns of :func:`format_ratios` and their headers."""
+
+
+def format_ratios(res: dict[str, dict]) -> str:
+    """Markdown: per terrain (``res`` of :func:`terrain_floor`), every part over ideal
+    differential drive's RMSE, run mean / pooled."""
+    lines = ["| terrain | " + " | ".join(RATIO_COLUMNS.values()) + " |",
+             "|---" * (len(RATIO_COLUMNS) + 1) + "|"]
+    for t, sm in res.items():
+        dd = sm["differential_drive"]
+        lines.append(f"| {t} | " + " | ".join(
+            " / ".join(f"{sm[c][m] / dd[m]:.2f}" for m in ("run_mean", "pooled"))
+            for c in RATIO_COLUMNS) + " |")
+    return "\n".join(lines)
+
+
+def delayed(log: drivelog.DriveLog, delay: float) -> drivelog.DriveLog:
+    """``log`` with its wheel speeds delayed by ``delay`` s: ``v(t_k − delay)``, linear
+    between ticks (the first tick's speed before it)."""
+    def f(v):
+        return np.interp(log.t - delay, log.t, v)
+    return replace(log, wheel_left=f(log.wheel_left), wheel_right=f(log.wheel_right))
+
+
+def delay_check(root: str, track: float, delays) -> None:
+    """Print the kinematic baselines' leave-one-run-out yaw-rate RMSE per delay (module
+    docstring)."""
+    names = ("constant_icr", "chi_lag", "chi_turn")
+    print("\nheld-out yaw-rate RMSE (rad/s, run mean / pooled) with the wheel speeds delayed")
+    print(f"{'terrain':11s}{'delay (s)':>10s}" + "".join(f"{n:>16s}" for n in names))
+    for terrain in TERRAINS:
+        logs = [readers.read_borealtc(p)
+                for p in sorted(glob.glob(os.path.join(root, terrain, "pro_*.csv")))]
+        for d in delays:
+            runs = [delayed(lg, d) for lg in logs]
+            cells = []
+            for name in names:
+                err = [fit_one(name, runs[:i] + runs[i + 1:], track).predict(lg, track)
+                       - lg.wz[1:] for i, lg in enumerate(runs)]
+                cells.append(f"{np.mean([np.sqrt(np.mean(e * e)) for e in err]):.4f}/"
+                             f"{np.sqrt(np.mean(np.concatenate(err) ** 2)):.4f}")
+            print(f"{terrain:11s}{d:10.2f}" + "".join(c.rjust(16) for c in cells))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("root", help="the BorealTC folder (ASPHALT/, FLOORING/, ... of pro_NN.csv "
@@ -187,6 +248,9 @@ def main(argv=None) -> int:
                     help="the cross-validation JSON whose model and best_kinematic are shown")
     ap.add_argument("--span", type=float, default=ORACLE_SPAN,
                     help=f"s of past the oracle FIR sees (default {ORACLE_SPAN:g})")
+    ap.add_argument("--delays", default="",
+                    help="comma-separated delays (s) of the wheel speeds to check the kinematic "
+                    "baselines at, leave one run out (default: none)")
     args = ap.parse_args(argv)
     track = ss.load(resources.files("skidsteer").joinpath("data/husky_a200.toml")).geometry.track
     with open(args.cv) as f:
@@ -198,18 +262,15 @@ def main(argv=None) -> int:
              "oracle_run_turn": "or. run+turn", "oracle_terrain": "or. terrain",
              "oracle_terrain_turn": "or. terr.+turn"}
     res = {t: terrain_floor(args.root, t, track, cv, args.span) for t in TERRAINS}
-    print(f"yaw-rate RMSE (rad/s), run mean / pooled; oracle FIR over {args.span:g} s of past")
+    print(f"yaw-rate RMSE (rad/s), run mean / pooled; oracle FIR over {args.span:g} s of past; "
+          "then the same over ideal differential drive (the target is 0.5)")
     print(f"{'terrain':11s}" + "".join(f"{short[c]:>16s}" for c in cols))
     for t, sm in res.items():
         print(f"{t:11s}" + "".join(f"{sm[c]['run_mean']:.4f}/{sm[c]['pooled']:.4f}".rjust(16)
                                    for c in cols))
-    print("\nthe same over ideal differential drive (run mean / pooled; the target is 0.5)")
-    print(f"{'terrain':11s}" + "".join(f"{short[c]:>16s}" for c in cols if c != "differential_drive"))
-    for t, sm in res.items():
-        dd = sm["differential_drive"]
-        print(f"{t:11s}" + "".join(
-            "/".join(f"{sm[c][m] / dd[m]:.2f}" for m in ("run_mean", "pooled")).rjust(16)
-            for c in cols if c != "differential_drive"))
+    print("\n" + format_ratios(res))
+    if args.delays:
+        delay_check(args.root, track, [float(d) for d in args.delays.split(",")])
     return 0
 
 
