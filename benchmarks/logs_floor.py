@@ -26,14 +26,15 @@ ticks, this script measures (rad/s):
   speeds). In-sample and per run, it is a lower bound on the error of every predictor of that
   form with fixed coefficients on that run (the ideal and extended differential drives,
   constant χ and, to the FIR's length, ``chi_lag``). In-sample fits are optimistic (``2 J + 3``
-  coefficients, ``5 J + 6`` with the turn terms; on a 62-tick run that is a large share), which only lowers the bound.
+  coefficients, ``5 J + 6`` with the turn terms; on a 62-tick run that is a large share):
+  that makes the bound looser, never wrong.
 * ``oracle_terrain``: the same FIR, one for all the terrain's runs, fitted on all of them
   (held-out runs included): a lower bound for any one linear wheel-speed FIR per terrain, which
   is what a predictor fitted per terrain and applied to a new run is.
 * ``oracle_run_turn``, ``oracle_terrain_turn``: the same with three more signals through the
   same taps, ``x κ``, ``x |v̄|`` and ``x |x|`` (``x = (v_R − v_L)/t``, ``v̄`` the mean rim speed,
-  κ ``chi_turn``'s turn ratio, :mod:`skidsteer.logs.kinematic`): the ICR moving with the turn
-  ratio and the speed, as ``chi_turn`` and the residual use them. A bound on that wider,
+  κ ``chi_turn``'s turn ratio of the unlagged speeds, :mod:`skidsteer.logs.kinematic`): the
+  ICR moving with the turn ratio and the speed, as ``chi_turn`` and the residual use them. A bound on that wider,
   still linear-in-coefficients class; the dig-in is outside it.
 
 Per terrain, the run mean and the pooled figure (RMSE over every tick of every run) of each,
