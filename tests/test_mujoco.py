@@ -86,8 +86,15 @@ def test_states_follow_the_analytic_definitions(p3at):
     assert tr.heading[0] == pytest.approx(math.pi / 2, abs=1e-4)
     height = (tr.pose[:, :3] @ plane.rotation())[:, 2]  # CG height along the plane normal
     assert height == pytest.approx(p3at.geometry.cg_height, abs=1e-3)
-    # body x across the slope: roll is the slope angle, pitch about 0 (REP-103 signs)
-    assert abs(tr.pose[0, 3]) == pytest.approx(plane.slope, abs=2e-3)
+    # body x across the slope: roll is the slope angle plus the tyres' (export.suspension_slides):
+    # the downhill (left) wheels carry more and sink (N_downhill − N_uphill)/k_t deeper across
+    # the track, 2.1 mrad. 0.5 mrad: MuJoCo's own contacts sink by 0.3 mm under their load as
+    # well (0.1 mm more downhill, 0.3 mrad); a rigid tyre (the 2.1 mrad missing) would fail.
+    from skidsteer.physics.loads import tyre_spring
+
+    n = np.array(static_loads(p3at, plane, math.pi / 2))
+    tyre_roll = (n[0] + n[2] - n[1] - n[3]) / 2 / tyre_spring(p3at.mass.mass)[0] / p3at.geometry.track
+    assert abs(tr.pose[0, 3]) == pytest.approx(plane.slope + tyre_roll, abs=5e-4)
     # vx integrates to the distance travelled along the heading (forward, to plane +y)
     assert tr.plane_xy[-1, 1] - tr.plane_xy[0, 1] == pytest.approx(
         np.trapezoid(tr.velocity[:, 0], tr.t), rel=0.02)
@@ -245,9 +252,16 @@ def test_energy_never_rises_with_the_drive_off(p3at, slope_deg, inputs):
     # Sliding (wheels held) or rolling freely while yawing, from a push: friction and rolling
     # resistance can only take energy out. Counted: MuJoCo's kinetic energy (chassis, wheels,
     # armature = rotor spin) + gravity's potential + the soft contacts' elastic energy.
+    # Integrated by RK4, not the documented implicitfast: on its tyres (export.suspension_slides)
+    # the held robot on 10° rocks back after braking until its front wheels leave the ground,
+    # and at each landing the first-order integrators gain energy in proportion to the step
+    # (implicitfast: 74 mJ in 10 ms at 1 ms, 46 mJ at 0.5 ms, 22 mJ at 0.25 ms; RK4 at 1 ms:
+    # 6 mJ; rigid wheels at 1 ms: 0.1 mJ), an error of the integration, not a source in the
+    # model, which is what this test is about.
     init = ss.InitialState(vx=0.5, yaw_rate=0.5)
     tr = simulate_mujoco(p3at, inputs=inputs, duration=2.0, initial=init,
-                         terrain=ss.Plane.from_degrees(slope_deg))
+                         terrain=ss.Plane.from_degrees(slope_deg),
+                         contact=ContactSettings(integrator="RK4"))
     o = tr.outputs
     energy = o["kinetic_energy"] + o["potential_energy"] + o["contact_energy"]
     # The elastic term is a linear spring's ½ N δ; MuJoCo's contact impedance rises from 0.95
@@ -333,18 +347,49 @@ def _pi_turn_chi(vehicle, model):
     return float(tr.velocity[sel, 2].mean()) * vehicle.geometry.track / -0.3
 
 
-def test_mujocos_torque_driven_turn_depends_on_the_wheel_inertia(p3at):
-    """What keeps the drive-in-the-loop turn outside MuJoCo's band (docs/mujoco.md): under
-    torque-driven (PI) wheels MuJoCo's steady χ moves with the wheels' rotating inertia,
-    which Coulomb friction's steady state cannot see (slip moves < 1 %). Measured: MuJoCo
-    0.613 at the vehicle's J, 0.711 at 10 J; slip 0.701 / 0.702. The 10 % and 1 % bounds sit
-    between those moves and MuJoCo's own band (< 5 %)."""
+def _hop_share(monkeypatch, vehicle, rigid):
+    """χ of the PI turn of :func:`_pi_turn_chi` and the share of its steady milliseconds
+    (t ≥ 2 s) in which some wheel carries less than 1 N; ``rigid``: without the tyre slide
+    joints (export.suspension_slides), the wheels rigid on the chassis as before 2026-12-24."""
+    import skidsteer.backends.mujoco as backend
+    from skidsteer.views import export
+
+    loads = []
+    contact_loads = backend._Stepper._contact_loads
+
+    def record(self, elastic=False):
+        out = contact_loads(self, elastic)
+        if not elastic:
+            loads.append(out.copy())
+        return out
+
+    monkeypatch.setattr(backend._Stepper, "_contact_loads", record)
+    if rigid:
+        monkeypatch.setattr(export, "suspension_slides", lambda v, m: [""] * 4)
+    chi = _pi_turn_chi(vehicle, "mujoco")
+    monkeypatch.undo()
+    steady = np.array(loads)[-2000:]  # the last 2 s at 1 ms
+    return chi, float((steady < 1.0).any(axis=1).mean()), steady
+
+
+def test_mujocos_pi_turn_on_tyres_keeps_the_plane_models_chi(p3at, monkeypatch):
+    """The drive in the loop like for like (docs/mujoco.md, "The drive in the loop"): with the
+    tyre's radial compliance between wheel and chassis, MuJoCo's PI turn gives slip's χ
+    (measured 0.702 against 0.701) and keeps it at 10 J (0.712 / 0.702), and no wheel leaves
+    the ground for longer than a millisecond (some wheel carries < 1 N in 12 % of the
+    milliseconds, each a lone one; 5th percentile of each wheel's load 75-86 N, means
+    81-94 N). On rigid wheels the skidding robot hops: some wheel carries < 1 N in 69 % of the
+    milliseconds, every wheel's 5th percentile is 0 N, and χ falls to 0.601. The 3 % bound on χ lies between MuJoCo's
+    numerical band (0.699-0.711, < 2 %) and the rigid robot's 14 %; the 50 % load floor
+    between the tyre's 85 % and the rigid robot's 0 %."""
     heavy = p3at.with_changes(**{"motor.side_inertia": 10 * p3at.motor.side_inertia})
-    mj, mj_heavy = _pi_turn_chi(p3at, "mujoco"), _pi_turn_chi(heavy, "mujoco")
     sl, sl_heavy = _pi_turn_chi(p3at, "slip"), _pi_turn_chi(heavy, "slip")
-    assert abs(sl_heavy - sl) < 0.01 * sl
-    assert mj_heavy - mj > 0.10 * mj
-    assert abs(mj_heavy - sl_heavy) < 0.03 * sl_heavy  # heavy wheels: MuJoCo meets Coulomb
+    mj, _, steady = _hop_share(monkeypatch, p3at, rigid=False)
+    mj_heavy = _pi_turn_chi(heavy, "mujoco")
+    assert abs(mj - sl) < 0.03 * sl and abs(mj_heavy - sl_heavy) < 0.03 * sl_heavy
+    assert (np.percentile(steady, 5, axis=0) > 0.5 * steady.mean(axis=0)).all()
+    rigid_chi, rigid_hops, _ = _hop_share(monkeypatch, p3at, rigid=True)
+    assert rigid_chi < 0.9 * sl and rigid_hops > 0.3
 
 
 def test_a_sliding_contact_lifts_its_body_in_mujoco():

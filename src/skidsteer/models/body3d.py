@@ -134,6 +134,7 @@ from ..physics.contact import (
     unit_force,
 )
 from ..physics.friction import smooth_sign
+from ..physics.loads import TYRE_DAMPING_RATIO, TYRE_DEFLECTION, tyre_spring
 from ..physics.terrain import FLAT, Plane, surface
 from ..physics.terrain.kernel import next_break
 from ..vehicle import STANDARD_GRAVITY, Vehicle
@@ -168,11 +169,6 @@ the evaluations (straight: 5,590 against 1,569) for no figure's sake. At 1e-6 (1
 1e-9 (straight distance 3e-9 against 3e-8 relative, incline 8e-9 against 8e-9; the curve's
 circle 9e-6, 6 µm; ``benchmarks/bench_body3d.py accuracy``)."""
 
-TYRE_DEFLECTION = 0.002
-"""``d_t``, m: tyre deflection under the mean static wheel load (the preset's
-``patch_length`` assumes the same 2 mm)."""
-TYRE_DAMPING_RATIO = 0.3
-"""ζ of a corner's vertical mode on the tyre at the static load (a rubber tyre's; chosen)."""
 _GN_STEPS = 3  # Gauss–Newton steps of the nearest point: exact after 1 on a plane
 _V_STEPS = 8  # most Newton steps of a profile point's v: exact after 1 on a level wheel
 _SAME_POINT = 1e-13  # m: a point moved less than this is the same point (round-off of 0.1 m)
@@ -213,9 +209,8 @@ def sharpness(terrain, r: float) -> float:
 
 def _stiffness(vehicle: Vehicle) -> tuple[float, float]:
     """``(k_t N/m, λ N·s/m²)`` of the tyre (module docstring)."""
-    quarter = vehicle.mass.mass / 4
-    k = quarter * STANDARD_GRAVITY / TYRE_DEFLECTION
-    return k, 2 * TYRE_DAMPING_RATIO * math.sqrt(k * quarter) / TYRE_DEFLECTION
+    k, c = tyre_spring(vehicle.mass.mass, TYRE_DEFLECTION, TYRE_DAMPING_RATIO)
+    return k, c / TYRE_DEFLECTION  # Hunt-Crossley: λ δ δ̇ is c δ̇ at the static deflection
 
 
 def compression(load: float, k_tyre: float, suspension) -> float:

@@ -20,6 +20,31 @@ longitudinal and lateral load transfer. A negative value means that wheel has li
 
 from __future__ import annotations
 
+import math
+
+TYRE_DEFLECTION = 0.002
+"""``d_t``, m: tyre deflection under the mean static wheel load ``m g/4`` (the preset's
+``patch_length`` assumes the same 2 mm). Used by :mod:`skidsteer.models.body3d`'s compliant
+tyre and by the MuJoCo export's tyre slide joints (:func:`skidsteer.views.export.
+suspension_slides`)."""
+
+TYRE_DAMPING_RATIO = 0.3
+"""ζ of a corner's vertical mode on the tyre at the static load (a rubber tyre's; chosen)."""
+
+
+def tyre_spring(mass: float, deflection: float = TYRE_DEFLECTION,
+                damping_ratio: float = TYRE_DAMPING_RATIO) -> tuple[float, float]:
+    """``(k_t N/m, c_t N·s/m)``: one wheel's radial tyre stiffness and linear damping for a
+    vehicle of ``mass`` (kg). ``k_t = (m/4) g / d_t`` deflects the tyre by ``deflection``
+    under the mean static wheel load; ``c_t = 2 ζ √(k_t m/4)`` gives a corner (a quarter of
+    the mass on one tyre) the damping ratio ``damping_ratio`` (the critical damping
+    ``2√(k m)`` of a mass on a spring scaled by ζ)."""
+    from ..vehicle import STANDARD_GRAVITY
+
+    quarter = mass / 4
+    k = quarter * STANDARD_GRAVITY / deflection
+    return k, 2 * damping_ratio * math.sqrt(k * quarter)
+
 
 def wheel_loads(m: float, a: float, b: float, track: float, h: float, gz: float,
                 ax: float, ay: float) -> tuple[float, float, float, float]:

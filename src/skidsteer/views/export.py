@@ -330,26 +330,44 @@ def hfield_of(terrain: Terrain, extent=None, cell=None) -> HField:
 
 
 def suspension_slides(vehicle: Vehicle, wheel_mass: float) -> list[str]:
-    """The ``[suspension]`` as MJCF: per wheel (1..4) a slide joint (text, empty without a
-    suspension).
+    """Per wheel (1..4) the slide joint (MJCF text) between chassis and wheel: the
+    ``[suspension]``'s spring where the vehicle has one, else the tyre's radial compliance.
 
-    Each wheel body slides along chassis z on ``<joint name="suspN" type="slide">`` with the
-    spring's ``stiffness`` (N/m) and ``damping`` (N·s/m) about ``springref = 0`` at full droop
-    (no preload, as :class:`~skidsteer.vehicle.Suspension` says), and ``range = [0, travel]``:
-    ``q`` is the compression, the bump stop its upper limit. The wheel body stays at the rigid
-    layout's centre, and that is the joint's ``ref``: the static compression
-    ``(Nᵢ − m_w g)/k_s`` (the sprung load: the static split
-    :func:`~skidsteer.physics.loads.static_loads` less the wheel's own weight; at most the
-    travel), so the model starts (``qpos0 = ref``) at its static equilibrium, the CG at the
-    vehicle's ``cg_height`` as in :mod:`skidsteer.models.body3d` (which lumps the wheels with
-    the chassis: there is no wheel hop in it; MuJoCo's wheel bodies are unsprung masses on the
-    springs), and full droop is ``ref`` below it."""
+    Each wheel body slides along chassis z on a ``type="slide"`` joint with a spring of
+    ``stiffness`` (N/m) and ``damping`` (N·s/m) about ``springref = 0``; ``q`` is the
+    compression, positive pushing the wheel up towards the chassis.
+
+    * ``[suspension]``: ``<joint name="suspN">`` with the spring's stiffness and damping, at
+      full droop unstretched (no preload, as :class:`~skidsteer.vehicle.Suspension` says), and
+      ``range = [0, travel]``, the bump stop its upper limit. The tyre is rigid (MuJoCo's
+      contact), as in :mod:`skidsteer.models.body3d`, where the tyre acts only past the travel.
+    * Otherwise ``<joint name="tyreN">``, the tyre: ``(k_t, c_t)`` of
+      :func:`~skidsteer.physics.loads.tyre_spring` (2 mm deflection under ``m g/4``, damping
+      ratio 0.3 for a corner), the same tyre as :mod:`skidsteer.models.body3d`'s, unlimited
+      (an airborne wheel hangs ``m_w g / k_t`` = 0.27 mm below its unloaded place on the
+      preset). A tyre is a compliant element, not MuJoCo's stiff contact: without it the
+      skidding robot stands on four contacts that sink 0.2-0.3 mm and that MuJoCo's sliding
+      contact lifts by 0.6 mm (docs/mujoco.md, "The drive in the loop"), so a skid turn
+      unloads whole wheels for a quarter of the milliseconds; on the tyre the same lift moves
+      a wheel's load by ``k_t`` × 0.6 mm ≈ 26 N. The whole wheel rides on the spring (an
+      unsprung mass; on the real robot the hub is rigid and only the tread deflects), since
+      the contact sphere has to turn with the wheel's hinge.
+
+    The wheel body stays at the rigid layout's centre, and that is the joint's ``ref``: the
+    static compression ``(Nᵢ − m_w g)/k`` (the sprung load: the static split
+    :func:`~skidsteer.physics.loads.static_loads` less the wheel's own weight, which the
+    contact carries directly; a suspension's at most its travel), so the model starts
+    (``qpos0 = ref``) at its static equilibrium with the CG at the vehicle's ``cg_height``, as
+    in :mod:`skidsteer.models.body3d`, and full droop is ``ref`` below it."""
+    from ..physics.loads import static_loads, tyre_spring
+
     s = vehicle.suspension
-    if s is None:
-        return [""] * 4
-    from ..physics.loads import static_loads
-
     sprung = [n - wheel_mass * STANDARD_GRAVITY for n in static_loads(vehicle, FLAT, 0.0)]
+    if s is None:
+        k, c = tyre_spring(vehicle.mass.mass)
+        return [f'        <joint name="tyre{i + 1}" type="slide" axis="0 0 1" '
+                f'stiffness="{k:.10g}" damping="{c:.10g}" springref="0" '
+                f'ref="{max(n, 0.0) / k:.10g}"/>\n' for i, n in enumerate(sprung)]
     rest = [min(max(n, 0.0) / s.stiffness, s.travel) for n in sprung]
     return [f'        <joint name="susp{i + 1}" type="slide" axis="0 0 1" '
             f'range="0 {s.travel:.10g}" stiffness="{s.stiffness:.10g}" '
