@@ -131,20 +131,26 @@ def test_mujocos_p3at_at_0_5_m_s_climbs_a_5_5_cm_ledge_and_not_7_5_cm():
 
 def test_an_ice_patch_reaches_each_wheel_in_mujoco():
     """A friction map in MuJoCo: each wheel meets its own copy of the ground, whose µ is set
-    every step to the map's under that wheel. Held wheels pushed at 0.5 m/s on the flat stop
-    in Coulomb's v²/(2 µ g): 12.7 cm on ice (µ 0.1 under the whole robot), 2.5 cm on the
-    vehicle's µ = 0.506 (measured within 0.2 % and 0.8 %; 3 % for MuJoCo's soft contacts); and
-    the export alone refuses the map."""
+    every step to the map's under that wheel. Held wheels pushed at 0.5 m/s on a map of ice
+    (µ 0.1 under the whole robot) stop where the same robot stops on a plain plane of µ 0.1
+    (1e-3: the same run but for the ground copies) and in Coulomb's v²/(2 µ g) = 12.7 cm
+    (measured −0.8 %; 3 % for MuJoCo's soft contacts and the body's braking pitch on its
+    tyres, at most 5 mrad here; at µ 0.506 the pitch reaches 30 mrad and lifts the rear wheels, and
+    the robot stops 15 % short of the point mass's 2.5 cm, so that µ is not checked against
+    the formula); and the export alone refuses the map."""
     from skidsteer.backends.mujoco import simulate_mujoco
 
     v = ss.pioneer3at()
     ice = FrictionMap(np.full((5, 5), 0.1), 1.0, (-2.0, -2.0))
-    g = 9.80665
-    for mu, ground in ((0.1, Plane(friction_map=ice)), (0.506, Plane())):
-        tr = simulate_mujoco(v, inputs=ss.Hold(), terrain=ground, duration=1.0,
+    stops = []
+    for vehicle, ground in ((v, Plane(friction_map=ice)),
+                            (v.with_changes(**{"tyre.friction_coefficient": 0.1}), Plane())):
+        tr = simulate_mujoco(vehicle, inputs=ss.Hold(), terrain=ground, duration=2.0,
                              initial=ss.scenarios.InitialState(vx=0.5))
-        assert abs(tr.velocity[-1, 0]) < 1e-4  # stopped
-        assert tr.pose[-1, 0] == pytest.approx(0.25 / (2 * mu * g), rel=0.03)
+        assert abs(tr.velocity[-1, 0]) < 1e-4  # stopped (the rocking on the tyres settled)
+        stops.append(tr.pose[-1, 0])
+    assert stops[0] == pytest.approx(stops[1], rel=1e-3)
+    assert stops[0] == pytest.approx(0.25 / (2 * 0.1 * 9.80665), rel=0.03)
     with pytest.raises(ss.ParameterError, match="an MJCF file cannot carry it"):
         to_mjcf(v, Plane(friction_map=ice))
 
