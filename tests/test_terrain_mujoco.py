@@ -117,8 +117,8 @@ def test_compare_takes_any_model_with_a_mujoco_drive_law(monkeypatch):
 
 
 def test_mujocos_p3at_at_0_5_m_s_climbs_a_5_5_cm_ledge_and_not_7_5_cm():
-    """The two sides of the bracket benchmarks/sill_mujoco.py finds at 0.5 m/s (6.47 climbed,
-    6.61 cm not, docs/terrain.md), a centimetre either side of it: the rear axle
+    """The two sides of the bracket benchmarks/sill_mujoco.py finds at 0.5 m/s (6.61 climbed,
+    6.74 cm not, 2026-12-24; docs/terrain.md), a centimetre either side of it: the rear axle
     stalls at the 10 N*m side-torque limit on the higher one."""
     from skidsteer.workflows.compare import sill_run
 
@@ -127,6 +127,26 @@ def test_mujocos_p3at_at_0_5_m_s_climbs_a_5_5_cm_ledge_and_not_7_5_cm():
     climbed, tr = sill_run(v, 0.075, 0.5)
     assert not climbed
     assert np.abs(tr.outputs["tau_left"]).max() >= 0.99 * v.drive.max_side_torque
+
+
+def test_mujocos_crawl_brackets_the_rigid_wheel_sill_limit():
+    """At a crawl (0.1 m/s under the PI loop) MuJoCo's P3-AT climbs a ledge 15 % below the
+    derived quasi-static rigid-wheel limit for its 1 cm edge radius (body3d.climbable_sill:
+    2.24 cm, the rear axle) and not one 15 % above it. benchmarks/sill_mujoco.py bisects it to
+    2.23 cm climbed, 2.37 cm not (2026-12-24, on the tyre joints; the same as on rigid wheels
+    on 2026-12-23), 0.4 % below and 6 % above the limit: ±15 % is the bracket's width with
+    room for MuJoCo's soft contact, and a model that lost the rear axle's stall (climbing
+    2.6 cm) or could not lift the front (failing at 1.9 cm) would fail it."""
+    from skidsteer.models.body3d import climbable_sill
+    from skidsteer.workflows.compare import sill_run
+
+    v = ss.pioneer3at()
+    limit = climbable_sill(v, edge_radius=0.01)["limit"]
+    assert limit == pytest.approx(0.0224, abs=5e-5)
+    assert sill_run(v, 0.85 * limit, 0.1)[0]
+    climbed, tr = sill_run(v, 1.15 * limit, 0.1)
+    assert not climbed
+    assert np.abs(tr.outputs["tau_left"]).max() >= 0.99 * v.drive.max_side_torque  # stalled
 
 
 def test_an_ice_patch_reaches_each_wheel_in_mujoco():
