@@ -108,7 +108,8 @@ def test_prescribed_speed_is_ideal_and_hold_reports_the_holding_torque(p3at, dri
     # 0.1 %: the wheel angles follow their targets through a stiff lock (2 ms), which leaves
     # no steady speed error; a servo's τ/kv error or a torque limit would show here.
     assert w * p3at.geometry.wheel_radius == pytest.approx(0.3, rel=1e-3)
-    # 1 %: the body rolls at the rim speed less the contacts' sinkage (0.02 mm of 107 mm)
+    # 1 %: the body rolls at the rim speed less the contacts' sinkage (0.47 mm of 107.5 mm on
+    # the tyre joints' light wheels, 0.44 %) and their soft slip: measured −0.77 %
     assert tr.velocity[-1, 0] == pytest.approx(0.3, rel=0.01)
     # held on a 10° slope facing uphill, each side holds half the downhill pull at radius r:
     # τ = m g sin α r / 2 (statics)

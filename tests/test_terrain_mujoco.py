@@ -156,8 +156,9 @@ def test_an_ice_patch_reaches_each_wheel_in_mujoco():
     (1e-3: the same run but for the ground copies) and in Coulomb's v²/(2 µ g) = 12.7 cm
     (measured −0.8 %; 3 % for MuJoCo's soft contacts and the body's braking pitch on its
     tyres, at most 5 mrad here; at µ 0.506 the pitch reaches 30 mrad and lifts the rear wheels, and
-    the robot stops 15 % short of the point mass's 2.5 cm, so that µ is not checked against
-    the formula); and the export alone refuses the map."""
+    the robot stops 15 % short of the point mass's 2.5 cm, as body3d on the same tyre does
+    (2.06 cm, 36 mrad, measured), so that µ is not checked against the formula); and the
+    export alone refuses the map."""
     from skidsteer.backends.mujoco import simulate_mujoco
 
     v = ss.pioneer3at()
