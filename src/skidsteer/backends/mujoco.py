@@ -609,7 +609,7 @@ def rollout_baseline(vehicle: Vehicle | None = None, terrain: Plane = FLAT, *,
     """The same generated robot at MuJoCo's **default** settings, stepped in C: a baseline.
 
     The model is :func:`skidsteer.views.export.to_mjcf` with ``mujoco_defaults=True``: geometry,
-    masses, armature and friction µ from the vehicle, everything else MuJoCo's default (Euler
+    masses, tyre joints, armature and friction µ from the vehicle, everything else MuJoCo's default (Euler
     integrator, 2 ms step, pyramidal cone, Newton solver, default ``solref``/``solimp``, no
     noslip), wheels driven by plain motors with constant controls: ``side_torques`` (N·m, left,
     right) split equally over a side's two wheels, for ``n_steps`` steps by

@@ -32,6 +32,13 @@ does not have and that makes cars crab; mujoco issue 57, NOTES.md). The cylinder
 visual geom. The chassis box is visual only; only the wheels touch the ground. URDF wheels
 collide as cylinders (the Gazebo convention; URDF has no per-geom choice of contact model).
 
+Tyres (:func:`suspension_slides`). Each MJCF wheel body rides on a slide joint along chassis z
+with the tyre's radial stiffness and damping (:func:`skidsteer.physics.loads.tyre_spring`, the
+tyre of :mod:`skidsteer.models.body3d`), or on the ``[suspension]``'s spring where the vehicle
+has one. Without it the rigid chassis stands on four stiff MuJoCo contacts, which MuJoCo's
+sliding contacts lift by more than they sink, and the skidding robot hops (docs/mujoco.md, "The
+drive in the loop").
+
 Ground beyond a plane (:func:`hfield_of`). A heightmap, step, ramp or bumps is written as a
 MuJoCo height field: ``<hfield nrow ncol size="rx ry z_top z_base" elevation="...">`` and a
 ``type="hfield"`` geom at the grid's centre, at the lowest height. MuJoCo's conventions, checked
@@ -414,7 +421,10 @@ def to_mjcf(vehicle: Vehicle, terrain: Terrain = FLAT, *, mode: str = "torque",
     Returns
     -------
     str
-        The MJCF document. The wheel hinges carry :func:`wheel_armature`; MuJoCo's energy
+        The MJCF document. Each wheel body rides on the slide joint of
+        :func:`suspension_slides` (``tyre1..4``, or ``susp1..4`` with a ``[suspension]``), also
+        with ``mujoco_defaults`` (the tyre is the vehicle's, not a solver setting). The wheel
+        hinges carry :func:`wheel_armature`; MuJoCo's energy
         computation is enabled. Rolling resistance (a torque ``−fr Nᵢ r sign ω`` on each
         wheel) and the drive laws (torque envelope, DC motor, PI loop) are applied by
         :mod:`skidsteer.backends.mujoco` at run time; MJCF cannot express them, so a model

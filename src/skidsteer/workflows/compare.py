@@ -120,8 +120,8 @@ class ComparisonResult:
         for a run that does not turn), the CG path deviation, and each wheel's load.
 
         MuJoCo's contact loads chatter from step to step (on the curve with the slip drive, 90 %
-        of the samples lie within ±9 N of their running mean, docs/figures/make.py). The rule that keeps them from
-        hiding the analytic lines: the analytic load on top (lw 2), MuJoCo's raw load thin and
+        of the samples lie within ±9 N of their running mean, docs/figures/make.py). The rule
+        that keeps them from hiding the analytic lines: the analytic load on top (lw 2), MuJoCo's raw load thin and
         70 % transparent beneath, and its running mean over :data:`LOAD_WINDOW` (the comparable
         figure) in between. Saved if ``path`` is given.
         """
