@@ -380,9 +380,11 @@ def test_mujocos_pi_turn_on_tyres_keeps_the_plane_models_chi(p3at, monkeypatch):
     the ground for longer than a millisecond (some wheel carries < 1 N in 12 % of the
     milliseconds, each a lone one; 5th percentile of each wheel's load 75-86 N, means
     81-94 N). On rigid wheels the skidding robot hops: some wheel carries < 1 N in 69 % of the
-    milliseconds, every wheel's 5th percentile is 0 N, and χ falls to 0.601. The 3 % bound on χ lies between MuJoCo's
-    numerical band (0.699-0.711, < 2 %) and the rigid robot's 14 %; the 50 % load floor
-    between the tyre's 85 % and the rigid robot's 0 %."""
+    milliseconds, every wheel's 5th percentile is 0 N, and χ falls to 0.601. The 3 % bound on
+    χ lies between MuJoCo's numerical band (0.699-0.711, < 2 %) and the rigid robot's 14 %;
+    the 5th percentile's 50 % of the mean between the tyre's 91-93 % and the rigid robot's 0 %.
+    The rigid robot's 30 % and 0.9 χ bounds: below its 69 % and 0.86, above the tyre's 12 %
+    and 1.00."""
     heavy = p3at.with_changes(**{"motor.side_inertia": 10 * p3at.motor.side_inertia})
     sl, sl_heavy = _pi_turn_chi(p3at, "slip"), _pi_turn_chi(heavy, "slip")
     mj, _, steady = _hop_share(monkeypatch, p3at, rigid=False)
