@@ -396,7 +396,8 @@ def test_mujocos_pi_turn_on_tyres_keeps_the_plane_models_chi(p3at, monkeypatch):
 
 
 def test_a_sliding_contact_lifts_its_body_in_mujoco():
-    """Why MuJoCo's skidding robot hops (docs/mujoco.md, "The drive in the loop"): at the
+    """Why MuJoCo's skidding robot hopped on rigid wheels, and why the export has tyre joints
+    (docs/mujoco.md, "The drive in the loop"): at the
     documented contact settings a lone sphere (9 kg, µ 0.5) set sliding at 1 m/s on the plane
     rises 0.60 mm above its resting height within 0.1 s (three times its 0.20 mm static
     sinkage), at up to 0.09 m/s; a Coulomb contact would not move it vertically at all. The
