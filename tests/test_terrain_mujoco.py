@@ -117,8 +117,8 @@ def test_compare_takes_any_model_with_a_mujoco_drive_law(monkeypatch):
 
 
 def test_mujocos_p3at_at_0_5_m_s_climbs_a_5_5_cm_ledge_and_not_7_5_cm():
-    """The two sides of the bracket benchmarks/sill_mujoco.py finds at 0.5 m/s (6.47 climbed,
-    6.61 cm not, docs/terrain.md), a centimetre either side of it: the rear axle
+    """The two sides of the bracket benchmarks/sill_mujoco.py finds at 0.5 m/s (6.61 climbed,
+    6.74 cm not, 2026-12-24; docs/terrain.md), a centimetre either side of it: the rear axle
     stalls at the 10 N*m side-torque limit on the higher one."""
     from skidsteer.workflows.compare import sill_run
 
@@ -129,22 +129,49 @@ def test_mujocos_p3at_at_0_5_m_s_climbs_a_5_5_cm_ledge_and_not_7_5_cm():
     assert np.abs(tr.outputs["tau_left"]).max() >= 0.99 * v.drive.max_side_torque
 
 
+def test_mujocos_crawl_brackets_the_rigid_wheel_sill_limit():
+    """At a crawl (0.1 m/s under the PI loop) MuJoCo's P3-AT climbs a ledge 15 % below the
+    derived quasi-static rigid-wheel limit for its 1 cm edge radius (body3d.climbable_sill:
+    2.24 cm, the rear axle) and not one 15 % above it. benchmarks/sill_mujoco.py bisects it to
+    2.23 cm climbed, 2.37 cm not (2026-12-24, on the tyre joints; the same as on rigid wheels
+    on 2026-12-23), 0.4 % below and 6 % above the limit: ±15 % is the bracket's width with
+    room for MuJoCo's soft contact, and a model that lost the rear axle's stall (climbing
+    2.6 cm) or could not lift the front (failing at 1.9 cm) would fail it."""
+    from skidsteer.models.body3d import climbable_sill
+    from skidsteer.workflows.compare import sill_run
+
+    v = ss.pioneer3at()
+    limit = climbable_sill(v, edge_radius=0.01)["limit"]
+    assert limit == pytest.approx(0.0224, abs=5e-5)
+    assert sill_run(v, 0.85 * limit, 0.1)[0]
+    climbed, tr = sill_run(v, 1.15 * limit, 0.1)
+    assert not climbed
+    assert np.abs(tr.outputs["tau_left"]).max() >= 0.99 * v.drive.max_side_torque  # stalled
+
+
 def test_an_ice_patch_reaches_each_wheel_in_mujoco():
     """A friction map in MuJoCo: each wheel meets its own copy of the ground, whose µ is set
-    every step to the map's under that wheel. Held wheels pushed at 0.5 m/s on the flat stop
-    in Coulomb's v²/(2 µ g): 12.7 cm on ice (µ 0.1 under the whole robot), 2.5 cm on the
-    vehicle's µ = 0.506 (measured within 0.2 % and 0.8 %; 3 % for MuJoCo's soft contacts); and
-    the export alone refuses the map."""
+    every step to the map's under that wheel. Held wheels pushed at 0.5 m/s on a map of ice
+    (µ 0.1 under the whole robot) stop where the same robot stops on a plain plane of µ 0.1
+    (1e-3: the same run but for the ground copies) and in Coulomb's v²/(2 µ g) = 12.7 cm
+    (measured −0.8 %; 3 % for MuJoCo's soft contacts and the body's braking pitch on its
+    tyres, at most 5 mrad here; at µ 0.506 the pitch reaches 30 mrad and lifts the rear wheels, and
+    the robot stops 15 % short of the point mass's 2.5 cm, as body3d on the same tyre does
+    (2.06 cm, 36 mrad, measured), so that µ is not checked against the formula); and the
+    export alone refuses the map."""
     from skidsteer.backends.mujoco import simulate_mujoco
 
     v = ss.pioneer3at()
     ice = FrictionMap(np.full((5, 5), 0.1), 1.0, (-2.0, -2.0))
-    g = 9.80665
-    for mu, ground in ((0.1, Plane(friction_map=ice)), (0.506, Plane())):
-        tr = simulate_mujoco(v, inputs=ss.Hold(), terrain=ground, duration=1.0,
+    stops = []
+    for vehicle, ground in ((v, Plane(friction_map=ice)),
+                            (v.with_changes(**{"tyre.friction_coefficient": 0.1}), Plane())):
+        tr = simulate_mujoco(vehicle, inputs=ss.Hold(), terrain=ground, duration=2.0,
                              initial=ss.scenarios.InitialState(vx=0.5))
-        assert abs(tr.velocity[-1, 0]) < 1e-4  # stopped
-        assert tr.pose[-1, 0] == pytest.approx(0.25 / (2 * mu * g), rel=0.03)
+        assert abs(tr.velocity[-1, 0]) < 1e-4  # stopped (the rocking on the tyres settled)
+        stops.append(tr.pose[-1, 0])
+    assert stops[0] == pytest.approx(stops[1], rel=1e-3)
+    assert stops[0] == pytest.approx(0.25 / (2 * 0.1 * 9.80665), rel=0.03)
     with pytest.raises(ss.ParameterError, match="an MJCF file cannot carry it"):
         to_mjcf(v, Plane(friction_map=ice))
 
