@@ -39,6 +39,54 @@ def pytest_configure(config):
             steps(k, len(procs), f"precompiled {', '.join(PRECOMPILE[k - 1])}")
 
 
+UNDER_MUTMUT = "MUTANT_UNDER_TEST" in os.environ
+"""This pytest runs inside mutmut (docs/testing.md, "Mutation testing"), which sets the
+variable in every run it starts (clean, stats, each mutant). There the mutated modules'
+functions are mutmut's trampolines: numba cannot compile them, so the compiled backend is
+not used (:func:`fast_backend` gives ``"scipy"``, its own tests are deselected in
+``pyproject.toml``), and :func:`_plain_kernels_through_the_trampolines` runs
+:mod:`skidsteer.integrate`'s plain-Python kernels."""
+
+
+@pytest.fixture(autouse=True)
+def _plain_kernels_through_the_trampolines(monkeypatch):
+    """Under mutmut only: the plain-Python kernels of :func:`skidsteer.integrate.bind` run
+    the mutated code.
+
+    ``bind`` gives a plain kernel the model's ``deriv`` by cloning the kernel and its helpers
+    with a copy of the module's globals in which ``deriv`` is the model's. A trampoline's
+    clone still calls the module's own functions (the original or the active mutant, whose
+    globals are the module's), so they met the placeholder ``deriv`` and every plain
+    integration failed on the unmutated code. Here ``bind`` (the module's, mutated or not)
+    still chooses and validates the kernel, and each call of it runs with the module's
+    ``deriv`` set to the model's for the call (restored after it, so nested integrations
+    work). Outside mutmut, or where ``integrate`` is not mutated, nothing is changed."""
+    if not UNDER_MUTMUT:
+        return
+    from skidsteer import integrate
+
+    if integrate.dp45.__globals__ is vars(integrate):
+        return  # not wrapped: bind's clones work as they are
+    real_bind = integrate.bind
+
+    def bind(method, deriv_fn, *, compiled=False, key=""):
+        kernel = real_bind(method, deriv_fn, compiled=compiled, key=key)
+        if compiled:
+            return kernel
+
+        def run(*args):
+            held = integrate.deriv
+            integrate.deriv = deriv_fn
+            try:
+                return kernel(*args)
+            finally:
+                integrate.deriv = held
+
+        return run
+
+    monkeypatch.setattr(integrate, "bind", bind)
+
+
 @pytest.fixture(scope="session")
 def p3at():
     return ss.pioneer3at()
@@ -52,4 +100,4 @@ def fast_backend():
     ROS within 1 mm of scipy's LSODA on every built-in run, at a fiftieth of the time of the
     plain-Python ``coulomb`` model (whose massless wheels solve each side's rim speed by a
     root search at every evaluation) and a twenty-fifth of scipy's LSODA on ``slip``."""
-    return "compiled" if HAS_NUMBA else "scipy"
+    return "compiled" if HAS_NUMBA and not UNDER_MUTMUT else "scipy"
