@@ -1,0 +1,223 @@
+"""The closed-loop plants of :mod:`skidsteer.control.plant` on their own (no controller): what
+one zero-order-hold interval does to the state, what a plant reports, what it refuses.
+Fast (scipy backend, the plain-Python models, holds of 0.1-1 s), so that mutation testing runs
+them (docs/testing.md); the compiled and MuJoCo plants' closed loops are in
+``test_control*.py``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from skidsteer.backends import SimulationError
+from skidsteer.control.plant import UNICYCLE, Plant, make_plant
+from skidsteer.physics.terrain import FLAT, Plane
+from skidsteer.scenarios import InitialState
+from skidsteer.vehicle import ParameterError, pioneer3at
+
+V = pioneer3at()
+R = V.geometry.wheel_radius
+T = V.geometry.track
+
+
+def _arc(x0, y0, yaw0, v, w, t):
+    """The rolling unicycle's exact pose after ``t`` s at speed ``v`` (m/s) and yaw rate ``w``
+    (rad/s), w ≠ 0: ``ẋ = v cos ψ``, ``ẏ = v sin ψ``, ``ψ̇ = w`` integrated in closed form
+    (Siciliano et al., *Robotics*, 2009, 11.2)."""
+    yaw = yaw0 + w * t
+    return (x0 + v / w * (np.sin(yaw) - math.sin(yaw0)),
+            y0 - v / w * (np.cos(yaw) - math.cos(yaw0)), yaw)
+
+
+@pytest.mark.parametrize("mode", ["speed", "pid"])
+def test_unicycle_hold_is_the_arc_of_its_rim_speeds(mode):
+    """A hold of rim speeds (0.3, 0.5) m/s from (1, −2) m, heading 0.3 rad, from t = 2 s to
+    3 s: the samples are ``t0, t0 + dt, …, t1`` and the poses the exact arc at
+    ``v = (u_l + u_r)/2``, ``ω = (u_r − u_l)/t`` (left slower: a left turn, ω > 0), whatever
+    the speed mode; the outputs are the rims commanded, the wheel speeds ``u/r``, the body
+    velocity ``(v, 0, ω)``. Tolerance 1e-6 m: RK45 at the plant's rtol 1e-6 over 1 s (the
+    arc is smooth: its error is about rtol × the distance, 0.4 m)."""
+    p = Plant(V, model="unicycle")
+    assert p.name == "unicycle" and p.model is UNICYCLE
+    p.check_mode(mode)
+    x0 = p.start(InitialState(x=1.0, y=-2.0, heading=0.3), mode)
+    np.testing.assert_array_equal(x0, [1.0, -2.0, 0.3])
+    t, s, out = p.advance(x0, (0.3, 0.5), mode, 2.0, 3.0, 0.25)
+    np.testing.assert_allclose(t, [2.0, 2.25, 2.5, 2.75, 3.0], rtol=0, atol=1e-15)
+    v, w = 0.4, 0.2 / T
+    x, y, yaw = _arc(1.0, -2.0, 0.3, v, w, t - 2.0)
+    np.testing.assert_allclose(s, np.column_stack([x, y, yaw]), rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(out, np.tile([0.3, 0.5], (5, 1)))
+    assert p.wheel_speeds(s[-1], out[-1], (0.3, 0.5)) == pytest.approx((0.3 / R, 0.5 / R),
+                                                                         rel=1e-15)
+    cmds = np.array([[0.3, 0.5], [0.5, 0.3], [-0.2, -0.2]])
+    np.testing.assert_allclose(p.body_velocity(s[:3], cmds),
+                               [[v, 0, w], [v, 0, -w], [-0.2, 0, 0]], rtol=1e-15, atol=1e-17)
+    # the first observation: the rims at rest under no command
+    np.testing.assert_array_equal(p.initial_outputs(x0, mode), [0.0, 0.0])
+
+
+def test_unicycle_refuses_torque_and_a_hold_without_outputs_is_the_same_motion():
+    """The kinematic plant takes rim speeds only (a torque needs dynamics): the refusal names
+    the mode, the plant and what it takes. ``outputs=False`` returns the same states and no
+    outputs (the Gymnasium environment's path)."""
+    p = Plant(model="unicycle")
+    with pytest.raises(ParameterError, match=r"'torque'.*'unicycle'.*\['speed', 'pid'\]"):
+        p.check_mode("torque")
+    x0 = p.start(InitialState(), "speed")
+    t, s, out = p.advance(x0, (0.2, 0.2), "speed", 0.0, 0.5, 0.1)
+    t2, s2, none = p.advance(x0, (0.2, 0.2), "speed", 0.0, 0.5, 0.1, outputs=False)
+    assert none is None and out.shape == (6, 2) and np.array_equal(t2, t)
+    np.testing.assert_array_equal(s2, s)
+    # straight at 0.2 m/s: x = 0.2 t (RK45 is exact on a linear motion up to rounding)
+    np.testing.assert_allclose(s[:, 0], 0.2 * t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s[:, 1:], 0.0, atol=1e-15)
+
+
+def test_a_non_finite_command_is_refused_with_its_time():
+    p = Plant(model="unicycle")
+    x0 = p.start(InitialState(), "speed")
+    for cmd in ((math.nan, 0.1), (0.1, math.inf)):
+        with pytest.raises(SimulationError, match=r"non-finite command .* at t = 1\.5 s"):
+            p.advance(x0, cmd, "speed", 1.5, 2.0, 0.1)
+
+
+def test_a_hold_carries_the_full_state_into_the_next():
+    """The coulomb model (its PI integrals among the states) driven by prescribed rims
+    (0.2, 0.4) m/s from rest: two holds of 0.25 s, the second started from the first's last
+    state, are the same physics as one hold of 0.5 s (an adaptive solver restarted at 0.25 s
+    takes other steps: equal within 10 × its tolerances, 1e-5 in each state)."""
+    p = Plant(V, model="coulomb")
+    x0 = p.start(InitialState(), "speed")
+    _, one, _ = p.advance(x0, (0.2, 0.4), "speed", 0.0, 0.5, 0.25)
+    _, a, _ = p.advance(x0, (0.2, 0.4), "speed", 0.0, 0.25, 0.25)
+    _, b, _ = p.advance(a[-1], (0.2, 0.4), "speed", 0.25, 0.5, 0.25)
+    np.testing.assert_allclose(a[-1], one[1], rtol=0, atol=1e-5)
+    np.testing.assert_allclose(b[-1], one[2], rtol=0, atol=1e-5)
+    assert one[2][5] > 0.1  # it turned left (the right rim faster): the test can fail
+
+
+def test_prescribed_rims_are_reported_as_delivered_and_the_body_velocity_is_the_models():
+    """Prescribed rim speeds (0.25, 0.35) m/s on the coulomb model from rest: the plant reports
+    the wheel speeds the contacts met, the commanded rims over r, whatever the model's own
+    states; the body velocity is the model's ``vx, vy, wz`` states (body axes). The robot
+    drives off forward and turns left (the right rim faster)."""
+    p = Plant(V, model="coulomb")
+    x0 = p.start(InitialState(), "speed")
+    _, s, out = p.advance(x0, (0.25, 0.35), "speed", 0.0, 0.5, 0.1)
+    names = p.model.state_names
+    for k in (1, -1):
+        assert p.wheel_speeds(s[k], out[k], (0.25, 0.35)) == pytest.approx(
+            (0.25 / R, 0.35 / R), rel=1e-12)
+    bv = p.body_velocity(s, np.tile([0.25, 0.35], (len(s), 1)))
+    cols = [names.index(n) for n in ("vx", "vy", "wz")]
+    np.testing.assert_array_equal(bv, s[:, cols])
+    assert s[-1, names.index("vx")] > 0.2 and s[-1, names.index("wz")] > 0.1
+
+
+def test_slip_wheels_under_torque_report_their_own_spin():
+    """The slip model under equal side torques of 1 N·m from rest on flat ground: the wheel
+    speeds reported are the rim speeds the contacts met, which for the slip model are its
+    wheel states ``ω`` (rad/s) times r, so they equal its ``omega_*`` states; the run is
+    straight (equal torques on a symmetric robot: no yaw to 1e-9 rad/s) and the wheels spin up
+    forward."""
+    p = Plant(V, model="slip")
+    p.check_mode("torque")
+    x0 = p.start(InitialState(), "torque")
+    _, s, out = p.advance(x0, (1.0, 1.0), "torque", 0.0, 0.1, 0.05)
+    names = p.model.state_names
+    wl, wr = p.wheel_speeds(s[-1], out[-1], (1.0, 1.0))
+    assert wl == pytest.approx(s[-1, names.index("omega_left")], rel=1e-12)
+    assert wr == pytest.approx(s[-1, names.index("omega_right")], rel=1e-12)
+    assert wl > 0 and abs(s[-1, names.index("wz")]) < 1e-9
+
+
+@pytest.mark.parametrize("model", ["coulomb", "slip"])
+@pytest.mark.parametrize("slope_deg", [0.0, 12.0])
+def test_the_first_observation_is_the_robot_at_rest_on_its_terrain(model, slope_deg):
+    """At rest with the rims held still (speed mode, no command) on a plane of slope α, facing
+    uphill: the normal loads carry ``m g cos α`` (the plane's normal component of the weight)
+    and the contacts' forces along the slope hold ``m g sin α`` (static equilibrium,
+    ΣFx = m g sin α, ΣFy = 0); on flat ground there is no traction at all. To 1e-6 of m g: the
+    sliding loads' fixed point stops at 1e-12 g, the stick solve is exact."""
+    terrain = Plane(slope=math.radians(slope_deg))
+    p = Plant(V, terrain, model=model)
+    assert p.terrain is terrain
+    x0 = p.start(InitialState(), "speed")
+    out = p.initial_outputs(x0, "speed")
+    o = dict(zip(p.model.output_names, out))
+    a = math.radians(slope_deg)
+    mg = V.weight
+    n = sum(o[f"N{i}"] for i in (1, 2, 3, 4))
+    fx = sum(o[f"Fx{i}"] for i in (1, 2, 3, 4))
+    fy = sum(o[f"Fy{i}"] for i in (1, 2, 3, 4))
+    assert n == pytest.approx(mg * math.cos(a), rel=1e-6)
+    assert fx == pytest.approx(mg * math.sin(a), abs=1e-6 * mg)
+    assert abs(fy) < 1e-6 * mg
+    assert o["rim_left"] == 0.0 and o["rim_right"] == 0.0
+
+
+def test_a_model_with_neither_rims_nor_wheel_states_has_no_wheel_speeds():
+    """The thesis listing's model has no wheel states and no rim outputs: NaN, not a guess."""
+    p = Plant(model="thesis-listing")
+    x0 = p.start(InitialState(), "torque")
+    out = p.initial_outputs(x0, "torque")
+    wl, wr = p.wheel_speeds(x0, out, (0.0, 0.0))
+    assert math.isnan(wl) and math.isnan(wr)
+
+
+def test_defaults_and_tolerances():
+    """Plant() is the slip model of the Pioneer 3-AT on flat ground on scipy at the model's
+    own tolerances; given tolerances are used as floats."""
+    p = Plant()
+    assert p.vehicle.name == pioneer3at().name and p.terrain is FLAT
+    assert p.name == "slip" and p.backend == "scipy" and p.options is None
+    assert (p.rtol, p.atol) == p.model.tolerances
+    q = Plant(model="coulomb", rtol=1e-4, atol=1e-7)
+    assert (q.rtol, q.atol) == (1e-4, 1e-7) and isinstance(q.rtol, float)
+    np.testing.assert_array_equal(q.initial_state(InitialState(x=2.0, heading=0.1))[:3],
+                                  [2.0, 0.0, 0.1])
+
+
+def test_looser_tolerances_move_the_run_within_them():
+    """The plant integrates at its own tolerances: the coulomb hold at rtol 1e-3 differs from
+    the one at 1e-8 (the solver took other steps) but by less than 1e-3 relative, the looser
+    tolerance's bound."""
+    runs = []
+    for rtol in (1e-3, 1e-8):
+        p = Plant(V, model="coulomb", rtol=rtol, atol=rtol * 1e-3)
+        x0 = p.start(InitialState(), "speed")
+        runs.append(p.advance(x0, (0.3, 0.3), "speed", 0.0, 0.3, 0.3)[1][-1])
+    x_loose, x_tight = runs[0][0], runs[1][0]
+    assert x_loose != x_tight
+    assert abs(x_loose - x_tight) < 1e-3 * abs(x_tight)
+
+
+def test_bad_plants_are_named():
+    with pytest.raises(ParameterError, match=r"backend = 'mujoco'.*MujocoPlant"):
+        Plant(backend="mujoco")
+    with pytest.raises(ParameterError, match=r"backend = 'gpu': Plant takes \['scipy', "
+                                             r"'compiled'\]"):
+        Plant(backend="gpu")
+    with pytest.raises(ParameterError, match=r"'unicycle'.*'mujoco'.*kinematic"):
+        make_plant(model="unicycle", backend="mujoco")
+    p = Plant(model="coulomb")
+    with pytest.raises(ParameterError, match=r"command mode 'drift': model 'coulomb' takes "
+                                             r"\['torque', 'hold', 'speed', 'pid'\]"):
+        p.check_mode("drift")
+
+
+def test_make_plant_picks_by_backend():
+    terrain = Plane(slope=0.1)
+    p = make_plant(V, terrain, model="coulomb", backend="compiled")
+    assert isinstance(p, Plant) and p.backend == "compiled" and p.name == "coulomb"
+    assert p.vehicle is V and p.terrain is terrain
+    q = make_plant()
+    assert isinstance(q, Plant) and q.backend == "scipy" and q.name == "slip"
+    pytest.importorskip("mujoco")
+    from skidsteer.control.plant import MujocoPlant
+
+    m = make_plant(V, terrain, model="coulomb", backend="mujoco")
+    assert isinstance(m, MujocoPlant) and m.name == "coulomb" and m.terrain is terrain
