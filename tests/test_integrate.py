@@ -280,3 +280,56 @@ def test_every_compiled_kernel_matches_its_plain_python_run(p3at, model, method,
     (fast, n_fast), (plain, n_plain) = runs
     assert n_fast == n_plain > 20
     np.testing.assert_allclose(fast, plain, rtol=0, atol=1e-12)
+
+
+def quadrature(t, y, out, ctx):
+    """y' = (cos t, 2 cos 2t): y = (sin t, sin 2t) from 0; RK4 on it is Simpson's rule."""
+    out[0] = math.cos(t)
+    out[1] = 2.0 * math.cos(2.0 * t)
+    return True
+
+
+def test_rk4_lands_on_samples_and_edges_and_counts_its_work():
+    """Steps of at most h = 0.05 s landing on every sample (0.1 s apart) and on the edge at
+    0.35 s: per segment [0, 0.35] 2 + 2 + 2 + 1 steps, [0.35, 1] 1 + 6 × 2, 20 in all, each
+    4 evaluations; the guard checks steps 0, 4, 8, … of each segment (2 + 4 checks, 7
+    evaluations each: a half step, f at the midpoint, another half step), so 20·4 + 6·7 =
+    122. The samples are the exact solution to Simpson's composite bound
+    ``T h⁴/2880 max|f⁗|`` = 1·0.05⁴/2880·32 = 7e-8 (Atkinson, *An Introduction to Numerical
+    Analysis*, 1989, 5.1), restarted at the edge without loss."""
+    ts = np.linspace(0, 1, 11)
+    sol = I.integrate(quadrature, (), [0.0, 0.0], ts, edges=[0.0, 0.35, 1.0], method="rk4",
+                      h=0.05, rtol=1e-3, atol=1e-6, check_every=4)
+    assert sol.steps == 20 and sol.evaluations == 122 and sol.t_reached == 1.0
+    np.testing.assert_array_equal(sol.t, ts)
+    np.testing.assert_allclose(sol.y, np.column_stack([np.sin(ts), np.sin(2 * ts)]),
+                               rtol=0, atol=7e-8)
+    ros = I.integrate(quadrature, (), [0.0, 0.0], ts, edges=[0.0, 0.35, 1.0],
+                      method="ros_fixed", h=0.05, rtol=1e-3, atol=1e-6)
+    assert ros.steps == 20 and ros.jacobians == 20 and ros.t_reached == 1.0
+    # order 3: the error at 0.05 s is about (0.05)³ × the problem's scale, under 1e-3
+    np.testing.assert_allclose(ros.y, np.column_stack([np.sin(ts), np.sin(2 * ts)]),
+                               rtol=0, atol=1e-3)
+
+
+def test_rk4_guard_estimates_the_local_error_of_simpsons_rule():
+    """Every step checked (check_every = 1), 8 steps of 0.1 s on the quadrature above. One
+    RK4 step of h from t has the local error of Simpson's rule, ``E = −h⁵/2880 f⁗(t + h/2)``
+    (f⁗ = cos t and 32 cos 2t; Atkinson 5.1), and the Richardson estimate
+    ``(y_h − y_(2×h/2))·16/15`` is E to leading order; the ratio is the RMS over the two
+    components of ``E / atol`` (rtol 1e-15: the scale is atol). So the largest ratio over the
+    steps is that of E's closed form, and ``max_step`` is ``h·ratio^(−1/5)`` (the error
+    law). Within 5 %: the estimate's next term is O(h²) relative (1 %)."""
+    h, atol = 0.1, 1e-10
+    ts = np.array([0.0, 0.8])
+    with pytest.warns(I.StepTooLargeWarning):
+        sol = I.integrate(quadrature, (), [0.0, 0.0], ts, method="rk4", h=h, rtol=1e-15,
+                          atol=atol, check_every=1, on_inaccurate="warn")
+    mid = h * np.arange(8) + h / 2
+    e1 = h ** 5 / 2880 * np.cos(mid)
+    e2 = h ** 5 / 2880 * 32 * np.cos(2 * mid)
+    want = np.max(np.sqrt((e1 ** 2 + e2 ** 2) / 2)) / atol
+    assert sol.error_ratio == pytest.approx(want, rel=0.05)
+    assert sol.max_step == pytest.approx(h * want ** -0.2, rel=0.05)
+    assert sol.evaluations == 8 * (4 + 7)
+
