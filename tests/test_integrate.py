@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -283,39 +284,58 @@ def test_every_compiled_kernel_matches_its_plain_python_run(p3at, model, method,
 
 
 def quadrature(t, y, out, ctx):
-    """y' = (cos t, 2 cos 2t): y = (sin t, sin 2t) from 0; RK4 on it is Simpson's rule."""
-    out[0] = math.cos(t)
-    out[1] = 2.0 * math.cos(2.0 * t)
+    """y' = (2 cos 2t, cos t): y = (sin 2t, sin t) from 0; RK4 on it is Simpson's rule."""
+    out[0] = 2.0 * math.cos(2.0 * t)
+    out[1] = math.cos(t)
+    return True
+
+
+def still(t, y, out, ctx):
+    """y' = 0."""
+    out[:] = 0.0
+    return True
+
+
+def cosines(t, y, out, ctx):
+    """y' = (cos t, …, cos t), as many components as y."""
+    for i in range(y.shape[0]):
+        out[i] = math.cos(t)
     return True
 
 
 def test_rk4_lands_on_samples_and_edges_and_counts_its_work():
     """Steps of at most h = 0.05 s landing on every sample (0.1 s apart) and on the edge at
-    0.35 s: per segment [0, 0.35] 2 + 2 + 2 + 1 steps, [0.35, 1] 1 + 6 × 2, 20 in all, each
+    0.33 s: per segment [0, 0.33] 2 + 2 + 2 + 1 steps, [0.33, 1] 2 + 6 × 2, 21 in all, each
     4 evaluations; the guard checks steps 0, 4, 8, … of each segment (2 + 4 checks, 7
-    evaluations each: a half step, f at the midpoint, another half step), so 20·4 + 6·7 =
-    122. The samples are the exact solution to Simpson's composite bound
+    evaluations each: a half step, f at the midpoint, another half step), so 21·4 + 6·7 =
+    126. The guard's ratio is under 1 there, and the step it proposes longer than h. The samples are the exact solution to Simpson's composite bound
     ``T h⁴/2880 max|f⁗|`` = 1·0.05⁴/2880·32 = 7e-8 (Atkinson, *An Introduction to Numerical
     Analysis*, 1989, 5.1), restarted at the edge without loss."""
     ts = np.linspace(0, 1, 11)
-    sol = I.integrate(quadrature, (), [0.0, 0.0], ts, edges=[0.0, 0.35, 1.0], method="rk4",
+    sol = I.integrate(quadrature, (), [0.0, 0.0], ts, edges=[0.0, 0.33, 1.0], method="rk4",
                       h=0.05, rtol=1e-3, atol=1e-6, check_every=4)
-    assert sol.steps == 20 and sol.evaluations == 122 and sol.t_reached == 1.0
+    assert sol.steps == 21 and sol.evaluations == 126 and sol.t_reached == 1.0
+    assert sol.error_ratio < 1 and sol.max_step > 0.05
     np.testing.assert_array_equal(sol.t, ts)
-    np.testing.assert_allclose(sol.y, np.column_stack([np.sin(ts), np.sin(2 * ts)]),
+    np.testing.assert_allclose(sol.y, np.column_stack([np.sin(2 * ts), np.sin(ts)]),
                                rtol=0, atol=7e-8)
-    ros = I.integrate(quadrature, (), [0.0, 0.0], ts, edges=[0.0, 0.35, 1.0],
+    ros = I.integrate(quadrature, (), [0.0, 0.0], ts, edges=[0.0, 0.33, 1.0],
                       method="ros_fixed", h=0.05, rtol=1e-3, atol=1e-6)
-    assert ros.steps == 20 and ros.jacobians == 20 and ros.t_reached == 1.0
+    assert ros.steps == 21 and ros.jacobians == 21 and ros.t_reached == 1.0
+    assert ros.error_ratio < 1 and ros.max_step > 0.05
     # order 3: the error at 0.05 s is about (0.05)³ × the problem's scale, under 1e-3
-    np.testing.assert_allclose(ros.y, np.column_stack([np.sin(ts), np.sin(2 * ts)]),
+    np.testing.assert_allclose(ros.y, np.column_stack([np.sin(2 * ts), np.sin(ts)]),
                                rtol=0, atol=1e-3)
+    # no truncation error at all (y' = 0): the ratio is 0 and no step is proposed
+    for method in ("rk4", "ros_fixed"):
+        rest = I.integrate(still, (), [1.0], [0.0, 1.0], method=method, h=0.1)
+        assert rest.error_ratio == 0.0 and math.isnan(rest.max_step)
 
 
 def test_rk4_guard_estimates_the_local_error_of_simpsons_rule():
     """Every step checked (check_every = 1), 8 steps of 0.1 s on the quadrature above. One
     RK4 step of h from t has the local error of Simpson's rule, ``E = −h⁵/2880 f⁗(t + h/2)``
-    (f⁗ = cos t and 32 cos 2t; Atkinson 5.1), and the Richardson estimate
+    (f⁗ = 32 cos 2t and cos t; Atkinson 5.1), and the Richardson estimate
     ``(y_h − y_(2×h/2))·16/15`` is E to leading order; the ratio is the RMS over the two
     components of ``E / atol`` (rtol 1e-15: the scale is atol). So the largest ratio over the
     steps is that of E's closed form, and ``max_step`` is ``h·ratio^(−1/5)`` (the error
@@ -326,10 +346,72 @@ def test_rk4_guard_estimates_the_local_error_of_simpsons_rule():
         sol = I.integrate(quadrature, (), [0.0, 0.0], ts, method="rk4", h=h, rtol=1e-15,
                           atol=atol, check_every=1, on_inaccurate="warn")
     mid = h * np.arange(8) + h / 2
-    e1 = h ** 5 / 2880 * np.cos(mid)
-    e2 = h ** 5 / 2880 * 32 * np.cos(2 * mid)
+    e1 = h ** 5 / 2880 * 32 * np.cos(2 * mid)
+    e2 = h ** 5 / 2880 * np.cos(mid)
     want = np.max(np.sqrt((e1 ** 2 + e2 ** 2) / 2)) / atol
     assert sol.error_ratio == pytest.approx(want, rel=0.05)
     assert sol.max_step == pytest.approx(h * want ** -0.2, rel=0.05)
     assert sol.evaluations == 8 * (4 + 7)
+    with pytest.raises(I.StepTooLarge, match=r"rk4: step h = 0.1 is beyond the accuracy bound"):
+        I.integrate(quadrature, (), [0.0, 0.0], ts, method="rk4", h=h, rtol=1e-15, atol=atol)
 
+
+
+def test_fixed_step_work_counts_and_guard_scale():
+    """ROS34PW2 at a fixed step (Rang & Angermann 2005: 4 stages, the first on ``f(t, y)``):
+    each step costs 1 evaluation, a forward-difference Jacobian of n = 2 columns plus one
+    for ``∂f/∂t`` (none when ``autonomous``) and 3 stage evaluations, so 7 (6) a step, 20
+    steps on the schedule of the test above; the ratio is an RMS (two equal components give
+    the ratio of one). Its guard's ratio is the RMS of the embedded
+    error over ``atol + rtol·max(|y|, |y_new|)``: on states near 10 (y0 = (10, 10)), atol
+    10·r alone and rtol r alone give nearly the same ratio (|y| in [9, 11]: within 10 %),
+    both together half of it (the scale doubles), and ten times the atol a tenth; the step it
+    proposes is ``h·ratio^(−1/3)`` (every step the same h here, so the largest ratio and the
+    smallest step are the same step's)."""
+    ts = np.linspace(0, 1, 11)
+    kw = {"edges": [0.0, 0.33, 1.0], "method": "ros_fixed", "h": 0.05,
+          "on_inaccurate": "warn"}
+    full = I.integrate(quadrature, (), [0.0, 0.0], ts, rtol=1e-3, atol=1e-6, **kw)
+    auto = I.integrate(quadrature, (), [0.0, 0.0], ts, rtol=1e-3, atol=1e-6, autonomous=True,
+                       **kw)
+    assert full.evaluations == 21 * 7 and auto.evaluations == 21 * 6
+    one_c, two_c = (I.integrate(cosines, (), np.zeros(n), [0.0, 1.0], method="ros_fixed",
+                                h=0.1, rtol=1e-6, atol=1e-9, on_inaccurate="warn").error_ratio
+                    for n in (1, 2))
+    assert two_c == pytest.approx(one_c, rel=1e-12) and one_c > 0
+
+    def ratio(rtol, atol):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", I.StepTooLargeWarning)
+            return I.integrate(quadrature, (), [10.0, 10.0], [0.0, 1.0], method="ros_fixed",
+                               h=0.1, rtol=rtol, atol=atol, on_inaccurate="warn").error_ratio
+
+    r = 1e-9
+    by_atol, by_rtol, both = ratio(1e-300, 10 * r), ratio(r, 1e-300), ratio(r, 10 * r)
+    assert by_rtol == pytest.approx(by_atol, rel=0.1)
+    assert both == pytest.approx(by_atol / 2, rel=0.1)
+    assert ratio(1e-300, 100 * r) == pytest.approx(by_atol / 10, rel=1e-12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", I.StepTooLargeWarning)
+        one = I.integrate(quadrature, (), [0.0, 0.0], [0.0, 1.0], method="ros_fixed", h=0.1,
+                          rtol=1e-9, atol=1e-9, on_inaccurate="warn")
+    assert one.max_step == pytest.approx(0.1 * one.error_ratio ** (-1 / 3), rel=1e-12)
+
+
+def test_a_failed_derivative_stops_a_fixed_step_run_where_it_was():
+    """A derivative that reports failure (returns False, as a model does on a non-finite
+    value) between t = 0.21 and 0.24 s, inside the step from 0.2 to 0.25 s (h = 0.05): its
+    midpoint stages fail, the end stage does not, and the run stops NON_FINITE at the last
+    sample it reached, 0.2 s (samples 0.05 s apart), for both fixed-step methods; one that
+    fails at once stops at the start."""
+
+    def gap(t, y, out, ctx):
+        quadrature(t, y, out, ctx)
+        return not (ctx[0] < t < ctx[1])
+
+    ts = np.linspace(0, 1, 21)
+    for method in ("rk4", "ros_fixed"):
+        for window, reached in (((0.21, 0.24), 0.2), ((-1.0, 0.01), 0.0)):
+            sol = I.integrate(gap, window, [0.0, 0.0], ts, method=method, h=0.05, rtol=1e-3,
+                              atol=1e-6, check=False, on_inaccurate="warn")
+            assert sol.status == I.NON_FINITE and sol.t_reached == reached, (method, window)
