@@ -6,6 +6,7 @@ them (docs/testing.md); the compiled and MuJoCo plants' closed loops are in
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -221,3 +222,66 @@ def test_make_plant_picks_by_backend():
 
     m = make_plant(V, terrain, model="coulomb", backend="mujoco")
     assert isinstance(m, MujocoPlant) and m.name == "coulomb" and m.terrain is terrain
+
+
+def test_mujoco_plant_reports_each_sides_wheels_and_refuses_what_it_cannot_do():
+    """The MuJoCo plant (one live MjData): a 0.3 s hold of rim speeds (0.2, 0.4) m/s under the
+    PI loop. Each side's wheel speed (states 6, 7, rad/s) is the mean of its two chained
+    wheels (w1, w3 left; w2, w4 right: FL, FR, RL, RR), the right side faster; the body
+    velocity is the states ``vx, vy, wz``; the geometry gives the plane pose and the world pose
+    (X, Y, Z, roll, pitch, yaw: states 8-13). What it cannot do is refused with the reason:
+    advancing before start or in another mode, from another state, at another time, at an
+    output step that is not a whole number of MuJoCo steps, a non-finite command, and the PI
+    loop on a vehicle without a motor table."""
+    pytest.importorskip("mujoco")
+    from skidsteer.backends.mujoco import OUTPUT_NAMES
+    from skidsteer.control.plant import MUJOCO_STATE_NAMES, MujocoPlant
+
+    p = MujocoPlant(V)
+    assert p.name == "slip" and p.model.modes == ("pid", "speed", "torque")
+    assert MujocoPlant().vehicle.name == V.name
+    with pytest.raises(SimulationError, match=r"advance in mode 'pid' before start\(\) in it"):
+        p.advance(np.zeros(14), (0.2, 0.4), "pid", 0.0, 0.1, 0.05)
+    x0 = p.start(InitialState(), "pid")
+    assert len(x0) == len(MUJOCO_STATE_NAMES) and p.initial_outputs(x0, "pid") is not None
+    t, s, out = p.advance(x0, (0.2, 0.4), "pid", 0.0, 0.3, 0.05)
+    np.testing.assert_allclose(t, 0.05 * np.arange(7), atol=1e-12)
+    w = {i: out[:, OUTPUT_NAMES.index(f"w{i}")] for i in (1, 2, 3, 4)}
+    np.testing.assert_allclose(s[:, 6], (w[1] + w[3]) / 2, rtol=1e-12)
+    np.testing.assert_allclose(s[:, 7], (w[2] + w[4]) / 2, rtol=1e-12)
+    wl, wr = p.wheel_speeds(s[-1], out[-1], (0.2, 0.4))
+    assert (wl, wr) == (s[-1, 6], s[-1, 7]) and 0 < wl < wr
+    np.testing.assert_array_equal(p.body_velocity(s, None), s[:, 3:6])
+    xy, heading, pose, vel = p.model.geometry(s, p.terrain, V)
+    np.testing.assert_array_equal(pose, s[:, 8:14])
+    np.testing.assert_array_equal(vel, s[:, 3:6])
+    np.testing.assert_array_equal(xy, s[:, :2])
+    np.testing.assert_array_equal(heading, s[:, 2])
+    with pytest.raises(SimulationError, match=r"advance in mode 'speed' before start"):
+        p.advance(s[-1], (0.2, 0.4), "speed", 0.3, 0.4, 0.05)
+    with pytest.raises(SimulationError, match=r"at t = 0\.3 s, asked to advance from 0\.2 s"):
+        p.advance(s[-1], (0.2, 0.4), "pid", 0.2, 0.4, 0.05)
+    with pytest.raises(ParameterError, match=r"output_dt = 0\.0123 s: must be a whole multiple"):
+        p.advance(s[-1], (0.2, 0.4), "pid", 0.3, 0.4, 0.0123)
+    with pytest.raises(ParameterError, match=r"must be a whole multiple"):
+        p.advance(s[-1], (0.2, 0.4), "pid", 0.3, 0.4, 1e-5)  # under one MuJoCo step
+    for cmd in ((math.nan, 0.1), (0.1, math.inf)):
+        with pytest.raises(SimulationError, match=r"non-finite command .* at t = 0\.3 s"):
+            p.advance(s[-1], cmd, "pid", 0.3, 0.4, 0.05)
+    with pytest.raises(SimulationError, match="cannot restart from a given state; advance "
+                                              "from the state it returned last"):
+        p.advance(list(s[-2]), (0.2, 0.4), "pid", 0.3, 0.4, 0.05)
+
+
+    bare = MujocoPlant(dataclasses.replace(V, motor=None))
+    for mode in ("pid", "torque"):
+        with pytest.raises(ParameterError, match=rf"has no \[motor\] table, which mode "
+                                                 rf"'{mode}' of the MuJoCo plant needs"):
+            bare.check_mode(mode)
+    bare.check_mode("speed")
+    env = MujocoPlant(V, model="coulomb")
+    assert env.model.modes == ("speed", "torque")
+    env.check_mode("torque")  # the envelope needs no motor table
+    with pytest.raises(ParameterError, match=r"command mode 'pid': the MuJoCo plant with "
+                                             r"drive 'envelope' takes \['speed', 'torque'\]"):
+        env.check_mode("pid")
