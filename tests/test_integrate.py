@@ -415,3 +415,11 @@ def test_a_failed_derivative_stops_a_fixed_step_run_where_it_was():
             sol = I.integrate(gap, window, [0.0, 0.0], ts, method=method, h=0.05, rtol=1e-3,
                               atol=1e-6, check=False, on_inaccurate="warn")
             assert sol.status == I.NON_FINITE and sol.t_reached == reached, (method, window)
+
+
+def test_a_kernel_not_obtained_through_bind_says_so():
+    """The module's kernels call a placeholder derivative until :func:`bind` gives them the
+    model's: called directly, one says how to get a working kernel."""
+    with pytest.raises(RuntimeError, match=r"kernels must be obtained through bind\(\)"):
+        I.dp45((), np.zeros(1), np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.zeros((2, 1)),
+               np.zeros(I.N_STATS), 1e-6, 1e-9, 1e4)

@@ -545,3 +545,21 @@ def test_fit_logs_end_to_end(stubbed):
     assert fit.kinematic.stack_weight is not None
     total = F.grid_simulations(logs, window=3.0, max_windows=2, digs=(0.0,))
     assert calls[-1] == (total, total) and len(calls) == total // 4
+    # the report names what was fitted beside the physics: every kinematic baseline's
+    # parameters, the choice of the best one, the stacked weight and the residual
+    text = fit.report().splitlines()
+    k = fit.kinematic
+    line = next(x for x in text if x.startswith("  kinematic baselines (every tick of the "
+                                                "runs): "))
+    for n, b in k.baselines.items():
+        for p_, v in b.params.items():
+            assert f"{p_} {v:.4g}" in line and f"{n} " in line
+    assert any(x.startswith(f"  best_kinematic: {k.best} ({k.selection}") for x in text)
+    assert any(x.startswith(f"  stacked: {k.stack_weight:.3f} model + "
+                            f"{1 - k.stack_weight:.3f} {k.best}") for x in text)
+    r = k.residual
+    res = next(x for x in text if x.startswith("  residual: "))
+    assert res.startswith(f"  residual: {'kept' if r.kept else 'not kept'}, coefficients ")
+    assert all(f"{v:.4f}" in res for v in r.coef) and "(fewer than three runs)" in res
+    assert [x for x in text if x.startswith("  note: ")] == [f"  note: {n}" for n in fit.notes]
+    assert fit.to_dict()["kinematic"] == k.to_dict()
