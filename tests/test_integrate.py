@@ -420,6 +420,7 @@ def test_a_failed_derivative_stops_a_fixed_step_run_where_it_was():
 def test_a_kernel_not_obtained_through_bind_says_so():
     """The module's kernels call a placeholder derivative until :func:`bind` gives them the
     model's: called directly, one says how to get a working kernel."""
-    with pytest.raises(RuntimeError, match=r"kernels must be obtained through bind\(\)"):
+    with pytest.raises(RuntimeError, match=r"^integrate: kernels must be obtained through "
+                                           r"bind\(\)$"):
         I.dp45((), np.zeros(1), np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.zeros((2, 1)),
                np.zeros(I.N_STATS), 1e-6, 1e-9, 1e4)
