@@ -271,8 +271,6 @@ def test_mujoco_plant_reports_each_sides_wheels_and_refuses_what_it_cannot_do():
     with pytest.raises(SimulationError, match="cannot restart from a given state; advance "
                                               "from the state it returned last"):
         p.advance(list(s[-2]), (0.2, 0.4), "pid", 0.3, 0.4, 0.05)
-
-
     bare = MujocoPlant(dataclasses.replace(V, motor=None))
     for mode in ("pid", "torque"):
         with pytest.raises(ParameterError, match=rf"has no \[motor\] table, which mode "
