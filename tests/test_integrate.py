@@ -375,9 +375,11 @@ def test_fixed_step_work_counts_and_guard_scale():
     auto = I.integrate(quadrature, (), [0.0, 0.0], ts, rtol=1e-3, atol=1e-6, autonomous=True,
                        **kw)
     assert full.evaluations == 21 * 7 and auto.evaluations == 21 * 6
-    one_c, two_c = (I.integrate(cosines, (), np.zeros(n), [0.0, 1.0], method="ros_fixed",
-                                h=0.1, rtol=1e-6, atol=1e-9, on_inaccurate="warn").error_ratio
-                    for n in (1, 2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", I.StepTooLargeWarning)
+        one_c, two_c = (I.integrate(cosines, (), np.zeros(n), [0.0, 1.0], method="ros_fixed",
+                                    h=0.1, rtol=1e-6, atol=1e-9,
+                                    on_inaccurate="warn").error_ratio for n in (1, 2))
     assert two_c == pytest.approx(one_c, rel=1e-12) and one_c > 0
 
     def ratio(rtol, atol):
