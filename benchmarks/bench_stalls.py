@@ -23,6 +23,7 @@ stalls and failures with their inputs. Usage::
 
     PYTHONPATH=src python benchmarks/bench_stalls.py            # 1,000 a model x mode
     PYTHONPATH=src python benchmarks/bench_stalls.py --quick    # 100 a model x mode
+    PYTHONPATH=src python benchmarks/bench_stalls.py --only coulomb/pid  # one cell, same draw
 """
 from __future__ import annotations
 
@@ -65,7 +66,10 @@ def schedule(mode, left, right):
     return cls((0.0,), (float(left),), (float(right),))
 
 
-def group(rng, v, model, mode, kind, n):
+def group(rng, v, model, mode, kind, n, run=True):
+    """Draw one group's inputs from ``rng`` and, if ``run``, simulate it (the draws do not
+    depend on the runs, so a cell skipped with ``run=False`` leaves the others' draws as they
+    are)."""
     mu = v.tyre.friction_coefficient
     friction_deg = math.degrees(math.atan(mu))
     slope, heading, init = 0.0, float(rng.uniform(-math.pi, math.pi)), {}
@@ -82,6 +86,8 @@ def group(rng, v, model, mode, kind, n):
         # from the spin's own speed (the mean of the group's commands), not from rest
         wz = float(np.mean(cmds[:, 1])) / (v.geometry.track / 2)
         init = {"yaw_rate": wz}
+    if not run:
+        return [], [], []
     terrain = ss.Plane.from_degrees(slope)
     initial = ss.InitialState(heading=heading, **init)
     method = compiled_method(_models.get(model).method_for(mode, v, scheds[0]))
@@ -98,6 +104,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="100 runs a model x mode, not 1,000")
     ap.add_argument("--seed", type=int, default=25)
+    ap.add_argument("--only", metavar="MODEL/MODE", default=None,
+                    help="run only this cell, e.g. coulomb/pid (the others are drawn, not run, "
+                         "so its inputs are the full run's)")
     args = ap.parse_args()
     per = 100 if args.quick else 1000
     rng = np.random.default_rng(args.seed)
@@ -110,17 +119,23 @@ def main():
     combos = [(mo, md) for mo in ("coulomb", "slip") for md in MODES]
     total_stalls = total_failed = 0
     t_start = time.perf_counter()
+    if args.only is not None and args.only not in {f"{mo}/{md}" for mo, md in combos}:
+        ap.error(f"--only: {args.only!r} is not one of "
+                 f"{', '.join(f'{mo}/{md}' for mo, md in combos)}")
     for k, (model, mode) in enumerate(combos):
+        run = args.only is None or args.only == f"{model}/{mode}"
         evals, status, bad = [], [], []
         for kind in KINDS:
             left = per // 4
             while left > 0:
                 n = min(GROUP, left)
-                e, s, b = group(rng, v, model, mode, kind, n)
+                e, s, b = group(rng, v, model, mode, kind, n, run)
                 evals.extend(e)
                 status.extend(s)
                 bad.extend(b)
                 left -= n
+        if not run:
+            continue
         evals, status = np.array(evals), np.array(status)
         stalls, failed = int((status == "stalled").sum()), int((status == "failed").sum())
         total_stalls += stalls
@@ -132,7 +147,8 @@ def main():
               f"left ~{el / (k + 1) * (len(combos) - k - 1):.0f} s)", flush=True)
         for line in bad:
             print("    ", line)
-    print(f"all: {total_stalls} stalled, {total_failed} failed of {per * len(combos)} runs")
+    cells = 1 if args.only is not None else len(combos)
+    print(f"all: {total_stalls} stalled, {total_failed} failed of {per * cells} runs")
 
 
 if __name__ == "__main__":

@@ -56,7 +56,7 @@ PHYSICS = (
                 "_contact_ok", "_shares", "_feasible", "_powers", "_decay_rate",
                 "_lateral_at_limit", "_band_weight", "_mix9",
                 "_mix22",
-                "_rolling_range", "_stick_free", "_solve3", "_stick_prescribed", "_load_step", "dynamics")),
+                "_rolling_range", "_lateral_box", "_stick_free", "_solve3", "_stick_prescribed", "_load_step", "dynamics")),
     (_listing, ("_sign", "_mdiv", "sind", "cosd", "diffa1a12")),
     (_terrain, _terrain.KERNEL_FUNCTIONS),
     (_body3d, ("rotation", "profile_point", "nearest_point", "local_minimum",

@@ -324,8 +324,9 @@ def dug_in_lateral(z, p):
 def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
     """``τ(u)/r − X_side(u) − ρ(u)``: the massless wheel's force balance (N), decreasing in u."""
     tau = drive_torque(cmd, integral, u, mode, p)[0]
-    xf, xr, _, _, rho = _side_force(u, vxs, vyf, vyr, nf, nr, p)
-    return tau / p.r - xf - xr - rho
+    xf, xr, _, _, _ = _side_force(u, vxs, vyf, vyr, nf, nr, p)
+    turning = 1.0 if u > 0.0 else (-1.0 if u < 0.0 else 0.0)
+    return tau / p.r - xf - xr - p.fr * (nf + nr) * turning
 
 
 def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
@@ -653,6 +654,75 @@ def _lateral_at_limit(n, xl, xr, yf, yb, p):
     return lam if lam < 1.0 else -1.0
 
 
+def _lateral_box(n, xl, xr, vx, vy, wz, gy, k, p):
+    """Lateral sums ``(Y_f, Y_b)`` (N) of free, massless rims held at the contacts' limit
+    inside the band: each axle stuck where its force fits, at its limit where it does not.
+
+    With the traction sums ``X_L, X_R`` fixed (the massless wheels' balance) and the loads
+    ``n`` those of the stuck state, the lateral slip rows are affine in the two sums::
+
+        σ̇ + k σ = W Y + c,   W = [[1/m + a²/Izz, 1/m − a b/Izz], [1/m − a b/Izz, 1/m + b²/Izz]]
+        c_f = g_y − wz vx + a (t/2)(X_R − X_L)/Izz + k σ_f,   c_b = the same with −b for a
+
+    (the body's y and yaw equations, :func:`_stick_free`'s lateral rows; ``W`` is the Delassus
+    operator of the two lateral contacts, symmetric positive definite). Each axle's sum may
+    take ``|Y| ≤ L``, ``L = µy N_axle √(1 − max ux²)`` over its loaded contacts (``ux`` the
+    side's traction share of its limit: the room the friction ellipse leaves beside it), and
+    no positive work on its residual slip, ``Y σ ≤ 0``, faded in over the dead zone of
+    :func:`_powers` as :func:`_rolling_range` does for the wheels (continuous in σ; a switch
+    there, of the stuck axle's force crossing zero, made the solver chatter). Coulomb's law
+    per axle, stuck (``σ̇ + kσ = 0`` inside its range) or on a bound against the slip's
+    acceleration, is the box-constrained linear complementarity problem of Moreau's and
+    Stewart–Trinkle's time stepping (Moreau 1988, "Unilateral contact and dry friction in
+    finite freedom dynamics", CISM 302; Stewart and Trinkle 1996, Int. J. Numer. Meth. Eng.
+    39:2673), with the slips' decay ``−kσ`` as the target instead of a step's velocity. With
+    ``W`` positive definite it is the minimum of ``½ Yᵀ W Y + cᵀ Y`` over the box (its
+    gradient is ``σ̇ + kσ``): unique and Lipschitz in ``c`` and the bounds (own derivation of
+    the 2×2 case: the unconstrained minimum, the full stick, where it lies in the box;
+    otherwise the best of the four edges' clipped 1-D minima). So the state moves
+    continuously as an axle reaches or leaves its limit. Scaling both sums by the worst
+    contact's ``λ`` instead (before) let the axle that was not at its limit drift under a
+    force it could have held until its residual slip left the positive-work test's dead zone,
+    where the state switched to sliding (issue 25: `coulomb` PI stalls of
+    ``benchmarks/bench_stalls.py``, σ_b at ±1e-5 m/s).
+    """
+    m, izz, a, b, ht = p.m, p.izz, p.a, p.b, p.half_track
+    n1, n2, n3, n4 = n
+    nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    ul2 = (xl / (p.mu * nl)) ** 2 if nl > 0.0 else 0.0
+    ur2 = (xr / (p.mu * nr_)) ** 2 if nr_ > 0.0 else 0.0
+    used_f = max(ul2 if n1 > 0.0 else 0.0, ur2 if n2 > 0.0 else 0.0)
+    used_b = max(ul2 if n3 > 0.0 else 0.0, ur2 if n4 > 0.0 else 0.0)
+    lf = p.mu_y * nf * math.sqrt(max(0.0, 1.0 - used_f)) if nf > 0.0 else 0.0
+    lb = p.mu_y * nb * math.sqrt(max(0.0, 1.0 - used_b)) if nb > 0.0 else 0.0
+    sf, sb = vy + wz * a, vy - wz * b
+    # the force's range is the negated resistance range: Y σ ≤ 0 is ρ σ ≥ 0 for ρ = −Y
+    neg_hi, neg_lo = _rolling_range(lf, sf, p)
+    lo_f, hi_f = -neg_lo, -neg_hi
+    neg_hi, neg_lo = _rolling_range(lb, sb, p)
+    lo_b, hi_b = -neg_lo, -neg_hi
+    w11, w22, w12 = 1.0 / m + a * a / izz, 1.0 / m + b * b / izz, 1.0 / m - a * b / izz
+    turn = ht * (xr - xl) / izz
+    cf = gy - wz * vx + a * turn + k * sf
+    cb = gy - wz * vx - b * turn + k * sb
+    det = w11 * w22 - w12 * w12
+    yf, yb = (w12 * cb - w22 * cf) / det, (w12 * cf - w11 * cb) / det
+    if lo_f <= yf <= hi_f and lo_b <= yb <= hi_b:
+        return yf, yb
+    best = math.inf
+    for edge in range(4):
+        if edge < 2:  # Y_f on a bound, Y_b its clipped minimum
+            ef = hi_f if edge == 0 else lo_f
+            eb = min(hi_b, max(lo_b, -(cb + w12 * ef) / w22))
+        else:
+            eb = hi_b if edge == 2 else lo_b
+            ef = min(hi_f, max(lo_f, -(cf + w12 * eb) / w11))
+        val = 0.5 * (w11 * ef * ef + 2.0 * w12 * ef * eb + w22 * eb * eb) + cf * ef + cb * eb
+        if val < best:
+            best, yf, yb = val, ef, eb
+    return yf, yb
+
+
 def _band_weight(lam, sl, sr, sf, sb, eps):
     """Weight of a contact state held at its limit inside the band against the kinetic law:
     ``λ (1 − x⁴)`` with ``x = max|slip component|/ε`` (clipped at 1) and ``λ`` the lateral
@@ -841,7 +911,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
             # below (_band_weight)
             lam = _lateral_at_limit(n, sums[0], sums[1], sums[2], sums[3], p)
             if lam >= 0.0:
-                yf, yb = lam * sums[2], lam * sums[3]
+                yf, yb = _lateral_box(n, sums[0], sums[1], vx, vy, wz, gy, k, p)
                 sums = (sums[0], sums[1], yf, yb)
                 dwz = (p.a * yf - p.b * yb + ht * (sums[1] - sums[0])) / p.izz
                 acc = (acc[0], (yf + yb) / m + gy - wz * vx, dwz, acc[3], acc[4])
