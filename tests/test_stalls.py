@@ -109,3 +109,28 @@ def test_coulomb_nearly_stuck_on_a_slope_from_rest_runs_through(p3at, slope, hea
                        initial=ss.InitialState(heading=heading), model="coulomb",
                        backend="compiled", max_evaluations=10_000)
     assert traj.plane_xy[-1, 0] < -1.0
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="the compiled backend needs numba")
+@pytest.mark.parametrize("slope,heading,speeds", [
+    (26.11, -0.40, (0.0003224, 0.02964)), (26.11, -0.40, (-0.008297, 0.9503)),
+    (26.11, -0.40, (0.05505, 0.3633)), (26.11, -0.40, (0.02636, 0.0567)),
+    (26.11, -0.40, (-0.003499, -0.01743)), (26.46, 2.51, (-0.308, -0.000121)),
+    (26.46, 2.51, (-0.7724, -0.1442)), (26.46, 2.51, (-0.003173, 0.1788)),
+    (25.21, -2.11, (-0.0004806, 0.9789))])
+def test_coulomb_pi_nearly_stuck_on_a_slope_from_rest_runs_through(p3at, slope, heading,
+                                                                   speeds):
+    """The stall benchmark's nine `coulomb` PI stalls (seed 25): from rest on a slope within
+    1.6° of the friction angle, PI rim-speed commands, one side's torque wound up to the
+    envelope against contacts at their limit. Two switches chattered (2026-12-24 traces):
+    the axle not at its limit, scaled with the one that was, drifted until its residual slip
+    left the positive-work test's dead zone (now each axle stuck or at its limit, a box
+    problem, ``_lateral_box``); and a side at its rolling-stick threshold jumped from rest to
+    the smoothed balance's root, so the loads' fixed point alternated between the two (now
+    Coulomb's sign in the balance). Main: 100,000 evaluations by t = 0.005–2.8 s; now
+    TODO evaluations. Budget 25,000."""
+    traj = ss.simulate(p3at, inputs=ss.SpeedCommand((0.0,), (speeds[0],), (speeds[1],)),
+                       duration=3.0, terrain=ss.Plane.from_degrees(slope),
+                       initial=ss.InitialState(heading=heading), model="coulomb",
+                       backend="compiled", max_evaluations=25_000)
+    assert np.isfinite(traj.states).all()

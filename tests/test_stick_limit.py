@@ -246,3 +246,79 @@ def test_a_spin_held_at_the_contacts_limit_with_a_residual_yaw_is_continuous(p3a
     # 1e-5 rad/s²: 60 times the 1e-9 step's share, 35,000 times below the jump before
     assert abs(d_out[5] - d_in[5]) < 1e-5
     assert abs(d_out[3] - d_in[3]) < 1e-5
+
+
+def _box_residuals(p, n, xl, xr, vx, vy, wz, gy, k):
+    """``contact._lateral_box``'s sums, their bounds and the slip rows' residuals
+    ``σ̇ + kσ`` from the body's y and yaw equations, written out here independently."""
+    yf, yb = contact._lateral_box(n, xl, xr, vx, vy, wz, gy, k, p)
+    ht, a, b = p.half_track, p.a, p.b
+    dvy = (yf + yb) / p.m + gy - wz * vx
+    dwz = (a * yf - b * yb + ht * (xr - xl)) / p.izz
+    sf, sb = vy + wz * a, vy - wz * b
+    res = (dvy + a * dwz + k * sf, dvy - b * dwz + k * sb)
+    nl, nr_ = n[0] + n[2], n[1] + n[3]
+    ux2 = ((xl / (p.mu * nl)) ** 2, (xr / (p.mu * nr_)) ** 2)
+    limits = (p.mu_y * (n[0] + n[1]) * math.sqrt(1.0 - max(ux2)),
+              p.mu_y * (n[2] + n[3]) * math.sqrt(1.0 - max(ux2)))
+    return (yf, yb), (sf, sb), limits, res
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_lateral_box_is_coulombs_law_per_axle(p3at, seed):
+    """The Karnopp state's lateral sums (``_lateral_box``) over random states: each axle
+    either stuck (its slip row ``σ̇ + kσ = 0`` met, force inside its range) or on a bound of
+    its range with the row's residual on the side that bound resists (upper: ≤ 0, lower:
+    ≥ 0): the complementarity conditions of the box problem. The range is ``|Y| ≤ L`` (the
+    room each contact's ellipse leaves beside its side's traction, the tighter of the axle's
+    two) and no positive work beyond the dead zone (``Y σ ≤ 0`` where ``|σ| ≥ δ``). A
+    scaled state (both sums by one λ, as before) meets neither the row nor the bound on the
+    axle that is not at its limit. Tolerances: 1e-9 m/s² on a residual of terms ≈ 10 m/s²
+    (round-off of a 2×2 solve), 1e-9 N on a bound."""
+    import numpy as np
+    rng = np.random.default_rng(seed)
+    p = _params(p3at)
+    delta = contact._DEAD_SLIP * p.eps
+    on_bound = inside = 0
+    for _ in range(200):
+        n = tuple(rng.uniform(20.0, 70.0, 4))
+        nl, nr_ = n[0] + n[2], n[1] + n[3]
+        xl, xr = rng.uniform(-0.9, 0.9) * p.mu * nl, rng.uniform(-0.9, 0.9) * p.mu * nr_
+        vx = rng.uniform(-0.01, 0.01)
+        vy, wz = rng.uniform(-0.005, 0.005), rng.uniform(-0.03, 0.03)
+        gy, k = rng.uniform(-6.0, 6.0), p.k_stick
+        (yf, yb), slips, limits, res = _box_residuals(p, n, xl, xr, vx, vy, wz, gy, k)
+        for y, s, lim, r in zip((yf, yb), slips, limits, res):
+            hi = lim if s <= 0.0 else lim * max(0.0, 1.0 - s / delta)
+            lo = -lim if s >= 0.0 else -lim * max(0.0, 1.0 + s / delta)
+            assert lo - 1e-9 <= y <= hi + 1e-9
+            if y >= hi - 1e-9 and hi > lo:
+                assert r <= 1e-9
+                on_bound += 1
+            elif y <= lo + 1e-9 and hi > lo:
+                assert r >= -1e-9
+                on_bound += 1
+            else:
+                assert abs(r) <= 1e-9
+                inside += 1
+    assert on_bound > 20 and inside > 20  # both kinds of axle were drawn
+
+
+def test_lateral_box_moves_continuously_as_an_axle_reaches_its_limit(p3at):
+    """Sweep the lateral gravity ``g_y`` through the front axle reaching its limit and then
+    the rear: the sums move by at most W⁻¹'s norm times the step (Lipschitz, the box
+    problem's solution; 1 N per 1e-4 m/s² is ~10⁴ times that bound), where a switch between
+    candidate states would jump by newtons."""
+    p = _params(p3at)
+    n = (40.0, 40.0, 45.0, 45.0)
+    xl, xr = 0.6 * p.mu * 85.0, -0.3 * p.mu * 85.0
+    prev = None
+    states = set()
+    for i in range(2001):
+        gy = -9.0 + 9e-3 * i
+        (yf, yb), _, limits, res = _box_residuals(p, n, xl, xr, 0.0, 0.0, 0.0, gy, p.k_stick)
+        states.add((abs(abs(yf) - limits[0]) < 1e-9, abs(abs(yb) - limits[1]) < 1e-9))
+        if prev is not None:
+            assert abs(yf - prev[0]) + abs(yb - prev[1]) < 1.0
+        prev = (yf, yb)
+    assert len(states) >= 3  # the sweep went through stuck, one axle and both at the limit

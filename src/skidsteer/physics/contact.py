@@ -54,10 +54,11 @@ static friction never adds energy);
 otherwise the contacts slide. With massless rims, where the stuck forces fail only because a
 contact's lateral share does not fit beside its traction, the contacts are held at their limit
 inside the band as in Karnopp's model (the applied force, not the residual slip, decides): the
-lateral sums are scaled by the ``λ < 1`` that puts the worst contact on its ellipse
-(:func:`_lateral_at_limit`), the traction kept, and the body turns under the remainder. That
-state is blended with the kinetic law by ``λ (1 − x⁴)``, ``x = max|slip|/ε``
-(:func:`_band_weight`), so the contact force is continuous at the band's edge and where
+traction kept, each axle's lateral sum is stuck where it fits and on its limit where it does
+not, the box-constrained complementarity problem of the two lateral rows
+(:func:`_lateral_box`), and the body turns under the remainder. That state is blended with the kinetic law by ``λ (1 − x⁴)``, ``x = max|slip|/ε``,
+``λ < 1`` the scale that would put the worst contact's stuck force on its ellipse
+(:func:`_lateral_at_limit`, :func:`_band_weight`), so the contact force is continuous at the band's edge and where
 traction alone reaches the limit (``λ → 0``), and within ``x⁴`` of continuous at the stick
 limit (``λ → 1``): a switch between the stuck forces and the smoothed law's, nearly zero at
 slips far inside ``ε``, made the solver chatter on the boundary (issue 25). A parked robot
@@ -322,7 +323,16 @@ def dug_in_lateral(z, p):
 
 
 def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
-    """``τ(u)/r − X_side(u) − ρ(u)``: the massless wheel's force balance (N), decreasing in u."""
+    """``τ(u)/r − X_side(u) − ρ(u)``: the massless wheel's force balance (N), decreasing in u.
+
+    ``ρ(u) = fr N_side sign(u)``, Coulomb's rolling resistance unsmoothed: the rim turns only
+    where :func:`_side_rim_speed`'s rolling stick (``|ρ| ≤ fr N_side`` at ``u = 0``) cannot
+    hold, and a set-valued ``ρ`` that is ``fr N`` at the stick's limit and the kinetic
+    ``fr N`` beyond ``ε`` is monotone only if it is ``fr N`` in between (own derivation), so
+    the root leaves 0 continuously as the need passes ``fr N``. The smoothed sign (≈ 0 near
+    ``u = 0``) put the root 5–9 mm/s away at that limit: the sliding loads' fixed point
+    alternated across it and its result was the iteration's parity (issue 25).
+    """
     tau = drive_torque(cmd, integral, u, mode, p)[0]
     xf, xr, _, _, _ = _side_force(u, vxs, vyf, vyr, nf, nr, p)
     turning = 1.0 if u > 0.0 else (-1.0 if u < 0.0 else 0.0)
@@ -596,9 +606,11 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
             fade = 1.0 - max(abs(ul), abs(ur)) / p.eps
         else:
             # held, but the contacts cannot be: the hold's split (continuous at the
-            # contacts' limit)
+            # contacts' limit), faded into the kinetic law over the rotation's band as the
+            # rolling case is (undimmed, it met the kinetic value with a jump where a rim
+            # speed leaves the band, on which a PI run chattered, issue 25)
             static = (min(max(rho_l, lo_l), hi_l), min(max(rho_r, lo_r), hi_r))
-            fade = 1.0
+            fade = 1.0 - max(abs(ul), abs(ur)) / p.eps
     else:
         static = (math.nan, math.nan)
         fade = 0.0
@@ -968,6 +980,9 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
         u2 = unit_force(vxr - ur, vyf, ur, muy_r, eps, p)
         u3 = unit_force(vxl - ul, vyr, ul, muy_l, eps, p)
         u4 = unit_force(vxr - ur, vyr, ur, muy_r, eps, p)
+    best_size, best_ax, best_ay = math.inf, ax, ay
+    best_n = best_raw = best_fx = best_fy = (0.0, 0.0, 0.0, 0.0)
+    best_ul, best_ur = ul, ur
     for it in range(p.n_iter + 1):
         raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay)
         n = clip_liftoff(raw)
@@ -982,8 +997,22 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
         fy = (n[0] * u1[1], n[1] * u2[1], n[2] * u3[1], n[3] * u4[1])
         res_x = (fx[0] + fx[1] + fx[2] + fx[3]) / m - ax
         res_y = (fy[0] + fy[1] + fy[2] + fy[3]) / m - ay
-        if abs(res_x) + abs(res_y) <= 1e-12 * p.g or it == p.n_iter:
+        size = abs(res_x) + abs(res_y)
+        if massless and size >= best_size and it > 0:
+            # the step from the best iterate did not reduce the residual: halve it (a
+            # backtracking line search, Dennis and Schnabel 1983, 6.3; the frozen forces'
+            # Newton step ignores how the re-solved rims move with the loads), and end on
+            # the best iterate, not on whichever the pass count stops at (the iterates
+            # alternated there and the result was the count's parity, issue 25)
+            if it == p.n_iter:
+                n, raw, ul, ur, fx, fy = best_n, best_raw, best_ul, best_ur, best_fx, best_fy
+                break
+            ax, ay = 0.5 * (best_ax + ax), 0.5 * (best_ay + ay)
+            continue
+        if size <= 1e-12 * p.g or it == p.n_iter:
             break
+        best_size, best_ax, best_ay = size, ax, ay
+        best_n, best_raw, best_ul, best_ur, best_fx, best_fy = n, raw, ul, ur, fx, fy
         ax, ay = _load_step(ax, ay, res_x, res_y, raw, u1, u2, u3, u4, gz, p)
     xl, xr = fx[0] + fx[2], fx[1] + fx[3]
     # kinetic rolling resistance on each side's load (locked wheels do not roll); a massless
