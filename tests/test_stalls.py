@@ -113,24 +113,53 @@ def test_coulomb_nearly_stuck_on_a_slope_from_rest_runs_through(p3at, slope, hea
 
 @pytest.mark.skipif(not HAS_NUMBA, reason="the compiled backend needs numba")
 @pytest.mark.parametrize("slope,heading,speeds", [
-    (26.11, -0.40, (0.0003224, 0.02964)), (26.11, -0.40, (-0.008297, 0.9503)),
-    (26.11, -0.40, (0.05505, 0.3633)), (26.11, -0.40, (0.02636, 0.0567)),
-    (26.11, -0.40, (-0.003499, -0.01743)), (26.46, 2.51, (-0.308, -0.000121)),
-    (26.46, 2.51, (-0.7724, -0.1442)), (26.46, 2.51, (-0.003173, 0.1788)),
-    (25.21, -2.11, (-0.0004806, 0.9789))])
+    (26.105539052806986, -0.4047202427845167,
+     (0.00032241902883490544, 0.029642095930429744)),
+    (26.105539052806986, -0.4047202427845167,
+     (-0.00829667313147962, 0.9502574678487684)),
+    (26.105539052806986, -0.4047202427845167,
+     (0.05505240123341047, 0.36327878050860335)),
+    (26.105539052806986, -0.4047202427845167,
+     (0.026363760559869776, 0.05670388757610018)),
+    (26.105539052806986, -0.4047202427845167,
+     (-0.0034990841617206165, -0.017425298417875625)),
+    (26.45604054969417, 2.5124219587118786,
+     (-0.30803781028489896, -0.00012098138674357086)),
+    (26.45604054969417, 2.5124219587118786,
+     (-0.7723716623794508, -0.1442345751157336)),
+    (26.45604054969417, 2.5124219587118786,
+     (-0.003172773502841713, 0.17879373825024109)),
+    (25.207734429827347, -2.1080518459147717,
+     (-0.000480593382177168, 0.9789336265282367))])
 def test_coulomb_pi_nearly_stuck_on_a_slope_from_rest_runs_through(p3at, slope, heading,
                                                                    speeds):
-    """The stall benchmark's nine `coulomb` PI stalls (seed 25): from rest on a slope within
-    1.6° of the friction angle, PI rim-speed commands, one side's torque wound up to the
-    envelope against contacts at their limit. Two switches chattered (2026-12-24 traces):
-    the axle not at its limit, scaled with the one that was, drifted until its residual slip
-    left the positive-work test's dead zone (now each axle stuck or at its limit, a box
-    problem, ``_lateral_box``); and a side at its rolling-stick threshold jumped from rest to
-    the smoothed balance's root, so the loads' fixed point alternated between the two (now
-    Coulomb's sign in the balance). Main: 100,000 evaluations by t = 0.005–2.8 s; now
-    TODO evaluations. Budget 25,000."""
+    """The stall benchmark's nine `coulomb` PI stalls (seed 25, its draws to the last digit:
+    rounded to the printed 2 decimals of heading, one of them ran): from rest on a slope
+    within 1.6° of the friction angle, PI rim-speed commands, one side's torque wound up to
+    the envelope against contacts at their limit. Four switches of the right-hand side
+    chattered (traces, 2026-12-24): the axle not at its limit, scaled with the one that was,
+    drifted until its residual slip left the positive-work test's dead zone
+    (``_lateral_box``: each axle stuck or at its limit); a side at its rolling-stick
+    threshold jumped from rest to the smoothed balance's root (``_balance``: Coulomb's sign);
+    the sliding loads' fixed point alternated and the pass count's parity chose the result
+    (backtracking); the not-held parked split met the kinetic law with a jump where a rim
+    speed left the band (faded). Main: 100,000 evaluations by t = 0.005–2.8 s; now
+    2,072–16,442. Budget 40,000."""
     traj = ss.simulate(p3at, inputs=ss.SpeedCommand((0.0,), (speeds[0],), (speeds[1],)),
                        duration=3.0, terrain=ss.Plane.from_degrees(slope),
                        initial=ss.InitialState(heading=heading), model="coulomb",
-                       backend="compiled", max_evaluations=25_000)
+                       backend="compiled", max_evaluations=40_000)
+    assert np.isfinite(traj.states).all()
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="the compiled backend needs numba")
+def test_coulomb_torque_creep_at_the_parked_bands_edge_runs_through(p3at):
+    """A `coulomb` torque run of the stall benchmark's draw (seed 25) that the first of the
+    changes above stalled (100,000 evaluations by t = 2.05 s; main 5,876): nearly stuck on
+    26.11°, a right rim speed creeping at the parked band's edge ε, where the not-held split
+    met the kinetic law with a jump. With it faded: 6,680. Budget 20,000."""
+    traj = ss.simulate(p3at, inputs=ss.ConstantTorque(-0.052281833827256756, 0.22776878452918847),
+                       duration=3.0, terrain=ss.Plane.from_degrees(26.106839236070407),
+                       initial=ss.InitialState(heading=1.4801245578512967), model="coulomb",
+                       backend="compiled", max_evaluations=20_000)
     assert np.isfinite(traj.states).all()

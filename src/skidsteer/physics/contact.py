@@ -605,12 +605,14 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
             static = (hi_l if up else lo_l, hi_r if up else lo_r)
             fade = 1.0 - max(abs(ul), abs(ur)) / p.eps
         else:
-            # held, but the contacts cannot be: the hold's split (continuous at the
-            # contacts' limit), faded into the kinetic law over the rotation's band as the
-            # rolling case is (undimmed, it met the kinetic value with a jump where a rim
-            # speed leaves the band, on which a PI run chattered, issue 25)
+            # held, but the contacts cannot be: the hold's split, faded into the kinetic
+            # law by 1 − x⁴ over the rotation's band, x = max|u|/ε (undimmed, it met the
+            # kinetic value with a jump where a rim speed leaves the band, on which runs
+            # chattered, issue 25); within x⁴ of the held state at the contacts' limit, as
+            # _band_weight is at the stick limit (1 − x jumped by x there)
             static = (min(max(rho_l, lo_l), hi_l), min(max(rho_r, lo_r), hi_r))
-            fade = 1.0 - max(abs(ul), abs(ur)) / p.eps
+            x2 = (max(abs(ul), abs(ur)) / p.eps) ** 2
+            fade = 1.0 - x2 * x2
     else:
         static = (math.nan, math.nan)
         fade = 0.0
