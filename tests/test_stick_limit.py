@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import skidsteer as ss
@@ -275,7 +276,6 @@ def test_lateral_box_is_coulombs_law_per_axle(p3at, seed):
     scaled state (both sums by one λ, as before) meets neither the row nor the bound on the
     axle that is not at its limit. Tolerances: 1e-9 m/s² on a residual of terms ≈ 10 m/s²
     (round-off of a 2×2 solve), 1e-9 N on a bound."""
-    import numpy as np
     rng = np.random.default_rng(seed)
     p = _params(p3at)
     delta = contact._DEAD_SLIP * p.eps
@@ -316,7 +316,7 @@ def test_lateral_box_moves_continuously_as_an_axle_reaches_its_limit(p3at):
     states = set()
     for i in range(2001):
         gy = -9.0 + 9e-3 * i
-        (yf, yb), _, limits, res = _box_residuals(p, n, xl, xr, 0.0, 0.0, 0.0, gy, p.k_stick)
+        (yf, yb), _, limits, _ = _box_residuals(p, n, xl, xr, 0.0, 0.0, 0.0, gy, p.k_stick)
         states.add((abs(abs(yf) - limits[0]) < 1e-9, abs(abs(yb) - limits[1]) < 1e-9))
         if prev is not None:
             assert abs(yf - prev[0]) + abs(yb - prev[1]) < 1.0

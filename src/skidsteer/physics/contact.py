@@ -88,7 +88,9 @@ the regularisation's (a stiff mode, so the slip model picks LSODA for them).
 Loads: the static split plus load transfer of :mod:`skidsteer.physics.loads` with the tyre force per
 unit mass ``A = ΣF/m``; in sliding the loads and forces are solved together by fixed-point
 iteration (a Newton step on the product split, :func:`_load_step`, stopping once ``A`` is
-consistent to 1e-12 g), in stick ``A`` follows from the accelerations.
+consistent to 1e-12 g; with massless rims, re-solved each pass, a step that does not reduce
+the residual is halved and the best iterate is kept), in stick ``A`` follows from the
+accelerations.
 """
 
 from __future__ import annotations
