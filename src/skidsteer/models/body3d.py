@@ -40,10 +40,11 @@ wheel is a disc of radius ``r`` in the plane through ``c`` normal to its axle ``
 (body y in W). In that plane take the orthonormal axes ``e₁ = (e_y × ẑ)/|e_y × ẑ|``
 (horizontal, forward) and ``e₂ = e₁ × e_y`` (upward); the terrain ``z = S(x, y)`` cuts the
 plane in the profile ``q(u) = c + u e₁ + v(u) e₂`` where ``v`` solves ``f(u, v) = c_z + v e₂z −
-S(c_xy + u e₁xy + v e₂xy) = 0`` (Newton steps in ``v`` from ``v = 0``, with ``∂f/∂v = e₂z −
-∇S·e₂xy``, until the point moves less than 1e-13 m, at most 8: exact after the first on a
-plane, which is linear in ``v``, and on a level wheel, whose ``e₂`` is vertical; a rolled wheel
-against a steep face needs several). The contact point is the point of the profile nearest the
+S(c_xy + u e₁xy + v e₂xy) = 0`` (Newton steps in ``v`` from ``v = 0``, or at the Gauss–Newton
+search's next ``u`` below from the tangent line's ``v``, with ``∂f/∂v = e₂z − ∇S·e₂xy``, until
+the point moves less than 1e-13 m, at most 8: exact after the first on a plane, which is linear
+in ``v``, and on a level wheel, whose ``e₂`` is vertical; from the tangent line, exact at once
+on a plane; a rolled wheel against a steep face needs several). The contact point is the point of the profile nearest the
 centre (Wong, "Theory of Ground Vehicles", 4th ed., 2008, 5.1: a rigid wheel on an obstacle is
 loaded along the line from the point of contact to its centre)::
 
@@ -267,10 +268,11 @@ def rotation(qw, qx, qy, qz):
             2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
 
 
-def profile_point(cx, cy, cz, u, e1x, e1y, e2x, e2y, e2z, g):
-    """``(v, v′, z, µ factor)`` of the wheel-plane profile at ``u`` (module docstring)."""
+def profile_point(cx, cy, cz, u, v0, e1x, e1y, e2x, e2y, e2z, g):
+    """``(v, v′, z, µ factor)`` of the wheel-plane profile at ``u`` (module docstring), its
+    Newton steps from ``v = v0`` (m)."""
     bx, by = cx + u * e1x, cy + u * e1y
-    v = 0.0
+    v = v0
     zs = sx = sy = mu = 0.0
     lean = math.sqrt(e2x * e2x + e2y * e2y)  # metres the sample moves per metre of v
     for _ in range(_V_STEPS):
@@ -288,14 +290,16 @@ def nearest_point(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, g):
     """``(u*, v(u*), terrain height there, µ factor)``: the profile point nearest the centre
     on a smooth profile, by Gauss–Newton from under the centre (module docstring)."""
     u = 0.0
-    v, dv, zs, mu = profile_point(cx, cy, cz, u, e1x, e1y, e2x, e2y, e2z, g)
+    v, dv, zs, mu = profile_point(cx, cy, cz, u, 0.0, e1x, e1y, e2x, e2y, e2z, g)
     best = v * v
     for _ in range(_GN_STEPS):
         un = dv * (dv * u - v) / (1.0 + dv * dv)
         un = min(max(un, -r), r)
         if abs(un - u) < _SAME_POINT:  # converged: the step would not move the point
             break
-        vn, dvn, zn, mun = profile_point(cx, cy, cz, un, e1x, e1y, e2x, e2y, e2z, g)
+        # from the tangent line's v at un: exact on a plane, so its Newton stops at once
+        vn, dvn, zn, mun = profile_point(cx, cy, cz, un, v + dv * (un - u), e1x, e1y, e2x, e2y,
+                                         e2z, g)
         if un * un + vn * vn >= best:
             break
         u, v, dv, zs, mu, best = un, vn, dvn, zn, mun, un * un + vn * vn
@@ -310,7 +314,7 @@ def local_minimum(cx, cy, cz, lo, hi, glo, ghi, e1x, e1y, e2x, e2y, e2z, g):
     side = 0
     for _ in range(_BRACKET_STEPS):
         u = (lo * ghi - hi * glo) / (ghi - glo)
-        v, dv, zs, mu = profile_point(cx, cy, cz, u, e1x, e1y, e2x, e2y, e2z, g)
+        v, dv, zs, mu = profile_point(cx, cy, cz, u, 0.0, e1x, e1y, e2x, e2y, e2z, g)
         gu = u + v * dv
         if abs(gu) < 1e-13:
             break
@@ -326,7 +330,7 @@ def local_minimum(cx, cy, cz, lo, hi, glo, ghi, e1x, e1y, e2x, e2y, e2z, g):
             side = 1
         if hi - lo < 1e-12:
             break
-    v, dv, zs, mu = profile_point(cx, cy, cz, u, e1x, e1y, e2x, e2y, e2z, g)
+    v, dv, zs, mu = profile_point(cx, cy, cz, u, 0.0, e1x, e1y, e2x, e2y, e2z, g)
     return u, v, zs, mu
 
 
@@ -345,12 +349,12 @@ def wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, pieces, g):
     found = [(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)]
     dist = [math.inf, math.inf, math.inf]
     lo = -r
-    vlo, dvlo, _z, _m = profile_point(cx, cy, cz, lo, e1x, e1y, e2x, e2y, e2z, g)
+    vlo, dvlo, _z, _m = profile_point(cx, cy, cz, lo, 0.0, e1x, e1y, e2x, e2y, e2z, g)
     glo = lo + vlo * dvlo
     count = 0
     while lo < r:
         hi = min(next_break(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, lo, g), r)
-        vhi, dvhi, zhi, mhi = profile_point(cx, cy, cz, hi, e1x, e1y, e2x, e2y, e2z, g)
+        vhi, dvhi, zhi, mhi = profile_point(cx, cy, cz, hi, 0.0, e1x, e1y, e2x, e2y, e2z, g)
         ghi = hi + vhi * dvhi
         if glo < 0.0 <= ghi:
             if ghi == 0.0:
