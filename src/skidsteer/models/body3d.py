@@ -44,9 +44,9 @@ S(c_xy + u e₁xy + v e₂xy) = 0`` (Newton steps in ``v`` from ``v = 0``, or at
 search's next ``u`` below from the tangent line's ``v``, with ``∂f/∂v = e₂z − ∇S·e₂xy``, until
 the point moves less than 1e-13 m, at most 8: exact after the first on a plane, which is linear
 in ``v``, and on a level wheel, whose ``e₂`` is vertical; from the tangent line, exact at once
-on a plane; a rolled wheel against a steep face needs several). The contact point is the point of the profile nearest the
-centre (Wong, "Theory of Ground Vehicles", 4th ed., 2008, 5.1: a rigid wheel on an obstacle is
-loaded along the line from the point of contact to its centre)::
+on a plane; a rolled wheel against a steep face needs several). The contact point is the point
+of the profile nearest the centre (Wong, "Theory of Ground Vehicles", 4th ed., 2008, 5.1: a
+rigid wheel on an obstacle is loaded along the line from the point of contact to its centre)::
 
     u* = argmin D(u),   D = u² + v(u)²,   d = √D(u*),   δ = r − d (penetration)
     n = (c − q(u*))/d   (contact normal, in the wheel plane, from the ground to the centre)
