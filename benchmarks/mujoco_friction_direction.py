@@ -1,5 +1,5 @@
 """Why MuJoCo's steady skid turns yaw 1-2 % faster than ``slip``'s: its friction direction
-(docs/notes/2026-12-24-mujoco-hop.md, the paragraph of 2026-12-24 06:00).
+(docs/notes/2026-12-24-mujoco-hop.md, its paragraph "Later the same day").
 
 Wheel speeds prescribed (v_L = 0.3 m/s, v_R = ratio · v_L), 4 s from rest, then every 1 ms
 step of the next 0.5 s: each wheel's contact force F (``mj_contactForce``) against the
@@ -20,7 +20,7 @@ MuJoCo allows (explicit contact pairs with ``solreffriction``, MJCF reference ``
 the export's contacts use the normal rows' 20 ms for both): ``b`` ten times larger turns the
 force towards −v, and the share of milliseconds in which each wheel carries under 1 N (the
 hop, docs/mujoco.md "The drive in the loop") and the torque-driven ``curve``'s final heading
-beside ``slip``'s. About 40 s.
+beside ``slip``'s. About 20 s.
 
     PYTHONPATH=src python benchmarks/mujoco_friction_direction.py
 """
