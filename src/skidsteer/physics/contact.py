@@ -56,9 +56,10 @@ contact's lateral share does not fit beside its traction, the contacts are held 
 inside the band as in Karnopp's model (the applied force, not the residual slip, decides): the
 traction kept, each axle's lateral sum is stuck where it fits and on its limit where it does
 not, the box-constrained complementarity problem of the two lateral rows
-(:func:`_lateral_box`), and the body turns under the remainder. That state is blended with the kinetic law by ``λ (1 − x⁴)``, ``x = max|slip|/ε``,
-``λ < 1`` the scale that would put the worst contact's stuck force on its ellipse
-(:func:`_lateral_at_limit`, :func:`_band_weight`), so the contact force is continuous at the band's edge and where
+(:func:`_lateral_box`), and the body turns under the remainder. That state is blended with
+the kinetic law by ``λ (1 − x⁴)``, ``x = max|slip|/ε``, ``λ < 1`` the scale that would put
+the worst contact's stuck force on its ellipse (:func:`_lateral_at_limit`,
+:func:`_band_weight`), so the contact force is continuous at the band's edge and where
 traction alone reaches the limit (``λ → 0``), and within ``x⁴`` of continuous at the stick
 limit (``λ → 1``): a switch between the stuck forces and the smoothed law's, nearly zero at
 slips far inside ``ε``, made the solver chatter on the boundary (issue 25). A parked robot
