@@ -54,10 +54,12 @@ static friction never adds energy);
 otherwise the contacts slide. With massless rims, where the stuck forces fail only because a
 contact's lateral share does not fit beside its traction, the contacts are held at their limit
 inside the band as in Karnopp's model (the applied force, not the residual slip, decides): the
-lateral sums are scaled by the ``λ < 1`` that puts the worst contact on its ellipse
-(:func:`_lateral_at_limit`), the traction kept, and the body turns under the remainder. That
-state is blended with the kinetic law by ``λ (1 − x⁴)``, ``x = max|slip|/ε``
-(:func:`_band_weight`), so the contact force is continuous at the band's edge and where
+traction kept, each axle's lateral sum is stuck where it fits and on its limit where it does
+not, the box-constrained complementarity problem of the two lateral rows
+(:func:`_lateral_box`), and the body turns under the remainder. That state is blended with
+the kinetic law by ``λ (1 − x⁴)``, ``x = max|slip|/ε``, ``λ < 1`` the scale that would put
+the worst contact's stuck force on its ellipse (:func:`_lateral_at_limit`,
+:func:`_band_weight`), so the contact force is continuous at the band's edge and where
 traction alone reaches the limit (``λ → 0``), and within ``x⁴`` of continuous at the stick
 limit (``λ → 1``): a switch between the stuck forces and the smoothed law's, nearly zero at
 slips far inside ``ε``, made the solver chatter on the boundary (issue 25). A parked robot
@@ -87,7 +89,9 @@ the regularisation's (a stiff mode, so the slip model picks LSODA for them).
 Loads: the static split plus load transfer of :mod:`skidsteer.physics.loads` with the tyre force per
 unit mass ``A = ΣF/m``; in sliding the loads and forces are solved together by fixed-point
 iteration (a Newton step on the product split, :func:`_load_step`, stopping once ``A`` is
-consistent to 1e-12 g), in stick ``A`` follows from the accelerations.
+consistent to 1e-12 g; with massless rims, re-solved each pass, a step that does not reduce
+the residual is halved and the best iterate is kept), in stick ``A`` follows from the
+accelerations.
 """
 
 from __future__ import annotations
@@ -322,10 +326,20 @@ def dug_in_lateral(z, p):
 
 
 def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
-    """``τ(u)/r − X_side(u) − ρ(u)``: the massless wheel's force balance (N), decreasing in u."""
+    """``τ(u)/r − X_side(u) − ρ(u)``: the massless wheel's force balance (N), decreasing in u.
+
+    ``ρ(u) = fr N_side sign(u)``, Coulomb's rolling resistance unsmoothed: the rim turns only
+    where :func:`_side_rim_speed`'s rolling stick (``|ρ| ≤ fr N_side`` at ``u = 0``) cannot
+    hold, and a set-valued ``ρ`` that is ``fr N`` at the stick's limit and the kinetic
+    ``fr N`` beyond ``ε`` is monotone only if it is ``fr N`` in between (own derivation), so
+    the root leaves 0 continuously as the need passes ``fr N``. The smoothed sign (≈ 0 near
+    ``u = 0``) put the root 5–9 mm/s away at that limit: the sliding loads' fixed point
+    alternated across it and its result was the iteration's parity (issue 25).
+    """
     tau = drive_torque(cmd, integral, u, mode, p)[0]
-    xf, xr, _, _, rho = _side_force(u, vxs, vyf, vyr, nf, nr, p)
-    return tau / p.r - xf - xr - rho
+    xf, xr, _, _, _ = _side_force(u, vxs, vyf, vyr, nf, nr, p)
+    turning = 1.0 if u > 0.0 else (-1.0 if u < 0.0 else 0.0)
+    return tau / p.r - xf - xr - p.fr * (nf + nr) * turning
 
 
 def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
@@ -594,10 +608,14 @@ def _stick_free(vx, vy, wz, ul, ur, tl, tr, gx, gy, gz, k, p):
             static = (hi_l if up else lo_l, hi_r if up else lo_r)
             fade = 1.0 - max(abs(ul), abs(ur)) / p.eps
         else:
-            # held, but the contacts cannot be: the hold's split (continuous at the
-            # contacts' limit)
+            # held, but the contacts cannot be: the hold's split, faded into the kinetic
+            # law by 1 − x⁴ over the rotation's band, x = max|u|/ε (undimmed, it met the
+            # kinetic value with a jump where a rim speed leaves the band, on which runs
+            # chattered, issue 25); within x⁴ of the held state at the contacts' limit, as
+            # _band_weight is at the stick limit (1 − x jumped by x there)
             static = (min(max(rho_l, lo_l), hi_l), min(max(rho_r, lo_r), hi_r))
-            fade = 1.0
+            x2 = (max(abs(ul), abs(ur)) / p.eps) ** 2
+            fade = 1.0 - x2 * x2
     else:
         static = (math.nan, math.nan)
         fade = 0.0
@@ -651,6 +669,75 @@ def _lateral_at_limit(n, xl, xr, yf, yb, p):
         if uy * uy > room:
             lam = min(lam, math.sqrt(room) / uy)
     return lam if lam < 1.0 else -1.0
+
+
+def _lateral_box(n, xl, xr, vx, vy, wz, gy, k, p):
+    """Lateral sums ``(Y_f, Y_b)`` (N) of free, massless rims held at the contacts' limit
+    inside the band: each axle stuck where its force fits, at its limit where it does not.
+
+    With the traction sums ``X_L, X_R`` fixed (the massless wheels' balance) and the loads
+    ``n`` those of the stuck state, the lateral slip rows are affine in the two sums::
+
+        σ̇ + k σ = W Y + c,   W = [[1/m + a²/Izz, 1/m − a b/Izz], [1/m − a b/Izz, 1/m + b²/Izz]]
+        c_f = g_y − wz vx + a (t/2)(X_R − X_L)/Izz + k σ_f,   c_b = the same with −b for a
+
+    (the body's y and yaw equations, :func:`_stick_free`'s lateral rows; ``W`` is the Delassus
+    operator of the two lateral contacts, symmetric positive definite). Each axle's sum may
+    take ``|Y| ≤ L``, ``L = µy N_axle √(1 − max ux²)`` over its loaded contacts (``ux`` the
+    side's traction share of its limit: the room the friction ellipse leaves beside it), and
+    no positive work on its residual slip, ``Y σ ≤ 0``, faded in over the dead zone of
+    :func:`_powers` as :func:`_rolling_range` does for the wheels (continuous in σ; a switch
+    there, of the stuck axle's force crossing zero, made the solver chatter). Coulomb's law
+    per axle, stuck (``σ̇ + kσ = 0`` inside its range) or on a bound against the slip's
+    acceleration, is the box-constrained linear complementarity problem of Moreau's and
+    Stewart–Trinkle's time stepping (Moreau 1988, "Unilateral contact and dry friction in
+    finite freedom dynamics", CISM 302; Stewart and Trinkle 1996, Int. J. Numer. Meth. Eng.
+    39:2673), with the slips' decay ``−kσ`` as the target instead of a step's velocity. With
+    ``W`` positive definite it is the minimum of ``½ Yᵀ W Y + cᵀ Y`` over the box (its
+    gradient is ``σ̇ + kσ``): unique and Lipschitz in ``c`` and the bounds (own derivation of
+    the 2×2 case: the unconstrained minimum, the full stick, where it lies in the box;
+    otherwise the best of the four edges' clipped 1-D minima). So the state moves
+    continuously as an axle reaches or leaves its limit. Scaling both sums by the worst
+    contact's ``λ`` instead (before) let the axle that was not at its limit drift under a
+    force it could have held until its residual slip left the positive-work test's dead zone,
+    where the state switched to sliding (issue 25: `coulomb` PI stalls of
+    ``benchmarks/bench_stalls.py``, σ_b at ±1e-5 m/s).
+    """
+    m, izz, a, b, ht = p.m, p.izz, p.a, p.b, p.half_track
+    n1, n2, n3, n4 = n
+    nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    ul2 = (xl / (p.mu * nl)) ** 2 if nl > 0.0 else 0.0
+    ur2 = (xr / (p.mu * nr_)) ** 2 if nr_ > 0.0 else 0.0
+    used_f = max(ul2 if n1 > 0.0 else 0.0, ur2 if n2 > 0.0 else 0.0)
+    used_b = max(ul2 if n3 > 0.0 else 0.0, ur2 if n4 > 0.0 else 0.0)
+    lf = p.mu_y * nf * math.sqrt(max(0.0, 1.0 - used_f)) if nf > 0.0 else 0.0
+    lb = p.mu_y * nb * math.sqrt(max(0.0, 1.0 - used_b)) if nb > 0.0 else 0.0
+    sf, sb = vy + wz * a, vy - wz * b
+    # the force's range is the negated resistance range: Y σ ≤ 0 is ρ σ ≥ 0 for ρ = −Y
+    neg_hi, neg_lo = _rolling_range(lf, sf, p)
+    lo_f, hi_f = -neg_lo, -neg_hi
+    neg_hi, neg_lo = _rolling_range(lb, sb, p)
+    lo_b, hi_b = -neg_lo, -neg_hi
+    w11, w22, w12 = 1.0 / m + a * a / izz, 1.0 / m + b * b / izz, 1.0 / m - a * b / izz
+    turn = ht * (xr - xl) / izz
+    cf = gy - wz * vx + a * turn + k * sf
+    cb = gy - wz * vx - b * turn + k * sb
+    det = w11 * w22 - w12 * w12
+    yf, yb = (w12 * cb - w22 * cf) / det, (w12 * cf - w11 * cb) / det
+    if lo_f <= yf <= hi_f and lo_b <= yb <= hi_b:
+        return yf, yb
+    best = math.inf
+    for edge in range(4):
+        if edge < 2:  # Y_f on a bound, Y_b its clipped minimum
+            ef = hi_f if edge == 0 else lo_f
+            eb = min(hi_b, max(lo_b, -(cb + w12 * ef) / w22))
+        else:
+            eb = hi_b if edge == 2 else lo_b
+            ef = min(hi_f, max(lo_f, -(cf + w12 * eb) / w11))
+        val = 0.5 * (w11 * ef * ef + 2.0 * w12 * ef * eb + w22 * eb * eb) + cf * ef + cb * eb
+        if val < best:
+            best, yf, yb = val, ef, eb
+    return yf, yb
 
 
 def _band_weight(lam, sl, sr, sf, sb, eps):
@@ -841,7 +928,7 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
             # below (_band_weight)
             lam = _lateral_at_limit(n, sums[0], sums[1], sums[2], sums[3], p)
             if lam >= 0.0:
-                yf, yb = lam * sums[2], lam * sums[3]
+                yf, yb = _lateral_box(n, sums[0], sums[1], vx, vy, wz, gy, k, p)
                 sums = (sums[0], sums[1], yf, yb)
                 dwz = (p.a * yf - p.b * yb + ht * (sums[1] - sums[0])) / p.izz
                 acc = (acc[0], (yf + yb) / m + gy - wz * vx, dwz, acc[3], acc[4])
@@ -898,6 +985,9 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
         u2 = unit_force(vxr - ur, vyf, ur, muy_r, eps, p)
         u3 = unit_force(vxl - ul, vyr, ul, muy_l, eps, p)
         u4 = unit_force(vxr - ur, vyr, ur, muy_r, eps, p)
+    best_size, best_ax, best_ay = math.inf, ax, ay
+    best_n = best_raw = best_fx = best_fy = (0.0, 0.0, 0.0, 0.0)
+    best_ul, best_ur = ul, ur
     for it in range(p.n_iter + 1):
         raw = wheel_loads(m, p.a, p.b, 2 * ht, p.h, gz, ax, ay)
         n = clip_liftoff(raw)
@@ -912,8 +1002,22 @@ def dynamics(psi, vx, vy, wz, ul, ur, il, ir, zl, zr, cmd_l, cmd_r, mode, p: Con
         fy = (n[0] * u1[1], n[1] * u2[1], n[2] * u3[1], n[3] * u4[1])
         res_x = (fx[0] + fx[1] + fx[2] + fx[3]) / m - ax
         res_y = (fy[0] + fy[1] + fy[2] + fy[3]) / m - ay
-        if abs(res_x) + abs(res_y) <= 1e-12 * p.g or it == p.n_iter:
+        size = abs(res_x) + abs(res_y)
+        if massless and size >= best_size and it > 0:
+            # the step from the best iterate did not reduce the residual: halve it (a
+            # backtracking line search, Dennis and Schnabel 1983, 6.3; the frozen forces'
+            # Newton step ignores how the re-solved rims move with the loads), and end on
+            # the best iterate, not on whichever the pass count stops at (the iterates
+            # alternated there and the result was the count's parity, issue 25)
+            if it == p.n_iter:
+                n, raw, ul, ur, fx, fy = best_n, best_raw, best_ul, best_ur, best_fx, best_fy
+                break
+            ax, ay = 0.5 * (best_ax + ax), 0.5 * (best_ay + ay)
+            continue
+        if size <= 1e-12 * p.g or it == p.n_iter:
             break
+        best_size, best_ax, best_ay = size, ax, ay
+        best_n, best_raw, best_ul, best_ur, best_fx, best_fy = n, raw, ul, ur, fx, fy
         ax, ay = _load_step(ax, ay, res_x, res_y, raw, u1, u2, u3, u4, gz, p)
     xl, xr = fx[0] + fx[2], fx[1] + fx[3]
     # kinetic rolling resistance on each side's load (locked wheels do not roll); a massless
