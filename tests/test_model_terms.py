@@ -1028,7 +1028,9 @@ def test_start_states_methods_modes_and_liftoff(p3at):
     for change in ({"contact.tread_lag": 0.2}, {"contact.dig_length": 0.5}):
         v = p3at.with_changes(**change)
         assert {slip.method_for(m, v) for m in slip.modes} == {"LSODA"}, change
-    assert {coulomb.method_for(m, p3at) for m in coulomb.modes} == {"RK45"}
+    # coulomb's driven rims creep inside their stick fades (stiff); held rims stick exactly
+    assert [coulomb.method_for(m, p3at) for m in ("torque", "pid", "hold", "speed")] == [
+        "LSODA", "LSODA", "RK45", "LSODA"]
     bare = ss.vehicle.from_dict({k: val for k, val in ss.vehicle.to_dict(p3at).items()
                                  if k != "motor"})
     with pytest.raises(ss.ParameterError, match=r"^vehicle 'pioneer3at': has no \[motor\] "

@@ -152,19 +152,20 @@ def test_coulomb_pi_nearly_stuck_on_a_slope_from_rest_runs_through(p3at, slope, 
     assert np.isfinite(traj.states).all()
 
 
-@pytest.mark.skipif(not HAS_NUMBA, reason="the compiled backend needs numba")
-@pytest.mark.xfail(strict=True, reason="known: a stiff mode (eigenvalue -2.3e4 /s) of the "
-                   "parked rolling range's fade, which RK45 cannot cross in the budget")
-def test_coulomb_torque_creep_nearly_stuck_on_a_slope_runs_through(p3at):
-    """The `coulomb` torque run of the stall benchmark's draw (seed 25) that the PI fixes
-    above stall (main: 5,876 evaluations): nearly stuck on 26.11°, creeping (|v| ≈ 1e-3
-    m/s) with the contacts at their limit (λ = 0.995) and the right rim held near rest,
-    inside the 1e-3 ε over which a parked side's rolling range fades its bound against the
-    rotation (``_rolling_range``): a stiff mode, the Jacobian's eigenvalue −2.3e4 /s (cap /
-    (δ m)), not a switch: ROS34PW2 runs it in 643 evaluations, RK45 stalls at t = 2.05 s
-    (100,000). Budget 20,000; strict, so a fix shows."""
+@pytest.mark.parametrize("backend", [
+    "scipy", pytest.param("compiled", marks=pytest.mark.skipif(
+        not HAS_NUMBA, reason="the compiled backend needs numba"))])
+def test_coulomb_torque_creep_nearly_stuck_on_a_slope_runs_through(p3at, backend):
+    """The `coulomb` torque run of the stall benchmark's draw (seed 25) that stalled under
+    RK45 after the PI fixes above: nearly stuck on 26.11°, creeping (|v| ≈ 1e-3 m/s) with
+    the contacts at their limit (λ = 0.995) and the right rim held near rest, inside the
+    1e-3 ε over which a parked side's rolling range fades its bound against the rotation
+    (``_rolling_range``): a stiff mode, the Jacobian's eigenvalue −2.3e4 /s (cap / (δ m)),
+    not a switch. RK45 stalled at t = 2.05 s (100,000 evaluations); the stiff default
+    (``coulomb.method_for``: LSODA, compiled ROS34PW2) runs it in 643. Budget 20,000: 30
+    times that, far under RK45's need."""
     traj = ss.simulate(p3at, inputs=ss.ConstantTorque(-0.052281833827256756, 0.22776878452918847),
                        duration=3.0, terrain=ss.Plane.from_degrees(26.106839236070407),
                        initial=ss.InitialState(heading=1.4801245578512967), model="coulomb",
-                       backend="compiled", max_evaluations=20_000)
+                       backend=backend, max_evaluations=20_000)
     assert np.isfinite(traj.states).all()

@@ -82,8 +82,19 @@ def check_mode(vehicle: Vehicle, mode: str) -> None:
 
 
 def method_for(mode: str, vehicle, inputs=None) -> str:
-    """The default scipy method, whatever the input mode and vehicle."""
-    return method
+    """The default scipy method for input ``mode``: LSODA (compiled: the Rosenbrock
+    ROS34PW2) where the wheels are driven (torque, PI drive, prescribed speeds), RK45 where
+    the rims are held.
+
+    Driven, a Karnopp stick at a rim or a contact has fast modes inside its fades (a rim
+    inside ``_rolling_range``'s 1e-3 ε fade: a Jacobian eigenvalue of −2.3e4 /s), which set
+    RK45's step by stability, not accuracy: of 1,000 random runs per mode
+    (``benchmarks/bench_stalls.py``, 2026-12-24) RK45 stalled one creep nearly stuck on a
+    26° slope at 100,000 evaluations (torque; the stiff method: 643) and needed up to
+    91,010 under the PI drive (the stiff method: 25,481), 23,162 under prescribed speeds
+    (4,071). Held rims stick exactly and cheaply under RK45 (at most 938 evaluations against
+    1,570)."""
+    return method if mode == "hold" else "LSODA"
 
 
 def initial_state(initial, terrain, vehicle) -> np.ndarray:
