@@ -57,24 +57,20 @@ def liftoff_intervals(t: np.ndarray, outputs: dict[str, np.ndarray],
     if not off.any():
         return []
     loads = np.column_stack([outputs[f"N{i}"] for i in range(1, 5)])
-    spans, i = [], 0
-    while i < len(t):
-        if not off[i]:
-            i += 1
+    # runs of consecutive lifted samples: each from a rising to the next falling edge
+    edge = np.diff(np.concatenate([[0], off.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) - 1
+    spans = []
+    for i, j in zip(starts.tolist(), ends.tolist()):
+        if j == i:  # a single sample: no length
             continue
-        j = i
-        while j + 1 < len(t) and off[j + 1]:
-            j += 1
-        if j > i:
-            if spans and t[i] - t[spans[-1][1]] < merge_gap:
-                spans[-1] = (spans[-1][0], j, spans[-1][2] + 1)
-            else:
-                spans.append((i, j, 1))
-        i = j + 1
+        if spans and t[i] - t[spans[-1][1]] < merge_gap:
+            spans[-1] = (spans[-1][0], j, spans[-1][2] + 1)
+        else:
+            spans.append((i, j, 1))
     events = []
     for i, j, n in spans:
-        wheels = sorted({int(k) + 1 for r in range(i, j + 1)
-                         for k in np.flatnonzero(loads[r] <= 0)})
+        wheels = (np.flatnonzero((loads[i:j + 1] <= 0).any(axis=0)) + 1).tolist()
         times = f" ({n} times)" if n > 1 else ""
         events.append(Event("liftoff", float(t[i]), f"wheel(s) {wheels} off the ground{times} "
                             f"from {t[i]:.3f} s to {t[j]:.3f} s"))

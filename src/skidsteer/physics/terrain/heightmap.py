@@ -29,7 +29,9 @@ class Heightmap(Terrain):
     friction_map: FrictionMap | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "z", node_grid(self.z, "terrain.heightmap", min_nodes=3))
+        z = node_grid(self.z, "terrain.heightmap", min_nodes=3)  # a copy (astype)
+        z.flags.writeable = False  # grid() keeps what it builds from it
+        object.__setattr__(self, "z", z)
         object.__setattr__(self, "cell_size", finite(self.cell_size, "terrain.cell_size", "m",
                                                      positive=True))
         object.__setattr__(self, "origin", xy_pair(self.origin, "terrain.origin"))
@@ -55,6 +57,16 @@ class Heightmap(Terrain):
                 self.origin[1] + self.cell_size * np.arange(ny))
 
     def grid(self, mu_nominal: float | None = None) -> _k.TerrainGrid:
+        """Built once per µ that matters (any without a friction map) and kept: a run asks
+        for it to check the start, to build the model's parameters and to stand the body on
+        the ground, and the padding copies the whole map."""
+        key = None if self.friction_map is None else mu_nominal
+        kept = self.__dict__.setdefault("_grids", {})  # frozen: the dict itself, not a field
+        if key not in kept:
+            kept[key] = self._build_grid(mu_nominal)
+        return kept[key]
+
+    def _build_grid(self, mu_nominal: float | None) -> _k.TerrainGrid:
         ny, nx = self.z.shape
         return _k.make_grid(_k.GRID, z=_k.pad_keys(self.z), x0=self.origin[0],
                             y0=self.origin[1], dx=self.cell_size, nx=nx, ny=ny,
