@@ -608,7 +608,9 @@ def _level_pose(terrain, vehicle, x, y, heading):
     # body x: the heading's horizontal direction projected onto the plane
     fwd = np.array([c, s, c * gx + s * gy])
     fwd /= np.linalg.norm(fwd)
-    rot = np.column_stack([fwd, np.cross(n, fwd), n])
+    side = np.array([n[1] * fwd[2] - n[2] * fwd[1], n[2] * fwd[0] - n[0] * fwd[2],
+                     n[0] * fwd[1] - n[1] * fwd[0]])  # n × fwd (np.cross: 50 µs)
+    rot = np.column_stack([fwd, side, n])
     return z0 + g.cg_height * n[2], rot, (n * g.cg_height)[:2]
 
 
