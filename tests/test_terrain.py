@@ -5,6 +5,7 @@ import pytest
 
 import skidsteer as ss
 from skidsteer.physics.frames import matrix_from_rpy, rot_z, rpy_from_matrix
+from skidsteer.physics.terrain import Heightmap
 
 
 @pytest.mark.parametrize("slope,uphill,heading", [(10, 0, 0), (10, 0, 90), (15, 40, 200),
@@ -140,3 +141,16 @@ def test_bad_degrees_name_the_field(bad, field):
     with pytest.raises(ss.ParameterError) as err:
         ss.Plane.from_degrees(**{field: bad})
     assert str(err.value) == f"terrain.{field} = {bad!r}: must be a finite number (degrees)"
+
+
+def test_a_heightmap_keeps_its_grid_and_its_heights_cannot_change_under_it():
+    # grid() builds the padded kernel grid once and keeps it (a run asks for it three times),
+    # so the heights it came from must not change in place: the map holds its own read-only
+    # copy, and the caller's array stays theirs
+    z = np.zeros((4, 5))
+    hm = Heightmap(z, 0.5)
+    z[1, 1] = 1.0  # the caller's array, not the map's
+    assert hm.height(0.5, 0.5) == 0.0
+    assert hm.grid(1.0) is hm.grid(0.8)  # no friction map: one grid for any µ
+    with pytest.raises(ValueError):
+        hm.z[1, 1] = 1.0
