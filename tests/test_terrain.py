@@ -144,7 +144,7 @@ def test_bad_degrees_name_the_field(bad, field):
 
 
 def test_a_heightmap_keeps_its_grid_and_its_heights_cannot_change_under_it():
-    # grid() builds the padded kernel grid once and keeps it (a run asks for it three times),
+    # grid() builds the padded kernel grid once and keeps it (a run asks for it four times),
     # so the heights it came from must not change in place: the map holds its own read-only
     # copy, and the caller's array stays theirs
     z = np.zeros((4, 5))
