@@ -608,7 +608,9 @@ def _level_pose(terrain, vehicle, x, y, heading):
     # body x: the heading's horizontal direction projected onto the plane
     fwd = np.array([c, s, c * gx + s * gy])
     fwd /= np.linalg.norm(fwd)
-    rot = np.column_stack([fwd, np.cross(n, fwd), n])
+    side = np.array([n[1] * fwd[2] - n[2] * fwd[1], n[2] * fwd[0] - n[0] * fwd[2],
+                     n[0] * fwd[1] - n[1] * fwd[0]])  # n × fwd (np.cross: 50 µs)
+    rot = np.column_stack([fwd, side, n])
     return z0 + g.cg_height * n[2], rot, (n * g.cg_height)[:2]
 
 
@@ -697,11 +699,17 @@ def rotations(states: np.ndarray) -> np.ndarray:
     """``R_WB`` of every sample, (N, 3, 3)."""
     q = states[:, 9:13] / np.linalg.norm(states[:, 9:13], axis=1)[:, None]
     w, x, y, z = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)],
-        axis=1)
+    rot = np.empty((len(q), 3, 3))
+    rot[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    rot[:, 0, 1] = 2 * (x * y - w * z)
+    rot[:, 0, 2] = 2 * (x * z + w * y)
+    rot[:, 1, 0] = 2 * (x * y + w * z)
+    rot[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    rot[:, 1, 2] = 2 * (y * z - w * x)
+    rot[:, 2, 0] = 2 * (x * z - w * y)
+    rot[:, 2, 1] = 2 * (y * z + w * x)
+    rot[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return rot
 
 
 def off_map(t: np.ndarray, states: np.ndarray, terrain, vehicle) -> str | None:
