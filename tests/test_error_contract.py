@@ -225,3 +225,66 @@ def test_ctrl_c_ends_any_long_command_within_2_s(tmp_path, argv):
     assert proc.returncode == 130, (proc.returncode, err)
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: interrupted"
     assert took < 2.0, took
+
+
+class _InterruptedInCallback:
+    """An object whose finaliser raises KeyboardInterrupt: Python sends that to
+    ``sys.unraisablehook`` and goes on, as it does with Ctrl-C inside a ctypes callback
+    (numba compiling through llvmlite)."""
+
+    def __del__(self):
+        raise KeyboardInterrupt
+
+
+def _command(after):
+    import argparse
+
+    from skidsteer import errors
+
+    def func(args):
+        _InterruptedInCallback()  # finalised at once: the interrupt goes to the hook
+        return after()
+
+    def build():
+        parser = argparse.ArgumentParser(prog="skidsteer")
+        parser.set_defaults(func=func)
+        return parser
+
+    return lambda: errors.run(build, [])
+
+
+def test_ctrl_c_swallowed_by_a_c_callback_still_ends_the_command_as_interrupted(capsys):
+    """The cold CI's `validate` under Ctrl-C (2026-12-24): the interrupt arrived in numba's
+    compile, inside an llvmlite ctypes callback, was printed as a traceback there, and numba
+    then failed with "no compiled object yet": exit 1, "internal error". The library's own
+    error after a swallowed interrupt is the interrupt's: exit 130, no traceback."""
+    def fail():
+        raise RuntimeError("no compiled object yet for <Library 'rhs'>")
+
+    assert _command(fail)() == 130
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: interrupted"
+
+
+def test_ctrl_c_swallowed_by_a_c_callback_ends_the_work_at_its_next_progress_step(capsys):
+    """Where the library goes on after swallowing the interrupt, the command's next progress
+    step ends it; without a swallowed interrupt the same step passes (the command's 0)."""
+    from skidsteer.progress import Steps
+
+    def work():
+        with Steps("work") as steps:
+            steps(1, 2)
+        return 0
+
+    assert _command(work)() == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "error: interrupted"
+    import argparse
+
+    from skidsteer import errors
+
+    def plain():
+        parser = argparse.ArgumentParser(prog="skidsteer")
+        parser.set_defaults(func=lambda args: work())
+        return parser
+
+    assert errors.run(plain, []) == 0  # the record is per command: cleared at the start

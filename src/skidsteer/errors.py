@@ -40,6 +40,35 @@ class Terminated(KeyboardInterrupt):
 
 def _terminate(signum, frame):
     raise Terminated()
+
+
+SWALLOWED: list[KeyboardInterrupt] = []
+"""Interrupts that arrived inside a C callback during this command and were swallowed there.
+
+Python cannot raise out of a ctypes callback: an exception there goes to
+``sys.unraisablehook`` and the C caller goes on. numba's compiler runs Python in llvmlite's
+callbacks, so Ctrl-C during a compile was printed as a traceback and numba then failed with
+its own error ("no compiled object yet", exit 1; issue 25). :func:`_unraisable` records the
+interrupt instead; the command then ends as interrupted at the next error or progress step
+(:func:`raise_if_interrupted`)."""
+
+
+def _unraisable(hook):
+    def record(info) -> None:
+        if isinstance(info.exc_value, KeyboardInterrupt):
+            SWALLOWED.append(info.exc_value)
+        else:
+            hook(info)
+    return record
+
+
+def raise_if_interrupted() -> None:
+    """Raise the interrupt a C callback swallowed during this command, if any (the long
+    commands' progress steps call this)."""
+    if SWALLOWED:
+        raise SWALLOWED[-1]
+
+
 DEBUG = "--debug"
 
 
@@ -97,11 +126,15 @@ def run(build_parser: Callable[[], argparse.ArgumentParser],
         previous = signal.signal(signal.SIGTERM, _terminate)
     except ValueError:
         previous = None
+    hook, sys.unraisablehook = sys.unraisablehook, _unraisable(sys.unraisablehook)
+    SWALLOWED.clear()
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _one_line_warning
             return _run(build_parser, argv, debug)
     finally:
+        sys.unraisablehook = hook
+        SWALLOWED.clear()
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
 
@@ -125,7 +158,8 @@ def _run(build_parser, argv, debug) -> int:
     except BaseException as e:
         if debug:
             raise
-        code, message = classify(e)
+        # an error after a swallowed interrupt is the interrupt's consequence (SWALLOWED)
+        code, message = classify(SWALLOWED[-1] if SWALLOWED else e)
         try:
             sys.stdout.flush()
         except (OSError, ValueError):
