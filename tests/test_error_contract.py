@@ -264,27 +264,3 @@ def test_ctrl_c_swallowed_by_a_c_callback_still_ends_the_command_as_interrupted(
     assert _command(fail)() == 130
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: interrupted"
-
-
-def test_ctrl_c_swallowed_by_a_c_callback_ends_the_work_at_its_next_progress_step(capsys):
-    """Where the library goes on after swallowing the interrupt, the command's next progress
-    step ends it; without a swallowed interrupt the same step passes (the command's 0)."""
-    from skidsteer.progress import Steps
-
-    def work():
-        with Steps("work") as steps:
-            steps(1, 2)
-        return 0
-
-    assert _command(work)() == 130
-    assert capsys.readouterr().err.strip().splitlines()[-1] == "error: interrupted"
-    import argparse
-
-    from skidsteer import errors
-
-    def plain():
-        parser = argparse.ArgumentParser(prog="skidsteer")
-        parser.set_defaults(func=lambda args: work())
-        return parser
-
-    assert errors.run(plain, []) == 0  # the record is per command: cleared at the start

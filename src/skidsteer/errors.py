@@ -49,8 +49,8 @@ Python cannot raise out of a ctypes callback: an exception there goes to
 ``sys.unraisablehook`` and the C caller goes on. numba's compiler runs Python in llvmlite's
 callbacks, so Ctrl-C during a compile was printed as a traceback and numba then failed with
 its own error ("no compiled object yet", exit 1; issue 25). :func:`_unraisable` records the
-interrupt instead; the command then ends as interrupted at the next error or progress step
-(:func:`raise_if_interrupted`)."""
+interrupt instead, and the error that follows ends the command as interrupted. Where the C
+caller goes on without an error the command runs on (not seen; not handled)."""
 
 
 def _unraisable(hook):
@@ -60,13 +60,6 @@ def _unraisable(hook):
         else:
             hook(info)
     return record
-
-
-def raise_if_interrupted() -> None:
-    """Raise the interrupt a C callback swallowed during this command, if any (the long
-    commands' progress steps call this)."""
-    if SWALLOWED:
-        raise SWALLOWED[-1]
 
 
 DEBUG = "--debug"

@@ -76,9 +76,6 @@ class Steps:
 
     def __call__(self, done: int, total: int, what: str | None = None) -> None:
         """``done`` of ``total`` steps finished; ``what`` is the step now under way."""
-        from .errors import raise_if_interrupted  # here: progress alone loads no numpy
-
-        raise_if_interrupted()  # Ctrl-C that a C callback swallowed ends the work here
         desc = self.description if what is None else what
         if self.task is None:
             self.task = self.progress.add_task(desc, total=total, completed=done)
