@@ -24,6 +24,7 @@ stalls and failures with their inputs. Usage::
     PYTHONPATH=src python benchmarks/bench_stalls.py            # 1,000 a model x mode
     PYTHONPATH=src python benchmarks/bench_stalls.py --quick    # 100 a model x mode
     PYTHONPATH=src python benchmarks/bench_stalls.py --only coulomb/pid  # one cell, same draw
+    PYTHONPATH=src python benchmarks/bench_stalls.py --method RK45  # one method for every run
 """
 from __future__ import annotations
 
@@ -66,7 +67,7 @@ def schedule(mode, left, right):
     return cls((0.0,), (float(left),), (float(right),))
 
 
-def group(rng, v, model, mode, kind, n, run=True):
+def group(rng, v, model, mode, kind, n, run=True, method=None):
     """Draw one group's inputs from ``rng`` and, if ``run``, simulate it (the draws do not
     depend on the runs, so a cell skipped with ``run=False`` leaves the others' draws as they
     are)."""
@@ -90,7 +91,7 @@ def group(rng, v, model, mode, kind, n, run=True):
         return [], [], []
     terrain = ss.Plane.from_degrees(slope)
     initial = ss.InitialState(heading=heading, **init)
-    method = compiled_method(_models.get(model).method_for(mode, v, scheds[0]))
+    method = method or compiled_method(_models.get(model).method_for(mode, v, scheds[0]))
     tol = _models.get(model).tolerances
     r = batch.simulate_batch(v, inputs=scheds, duration=DURATION, model=model, method=method,
                              rtol=tol[0], atol=tol[1], terrain=terrain, initial=initial)
@@ -107,13 +108,16 @@ def main():
     ap.add_argument("--only", metavar="MODEL/MODE", default=None,
                     help="run only this cell, e.g. coulomb/pid (the others are drawn, not run, "
                          "so its inputs are the full run's)")
+    ap.add_argument("--method", choices=("RK45", "ROS"), default=None,
+                    help="every run under this compiled method instead of its default "
+                         "(the same draw: the default's cost against one method's)")
     args = ap.parse_args()
     per = 100 if args.quick else 1000
     rng = np.random.default_rng(args.seed)
     v = ss.pioneer3at()
     cap = evaluation_cap(DURATION, None)
     print(f"{per} runs a model x mode ({per // 4} a kind), {DURATION:g} s each, compiled "
-          f"backend, default methods; budget {cap} evaluations a run", flush=True)
+          f"backend, {args.method or 'default'} methods; budget {cap} evaluations a run", flush=True)
     batch.simulate_batch(v, inputs=[ss.ConstantTorque(1.0, 2.0)] * 2, duration=0.1,
                          model="slip", method="ROS")  # compile or load the cache
     combos = [(mo, md) for mo in ("coulomb", "slip") for md in MODES]
@@ -129,7 +133,7 @@ def main():
             left = per // 4
             while left > 0:
                 n = min(GROUP, left)
-                e, s, b = group(rng, v, model, mode, kind, n, run)
+                e, s, b = group(rng, v, model, mode, kind, n, run, args.method)
                 evals.extend(e)
                 status.extend(s)
                 bad.extend(b)
