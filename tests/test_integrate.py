@@ -103,9 +103,11 @@ def test_ode45_octave_reference_and_chattering_sign():
         out[0] = 1.0 - 3.0 * np.sign(y[0])
         return True
 
-    ts = np.linspace(0, 0.4, 9)
+    # 0.05 s of sliding after the arrival: 84,128 evaluations (2026-12-24; 0.4 s took
+    # 251,756); the cap, twice that, stops a variant that chatters harder within seconds
+    ts = np.linspace(0, 0.3, 7)
     sol = I.integrate(chatter, (), [-1.0], ts, method="ode45", rtol=1e-3, atol=1e-6,
-                      max_evals=math.inf)
+                      max_evals=170_000)
     exact = np.minimum(-1 + 4 * ts, 0.0)
     # the chatter stays within a few atol of the sliding surface
     np.testing.assert_allclose(sol.y[:, 0], exact, atol=1e-5)
@@ -192,8 +194,10 @@ def test_ros_on_a_stiff_linear_problem_vs_exact():
 def test_ros_van_der_pol_stiff_vs_radau():
     mu = 1000.0
     ts = np.linspace(0, 1000, 11)  # includes the fast jump near t ≈ 807
-    ref = solve_ivp(vdp_scipy(mu), (0, 1000), [2.0, 0.0], method="Radau", rtol=1e-10,
-                    atol=1e-10, t_eval=ts)
+    # Radau at 1e-8 is within 5.5e-9 of Radau at 1e-10 here (measured 2026-12-24), five
+    # orders under the 1e-3 compared, at a quarter of the cost
+    ref = solve_ivp(vdp_scipy(mu), (0, 1000), [2.0, 0.0], method="Radau", rtol=1e-8,
+                    atol=1e-8, t_eval=ts)
     sol = I.integrate(vdp, (mu,), [2.0, 0.0], ts, method="ros", rtol=1e-6, atol=1e-6)
     # y1 is O(1): rtol 1e-6 per step, accumulated over the run and the jump → 1e-3
     np.testing.assert_allclose(sol.y[:, 0], ref.y[0], atol=1e-3)

@@ -900,7 +900,7 @@ numba's default, which tests every division for a zero divisor to raise Python's
 2026-12-17: 2.52 → 2.12 ms)."""
 
 
-def _numba():
+def _numba():  # pragma: no mutate block (compiled path: docs/testing.md)
     try:
         import numba
     except ImportError as e:
@@ -908,7 +908,7 @@ def _numba():
     return numba
 
 
-def _file_digest(path) -> str:
+def _file_digest(path) -> str:  # pragma: no mutate block (compiled path: docs/testing.md)
     try:
         return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:10]
     except (OSError, TypeError):
@@ -916,7 +916,7 @@ def _file_digest(path) -> str:
 
 
 @functools.cache
-def _plain_compiled() -> dict:
+def _plain_compiled() -> dict:  # pragma: no mutate block (compiled path: docs/testing.md)
     nb = _numba()
     return {fn.__name__: nb.njit(**NJIT_OPTIONS)(fn) for fn in _PLAIN_HELPERS}
 
@@ -959,6 +959,7 @@ def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
         return _bound[ident][0]
     py = getattr(deriv_fn, "py_func", deriv_fn)
     if compiled:
+        # pragma: no mutate block (compiled path: docs/testing.md, "Mutation testing")
         nb = _numba()
         dfn = deriv_fn if hasattr(deriv_fn, "py_func") else nb.njit(**NJIT_OPTIONS)(deriv_fn)
         src = inspect.getsourcefile(py) if hasattr(py, "__code__") else None

@@ -130,8 +130,9 @@ class Plant:
             raise SimulationError(f"non-finite command ({cl}, {cr}) at t = {t0:.6g} s")
         m, p = self.model, self.params
         rtol, atol = self.rtol, self.atol
-        if self.backend == "compiled" and m is not UNICYCLE:
-            states = self._advance_compiled(x0, cl, cr, code, mode, grid, rtol, atol)
+        if self.backend == "compiled" and m is not UNICYCLE:  # pragma: no mutate
+            states = self._advance_compiled(x0, cl, cr, code, mode, grid,  # pragma: no mutate
+                                            rtol, atol)  # pragma: no mutate
         else:
             from scipy.integrate import solve_ivp  # here: `skidsteer track --help` stays fast
 
@@ -151,7 +152,7 @@ class Plant:
         outs = np.array([m.rhs(list(map(float, s)), cl, cr, code, p)[1] for s in states])
         return grid, states, outs
 
-    def _advance_compiled(self, x0, cl, cr, code, mode, grid, rtol, atol):
+    def _advance_compiled(self, x0, cl, cr, code, mode, grid, rtol, atol):  # pragma: no mutate block
         from .. import integrate as _integrate
         from ..backends import compiled
 
