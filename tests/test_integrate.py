@@ -430,3 +430,79 @@ def test_a_kernel_not_obtained_through_bind_says_so():
                                            r"bind\(\)$"):
         I.dp45((), np.zeros(1), np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.zeros((2, 1)),
                np.zeros(I.N_STATS), 1e-6, 1e-9, 1e4)
+
+
+def test_edges_past_the_last_sample_run_on_to_the_last_edge():
+    """The edges may end after the last sample (``simulate`` passes a schedule's last switch
+    that way): every method integrates on to the last edge, 1 s, with the one sample at
+    0.5 s written, and reads no sample past the last one on the way. The samples are the
+    quadrature's exact ``(sin 2t, sin t)``: the fixed steps' error at h = 0.05 is under
+    1.5e-6 (ROS34PW2, order 3) and 3e-8 (RK4, Simpson's bound 0.5·h⁴/2880·32 = 3.5e-8),
+    the adaptive methods' under 1e-8 at rtol 1e-6, so 1e-5 bounds them all."""
+    for method in I.METHODS:
+        kw = {"h": 0.05, "on_inaccurate": "warn"} if method in ("rk4", "ros_fixed") else {}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", I.StepTooLargeWarning)
+            sol = I.integrate(quadrature, (), [0.0, 0.0], [0.0, 0.5], edges=[0.0, 0.5, 1.0],
+                              method=method, rtol=1e-6, atol=1e-9, **kw)
+        assert sol.status == I.OK and sol.t_reached == 1.0, method
+        np.testing.assert_allclose(sol.y, [[0.0, 0.0], [math.sin(1.0), math.sin(0.5)]],
+                                   rtol=0, atol=1e-5, err_msg=method)
+
+
+class FailsAtCall:
+    """The quadrature's derivative, reporting failure on its ``k``-th call only."""
+
+    def __init__(self, k):
+        self.k, self.calls = k, 0
+
+    def __call__(self, t, y, out, ctx):
+        self.calls += 1
+        quadrature(t, y, out, ctx)
+        return self.calls != self.k
+
+
+# RK4 with every step checked: f(t, y) (call 1), the full step's stages (2–4), the first
+# half step's (5–7), f at the midpoint (8), the second half step's (9–11); a failed step is
+# abandoned after its stages, the check after the first half step and the midpoint.
+# ROS34PW2 (n = 2): f (1), the Jacobian's two columns (2, 3) and ∂f/∂t (4), then its three
+# stages (5–7); it stops at the failing call.
+RK4_EVALUATIONS = {1: 1, 2: 4, 3: 4, 4: 4, 5: 8, 6: 8, 7: 8, 8: 8, 9: 11, 10: 11, 11: 11}
+
+
+@pytest.mark.parametrize("method,k", [("rk4", k) for k in range(1, 12)]
+                         + [("ros_fixed", k) for k in range(1, 8)])
+def test_a_failure_at_any_stage_stops_the_first_fixed_step(method, k):
+    """A derivative that fails at one stage of the first step, and at no other call, ends
+    the run NON_FINITE at t = 0 with only the first sample written, whichever stage it is
+    (a failure at one stage must not be forgotten when the next succeeds), after the
+    evaluations the step's schedule has made by then."""
+    fn = FailsAtCall(k)
+    ts = np.linspace(0, 1, 21)
+    sol = I.integrate(fn, (), [0.0, 0.0], ts, method=method, h=0.05, rtol=1e-3, atol=1e-6,
+                      check_every=1, check=False, on_inaccurate="warn")
+    assert sol.status == I.NON_FINITE and sol.t_reached == 0.0 and sol.steps == 0
+    assert sol.evaluations == (RK4_EVALUATIONS[k] if method == "rk4" else k)
+    np.testing.assert_array_equal(sol.y[0], [0.0, 0.0])
+    assert np.all(np.isnan(sol.y[1:]))
+
+
+@pytest.mark.parametrize("method", ["ros", "ros_fixed"])
+def test_the_stage_solve_swaps_rows(method):
+    """y₁' = 0, y₂' = −1000 y₁ − y₂ from (1e-3, 0): the exact solution is y₁ = 1e-3,
+    y₂ = −(1 − e^(−t)). The stage matrix ``W = I − γ h J`` has ``|W₂₁| = 1000 γ h`` over
+    ``W₁₁ = 1`` once h > 2.3 ms (γ = 0.436), so its LU factorisation swaps the rows (partial
+    pivoting), and the pivot indices must index. y₁ stays 1e-3 to round-off (its stages
+    are 0 but for the solve's round-off, 6.5e-19 measured); y₂ within
+    1e-5: the fixed step's error at h = 0.05 is 1.2e-6 (order 3), the adaptive run's 1.7e-7
+    at rtol 1e-6."""
+    a = np.array([[0.0, 0.0], [-1000.0, -1.0]])
+    ts = np.linspace(0, 1, 11)
+    kw = {"h": 0.05, "on_inaccurate": "warn"} if method == "ros_fixed" else {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", I.StepTooLargeWarning)
+        sol = I.integrate(linear, (a,), [1e-3, 0.0], ts, method=method, rtol=1e-6, atol=1e-9,
+                          **kw)
+    assert sol.status == I.OK and sol.t_reached == 1.0
+    np.testing.assert_allclose(sol.y[:, 0], 1e-3, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(sol.y[:, 1], -(1 - np.exp(-ts)), rtol=0, atol=1e-5)
