@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 
@@ -87,9 +88,10 @@ def test_evaluation_cap_scales_with_the_run(monkeypatch):
     # the default cap is per unit of integrated time: a long run gets a larger budget
     monkeypatch.setattr(I, "EVALS_PER_UNIT_TIME", 20)
     short = I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1], check=False)
-    long = I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 1000], check=False)
+    long = I.integrate(vdp, (1.0,), [2.0, 0.0], [0, 300], check=False)
     assert short.status == I.OK  # 10,020 evaluations allowed, about 80 needed
-    assert long.status == I.STALLED and long.evaluations <= 20 * 1000 + 10_000 + 7
+    # 16,000 allowed, about 80 a unit of time (24,000) needed
+    assert long.status == I.STALLED and long.evaluations <= 20 * 300 + 10_000 + 7
 
 
 def test_ode45_octave_reference_and_chattering_sign():
@@ -506,3 +508,92 @@ def test_the_stage_solve_swaps_rows(method):
     assert sol.status == I.OK and sol.t_reached == 1.0
     np.testing.assert_allclose(sol.y[:, 0], 1e-3, rtol=1e-12, atol=0)
     np.testing.assert_allclose(sol.y[:, 1], -(1 - np.exp(-ts)), rtol=0, atol=1e-5)
+
+
+# GNU Octave 6's ode45 (scripts/ode/ode45.m, private/starting_stepsize.m, integrate_adaptive.m,
+# runge_kutta_45_dorpri.m, AbsRel_norm.m, kahan.m), one segment, written from those sources
+OCT_A = np.array([[0, 0, 0, 0, 0, 0],
+                  [1 / 5, 0, 0, 0, 0, 0],
+                  [3 / 40, 9 / 40, 0, 0, 0, 0],
+                  [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+                  [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+                  [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0]])
+OCT_B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+OCT_C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
+OCT_BHAT = np.array([5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100,
+                     1 / 40])
+
+
+def octave_ode45(f, t0, t1, x, rtol, atol, max_step):
+    """``(x at t1, steps, rejected, evaluations)``: Octave's ode45 on [t0, t1]."""
+    x = np.asarray(x, float)
+
+    def norm(v, v_old, ref=0.0):  # AbsRel_norm, normcontrol off
+        sc = np.maximum(atol, rtol * np.maximum(np.abs(v), np.abs(v_old)))
+        return np.max(np.abs(v - ref) / sc)
+
+    fx = f(t0, x)
+    d0, d1 = norm(x, x), norm(fx, fx)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * (d0 / d1)
+    dd = f(t0 + h0, x + h0 * fx) - fx
+    d2 = norm(dd, dd) / h0
+    h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (1e-2 / max(d1, d2)) ** (1 / 6)
+    dt = min(min(100 * h0, h1), max_step)
+    evals, steps, rejected, ireject = 2, 0, 0, 0
+    t_old, comp = t0, 0.0
+    fac = 0.38 ** (1 / 6)
+    while t_old < t1:
+        y_ = dt - comp  # kahan
+        t_new = t_old + y_
+        comp = (t_new - t_old) - y_
+        k = np.zeros((7, x.size))
+        k[0] = fx
+        for s in range(1, 6):
+            k[s] = f(t_old + OCT_C[s] * dt, x + dt * (OCT_A[s, :s] @ k[:s]))
+        x_new = x + dt * (OCT_B[:6] @ k[:6])
+        k[6] = f(t_old + dt, x_new)
+        evals += 6
+        err = norm(x_new, x, x + dt * (OCT_BHAT @ k))
+        if err <= 1:
+            t_old, x, fx, steps, ireject = t_new, x_new, k[6], steps + 1, 0
+        else:
+            rejected, ireject = rejected + 1, ireject + 1
+        err += np.finfo(float).eps
+        dt *= min(1.5, max(0.8, fac * (1 / err) ** (1 / 6)))
+        dt = min(dt, max_step)
+        if t_old >= t1 or t1 - t_old <= 4 * np.spacing(t1):
+            break
+        dt = min(dt, t1 - t_old)
+    return x, steps, rejected, evals
+
+
+def _as_f(fn, ctx):
+    def f(t, y):
+        out = np.empty(len(y))
+        fn(t, np.asarray(y, float), out, ctx)
+        return out
+    return f
+
+
+@pytest.mark.parametrize("fn,ctx,y0,edges,rtol,atol", [
+    (vdp, (1.0,), [2.0, 0.0], [0.0, 2.0], 1e-3, 1e-6),  # Octave's own test problem
+    (vdp, (5.0,), [2.0, 0.0], [0.0, 3.0], 1e-6, 1e-9),  # with rejected steps
+    (vdp, (1.0,), [2.0, 0.0], [0.0, 0.7, 2.0], 1e-6, 1e-9),  # a restart at an edge
+    (quadrature, (), [0.0, 0.0], [0.0, 1.0], 1e-6, 1e-9),  # y0 = 0: h0 = 1e-6
+    (still, (), [1.0], [0.0, 1.0], 1e-6, 1e-9),  # f = 0: h1 = max(1e-6, h0/1000)
+])
+def test_ode45_is_octaves_ode45_step_for_step(fn, ctx, y0, edges, rtol, atol):
+    """``ode45`` takes Octave's steps: its starting step, step-size law (safety factor
+    0.38^(1/6), growth within [0.8, 1.5]), error norm, Kahan-summed time and MaxStep (0.1 of
+    the whole span), as the transcription above of Octave's scripts (one segment at a time,
+    restarted at each edge as ``integrate`` does) takes them: the same accepted and rejected
+    steps and evaluations, and the end state equal but for the summation order (1e-12)."""
+    max_step = 0.1 * (edges[-1] - edges[0])
+    x, steps, rejected, evals = np.asarray(y0, float), 0, 0, 0
+    for a, b in itertools.pairwise(edges):
+        x, s, r, e = octave_ode45(_as_f(fn, ctx), a, b, x, rtol, atol, max_step)
+        steps, rejected, evals = steps + s, rejected + r, evals + e
+    sol = I.integrate(fn, ctx, y0, [edges[0], edges[-1]], edges=edges, method="ode45",
+                      rtol=rtol, atol=atol)
+    assert (sol.steps, sol.rejected, sol.evaluations) == (steps, rejected, evals)
+    np.testing.assert_allclose(sol.y[-1], x, rtol=1e-12, atol=1e-15)
