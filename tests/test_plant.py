@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -283,3 +284,61 @@ def test_mujoco_plant_reports_each_sides_wheels_and_refuses_what_it_cannot_do():
     with pytest.raises(ParameterError, match=r"command mode 'pid': the MuJoCo plant with "
                                              r"drive 'envelope' takes \['speed', 'torque'\]"):
         env.check_mode("pid")
+
+
+def test_the_plant_passes_its_options_vehicle_and_method_on(monkeypatch):
+    """The model options reach the model's parameters (a 2 mm/s ε is not the default), the
+    plant's vehicle reaches the model's mode check (coulomb's PI needs the [motor] gains),
+    and each hold is integrated by the model's own method for the mode (coulomb under
+    prescribed rims: LSODA, not solve_ivp's default RK45)."""
+    from skidsteer.models import ModelOptions
+    from skidsteer.models import get as get_model
+
+    opts = ModelOptions(slip_velocity=0.002)
+    p = Plant(V, model="coulomb", options=opts)
+    coulomb = get_model("coulomb")
+    assert p.params == coulomb.params(V, FLAT, opts) != coulomb.params(V, FLAT, None)
+    with pytest.raises(ParameterError, match=r"has no \[motor\] table"):
+        Plant(dataclasses.replace(V, motor=None), model="coulomb").check_mode("pid")
+    import scipy.integrate
+
+    methods = []
+    real = scipy.integrate.solve_ivp
+
+    def spy(*args, **kwargs):
+        methods.append(kwargs.get("method", "RK45"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(scipy.integrate, "solve_ivp", spy)
+    x0 = p.start(InitialState(), "speed")
+    p.advance(x0, (0.2, 0.2), "speed", 0.0, 0.1, 0.05)
+    assert methods == [coulomb.method_for("speed", V)] == ["LSODA"]
+
+
+def test_a_failed_or_non_finite_hold_is_named(monkeypatch):
+    """A model whose derivative is NaN gives NaN states: refused with the hold's interval;
+    a solver that fails says where and why (solve_ivp's own status and message)."""
+    p = Plant(V, model="coulomb")
+    x0 = p.start(InitialState(), "speed")
+    model = p.model
+
+    class NaNModel:
+        def __getattr__(self, name):
+            return getattr(model, name)
+
+        def rhs(self, y, cl, cr, code, params):
+            d, o = model.rhs(y, cl, cr, code, params)
+            return tuple(math.nan for _ in d), o
+
+    p.model = NaNModel()
+    with pytest.raises(SimulationError, match=r"non-finite state between 0\.5 s and 0\.8 s"):
+        p.advance(x0, (0.3, 0.3), "speed", 0.5, 0.8, 0.1)
+    p.model = model
+    import scipy.integrate
+
+    def failing(fun, span, y0, **kwargs):
+        return SimpleNamespace(status=-1, t=np.array([span[0], 0.625]), message="step too small")
+
+    monkeypatch.setattr(scipy.integrate, "solve_ivp", failing)
+    with pytest.raises(SimulationError, match=r"solver failed at t = 0\.625 s: step too small"):
+        p.advance(x0, (0.3, 0.3), "speed", 0.5, 0.8, 0.1)
