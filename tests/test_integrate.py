@@ -597,3 +597,16 @@ def test_ode45_is_octaves_ode45_step_for_step(fn, ctx, y0, edges, rtol, atol):
                       rtol=rtol, atol=atol)
     assert (sol.steps, sol.rejected, sol.evaluations) == (steps, rejected, evals)
     np.testing.assert_allclose(sol.y[-1], x, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("method", ["dp45", "ode45", "ros"])
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_a_failure_before_the_first_adaptive_step_stops_at_the_start(method, k):
+    """An adaptive method whose derivative fails at one of its first three calls (f at the
+    start, the starting step's trial, the first stage: before any step is accepted) ends
+    NON_FINITE at the start, t = 0, with only the first sample written."""
+    sol = I.integrate(FailsAtCall(k), (), [0.0, 0.0], np.linspace(0, 1, 5), method=method,
+                      check=False)
+    assert sol.status == I.NON_FINITE and sol.t_reached == 0.0 and sol.steps == 0
+    np.testing.assert_array_equal(sol.y[0], [0.0, 0.0])
+    assert np.all(np.isnan(sol.y[1:]))
