@@ -575,26 +575,34 @@ def _as_f(fn, ctx):
     return f
 
 
-@pytest.mark.parametrize("fn,ctx,y0,edges,rtol,atol", [
-    (vdp, (1.0,), [2.0, 0.0], [0.0, 2.0], 1e-3, 1e-6),  # Octave's own test problem
-    (vdp, (5.0,), [2.0, 0.0], [0.0, 3.0], 1e-6, 1e-9),  # with rejected steps
-    (vdp, (1.0,), [2.0, 0.0], [0.0, 0.7, 2.0], 1e-6, 1e-9),  # a restart at an edge
-    (quadrature, (), [0.0, 0.0], [0.0, 1.0], 1e-6, 1e-9),  # y0 = 0: h0 = 1e-6
-    (still, (), [1.0], [0.0, 1.0], 1e-6, 1e-9),  # f = 0: h1 = max(1e-6, h0/1000)
+@pytest.mark.parametrize("fn,ctx,y0,edges,rtol,atol,max_step", [
+    (vdp, (1.0,), [2.0, 0.0], [0.0, 2.0], 1e-3, 1e-6, None),  # Octave's own test problem
+    (vdp, (5.0,), [2.0, 0.0], [0.0, 3.0], 1e-6, 1e-9, None),  # with rejected steps
+    (vdp, (1.0,), [2.0, 0.0], [0.0, 0.7, 2.0], 1e-6, 1e-9, None),  # a restart at an edge
+    (quadrature, (), [0.0, 0.0], [0.0, 1.0], 1e-6, 1e-9, None),  # y0 = 0: h0 = 1e-6
+    (still, (), [1.0], [0.0, 1.0], 1e-6, 1e-9, None),  # f = 0: h1 = max(1e-6, h0/1000)
+    # the norms atol-dominated (|y|, |f| under atol/rtol), so the starting step's d0, d1,
+    # d2 are the values' own, not 1/rtol: on vdP, and on a problem of t from t0 = 0.3
+    # (the trial point t0 + h0 matters), and with d0, d1 under 1 but over 1e-5
+    (vdp, (1.0,), [2.0, 0.0], [0.0, 20.0], 1e-3, 1e-2, None),
+    (quadrature, (), [1.0, 1.0], [0.3, 10.0], 1e-4, 1e-3, None),
+    (linear, (np.array([[-1e-3]]),), [1.0], [0.0, 100.0], 1e-3, 1.0, None),
+    (vdp, (1.0,), [2.0, 0.0], [0.0, 2.0], 1e-3, 1e-6, 0.01),  # a MaxStep that binds at once
 ])
-def test_ode45_is_octaves_ode45_step_for_step(fn, ctx, y0, edges, rtol, atol):
+def test_ode45_is_octaves_ode45_step_for_step(fn, ctx, y0, edges, rtol, atol, max_step):
     """``ode45`` takes Octave's steps: its starting step, step-size law (safety factor
     0.38^(1/6), growth within [0.8, 1.5]), error norm, Kahan-summed time and MaxStep (0.1 of
     the whole span), as the transcription above of Octave's scripts (one segment at a time,
     restarted at each edge as ``integrate`` does) takes them: the same accepted and rejected
     steps and evaluations, and the end state equal but for the summation order (1e-12)."""
-    max_step = 0.1 * (edges[-1] - edges[0])
+    given = max_step
+    max_step = 0.1 * (edges[-1] - edges[0]) if given is None else given
     x, steps, rejected, evals = np.asarray(y0, float), 0, 0, 0
     for a, b in itertools.pairwise(edges):
         x, s, r, e = octave_ode45(_as_f(fn, ctx), a, b, x, rtol, atol, max_step)
         steps, rejected, evals = steps + s, rejected + r, evals + e
     sol = I.integrate(fn, ctx, y0, [edges[0], edges[-1]], edges=edges, method="ode45",
-                      rtol=rtol, atol=atol)
+                      rtol=rtol, atol=atol, max_step=given)
     assert (sol.steps, sol.rejected, sol.evaluations) == (steps, rejected, evals)
     np.testing.assert_allclose(sol.y[-1], x, rtol=1e-12, atol=1e-15)
 
@@ -610,3 +618,32 @@ def test_a_failure_before_the_first_adaptive_step_stops_at_the_start(method, k):
     assert sol.status == I.NON_FINITE and sol.t_reached == 0.0 and sol.steps == 0
     np.testing.assert_array_equal(sol.y[0], [0.0, 0.0])
     assert np.all(np.isnan(sol.y[1:]))
+
+
+def test_ode45_dense_output_is_exact_on_a_quartic():
+    """y' = (4t³, 3t², 2t, 1) from 0: y = (t⁴, t³, t², t). A Dormand–Prince step is exact on
+    a polynomial solution of degree ≤ 5, and Octave's order-5 interpolation (the Hermite
+    quartic through both ends, their slopes and Shampine's midpoint) reproduces a quartic, so
+    every one of 41 samples between the steps is exact to round-off (8.9e-15 measured on
+    values up to 16: 1e-12)."""
+    def poly(t, y, out, ctx):
+        out[0], out[1], out[2], out[3] = 4 * t ** 3, 3 * t ** 2, 2 * t, 1.0
+        return True
+
+    ts = np.linspace(0, 2, 41)
+    sol = I.integrate(poly, (), np.zeros(4), ts, method="ode45", rtol=1e-6, atol=1e-9)
+    assert sol.steps < 40  # samples between the steps, not on them
+    np.testing.assert_allclose(sol.y, np.column_stack([ts ** 4, ts ** 3, ts ** 2, ts]),
+                               rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["dp45", "ode45"])
+@pytest.mark.parametrize("cap", [20, 21, 22])
+def test_the_evaluation_cap_stops_at_the_cap(method, cap):
+    """The cap is checked before each stage's evaluation: a run that needs more stops
+    STALLED with exactly the cap's evaluations (here each cap falls on a checked stage; the
+    last stage of a Dormand–Prince step, reused as the next step's first, is taken with its
+    step)."""
+    sol = I.integrate(quadrature, (), [0.0, 0.0], [0.0, 10.0], method=method, rtol=1e-9,
+                      atol=1e-12, max_evals=cap, check=False)
+    assert sol.status == I.STALLED and sol.evaluations == cap
