@@ -567,6 +567,12 @@ def octave_ode45(f, t0, t1, x, rtol, atol, max_step):
     return x, steps, rejected, evals
 
 
+def riccati(t, y, out, ctx):
+    """y' = −y² (y = 1/(1 + t) from 1)."""
+    out[0] = -y[0] * y[0]
+    return True
+
+
 def _as_f(fn, ctx):
     def f(t, y):
         out = np.empty(len(y))
@@ -588,6 +594,8 @@ def _as_f(fn, ctx):
     (quadrature, (), [1.0, 1.0], [0.3, 10.0], 1e-4, 1e-3, None),
     (linear, (np.array([[-1e-3]]),), [1.0], [0.0, 100.0], 1e-3, 1.0, None),
     (vdp, (1.0,), [2.0, 0.0], [0.0, 2.0], 1e-3, 1e-6, 0.01),  # a MaxStep that binds at once
+    # y' = −y²: the trial point's f(y0 + h0 f0) − f0 = −2 h0 − h0² is not that of y0 − h0 f0
+    (riccati, (), [1.0], [0.0, 20.0], 1e-3, 10.0, None),
 ])
 def test_ode45_is_octaves_ode45_step_for_step(fn, ctx, y0, edges, rtol, atol, max_step):
     """``ode45`` takes Octave's steps: its starting step, step-size law (safety factor
