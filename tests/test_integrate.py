@@ -56,13 +56,28 @@ def switched(t, y, out, ctx):
     return True
 
 
-def test_dp45_is_scipy_rk45_step_for_step():
+@pytest.mark.parametrize("mu", [1.0, 5.0])
+def test_dp45_is_scipy_rk45_step_for_step(mu):
+    """dp45 is scipy's RK45: the same evaluations, accepted steps (scipy's dense output's
+    intervals) and rejected steps (scipy's 2 starting evaluations and 6 an attempted step
+    account for the rest; µ = 5 has rejections), and the same samples up to summation
+    order (1e-12)."""
     ts = np.linspace(0, 3, 31)
-    sol = I.integrate(vdp, (1.0,), [2.0, 0.0], ts, method="dp45", rtol=1e-6, atol=1e-9)
-    ref = solve_ivp(vdp_scipy(1.0), (0, 3), [2.0, 0.0], rtol=1e-6, atol=1e-9, t_eval=ts)
-    assert sol.evaluations == ref.nfev  # same steps, rejections and initial step
-    # same arithmetic up to summation order: rounding-level agreement
+    sol = I.integrate(vdp, (mu,), [2.0, 0.0], ts, method="dp45", rtol=1e-6, atol=1e-9)
+    ref = solve_ivp(vdp_scipy(mu), (0, 3), [2.0, 0.0], rtol=1e-6, atol=1e-9, t_eval=ts,
+                    dense_output=True)
+    steps = len(ref.sol.ts) - 1
+    assert (sol.evaluations, sol.steps) == (ref.nfev, steps)
+    assert sol.rejected == (ref.nfev - 2) // 6 - steps
     np.testing.assert_allclose(sol.y, ref.y.T, rtol=0, atol=1e-12)
+
+
+def test_dp45_on_a_zero_error_problem_grows_as_scipy():
+    """y' = 0: every error estimate is exactly 0, so each step grows by scipy's largest
+    factor (10): the same evaluations as scipy's RK45."""
+    sol = I.integrate(still, (), [1.0], [0.0, 1e4], method="dp45", rtol=1e-6, atol=1e-9)
+    ref = solve_ivp(lambda t, y: [0.0], (0, 1e4), [1.0], rtol=1e-6, atol=1e-9)
+    assert sol.evaluations == ref.nfev and sol.steps == ref.t.size - 1
 
 
 def test_segments_restart_at_each_edge_like_simulate():
