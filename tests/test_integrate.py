@@ -74,9 +74,10 @@ def test_dp45_is_scipy_rk45_step_for_step(mu):
 
 def test_dp45_on_a_zero_error_problem_grows_as_scipy():
     """y' = 0: every error estimate is exactly 0, so each step grows by scipy's largest
-    factor (10): the same evaluations as scipy's RK45."""
-    sol = I.integrate(still, (), [1.0], [0.0, 1e4], method="dp45", rtol=1e-6, atol=1e-9)
-    ref = solve_ivp(lambda t, y: [0.0], (0, 1e4), [1.0], rtol=1e-6, atol=1e-9)
+    factor (10) from 1e-6 s: 11 steps to 2,000 s (10 would reach 1,111 s; a factor of 11,
+    2,594 s in 10), the same evaluations as scipy's RK45."""
+    sol = I.integrate(still, (), [1.0], [0.0, 2000.0], method="dp45", rtol=1e-6, atol=1e-9)
+    ref = solve_ivp(lambda t, y: [0.0], (0, 2000), [1.0], rtol=1e-6, atol=1e-9)
     assert sol.evaluations == ref.nfev and sol.steps == ref.t.size - 1
 
 
