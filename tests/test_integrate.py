@@ -671,3 +671,24 @@ def test_the_evaluation_cap_stops_at_the_cap(method, cap):
     sol = I.integrate(quadrature, (), [0.0, 0.0], [0.0, 10.0], method=method, rtol=1e-9,
                       atol=1e-12, max_evals=cap, check=False)
     assert sol.status == I.STALLED and sol.evaluations == cap
+
+
+@pytest.mark.parametrize("fn,ctx,t1,atol,autonomous", [
+    (vdp, (1.0,), 2.0, 1e-9, False), (vdp, (1.0,), 2.0, 1e-9, True),
+    (quadrature, (), 3.0, 1e-9, False), (vdp, (1000.0,), 1000.0, 1e-6, False)])
+def test_ros_costs_what_its_schedule_says(fn, ctx, t1, atol, autonomous):
+    """The adaptive ROS34PW2's evaluations are its schedule's (n = 2): f at the start and
+    the starting step's trial (2), each Jacobian's n columns and ∂f/∂t (n + 1, n when
+    autonomous), three stages per attempted step (the first is on f) and f at the end of
+    each accepted one; a Jacobian serves at most JAC_REUSE = 10 accepted steps and is
+    refreshed after a rejection on a reused one only, so there are between ⌈steps/10⌉ and
+    ⌈steps/10⌉ + rejected of them (vdP at µ = 1000 has 71 rejections and µ = 1 two; the
+    quadrature none, so exactly ⌈steps/10⌉)."""
+    sol = I.integrate(fn, ctx, [2.0, 0.0], np.linspace(0, t1, 5), method="ros", rtol=1e-6,
+                      atol=atol, autonomous=autonomous)
+    per_jacobian = 2 + (0 if autonomous else 1)
+    attempted = sol.steps + sol.rejected
+    assert sol.evaluations == 2 + per_jacobian * sol.jacobians + 3 * attempted + sol.steps
+    least = math.ceil(sol.steps / I.JAC_REUSE)
+    assert least <= sol.jacobians <= least + sol.rejected
+    assert (sol.rejected == 0) == (fn is quadrature)
