@@ -38,8 +38,9 @@ def main(dirs: list[str]) -> None:
         folds = []
         for i, log in enumerate(logs):
             folds.append(crossval_fold(vehicle, logs[:i] + logs[i + 1:], log))
-            print(f"  {log.name}: inner choice {folds[-1]['fits']['model_inner_loro_wheel_speed_rmse']}",
-                  file=sys.stderr, flush=True)
+            fits = folds[-1]["fits"]
+            print(f"  {log.name}: inner choice {fits['model_inner_loro_wheel_speed_rmse']}, "
+                  f"ARX {fits['arx_inner_loro_rmse']}", file=sys.stderr, flush=True)
         s = current_driven_scores(folds)
         w, y = s["wheel_speed_rmse"], s["yaw_rate_rmse"]
         for label, ww, yy in (("pooled", w, y), ("run mean", w["run_mean"], y["run_mean"])):

@@ -18,6 +18,7 @@ from skidsteer.logs.current import (
     drive_gains,
     fit_arx,
     fit_drive_model,
+    select_arx,
     select_drive_model,
 )
 
@@ -114,7 +115,7 @@ def test_drive_model_fit_recovers_the_parameters_of_a_simulated_log():
     assert np.sum(d == 0) > 20 and np.sum(np.abs(d) > 0.05) > 20
     for r in runs[3:]:
         assert np.all(r.wheel_left[1:] * r.wheel_right[1:] < 0)
-    m = fit_drive_model(vehicle, runs)
+    m = fit_drive_model(vehicle, runs, start=False)  # the logs' truth has no start terms
     got = {"e_v": m.efficiency_sum, "c_v": m.coulomb_sum, "b_v": m.viscous_sum,
            "e_d": m.efficiency_diff, "c_d": m.coulomb_diff, "b_d": m.viscous_diff}
     # noiseless: the only error is the trapezoid's interval means (~1e-6 m/s); a parameter
@@ -142,6 +143,95 @@ def test_current_driven_replay_recovers_the_wheel_speeds_of_a_simulated_log():
         assert np.ptp(log.wheel_right) > 0.3  # the currents really move the wheels
 
 
+START = {"l_v": 0.6, "l_d": 0.4, "k_v": 2.0, "k_d": 3.0}  # λ_v, λ_d; k_v, k_d (1/s)
+
+
+def _simulate_start(vehicle, amps_l, amps_r, ul0, ur0, cur0):
+    """One window of the drive model with the start's load and the speed loop (module
+    docstring of skidsteer.logs.current) from rim speeds ``ul0, ur0`` (both > 0, turning:
+    ``d0 ≠ 0``) and the start tick's currents ``cur0 = (i_L0, i_R0)``: the load ``L =
+    λ (A I0 − c σ0 − b x0)`` of each mode and the pull ``−k (x − x0)`` held over the
+    window, integrated by :func:`_interval` (RK45) like :func:`_simulate`."""
+    a_v, a_d = drive_gains(vehicle, CHI, 1.0)
+    T = {**TRUTH, **START}
+    av, ad = T["e_v"] * a_v, T["e_d"] * a_d
+    v0, d0 = (ul0 + ur0) / 2, (ur0 - ul0) / 2
+    assert d0 != 0
+    load_v = T["l_v"] * (av * sum(cur0) / 2 - T["c_v"] - T["b_v"] * v0)
+    load_d = T["l_d"] * (ad * (cur0[1] - cur0[0]) / 2 - T["c_d"] * np.sign(d0) - T["b_d"] * d0)
+    v, d = v0, d0
+    ul, ur = [ul0], [ur0]
+    for il, ir in zip(amps_l, amps_r):
+        v, vm = _interval(v, av * (il + ir) / 2 - load_v + T["k_v"] * v0, T["c_v"],
+                          T["b_v"] + T["k_v"], DT, stick=False)
+        d, dm = _interval(d, ad * (ir - il) / 2 - load_d + T["k_d"] * d0, T["c_d"],
+                          T["b_d"] + T["k_d"], DT, stick=True)
+        ul.append(vm - dm)
+        ur.append(vm + dm)
+    ul, ur = np.array(ul), np.array(ur)
+    assert ul.min() > 0 and ur.min() > 0  # the currents' signs are the speeds'
+    return DriveLog(t=DT * np.arange(len(ul)), wheel_left=ul, wheel_right=ur,
+                    current_left=np.concatenate([[cur0[0]], amps_l]),
+                    current_right=np.concatenate([[cur0[1]], amps_r]),
+                    wz=CHI * (ur - ul) / vehicle.geometry.track, name="start")
+
+
+def test_drive_model_with_the_start_load_and_speed_loop_recovers_its_parameters():
+    """Windows that each start at their own speeds and currents (a load and a commanded
+    speed of their own): the fit recovers all ten parameters. Noiseless, so the only error
+    is the trapezoid's interval means (~1e-6 m/s), as in the fit without the start."""
+    vehicle = ss.load(PRESET)
+    rng = np.random.default_rng(11)
+    wins = []
+    for _ in range(24):
+        v0, d0 = rng.uniform(0.4, 0.8), rng.choice([-1, 1]) * rng.uniform(0.05, 0.2)
+        base, turn = rng.uniform(5, 10), rng.uniform(-4, 4)
+        amps_l = np.repeat(base - turn + rng.uniform(-2, 2, 3), 13)
+        amps_r = np.repeat(base + turn + rng.uniform(-2, 2, 3), 13)
+        cur0 = (rng.uniform(3, 12), rng.uniform(3, 12))
+        wins.append(_simulate_start(vehicle, amps_l, amps_r, v0 - d0, v0 + d0, cur0))
+    m = fit_drive_model(vehicle, wins)
+    got = {"e_v": m.efficiency_sum, "c_v": m.coulomb_sum, "b_v": m.viscous_sum,
+           "e_d": m.efficiency_diff, "c_d": m.coulomb_diff, "b_d": m.viscous_diff,
+           "l_v": m.load_sum, "l_d": m.load_diff, "k_v": m.servo_sum, "k_d": m.servo_diff}
+    for k, want in {**TRUTH, **START}.items():
+        # the trapezoid's error (1e-6 m/s) against a change of millimetres per second for
+        # a parameter off by 1 %
+        assert got[k] == pytest.approx(want, rel=1e-3), k
+
+
+def test_start_load_and_speed_loop_in_closed_form():
+    """Straight (equal sides: the turning mode stays stuck at 0), all of the start's load
+    held (λ = 1): currents that stay at the start tick's keep the start speed exactly, and a
+    step ΔI in both sides' currents moves it as ``v0 + A ΔI/β (1 − e^{−βt})``, ``β = b +
+    k`` (the Coulomb loss cancels against the load's share of it); the interval means of
+    that closed form, tick for tick, to round-off."""
+    vehicle = ss.load(PRESET)
+    a_v, a_d = drive_gains(vehicle, CHI, 1.0)
+    b, k, c, e = 1.5, 2.0, 0.2, 0.3
+    m = DriveModel(e, 0.5, e * a_v, 0.5 * a_d, c, b, 0.8, 2.5, CHI, vehicle.geometry.track,
+                   1.0, 1.0, k, 3.0)
+    n, v0, i0, di = 40, 0.5, 6.0, 4.0
+    t = DT * np.arange(n)
+    flat = DriveLog(t=t, wheel_left=np.full(n, v0), wheel_right=np.full(n, v0),
+                    current_left=np.full(n, i0), current_right=np.full(n, i0), wz=np.zeros(n))
+    ul, ur, wz = m.predict(flat)
+    np.testing.assert_allclose(ul, v0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ur, v0, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(wz, 0.0)
+    amps = np.concatenate([[i0], np.full(n - 1, i0 + di)])
+    step = DriveLog(t=t, wheel_left=np.full(n, v0), wheel_right=np.full(n, v0),
+                    current_left=amps, current_right=amps, wz=np.zeros(n))
+    ul, ur, wz = m.predict(step)
+    beta = b + k
+    ea, eb = np.exp(-beta * t[:-1]), np.exp(-beta * t[1:])
+    want = v0 + e * a_v * di / beta * (1 - (ea - eb) / (beta * DT))
+    np.testing.assert_allclose(ul, want, rtol=1e-12)
+    np.testing.assert_allclose(ur, want, rtol=1e-12)
+    np.testing.assert_array_equal(wz, 0.0)
+    assert want[-1] - v0 > 0.1  # the step moves the speed far beyond round-off
+
+
 def test_arx_fit_recovers_known_coefficients_and_replays_its_own_log():
     rng = np.random.default_rng(3)
     coef = ((0.8, 0.05, 0.02, -0.005, 0.01), (0.75, 0.03, 0.025, 0.004, 0.02))
@@ -167,6 +257,33 @@ def test_arx_fit_recovers_known_coefficients_and_replays_its_own_log():
         assert np.allclose(pl, g.wheel_left[1:], atol=1e-9)
         assert np.allclose(pr, g.wheel_right[1:], atol=1e-9)
         assert np.allclose(wz, g.wz[1:], atol=1e-9)
+
+
+def test_select_arx_takes_the_start_regressors_where_the_log_has_them():
+    """Windows of an ARX whose constant depends on each window's first speeds and currents
+    (the drive model's start load, in ARX form): the inner leave-one-run-out takes the start
+    regressors, and the fit recovers all nine coefficients a side (exact data: round-off)."""
+    rng = np.random.default_rng(4)
+    coef = ((0.8, 0.05, 0.02, -0.005, 0.01, 0.1, 0.02, -0.015, 0.003),
+            (0.75, 0.03, 0.025, 0.004, 0.02, 0.12, 0.01, -0.02, 0.002))
+    runs = []
+    for _ in range(6):
+        n = 30
+        il, ir = rng.uniform(1, 10, n), rng.uniform(1, 10, n)
+        ul, ur = np.empty(n), np.empty(n)
+        ul[0], ur[0] = rng.uniform(0.3, 0.8, 2)
+        start = ((ul[0], ur[0], il[0], ir[0]), (ur[0], ul[0], ir[0], il[0]))
+        c = [co[4] + np.dot(co[5:], st) for co, st in zip(coef, start)]
+        (a0, x0, b0, y0), (a1, x1, b1, y1) = coef[0][:4], coef[1][:4]
+        for k in range(1, n):
+            ul[k] = a0 * ul[k - 1] + x0 * ur[k - 1] + b0 * il[k] + y0 * ir[k] + c[0]
+            ur[k] = a1 * ur[k - 1] + x1 * ul[k - 1] + b1 * ir[k] + y1 * il[k] + c[1]
+        assert ul.min() > 0 and ur.min() > 0  # the currents' signs are the speeds'
+        runs.append([DriveLog(t=DT * np.arange(n), wheel_left=ul, wheel_right=ur,
+                              current_left=il, current_right=ir, wz=0.6 * (ur - ul) / 0.57)])
+    m, inner = select_arx(runs, 0.57, 0.6)
+    assert inner["start_wheel"] < 1e-9 < 1e-3 < inner["plain_wheel"]
+    assert np.allclose(np.array(m.coef), np.array(coef), atol=1e-9)
 
 
 def test_current_driven_fits_name_the_missing_currents():

@@ -134,6 +134,10 @@ class DriveModel:
     viscous_diff: float
     chi: float
     track: float
+    load_sum: float = 0.0
+    load_diff: float = 0.0
+    servo_sum: float = 0.0
+    servo_diff: float = 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -145,7 +149,9 @@ class DriveModel:
         v, d = _modes(np.diff(w.t), float(w.wheel_left[0]), float(w.wheel_right[0]),
                       (il + ir)[1:] / 2, (ir - il)[1:] / 2, (sl + sr)[1:] / 2,
                       self.gain_sum, self.gain_diff, self.coulomb_sum,
-                      self.viscous_sum, self.coulomb_diff, self.viscous_diff)
+                      self.viscous_sum, self.coulomb_diff, self.viscous_diff,
+                      ((il + ir)[0] / 2, (ir - il)[0] / 2, (sl + sr)[0] / 2),
+                      self.load_sum, self.load_diff, self.servo_sum, self.servo_diff)
         return v - d, v + d, 2 * self.chi * d / self.track
 
 
@@ -163,11 +169,11 @@ def _free(x0, f, b, t):
     return x0 * e + f * phi1, x0 * phi1 + f * phi2
 
 
-def _mode(dt, x0, inp, sgn, gain, coulomb, viscous):
-    """Interval means of one mode ``ẋ = f − b x`` with ``f = gain·inp − coulomb·sgn`` held
-    over each interval (module docstring; :func:`_free`). ``dt``, ``inp``, ``sgn``: (..., K);
-    ``x0``: (...)."""
-    force = gain * inp - coulomb * sgn
+def _mode(dt, x0, inp, sgn, gain, coulomb, viscous, load=0.0):
+    """Interval means of one mode ``ẋ = f − b x`` with ``f = gain·inp − coulomb·sgn − load``
+    held over each interval (module docstring; :func:`_free`). ``dt``, ``inp``, ``sgn``:
+    (..., K); ``x0``, ``load``: (...)."""
+    force = gain * inp - coulomb * sgn - np.asarray(load, dtype=float)[..., None]
     out = np.empty(np.shape(force))
     x = np.asarray(x0, dtype=float)
     for k in range(out.shape[-1]):
@@ -176,18 +182,19 @@ def _mode(dt, x0, inp, sgn, gain, coulomb, viscous):
     return out
 
 
-def _stick_slip(dt, x0, inp, gain, coulomb, viscous):
-    """Interval means of ``ẋ = gain·inp − coulomb·sgn(x) − viscous·x`` with sticking at
-    ``x = 0`` while ``|gain·inp| ≤ coulomb`` (Karnopp's stick–slip friction model, "Computer
+def _stick_slip(dt, x0, inp, gain, coulomb, viscous, load=0.0):
+    """Interval means of ``ẋ = f − coulomb·sgn(x) − viscous·x``, ``f = gain·inp − load``,
+    with sticking at ``x = 0`` while ``|f| ≤ coulomb`` (Karnopp's stick–slip friction model, "Computer
     simulation of stick-slip friction in mechanical dynamic systems", J. Dyn. Sys. Meas.
     Control 107, 1985), exact per interval: the free motion up to the zero crossing, if
     any, then stuck or off again in the drive's direction."""
     out = np.empty(np.shape(inp))
-    x = np.asarray(x0, dtype=float) + 0.0 * out[..., 0]
+    x = np.broadcast_to(np.asarray(x0, dtype=float), out.shape[:-1]).copy()
     b = float(viscous)
     c = float(coulomb)
+    load = np.asarray(load, dtype=float)
     for k in range(out.shape[-1]):
-        f = gain * inp[..., k]
+        f = gain * inp[..., k] - load
         h = dt[..., k]
         moving = x != 0
         sig = np.where(moving, np.sign(x), np.sign(f) * (np.abs(f) > c))
@@ -217,11 +224,32 @@ def _stick_slip(dt, x0, inp, gain, coulomb, viscous):
     return out
 
 
-def _modes(dt, ul0, ur0, i_sum, i_diff, s_sum, a_v, a_d, c_v, b_v, c_d, b_d):
+def _start_loads(v0, d0, start, a_v, a_d, c_v, b_v, c_d, b_d, share_v, share_d):
+    """The loads held over a window (m/s², module docstring): the shares ``share_v,
+    share_d`` of each mode's force imbalance at the window's first tick, ``start = (i_sum0,
+    i_diff0, s_sum0)`` the currents and signs of that tick. The turning mode's imbalance is
+    zero where it starts stuck (static friction balances the drive)."""
+    i_sum0, i_diff0, s_sum0 = start
+    load_v = share_v * (a_v * i_sum0 - c_v * s_sum0 - b_v * v0)
+    f0 = a_d * i_diff0
+    sig0 = np.where(d0 != 0, np.sign(d0), np.sign(f0) * (np.abs(f0) > c_d))
+    load_d = share_d * np.where(sig0 != 0, f0 - c_d * sig0 - b_d * d0, 0.0)
+    return load_v, load_d
+
+
+def _modes(dt, ul0, ur0, i_sum, i_diff, s_sum, a_v, a_d, c_v, b_v, c_d, b_d,
+           start=None, share_v=0.0, share_d=0.0, servo_v=0.0, servo_d=0.0):
     """The two modes' interval means (module docstring): ``v`` with the sides' Coulomb
-    loss in the logged directions, ``d`` with stick–slip yaw friction."""
-    v = _mode(dt, (ul0 + ur0) / 2, i_sum, s_sum, a_v, c_v, b_v)
-    d = _stick_slip(dt, (ur0 - ul0) / 2, i_diff, a_d, c_d, b_d)
+    loss in the logged directions, ``d`` with stick–slip yaw friction, each with the load
+    of the window's start (:func:`_start_loads`; none without ``start``)."""
+    v0, d0 = (ul0 + ur0) / 2, (ur0 - ul0) / 2
+    load_v = load_d = 0.0
+    if start is not None:
+        load_v, load_d = _start_loads(v0, d0, start, a_v, a_d, c_v, b_v, c_d, b_d,
+                                      share_v, share_d)
+    # the speed loop's pull back to the start speed, −k (x − x0): more damping, less load
+    v = _mode(dt, v0, i_sum, s_sum, a_v, c_v, b_v + servo_v, load_v - servo_v * v0)
+    d = _stick_slip(dt, d0, i_diff, a_d, c_d, b_d + servo_d, load_d - servo_d * d0)
     return v, d
 
 
@@ -233,8 +261,10 @@ def _stack(wins: list[DriveLog]):
                                               "wz")}
     mask = np.zeros(shape, dtype=bool)
     ul0, ur0 = np.zeros(len(wins)), np.zeros(len(wins))
+    start = np.zeros((3, len(wins)))
     for j, w in enumerate(wins):
         il, ir, sl, sr = signed_currents(w)
+        start[:, j] = (il[0] + ir[0]) / 2, (ir[0] - il[0]) / 2, (sl[0] + sr[0]) / 2
         m = len(w) - 1
         dts = np.diff(w.t)
         out["dt"][j] = np.median(dts)
@@ -247,21 +277,23 @@ def _stack(wins: list[DriveLog]):
             out["wz"][j, :m] = w.wz[1:]
         mask[j, :m] = True
         ul0[j], ur0[j] = w.wheel_left[0], w.wheel_right[0]
-    return out, mask, ul0, ur0
+    return out, mask, ul0, ur0, tuple(start)
 
 
-def fit_drive_model(vehicle: Vehicle, wins: list[DriveLog], chi: float | None = None
-                    ) -> DriveModel:
-    """Fit ``η_v, c_v, b_v, η_d, c_d, b_d`` (module docstring) to the training windows
-    ``wins`` by least squares on the open-loop rim-speed errors of every scored tick (both
-    sides; ``scipy.optimize.least_squares`` within the physical bounds, all ≥ 0). ``chi``:
-    the steering efficiency (default: fitted on the windows' ticks, the constant-ICR
-    baseline's); it sets ``A_d`` through ``I_z`` and the yaw rate ``2χ d/t``."""
+def fit_drive_model(vehicle: Vehicle, wins: list[DriveLog], chi: float | None = None,
+                    start: bool = True) -> DriveModel:
+    """Fit ``η_v, c_v, b_v, η_d, c_d, b_d`` and, with ``start``, the start's load shares
+    ``λ_v, λ_d`` and the speed loop's rates ``k_v, k_d`` (module docstring) to the training
+    windows ``wins`` by least squares on the open-loop rim-speed errors of every scored tick
+    (both sides; ``scipy.optimize.least_squares`` within the physical bounds: all ≥ 0, λ ≤
+    1). ``chi``: the steering efficiency (default: fitted on the windows' ticks, the
+    constant-ICR baseline's); it sets ``A_d`` through ``I_z`` and the yaw rate ``2χ d/t``.
+    Without ``start``, ``λ = k = 0``: the drive model of the window's speeds alone."""
     from scipy.optimize import least_squares
 
     if not wins:
         raise ParameterError("fit_drive_model: no training windows")
-    a, mask, ul0, ur0 = _stack(wins)
+    a, mask, ul0, ur0, first = _stack(wins)
     if chi is None:
         chi = fit_steering_efficiency_ticks(((a["ur"] - a["ul"]) / vehicle.geometry.track)[mask],
                                             a["wz"][mask])[0]
@@ -269,20 +301,25 @@ def fit_drive_model(vehicle: Vehicle, wins: list[DriveLog], chi: float | None = 
     v_obs = ((a["ul"] + a["ur"]) / 2)[mask]
     d_obs = ((a["ur"] - a["ul"]) / 2)[mask]
 
+    def full(p):  # (η_v, c_v, b_v, η_d, c_d, b_d, λ_v, λ_d, k_v, k_d)
+        return list(p) if start else list(p) + [0.0] * 4
+
     def res(p):
-        e_v, c_v, b_v, e_d, c_d, b_d = p
+        e_v, c_v, b_v, e_d, c_d, b_d, l_v, l_d, k_v, k_d = full(p)
         v, d = _modes(a["dt"], ul0, ur0, a["i_sum"], a["i_diff"], a["s_sum"],
-                      e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d)
+                      e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d, first, l_v, l_d, k_v, k_d)
         # rim-speed errors: u_L − û_L = (v − v̂) − (d − d̂), u_R: (v − v̂) + (d − d̂)
         ev, ed = v[mask] - v_obs, d[mask] - d_obs
         return np.concatenate([ev - ed, ev + ed])
 
-    sol = least_squares(res, [0.05, 0.05, 0.5, 0.05, 0.1, 0.5],
-                        bounds=([0.0] * 6, [5.0, 5.0, 50.0, 5.0, 20.0, 50.0]),
-                        x_scale=[0.1, 0.1, 1.0, 0.1, 0.1, 1.0])
-    e_v, c_v, b_v, e_d, c_d, b_d = map(float, sol.x)
+    n = 10 if start else 6
+    x0 = [0.05, 0.05, 0.5, 0.05, 0.1, 0.5, 0.5, 0.5, 0.5, 0.5][:n]
+    hi = [5.0, 5.0, 50.0, 5.0, 20.0, 50.0, 1.0, 1.0, 50.0, 50.0][:n]
+    scale = [0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 1.0][:n]
+    sol = least_squares(res, x0, bounds=([0.0] * n, hi), x_scale=scale)
+    e_v, c_v, b_v, e_d, c_d, b_d, l_v, l_d, k_v, k_d = map(float, full(sol.x))
     return DriveModel(e_v, e_d, e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d, float(chi),
-                      vehicle.geometry.track)
+                      vehicle.geometry.track, l_v, l_d, k_v, k_d)
 
 
 @dataclass(frozen=True)
@@ -295,15 +332,21 @@ class ArxModel:
     track: float
 
     def to_dict(self) -> dict:
-        return {"left": dict(zip(("a", "a_cross", "b", "b_cross", "c"), self.coef[0])),
-                "right": dict(zip(("a", "a_cross", "b", "b_cross", "c"), self.coef[1])),
+        names = ("a", "a_cross", "b", "b_cross", "c", "start_speed", "start_speed_cross",
+                 "start_current", "start_current_cross")
+        return {"left": dict(zip(names, self.coef[0])), "right": dict(zip(names, self.coef[1])),
                 "chi": self.chi, "track": self.track}
 
     def predict(self, w: DriveLog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """As :meth:`DriveModel.predict`."""
         il, ir, _, _ = signed_currents(w)
-        (a0, x0, b0, y0, c0), (a1, x1, b1, y1, c1) = self.coef
         ul, ur = float(w.wheel_left[0]), float(w.wheel_right[0])
+        # the window's start (its first tick's speeds and currents), held: the load's share
+        s_l = np.array([ul, ur, il[0], ir[0]])[: len(self.coef[0]) - 5]
+        s_r = np.array([ur, ul, ir[0], il[0]])[: len(self.coef[1]) - 5]
+        (a0, x0, b0, y0, c0), (a1, x1, b1, y1, c1) = self.coef[0][:5], self.coef[1][:5]
+        c0 += float(np.dot(self.coef[0][5:], s_l))
+        c1 += float(np.dot(self.coef[1][5:], s_r))
         out = np.empty((len(w) - 1, 2))
         for k in range(1, len(w)):
             ul, ur = (a0 * ul + x0 * ur + b0 * il[k] + y0 * ir[k] + c0,
@@ -312,7 +355,8 @@ class ArxModel:
         return out[:, 0], out[:, 1], self.chi * (out[:, 1] - out[:, 0]) / self.track
 
 
-def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None) -> ArxModel:
+def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None,
+            start: bool = False) -> ArxModel:
     """Least squares of each side's ARX equation on every tick ``k ≥ 1`` of the training
     windows (regressors from the log: one step ahead). ``chi`` as :func:`fit_drive_model`."""
     if not wins:
@@ -324,8 +368,10 @@ def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None) -> Arx
         il, ir, _, _ = signed_currents(w)
         ul, ur = w.wheel_left, w.wheel_right
         one = np.ones(len(w) - 1)
-        rows[0].append(np.column_stack([ul[:-1], ur[:-1], il[1:], ir[1:], one]))
-        rows[1].append(np.column_stack([ur[:-1], ul[:-1], ir[1:], il[1:], one]))
+        st = [one * x for x in (ul[0], ur[0], il[0], ir[0])] if start else []
+        so = [one * x for x in (ur[0], ul[0], ir[0], il[0])] if start else []
+        rows[0].append(np.column_stack([ul[:-1], ur[:-1], il[1:], ir[1:], one, *st]))
+        rows[1].append(np.column_stack([ur[:-1], ul[:-1], ir[1:], il[1:], one, *so]))
         ys[0].append(ul[1:])
         ys[1].append(ur[1:])
         if w.has("wz"):
@@ -337,6 +383,28 @@ def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None) -> Arx
     if chi is None:
         chi = fit_steering_efficiency_ticks(np.concatenate(dd), np.concatenate(wz))[0]
     return ArxModel(coef, float(chi), track)  # type: ignore[arg-type]
+
+
+def _inner_loro(runs: list[list[DriveLog]], fits: dict) -> dict:
+    """Leave one run out over ``runs`` (one list of windows a run): ``fits[name](train)`` a
+    predictor fitted on the other runs' windows, every tick of the held-out run's windows
+    replayed; the pooled RMSE of each over all runs, ``{name}_wheel`` (m/s, both sides)
+    and ``{name}_yaw`` (rad/s)."""
+    sse = {f"{who}_{sig}": 0.0 for who in fits for sig in ("wheel", "yaw")}
+    n_w = n_y = 0
+    for i, held in enumerate(runs):
+        train = [w for j, ws in enumerate(runs) if j != i for w in ws]
+        models = {who: fit(train) for who, fit in fits.items()}
+        for w in held:
+            obs = np.concatenate([w.wheel_left[1:], w.wheel_right[1:]])
+            n_w += obs.size
+            n_y += len(w) - 1
+            for who, pr in models.items():
+                ul, ur, wz = pr.predict(w)
+                sse[f"{who}_wheel"] += float(np.sum((np.concatenate([ul, ur]) - obs) ** 2))
+                if w.has("wz"):
+                    sse[f"{who}_yaw"] += float(np.sum((wz - w.wz[1:]) ** 2))
+    return {k: math.sqrt(v / (n_w if k.endswith("wheel") else n_y)) for k, v in sse.items()}
 
 
 def select_drive_model(vehicle: Vehicle, runs: list[list[DriveLog]]
@@ -352,24 +420,26 @@ def select_drive_model(vehicle: Vehicle, runs: list[list[DriveLog]]
     if len(runs) < 2:
         return fit, {}
     hold = Hold(fit.chi, fit.track)
-    sse = {f"{who}_{sig}": 0.0 for who in ("fit", "hold") for sig in ("wheel", "yaw")}
-    n_w = n_y = 0
-    for i, held in enumerate(runs):
-        m = fit_drive_model(vehicle, [w for j, ws in enumerate(runs) if j != i for w in ws],
-                            chi=fit.chi)
-        for w in held:
-            obs = np.concatenate([w.wheel_left[1:], w.wheel_right[1:]])
-            n_w += obs.size
-            n_y += len(w) - 1
-            for who, pr in (("fit", m), ("hold", hold)):
-                ul, ur, wz = pr.predict(w)
-                sse[f"{who}_wheel"] += float(np.sum((np.concatenate([ul, ur]) - obs) ** 2))
-                if w.has("wz"):
-                    sse[f"{who}_yaw"] += float(np.sum((wz - w.wz[1:]) ** 2))
-    inner = {k: math.sqrt(v / (n_w if k.endswith("wheel") else n_y)) for k, v in sse.items()}
+    inner = _inner_loro(runs, {"fit": lambda tr: fit_drive_model(vehicle, tr, chi=fit.chi),
+                               "hold": lambda tr: hold})
     if inner["hold_wheel"] < inner["fit_wheel"] and inner["hold_yaw"] < inner["fit_yaw"]:
         return DriveModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, fit.chi, fit.track), inner
     return fit, inner
+
+
+def select_arx(runs: list[list[DriveLog]], track: float, chi: float) -> tuple[ArxModel, dict]:
+    """:func:`fit_arx` on every window of ``runs``, with or without the window's start among
+    its regressors (``start``: the information the drive model's start load and speed loop
+    use), whichever has the lower rim-speed RMSE in an inner leave-one-run-out over ``runs``
+    (both returned, ``plain_wheel``, ``start_wheel``, m/s, and the yaw rates'). With one
+    run, the plain ARX."""
+    flat = [w for ws in runs for w in ws]
+    if len(runs) < 2:
+        return fit_arx(flat, track, chi=chi), {}
+    inner = _inner_loro(runs, {who: (lambda tr, st=st: fit_arx(tr, track, chi=chi, start=st))
+                               for who, st in (("plain", False), ("start", True))})
+    return fit_arx(flat, track, chi=chi,
+                   start=inner["start_wheel"] < inner["plain_wheel"]), inner
 
 
 @dataclass(frozen=True)
@@ -400,16 +470,17 @@ def crossval_fold(vehicle: Vehicle, train_logs: list[DriveLog], log: DriveLog) -
     geometry, mass and ``[motor]`` table set the drive model's gains)."""
     from .replay import windows
 
-    drive, inner = select_drive_model(vehicle, [windows(lg) for lg in train_logs])
-    train = [w for lg in train_logs for w in windows(lg)]
-    arx = fit_arx(train, vehicle.geometry.track, chi=drive.chi)
+    runs = [windows(lg) for lg in train_logs]
+    drive, inner = select_drive_model(vehicle, runs)
+    arx, inner_arx = select_arx(runs, vehicle.geometry.track, drive.chi)
     held = windows(log)
     out: dict = {"t": np.concatenate([w.t[1:] for w in held]),
                  "wheel_speed": {"logged": np.concatenate(
                      [np.column_stack([w.wheel_left[1:], w.wheel_right[1:]]) for w in held])},
                  "yaw_rate": {"logged": np.concatenate([w.wz[1:] for w in held])},
                  "fits": {"model": drive.to_dict(), "arx": arx.to_dict(),
-                          "model_inner_loro_wheel_speed_rmse": inner}}
+                          "model_inner_loro_wheel_speed_rmse": inner,
+                          "arx_inner_loro_rmse": inner_arx}}
     for name, m in (("model", drive), ("arx", arx), ("hold", Hold(drive.chi, drive.track))):
         pr = [m.predict(w) for w in held]
         out["wheel_speed"][name] = np.concatenate([np.column_stack(p[:2]) for p in pr])
@@ -418,4 +489,4 @@ def crossval_fold(vehicle: Vehicle, train_logs: list[DriveLog], log: DriveLog) -
 
 
 __all__ = ["ArxModel", "DriveModel", "Hold", "crossval_fold", "drive_gains", "fit_arx",
-           "fit_drive_model", "select_drive_model", "signed_currents"]
+           "fit_drive_model", "select_arx", "select_drive_model", "signed_currents"]
