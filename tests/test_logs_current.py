@@ -282,7 +282,8 @@ def test_select_arx_takes_the_start_regressors_where_the_log_has_them():
         runs.append([DriveLog(t=DT * np.arange(n), wheel_left=ul, wheel_right=ur,
                               current_left=il, current_right=ir, wz=0.6 * (ur - ul) / 0.57)])
     m, inner = select_arx(runs, 0.57, 0.6)
-    assert inner["start_wheel"] < 1e-9 < 1e-3 < inner["plain_wheel"]
+    assert inner["start_wheel"] < 1e-9  # exact data: round-off
+    assert inner["plain_wheel"] > 1e-3  # the start's constants move the speeds by cm/s
     assert np.allclose(np.array(m.coef), np.array(coef), atol=1e-9)
 
 

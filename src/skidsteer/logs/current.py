@@ -38,13 +38,35 @@ not start to turn until its side-torque difference overcomes the skid's resistin
 whatever the current imbalance of a straight run (on ICE it lowered the yaw-rate error from
 0.092 to 0.086 rad/s, pooled; docs/logs-current.md).
 
+**The window's start: the load and the speed loop.** The Husky's wheel-speed controller
+(a PI loop on each side's rim speed; the vehicle file's ``speed_kp``, ``speed_ki``) answers
+a load with current and holds the speed, so a window's first tick says two things that its
+currents alone do not (own derivation; the structure of a speed servo, Franklin, Powell &
+Emami-Naeini, "Feedback Control of Dynamic Systems", ch. 4: integral action holds the
+speed against a constant disturbance):
+
+* *the load of this run at this time.* The force the model's losses do not explain at the
+  first tick, ``A I_0 − c σ_0 − b x_0`` (``I_0``, ``σ_0``: that tick's mode current and
+  sign, ``x_0`` its speed), is load: the terrain's resistance of this run, which differs
+  from run to run on ice or snow (a constant ``c`` cannot carry it). Its share ``λ``
+  (fitted, 0–1) is held over the window as ``L = λ (A I_0 − c σ_0 − b x_0)``; in the
+  turning mode ``L = 0`` where it starts stuck (static friction balances the drive). At
+  ``λ = 1``, currents that stay at their start values keep the start speeds;
+* *the commanded speed.* Commands are piecewise constant and the start speed is the last
+  the loop held; the loop pulls back to it, ``−k (x − x_0)`` (``k``, 1/s, ≥ 0, fitted);
+  ``k → ∞`` is the hold.
+
+Each mode then reads ``ẋ = A I − c σ − b x − L − k (x − x_0)``: the same exact interval
+solution with ``b + k`` for the viscous rate and ``L − k x_0`` for a held force. The ARX
+baseline is offered the same information (below).
+
 ``c_v`` (m/s², ≥ 0) is the rolling resistance and the drivetrain's no-load loss (a
 Coulomb force against each side's motion); ``c_d`` (m/s², ≥ 0) the skid's resisting moment
 (the lateral Coulomb friction ``µ_y N`` at the wheels' distance from the centre, Yu et al.'s
 ``M_r``), and ``b_v, b_d`` (1/s, ≥ 0) the losses that grow with speed (tyre hysteresis, the
 gears' and bearings' viscous drag). ``m, J, I_z, r, t, n K_t G`` come from the vehicle file;
-``η_v, c_v, b_v, η_d, c_d, b_d`` are fitted per terrain on the training runs
-(:func:`fit_drive_model`), one ``η`` a mode. On BorealTC the fitted ``η`` come out at
+``η_v, c_v, b_v, η_d, c_d, b_d`` and the start's ``λ_v, λ_d, k_v, k_d`` are fitted per
+terrain on the training runs (:func:`fit_drive_model`), one ``η`` a mode. On BorealTC the fitted ``η`` come out at
 0.003–0.7, most far below any gear's: the logged current moves mostly with the load (the
 wheel-speed controller answers a rut or a bump with current, and the speed does not change),
 and only a small part of it accelerates the robot. So ``η`` here is the share of the
@@ -71,7 +93,10 @@ equation a side with cross-coupling (Ljung, "System Identification", 2nd ed., 4.
 
 (``o`` the other side, ``i`` the signed currents above), fitted by linear least squares on
 every training tick (one step ahead, the logged speeds as regressors) and replayed open loop
-from the same initial state. Its yaw rate is the constant-ICR baseline's ``χ (û_R − û_L)/t``
+from the same initial state. Given the window's start as the drive model is, ``c_s`` becomes
+``c_s + e_s u_s[0] + e'_s u_o[0] + g_s i_s[0] + g'_s i_o[0]`` (four more regressors,
+constant over a window; ``start=True``), taken where an inner leave-one-run-out on the
+training runs finds it lower in rim-speed error (:func:`select_arx`). Its yaw rate is the constant-ICR baseline's ``χ (û_R − û_L)/t``
 on its predicted speeds, the same ``χ`` as the drive model's.
 
 **The hold reference** (:class:`Hold`): the window's first rim speeds held, no current at
