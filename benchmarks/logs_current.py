@@ -2,10 +2,10 @@
 
     PYTHONPATH=src python benchmarks/logs_current.py /path/to/borealtc/{ASPHALT,FLOORING,ICE,SANDY_LOAM,SNOW}
 
-Each terrain's runs, one held out at a time: the drive model (with its inner choice between
-fit and hold) and the ARX baseline fitted on every window of the others, every tick of the
-held-out run predicted open loop from each 6 s window's first tick, scored by
-skidsteer.logs.score.current_driven_scores (pooled RMSE and run mean, 95 % bootstrap
+Each terrain's runs, one held out at a time: the drive model (with the window's start) and
+the ARX baseline (without and with the same start) fitted on every window of the others,
+every tick of the held-out run predicted open loop from each 6 s window's first tick, scored
+by skidsteer.logs.score.current_driven_scores (pooled RMSE and run mean, 95 % bootstrap
 intervals over runs). The drive model's gains use the vehicle's geometry, mass, inertias and
 motor only, none of which `logs fit` changes, so this is the `current_driven` of `skidsteer
 logs crossval` on the same runs, at a fraction of its time.
@@ -22,6 +22,8 @@ from skidsteer.logs.current import crossval_fold
 from skidsteer.logs.score import current_driven_scores
 from skidsteer.vehicle import load
 
+KEYS = ("model", "arx", "arx_start", "hold")
+
 
 def _cell(d: dict, k: str) -> str:
     lo, hi = d["ci95"][k]
@@ -30,23 +32,22 @@ def _cell(d: dict, k: str) -> str:
 
 def main(dirs: list[str]) -> None:
     vehicle = load(resources.files("skidsteer").joinpath("data/husky_a200.toml"))
-    print("| terrain | runs | figure | wheel speed RMSE (m/s): model | ARX | hold | "
-          "yaw-rate RMSE (rad/s): model | ARX | hold |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| terrain | runs | figure | wheel speed RMSE (m/s): model | ARX | ARX + start | "
+          "hold | yaw-rate RMSE (rad/s): model | ARX | ARX + start | hold |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for d in dirs:
         logs = [read_borealtc(p) for p in sorted(Path(d).glob("pro_*.csv"))]
         folds = []
         for i, log in enumerate(logs):
             folds.append(crossval_fold(vehicle, logs[:i] + logs[i + 1:], log))
-            fits = folds[-1]["fits"]
-            print(f"  {log.name}: inner choice {fits['model_inner_loro_wheel_speed_rmse']}, "
-                  f"ARX {fits['arx_inner_loro_rmse']}", file=sys.stderr, flush=True)
+            print(f"  {log.name}: model {folds[-1]['fits']['model']}", file=sys.stderr,
+                  flush=True)
         s = current_driven_scores(folds)
         w, y = s["wheel_speed_rmse"], s["yaw_rate_rmse"]
         for label, ww, yy in (("pooled", w, y), ("run mean", w["run_mean"], y["run_mean"])):
             print(f"| {Path(d).name} | {len(logs)} | {label} | "
-                  + " | ".join(_cell(ww, k) for k in ("model", "arx", "hold")) + " | "
-                  + " | ".join(_cell(yy, k) for k in ("model", "arx", "hold")) + " |",
+                  + " | ".join(_cell(ww, k) for k in KEYS) + " | "
+                  + " | ".join(_cell(yy, k) for k in KEYS) + " |",
                   flush=True)
 
 

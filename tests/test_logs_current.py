@@ -14,13 +14,13 @@ import skidsteer as ss
 from skidsteer.logs import DriveLog
 from skidsteer.logs.current import (
     DriveModel,
+    Hold,
     crossval_fold,
     drive_gains,
     fit_arx,
     fit_drive_model,
-    select_arx,
-    select_drive_model,
 )
+from skidsteer.logs.replay import windows
 
 PRESET = Path(ss.__file__).parent / "data" / "husky_a200.toml"
 DT = 0.154  # s: BorealTC's log interval
@@ -259,14 +259,15 @@ def test_arx_fit_recovers_known_coefficients_and_replays_its_own_log():
         assert np.allclose(wz, g.wz[1:], atol=1e-9)
 
 
-def test_select_arx_takes_the_start_regressors_where_the_log_has_them():
+def test_arx_with_the_start_recovers_its_coefficients():
     """Windows of an ARX whose constant depends on each window's first speeds and currents
-    (the drive model's start load, in ARX form): the inner leave-one-run-out takes the start
-    regressors, and the fit recovers all nine coefficients a side (exact data: round-off)."""
+    (the drive model's start load, in ARX form): the fit with the start recovers all nine
+    coefficients a side and replays the windows (exact data: round-off); the plain ARX
+    cannot."""
     rng = np.random.default_rng(4)
     coef = ((0.8, 0.05, 0.02, -0.005, 0.01, 0.1, 0.02, -0.015, 0.003),
             (0.75, 0.03, 0.025, 0.004, 0.02, 0.12, 0.01, -0.02, 0.002))
-    runs = []
+    wins = []
     for _ in range(6):
         n = 30
         il, ir = rng.uniform(1, 10, n), rng.uniform(1, 10, n)
@@ -279,12 +280,18 @@ def test_select_arx_takes_the_start_regressors_where_the_log_has_them():
             ul[k] = a0 * ul[k - 1] + x0 * ur[k - 1] + b0 * il[k] + y0 * ir[k] + c[0]
             ur[k] = a1 * ur[k - 1] + x1 * ul[k - 1] + b1 * ir[k] + y1 * il[k] + c[1]
         assert ul.min() > 0 and ur.min() > 0  # the currents' signs are the speeds'
-        runs.append([DriveLog(t=DT * np.arange(n), wheel_left=ul, wheel_right=ur,
-                              current_left=il, current_right=ir, wz=0.6 * (ur - ul) / 0.57)])
-    m, inner = select_arx(runs, 0.57, 0.6)
-    assert inner["start_wheel"] < 1e-9  # exact data: round-off
-    assert inner["plain_wheel"] > 1e-3  # the start's constants move the speeds by cm/s
+        wins.append(DriveLog(t=DT * np.arange(n), wheel_left=ul, wheel_right=ur,
+                             current_left=il, current_right=ir, wz=0.6 * (ur - ul) / 0.57))
+    m = fit_arx(wins, 0.57, start=True)
     assert np.allclose(np.array(m.coef), np.array(coef), atol=1e-9)
+    plain = fit_arx(wins, 0.57)
+    for w in wins:
+        pl, pr, _ = m.predict(w)
+        assert np.allclose(pl, w.wheel_left[1:], atol=1e-9)
+        assert np.allclose(pr, w.wheel_right[1:], atol=1e-9)
+    # the start's constants move the speeds by centimetres per second: without them, no fit
+    err = np.concatenate([plain.predict(w)[0] - w.wheel_left[1:] for w in wins])
+    assert np.sqrt(np.mean(err**2)) > 1e-3
 
 
 def test_current_driven_fits_name_the_missing_currents():
@@ -296,30 +303,31 @@ def test_current_driven_fits_name_the_missing_currents():
         fit_drive_model(ss.load(PRESET), [log])
 
 
-def test_select_drive_model_keeps_the_fit_where_currents_drive_and_holds_where_they_do_not():
+def test_drive_model_learns_the_hold_where_currents_carry_nothing():
+    """Speeds that step at random and currents drawn apart from them: the fit with the
+    window's start (which has the hold as its limit, module docstring) must not lose to
+    holding the first speeds on a run it did not see."""
     vehicle = ss.load(PRESET)
-    runs = _runs(vehicle)
-    fit, inner = select_drive_model(vehicle, [[runs[0]], [runs[1]]])  # two turning runs
-    # each inner fit sees one run, which leaves the losses partly confounded (0.03 m/s on
-    # the other run, against the hold's 0.4): the fit must win by far, not be exact
-    assert fit.efficiency_sum > 0 and inner["fit_wheel"] < 0.2 * inner["hold_wheel"]
-    # speeds that step at random and currents drawn apart from them: nothing to learn, and
-    # a fit of the noise must lose to holding the first speeds on the runs it did not see
     rng = np.random.default_rng(5)
     noise = []
-    for i in range(4):
+    for i in range(5):
         n = 80
         speed = np.repeat(rng.uniform(0.1, 0.8, 8), 10)
         noise.append(DriveLog(t=DT * np.arange(n), wheel_left=speed, wheel_right=speed * 1.1,
                               current_left=rng.uniform(2, 12, n),
                               current_right=rng.uniform(2, 12, n),
                               wz=0.1 * speed, name=f"noise{i}"))
-    held, inner = select_drive_model(vehicle, [[g] for g in noise])
-    assert inner["hold_wheel"] < inner["fit_wheel"] and inner["hold_yaw"] < inner["fit_yaw"]
-    assert (held.efficiency_sum, held.coulomb_sum, held.viscous_sum, held.efficiency_diff,
-            held.coulomb_diff, held.viscous_diff) == (0.0,) * 6
-    ul, ur, _ = held.predict(noise[0])
-    assert np.all(ul == noise[0].wheel_left[0]) and np.all(ur == noise[0].wheel_right[0])
+    train = [w for g in noise[:4] for w in windows(g)]
+    m = fit_drive_model(vehicle, train)
+    hold = Hold(m.chi, m.track)
+    sse = {"fit": 0.0, "hold": 0.0}
+    for w in windows(noise[4]):
+        for who, pr in (("fit", m), ("hold", hold)):
+            ul, ur, _ = pr.predict(w)
+            sse[who] += float(np.sum((ul - w.wheel_left[1:]) ** 2 + (ur - w.wheel_right[1:]) ** 2))
+    # within 5 % of the hold's error (a fit of the noise that kept its currents would be
+    # worse by the currents' 10 A spread through A_v, several times the speed's steps)
+    assert sse["fit"] <= 1.05**2 * sse["hold"], sse
 
 
 def test_crossval_fold_scores_every_tick_of_a_held_out_borealtc_run():
@@ -329,8 +337,7 @@ def test_crossval_fold_scores_every_tick_of_a_held_out_borealtc_run():
     from skidsteer.logs import read_borealtc, score
 
     data = Path(__file__).parent / "data" / "borealtc" / "ICE"
-    # the two short runs (the inner selection between fit and hold needs two training
-    # runs; test_select_drive_model_... covers it)
+    # the two short runs
     logs = [read_borealtc(data / f"pro_{n}.csv") for n in ("04", "07")]
     vehicle = ss.load(PRESET)
     folds = [crossval_fold(vehicle, logs[1 - i:2 - i], logs[i]) for i in range(2)]
@@ -338,10 +345,10 @@ def test_crossval_fold_scores_every_tick_of_a_held_out_borealtc_run():
         np.testing.assert_array_equal(f["t"], log.t[1:])
         np.testing.assert_array_equal(f["wheel_speed"]["logged"][:, 0], log.wheel_left[1:])
         np.testing.assert_array_equal(f["yaw_rate"]["logged"], log.wz[1:])
-        for k in ("model", "arx", "hold"):
+        for k in ("model", "arx", "arx_start", "hold"):
             assert f["wheel_speed"][k].shape == (len(log) - 1, 2)
             assert np.all(np.isfinite(f["yaw_rate"][k]))
     out = score.current_driven_scores(folds)
     for key in ("wheel_speed_rmse", "yaw_rate_rmse"):
-        assert set(out[key]["ci95"]) == {"model", "arx", "hold"}
+        assert set(out[key]["ci95"]) == {"model", "arx", "arx_start", "hold"}
         assert out[key]["ci95"]["model"][0] <= out[key]["model"] <= out[key]["ci95"]["model"][1]

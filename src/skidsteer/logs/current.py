@@ -95,17 +95,18 @@ equation a side with cross-coupling (Ljung, "System Identification", 2nd ed., 4.
 every training tick (one step ahead, the logged speeds as regressors) and replayed open loop
 from the same initial state. Given the window's start as the drive model is, ``c_s`` becomes
 ``c_s + e_s u_s[0] + e'_s u_o[0] + g_s i_s[0] + g'_s i_o[0]`` (four more regressors,
-constant over a window; ``start=True``), taken where an inner leave-one-run-out on the
-training runs finds it lower in rim-speed error (:func:`select_arx`). Its yaw rate is the constant-ICR baseline's ``χ (û_R − û_L)/t``
-on its predicted speeds, the same ``χ`` as the drive model's.
+constant over a window; ``start=True``); both forms are scored (:func:`crossval_fold`).
+Its yaw rate is the constant-ICR baseline's ``χ (û_R − û_L)/t`` on its predicted speeds,
+the same ``χ`` as the drive model's.
 
 **The hold reference** (:class:`Hold`): the window's first rim speeds held, no current at
-all. Both predictors are scored beside it (:func:`crossval_fold`).
+all. The predictors are scored beside it (:func:`crossval_fold`). The hold is the drive
+model's limit ``k → ∞`` (or ``η = 0``, ``λ = 1``), so the fit can learn it from the
+training runs where their currents carry nothing.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -410,63 +411,6 @@ def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None,
     return ArxModel(coef, float(chi), track)  # type: ignore[arg-type]
 
 
-def _inner_loro(runs: list[list[DriveLog]], fits: dict) -> dict:
-    """Leave one run out over ``runs`` (one list of windows a run): ``fits[name](train)`` a
-    predictor fitted on the other runs' windows, every tick of the held-out run's windows
-    replayed; the pooled RMSE of each over all runs, ``{name}_wheel`` (m/s, both sides)
-    and ``{name}_yaw`` (rad/s)."""
-    sse = {f"{who}_{sig}": 0.0 for who in fits for sig in ("wheel", "yaw")}
-    n_w = n_y = 0
-    for i, held in enumerate(runs):
-        train = [w for j, ws in enumerate(runs) if j != i for w in ws]
-        models = {who: fit(train) for who, fit in fits.items()}
-        for w in held:
-            obs = np.concatenate([w.wheel_left[1:], w.wheel_right[1:]])
-            n_w += obs.size
-            n_y += len(w) - 1
-            for who, pr in models.items():
-                ul, ur, wz = pr.predict(w)
-                sse[f"{who}_wheel"] += float(np.sum((np.concatenate([ul, ur]) - obs) ** 2))
-                if w.has("wz"):
-                    sse[f"{who}_yaw"] += float(np.sum((wz - w.wz[1:]) ** 2))
-    return {k: math.sqrt(v / (n_w if k.endswith("wheel") else n_y)) for k, v in sse.items()}
-
-
-def select_drive_model(vehicle: Vehicle, runs: list[list[DriveLog]]
-                       ) -> tuple[DriveModel, dict]:
-    """:func:`fit_drive_model` on every window of ``runs`` (one list of windows a training
-    run), or, where the currents do not carry to runs the fit did not see, the drive model
-    with no current and no loss (``η = c = b = 0``: each window's first speeds held,
-    :class:`Hold`). Chosen by an inner leave-one-run-out over ``runs``: the hold only where
-    it beats the fit on the held-out runs' ticks in both the rim speeds' and the yaw rate's
-    pooled RMSE (m/s, rad/s; both returned). With one run, the fit."""
-    flat = [w for ws in runs for w in ws]
-    fit = fit_drive_model(vehicle, flat)
-    if len(runs) < 2:
-        return fit, {}
-    hold = Hold(fit.chi, fit.track)
-    inner = _inner_loro(runs, {"fit": lambda tr: fit_drive_model(vehicle, tr, chi=fit.chi),
-                               "hold": lambda tr: hold})
-    if inner["hold_wheel"] < inner["fit_wheel"] and inner["hold_yaw"] < inner["fit_yaw"]:
-        return DriveModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, fit.chi, fit.track), inner
-    return fit, inner
-
-
-def select_arx(runs: list[list[DriveLog]], track: float, chi: float) -> tuple[ArxModel, dict]:
-    """:func:`fit_arx` on every window of ``runs``, with or without the window's start among
-    its regressors (``start``: the information the drive model's start load and speed loop
-    use), whichever has the lower rim-speed RMSE in an inner leave-one-run-out over ``runs``
-    (both returned, ``plain_wheel``, ``start_wheel``, m/s, and the yaw rates'). With one
-    run, the plain ARX."""
-    flat = [w for ws in runs for w in ws]
-    if len(runs) < 2:
-        return fit_arx(flat, track, chi=chi), {}
-    inner = _inner_loro(runs, {who: (lambda tr, st=st: fit_arx(tr, track, chi=chi, start=st))
-                               for who, st in (("plain", False), ("start", True))})
-    return fit_arx(flat, track, chi=chi,
-                   start=inner["start_wheel"] < inner["plain_wheel"]), inner
-
-
 @dataclass(frozen=True)
 class Hold:
     """The reference that uses no current: each window's first rim speeds held (m/s), its
@@ -484,29 +428,32 @@ class Hold:
 
 
 def crossval_fold(vehicle: Vehicle, train_logs: list[DriveLog], log: DriveLog) -> dict:
-    """One leave-one-run-out fold: both predictors fitted on every replay window of
-    ``train_logs`` (:func:`skidsteer.logs.replay.windows`, the same χ for both; the drive
-    model by :func:`select_drive_model`), then
-    replayed open loop over every window of the held-out ``log``, beside :class:`Hold`.
-    Returns its scored ticks: ``{"t": (M,), "wheel_speed": {"logged", "model", "arx",
-    "hold": (M, 2) m/s, left and right}, "yaw_rate": {"logged", "model", "arx", "hold": (M,)
-    rad/s}}`` (the contract of
-    :func:`skidsteer.logs.score.current_hook`). ``vehicle``: the fold's vehicle (its
-    geometry, mass and ``[motor]`` table set the drive model's gains)."""
+    """One leave-one-run-out fold: the drive model (:func:`fit_drive_model`, with the
+    window's start) and the ARX baseline without (``arx``) and with the same start
+    (``arx_start``) fitted on every replay window of ``train_logs``
+    (:func:`skidsteer.logs.replay.windows`, the same χ for all), then replayed open loop
+    over every window of the held-out ``log``, beside :class:`Hold`. Returns its scored
+    ticks: ``{"t": (M,), "wheel_speed": {"logged", "model", "arx", "arx_start", "hold": (M,
+    2) m/s, left and right}, "yaw_rate": {"logged", "model", "arx", "arx_start", "hold":
+    (M,) rad/s}}`` (the contract of :func:`skidsteer.logs.score.current_hook`), and the
+    fits. ``vehicle``: the fold's vehicle (its geometry, mass and ``[motor]`` table set the
+    drive model's gains)."""
     from .replay import windows
 
-    runs = [windows(lg) for lg in train_logs]
-    drive, inner = select_drive_model(vehicle, runs)
-    arx, inner_arx = select_arx(runs, vehicle.geometry.track, drive.chi)
+    train = [w for lg in train_logs for w in windows(lg)]
+    drive = fit_drive_model(vehicle, train)
+    track = vehicle.geometry.track
+    arx = fit_arx(train, track, chi=drive.chi)
+    arx_start = fit_arx(train, track, chi=drive.chi, start=True)
     held = windows(log)
     out: dict = {"t": np.concatenate([w.t[1:] for w in held]),
                  "wheel_speed": {"logged": np.concatenate(
                      [np.column_stack([w.wheel_left[1:], w.wheel_right[1:]]) for w in held])},
                  "yaw_rate": {"logged": np.concatenate([w.wz[1:] for w in held])},
                  "fits": {"model": drive.to_dict(), "arx": arx.to_dict(),
-                          "model_inner_loro_wheel_speed_rmse": inner,
-                          "arx_inner_loro_rmse": inner_arx}}
-    for name, m in (("model", drive), ("arx", arx), ("hold", Hold(drive.chi, drive.track))):
+                          "arx_start": arx_start.to_dict()}}
+    for name, m in (("model", drive), ("arx", arx), ("arx_start", arx_start),
+                    ("hold", Hold(drive.chi, drive.track))):
         pr = [m.predict(w) for w in held]
         out["wheel_speed"][name] = np.concatenate([np.column_stack(p[:2]) for p in pr])
         out["yaw_rate"][name] = np.concatenate([p[2] for p in pr])
@@ -514,4 +461,4 @@ def crossval_fold(vehicle: Vehicle, train_logs: list[DriveLog], log: DriveLog) -
 
 
 __all__ = ["ArxModel", "DriveModel", "Hold", "crossval_fold", "drive_gains", "fit_arx",
-           "fit_drive_model", "select_arx", "select_drive_model", "signed_currents"]
+           "fit_drive_model", "signed_currents"]

@@ -222,9 +222,10 @@ def current_hook():
     """The current-driven replay module :mod:`skidsteer.logs.current` where it exists, else
     None. Its contract, called by :func:`skidsteer.logs.fit.crossval_terrains` in every fold:
     ``current.crossval_fold(vehicle, train_logs, log) -> {"t": (M,), "wheel_speed": {"logged":
-    (M, 2), "model": (M, 2), "arx": (M, 2)}, "yaw_rate": {"logged": (M,), "model": (M,),
-    "arx": (M,)}}`` (m/s, rad/s; ``vehicle`` the fold's fitted vehicle, ``train_logs`` its
-    training runs); the scores go under ``current_driven``."""
+    (M, 2), "model": (M, 2), "arx": (M, 2), ...}, "yaw_rate": {"logged": (M,), "model": (M,),
+    "arx": (M,), ...}}`` (m/s, rad/s; every predictor beside ``logged`` is scored;
+    ``vehicle`` the fold's fitted vehicle, ``train_logs`` its training runs); the scores go
+    under ``current_driven``."""
     import importlib
 
     try:
@@ -236,8 +237,9 @@ def current_hook():
 
 
 def current_driven_scores(series: list[dict]) -> dict:
-    """``current_driven``: ``wheel_speed_rmse`` and ``yaw_rate_rmse`` of ``model`` and
-    ``arx`` over the runs of :func:`current_hook`'s outputs (one per held-out run)."""
+    """``current_driven``: ``wheel_speed_rmse`` and ``yaw_rate_rmse`` of ``model``, ``arx``
+    and every other predictor of the series over the runs of :func:`current_hook`'s
+    outputs (one per held-out run)."""
     out = {}
     for key, sig in (("wheel_speed_rmse", "wheel_speed"), ("yaw_rate_rmse", "yaw_rate")):
         out[key] = series_rmse([(np.asarray(s[sig]["logged"], float),
