@@ -27,7 +27,7 @@ KEYS = ("model", "arx", "arx_start", "hold")
 
 def _cell(d: dict, k: str) -> str:
     lo, hi = d["ci95"][k]
-    return f"{d[k]:.3f} [{lo:.3f}, {hi:.3f}]"
+    return f"{d[k]:.4f} [{lo:.3f}, {hi:.3f}]"
 
 
 def main(dirs: list[str]) -> None:

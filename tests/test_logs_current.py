@@ -4,6 +4,7 @@ its wheel speeds."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from skidsteer.logs.current import (
     drive_gains,
     fit_arx,
     fit_drive_model,
+    lag_yaw,
 )
 from skidsteer.logs.replay import windows
 
@@ -230,6 +232,34 @@ def test_start_load_and_speed_loop_in_closed_form():
     np.testing.assert_allclose(ur, want, rtol=1e-12)
     np.testing.assert_array_equal(wz, 0.0)
     assert want[-1] - v0 > 0.1  # the step moves the speed far beyond round-off
+
+
+def test_yaw_lag_in_closed_form_and_recovered_by_the_fit():
+    """The yaw rate's first-order lag: a step of the ideal yaw rate from the start's
+    ``χ (u_R − u_L)/t`` comes out as the closed form ``x + (y0 − x) e^{−t/τ}`` (interval
+    means, to round-off); and a log whose gyro is the drive model's yaw rate through RK45's
+    lag of τ = 0.4 s gives that τ back from the fit (the trapezoid's 1e-6 rad/s error
+    against the minimiser's 1e-3 s tolerance)."""
+    n, tau, chi, track = 30, 0.4, 0.7, 0.55
+    t = DT * np.arange(n)
+    w = DriveLog(t=t, wheel_left=np.full(n, 0.3), wheel_right=np.full(n, 0.5),
+                 wz=np.zeros(n))
+    y0, x = chi * 0.2 / track, 0.8
+    got = lag_yaw(w, np.full(n - 1, x), chi, track, tau)
+    ea, eb = np.exp(-t[:-1] / tau), np.exp(-t[1:] / tau)
+    np.testing.assert_allclose(got, x + (y0 - x) * tau * (ea - eb) / DT, rtol=1e-12)
+    vehicle = ss.load(PRESET)
+    runs = _runs(vehicle)[:3]  # turning runs: the yaw rate moves
+    lagged = []
+    for r in runs:
+        y, wz = r.wz[0], [r.wz[0]]
+        for xk in r.wz[1:]:  # the interval mean of the ideal yaw rate, held
+            y, ym = _interval(y, xk / tau, 0.0, 1 / tau, DT, stick=False)
+            wz.append(ym)
+        lagged.append(replace(r, wz=np.array(wz)))
+    # χ given: fitted on the lagged gyro's ticks it would absorb part of the lag
+    m = fit_drive_model(vehicle, lagged, chi=CHI, start=False)
+    assert m.yaw_lag == pytest.approx(tau, abs=3e-3)
 
 
 def test_arx_fit_recovers_known_coefficients_and_replays_its_own_log():

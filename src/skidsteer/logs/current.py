@@ -107,7 +107,7 @@ training runs where their currents carry nothing.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -144,6 +144,42 @@ def drive_gains(vehicle: Vehicle, chi: float, efficiency: float = 1.0) -> tuple[
     return a_v, a_d
 
 
+def lag_yaw(w: DriveLog, wz: np.ndarray, chi: float, track: float, tau: float) -> np.ndarray:
+    """The yaw rate ``wz`` (rad/s, interval means on ticks ``1..n−1`` of window ``w``)
+    through a first-order lag ``τ ÿ = wz − ẏ`` (``tau`` s; 0: none), from the window's
+    first rim speeds' ``χ (u_R − u_L)/t``: the tread's lag of docs/logs.md, the body's
+    yaw following the wheels' speed difference through the tyres' shear (its own
+    derivation there). Each interval exact (:func:`_free`, the input held), its mean
+    returned."""
+    if tau <= 0:
+        return wz
+    y = chi * (float(w.wheel_right[0]) - float(w.wheel_left[0])) / track
+    out = np.empty(len(wz))
+    for k, (h, x) in enumerate(zip(np.diff(w.t), wz)):
+        y, integral = _free(y, x / tau, 1.0 / tau, h)
+        out[k] = integral / h
+    return out
+
+
+def fit_yaw_lag(model, wins: list[DriveLog]) -> float:
+    """The lag ``τ`` (s, 0–3) of :func:`lag_yaw` that minimises ``model``'s yaw-rate error
+    on every tick of the training windows ``wins`` (bounded scalar minimisation, scipy), or
+    0 where no lag is better."""
+    from scipy.optimize import minimize_scalar
+
+    pred = [(w, model.predict(w)[2]) for w in wins if w.has("wz")]
+    if not pred:
+        return 0.0
+
+    def sse(tau):
+        return sum(float(np.sum((lag_yaw(w, p, model.chi, model.track, tau) - w.wz[1:]) ** 2))
+                   for w, p in pred)
+
+    best = minimize_scalar(sse, bounds=(1e-3, 3.0), method="bounded",
+                           options={"xatol": 1e-3})
+    return float(best.x) if best.fun < sse(0.0) else 0.0
+
+
 @dataclass(frozen=True)
 class DriveModel:
     """The fitted drive model (module docstring): ``efficiency_sum``/``efficiency_diff`` the
@@ -164,6 +200,7 @@ class DriveModel:
     load_diff: float = 0.0
     servo_sum: float = 0.0
     servo_diff: float = 0.0
+    yaw_lag: float = 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -178,7 +215,8 @@ class DriveModel:
                       self.viscous_sum, self.coulomb_diff, self.viscous_diff,
                       ((il + ir)[0] / 2, (ir - il)[0] / 2, (sl + sr)[0] / 2),
                       self.load_sum, self.load_diff, self.servo_sum, self.servo_diff)
-        return v - d, v + d, 2 * self.chi * d / self.track
+        return v - d, v + d, lag_yaw(w, 2 * self.chi * d / self.track, self.chi, self.track,
+                                     self.yaw_lag)
 
 
 def _free(x0, f, b, t):
@@ -344,8 +382,9 @@ def fit_drive_model(vehicle: Vehicle, wins: list[DriveLog], chi: float | None = 
     scale = [0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 1.0][:n]
     sol = least_squares(res, x0, bounds=([0.0] * n, hi), x_scale=scale)
     e_v, c_v, b_v, e_d, c_d, b_d, l_v, l_d, k_v, k_d = map(float, full(sol.x))
-    return DriveModel(e_v, e_d, e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d, float(chi),
-                      vehicle.geometry.track, l_v, l_d, k_v, k_d)
+    model = DriveModel(e_v, e_d, e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d, float(chi),
+                       vehicle.geometry.track, l_v, l_d, k_v, k_d)
+    return replace(model, yaw_lag=fit_yaw_lag(model, wins))
 
 
 @dataclass(frozen=True)
@@ -356,12 +395,13 @@ class ArxModel:
     coef: tuple[tuple[float, ...], tuple[float, ...]]
     chi: float
     track: float
+    yaw_lag: float = 0.0
 
     def to_dict(self) -> dict:
         names = ("a", "a_cross", "b", "b_cross", "c", "start_speed", "start_speed_cross",
                  "start_current", "start_current_cross")
         return {"left": dict(zip(names, self.coef[0])), "right": dict(zip(names, self.coef[1])),
-                "chi": self.chi, "track": self.track}
+                "chi": self.chi, "track": self.track, "yaw_lag": self.yaw_lag}
 
     def predict(self, w: DriveLog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """As :meth:`DriveModel.predict`."""
@@ -378,7 +418,8 @@ class ArxModel:
             ul, ur = (a0 * ul + x0 * ur + b0 * il[k] + y0 * ir[k] + c0,
                       a1 * ur + x1 * ul + b1 * ir[k] + y1 * il[k] + c1)
             out[k - 1] = ul, ur
-        return out[:, 0], out[:, 1], self.chi * (out[:, 1] - out[:, 0]) / self.track
+        return out[:, 0], out[:, 1], lag_yaw(w, self.chi * (out[:, 1] - out[:, 0]) / self.track,
+                                             self.chi, self.track, self.yaw_lag)
 
 
 def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None,
@@ -408,7 +449,8 @@ def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None,
                  for s in (0, 1))
     if chi is None:
         chi = fit_steering_efficiency_ticks(np.concatenate(dd), np.concatenate(wz))[0]
-    return ArxModel(coef, float(chi), track)  # type: ignore[arg-type]
+    model = ArxModel(coef, float(chi), track)  # type: ignore[arg-type]
+    return replace(model, yaw_lag=fit_yaw_lag(model, wins))
 
 
 @dataclass(frozen=True)
