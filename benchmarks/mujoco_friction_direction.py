@@ -44,16 +44,17 @@ SETTLE, WINDOW = 4.0, 0.5  # s: run-up to the steady turn, then the measured win
 STIFF_FRICTION = 2e-3  # s: friction rows' time constant of the last rows (two 1 ms steps)
 
 
-def stiff_friction_mjcf(vehicle, terrain=FLAT, **kw):
+def stiff_friction_mjcf(vehicle, terrain=FLAT, *, friction_tau=STIFF_FRICTION, **kw):
     """The export's MJCF with wheel-ground contact pairs whose friction rows have the time
-    constant :data:`STIFF_FRICTION` (the normal rows keep ``solref``)."""
+    constant ``friction_tau`` (s; default :data:`STIFF_FRICTION`; the normal rows keep
+    ``solref``)."""
     xml = export.to_mjcf(vehicle, terrain, **kw)
     s = kw.get("settings") or ContactSettings()
     mu = vehicle.tyre.friction_coefficient
     pairs = "\n".join(
         f'    <pair geom1="ground" geom2="{n}_contact" condim="3" friction="{mu} {mu} 0 0 0" '
         f'solref="{s.solref[0]} {s.solref[1]}" solimp="{" ".join(map(str, s.solimp))}" '
-        f'solreffriction="{STIFF_FRICTION} 1"/>' for n in export.WHEEL_NAMES)
+        f'solreffriction="{friction_tau} 1"/>' for n in export.WHEEL_NAMES)
     xml = xml.replace('contype="1" conaffinity="2"', 'contype="0" conaffinity="0"')
     return xml.replace("  </worldbody>", f"  </worldbody>\n  <contact>\n{pairs}\n  </contact>")
 

@@ -26,8 +26,10 @@ from skidsteer.views import export
 STEADY = 2.0  # s: χ and the hop share over t >= STEADY of a 4 s run
 
 
-def measure(vehicle, inputs, rigid=False):
-    """(χ, per-wheel share of steady milliseconds under 1 N) of one MuJoCo run."""
+def recorded(vehicle, rigid=False, **kw):
+    """``(trajectory, loads)`` of one :func:`simulate_mujoco` run (``kw`` its arguments):
+    ``loads`` (steps, 4) every MuJoCo step's contact normal forces, N. ``rigid`` removes the
+    tyre joints."""
     loads, contact_loads, slides = [], backend._Stepper._contact_loads, export.suspension_slides
 
     def record(self, elastic=False):
@@ -40,12 +42,19 @@ def measure(vehicle, inputs, rigid=False):
     if rigid:
         export.suspension_slides = lambda v, m: [""] * 4
     try:
-        tr = backend.simulate_mujoco(vehicle, inputs=inputs, duration=2 * STEADY)
+        tr = backend.simulate_mujoco(vehicle, **kw)
     finally:
         backend._Stepper._contact_loads, export.suspension_slides = contact_loads, slides
+    return tr, np.array(loads)
+
+
+def measure(vehicle, inputs, rigid=False, contact=None):
+    """(χ, per-wheel share of steady milliseconds under 1 N) of one MuJoCo run at the contact
+    settings ``contact`` (default the documented)."""
+    tr, loads = recorded(vehicle, rigid, inputs=inputs, duration=2 * STEADY, contact=contact)
     sel = tr.t >= STEADY
     chi = float(tr.velocity[sel, 2].mean()) * vehicle.geometry.track / -0.3
-    steady = np.array(loads)[-round(STEADY / 1e-3):]
+    steady = loads[-round(STEADY / tr.settings["dt"]):]
     return chi, (steady < 1.0).mean(axis=0)
 
 
