@@ -20,6 +20,7 @@ reference ``contact/pair``; the export's rows share the normal rows' 20 ms) at 4
 
 import dataclasses
 
+import numpy as np
 from mujoco_friction_direction import stiff_friction_mjcf
 from mujoco_hop import STEADY, recorded
 
@@ -91,7 +92,16 @@ def row(vehicle, settings, friction_tau, option):
     steady = pi_loads[-round(STEADY / settings.timestep):]
     return (float(curve.heading[-1]), curve.path_length(), curve.distance(),
             float((loads < 1.0).mean(axis=0).max()), chi,
-            float((steady < 1.0).mean(axis=0).max()))
+            float((steady < 1.0).mean(axis=0).max()), steady)
+
+
+def events(loads, dt):
+    """Of the wheel that is most often under 1 N in ``loads`` ((steps, 4), N, steps ``dt``
+    s apart): the longest such event (steps) and the mean time between their starts (s)."""
+    low = loads[:, int(np.argmax((loads < 1.0).mean(axis=0)))] < 1.0
+    edges = np.diff(np.r_[0, low.astype(int), 0])
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return int((ends - starts).max()), float(np.diff(starts).mean() * dt)
 
 
 def main():
@@ -115,9 +125,13 @@ def main():
         print("|---|---|---|---|---|---|---|")
         for i, (label, settings, friction_tau, option) in enumerate(ROWS):
             steps(i + 1, len(ROWS) + 1, label)
-            h, p, d, hop, c, hop_pi = row(vehicle, settings, friction_tau, option)
+            h, p, d, hop, c, hop_pi, steady = row(vehicle, settings, friction_tau, option)
             print(f"| {label} | {h:.3f} | {p:.4f} | {d:.4f} | {100 * hop:.0f} % | {c:.3f} | "
                   f"{100 * hop_pi:.0f} % |", flush=True)
+            if i == 0:
+                longest, apart = events(steady, settings.timestep)
+        print(f"as exported, PI turn: the wheel most often under 1 N is so for at most "
+              f"{longest} step(s) at a time, {1e3 * apart:.0f} ms apart on average")
         steps(len(ROWS) + 1, len(ROWS) + 1, "done")
 
 
