@@ -198,7 +198,8 @@ def stepping_only(v, scen: str, model: str, method: str, repeat: int) -> dict:
     up as :func:`skidsteer.backends.compiled.run_model` does: the counterpart of MuJoCo's
     C rollout, which is timed as its stepping call alone. Best of ``repeat``."""
     from skidsteer import integrate as _integrate
-    from skidsteer.backends import compiled, evaluation_cap, time_grid
+    from skidsteer.backends import compiled, evaluation_cap
+    from skidsteer.backends.common import time_grid
 
     m = ss.models.get(model)
     run = ss.scenarios.prepare_run(v, scen, None, None, None, None)
