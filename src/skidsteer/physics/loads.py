@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 
+from ..vehicle import STANDARD_GRAVITY
+
 TYRE_DEFLECTION = 0.002
 """``d_t``, m: tyre deflection under the mean static wheel load ``m g/4`` (the preset's
 ``patch_length`` assumes the same 2 mm). Used by :mod:`skidsteer.models.body3d`'s compliant
@@ -39,8 +41,6 @@ def tyre_spring(mass: float, deflection: float = TYRE_DEFLECTION,
     under the mean static wheel load; ``c_t = 2 ζ √(k_t m/4)`` gives a corner (a quarter of
     the mass on one tyre) the damping ratio ``damping_ratio`` (the critical damping
     ``2√(k m)`` of a mass on a spring scaled by ζ)."""
-    from ..vehicle import STANDARD_GRAVITY
-
     quarter = mass / 4
     k = quarter * STANDARD_GRAVITY / deflection
     return k, 2 * damping_ratio * math.sqrt(k * quarter)
@@ -87,8 +87,6 @@ def clip_liftoff(n: tuple[float, float, float, float]) -> tuple[float, float, fl
 
 def static_loads(vehicle, terrain, heading: float) -> tuple[float, float, float, float]:
     """Loads N₁..N₄ (N) of the vehicle at rest on ``terrain`` at in-plane ``heading`` (rad)."""
-    from ..vehicle import STANDARD_GRAVITY
-
     gx, gy, gz = terrain.gravity_body(heading, STANDARD_GRAVITY)
     g = vehicle.geometry
     return wheel_loads(vehicle.mass.mass, g.cg_to_front_axle, g.cg_to_rear_axle, g.track,
