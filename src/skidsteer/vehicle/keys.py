@@ -9,6 +9,7 @@ preset as a file.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -339,9 +340,15 @@ PRESETS = ("pioneer3at", "husky_a200")
 """Vehicle files shipped in ``skidsteer/data`` (:func:`preset`)."""
 
 def preset(name: str) -> Vehicle:
-    """A shipped vehicle by name (:data:`PRESETS`)."""
+    """A shipped vehicle by name (:data:`PRESETS`). Parsed once a process (2.4 ms a parse) and
+    shared: a :class:`Vehicle` is frozen, so every caller may hold the same one."""
     if name not in PRESETS:
         raise ParameterError(f"vehicle preset {name!r}: unknown; presets are {list(PRESETS)}")
+    return _parsed_preset(name)
+
+
+@functools.cache
+def _parsed_preset(name: str) -> Vehicle:
     return from_dict(tomllib.loads(preset_text(name)), source=f"{name} preset")
 
 def preset_text(name: str) -> str:
