@@ -5,7 +5,8 @@ Each row reruns, at one changed setting, the torque-driven ``curve`` (5 s: final
 path length, distance) and the PI skid turn of ``benchmarks/mujoco_hop.py`` (χ over
 t = 2–4 s), and gives each run's largest share, over the wheels, of MuJoCo steps in which a
 wheel carries under 1 N (the whole curve; the PI turn's last 2 s). ``slip`` with the friction
-circle and the documented sensitivity band (``compare.sensitivity_band``) head the table.
+circle, the documented sensitivity band (``compare.sensitivity_band``) and the same band
+around RK4 head the table.
 
 Rows: the export as it is; the noslip post-solver off and at 100 iterations to tolerance 0;
 impratio 1, 100, 1000; the Newton solver to tolerance 1e-12 in up to 1000 iterations, PGS, CG;
@@ -113,6 +114,7 @@ def main():
                          duration=2 * STEADY, model="slip")
         chi = float(pi.velocity[pi.t >= STEADY, 2].mean()) * vehicle.geometry.track / -0.3
         band = sensitivity_band(vehicle, "curve", drive="motor")
+        rk4 = sensitivity_band(vehicle, "curve", drive="motor", base=_with(integrator="RK4"))
         print(f"slip (friction circle): heading {slip.heading[-1]:.3f} rad, path "
               f"{slip.path_length():.4f} m, distance {slip.distance():.4f} m, PI turn chi "
               f"{chi:.3f}")
@@ -120,6 +122,8 @@ def main():
               "distance {:.4f}-{:.4f} m".format(*band.band("final_heading"),
                                                  *band.band("path_length"),
                                                  *band.band("distance")))
+        print("the same band around RK4: heading {:.3f}-{:.3f} rad, path {:.4f}-{:.4f} m".format(
+            *rk4.band("final_heading"), *rk4.band("path_length")))
         print("| MuJoCo setting | curve heading (rad) | path (m) | distance (m) | steps under "
               "1 N, curve | PI turn chi | steps under 1 N, PI turn |")
         print("|---|---|---|---|---|---|---|")
