@@ -23,7 +23,7 @@ import dataclasses
 
 import numpy as np
 from mujoco_friction_direction import stiff_friction_mjcf
-from mujoco_hop import STEADY, recorded
+from mujoco_hop import STEADY, chi_of, recorded
 
 import skidsteer as ss
 import skidsteer.backends.mujoco as backend
@@ -89,7 +89,7 @@ def row(vehicle, settings, friction_tau, option):
                                 duration=2 * STEADY, contact=settings)
     finally:
         backend.to_mjcf = export.to_mjcf
-    chi = float(pi.velocity[pi.t >= STEADY, 2].mean()) * vehicle.geometry.track / -0.3
+    chi = chi_of(pi, vehicle)
     steady = pi_loads[-round(STEADY / settings.timestep):]
     return (float(curve.heading[-1]), curve.path_length(), curve.distance(),
             float((loads < 1.0).mean(axis=0).max()), chi,
@@ -112,7 +112,7 @@ def main():
         slip = ss.simulate(vehicle, "curve", model="slip")
         pi = ss.simulate(vehicle, inputs=ss.SpeedCommand.constant(0.3, 0.0),
                          duration=2 * STEADY, model="slip")
-        chi = float(pi.velocity[pi.t >= STEADY, 2].mean()) * vehicle.geometry.track / -0.3
+        chi = chi_of(pi, vehicle)
         band = sensitivity_band(vehicle, "curve", drive="motor")
         rk4 = sensitivity_band(vehicle, "curve", drive="motor", base=_with(integrator="RK4"))
         print(f"slip (friction circle): heading {slip.heading[-1]:.3f} rad, path "

@@ -26,6 +26,12 @@ from skidsteer.views import export
 STEADY = 2.0  # s: χ and the hop share over t >= STEADY of a 4 s run
 
 
+def chi_of(tr, vehicle):
+    """χ = ψ̇ t / (v_R − v_L) of a run of the one-side turn (v_R − v_L = −0.3 m/s), ψ̇ the
+    mean yaw rate over t ≥ :data:`STEADY`."""
+    return float(tr.velocity[tr.t >= STEADY, 2].mean()) * vehicle.geometry.track / -0.3
+
+
 def recorded(vehicle, rigid=False, **kw):
     """``(trajectory, loads)`` of one :func:`simulate_mujoco` run (``kw`` its arguments):
     ``loads`` (steps, 4) every MuJoCo step's contact normal forces, N. ``rigid`` removes the
@@ -48,14 +54,11 @@ def recorded(vehicle, rigid=False, **kw):
     return tr, np.array(loads)
 
 
-def measure(vehicle, inputs, rigid=False, contact=None):
-    """(χ, per-wheel share of steady milliseconds under 1 N) of one MuJoCo run at the contact
-    settings ``contact`` (default the documented)."""
-    tr, loads = recorded(vehicle, rigid, inputs=inputs, duration=2 * STEADY, contact=contact)
-    sel = tr.t >= STEADY
-    chi = float(tr.velocity[sel, 2].mean()) * vehicle.geometry.track / -0.3
+def measure(vehicle, inputs, rigid=False):
+    """(χ, per-wheel share of steady milliseconds under 1 N) of one MuJoCo run."""
+    tr, loads = recorded(vehicle, rigid, inputs=inputs, duration=2 * STEADY)
     steady = loads[-round(STEADY / tr.settings["dt"]):]
-    return chi, (steady < 1.0).mean(axis=0)
+    return chi_of(tr, vehicle), (steady < 1.0).mean(axis=0)
 
 
 def main():
@@ -76,7 +79,7 @@ def main():
             ("rigid wheels, speeds prescribed", v, prescribed, True)]
     slip = ss.simulate(v.with_changes(**{"contact.law": "friction-circle"}), inputs=pi,
                        duration=2 * STEADY, model="slip")
-    chi_slip = float(slip.velocity[slip.t >= STEADY, 2].mean()) * v.geometry.track / -0.3
+    chi_slip = chi_of(slip, v)
     print(f"slip (friction circle): chi {chi_slip:.3f}")
     print("| MuJoCo run | chi | share of ms under 1 N, wheels 1-4 |")
     print("|---|---|---|")
