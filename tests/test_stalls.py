@@ -169,3 +169,73 @@ def test_coulomb_torque_creep_nearly_stuck_on_a_slope_runs_through(p3at, backend
                        initial=ss.InitialState(heading=1.4801245578512967), model="coulomb",
                        backend=backend, max_evaluations=20_000)
     assert np.isfinite(traj.states).all()
+
+
+# The four `slip` runs of `benchmarks/batch_10k.py 9e-6 1e-9 --seeds 10` that stalled on
+# 2026-12-23 (seed, group, run; slope in degrees, heading in rad, side torques in N·m), to
+# the last digit of the benchmark's draw
+_SLIP_BATCH_STALLS = [
+    pytest.param(12.336844008145619, 2.8192808534643374, -0.8593111185549969,
+                 -6.837405458003964, id="seed8-group4-run1603"),
+    pytest.param(6.979112582296211, -2.511894216424226, 2.1133121441629292,
+                 -5.987273447792866, id="seed9-group1-run420"),
+    pytest.param(14.14538779049565, -2.368737873313975, 0.6916585707154272,
+                 -7.781354080008629, id="seed9-group2-run1663"),
+    pytest.param(11.028703742211874, -3.104226381049904, -0.3962554170118082,
+                 -7.038022933890851, id="seed15-group4-run72"),
+]
+
+
+@pytest.mark.parametrize("backend", [
+    "scipy", pytest.param("compiled", marks=pytest.mark.skipif(
+        not HAS_NUMBA, reason="the compiled backend needs numba"))])
+@pytest.mark.parametrize("slope,heading,left,right", _SLIP_BATCH_STALLS)
+def test_slip_batch_stalls_are_held_by_the_drive_on_the_slope(p3at, backend, slope, heading,
+                                                              left, right):
+    """The 10-seed batch benchmark's four `slip` stalls (2026-12-23): from rest, facing
+    down a 7–14° slope, the right side driven backwards (uphill) at 6–7.8 N·m, the left
+    lightly. The drive holds the robot against gravity (static equilibrium exists: both
+    contacts' traction inside their ellipses and the wheels' static rolling resistance
+    within ``|ρ| ≤ fr N_side``), but the parked split of least norm put the right side's
+    rolling resistance 0.1–5 % past its limit (−6.774 N against 6.756 N on the first), so
+    stick was refused, the sliding law's smoothed rolling resistance (≈ 0 at rest) let the
+    rim turn, and stick and slide alternated: 200,000 evaluations by t = 2–4 ms (one run
+    crept inside the band to t = 4.86 s first). The split is now taken within the static
+    limits (Karnopp's stick on the wheels' rotation, the same fix as the `coulomb` spin
+    above): held from the start, 39 evaluations (compiled ROS34PW2 at the benchmark's rtol
+    9e-6, atol 1e-9) and 4 (scipy's default LSODA), 2026-12-24. Budget 1,000, far under
+    a stall. The hold is checked as statics, independently of how the model found it."""
+    kw = {"method": "ROS", "rtol": 9e-6, "atol": 1e-9} if backend == "compiled" else {}
+    traj = ss.simulate(p3at, inputs=ss.ConstantTorque(left, right), duration=5.0,
+                       model="slip", terrain=ss.Plane.from_degrees(slope),
+                       initial=ss.InitialState(heading=heading), backend=backend,
+                       max_evaluations=1_000, **kw)
+    # the robot does not move: 1e-9 m is round-off on a 5 s run at rest
+    assert np.abs(traj.plane_xy).max() < 1e-9
+    assert abs(traj.heading[-1] - heading) < 1e-9
+    o = {k: v[-1] for k, v in traj.outputs.items()}
+    assert o["stuck"] == 1.0
+    # statics of the held state (thesis 3.1.3 with v̇ = 0, wheels not turning): gravity in
+    # body axes on the plane (uphill +x: skidsteer.physics.terrain), m = 35.833 kg
+    m, g, a = p3at.mass.mass, 9.80665, math.radians(slope)
+    gx, gy = -g * math.sin(a) * math.cos(heading), g * math.sin(a) * math.sin(heading)
+    fx = [o[f"Fx{i}"] for i in range(1, 5)]
+    fy = [o[f"Fy{i}"] for i in range(1, 5)]
+    n = [o[f"N{i}"] for i in range(1, 5)]
+    weight = m * g
+    # 1e-9 of the weight: the stuck solve's round-off
+    assert abs(sum(fx) + m * gx) < 1e-9 * weight
+    assert abs(sum(fy) + m * gy) < 1e-9 * weight
+    geo = p3at.geometry
+    ht, fa, rb = geo.track / 2, geo.cg_to_front_axle, geo.cg_to_rear_axle
+    yaw = fa * (fy[0] + fy[1]) - rb * (fy[2] + fy[3]) - ht * (fx[0] + fx[2]) + ht * (fx[1] + fx[3])
+    assert abs(yaw) < 1e-9 * weight
+    mux, muy = p3at.tyre.friction_coefficient, p3at.contact.lateral_friction_coefficient
+    for i in range(4):  # every contact inside its friction ellipse (anisotropic law)
+        assert math.hypot(fx[i] / (mux * n[i]), fy[i] / (muy * n[i])) <= 1.0
+    # each side's wheels: τ/r = X_side + ρ, the static rolling resistance within fr N_side
+    # (1e-9 relative: the clipped split puts it on its limit up to round-off)
+    r, fr = geo.wheel_radius, p3at.tyre.rolling_resistance
+    for tau, x, load in ((o["tau_left"], fx[0] + fx[2], n[0] + n[2]),
+                         (o["tau_right"], fx[1] + fx[3], n[1] + n[3])):
+        assert abs(tau / r - x) <= fr * load * (1 + 1e-9)
