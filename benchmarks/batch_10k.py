@@ -18,6 +18,7 @@ benchmark names each one with its inputs. Usage::
     PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9 --seeds 10   # seeds 7..16
     PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9 --ref-rtol 1e-10  # the old reference
     PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9 --runs 50    # a quick check
+    PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9 --seeds 10 --plot batch_errors.png
 
 Prints per seed: the wall time of the 10,000 runs (batches only, after a warm-up compile),
 their process CPU time (total and per core), the runs returned, stalled or failed (named),
@@ -49,6 +50,8 @@ ap.add_argument("atol", type=float)
 ap.add_argument("--seeds", type=int, default=1, help="seeds 7, 8, ... (default 1: seed 7)")
 ap.add_argument("--runs", type=int, default=2000,
                 help="runs a group (default 2000; fewer: a quick check, another draw)")
+ap.add_argument("--plot", metavar="FILE",
+                help="also write each seed's error distribution (fraction of runs over an error)")
 ap.add_argument("--ref-rtol", type=float, default=1e-8,
                 help="the reference batch's rtol (atol a hundredth of it; default 1e-8)")
 args = ap.parse_args()
@@ -82,7 +85,7 @@ batch.simulate_batch(v, inputs=[ss.ConstantTorque(1.0, 2.0)] * 2, duration=0.5, 
                      method="ROS", rtol=RT, atol=AT)  # compile or load the cache
 seeds = range(7, 7 + args.seeds)
 units = len(seeds) * GROUPS * RUNS * (1 + REF_COST)
-rows = []
+rows, curves = [], []
 with Steps("batch runs") as steps:
     done = 0
     for seed in seeds:
@@ -143,6 +146,7 @@ with Steps("batch runs") as steps:
         checked = int(np.isfinite(errs).sum())
         top = int(worst[0])
         slope, head, tq = groups[top // RUNS]
+        curves.append((seed, np.sort(errs[np.isfinite(errs)]) + ref_err))
         rows.append((seed, wall, cpu, returned, len(not_ok), np.nanmax(errs) + ref_err,
                      checked))
         print(f"seed {seed}: {GROUPS * RUNS:,} slip runs {wall:.2f} s wall, {cpu:.2f} s CPU "
@@ -170,4 +174,25 @@ if len(rows) > 1:
           f"{bool((a[:, 5] == GROUPS * RUNS).all())}; worst error (with ref err) "
           f"{1e3 * a[:, 4].max():.3f} mm; seeds under 10 s wall: {int((a[:, 0] < 10).sum())}, "
           f"every run within 1 mm: {int(((a[:, 4] < 1e-3) & (a[:, 5] == GROUPS * RUNS)).sum())}")
+if args.plot:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from skidsteer.vehicle import atomic_output
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for seed, e in curves:
+        ax.loglog(1e3 * e, 1.0 - np.arange(e.size) / e.size, lw=1, label=f"seed {seed}")
+    ax.axvline(1.0, color="k", ls="--", lw=1, label="1 mm")
+    ax.set_xlabel("end-position error against the reference (+ its own error), mm")
+    ax.set_ylabel("fraction of runs with at least this error")
+    ax.set_title(f"{GROUPS * RUNS:,} slip runs a seed, ROS rtol {RT:g}, atol {AT:g}",
+                 fontsize=10)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    fig.tight_layout()
+    with atomic_output(args.plot, suffix=os.path.splitext(args.plot)[1]) as tmp:
+        fig.savefig(tmp, dpi=120)
+    print("wrote", args.plot)
 print("peak RSS MiB", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
