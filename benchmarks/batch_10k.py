@@ -42,7 +42,8 @@ from skidsteer import batch
 from skidsteer.progress import Steps
 
 GROUPS, WORST = 5, 20
-REF_COST = 3  # a reference run costs about 3 timed runs (CPU 13.0 s / 4.4 s a group): time left
+REF_COST = 4  # a reference run costs about 4 timed runs (seeds 7, 8: 52.0 / 12.2, 44.2 / 9.7 s
+#              of CPU), for the time left
 
 ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
 ap.add_argument("rtol", type=float)
@@ -72,7 +73,7 @@ def draw(seed):
     for _ in range(GROUPS):
         slope, head = float(rng.uniform(0, 15)), float(rng.uniform(-np.pi, np.pi))
         out.append((slope, head, rng.uniform(-8, 8, (RUNS, 2))))
-        rng.choice(RUNS, 20, replace=False)  # the draw the 20-run sample took: same inputs
+        rng.choice(RUNS, 20, replace=False)  # the former 20-run sample's draw: the same inputs
     return out
 
 

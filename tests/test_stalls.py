@@ -197,7 +197,7 @@ def test_slip_batch_stalls_are_held_by_the_drive_on_the_slope(p3at, backend, slo
     lightly. The drive holds the robot against gravity (static equilibrium exists: both
     contacts' traction inside their ellipses and the wheels' static rolling resistance
     within ``|ρ| ≤ fr N_side``), but the parked split of least norm put the right side's
-    rolling resistance 0.1–5 % past its limit (−6.774 N against 6.756 N on the first), so
+    rolling resistance 0.07–5 % past its limit (−6.774 N against 6.756 N on the first), so
     stick was refused, the sliding law's smoothed rolling resistance (≈ 0 at rest) let the
     rim turn, and stick and slide alternated: 200,000 evaluations by t = 2–4 ms (one run
     crept inside the band to t = 4.86 s first). The split is now taken within the static
