@@ -26,9 +26,10 @@ the worst and 99th-percentile error over all 10,000, the runs over 1 mm, the lar
 evaluation count, the reference's cost and its own error; then a summary over the seeds and
 the peak resident memory. Progress with the time left on stderr (:mod:`skidsteer.progress`).
 
-The reference at rtol 1e-8 (default) against 1e-10, measured on seed 7's first group (2000
-runs, 2026-12-24): end positions within 0.00025 mm of each other (99th percentile 0.00005 mm),
-at 13.0 s of CPU against 48.9 s (the timed batch at 9e-6: 4.4 s).
+The reference at rtol 1e-8 (default) against 1e-10, measured on all 10,000 runs of seed 7
+(2026-12-24): end positions within 0.0066 mm of each other (99th percentile 0.00012 mm, the
+largest also found by the 20-run check), at 54.5 s of CPU against 231 s (the timed batch at
+9e-6: 12.2 s).
 """
 import argparse
 import os
