@@ -66,15 +66,23 @@ Coulomb force against each side's motion); ``c_d`` (m/s², ≥ 0) the skid's res
 ``M_r``), and ``b_v, b_d`` (1/s, ≥ 0) the losses that grow with speed (tyre hysteresis, the
 gears' and bearings' viscous drag). ``m, J, I_z, r, t, n K_t G`` come from the vehicle file;
 ``η_v, c_v, b_v, η_d, c_d, b_d`` and the start's ``λ_v, λ_d, k_v, k_d`` are fitted per
-terrain on the training runs (:func:`fit_drive_model`), one ``η`` a mode. On BorealTC the fitted ``η`` come out at
-0.003–0.7, most far below any gear's: the logged current moves mostly with the load (the
-wheel-speed controller answers a rut or a bump with current, and the speed does not change),
-and only a small part of it accelerates the robot. So ``η`` here is the share of the
+terrain on the training runs (:func:`fit_drive_model`), one ``η`` a mode. On BorealTC the
+fitted ``η`` come out at 0.005–0.9, most far below any gear's: the logged current moves
+mostly with the load (the wheel-speed controller answers a rut or a bump with current, and
+the speed does not change), and only a small part of it accelerates the robot. So ``η`` here is the share of the
 current's variation that is acceleration, a least-squares shrinkage, not the gears'
 efficiency. Without a speed-dependent loss the speed is the integral of a small difference
 of large torques: :func:`skidsteer.logs.replay.replay_window` with ``drive="current"`` (the
 slip model at the preset's η = 1, no viscous term) drifts by 0.8 m/s RMS over the 6 s
 windows of ICE/pro_00, eight times the rim speed's spread (docs/logs-current.md).
+
+**The yaw rate's lag.** The gyro sees the body turn, which follows the wheels' speed
+difference through the tyres' and drivetrain's compliance: the tread lag of the slip model
+(:func:`skidsteer.physics.contact.tread_relaxation`; Pacejka's relaxation-length model,
+"Tire and Vehicle Dynamics" 7.2, at one time constant). Both predictors' yaw rates pass
+through a first-order lag ``τ`` from the window's first rim speeds' ``χ (u_R − u_L)/t``
+(:func:`lag_yaw`), ``τ`` fitted on the training windows' yaw-rate error
+(:func:`fit_yaw_lag`; 0 where no lag is better).
 
 Timing, as in the speed replay (:mod:`skidsteer.logs.replay`): the logged value at ``t_k``
 is the mean over ``(t_{k−1}, t_k]``; the current ``i_k`` (and sign ``s_k``) is held over that
@@ -147,10 +155,8 @@ def drive_gains(vehicle: Vehicle, chi: float, efficiency: float = 1.0) -> tuple[
 def lag_yaw(w: DriveLog, wz: np.ndarray, chi: float, track: float, tau: float) -> np.ndarray:
     """The yaw rate ``wz`` (rad/s, interval means on ticks ``1..n−1`` of window ``w``)
     through a first-order lag ``τ ÿ = wz − ẏ`` (``tau`` s; 0: none), from the window's
-    first rim speeds' ``χ (u_R − u_L)/t``: the tread's lag of docs/logs.md, the body's
-    yaw following the wheels' speed difference through the tyres' shear (its own
-    derivation there). Each interval exact (:func:`_free`, the input held), its mean
-    returned."""
+    first rim speeds' ``χ (u_R − u_L)/t`` (module docstring: the tread lag). Each interval
+    exact (:func:`_free`, the input held), its mean returned."""
     if tau <= 0:
         return wz
     y = chi * (float(w.wheel_right[0]) - float(w.wheel_left[0])) / track
@@ -184,7 +190,9 @@ def fit_yaw_lag(model, wins: list[DriveLog]) -> float:
 class DriveModel:
     """The fitted drive model (module docstring): ``efficiency_sum``/``efficiency_diff`` the
     modes' ``η``; ``gain_sum``/``gain_diff``: ``A_v, A_d`` at those (m/s² per A);
-    ``coulomb_*`` m/s²; ``viscous_*`` 1/s; ``chi`` the steering efficiency; ``track`` m."""
+    ``coulomb_*`` m/s²; ``viscous_*`` 1/s; ``chi`` the steering efficiency; ``track`` m;
+    ``load_*`` the start's load share ``λ``; ``servo_*`` the speed loop's ``k`` (1/s);
+    ``yaw_lag`` ``τ`` (s)."""
 
     efficiency_sum: float
     efficiency_diff: float
@@ -248,9 +256,9 @@ def _mode(dt, x0, inp, sgn, gain, coulomb, viscous, load=0.0):
 
 def _stick_slip(dt, x0, inp, gain, coulomb, viscous, load=0.0):
     """Interval means of ``ẋ = f − coulomb·sgn(x) − viscous·x``, ``f = gain·inp − load``,
-    with sticking at ``x = 0`` while ``|f| ≤ coulomb`` (Karnopp's stick–slip friction model, "Computer
-    simulation of stick-slip friction in mechanical dynamic systems", J. Dyn. Sys. Meas.
-    Control 107, 1985), exact per interval: the free motion up to the zero crossing, if
+    with sticking at ``x = 0`` while ``|f| ≤ coulomb`` (Karnopp's stick–slip friction model,
+    "Computer simulation of stick-slip friction in mechanical dynamic systems", J. Dyn. Sys.
+    Meas. Control 107, 1985), exact per interval: the free motion up to the zero crossing, if
     any, then stuck or off again in the drive's direction."""
     out = np.empty(np.shape(inp))
     x = np.broadcast_to(np.asarray(x0, dtype=float), out.shape[:-1]).copy()
@@ -390,7 +398,8 @@ def fit_drive_model(vehicle: Vehicle, wins: list[DriveLog], chi: float | None = 
 @dataclass(frozen=True)
 class ArxModel:
     """The ARX baseline (module docstring): ``coef[s] = (a, a', b, b', c)`` for side ``s``
-    (0 left, 1 right); ``chi``, ``track`` as :class:`DriveModel`."""
+    (0 left, 1 right), followed by ``(e, e', g, g')`` where it takes the window's start;
+    ``chi``, ``track``, ``yaw_lag`` as :class:`DriveModel`."""
 
     coef: tuple[tuple[float, ...], tuple[float, ...]]
     chi: float
@@ -407,7 +416,7 @@ class ArxModel:
         """As :meth:`DriveModel.predict`."""
         il, ir, _, _ = signed_currents(w)
         ul, ur = float(w.wheel_left[0]), float(w.wheel_right[0])
-        # the window's start (its first tick's speeds and currents), held: the load's share
+        # the window's start (its first tick's speeds and currents) in the constant
         s_l = np.array([ul, ur, il[0], ir[0]])[: len(self.coef[0]) - 5]
         s_r = np.array([ur, ul, ir[0], il[0]])[: len(self.coef[1]) - 5]
         (a0, x0, b0, y0, c0), (a1, x1, b1, y1, c1) = self.coef[0][:5], self.coef[1][:5]
@@ -425,7 +434,9 @@ class ArxModel:
 def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None,
             start: bool = False) -> ArxModel:
     """Least squares of each side's ARX equation on every tick ``k ≥ 1`` of the training
-    windows (regressors from the log: one step ahead). ``chi`` as :func:`fit_drive_model`."""
+    windows (regressors from the log: one step ahead), with ``start`` the window's first
+    speeds and currents among them (module docstring); then its yaw lag
+    (:func:`fit_yaw_lag`). ``chi`` as :func:`fit_drive_model`."""
     if not wins:
         raise ParameterError("fit_arx: no training windows")
     rows = {0: [], 1: []}
