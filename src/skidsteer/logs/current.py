@@ -38,21 +38,51 @@ not start to turn until its side-torque difference overcomes the skid's resistin
 whatever the current imbalance of a straight run (on ICE it lowered the yaw-rate error from
 0.092 to 0.086 rad/s, pooled; docs/logs-current.md).
 
+**The window's start: the load and the speed loop.** The Husky's wheel-speed controller
+(a PI loop on each side's rim speed; the vehicle file's ``speed_kp``, ``speed_ki``) answers
+a load with current and holds the speed, so a window's first tick says two things that its
+currents alone do not (own derivation; the structure of a speed servo, Franklin, Powell &
+Emami-Naeini, "Feedback Control of Dynamic Systems", ch. 4: integral action holds the
+speed against a constant disturbance):
+
+* *the load of this run at this time.* The force the model's losses do not explain at the
+  first tick, ``A I_0 − c σ_0 − b x_0`` (``I_0``, ``σ_0``: that tick's mode current and
+  sign, ``x_0`` its speed), is load: the terrain's resistance of this run, which differs
+  from run to run on ice or snow (a constant ``c`` cannot carry it). Its share ``λ``
+  (fitted, 0–1) is held over the window as ``L = λ (A I_0 − c σ_0 − b x_0)``; in the
+  turning mode ``L = 0`` where it starts stuck (static friction balances the drive). At
+  ``λ = 1``, currents that stay at their start values keep the start speeds;
+* *the commanded speed.* Commands are piecewise constant and the start speed is the last
+  the loop held; the loop pulls back to it, ``−k (x − x_0)`` (``k``, 1/s, ≥ 0, fitted);
+  ``k → ∞`` is the hold.
+
+Each mode then reads ``ẋ = A I − c σ − b x − L − k (x − x_0)``: the same exact interval
+solution with ``b + k`` for the viscous rate and ``L − k x_0`` for a held force. The ARX
+baseline is offered the same information (below).
+
 ``c_v`` (m/s², ≥ 0) is the rolling resistance and the drivetrain's no-load loss (a
 Coulomb force against each side's motion); ``c_d`` (m/s², ≥ 0) the skid's resisting moment
 (the lateral Coulomb friction ``µ_y N`` at the wheels' distance from the centre, Yu et al.'s
 ``M_r``), and ``b_v, b_d`` (1/s, ≥ 0) the losses that grow with speed (tyre hysteresis, the
 gears' and bearings' viscous drag). ``m, J, I_z, r, t, n K_t G`` come from the vehicle file;
-``η_v, c_v, b_v, η_d, c_d, b_d`` are fitted per terrain on the training runs
-(:func:`fit_drive_model`), one ``η`` a mode. On BorealTC the fitted ``η`` come out at
-0.003–0.7, most far below any gear's: the logged current moves mostly with the load (the
-wheel-speed controller answers a rut or a bump with current, and the speed does not change),
-and only a small part of it accelerates the robot. So ``η`` here is the share of the
+``η_v, c_v, b_v, η_d, c_d, b_d`` and the start's ``λ_v, λ_d, k_v, k_d`` are fitted per
+terrain on the training runs (:func:`fit_drive_model`), one ``η`` a mode. On BorealTC the
+fitted ``η`` come out at 0.005–0.9, most far below any gear's: the logged current moves
+mostly with the load (the wheel-speed controller answers a rut or a bump with current, and
+the speed does not change), and only a small part of it accelerates the robot. So ``η`` here is the share of the
 current's variation that is acceleration, a least-squares shrinkage, not the gears'
 efficiency. Without a speed-dependent loss the speed is the integral of a small difference
 of large torques: :func:`skidsteer.logs.replay.replay_window` with ``drive="current"`` (the
 slip model at the preset's η = 1, no viscous term) drifts by 0.8 m/s RMS over the 6 s
 windows of ICE/pro_00, eight times the rim speed's spread (docs/logs-current.md).
+
+**The yaw rate's lag.** The gyro sees the body turn, which follows the wheels' speed
+difference through the tyres' and drivetrain's compliance: the tread lag of the slip model
+(:func:`skidsteer.physics.contact.tread_relaxation`; Pacejka's relaxation-length model,
+"Tire and Vehicle Dynamics" 7.2, at one time constant). Both predictors' yaw rates pass
+through a first-order lag ``τ`` from the window's first rim speeds' ``χ (u_R − u_L)/t``
+(:func:`lag_yaw`), ``τ`` fitted on the training windows' yaw-rate error
+(:func:`fit_yaw_lag`; 0 where no lag is better).
 
 Timing, as in the speed replay (:mod:`skidsteer.logs.replay`): the logged value at ``t_k``
 is the mean over ``(t_{k−1}, t_k]``; the current ``i_k`` (and sign ``s_k``) is held over that
@@ -71,17 +101,21 @@ equation a side with cross-coupling (Ljung, "System Identification", 2nd ed., 4.
 
 (``o`` the other side, ``i`` the signed currents above), fitted by linear least squares on
 every training tick (one step ahead, the logged speeds as regressors) and replayed open loop
-from the same initial state. Its yaw rate is the constant-ICR baseline's ``χ (û_R − û_L)/t``
-on its predicted speeds, the same ``χ`` as the drive model's.
+from the same initial state. Given the window's start as the drive model is, ``c_s`` becomes
+``c_s + e_s u_s[0] + e'_s u_o[0] + g_s i_s[0] + g'_s i_o[0]`` (four more regressors,
+constant over a window; ``start=True``); both forms are scored (:func:`crossval_fold`).
+Its yaw rate is the constant-ICR baseline's ``χ (û_R − û_L)/t`` on its predicted speeds,
+the same ``χ`` as the drive model's.
 
 **The hold reference** (:class:`Hold`): the window's first rim speeds held, no current at
-all. Both predictors are scored beside it (:func:`crossval_fold`).
+all. The predictors are scored beside it (:func:`crossval_fold`). The hold is the drive
+model's limit ``k → ∞`` (or ``η = 0``, ``λ = 1``), so the fit can learn it from the
+training runs where their currents carry nothing.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -118,11 +152,47 @@ def drive_gains(vehicle: Vehicle, chi: float, efficiency: float = 1.0) -> tuple[
     return a_v, a_d
 
 
+def lag_yaw(w: DriveLog, wz: np.ndarray, chi: float, track: float, tau: float) -> np.ndarray:
+    """The yaw rate ``wz`` (rad/s, interval means on ticks ``1..n−1`` of window ``w``)
+    through a first-order lag ``τ ÿ = wz − ẏ`` (``tau`` s; 0: none), from the window's
+    first rim speeds' ``χ (u_R − u_L)/t`` (module docstring: the tread lag). Each interval
+    exact (:func:`_free`, the input held), its mean returned."""
+    if tau <= 0:
+        return wz
+    y = chi * (float(w.wheel_right[0]) - float(w.wheel_left[0])) / track
+    out = np.empty(len(wz))
+    for k, (h, x) in enumerate(zip(np.diff(w.t), wz)):
+        y, integral = _free(y, x / tau, 1.0 / tau, h)
+        out[k] = integral / h
+    return out
+
+
+def fit_yaw_lag(model, wins: list[DriveLog]) -> float:
+    """The lag ``τ`` (s, 0–3) of :func:`lag_yaw` that minimises ``model``'s yaw-rate error
+    on every tick of the training windows ``wins`` (bounded scalar minimisation, scipy), or
+    0 where no lag is better."""
+    from scipy.optimize import minimize_scalar
+
+    pred = [(w, model.predict(w)[2]) for w in wins if w.has("wz")]
+    if not pred:
+        return 0.0
+
+    def sse(tau):
+        return sum(float(np.sum((lag_yaw(w, p, model.chi, model.track, tau) - w.wz[1:]) ** 2))
+                   for w, p in pred)
+
+    best = minimize_scalar(sse, bounds=(1e-3, 3.0), method="bounded",
+                           options={"xatol": 1e-3})
+    return float(best.x) if best.fun < sse(0.0) else 0.0
+
+
 @dataclass(frozen=True)
 class DriveModel:
     """The fitted drive model (module docstring): ``efficiency_sum``/``efficiency_diff`` the
     modes' ``η``; ``gain_sum``/``gain_diff``: ``A_v, A_d`` at those (m/s² per A);
-    ``coulomb_*`` m/s²; ``viscous_*`` 1/s; ``chi`` the steering efficiency; ``track`` m."""
+    ``coulomb_*`` m/s²; ``viscous_*`` 1/s; ``chi`` the steering efficiency; ``track`` m;
+    ``load_*`` the start's load share ``λ``; ``servo_*`` the speed loop's ``k`` (1/s);
+    ``yaw_lag`` ``τ`` (s)."""
 
     efficiency_sum: float
     efficiency_diff: float
@@ -134,6 +204,11 @@ class DriveModel:
     viscous_diff: float
     chi: float
     track: float
+    load_sum: float = 0.0
+    load_diff: float = 0.0
+    servo_sum: float = 0.0
+    servo_diff: float = 0.0
+    yaw_lag: float = 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -145,8 +220,11 @@ class DriveModel:
         v, d = _modes(np.diff(w.t), float(w.wheel_left[0]), float(w.wheel_right[0]),
                       (il + ir)[1:] / 2, (ir - il)[1:] / 2, (sl + sr)[1:] / 2,
                       self.gain_sum, self.gain_diff, self.coulomb_sum,
-                      self.viscous_sum, self.coulomb_diff, self.viscous_diff)
-        return v - d, v + d, 2 * self.chi * d / self.track
+                      self.viscous_sum, self.coulomb_diff, self.viscous_diff,
+                      ((il + ir)[0] / 2, (ir - il)[0] / 2, (sl + sr)[0] / 2),
+                      self.load_sum, self.load_diff, self.servo_sum, self.servo_diff)
+        return v - d, v + d, lag_yaw(w, 2 * self.chi * d / self.track, self.chi, self.track,
+                                     self.yaw_lag)
 
 
 def _free(x0, f, b, t):
@@ -163,11 +241,11 @@ def _free(x0, f, b, t):
     return x0 * e + f * phi1, x0 * phi1 + f * phi2
 
 
-def _mode(dt, x0, inp, sgn, gain, coulomb, viscous):
-    """Interval means of one mode ``ẋ = f − b x`` with ``f = gain·inp − coulomb·sgn`` held
-    over each interval (module docstring; :func:`_free`). ``dt``, ``inp``, ``sgn``: (..., K);
-    ``x0``: (...)."""
-    force = gain * inp - coulomb * sgn
+def _mode(dt, x0, inp, sgn, gain, coulomb, viscous, load=0.0):
+    """Interval means of one mode ``ẋ = f − b x`` with ``f = gain·inp − coulomb·sgn − load``
+    held over each interval (module docstring; :func:`_free`). ``dt``, ``inp``, ``sgn``:
+    (..., K); ``x0``, ``load``: (...)."""
+    force = gain * inp - coulomb * sgn - np.asarray(load, dtype=float)[..., None]
     out = np.empty(np.shape(force))
     x = np.asarray(x0, dtype=float)
     for k in range(out.shape[-1]):
@@ -176,18 +254,19 @@ def _mode(dt, x0, inp, sgn, gain, coulomb, viscous):
     return out
 
 
-def _stick_slip(dt, x0, inp, gain, coulomb, viscous):
-    """Interval means of ``ẋ = gain·inp − coulomb·sgn(x) − viscous·x`` with sticking at
-    ``x = 0`` while ``|gain·inp| ≤ coulomb`` (Karnopp's stick–slip friction model, "Computer
-    simulation of stick-slip friction in mechanical dynamic systems", J. Dyn. Sys. Meas.
-    Control 107, 1985), exact per interval: the free motion up to the zero crossing, if
+def _stick_slip(dt, x0, inp, gain, coulomb, viscous, load=0.0):
+    """Interval means of ``ẋ = f − coulomb·sgn(x) − viscous·x``, ``f = gain·inp − load``,
+    with sticking at ``x = 0`` while ``|f| ≤ coulomb`` (Karnopp's stick–slip friction model,
+    "Computer simulation of stick-slip friction in mechanical dynamic systems", J. Dyn. Sys.
+    Meas. Control 107, 1985), exact per interval: the free motion up to the zero crossing, if
     any, then stuck or off again in the drive's direction."""
     out = np.empty(np.shape(inp))
-    x = np.asarray(x0, dtype=float) + 0.0 * out[..., 0]
+    x = np.broadcast_to(np.asarray(x0, dtype=float), out.shape[:-1]).copy()
     b = float(viscous)
     c = float(coulomb)
+    load = np.asarray(load, dtype=float)
     for k in range(out.shape[-1]):
-        f = gain * inp[..., k]
+        f = gain * inp[..., k] - load
         h = dt[..., k]
         moving = x != 0
         sig = np.where(moving, np.sign(x), np.sign(f) * (np.abs(f) > c))
@@ -217,11 +296,32 @@ def _stick_slip(dt, x0, inp, gain, coulomb, viscous):
     return out
 
 
-def _modes(dt, ul0, ur0, i_sum, i_diff, s_sum, a_v, a_d, c_v, b_v, c_d, b_d):
+def _start_loads(v0, d0, start, a_v, a_d, c_v, b_v, c_d, b_d, share_v, share_d):
+    """The loads held over a window (m/s², module docstring): the shares ``share_v,
+    share_d`` of each mode's force imbalance at the window's first tick, ``start = (i_sum0,
+    i_diff0, s_sum0)`` the currents and signs of that tick. The turning mode's imbalance is
+    zero where it starts stuck (static friction balances the drive)."""
+    i_sum0, i_diff0, s_sum0 = start
+    load_v = share_v * (a_v * i_sum0 - c_v * s_sum0 - b_v * v0)
+    f0 = a_d * i_diff0
+    sig0 = np.where(d0 != 0, np.sign(d0), np.sign(f0) * (np.abs(f0) > c_d))
+    load_d = share_d * np.where(sig0 != 0, f0 - c_d * sig0 - b_d * d0, 0.0)
+    return load_v, load_d
+
+
+def _modes(dt, ul0, ur0, i_sum, i_diff, s_sum, a_v, a_d, c_v, b_v, c_d, b_d,
+           start=None, share_v=0.0, share_d=0.0, servo_v=0.0, servo_d=0.0):
     """The two modes' interval means (module docstring): ``v`` with the sides' Coulomb
-    loss in the logged directions, ``d`` with stick–slip yaw friction."""
-    v = _mode(dt, (ul0 + ur0) / 2, i_sum, s_sum, a_v, c_v, b_v)
-    d = _stick_slip(dt, (ur0 - ul0) / 2, i_diff, a_d, c_d, b_d)
+    loss in the logged directions, ``d`` with stick–slip yaw friction, each with the load
+    of the window's start (:func:`_start_loads`; none without ``start``)."""
+    v0, d0 = (ul0 + ur0) / 2, (ur0 - ul0) / 2
+    load_v = load_d = 0.0
+    if start is not None:
+        load_v, load_d = _start_loads(v0, d0, start, a_v, a_d, c_v, b_v, c_d, b_d,
+                                      share_v, share_d)
+    # the speed loop's pull back to the start speed, −k (x − x0): more damping, less load
+    v = _mode(dt, v0, i_sum, s_sum, a_v, c_v, b_v + servo_v, load_v - servo_v * v0)
+    d = _stick_slip(dt, d0, i_diff, a_d, c_d, b_d + servo_d, load_d - servo_d * d0)
     return v, d
 
 
@@ -233,8 +333,10 @@ def _stack(wins: list[DriveLog]):
                                               "wz")}
     mask = np.zeros(shape, dtype=bool)
     ul0, ur0 = np.zeros(len(wins)), np.zeros(len(wins))
+    start = np.zeros((3, len(wins)))
     for j, w in enumerate(wins):
         il, ir, sl, sr = signed_currents(w)
+        start[:, j] = (il[0] + ir[0]) / 2, (ir[0] - il[0]) / 2, (sl[0] + sr[0]) / 2
         m = len(w) - 1
         dts = np.diff(w.t)
         out["dt"][j] = np.median(dts)
@@ -247,21 +349,23 @@ def _stack(wins: list[DriveLog]):
             out["wz"][j, :m] = w.wz[1:]
         mask[j, :m] = True
         ul0[j], ur0[j] = w.wheel_left[0], w.wheel_right[0]
-    return out, mask, ul0, ur0
+    return out, mask, ul0, ur0, tuple(start)
 
 
-def fit_drive_model(vehicle: Vehicle, wins: list[DriveLog], chi: float | None = None
-                    ) -> DriveModel:
-    """Fit ``η_v, c_v, b_v, η_d, c_d, b_d`` (module docstring) to the training windows
-    ``wins`` by least squares on the open-loop rim-speed errors of every scored tick (both
-    sides; ``scipy.optimize.least_squares`` within the physical bounds, all ≥ 0). ``chi``:
-    the steering efficiency (default: fitted on the windows' ticks, the constant-ICR
-    baseline's); it sets ``A_d`` through ``I_z`` and the yaw rate ``2χ d/t``."""
+def fit_drive_model(vehicle: Vehicle, wins: list[DriveLog], chi: float | None = None,
+                    start: bool = True) -> DriveModel:
+    """Fit ``η_v, c_v, b_v, η_d, c_d, b_d`` and, with ``start``, the start's load shares
+    ``λ_v, λ_d`` and the speed loop's rates ``k_v, k_d`` (module docstring) to the training
+    windows ``wins`` by least squares on the open-loop rim-speed errors of every scored tick
+    (both sides; ``scipy.optimize.least_squares`` within the physical bounds: all ≥ 0, λ ≤
+    1). ``chi``: the steering efficiency (default: fitted on the windows' ticks, the
+    constant-ICR baseline's); it sets ``A_d`` through ``I_z`` and the yaw rate ``2χ d/t``.
+    Without ``start``, ``λ = k = 0``: the drive model of the window's speeds alone."""
     from scipy.optimize import least_squares
 
     if not wins:
         raise ParameterError("fit_drive_model: no training windows")
-    a, mask, ul0, ur0 = _stack(wins)
+    a, mask, ul0, ur0, first = _stack(wins)
     if chi is None:
         chi = fit_steering_efficiency_ticks(((a["ur"] - a["ul"]) / vehicle.geometry.track)[mask],
                                             a["wz"][mask])[0]
@@ -269,52 +373,70 @@ def fit_drive_model(vehicle: Vehicle, wins: list[DriveLog], chi: float | None = 
     v_obs = ((a["ul"] + a["ur"]) / 2)[mask]
     d_obs = ((a["ur"] - a["ul"]) / 2)[mask]
 
+    def full(p):  # (η_v, c_v, b_v, η_d, c_d, b_d, λ_v, λ_d, k_v, k_d)
+        return list(p) if start else list(p) + [0.0] * 4
+
     def res(p):
-        e_v, c_v, b_v, e_d, c_d, b_d = p
+        e_v, c_v, b_v, e_d, c_d, b_d, l_v, l_d, k_v, k_d = full(p)
         v, d = _modes(a["dt"], ul0, ur0, a["i_sum"], a["i_diff"], a["s_sum"],
-                      e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d)
+                      e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d, first, l_v, l_d, k_v, k_d)
         # rim-speed errors: u_L − û_L = (v − v̂) − (d − d̂), u_R: (v − v̂) + (d − d̂)
         ev, ed = v[mask] - v_obs, d[mask] - d_obs
         return np.concatenate([ev - ed, ev + ed])
 
-    sol = least_squares(res, [0.05, 0.05, 0.5, 0.05, 0.1, 0.5],
-                        bounds=([0.0] * 6, [5.0, 5.0, 50.0, 5.0, 20.0, 50.0]),
-                        x_scale=[0.1, 0.1, 1.0, 0.1, 0.1, 1.0])
-    e_v, c_v, b_v, e_d, c_d, b_d = map(float, sol.x)
-    return DriveModel(e_v, e_d, e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d, float(chi),
-                      vehicle.geometry.track)
+    n = 10 if start else 6
+    x0 = [0.05, 0.05, 0.5, 0.05, 0.1, 0.5, 0.5, 0.5, 0.5, 0.5][:n]
+    hi = [5.0, 5.0, 50.0, 5.0, 20.0, 50.0, 1.0, 1.0, 50.0, 50.0][:n]
+    scale = [0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 0.1, 0.1, 1.0, 1.0][:n]
+    sol = least_squares(res, x0, bounds=([0.0] * n, hi), x_scale=scale)
+    e_v, c_v, b_v, e_d, c_d, b_d, l_v, l_d, k_v, k_d = map(float, full(sol.x))
+    model = DriveModel(e_v, e_d, e_v * a_v1, e_d * a_d1, c_v, b_v, c_d, b_d, float(chi),
+                       vehicle.geometry.track, l_v, l_d, k_v, k_d)
+    return replace(model, yaw_lag=fit_yaw_lag(model, wins))
 
 
 @dataclass(frozen=True)
 class ArxModel:
     """The ARX baseline (module docstring): ``coef[s] = (a, a', b, b', c)`` for side ``s``
-    (0 left, 1 right); ``chi``, ``track`` as :class:`DriveModel`."""
+    (0 left, 1 right), followed by ``(e, e', g, g')`` where it takes the window's start;
+    ``chi``, ``track``, ``yaw_lag`` as :class:`DriveModel`."""
 
     coef: tuple[tuple[float, ...], tuple[float, ...]]
     chi: float
     track: float
+    yaw_lag: float = 0.0
 
     def to_dict(self) -> dict:
-        return {"left": dict(zip(("a", "a_cross", "b", "b_cross", "c"), self.coef[0])),
-                "right": dict(zip(("a", "a_cross", "b", "b_cross", "c"), self.coef[1])),
-                "chi": self.chi, "track": self.track}
+        names = ("a", "a_cross", "b", "b_cross", "c", "start_speed", "start_speed_cross",
+                 "start_current", "start_current_cross")
+        return {"left": dict(zip(names, self.coef[0])), "right": dict(zip(names, self.coef[1])),
+                "chi": self.chi, "track": self.track, "yaw_lag": self.yaw_lag}
 
     def predict(self, w: DriveLog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """As :meth:`DriveModel.predict`."""
         il, ir, _, _ = signed_currents(w)
-        (a0, x0, b0, y0, c0), (a1, x1, b1, y1, c1) = self.coef
         ul, ur = float(w.wheel_left[0]), float(w.wheel_right[0])
+        # the window's start (its first tick's speeds and currents) in the constant
+        s_l = np.array([ul, ur, il[0], ir[0]])[: len(self.coef[0]) - 5]
+        s_r = np.array([ur, ul, ir[0], il[0]])[: len(self.coef[1]) - 5]
+        (a0, x0, b0, y0, c0), (a1, x1, b1, y1, c1) = self.coef[0][:5], self.coef[1][:5]
+        c0 += float(np.dot(self.coef[0][5:], s_l))
+        c1 += float(np.dot(self.coef[1][5:], s_r))
         out = np.empty((len(w) - 1, 2))
         for k in range(1, len(w)):
             ul, ur = (a0 * ul + x0 * ur + b0 * il[k] + y0 * ir[k] + c0,
                       a1 * ur + x1 * ul + b1 * ir[k] + y1 * il[k] + c1)
             out[k - 1] = ul, ur
-        return out[:, 0], out[:, 1], self.chi * (out[:, 1] - out[:, 0]) / self.track
+        return out[:, 0], out[:, 1], lag_yaw(w, self.chi * (out[:, 1] - out[:, 0]) / self.track,
+                                             self.chi, self.track, self.yaw_lag)
 
 
-def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None) -> ArxModel:
+def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None,
+            start: bool = False) -> ArxModel:
     """Least squares of each side's ARX equation on every tick ``k ≥ 1`` of the training
-    windows (regressors from the log: one step ahead). ``chi`` as :func:`fit_drive_model`."""
+    windows (regressors from the log: one step ahead), with ``start`` the window's first
+    speeds and currents among them (module docstring); then its yaw lag
+    (:func:`fit_yaw_lag`). ``chi`` as :func:`fit_drive_model`."""
     if not wins:
         raise ParameterError("fit_arx: no training windows")
     rows = {0: [], 1: []}
@@ -324,8 +446,10 @@ def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None) -> Arx
         il, ir, _, _ = signed_currents(w)
         ul, ur = w.wheel_left, w.wheel_right
         one = np.ones(len(w) - 1)
-        rows[0].append(np.column_stack([ul[:-1], ur[:-1], il[1:], ir[1:], one]))
-        rows[1].append(np.column_stack([ur[:-1], ul[:-1], ir[1:], il[1:], one]))
+        st = [one * x for x in (ul[0], ur[0], il[0], ir[0])] if start else []
+        so = [one * x for x in (ur[0], ul[0], ir[0], il[0])] if start else []
+        rows[0].append(np.column_stack([ul[:-1], ur[:-1], il[1:], ir[1:], one, *st]))
+        rows[1].append(np.column_stack([ur[:-1], ul[:-1], ir[1:], il[1:], one, *so]))
         ys[0].append(ul[1:])
         ys[1].append(ur[1:])
         if w.has("wz"):
@@ -336,40 +460,8 @@ def fit_arx(wins: list[DriveLog], track: float, chi: float | None = None) -> Arx
                  for s in (0, 1))
     if chi is None:
         chi = fit_steering_efficiency_ticks(np.concatenate(dd), np.concatenate(wz))[0]
-    return ArxModel(coef, float(chi), track)  # type: ignore[arg-type]
-
-
-def select_drive_model(vehicle: Vehicle, runs: list[list[DriveLog]]
-                       ) -> tuple[DriveModel, dict]:
-    """:func:`fit_drive_model` on every window of ``runs`` (one list of windows a training
-    run), or, where the currents do not carry to runs the fit did not see, the drive model
-    with no current and no loss (``η = c = b = 0``: each window's first speeds held,
-    :class:`Hold`). Chosen by an inner leave-one-run-out over ``runs``: the hold only where
-    it beats the fit on the held-out runs' ticks in both the rim speeds' and the yaw rate's
-    pooled RMSE (m/s, rad/s; both returned). With one run, the fit."""
-    flat = [w for ws in runs for w in ws]
-    fit = fit_drive_model(vehicle, flat)
-    if len(runs) < 2:
-        return fit, {}
-    hold = Hold(fit.chi, fit.track)
-    sse = {f"{who}_{sig}": 0.0 for who in ("fit", "hold") for sig in ("wheel", "yaw")}
-    n_w = n_y = 0
-    for i, held in enumerate(runs):
-        m = fit_drive_model(vehicle, [w for j, ws in enumerate(runs) if j != i for w in ws],
-                            chi=fit.chi)
-        for w in held:
-            obs = np.concatenate([w.wheel_left[1:], w.wheel_right[1:]])
-            n_w += obs.size
-            n_y += len(w) - 1
-            for who, pr in (("fit", m), ("hold", hold)):
-                ul, ur, wz = pr.predict(w)
-                sse[f"{who}_wheel"] += float(np.sum((np.concatenate([ul, ur]) - obs) ** 2))
-                if w.has("wz"):
-                    sse[f"{who}_yaw"] += float(np.sum((wz - w.wz[1:]) ** 2))
-    inner = {k: math.sqrt(v / (n_w if k.endswith("wheel") else n_y)) for k, v in sse.items()}
-    if inner["hold_wheel"] < inner["fit_wheel"] and inner["hold_yaw"] < inner["fit_yaw"]:
-        return DriveModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, fit.chi, fit.track), inner
-    return fit, inner
+    model = ArxModel(coef, float(chi), track)  # type: ignore[arg-type]
+    return replace(model, yaw_lag=fit_yaw_lag(model, wins))
 
 
 @dataclass(frozen=True)
@@ -389,28 +481,32 @@ class Hold:
 
 
 def crossval_fold(vehicle: Vehicle, train_logs: list[DriveLog], log: DriveLog) -> dict:
-    """One leave-one-run-out fold: both predictors fitted on every replay window of
-    ``train_logs`` (:func:`skidsteer.logs.replay.windows`, the same χ for both; the drive
-    model by :func:`select_drive_model`), then
-    replayed open loop over every window of the held-out ``log``, beside :class:`Hold`.
-    Returns its scored ticks: ``{"t": (M,), "wheel_speed": {"logged", "model", "arx",
-    "hold": (M, 2) m/s, left and right}, "yaw_rate": {"logged", "model", "arx", "hold": (M,)
-    rad/s}}`` (the contract of
-    :func:`skidsteer.logs.score.current_hook`). ``vehicle``: the fold's vehicle (its
-    geometry, mass and ``[motor]`` table set the drive model's gains)."""
+    """One leave-one-run-out fold: the drive model (:func:`fit_drive_model`, with the
+    window's start) and the ARX baseline without (``arx``) and with the same start
+    (``arx_start``) fitted on every replay window of ``train_logs``
+    (:func:`skidsteer.logs.replay.windows`, the same χ for all), then replayed open loop
+    over every window of the held-out ``log``, beside :class:`Hold`. Returns its scored
+    ticks: ``{"t": (M,), "wheel_speed": {"logged", "model", "arx", "arx_start", "hold": (M,
+    2) m/s, left and right}, "yaw_rate": {"logged", "model", "arx", "arx_start", "hold":
+    (M,) rad/s}}`` (the contract of :func:`skidsteer.logs.score.current_hook`), and the
+    fits. ``vehicle``: the fold's vehicle (its geometry, mass and ``[motor]`` table set the
+    drive model's gains)."""
     from .replay import windows
 
-    drive, inner = select_drive_model(vehicle, [windows(lg) for lg in train_logs])
     train = [w for lg in train_logs for w in windows(lg)]
-    arx = fit_arx(train, vehicle.geometry.track, chi=drive.chi)
+    drive = fit_drive_model(vehicle, train)
+    track = vehicle.geometry.track
+    arx = fit_arx(train, track, chi=drive.chi)
+    arx_start = fit_arx(train, track, chi=drive.chi, start=True)
     held = windows(log)
     out: dict = {"t": np.concatenate([w.t[1:] for w in held]),
                  "wheel_speed": {"logged": np.concatenate(
                      [np.column_stack([w.wheel_left[1:], w.wheel_right[1:]]) for w in held])},
                  "yaw_rate": {"logged": np.concatenate([w.wz[1:] for w in held])},
                  "fits": {"model": drive.to_dict(), "arx": arx.to_dict(),
-                          "model_inner_loro_wheel_speed_rmse": inner}}
-    for name, m in (("model", drive), ("arx", arx), ("hold", Hold(drive.chi, drive.track))):
+                          "arx_start": arx_start.to_dict()}}
+    for name, m in (("model", drive), ("arx", arx), ("arx_start", arx_start),
+                    ("hold", Hold(drive.chi, drive.track))):
         pr = [m.predict(w) for w in held]
         out["wheel_speed"][name] = np.concatenate([np.column_stack(p[:2]) for p in pr])
         out["yaw_rate"][name] = np.concatenate([p[2] for p in pr])
@@ -418,4 +514,4 @@ def crossval_fold(vehicle: Vehicle, train_logs: list[DriveLog], log: DriveLog) -
 
 
 __all__ = ["ArxModel", "DriveModel", "Hold", "crossval_fold", "drive_gains", "fit_arx",
-           "fit_drive_model", "select_drive_model", "signed_currents"]
+           "fit_drive_model", "signed_currents"]
