@@ -66,7 +66,7 @@ PHYSICS = (
 """Physics functions compiled, callees first, by module."""
 
 INLINE = frozenset({"keys_weights", "bicubic", "friction_factor", "surface", "profile_point",
-                    "nearest_point", "wheel_contacts", "normal_force"})
+                    "nearest_point", "wheel_contacts", "normal_force", "wheel"})
 """Physics functions numba inlines into their callers (``inline="always"``, at its IR level):
 the contact search's chain, wheel → candidates → nearest point → profile point → terrain
 kernel, four wheels an evaluation, each call passing a terrain grid of 20 fields. Inlined,

@@ -386,12 +386,22 @@ def normal_force(delta, rate, p):
     return max(n, 0.0), energy
 
 
-def wheel(bx, by, bz, rim, px, py, pz, vwx, vwy, vwz, owx, owy, owz, r00, r01, r02, r10, r11,
-          r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y, e2x, e2y, e2z, p):
-    """One wheel's contacts (module docstring), its centre at ``(bx, by, bz)`` in B and its
-    side's rim speed ``rim`` (m/s): ``(N, F₁, F₂, terrain z under it, force on the body in W
-    (3), its moment about the CG in W (3), stored energy, deepest penetration)`` summed over
-    the wheel's contacts (SI; ``F₁``, ``F₂`` along each contact's own ``t₁``, ``t₂``)."""
+def wheel(centre, rim, pos, vel, rate, rot, axes, p):
+    """One wheel's contacts (module docstring), its centre at ``centre`` (m, B) and its
+    side's rim speed ``rim`` (m/s), the body at ``pos`` (CG, m, W) with velocity ``vel`` (m/s)
+    and rates ``rate`` (rad/s) in W, ``rot`` = R_WB (row-major 9-tuple) and ``axes`` the
+    axle's and the wheel plane's directions ``(e_y, e₁xy, e₂)`` (W, 8 numbers): ``(N, F₁,
+    F₂, terrain z under it, force on the body in W (3), its moment about the CG in W (3),
+    stored energy, deepest penetration)`` summed over the wheel's contacts (SI; ``F₁``,
+    ``F₂`` along each contact's own ``t₁``, ``t₂``). Tuples, not scalars, so that a call
+    takes fewer than 30 arguments (CPython passes more as ``*args``, which numba cannot
+    inline: ``backends.compiled.INLINE``)."""
+    bx, by, bz = centre
+    px, py, pz = pos
+    vwx, vwy, vwz = vel
+    owx, owy, owz = rate
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+    eyx, eyy, eyz, e1x, e1y, e2x, e2y, e2z = axes
     r = p.r
     # wheel centre offset from the CG in W, and the centre
     ox = r00 * bx + r01 * by + r02 * bz
@@ -506,18 +516,23 @@ def rhs(y, cmd_left, cmd_right, mode, p):
     e1x, e1y = eyy / h1, -eyx / h1
     e2x, e2y, e2z = e1y * eyz, -e1x * eyz, e1x * eyy - e1y * eyx
     # each wheel's contacts (1 FL, 2 FR, 3 RL, 4 RR: wheels 1 and 3 on the left side)
-    w1 = wheel(p.x_c1, p.y_c1, p.z_c1, ul, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
-               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
-               e2x, e2y, e2z, p)
-    w2 = wheel(p.x_c2, p.y_c2, p.z_c2, ur, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
-               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
-               e2x, e2y, e2z, p)
-    w3 = wheel(p.x_c3, p.y_c3, p.z_c3, ul, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
-               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
-               e2x, e2y, e2z, p)
-    w4 = wheel(p.x_c4, p.y_c4, p.z_c4, ur, px, py, pz, vwx, vwy, vwz, owx, owy, owz,
-               r00, r01, r02, r10, r11, r12, r20, r21, r22, eyx, eyy, eyz, e1x, e1y,
-               e2x, e2y, e2z, p)
+    pos, vel, rate = (px, py, pz), (vwx, vwy, vwz), (owx, owy, owz)
+    rot = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
+    axes = (eyx, eyy, eyz, e1x, e1y, e2x, e2y, e2z)
+    xs, ys, zs = (p.x_c1, p.x_c2, p.x_c3, p.x_c4), (p.y_c1, p.y_c2, p.y_c3, p.y_c4), (
+        p.z_c1, p.z_c2, p.z_c3, p.z_c4)
+    w1 = w2 = w3 = w4 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for i in range(4):  # one call site: compiled, the wheel is inlined once (INLINE)
+        w = wheel((xs[i], ys[i], zs[i]), ul if i % 2 == 0 else ur, pos, vel, rate, rot, axes,
+                  p)
+        if i == 0:
+            w1 = w
+        elif i == 1:
+            w2 = w
+        elif i == 2:
+            w3 = w
+        else:
+            w4 = w
     fwx = w1[4] + w2[4] + w3[4] + w4[4]
     fwy = w1[5] + w2[5] + w3[5] + w4[5]
     fwz = w1[6] + w2[6] + w3[6] + w4[6]
