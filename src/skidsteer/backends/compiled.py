@@ -105,7 +105,7 @@ def digest() -> str:
 _compiled: dict[str, object] = {}
 
 
-def jit(fn, extra: dict | None = None, name: str | None = None):
+def jit(fn, extra: dict | None = None, name: str | None = None, inline: bool = False):
     """``numba.njit`` of ``fn`` (:data:`skidsteer.integrate.NJIT_OPTIONS`) with the physics
     functions it calls compiled.
 
@@ -114,13 +114,14 @@ def jit(fn, extra: dict | None = None, name: str | None = None):
     fn : a plain-Python function whose globals name :data:`PHYSICS` functions.
     extra : further global names to bind in the clone (e.g. a model's compiled ``rhs``).
     name : cache name of the clone (default ``fn``'s); must be unique per ``extra``.
+    inline : numba inlines the clone into its callers (``inline="always"``).
     """
     nb = _numba()
     if not _compiled:
         for module, names in PHYSICS:
             for n in names:
                 _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n, n in INLINE)
-    return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__)
+    return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__, inline)
 
 
 def _clone_and_jit(nb, fn, extra, name, inline=False):
@@ -197,7 +198,8 @@ def kernels(model) -> types.SimpleNamespace:
     rhs = jit(model.rhs, name=f"rhs_{tag}")
     bound = {"model_rhs": rhs, "command_at": _command_at()}
     ns = types.SimpleNamespace()
-    ns.derivative = jit(derivative, bound, name=f"derivative_{tag}")
+    inlined = jit(model.rhs, name=f"rhs_inline_{tag}", inline=True)
+    ns.derivative = jit(derivative, {**bound, "model_rhs": inlined}, name=f"derivative_{tag}")
     ns.outputs_along = jit(outputs_along, bound, name=f"outputs_{tag}")
     ns.rhs = rhs
     return ns
