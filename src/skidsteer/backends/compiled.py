@@ -75,7 +75,10 @@ heightmap instead of 1.56 and 1.73 µs (2026-12-24, ``benchmarks/bench_body3d.py
 sweep, repeated runs), at 2.9 times the cold compile of its kernels (27 → 79 s of CPU, once
 per source change: the disk cache keeps them). Part of the chain is not enough: the terrain
 kernel and the profile point alone give 1.66 µs (47 s), the candidates and the nearest point
-alone 1.55 µs (30 s)."""
+alone 1.55 µs (30 s). The wheel itself (2026-12-24) is inlined once: ``body3d.rhs`` calls it
+from a loop over the four wheels (one call site; four inlined copies had not finished
+compiling after 6 min of CPU), 1.225 → 1.024 µs a call on the straight run's states and
+1.497 → 1.310 µs on the incline's (docs/notes/2026-12-24-body3d-derivative-inlining.md)."""
 
 METHODS = {"RK45": "dp45", "ode45": "ode45", "ROS": "ros", "RK4": "rk4"}
 """Methods of this backend and the :mod:`skidsteer.integrate` kernel each runs."""
@@ -193,7 +196,10 @@ def outputs_along(ts, states, ctx, out):
 @functools.cache
 def kernels(model) -> types.SimpleNamespace:
     """The compiled derivative and output kernel of ``model`` (compiled or loaded from the
-    disk cache on first use)."""
+    disk cache on first use). The derivative calls its own clone of the model's ``rhs``,
+    inlined (no call passing the parameters; the outputs it does not read can go): body3d's
+    1.012 → 0.921 µs a call on the straight run's states, 1.294 → 1.175 µs on the incline's,
+    slip's 0.36–0.38 µs unchanged (2026-12-24); the output kernel calls the plain one."""
     tag = model.name.replace("-", "_")
     rhs = jit(model.rhs, name=f"rhs_{tag}")
     bound = {"model_rhs": rhs, "command_at": _command_at()}
