@@ -66,7 +66,7 @@ PHYSICS = (
 """Physics functions compiled, callees first, by module."""
 
 INLINE = frozenset({"keys_weights", "bicubic", "friction_factor", "surface", "profile_point",
-                    "nearest_point", "wheel_contacts", "normal_force"})
+                    "nearest_point", "wheel_contacts", "normal_force", "wheel"})
 """Physics functions numba inlines into their callers (``inline="always"``, at its IR level):
 the contact search's chain, wheel → candidates → nearest point → profile point → terrain
 kernel, four wheels an evaluation, each call passing a terrain grid of 20 fields. Inlined,
@@ -75,7 +75,10 @@ heightmap instead of 1.56 and 1.73 µs (2026-12-24, ``benchmarks/bench_body3d.py
 sweep, repeated runs), at 2.9 times the cold compile of its kernels (27 → 79 s of CPU, once
 per source change: the disk cache keeps them). Part of the chain is not enough: the terrain
 kernel and the profile point alone give 1.66 µs (47 s), the candidates and the nearest point
-alone 1.55 µs (30 s)."""
+alone 1.55 µs (30 s). The wheel itself (2026-12-24) is inlined once: ``body3d.rhs`` calls it
+from a loop over the four wheels (one call site; four inlined copies had not finished
+compiling after 6 min of CPU), 1.225 → 1.024 µs a call on the straight run's states and
+1.497 → 1.310 µs on the incline's (docs/notes/2026-12-24-body3d-derivative-inlining.md)."""
 
 METHODS = {"RK45": "dp45", "ode45": "ode45", "ROS": "ros", "RK4": "rk4"}
 """Methods of this backend and the :mod:`skidsteer.integrate` kernel each runs."""
@@ -105,7 +108,7 @@ def digest() -> str:
 _compiled: dict[str, object] = {}
 
 
-def jit(fn, extra: dict | None = None, name: str | None = None):
+def jit(fn, extra: dict | None = None, name: str | None = None, inline: bool = False):
     """``numba.njit`` of ``fn`` (:data:`skidsteer.integrate.NJIT_OPTIONS`) with the physics
     functions it calls compiled.
 
@@ -114,13 +117,14 @@ def jit(fn, extra: dict | None = None, name: str | None = None):
     fn : a plain-Python function whose globals name :data:`PHYSICS` functions.
     extra : further global names to bind in the clone (e.g. a model's compiled ``rhs``).
     name : cache name of the clone (default ``fn``'s); must be unique per ``extra``.
+    inline : numba inlines the clone into its callers (``inline="always"``).
     """
     nb = _numba()
     if not _compiled:
         for module, names in PHYSICS:
             for n in names:
                 _compiled[n] = _clone_and_jit(nb, getattr(module, n), {}, n, n in INLINE)
-    return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__)
+    return _clone_and_jit(nb, fn, extra or {}, name or fn.__name__, inline)
 
 
 def _clone_and_jit(nb, fn, extra, name, inline=False):
@@ -192,12 +196,16 @@ def outputs_along(ts, states, ctx, out):
 @functools.cache
 def kernels(model) -> types.SimpleNamespace:
     """The compiled derivative and output kernel of ``model`` (compiled or loaded from the
-    disk cache on first use)."""
+    disk cache on first use). The derivative calls its own clone of the model's ``rhs``,
+    inlined (no call passing the parameters; the outputs it does not read can go): body3d's
+    1.012 → 0.921 µs a call on the straight run's states, 1.294 → 1.175 µs on the incline's,
+    slip's 0.36–0.38 µs unchanged (2026-12-24); the output kernel calls the plain one."""
     tag = model.name.replace("-", "_")
     rhs = jit(model.rhs, name=f"rhs_{tag}")
     bound = {"model_rhs": rhs, "command_at": _command_at()}
     ns = types.SimpleNamespace()
-    ns.derivative = jit(derivative, bound, name=f"derivative_{tag}")
+    inlined = jit(model.rhs, name=f"rhs_inline_{tag}", inline=True)
+    ns.derivative = jit(derivative, {**bound, "model_rhs": inlined}, name=f"derivative_{tag}")
     ns.outputs_along = jit(outputs_along, bound, name=f"outputs_{tag}")
     ns.rhs = rhs
     return ns
