@@ -156,15 +156,11 @@ def lag_yaw(w: DriveLog, wz: np.ndarray, chi: float, track: float, tau: float) -
     """The yaw rate ``wz`` (rad/s, interval means on ticks ``1..n−1`` of window ``w``)
     through a first-order lag ``τ ÿ = wz − ẏ`` (``tau`` s; 0: none), from the window's
     first rim speeds' ``χ (u_R − u_L)/t`` (module docstring: the tread lag). Each interval
-    exact (:func:`_free`, the input held), its mean returned."""
+    exact (:func:`_mode`: ``ẏ = wz/τ − y/τ``, the input held), its mean returned."""
     if tau <= 0:
         return wz
-    y = chi * (float(w.wheel_right[0]) - float(w.wheel_left[0])) / track
-    out = np.empty(len(wz))
-    for k, (h, x) in enumerate(zip(np.diff(w.t), wz)):
-        y, integral = _free(y, x / tau, 1.0 / tau, h)
-        out[k] = integral / h
-    return out
+    y0 = chi * (float(w.wheel_right[0]) - float(w.wheel_left[0])) / track
+    return _mode(np.diff(w.t), y0, np.asarray(wz, dtype=float) / tau, 0.0, 1.0, 0.0, 1.0 / tau)
 
 
 def fit_yaw_lag(model, wins: list[DriveLog]) -> float:
