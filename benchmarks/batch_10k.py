@@ -56,8 +56,12 @@ ap.add_argument("--plot", metavar="FILE",
                 help="also write each seed's error distribution (fraction of runs over an error)")
 ap.add_argument("--ref-rtol", type=float, default=1e-8,
                 help="the reference batch's rtol (atol a hundredth of it; default 1e-8)")
+ap.add_argument("--against", metavar="RTOL:ATOL",
+                help="also time and check the same runs at these tolerances (say, a former "
+                     "setting), group by group beside the timed ones, against the same reference")
 args = ap.parse_args()
 RT, AT, REF, RUNS = args.rtol, args.atol, args.ref_rtol, args.runs
+AGAINST = tuple(float(x) for x in args.against.split(":")) if args.against else None
 cores = len(os.sched_getaffinity(0))
 v = ss.pioneer3at()
 
@@ -85,32 +89,48 @@ def named(seed, g, i, slope, head, tq):
 
 batch.simulate_batch(v, inputs=[ss.ConstantTorque(1.0, 2.0)] * 2, duration=0.5, model="slip",
                      method="ROS", rtol=RT, atol=AT)  # compile or load the cache
+settings = [(RT, AT)] + ([AGAINST] if AGAINST else [])
 seeds = range(7, 7 + args.seeds)
-units = len(seeds) * GROUPS * RUNS * (1 + REF_COST)
+units = len(seeds) * GROUPS * RUNS * (len(settings) + REF_COST)
 rows, curves = [], []
+
+
+def new_tally():
+    return {"wall": 0.0, "cpu": 0.0, "not_ok": [], "worst_evals": 0, "evals": [], "ends": [],
+            "returned": 0}
+
+
 with Steps("batch runs") as steps:
     done = 0
     for seed in seeds:
-        wall = cpu = ref_wall = ref_cpu = 0.0
-        not_ok, worst_evals, errs, ref_bad = [], 0, [], []
+        ref_wall = ref_cpu = 0.0
+        ref_bad = []
+        tallies = [new_tally() for _ in settings]
         groups = draw(seed)
         cases = []
         for g, (slope, head, tq) in enumerate(groups):
             sched = [ss.ConstantTorque(float(a), float(b)) for a, b in tq]
             cases.append((sched, ss.Plane.from_degrees(slope), ss.InitialState(heading=head)))
-            steps(done, units, f"seed {seed} group {g} timed")
-            t, c = time.perf_counter(), time.process_time()
-            r = run(*cases[-1], RT, AT)
-            wall += time.perf_counter() - t
-            cpu += time.process_time() - c
-            done += RUNS
-            worst_evals = max(worst_evals, int(r.evaluations.max()))
-            not_ok += [f"{named(seed, g, i, slope, head, tq)}: {r.status[i]}, {r.reasons[i]}"
-                       for i in r.failed]
-            cases[-1] += (r.end_states[:, :2].copy(), len(r.status))
-        returned = sum(c[4] for c in cases)
+            # with --against, the two settings alternate which runs first, group by group, so
+            # that a change of the machine's load falls on both alike
+            order = range(len(settings)) if g % 2 == 0 else reversed(range(len(settings)))
+            for k in order:
+                rt, at = settings[k]
+                tl = tallies[k]
+                steps(done, units, f"seed {seed} group {g} timed rtol {rt:g}")
+                t, c = time.perf_counter(), time.process_time()
+                r = run(*cases[-1], rt, at)
+                tl["wall"] += time.perf_counter() - t
+                tl["cpu"] += time.process_time() - c
+                done += RUNS
+                tl["worst_evals"] = max(tl["worst_evals"], int(r.evaluations.max()))
+                tl["evals"].append(r.evaluations)
+                tl["not_ok"] += [f"{named(seed, g, i, slope, head, tq)}: {r.status[i]}, "
+                                 f"{r.reasons[i]}" for i in r.failed]
+                tl["ends"].append(r.end_states[:, :2].copy())
+                tl["returned"] += len(r.status)
         refs = []
-        for g, (sched, terr, init, ends, _) in enumerate(cases):
+        for g, (sched, terr, init) in enumerate(cases):
             base = done
 
             def show(k, total, base=base, what=f"seed {seed} group {g} reference"):
@@ -126,16 +146,17 @@ with Steps("batch runs") as steps:
             ref_bad += [f"{named(seed, g, i, slope, head, tq)}: {ref.status[i]}, "
                         f"{ref.reasons[i]}" for i in ref.failed]
             refs.append(ref.end_states[:, :2])
-            errs.append(np.hypot(*(ends - refs[-1]).T))
         steps(done, units, f"seed {seed} reference check")
-        errs = np.concatenate(errs)  # NaN where the run or its reference did not finish
-        worst = np.argsort(np.where(np.isnan(errs), -1.0, errs))[::-1][:WORST]
+        for tl in tallies:  # NaN where the run or its reference did not finish
+            tl["errs"] = np.concatenate([np.hypot(*(e - rf).T) for e, rf in zip(tl["ends"], refs)])
+            tl["worst"] = np.argsort(np.where(np.isnan(tl["errs"]), -1.0, tl["errs"]))[::-1][:WORST]
+        check = sorted({int(k) for tl in tallies for k in tl["worst"]})
         ref_err = 0.0
         t, c = time.perf_counter(), time.process_time()
         for g in range(GROUPS):
-            idx = [int(k) % RUNS for k in worst if k // RUNS == g]
+            idx = [k % RUNS for k in check if k // RUNS == g]
             if idx:
-                sched, terr, init = cases[g][:3]
+                sched, terr, init = cases[g]
                 tight = run([sched[i] for i in idx], terr, init, REF / 100, REF / 1e4,
                             max_evaluations=20_000_000)
                 slope, head, tq = groups[g]
@@ -145,37 +166,54 @@ with Steps("batch runs") as steps:
                 ref_err = max(ref_err, float(np.nanmax(np.hypot(
                     *(tight.end_states[:, :2] - refs[g][idx]).T))))
         check_wall, check_cpu = time.perf_counter() - t, time.process_time() - c
-        checked = int(np.isfinite(errs).sum())
-        top = int(worst[0])
-        slope, head, tq = groups[top // RUNS]
-        curves.append((seed, np.sort(errs[np.isfinite(errs)]) + ref_err))
-        rows.append((seed, wall, cpu, returned, len(not_ok), np.nanmax(errs) + ref_err,
-                     checked))
-        print(f"seed {seed}: {GROUPS * RUNS:,} slip runs {wall:.2f} s wall, {cpu:.2f} s CPU "
-              f"({cpu / cores:.2f} s a core); returned {returned}, stalled or failed "
-              f"{len(not_ok)}; checked {checked} of {GROUPS * RUNS:,}: max error {1e3 * np.nanmax(errs):.3f} "
-              f"mm, 99th pct {1e3 * np.nanpercentile(errs, 99):.3f} mm, over 1 mm "
-              f"{int((errs + ref_err > 1e-3).sum())}; most evaluations {worst_evals}; "
-              f"reference rtol {REF:g}: {ref_wall:.1f} s wall, {ref_cpu:.1f} s CPU, ref err "
-              f"{1e3 * ref_err:.5f} mm (its {WORST} worst runs at rtol {REF / 100:g}: "
-              f"{check_wall:.1f} s wall, {check_cpu:.1f} s CPU)",
-              flush=True)
-        print(f"    worst: {named(seed, top // RUNS, top % RUNS, slope, head, tq)}")
-        for line in not_ok:
-            print("    not ok:", line)
+        row = [seed]
+        for k, ((rt, at), tl) in enumerate(zip(settings, tallies)):
+            errs, wall, cpu = tl["errs"], tl["wall"], tl["cpu"]
+            checked = int(np.isfinite(errs).sum())
+            top = int(tl["worst"][0])
+            slope, head, tq = groups[top // RUNS]
+            if k == 0:
+                curves.append((seed, np.sort(errs[np.isfinite(errs)]) + ref_err))
+            row.append((wall, cpu, tl["returned"], len(tl["not_ok"]), np.nanmax(errs) + ref_err,
+                        checked))
+            evals = np.concatenate(tl["evals"])
+            print(f"{'seed ' + str(seed) if k == 0 else '    against'} rtol {rt:g} atol {at:g}: "
+                  f"{GROUPS * RUNS:,} slip runs {wall:.2f} s wall, {cpu:.2f} s CPU "
+                  f"({cpu / cores:.2f} s a core); returned {tl['returned']}, stalled or failed "
+                  f"{len(tl['not_ok'])}; checked {checked} of {GROUPS * RUNS:,}: max error "
+                  f"{1e3 * np.nanmax(errs):.3f} mm, 99th pct {1e3 * np.nanpercentile(errs, 99):.3f} "
+                  f"mm, over 1 mm {int((errs + ref_err > 1e-3).sum())}; evaluations a run "
+                  f"{evals.mean():.0f} (mean), {tl['worst_evals']} (most)", flush=True)
+            print(f"    worst: {named(seed, top // RUNS, top % RUNS, slope, head, tq)}")
+            for line in tl["not_ok"]:
+                print("    not ok:", line)
+        print(f"    reference rtol {REF:g}: {ref_wall:.1f} s wall, {ref_cpu:.1f} s CPU, ref err "
+              f"{1e3 * ref_err:.5f} mm (the {len(check)} worst runs at rtol {REF / 100:g}: "
+              f"{check_wall:.1f} s wall, {check_cpu:.1f} s CPU)", flush=True)
+        if AGAINST:
+            print(f"    CPU ratio rtol {RT:g} / rtol {AGAINST[0]:g}: "
+                  f"{tallies[0]['cpu'] / tallies[1]['cpu']:.3f}")
         for line in ref_bad:
             print("    reference not ok:", line)
+        rows.append(row)
     steps(units, units, "done")
 if len(rows) > 1:
-    a = np.array([r[1:] for r in rows], dtype=float)
-    print(f"{len(rows)} seeds: wall {a[:, 0].min():.2f}-{a[:, 0].max():.2f} s (median "
-          f"{np.median(a[:, 0]):.2f}), CPU {a[:, 1].min():.2f}-{a[:, 1].max():.2f} s "
-          f"({a[:, 1].min() / cores:.2f}-{a[:, 1].max() / cores:.2f} s a core); every seed "
-          f"returned all runs: {bool((a[:, 2] == GROUPS * RUNS).all())}; stalled or failed "
-          f"{int(a[:, 3].sum())}; every run checked: "
-          f"{bool((a[:, 5] == GROUPS * RUNS).all())}; worst error (with ref err) "
-          f"{1e3 * a[:, 4].max():.3f} mm; seeds under 10 s wall: {int((a[:, 0] < 10).sum())}, "
-          f"every run within 1 mm: {int(((a[:, 4] < 1e-3) & (a[:, 5] == GROUPS * RUNS)).sum())}")
+    for k, (rt, at) in enumerate(settings):
+        a = np.array([r[1 + k] for r in rows], dtype=float)
+        print(f"rtol {rt:g} atol {at:g}, {len(rows)} seeds: wall {a[:, 0].min():.2f}-"
+              f"{a[:, 0].max():.2f} s (median {np.median(a[:, 0]):.2f}), CPU "
+              f"{a[:, 1].min():.2f}-{a[:, 1].max():.2f} s ({a[:, 1].min() / cores:.2f}-"
+              f"{a[:, 1].max() / cores:.2f} s a core); every seed returned all runs: "
+              f"{bool((a[:, 2] == GROUPS * RUNS).all())}; stalled or failed "
+              f"{int(a[:, 3].sum())}; every run checked: "
+              f"{bool((a[:, 5] == GROUPS * RUNS).all())}; worst error (with ref err) "
+              f"{1e3 * a[:, 4].max():.3f} mm; seeds under 10 s wall: {int((a[:, 0] < 10).sum())}, "
+              f"every run within 1 mm: "
+              f"{int(((a[:, 4] < 1e-3) & (a[:, 5] == GROUPS * RUNS)).sum())}")
+    if AGAINST:
+        c = np.array([[r[1][1], r[2][1]] for r in rows])
+        print(f"CPU ratio rtol {RT:g} / rtol {AGAINST[0]:g}: per seed {(c[:, 0] / c[:, 1]).min():.3f}-"
+              f"{(c[:, 0] / c[:, 1]).max():.3f}, all seeds {c[:, 0].sum() / c[:, 1].sum():.3f}")
 if args.plot:
     import matplotlib
 

@@ -88,3 +88,43 @@ def test_a_batch_survives_its_worst_run(p3at):
     np.testing.assert_array_equal(capped.end_states[:2], free.end_states[:2])
     cols = capped.columns()
     assert cols["status"].tolist() == ["ok", "ok", "stalled"]
+
+
+# Runs of `benchmarks/batch_10k.py --seeds 10` (seeds 7-16, 2026-12-24) that ended more than
+# 1 mm from the reference at the former setting rtol 9e-6, atol 1e-9: spins on a 9-14° slope,
+# one side driven forward, the other backward, whose end position depends on the state
+# half a second in by up to ~500 m per rad of heading (measured on the first by perturbing
+# the reference: the robot passes near the point where its backward-driven side breaks
+# loose), so each step's error, held to the tolerance, is amplified ~1000 times.
+# (slope_deg, heading_rad, left_Nm, right_Nm), in the benchmark's draw's own digits.
+SENSITIVE_SPINS = [
+    (14.14538779049565, -2.368737873313975, 7.818647031826787, -6.7839179297104035),  # 9/2/735
+    (9.53434259259932, -2.9118034822848387, 6.121614232795661, -7.4452528173200605),  # 9/3/1534
+    (10.36497208810035, -1.2913786684619495, -6.128337632139498, 6.337498463602959),  # 13/3/282
+    (12.971963805248798, 2.2324315414250684, -6.807206698097378, 6.258312415600965),  # 13/0/276
+]
+BATCH_10K_TOLERANCES = (2e-7, 2e-7)
+"""The 10,000-run batch's ROS rtol, atol (benchmarks/batch_10k.py, docs/performance.md)."""
+
+
+@pytest.mark.parametrize("slope, heading, left, right", SENSITIVE_SPINS)
+def test_slip_batch_sensitive_spins_within_1mm(p3at, slope, heading, left, right):
+    def end(rtol, atol):
+        r = batch.simulate_batch(p3at, inputs=[ss.ConstantTorque(left, right)], duration=5.0,
+                                 model="slip", method="ROS", rtol=rtol, atol=atol,
+                                 terrain=ss.Plane.from_degrees(slope),
+                                 initial=ss.InitialState(heading=heading),
+                                 max_evaluations=2_000_000)
+        assert r.status[0] == "ok", r.reasons[0]
+        return r.end_states[0, :2]
+
+    ref = end(1e-10, 1e-12)
+    # the reference's own error: against rtol 1e-9 it moves 0.00007-0.001 mm on these runs;
+    # 0.05 mm keeps it 20 times under the bound below
+    assert np.hypot(*(end(1e-9, 1e-11) - ref)) < 5e-5
+    # the issue's bound, 1 mm; at the batch's tolerances these runs end 0.09-0.37 mm off
+    assert np.hypot(*(end(*BATCH_10K_TOLERANCES) - ref)) < 1e-3
+    # and they are still the hard runs they were, 1.005-4.30 mm off at the former 9e-6, 1e-9
+    # (0.8 mm, not 1: the amplification that makes them hard also amplifies the round-off by
+    # which another CPU or numba may differ; a run grown benign would test nothing)
+    assert np.hypot(*(end(9e-6, 1e-9) - ref)) > 8e-4
