@@ -8,22 +8,28 @@ Rosenbrock method (ROS34PW2) at the given tolerances: that batch is timed (wall,
 process CPU time, which moves less with a shared machine's load). Then every one of the
 10,000 runs is checked against the same compiled batch at ``--ref-rtol`` (atol a hundredth
 of it), the end-position error in m. The reference's own error is checked where it would
-change the verdict first: the 20 runs of the seed with the largest error are run again at a
-hundredth of ``--ref-rtol`` and the largest change of their reference end position is
+change the verdict first: the 20 runs of the seed with the largest error (with ``--against``,
+those of either setting) are run again at a hundredth of ``--ref-rtol`` and the largest change of their reference end position is
 printed (``ref err``); "within 1 mm" counts a run's error plus that. A run that stalls or
 fails is marked by the batch (``BatchResult.status``), the others are returned: the
-benchmark names each one with its inputs. Usage::
+benchmark names each one with its inputs. ``--against RTOL:ATOL`` also times and checks the
+same runs at a second setting, alternating with the first group by group, against the same
+reference (a CPU ratio measured side by side). The settings of the 1 mm bound are rtol =
+atol = 2e-7 (docs/performance.md: the error scale ``2e-7 (1 + |y|)``; at the former 9e-6,
+1e-9, 8 of 100,000 runs were over 1 mm). Usage::
 
-    PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9              # rtol atol, seed 7
-    PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9 --seeds 10   # seeds 7..16
-    PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9 --ref-rtol 1e-10  # the old reference
-    PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9 --runs 50    # a quick check
-    PYTHONPATH=src python benchmarks/batch_10k.py 9e-6 1e-9 --seeds 10 --plot batch_errors.png
+    PYTHONPATH=src python benchmarks/batch_10k.py 2e-7 2e-7              # rtol atol, seed 7
+    PYTHONPATH=src python benchmarks/batch_10k.py 2e-7 2e-7 --seeds 10   # seeds 7..16
+    PYTHONPATH=src python benchmarks/batch_10k.py 2e-7 2e-7 --seeds 10 --against 9e-6:1e-9
+    PYTHONPATH=src python benchmarks/batch_10k.py 2e-7 2e-7 --ref-rtol 1e-10  # the old reference
+    PYTHONPATH=src python benchmarks/batch_10k.py 2e-7 2e-7 --runs 50    # a quick check
+    PYTHONPATH=src python benchmarks/batch_10k.py 2e-7 2e-7 --seeds 10 --plot batch_errors.png
 
 Prints per seed: the wall time of the 10,000 runs (batches only, after a warm-up compile),
 their process CPU time (total and per core), the runs returned, stalled or failed (named),
-the worst and 99th-percentile error over all 10,000, the runs over 1 mm, the largest
-evaluation count, the reference's cost and its own error; then a summary over the seeds and
+the worst and 99th-percentile error over all 10,000, the runs over 1 mm, the mean and largest
+evaluation count (each for both settings with ``--against``), the reference's cost and its
+own error; then a summary over the seeds and
 the peak resident memory. Progress with the time left on stderr (:mod:`skidsteer.progress`).
 
 The reference at rtol 1e-8 (default) against 1e-10, measured on all 10,000 runs of seed 7
