@@ -90,18 +90,24 @@ def test_a_batch_survives_its_worst_run(p3at):
     assert cols["status"].tolist() == ["ok", "ok", "stalled"]
 
 
-# Runs of `benchmarks/batch_10k.py --seeds 10` (seeds 7-16, 2026-12-24) that ended more than
-# 1 mm from the reference at the former setting rtol 9e-6, atol 1e-9: spins on a 9-14° slope,
+# Seven of the eight runs of `benchmarks/batch_10k.py --seeds 10` (seeds 7-16, 2026-12-24)
+# that ended more than 1 mm from the reference at the former setting rtol 9e-6, atol 1e-9
+# (the eighth, seed 15's second, the benchmark does not name): spins on a 9-15° slope,
 # one side driven forward, the other backward, whose end position depends on the state
 # half a second in by up to ~500 m per rad of heading (measured on the first by perturbing
 # the reference: the robot passes near the point where its backward-driven side breaks
-# loose), so each step's error, held to the tolerance, is amplified ~1000 times.
-# (slope_deg, heading_rad, left_Nm, right_Nm), in the benchmark's draw's own digits.
+# loose; still 221 m/rad at a tenth of the smoothing band), so step errors each held to the
+# tolerance add up to millimetres at the end (docs/notes/2026-12-24-batch-1mm-tolerances.md).
+# (slope_deg, heading_rad, left_Nm, right_Nm), in the benchmark's draw's own digits;
+# seed/group/run in the comments.
 SENSITIVE_SPINS = [
     (14.14538779049565, -2.368737873313975, 7.818647031826787, -6.7839179297104035),  # 9/2/735
     (9.53434259259932, -2.9118034822848387, 6.121614232795661, -7.4452528173200605),  # 9/3/1534
     (10.36497208810035, -1.2913786684619495, -6.128337632139498, 6.337498463602959),  # 13/3/282
     (12.971963805248798, 2.2324315414250684, -6.807206698097378, 6.258312415600965),  # 13/0/276
+    (10.13921119262924, -0.6929494535259506, -5.78216754453886, 6.055143733659456),  # 10/4/1243
+    (10.391150519477286, 1.984337433702616, 6.278372622272791, -7.960762669392402),  # 15/0/406
+    (14.601906390379206, -2.953745130943667, -6.909003122908368, 6.303715924386248),  # 16/1/794
 ]
 BATCH_10K_TOLERANCES = (2e-7, 2e-7)
 """The 10,000-run batch's ROS rtol, atol (benchmarks/batch_10k.py, docs/performance.md)."""
@@ -119,10 +125,10 @@ def test_slip_batch_sensitive_spins_within_1mm(p3at, slope, heading, left, right
         return r.end_states[0, :2]
 
     ref = end(1e-10, 1e-12)
-    # the reference's own error: against rtol 1e-9 it moves 0.00007-0.001 mm on these runs;
+    # the reference's own error: against rtol 1e-9 it moves 0.00007-0.0010 mm on these runs;
     # 0.05 mm keeps it 20 times under the bound below
     assert np.hypot(*(end(1e-9, 1e-11) - ref)) < 5e-5
-    # the issue's bound, 1 mm; at the batch's tolerances these runs end 0.09-0.37 mm off
+    # the issue's bound, 1 mm; at the batch's tolerances these runs end 0.07-0.37 mm off
     assert np.hypot(*(end(*BATCH_10K_TOLERANCES) - ref)) < 1e-3
     # and they are still the hard runs they were, 1.005-4.30 mm off at the former 9e-6, 1e-9
     # (0.8 mm, not 1: the amplification that makes them hard also amplifies the round-off by
