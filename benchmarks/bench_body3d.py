@@ -6,6 +6,7 @@ Usage::
     PYTHONPATH=src python benchmarks/bench_body3d.py ratio [REPEATS]
     PYTHONPATH=src python benchmarks/bench_body3d.py accuracy
     PYTHONPATH=src python benchmarks/bench_body3d.py cost
+    PYTHONPATH=src python benchmarks/bench_body3d.py where [SCENARIO] [REPEATS]
     PYTHONPATH=src python benchmarks/bench_body3d.py batch [N] [DURATION_S]
     PYTHONPATH=src python benchmarks/bench_body3d.py sill
 
@@ -20,7 +21,14 @@ ROS's rtol 1e-6 with atol 1e-9 (the plane models' default) and 1e-6 (body3d's), 
 relative error against the same model at rtol 1e-10, atol 1e-13. ``cost``: the compiled
 derivative's time a call, ``slip`` on the plane and ``body3d`` on the flat heightmap, over
 the states of their ``straight`` runs (best of 1000 passes of 200 calls: short enough that
-the shared machine rarely preempts one). ``batch``: N (default 10,000) ``bumps`` runs, each its own
+the shared machine rarely preempts one). ``where``: where a run's time goes, ``slip`` on the
+plane and ``body3d`` on the heightmap of SCENARIO (default ``incline``): the evaluations in
+windows of time (the compiled derivative under the plain-Python ROS, which takes the same steps
+as the compiled one), and best of REPEATS (default 40) in CPU time of the calling thread: the
+whole ``simulate``, the compiled integrator alone, the derivative over the states that
+integrator evaluates (so the integrator's own work, its LU factorisations, solves and step
+control, is the difference), the outputs at the samples, and the rest (Python); for
+``body3d`` also the four wheels' contact search over the same states. ``batch``: N (default 10,000) ``bumps`` runs, each its own
 PI speed command (0.3-0.7 m/s a side, seed 7), compiled, on all cores; prints the wall and
 CPU time, the runs per second and the evaluations per run. ``sill``: the largest sill the
 ``sill`` scenario's PI crawl climbs (the rear axle 5 cm past the top edge after 10 s), by
@@ -133,6 +141,121 @@ def cost() -> None:
         print(f"{model:7s} {1e6 * best / len(states):.2f} µs a derivative call")
 
 
+def where(name: str, repeats: int) -> None:
+    import numba
+
+    @numba.njit
+    def sweep(d, ts, states, out, ctx):
+        s = 0.0
+        for k in range(states.shape[0]):
+            d(ts[k], states[k], out, ctx)
+            s += out[2]
+        return s
+
+    for model, terrain in (("slip", None), ("body3d", heightmap(name == "incline"))):
+        _where_one(name, model, terrain, repeats, sweep)
+
+
+def _where_one(name, model, terrain, repeats, sweep) -> None:
+    """:func:`where` for one model."""
+    from skidsteer import integrate
+    from skidsteer.backends import compiled
+    from skidsteer.backends.common import sample_times, segment_edges
+    from skidsteer.models import get as get_model
+    from skidsteer.scenarios import prepare_run
+
+    def best(fn):  # ms of process CPU time (the whole run's kernel runs on a worker thread)
+        b = math.inf
+        for _ in range(repeats):
+            b = min(b, cpu_time(fn))
+        return 1e3 * b
+
+    m = get_model(model)
+    run = prepare_run(ss.pioneer3at(), get(name), None, terrain, None, None)
+    ctx = compiled.context(run.inputs, m.params(run.vehicle, run.terrain))
+    x0 = m.initial_state(run.initial, run.terrain, run.vehicle)
+    edges = segment_edges(run.inputs, float(run.duration))
+    ts = sample_times(float(run.duration), 0.01, edges)
+    out = np.empty((len(ts), len(x0)))
+    rtol, atol = m.tolerances
+    d = compiled.kernels(m).derivative
+    seen = []
+
+    def logged(t, y, o, c):
+        seen.append((t, y.copy()))
+        return d(t, y, o, c)
+
+    stats = np.zeros(integrate.N_STATS)
+    compiled.run_kernel(m, "ROS", ctx, x0, edges, ts, out, stats, rtol=rtol, atol=atol,
+                        cap=1e7, kernel=integrate.bind("ros", logged))
+    te = np.array([t for t, _ in seen])
+    ye = np.ascontiguousarray(np.array([y for _, y in seen]))
+    counts = np.histogram(te, (0.0, 0.03, 0.1, 0.5, math.inf))[0]
+    print(f"{name} {model}: {len(te)} evaluations, {stats[integrate.STEPS]:.0f} steps, "
+          f"{stats[integrate.REJECTED]:.0f} rejected, {stats[integrate.JACOBIANS]:.0f} "
+          f"Jacobians; evaluations in t = 0-0.03 / 0.03-0.1 / 0.1-0.5 / 0.5- s: "
+          + " / ".join(str(c) for c in counts))
+    outs = np.empty((len(ts), len(m.output_names)))
+    o = np.empty(len(x0))
+    sweep(d, te[:2], ye[:2], o, ctx)
+
+    def kernel():
+        compiled.run_kernel(m, "ROS", ctx, x0, edges, ts, out, np.zeros(integrate.N_STATS),
+                            rtol=rtol, atol=atol, cap=1e7)
+
+    def whole():
+        ss.simulate(scenario=name, model=model, terrain=terrain, backend="compiled")
+
+    whole()
+    t_all, t_kernel = best(whole), best(kernel)
+    t_deriv = best(lambda: sweep(d, te, ye, o, ctx))
+    t_out = best(lambda: compiled.kernels(m).outputs_along(ts, out, ctx, outs))
+    line = (f"  CPU ms: whole run {t_all:.3f} = integrator {t_kernel:.3f} (derivative "
+            f"{t_deriv:.3f}, {1e3 * t_deriv / len(te):.3f} µs a call; the integrator's own "
+            f"{t_kernel - t_deriv:.3f}) + outputs {t_out:.3f} + the rest "
+            f"{t_all - t_kernel - t_out:.3f}")
+    if model == "body3d":
+        search = _contact_search()
+        search(ye[:2], ctx[5])
+        t_s = best(lambda: search(ye, ctx[5]))
+        line += (f"; the contact search {1e3 * t_s / len(te):.3f} µs a call of the "
+                 f"derivative's")
+    print(line)
+
+
+def _contact_search():
+    """A compiled loop of ``body3d``'s four wheels' contact search over states (the
+    derivative's own compiled functions, the wheel centres placed as in its ``rhs``)."""
+    import numba
+
+    from skidsteer.backends import compiled
+
+    compiled.jit(lambda: 0)  # the physics functions compiled (compiled.PHYSICS)
+    rotation = compiled._compiled["rotation"]
+    wheel_contacts = compiled._compiled["wheel_contacts"]
+
+    @numba.njit(error_model="numpy")
+    def search(states, p):
+        acc = 0.0
+        xs, ys, zs = (p.x_c1, p.x_c2, p.x_c3, p.x_c4), (p.y_c1, p.y_c2, p.y_c3, p.y_c4), (
+            p.z_c1, p.z_c2, p.z_c3, p.z_c4)
+        for k in range(states.shape[0]):
+            y = states[k]
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(y[9], y[10], y[11], y[12])
+            h1 = math.sqrt(r11 * r11 + r01 * r01)
+            e1x, e1y = r11 / h1, -r01 / h1
+            e2x, e2y, e2z = e1y * r21, -e1x * r21, e1x * r11 - e1y * r01
+            for i in range(4):
+                cx = y[0] + r00 * xs[i] + r01 * ys[i] + r02 * zs[i]
+                cy = y[1] + r10 * xs[i] + r11 * ys[i] + r12 * zs[i]
+                cz = y[8] + r20 * xs[i] + r21 * ys[i] + r22 * zs[i]
+                c = wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, p.r, p.pieces, p.grid)
+                acc += c[1][0] + c[1][1]
+        return acc
+
+    return search
+
+
 def batch_run(n: int, duration: float | None) -> None:
     sc = get("bumps")
     rng = np.random.default_rng(7)
@@ -191,6 +314,9 @@ if __name__ == "__main__":
         cost()
     elif what == "sill":
         sill()
+    elif what == "where":
+        where(sys.argv[2] if len(sys.argv) > 2 else "incline",
+              int(sys.argv[3]) if len(sys.argv) > 3 else 40)
     else:
         batch_run(int(sys.argv[2]) if len(sys.argv) > 2 else 10_000,
                   float(sys.argv[3]) if len(sys.argv) > 3 else None)
