@@ -256,11 +256,111 @@ def _command(after):
 def test_ctrl_c_swallowed_by_a_c_callback_still_ends_the_command_as_interrupted(capsys):
     """The cold CI's `validate` under Ctrl-C (2026-12-24): the interrupt arrived in numba's
     compile, inside an llvmlite ctypes callback, was printed as a traceback there, and numba
-    then failed with "no compiled object yet": exit 1, "internal error". The library's own
-    error after a swallowed interrupt is the interrupt's: exit 130, no traceback."""
+    then failed with "no compiled object yet": exit 1, "internal error". The interrupt is
+    raised again before that error: exit 130, no traceback."""
+    reached = []
+
     def fail():
+        reached.append("fail")
         raise RuntimeError("no compiled object yet for <Library 'rhs'>")
 
     assert _command(fail)() == 130
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: interrupted"
+    assert reached == []  # ended at the first call after the callback, not by numba's error
+
+
+def test_ctrl_c_swallowed_where_the_work_goes_on_still_ends_the_command(capsys):
+    """A fresh clone's `validate` (2026-12-24): the interrupt swallowed in numba's compile,
+    the compile went on without an error, and the command ran on to exit 0 after 23 s. The
+    work after the callback (here a loop of 2,000 steps of 1 ms) is cut at its first
+    call: exit 130 at once, `error: interrupted`, no traceback."""
+    steps = []
+
+    def work():
+        for i in range(2000):
+            steps.append(i)
+            time.sleep(1e-3)
+        return 0
+
+    assert _command(work)() == 130
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: interrupted"
+    assert steps == []  # the loop's first call (append) was where it ended
+
+
+_COMPILE_INTERRUPTED = """
+import argparse, sys
+from numba.core import codegen
+original = codegen.CPUCodeLibrary._object_compiled_hook.__func__
+def compiled(cls, ll_module, buf):  # llvmlite calls it through ctypes as the object is built
+    if not hasattr(compiled, "fired"):
+        compiled.fired = True
+        raise KeyboardInterrupt  # Ctrl-C arriving inside that callback
+    return original(cls, ll_module, buf)
+codegen.CPUCodeLibrary._object_compiled_hook = classmethod(compiled)
+import numba
+from skidsteer import errors
+def work(args):
+    f = numba.njit(lambda x: x + 1)
+    print("compiled", f(1), flush=True)
+    return 0
+def build():
+    parser = argparse.ArgumentParser(prog="skidsteer")
+    parser.set_defaults(func=work)
+    return parser
+sys.exit(errors.run(build, []))
+"""
+
+
+@pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="needs numba")
+def test_ctrl_c_inside_numbas_compile_callback_ends_the_command():
+    """The real callback: Ctrl-C raised inside llvmlite's ctypes callback that hands numba
+    the compiled object (`CPUCodeLibrary._object_compiled_hook`). numba goes on and the
+    function runs (before the fix the command printed "compiled 2" and exited 0); now it
+    ends as interrupted before the compiled function runs."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    done = subprocess.run([sys.executable, "-c", _COMPILE_INTERRUPTED], check=False,
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 130, (done.returncode, done.stdout, done.stderr)
+    assert "compiled" not in done.stdout
+    assert "Traceback" not in done.stderr
+    assert done.stderr.strip().splitlines()[-1] == "error: interrupted"
+
+
+def test_a_redelivered_ctrl_c_leaves_nothing_armed_and_the_users_profiler_back():
+    """After the command ends as interrupted, no second interrupt is pending (the code after
+    it runs), the profiler the user had set is back, and a later command that a swallowed
+    interrupt does not touch runs to its end."""
+    import sys
+
+    events = []
+
+    def profiler(frame, event, arg):
+        events.append(event)
+
+    sys.setprofile(profiler)
+    try:
+        assert _command(lambda: 0)() == 130
+        after = sys.getprofile()
+    finally:
+        sys.setprofile(None)
+    assert after is profiler
+    assert sum(i for i in range(1000)) == 499500  # Python runs on, nothing raised
+
+    from skidsteer import errors
+
+    def quiet(args):
+        return 0
+
+    def build():
+        import argparse
+        parser = argparse.ArgumentParser(prog="skidsteer")
+        parser.set_defaults(func=quiet)
+        return parser
+
+    assert errors.run(build, []) == 0

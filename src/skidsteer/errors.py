@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import threading
 import warnings
 from collections.abc import Callable, Sequence
 
@@ -42,24 +43,55 @@ def _terminate(signum, frame):
     raise Terminated()
 
 
-SWALLOWED: list[KeyboardInterrupt] = []
-"""Interrupts that arrived inside a C callback during this command and were swallowed there.
+class _Redelivery:
+    """Ctrl-C that a C callback swallowed, raised again at the next Python call or return
+    outside that callback.
 
-Python cannot raise out of a ctypes callback: an exception there goes to
-``sys.unraisablehook`` and the C caller goes on. numba's compiler runs Python in llvmlite's
-callbacks, so Ctrl-C during a compile was printed as a traceback and numba then failed with
-its own error ("no compiled object yet", exit 1; issue 25). :func:`_unraisable` records the
-interrupt instead, and the error that follows ends the command as interrupted. Where the C
-caller goes on without an error the command runs on (not seen; not handled)."""
+    Python cannot raise out of a ctypes callback: an exception there goes to
+    ``sys.unraisablehook`` and the C caller goes on. numba's compiler runs Python in
+    llvmlite's callbacks, so Ctrl-C during a compile was printed as a traceback there, and
+    then either numba failed with its own error ("no compiled object yet", exit 1) or the
+    compile went on and the interrupt was lost (``validate`` ran on for 23 s and exited 0;
+    issue 25, 2026-12-24). :meth:`hook` takes the interrupt instead and arms a profile
+    function on the main thread (``sys.setprofile``: called at every call and return of
+    that thread), which raises ``KeyboardInterrupt`` at the first event outside the hook.
+    Inside another callback it is swallowed again and re-armed; back in ordinary Python it
+    propagates, and the command ends as interrupted (exit 130). Python unsets a profile
+    function that raises, so it fires once. The command's own error handler and the end of
+    :func:`run` set ``armed = False`` before anything else: an attribute store, not a call,
+    so nothing fires after it; :meth:`restore` then puts back the profiler the user had set
+    (``sys.getprofile()`` when the hook armed; it misses the events in between)."""
+
+    def __init__(self) -> None:
+        self.armed = False
+        self.previous = None
+        self.took = False
+
+    def hook(self, unraisable_hook):
+        def record(info) -> None:
+            if not isinstance(info.exc_value, KeyboardInterrupt):
+                unraisable_hook(info)
+            elif threading.current_thread() is threading.main_thread() and not self.armed:
+                if not self.took:
+                    self.previous, self.took = sys.getprofile(), True
+                self.armed = True
+                sys.setprofile(self._fire)
+        self._hook_code = record.__code__
+        return record
+
+    def _fire(self, frame, event, arg) -> None:
+        if not self.armed or frame.f_code is self._hook_code:
+            return
+        self.armed = False
+        raise KeyboardInterrupt
+
+    def restore(self) -> None:
+        if self.took:
+            self.took = False
+            sys.setprofile(self.previous)
 
 
-def _unraisable(hook):
-    def record(info) -> None:
-        if isinstance(info.exc_value, KeyboardInterrupt):
-            SWALLOWED.append(info.exc_value)
-        else:
-            hook(info)
-    return record
+_REDELIVERY = _Redelivery()
 
 
 DEBUG = "--debug"
@@ -119,15 +151,15 @@ def run(build_parser: Callable[[], argparse.ArgumentParser],
         previous = signal.signal(signal.SIGTERM, _terminate)
     except ValueError:
         previous = None
-    hook, sys.unraisablehook = sys.unraisablehook, _unraisable(sys.unraisablehook)
-    SWALLOWED.clear()
+    hook, sys.unraisablehook = sys.unraisablehook, _REDELIVERY.hook(sys.unraisablehook)
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _one_line_warning
             return _run(build_parser, argv, debug)
     finally:
+        _REDELIVERY.armed = False  # first: no call before it (_Redelivery)
+        _REDELIVERY.restore()
         sys.unraisablehook = hook
-        SWALLOWED.clear()
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
 
@@ -149,10 +181,10 @@ def _run(build_parser, argv, debug) -> int:
     except SystemExit as e:  # --help, --version
         return e.code if isinstance(e.code, int) else 0
     except BaseException as e:
+        _REDELIVERY.armed = False  # first: nothing fires in the handler (_Redelivery)
         if debug:
             raise
-        # an error after a swallowed interrupt is the interrupt's consequence (SWALLOWED)
-        code, message = classify(SWALLOWED[-1] if SWALLOWED else e)
+        code, message = classify(e)
         try:
             sys.stdout.flush()
         except (OSError, ValueError):
