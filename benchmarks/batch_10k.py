@@ -8,9 +8,9 @@ Rosenbrock method (ROS34PW2) at the given tolerances: that batch is timed (wall,
 process CPU time, which moves less with a shared machine's load). Then every one of the
 10,000 runs is checked against the same compiled batch at ``--ref-rtol`` (atol a hundredth
 of it), the end-position error in m. The reference's own error is checked where it would
-change the verdict first: the 20 runs of the seed with the largest error (with ``--against``,
-those of either setting) are run again at a hundredth of ``--ref-rtol`` and the largest change of their reference end position is
-printed (``ref err``); "within 1 mm" counts a run's error plus that. A run that stalls or
+change the verdict first: the 20 runs of the seed with the largest error (with
+``--against``, those of either setting) are run again at a hundredth of ``--ref-rtol`` and
+the largest change of their reference end position is printed (``ref err``); "within 1 mm" counts a run's error plus that. A run that stalls or
 fails is marked by the batch (``BatchResult.status``), the others are returned: the
 benchmark names each one with its inputs. ``--against RTOL:ATOL`` also times and checks the
 same runs at a second setting, alternating with the first group by group, against the same
@@ -67,7 +67,14 @@ ap.add_argument("--against", metavar="RTOL:ATOL",
                      "setting), group by group beside the timed ones, against the same reference")
 args = ap.parse_args()
 RT, AT, REF, RUNS = args.rtol, args.atol, args.ref_rtol, args.runs
-AGAINST = tuple(float(x) for x in args.against.split(":")) if args.against else None
+AGAINST = None
+if args.against:
+    try:
+        AGAINST = tuple(float(x) for x in args.against.split(":"))
+    except ValueError:
+        AGAINST = ()
+    if len(AGAINST) != 2 or not min(AGAINST) > 0:
+        ap.error(f"--against {args.against!r}: must be RTOL:ATOL, two positive numbers")
 cores = len(os.sched_getaffinity(0))
 v = ss.pioneer3at()
 
