@@ -91,7 +91,7 @@ def draw(seed):
     for _ in range(GROUPS):
         slope, head = float(rng.uniform(0, 15)), float(rng.uniform(-np.pi, np.pi))
         out.append((slope, head, rng.uniform(-8, 8, (RUNS, 2))))
-        rng.choice(RUNS, 20, replace=False)  # the former 20-run sample's draw: the same inputs
+        rng.choice(RUNS, min(20, RUNS), replace=False)  # the former sample's draw: same inputs
     return out
 
 
