@@ -255,6 +255,20 @@ def test_the_tables_in_docs_logs_are_the_stored_crossvalidation():
         assert t["ticks"] == sum(f["ticks"] for f in t["folds"])
 
 
+def test_the_stored_current_driven_replay_is_below_both_arx_forms_on_every_terrain():
+    """docs/logs.md and docs/logs-current.md claim it of the stored cross-validation: the
+    current-driven replay's wheel-speed and yaw-rate RMSEs below ARX's, with and without the
+    window's start, pooled and run mean, on each of the five terrains."""
+    root = Path(__file__).resolve().parents[1]
+    terrains = json.loads((root / "docs/data/logs-crossval.json").read_text("utf-8"))["terrains"]
+    assert len(terrains) == 5
+    for t in terrains:
+        for figure in ("wheel_speed_rmse", "yaw_rate_rmse"):
+            for scores in (t["current_driven"][figure], t["current_driven"][figure]["run_mean"]):
+                for arx in ("arx", "arx_start"):
+                    assert scores["model"] < scores[arx], (t["terrain"], figure, arx)
+
+
 def test_a_folds_fit_does_not_see_its_held_out_run():
     """Every fit choice of a fold (the vehicle's parameters, contact law, the kinematic
     baselines and the choice of best_kinematic) is made on its training runs: scrambling the
