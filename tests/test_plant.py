@@ -161,7 +161,7 @@ def test_the_first_observation_is_the_robot_at_rest_on_its_terrain(model, slope_
     assert o["rim_left"] == 0.0 and o["rim_right"] == 0.0
 
 
-def test_a_model_with_neither_rims_nor_wheel_states_has_no_wheel_speeds():
+def test_a_model_without_rim_outputs_has_no_wheel_speeds():
     """The thesis listing's model has no wheel states and no rim outputs: NaN, not a guess."""
     p = Plant(model="thesis-listing")
     x0 = p.start(InitialState(), "torque")
@@ -181,6 +181,39 @@ def test_defaults_and_tolerances():
     assert (q.rtol, q.atol) == (1e-4, 1e-7) and isinstance(q.rtol, float)
     np.testing.assert_array_equal(q.initial_state(InitialState(x=2.0, heading=0.1))[:3],
                                   [2.0, 0.0, 0.1])
+    # integer initial values give a float state (the unicycle's own array of them would be
+    # integers: a state changed in place, x0[2] += 0.1, would then lose its fraction)
+    x0 = Plant(model="unicycle").start(InitialState(x=1, y=2, heading=0), "speed")
+    assert x0.dtype == np.float64
+    x0[2] += 0.1
+    assert x0[2] == 0.1
+
+
+def test_tight_tolerances_reach_the_hold():
+    """The plant integrates at the tolerances it is given: the unicycle's 4 s arc (1.6 m at
+    0.4 m/s) at rtol 1e-10, atol 1e-12 is the exact arc within 1e-8 m (RK45's global error is
+    of the order of rtol times the distance travelled, 1.6e-10 m; measured 9e-10 m, so the
+    bound has a margin of 10). At solve_ivp's default tolerances (rtol 1e-3, atol 1e-6) the
+    same arc is off by 4.5e-4 m, at the default atol alone by 7.8e-6 m."""
+    p = Plant(V, model="unicycle", rtol=1e-10, atol=1e-12)
+    x0 = p.start(InitialState(x=1.0, y=-2.0, heading=0.3), "speed")
+    t, s, _ = p.advance(x0, (0.3, 0.5), "speed", 0.0, 4.0, 0.5)
+    x, y, yaw = _arc(1.0, -2.0, 0.3, 0.4, 0.2 / T, t)
+    np.testing.assert_allclose(s, np.column_stack([x, y, yaw]), rtol=0, atol=1e-8)
+
+
+def test_the_first_observation_of_a_moving_robot_is_its_mode_s():
+    """The slip model rolling at 0.5 m/s and 0.3 rad/s (wheels rolling without slip: each
+    side's rim speed ``v_x ∓ w_z t/2``): with no command under prescribed rim speeds the rims
+    are the command, 0, whatever the wheel states; under torque the rims are the wheel states
+    ``ω r``, ``v_x ∓ w_z t/2`` (to 1e-12 m/s: one multiplication and one division by r)."""
+    p = Plant(V, model="slip")
+    x0 = p.start(InitialState(vx=0.5, yaw_rate=0.3), "speed")
+    names = p.model.output_names
+    rims = [names.index("rim_left"), names.index("rim_right")]
+    np.testing.assert_array_equal(p.initial_outputs(x0, "speed")[rims], [0.0, 0.0])
+    np.testing.assert_allclose(p.initial_outputs(x0, "torque")[rims],
+                               [0.5 - 0.3 * T / 2, 0.5 + 0.3 * T / 2], rtol=0, atol=1e-12)
 
 
 def test_looser_tolerances_move_the_run_within_them():
@@ -198,12 +231,18 @@ def test_looser_tolerances_move_the_run_within_them():
 
 
 def test_bad_plants_are_named():
-    with pytest.raises(ParameterError, match=r"backend = 'mujoco'.*MujocoPlant"):
+    import re
+
+    with pytest.raises(ParameterError, match="^" + re.escape(
+            "backend = 'mujoco': Plant takes ['scipy', 'compiled']; for 'mujoco' use "
+            "MujocoPlant (or make_plant)") + "$"):
         Plant(backend="mujoco")
     with pytest.raises(ParameterError, match=r"backend = 'gpu': Plant takes \['scipy', "
                                              r"'compiled'\]"):
         Plant(backend="gpu")
-    with pytest.raises(ParameterError, match=r"'unicycle'.*'mujoco'.*kinematic"):
+    with pytest.raises(ParameterError, match="^" + re.escape(
+            "model = 'unicycle' with backend = 'mujoco': the unicycle is a kinematic plant; "
+            "MuJoCo runs 'slip' or 'coulomb'") + "$"):
         make_plant(model="unicycle", backend="mujoco")
     p = Plant(model="coulomb")
     with pytest.raises(ParameterError, match=r"command mode 'drift': model 'coulomb' takes "
@@ -213,16 +252,19 @@ def test_bad_plants_are_named():
 
 def test_make_plant_picks_by_backend():
     terrain = Plane(slope=0.1)
-    p = make_plant(V, terrain, model="coulomb", backend="compiled")
+    w = V.with_changes(**{"tyre.friction_coefficient": 0.7})  # not the (cached) preset
+    p = make_plant(w, terrain, model="coulomb", backend="compiled")
     assert isinstance(p, Plant) and p.backend == "compiled" and p.name == "coulomb"
-    assert p.vehicle is V and p.terrain is terrain
+    assert p.vehicle is w and p.terrain is terrain
+    assert make_plant(w, model="coulomb").vehicle is w
     q = make_plant()
     assert isinstance(q, Plant) and q.backend == "scipy" and q.name == "slip"
     pytest.importorskip("mujoco")
     from skidsteer.control.plant import MujocoPlant
 
-    m = make_plant(V, terrain, model="coulomb", backend="mujoco")
+    m = make_plant(w, terrain, model="coulomb", backend="mujoco")
     assert isinstance(m, MujocoPlant) and m.name == "coulomb" and m.terrain is terrain
+    assert m.vehicle is w
 
 
 def test_mujoco_plant_reports_each_sides_wheels_and_refuses_what_it_cannot_do():
@@ -269,8 +311,9 @@ def test_mujoco_plant_reports_each_sides_wheels_and_refuses_what_it_cannot_do():
     for cmd in ((math.nan, 0.1), (0.1, math.inf)):
         with pytest.raises(SimulationError, match=r"non-finite command .* at t = 0\.3 s"):
             p.advance(s[-1], cmd, "pid", 0.3, 0.4, 0.05)
-    with pytest.raises(SimulationError, match="cannot restart from a given state; advance "
-                                              "from the state it returned last"):
+    with pytest.raises(SimulationError, match="MuJoCo plant: cannot restart from a given "
+                                              "state; advance from the state it returned "
+                                              "last"):
         p.advance(list(s[-2]), (0.2, 0.4), "pid", 0.3, 0.4, 0.05)
     bare = MujocoPlant(dataclasses.replace(V, motor=None))
     for mode in ("pid", "torque"):
@@ -296,6 +339,7 @@ def test_the_plant_passes_its_options_vehicle_and_method_on(monkeypatch):
 
     opts = ModelOptions(slip_velocity=0.002)
     p = Plant(V, model="coulomb", options=opts)
+    assert p.options is opts
     coulomb = get_model("coulomb")
     assert p.params == coulomb.params(V, FLAT, opts) != coulomb.params(V, FLAT, None)
     with pytest.raises(ParameterError, match=r"has no \[motor\] table"):
@@ -312,7 +356,9 @@ def test_the_plant_passes_its_options_vehicle_and_method_on(monkeypatch):
     monkeypatch.setattr(scipy.integrate, "solve_ivp", spy)
     x0 = p.start(InitialState(), "speed")
     p.advance(x0, (0.2, 0.2), "speed", 0.0, 0.1, 0.05)
-    assert methods == [coulomb.method_for("speed", V)] == ["LSODA"]
+    p.advance(x0, (0.0, 0.0), "hold", 0.0, 0.1, 0.05)  # held rims: RK45
+    assert methods == [coulomb.method_for("speed", V), coulomb.method_for("hold", V)] == [
+        "LSODA", "RK45"]
 
 
 def test_a_failed_or_non_finite_hold_is_named(monkeypatch):
@@ -336,9 +382,80 @@ def test_a_failed_or_non_finite_hold_is_named(monkeypatch):
     p.model = model
     import scipy.integrate
 
-    def failing(fun, span, y0, **kwargs):
-        return SimpleNamespace(status=-1, t=np.array([span[0], 0.625]), message="step too small")
+    def failing(fun, span, y0, **kwargs):  # two steps taken, the third failed
+        return SimpleNamespace(status=-1, t=np.array([span[0], 0.6, 0.625]),
+                               message="step too small")
 
     monkeypatch.setattr(scipy.integrate, "solve_ivp", failing)
     with pytest.raises(SimulationError, match=r"solver failed at t = 0\.625 s: step too small"):
         p.advance(x0, (0.3, 0.3), "speed", 0.5, 0.8, 0.1)
+
+
+def test_mujoco_plant_samples_each_hold_on_its_own_grid():
+    """The MuJoCo plant names its states (:data:`MUJOCO_STATE_NAMES`, one per column); an
+    output step of one MuJoCo step (1 ms) samples every step; a second hold returns its own
+    samples only (its start, the run's multiples of its output step, its end), each row's world pose that sample's (on flat ground the world frame is the
+    plane's: X, Y = x, y and the world yaw the heading, to round-off) and each side's wheel
+    speed the mean of that sample's chained wheels. An output step off a whole number of
+    MuJoCo steps by 3e-9 of itself is refused (the allowed slack is 1e-9 of it: round-off),
+    one off by 1e-12 of itself is taken."""
+    pytest.importorskip("mujoco")
+    from skidsteer.backends.mujoco import OUTPUT_NAMES
+    from skidsteer.control.plant import MUJOCO_STATE_NAMES, MujocoPlant
+    from skidsteer.views.export import ContactSettings
+
+    dt = ContactSettings().timestep
+    assert dt == 0.001
+    p = MujocoPlant(V)
+    assert p.model.state_names == MUJOCO_STATE_NAMES
+    x0 = p.start(InitialState(), "pid")
+    t, s, out = p.advance(x0, (0.2, 0.4), "pid", 0.0, 5 * dt, dt)
+    np.testing.assert_allclose(t, dt * np.arange(6), rtol=0, atol=1e-15)
+    assert s.shape == (6, len(MUJOCO_STATE_NAMES)) and len(out) == 6
+    with pytest.raises(ParameterError, match=r"must be a whole multiple of the MuJoCo time"):
+        p.advance(s[-1], (0.2, 0.4), "pid", 5 * dt, 0.105, 0.05 * (1 + 3e-9))
+    t, s, out = p.advance(s[-1], (0.2, 0.4), "pid", 5 * dt, 0.105, 0.05 * (1 + 1e-12))
+    # its start (the first hold's last sample), the run's multiples of 0.05 s, its end
+    np.testing.assert_allclose(t, [0.005, 0.05, 0.1, 0.105], rtol=0, atol=1e-12)
+    assert len(s) == len(out) == 4 and s[-1, 0] > 0.005  # it drove
+    np.testing.assert_allclose(s[:, 8:10], s[:, 0:2], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s[:, 13], s[:, 2], rtol=0, atol=1e-12)
+    w = {i: out[:, OUTPUT_NAMES.index(f"w{i}")] for i in (1, 2, 3, 4)}
+    np.testing.assert_allclose(s[:, 6], (w[1] + w[3]) / 2, rtol=1e-12)
+    np.testing.assert_allclose(s[:, 7], (w[2] + w[4]) / 2, rtol=1e-12)
+
+
+def test_mujoco_coulomb_plant_drives_through_the_torque_envelope():
+    """``model="coulomb"``: MuJoCo runs the torque envelope, not the motor. A side torque
+    command within the envelope is delivered as it is (2 N·m); one above it (12 N·m) is cut to
+    the envelope ``min(τ_max, τ_max (1 − ω r/v₀))`` at the side's wheel speed ω (the
+    Pioneer's τ_max = 10 N·m, v₀ = 1 m/s; the DC motor's curve, Siciliano et al., 2009,
+    9.5), to round-off. The motor law would deliver neither (gear losses and friction)."""
+    pytest.importorskip("mujoco")
+    from skidsteer.backends.mujoco import OUTPUT_NAMES
+    from skidsteer.control.plant import MujocoPlant
+
+    p = MujocoPlant(V, model="coulomb")
+    x0 = p.start(InitialState(), "torque")
+    _, s, out = p.advance(x0, (2.0, 12.0), "torque", 0.0, 0.3, 0.05)
+    tmax, v0 = V.drive.max_side_torque, V.drive.no_load_speed
+    assert (tmax, v0) == (10.0, 1.0)
+    np.testing.assert_array_equal(out[:, OUTPUT_NAMES.index("tau_left")], 2.0)
+    right = np.minimum(tmax, tmax * (1 - s[:, 7] * R / v0))
+    np.testing.assert_allclose(out[:, OUTPUT_NAMES.index("tau_right")], right, rtol=1e-12)
+    assert s[-1, 7] * R > 0.05  # the right side sped up: the envelope's cut is seen
+
+
+def test_mujoco_plant_that_goes_unstable_says_so(monkeypatch):
+    """MuJoCo's "Nan, Inf or huge value" warning during a hold (a 1e27 N·m command inside a
+    1e30 N·m envelope, past the vehicle file's bound, which is lifted here as in
+    ``test_mujoco.py``) ends the hold with a SimulationError carrying MuJoCo's message."""
+    pytest.importorskip("mujoco")
+    from skidsteer.control.plant import MujocoPlant
+
+    monkeypatch.setattr("skidsteer.vehicle.params.MAX_TORQUE_WEIGHTS", math.inf)
+    wild = V.with_changes(**{"drive.max_side_torque": 1e30})
+    p = MujocoPlant(wild, model="coulomb")
+    x0 = p.start(InitialState(), "torque")
+    with pytest.raises(SimulationError, match="MuJoCo: .*huge value"):
+        p.advance(x0, (1e27, 1e27), "torque", 0.0, 0.1, 0.05)

@@ -173,16 +173,13 @@ class Plant:
         """Wheel angular speeds (rad/s) of one sample: the rim speeds the contacts met (output
         ``rim_*``) over r, whatever drives them (the slip model's wheel states, the massless
         wheels' balance, or prescribed rims, which the slip model's wheel states do not
-        follow); else the model's wheel states; NaN for a model with neither."""
+        follow); NaN for a model without rim outputs (every model with wheel states has
+        them)."""
         r = self.vehicle.geometry.wheel_radius
         onames = self.model.output_names
         if "rim_left" in onames:
             return (float(outputs[onames.index("rim_left")]) / r,
                     float(outputs[onames.index("rim_right")]) / r)
-        names = self.model.state_names
-        if "omega_left" in names:
-            return (float(states[names.index("omega_left")]),
-                    float(states[names.index("omega_right")]))
         return (math.nan, math.nan)
 
     def body_velocity(self, states: np.ndarray, cmds: np.ndarray) -> np.ndarray:
