@@ -1,0 +1,234 @@
+"""What :mod:`skidsteer.logs.fit` reports, on fit and cross-validation results built by hand
+(no fitting, milliseconds a test: mutation testing runs them on every mutant of these
+functions, docs/testing.md): the text report line by line as a user reads it, the JSON keys
+a user's script reads, and the cross-validation's pooled scores and parameter spread, each
+against its closed form (the pooled RMSE over the concatenated held-out ticks, the sample
+standard deviation with n − 1)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import skidsteer as ss
+from skidsteer.logs import fit as F
+from skidsteer.logs.kinematic import Kinematic, KinematicFit, Residual
+
+V = ss.load(Path(ss.__file__).parent / "data" / "husky_a200.toml")  # the Husky preset
+NAN = math.nan
+
+
+def _kinematic(one_run: bool = False) -> KinematicFit:
+    """Two baselines, the best chosen by leave-one-run-out, the stacked weight and the
+    residual; ``one_run``: what a fit on a single run has (no inner scores)."""
+    return KinematicFit(
+        baselines={"differential_drive": Kinematic("differential_drive"),
+                   "constant_icr": Kinematic("constant_icr", {"chi": 0.8}),
+                   "chi_lag": Kinematic("chi_lag", {"chi": 0.81234, "lag_s": 0.15})},
+        best="chi_lag", loro_rmse={} if one_run else {"differential_drive": 0.2, "chi_lag": 0.15},
+        selection="the only one" if one_run else "leave-one-run-out",
+        stack_weight=1.0 if one_run else 0.25,
+        stack_inner_rmse={} if one_run else {"model": 0.1, "kinematic": 0.2},
+        residual=Residual(coef=(1.0, 0.1, -0.25), lag_s=0.1, kept=not one_run,
+                          inner_rmse={} if one_run else {"model": 0.1, "residual": 0.08}))
+
+
+def _fit(**kw) -> F.TerrainFit:
+    args = dict(
+        vehicle=V, runs=["a", "b"], ticks=120,
+        parameters={"friction_coefficient": F.Estimate(0.5, 0.01),
+                    "tread_lag": F.Estimate(0.1, NAN, "s")},
+        chi=F.Estimate(0.8, 0.02), rmse={"model": 0.1234, "differential_drive": 0.2},
+        notes=["one note"], law="anisotropic",
+        law_rmse={"anisotropic": 0.1234, "shear-displacement K=0.01 m": 0.2},
+        kinematic=_kinematic())
+    args.update(kw)
+    return F.TerrainFit(**args)
+
+
+def test_the_fit_report_reads_line_by_line():
+    """Each parameter on its line (name in a 30-wide column, value to 4 decimals, the 95 %
+    interval ``value ± 1.959964 σ`` where σ is finite, the unit, how it was found); the
+    in-sample RMSEs; the contact law among the laws tried; the kinematic baselines, the best
+    one with its leave-one-run-out RMSEs, the stacked weight and the residual; the notes."""
+    lines = _fit().report().splitlines()
+    lo, hi = 0.5 - 1.959964 * 0.01, 0.5 + 1.959964 * 0.01  # 0.4804, 0.5196
+    clo, chi_ = 0.8 - 1.959964 * 0.02, 0.8 + 1.959964 * 0.02  # 0.7608, 0.8392
+    assert (lo, hi, clo, chi_) == pytest.approx((0.4804, 0.5196, 0.7608, 0.8392), abs=5e-5)
+    assert lines == [
+        "fit of husky_a200 on 2 run(s), 120 ticks",
+        "  friction_coefficient             0.5000  95% CI [0.4804, 0.5196] 1   (fitted)",
+        "  tread_lag                        0.1000  s   (chosen: no interval)",
+        "  constant_icr_chi                 0.8000  95% CI [0.7608, 0.8392] 1   (fitted)",
+        "  in-sample yaw-rate RMSE (rad/s): model 0.1234, differential_drive 0.2000",
+        "  contact law anisotropic (in-sample yaw-rate RMSE of each law: anisotropic 0.1234, "
+        "shear-displacement K=0.01 m 0.2000)",
+        "  kinematic baselines (every tick of the runs): constant_icr chi 0.8; chi_lag chi "
+        "0.8123, lag_s 0.15",
+        "  best_kinematic: chi_lag (leave-one-run-out; leave-one-run-out yaw-rate RMSE, "
+        "rad/s: differential_drive 0.2000, chi_lag 0.1500)",
+        "  stacked: 0.250 model + 0.750 chi_lag (leave-one-run-out yaw-rate RMSE, rad/s: "
+        "model 0.1000, kinematic 0.2000)",
+        "  residual: kept, coefficients 1.0000, 0.1000, -0.2500 (leave-one-run-out yaw-rate "
+        "RMSE, rad/s: model 0.1000, residual 0.0800)",
+        "  note: one note",
+    ]
+
+
+def test_a_one_run_fit_reports_what_it_could_not_score():
+    """A fit on one run has no leave-one-run-out scores: the stacked predictor is the model
+    alone and the residual is not kept ("fewer than three runs"); without law scores or
+    kinematic baselines those lines are left out."""
+    lines = _fit(runs=["a"], kinematic=_kinematic(one_run=True)).report().splitlines()
+    assert "  best_kinematic: chi_lag (the only one)" in lines
+    assert "  stacked: 1.000 model + 0.000 chi_lag (one run: the model alone)" in lines
+    assert ("  residual: not kept, coefficients 1.0000, 0.1000, -0.2500 (fewer than three "
+            "runs)") in lines
+    bare = _fit(law_rmse={}, kinematic=None, notes=[]).report().splitlines()
+    assert len(bare) == 5 and bare[-1].startswith("  in-sample yaw-rate RMSE (rad/s): ")
+
+
+def test_the_fit_serialises_under_its_documented_keys():
+    """``to_dict`` (the JSON of ``logs fit``): every key a script reads, the contact law the
+    fit chose or, where it chose none, the vehicle's own."""
+    d = _fit(shear_modulus=0.01).to_dict()
+    assert d == {
+        "vehicle": "husky_a200", "runs": ["a", "b"], "ticks": 120,
+        "contact_law": "anisotropic", "shear_modulus": 0.01,
+        "in_sample_yaw_rate_rmse_per_law": {"anisotropic": 0.1234,
+                                            "shear-displacement K=0.01 m": 0.2},
+        "parameters": {
+            "friction_coefficient": {"value": 0.5, "stderr": 0.01,
+                                     "ci95": [0.5 - 1.959964 * 0.01, 0.5 + 1.959964 * 0.01],
+                                     "unit": "1", "determined": True, "given": False},
+            "tread_lag": {"value": 0.1, "stderr": d["parameters"]["tread_lag"]["stderr"],
+                          "ci95": d["parameters"]["tread_lag"]["ci95"], "unit": "s",
+                          "determined": True, "given": False}},
+        "constant_icr_chi": {"value": 0.8, "stderr": 0.02,
+                             "ci95": [0.8 - 1.959964 * 0.02, 0.8 + 1.959964 * 0.02],
+                             "unit": "1", "determined": True, "given": False},
+        "in_sample_yaw_rate_rmse": {"model": 0.1234, "differential_drive": 0.2},
+        "ratio_at_grid_bound": False, "notes": ["one note"],
+        "kinematic": _kinematic().to_dict()}
+    assert math.isnan(d["parameters"]["tread_lag"]["stderr"])
+    assert _fit(law="").to_dict()["contact_law"] == V.contact.law == "anisotropic"
+    assert _fit(law="shear-displacement").to_dict()["contact_law"] == "shear-displacement"
+    assert _fit(kinematic=None).to_dict()["kinematic"] is None
+
+
+def _prediction(name, wz, model, dd, icr, turning, current=None, model_current=None):
+    wz = np.asarray(wz, float)
+    t = 0.1 * np.arange(1, len(wz) + 1)
+    return F.Prediction(name=name, terrain="synthetic", t=t, dt=0.1, wz=wz,
+                        predictions={"model": np.asarray(model, float),
+                                     "differential_drive": np.asarray(dd, float),
+                                     "constant_icr": np.asarray(icr, float)},
+                        vx=np.zeros(len(wz)), current=current, model_current=model_current,
+                        turning_fraction=turning)
+
+
+def _rms(*pairs):
+    """The RMS of every (prediction − truth) over the concatenated ticks of ``pairs``."""
+    d = np.concatenate([np.asarray(p, float) - np.asarray(y, float) for p, y in pairs])
+    return math.sqrt(float(np.mean(d * d)))
+
+
+def test_pooled_scores_are_over_every_held_out_tick():
+    """The pooled RMSE of each predictor is over the concatenated held-out ticks (not a mean
+    of the runs' RMSEs: the runs here have 2 and 3 ticks), the model's ratios to the two
+    baselines, the currents' RMSE where every run has currents, and the turning runs (a run
+    turns with at least 10 % of its ticks turning: 0.1 counts, 0.05 does not) scored alone."""
+    wz_a, wz_b = [0.0, 1.0], [1.0, 2.0, 0.0]
+    a = _prediction("a", wz_a, [0.1, 0.9], [0.5, 1.5], [0.2, 1.2], turning=0.1,
+                    current=np.ones((2, 2)), model_current=np.full((2, 2), 1.5))
+    b = _prediction("b", wz_b, [1.0, 2.0, 0.3], [0.0, 3.0, 1.0], [1.1, 1.6, 0.4],
+                    turning=0.05, current=np.ones((3, 2)), model_current=np.ones((3, 2)))
+    cv = F.CrossValidation(terrain="synthetic", folds=[], fits=[], predictions=[a, b])
+    out = cv.pooled()
+    model = _rms(([0.1, 0.9], wz_a), ([1.0, 2.0, 0.3], wz_b))
+    dd = _rms(([0.5, 1.5], wz_a), ([0.0, 3.0, 1.0], wz_b))
+    icr = _rms(([0.2, 1.2], wz_a), ([1.1, 1.6, 0.4], wz_b))
+    assert out["model"] == pytest.approx(model, rel=1e-12)
+    assert out["differential_drive"] == pytest.approx(dd, rel=1e-12)
+    assert out["constant_icr"] == pytest.approx(icr, rel=1e-12)
+    assert out["ratio_to_constant_icr"] == pytest.approx(model / icr, rel=1e-12)
+    assert out["ratio_to_differential_drive"] == pytest.approx(model / dd, rel=1e-12)
+    # currents: 4 of 10 values off by 0.5 A
+    assert out["current_rmse"] == pytest.approx(math.sqrt(4 * 0.25 / 10), rel=1e-12)
+    assert out["turning_runs"] == 1
+    assert out["turning_model"] == pytest.approx(_rms(([0.1, 0.9], wz_a)), rel=1e-12)
+    assert out["turning_constant_icr"] == pytest.approx(_rms(([0.2, 1.2], wz_a)), rel=1e-12)
+    b.current = None  # one run without currents: no current score
+    assert "current_rmse" not in cv.pooled()
+    b.turning_fraction = a.turning_fraction = 0.0
+    assert cv.pooled()["turning_runs"] == 0 and "turning_model" not in cv.pooled()
+
+
+def _fold_fit(rho, chi, law="anisotropic", extra=None):
+    params = {"lateral_ratio": F.Estimate(rho, 0.01), **(extra or {})}
+    return _fit(parameters=params, chi=F.Estimate(chi, 0.01), law=law)
+
+
+def test_the_spread_of_the_folds_parameters():
+    """Per parameter over the folds: mean, the sample standard deviation (n − 1), min and
+    max, the constant-χ baseline's χ among them; the contact law each fold chose, counted.
+    One fold: a standard deviation of 0, not NaN."""
+    fits = [_fold_fit(0.7, 0.80), _fold_fit(0.8, 0.90, "shear"), _fold_fit(0.9, 0.85)]
+    cv = F.CrossValidation(terrain="t", folds=[], fits=fits, predictions=[])
+    out = cv.spread()
+    assert out["lateral_ratio"]["mean"] == pytest.approx(0.8, rel=1e-12)
+    # deviations −0.1, 0, 0.1: Σ d² = 0.02 over n − 1 = 2
+    assert out["lateral_ratio"]["std"] == pytest.approx(0.1, rel=1e-12)
+    assert (out["lateral_ratio"]["min"], out["lateral_ratio"]["max"]) == (0.7, 0.9)
+    assert out["constant_icr_chi"]["mean"] == pytest.approx(0.85, rel=1e-12)
+    assert out["constant_icr_chi"]["std"] == pytest.approx(0.05, rel=1e-12)
+    assert out["contact_law"] == {"anisotropic": 2, "shear": 1}
+    assert set(out) == {"lateral_ratio", "constant_icr_chi", "contact_law"}
+    two = F.CrossValidation(terrain="t", folds=[], fits=fits[::2], predictions=[]).spread()
+    assert two["lateral_ratio"]["std"] == pytest.approx(math.sqrt(0.02), rel=1e-12)
+    one = F.CrossValidation(terrain="t", folds=[], fits=fits[:1], predictions=[]).spread()
+    assert one["lateral_ratio"] == {"mean": 0.7, "std": 0.0, "min": 0.7, "max": 0.7}
+
+
+def test_fit_logs_passes_its_choices_on(monkeypatch):
+    """``fit_logs`` hands every choice to the stages it names (the log fit's stubbed
+    replays of ``test_logs_fit_samples.py``): the window (2 s, not the default 6 s) to the
+    grid count, the grid and the extras; the laws to both; its messages to ``progress``; it
+    polishes by default, and the extras' inner fits use the tread lag it fitted."""
+    from test_logs_fit_samples import _log, stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+    seen = {}
+    real_laws, real_extras = F.fit_laws, F.fit_extras
+
+    def fit_laws(*a, **kw):  # the first call is fit_logs' own (then the extras' inner fits)
+        seen.setdefault("polish", kw.get("polish"))
+        return real_laws(*a, **kw)
+
+    def fit_extras(*a, **kw):
+        seen["extras"] = kw
+        return real_extras(*a, **kw)
+
+    monkeypatch.setattr(F, "fit_laws", fit_laws)
+    monkeypatch.setattr(F, "fit_extras", fit_extras)
+    logs = [_log(1.5, 0.1, 1.0, 0.03, seed=40 + i, name=f"r{i}", n=101) for i in range(2)]
+    laws = (("anisotropic", None), ("shear-displacement", 0.01))
+    said, calls = [], []
+    fit = F.fit_logs(V, logs, window=2.0, laws=laws, digs=(0.0,), progress=said.append,
+                     steps=lambda d, t, w: calls.append((d, t)))
+    # two 5 s logs at 20 Hz: two 2 s windows and the 1 s tail each, × 5 lags × 16 ratios
+    # × 2 laws
+    total = 2 * 3 * len(F.LAG_GRID) * len(F.RHO_GRID) * 2
+    assert F.grid_simulations(logs, window=2.0, laws=laws, digs=(0.0,)) == total
+    assert calls[-1] == (total, total)
+    assert said == ["  contact law anisotropic", "  contact law shear-displacement K=0.01 m"]
+    assert set(fit.law_rmse) == {"anisotropic", "shear-displacement K=0.01 m"}
+    assert seen["polish"] is True
+    assert seen["extras"] == {"lag": fit.parameters["tread_lag"].value, "window": 2.0}
+    # without a step count or a polish: one 2 s window (41 ticks)
+    one = F.fit_logs(V, [_log(1.5, 0.1, 1.0, 0.03, seed=3, n=41)], window=2.0, digs=(0.0,),
+                     polish=False)
+    assert one.ticks == 40
