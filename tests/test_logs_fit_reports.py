@@ -37,14 +37,14 @@ def _kinematic(one_run: bool = False) -> KinematicFit:
 
 
 def _fit(**kw) -> F.TerrainFit:
-    args = dict(
-        vehicle=V, runs=["a", "b"], ticks=120,
-        parameters={"friction_coefficient": F.Estimate(0.5, 0.01),
+    args = {
+        "vehicle": V, "runs": ["a", "b"], "ticks": 120,
+        "parameters": {"friction_coefficient": F.Estimate(0.5, 0.01),
                     "tread_lag": F.Estimate(0.1, NAN, "s")},
-        chi=F.Estimate(0.8, 0.02), rmse={"model": 0.1234, "differential_drive": 0.2},
-        notes=["one note"], law="anisotropic",
-        law_rmse={"anisotropic": 0.1234, "shear-displacement K=0.01 m": 0.2},
-        kinematic=_kinematic())
+        "chi": F.Estimate(0.8, 0.02), "rmse": {"model": 0.1234, "differential_drive": 0.2},
+        "notes": ["one note"], "law": "anisotropic",
+        "law_rmse": {"anisotropic": 0.1234, "shear-displacement K=0.01 m": 0.2},
+        "kinematic": _kinematic()}
     args.update(kw)
     return F.TerrainFit(**args)
 
@@ -64,16 +64,16 @@ def test_the_fit_report_reads_line_by_line():
         "  tread_lag                        0.1000  s   (chosen: no interval)",
         "  constant_icr_chi                 0.8000  95% CI [0.7608, 0.8392] 1   (fitted)",
         "  in-sample yaw-rate RMSE (rad/s): model 0.1234, differential_drive 0.2000",
-        "  contact law anisotropic (in-sample yaw-rate RMSE of each law: anisotropic 0.1234, "
-        "shear-displacement K=0.01 m 0.2000)",
-        "  kinematic baselines (every tick of the runs): constant_icr chi 0.8; chi_lag chi "
-        "0.8123, lag_s 0.15",
-        "  best_kinematic: chi_lag (leave-one-run-out; leave-one-run-out yaw-rate RMSE, "
-        "rad/s: differential_drive 0.2000, chi_lag 0.1500)",
-        "  stacked: 0.250 model + 0.750 chi_lag (leave-one-run-out yaw-rate RMSE, rad/s: "
-        "model 0.1000, kinematic 0.2000)",
-        "  residual: kept, coefficients 1.0000, 0.1000, -0.2500 (leave-one-run-out yaw-rate "
-        "RMSE, rad/s: model 0.1000, residual 0.0800)",
+        ("  contact law anisotropic (in-sample yaw-rate RMSE of each law: anisotropic 0.1234, "
+        "shear-displacement K=0.01 m 0.2000)"),
+        ("  kinematic baselines (every tick of the runs): constant_icr chi 0.8; chi_lag chi "
+        "0.8123, lag_s 0.15"),
+        ("  best_kinematic: chi_lag (leave-one-run-out; leave-one-run-out yaw-rate RMSE, "
+        "rad/s: differential_drive 0.2000, chi_lag 0.1500)"),
+        ("  stacked: 0.250 model + 0.750 chi_lag (leave-one-run-out yaw-rate RMSE, rad/s: "
+        "model 0.1000, kinematic 0.2000)"),
+        ("  residual: kept, coefficients 1.0000, 0.1000, -0.2500 (leave-one-run-out yaw-rate "
+        "RMSE, rad/s: model 0.1000, residual 0.0800)"),
         "  note: one note",
     ]
 
