@@ -7,6 +7,7 @@ standard deviation with n − 1)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -232,3 +233,68 @@ def test_fit_logs_passes_its_choices_on(monkeypatch):
     one = F.fit_logs(V, [_log(1.5, 0.1, 1.0, 0.03, seed=3, n=41)], window=2.0, digs=(0.0,),
                      polish=False)
     assert one.ticks == 40
+
+
+def test_a_small_cross_validation_of_two_terrains(monkeypatch):
+    """Two terrains of two 2 s runs each (one 2 s window a run), the log fit's stubbed
+    replays: each run is held out once and fitted on the other run of its terrain only (the
+    current-driven replay called with that run and the fold's vehicle); with a lag grid the
+    fold's tread lag is :func:`shared_lag` of the fold's own training run and the other
+    terrain's whole profile, given to the fit (its note says so); the progress names each
+    terrain and fold; a terrain without a name is ``"?"``; one step count over both."""
+    from test_logs_fit_samples import FakeCurrentDriven, _log, stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+    monkeypatch.setattr(F, "current_hook", lambda: FakeCurrentDriven)
+    FakeCurrentDriven.calls = []
+    a = [_log(0.8, 0.1, 1.0, 0.03, seed=60 + i, name=f"a{i}", n=41) for i in range(2)]
+    b = [dataclasses.replace(_log(2.0, 0.2, 1.0, 0.03, seed=70 + i, name=f"b{i}", n=41),
+                             terrain="") for i in range(2)]
+    kw = {"window": 2.0, "max_windows": 1, "lags": (0.0, 0.35), "digs": (0.0,),
+          "polish": False}
+    said, calls = [], []
+    cvs = F.crossval_terrains(V, [a, b], progress=said.append,
+                              steps=lambda d, t, w: calls.append((d, t)), **kw)
+    assert [cv.terrain for cv in cvs] == ["synthetic", "?"]
+    total = 2 * 2 * len(kw["lags"]) * len(F.RHO_GRID)  # 4 windows × 2 lags × 16 ratios
+    assert calls[-1] == (total, total) and len(calls) == total // 2
+    assert [(c[1], c[2]) for c in FakeCurrentDriven.calls] == [
+        (["a1"], "a0"), (["a0"], "a1"), (["b1"], "b0"), (["b0"], "b1")]
+    assert [c[0] for c in FakeCurrentDriven.calls] == [f.vehicle for cv in cvs for f in cv.fits]
+    grids = [F.simulate_laws(V, logs, window=2.0, max_windows=1, lags=kw["lags"],
+                             digs=(0.0,)) for logs in (a, b)]
+    profile = [next(iter(g.values())) for g in grids]
+    whole = [F.lag_profile(s, range(2)) for s in profile]
+    for t, cv in enumerate(cvs):
+        assert len(cv.folds) == len(cv.fits) == len(cv.predictions) == len(cv.current_driven)
+        for i, (fold, fit) in enumerate(zip(cv.folds, cv.fits)):
+            lag = F.shared_lag([F.lag_profile(profile[t], [1 - i]), whole[1 - t]])
+            assert fit.parameters["tread_lag"].value == pytest.approx(lag, abs=1e-12)
+            assert any(n.startswith("tread lag τ = ") and "given" in n for n in fit.notes)
+            assert fold["run"] == [a, b][t][i].name and fold["contact_law"] == "anisotropic"
+            # (assert_equal: NaN equals NaN in the intervals not fitted)
+            np.testing.assert_equal(fold["parameters"],
+                                    {k: v.to_dict() for k, v in fit.parameters.items()})
+            np.testing.assert_equal(fold["constant_icr_chi"], fit.chi.to_dict())
+            np.testing.assert_equal(fold["kinematic"], fit.kinematic.to_dict())
+            assert fit.runs == [[a, b][t][1 - i].name]
+    assert said[0] == (f"synthetic: 2 runs, simulating the (τ, µy/µx) grid of 1 contact "
+                       f"law(s) × 1 dig length(s) (backend {F.default_backend()})")
+    assert said.count("  contact law anisotropic") == 2
+    assert any(m.startswith("?: 2 runs, simulating") for m in said)
+    folds = [m for m in said if m.startswith("  fold ")]
+    assert [m.split(" (")[0] for m in folds] == [
+        "  fold 1/2 held out a0", "  fold 2/2 held out a1", "  fold 1/2 held out b0",
+        "  fold 2/2 held out b1"]
+    y = cvs[0].folds[0]["yaw_rate_rmse"]
+    assert folds[0] == (
+        f"  fold 1/2 held out a0 (40 ticks): yaw-rate RMSE model {y['model']:.4f}, best "
+        f"kinematic {y['best_kinematic']:.4f} ({cvs[0].fits[0].kinematic.best}), "
+        f"differential drive {y['differential_drive']:.4f} rad/s (anisotropic, τ = "
+        f"{cvs[0].fits[0].parameters['tread_lag'].value:.3f} s)")
+    # without sharing (or with one lag) each fold fits its own lag: no note of a given one
+    own = F.crossval_terrains(V, [a], share_lag=False, **kw)[0]
+    assert not any("given" in n for f in own.fits for n in f.notes)
+    with pytest.raises(ss.ParameterError, match="cross-validation needs at least two runs, "
+                                                "got 1"):
+        F.crossval_terrains(V, [a, b[:1]], **kw)
