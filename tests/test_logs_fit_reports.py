@@ -292,9 +292,45 @@ def test_a_small_cross_validation_of_two_terrains(monkeypatch):
         f"kinematic {y['best_kinematic']:.4f} ({cvs[0].fits[0].kinematic.best}), "
         f"differential drive {y['differential_drive']:.4f} rad/s (anisotropic, τ = "
         f"{cvs[0].fits[0].parameters['tread_lag'].value:.3f} s)")
+    # the JSON of ``logs crossval``: the scores at the top, the folds, pooled figures, spread
+    from skidsteer.logs.score import current_driven_scores
+
+    d = cvs[0].to_dict()
+    assert {"terrain", "runs", "best_kinematic_choice", "folds", "pooled",
+            "parameter_spread", "current_driven"} <= set(d)
+    np.testing.assert_equal(d["parameter_spread"], cvs[0].spread())
+    np.testing.assert_equal(d["current_driven"],
+                            current_driven_scores(cvs[0].current_driven))
     # without sharing (or with one lag) each fold fits its own lag: no note of a given one
     own = F.crossval_terrains(V, [a], share_lag=False, **kw)[0]
     assert not any("given" in n for f in own.fits for n in f.notes)
     with pytest.raises(ss.ParameterError, match="cross-validation needs at least two runs, "
                                                 "got 1"):
         F.crossval_terrains(V, [a, b[:1]], **kw)
+
+
+def test_crossval_is_one_terrain_without_a_shared_lag(monkeypatch):
+    """:func:`crossval` is :func:`crossval_terrains` of one terrain with every choice passed
+    on as given (defaults: polished, the default window, every window, the lag grid, every dig
+    length) and the lag not shared (one terrain has no other runs to share it with)."""
+    seen = []
+
+    def terrains(vehicle, groups, **kw):
+        seen.append((vehicle, groups, kw))
+        return ["the terrain's cross-validation"]
+
+    monkeypatch.setattr(F, "crossval_terrains", terrains)
+    logs = ["run 1", "run 2"]
+    assert F.crossval(V, logs) == "the terrain's cross-validation"
+    vehicle, groups, kw = seen[-1]
+    assert vehicle is V and groups == [logs] and not kw.pop("share_lag")
+    assert kw == {"window": F.DEFAULT_WINDOW, "max_windows": F.DEFAULT_MAX_WINDOWS,
+                  "polish": True, "laws": F.LAWS, "progress": None, "lags": F.LAG_GRID,
+                  "digs": F.DIG_LENGTHS}
+    say = [].append
+    given = {"window": 2.0, "max_windows": 3, "polish": False,
+             "laws": (("shear-displacement", 0.01),), "progress": say, "lags": (0.0,),
+             "digs": (0.0, 0.5)}
+    F.crossval(V, logs, **given)
+    kw = seen[-1][2]
+    assert not kw.pop("share_lag") and kw == given
