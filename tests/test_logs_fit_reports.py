@@ -304,6 +304,8 @@ def test_a_small_cross_validation_of_two_terrains(monkeypatch):
     # without sharing (or with one lag) each fold fits its own lag: no note of a given one
     own = F.crossval_terrains(V, [a], share_lag=False, **kw)[0]
     assert not any("given" in n for f in own.fits for n in f.notes)
+    one = F.crossval_terrains(V, [a, b], **{**kw, "lags": (0.2,)})
+    assert not any("given" in n for cv in one for f in cv.fits for n in f.notes)
     with pytest.raises(ss.ParameterError, match="cross-validation needs at least two runs, "
                                                 "got 1"):
         F.crossval_terrains(V, [a, b[:1]], **kw)
@@ -334,3 +336,51 @@ def test_crossval_is_one_terrain_without_a_shared_lag(monkeypatch):
     F.crossval(V, logs, **given)
     kw = seen[-1][2]
     assert not kw.pop("share_lag") and kw == given
+
+
+class _Stop(Exception):
+    """Raised by a spy once it has seen what it checks (the rest of the work is not run)."""
+
+
+def test_crossval_terrains_hands_its_choices_to_the_grid_and_the_fits(monkeypatch):
+    """Every choice reaches the grid simulations (window, windows, laws, lags, dig lengths,
+    progress, and a step count whose total is :func:`grid_simulations` over every terrain
+    with the same choices: 2 s windows of 5 s logs, 3 a run, not the default 6 s's 1) and
+    the folds' fits (polished by default). A spy stops each call once it has seen them."""
+    from test_logs_fit_samples import _log
+
+    logs = [_log(0.8, 0.1, 1.0, 0.03, seed=80 + i, name=f"r{i}", n=101) for i in range(2)]
+    laws = (("anisotropic", None), ("shear-displacement", 0.01))
+    seen = {}
+
+    def simulate_laws(vehicle, lg, **kw):
+        seen.update(kw)
+        raise _Stop
+
+    monkeypatch.setattr(F, "simulate_laws", simulate_laws)
+    say = [].append
+    with pytest.raises(_Stop):
+        F.crossval_terrains(V, [logs, logs], window=2.0, max_windows=None, laws=laws,
+                            progress=say, lags=(0.0, 0.2), digs=(0.0, 0.5),
+                            steps=lambda d, t, w: None)
+    total = F.grid_simulations(logs, window=2.0, max_windows=None, lags=(0.0, 0.2),
+                               laws=laws, digs=(0.0, 0.5))
+    assert total == 2 * 3 * 2 * len(F.RHO_GRID) * 2 * 2
+    count = seen.pop("count")
+    assert count.total == 2 * total and count.done == 0
+    assert seen == {"laws": laws, "window": 2.0, "max_windows": None, "progress": say,
+                    "lags": (0.0, 0.2), "digs": (0.0, 0.5)}
+    monkeypatch.undo()
+    from test_logs_fit_samples import stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+
+    def fit_laws(*a, **kw):
+        seen["polish"] = kw.get("polish")
+        raise _Stop
+
+    monkeypatch.setattr(F, "fit_laws", fit_laws)
+    with pytest.raises(_Stop):
+        F.crossval_terrains(V, [logs[:2]], window=2.0, max_windows=1, lags=(0.0,),
+                            digs=(0.0,))
+    assert seen["polish"] is True
