@@ -241,13 +241,15 @@ def test_a_small_cross_validation_of_two_terrains(monkeypatch):
     current-driven replay called with that run and the fold's vehicle); with a lag grid the
     fold's tread lag is :func:`shared_lag` of the fold's own training run and the other
     terrain's whole profile, given to the fit (its note says so); the progress names each
-    terrain and fold; a terrain without a name is ``"?"``; one step count over both."""
+    terrain (as its first run names it) and fold; a terrain without a name is ``"?"``; one step
+    count over both."""
     from test_logs_fit_samples import FakeCurrentDriven, _log, stub_replays
 
     monkeypatch.setattr(F, "replay_windows", stub_replays)
     monkeypatch.setattr(F, "current_hook", lambda: FakeCurrentDriven)
     FakeCurrentDriven.calls = []
     a = [_log(0.8, 0.1, 1.0, 0.03, seed=60 + i, name=f"a{i}", n=41) for i in range(2)]
+    a[1] = dataclasses.replace(a[1], terrain="")  # the first run names the terrain
     b = [dataclasses.replace(_log(2.0, 0.2, 1.0, 0.03, seed=70 + i, name=f"b{i}", n=41),
                              terrain="") for i in range(2)]
     kw = {"window": 2.0, "max_windows": 1, "lags": (0.0, 0.35), "digs": (0.0,),
