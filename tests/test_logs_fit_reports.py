@@ -386,3 +386,53 @@ def test_crossval_terrains_hands_its_choices_to_the_grid_and_the_fits(monkeypatc
         F.crossval_terrains(V, [logs[:2]], window=2.0, max_windows=1, lags=(0.0,),
                             digs=(0.0,))
     assert seen["polish"] is True
+
+
+def test_each_fold_is_fitted_and_scored_as_given(monkeypatch):
+    """Each fold's fit is :func:`fit_laws` on the grid of its terrain with the other runs
+    as training runs, the shared lag and the fit's choices (the same numbers as that call
+    made directly); the extras and the held-out prediction get the fold's lag and the
+    window (2 s, not the default). Spies stop the first fold once they have seen it."""
+    from test_logs_fit_samples import _log, stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+    monkeypatch.setattr(F, "current_hook", lambda: None)
+    two = [[_log(0.8, 0.1, 1.0, 0.03, seed=90 + 2 * t + i, name=f"t{t}r{i}", n=41)
+            for i in range(2)] for t in range(2)]
+    kw = {"window": 2.0, "max_windows": 1, "lags": (0.0, 0.35), "digs": (0.0,),
+          "polish": False}
+    seen = {}
+    real_laws, real_extras = F.fit_laws, F.fit_extras
+
+    def fit_laws(vehicle, grids, **k):
+        fit = real_laws(vehicle, grids, **k)
+        seen.setdefault("fit", (grids, k, fit))
+        return fit
+
+    def fit_extras(*a, **k):
+        seen.setdefault("extras", k)
+        return real_extras(*a, **k)
+
+    real_predict = F.predict
+
+    def predict(vehicle, log, kinematic=None, **k):  # the residual's replays pass through
+        if kinematic is None:
+            return real_predict(vehicle, log, **k)
+        seen["predict"] = (vehicle, log, kinematic, k)
+        raise _Stop
+
+    monkeypatch.setattr(F, "fit_laws", fit_laws)
+    monkeypatch.setattr(F, "fit_extras", fit_extras)
+    monkeypatch.setattr(F, "predict", predict)
+    with pytest.raises(_Stop):
+        F.crossval_terrains(V, two, **kw)
+    grids, k, fit = seen["fit"]
+    lag = k["lag"]
+    assert k == {"train": [1], "names": ["t0r1"], "polish": False, "lag": lag}
+    assert lag is not None and fit.parameters["tread_lag"].value == lag
+    ref = real_laws(V, grids, train=[1], lag=lag)
+    assert fit.parameters["lateral_ratio"].value == ref.parameters["lateral_ratio"].value
+    assert seen["extras"] == {"lag": lag, "window": 2.0}
+    vehicle, log, kinematic, k = seen["predict"]
+    assert vehicle is fit.vehicle and log is two[0][0] and kinematic is fit.kinematic
+    assert k == {"window": 2.0}
