@@ -41,7 +41,7 @@ def _fit(**kw) -> F.TerrainFit:
     args = {
         "vehicle": V, "runs": ["a", "b"], "ticks": 120,
         "parameters": {"friction_coefficient": F.Estimate(0.5, 0.01),
-                    "tread_lag": F.Estimate(0.1, NAN, "s")},
+                       "tread_lag": F.Estimate(0.1, NAN, "s")},
         "chi": F.Estimate(0.8, 0.02), "rmse": {"model": 0.1234, "differential_drive": 0.2},
         "notes": ["one note"], "law": "anisotropic",
         "law_rmse": {"anisotropic": 0.1234, "shear-displacement K=0.01 m": 0.2},

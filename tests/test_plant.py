@@ -161,6 +161,18 @@ def test_the_first_observation_is_the_robot_at_rest_on_its_terrain(model, slope_
     assert o["rim_left"] == 0.0 and o["rim_right"] == 0.0
 
 
+def test_every_model_with_wheel_states_reports_its_rims():
+    """``Plant.wheel_speeds`` reads the rim outputs: every registered model with wheel states
+    (``omega_*``) has them, so none needs its wheel states read instead."""
+    from skidsteer.models import MODELS
+    from skidsteer.models import get as get_model
+
+    with_wheels = [n for n in MODELS if "omega_left" in get_model(n).state_names]
+    assert "slip" in with_wheels
+    for name in with_wheels:
+        assert {"rim_left", "rim_right"} <= set(get_model(name).output_names), name
+
+
 def test_a_model_without_rim_outputs_has_no_wheel_speeds():
     """The thesis listing's model has no wheel states and no rim outputs: NaN, not a guess."""
     p = Plant(model="thesis-listing")
