@@ -436,3 +436,45 @@ def test_each_fold_is_fitted_and_scored_as_given(monkeypatch):
     vehicle, log, kinematic, k = seen["predict"]
     assert vehicle is fit.vehicle and log is two[0][0] and kinematic is fit.kinematic
     assert k == {"window": 2.0}
+
+
+def _parabola(t, a, b, c):
+    """``a + b (t − c)²``: an SSE profile with its minimum ``a`` at τ = c."""
+    return a + b * (t - c) ** 2
+
+
+def test_shared_lag_weights_each_terrain_by_its_ticks_over_its_least_sse():
+    """``Σ_T SSE_T(τ) / (min SSE_T / n_T)`` on a grid from 0.1 s, 0.02 s apart (so its step
+    is ``t₁ − t₀``, not ``t₁ + t₀``): for parabolas ``a_T + b_T (τ − c_T)²`` with their minima
+    on the grid the sum is a parabola with its vertex at ``Σ w b c / Σ w b``, ``w = n/a``, which
+    the refinement through the best point and its neighbours gives exactly (to round-off,
+    1e-12 s): terrains of 100 ticks (a = 2, b = 10, c = 0.2) and 10 ticks (a = 1, b = 20,
+    c = 0.4) give (50·10·0.2 + 10·20·0.4)/(50·10 + 10·20) = 0.2571 s. The refinement is made
+    next to either end of the grid (best point second or last but one) and on a flat sum
+    (curvature 0.08 per step², under 1)."""
+    t = 0.1 + 0.02 * np.arange(26)
+    two = [(t, _parabola(t, 2.0, 10.0, 0.2), 100), (t, _parabola(t, 1.0, 20.0, 0.4), 10)]
+    assert F.shared_lag(two) == pytest.approx(180 / 700, abs=1e-12)
+    for c in (0.125, 0.585, 0.305):  # best point index 1, 24 (= 26 − 2), 10
+        assert F.shared_lag([(t, _parabola(t, 1.0, 10.0, c), 10)]) == pytest.approx(
+            c, abs=1e-12)
+
+
+def test_a_predictions_series_and_scores_name_it():
+    """A prediction's series carries its run's name and ticks; its scores name the run,
+    the terrain, the baseline chosen as best (where one was) and the currents' RMSE."""
+    wz = np.array([0.0, 0.1, 0.2, 0.1])
+    p = _prediction("run 7", wz, wz + 0.1, wz, wz, turning=0.5, current=np.ones((4, 2)),
+                    model_current=np.full((4, 2), 1.25))
+    s = p.series()
+    assert s.name == "run 7" and s.dt == 0.1
+    np.testing.assert_array_equal(s.t, p.t)
+    np.testing.assert_array_equal(s.wz, wz)
+    assert set(s.predictions) == {"model", "differential_drive", "constant_icr"}
+    sc = p.scores()
+    assert (sc["run"], sc["terrain"], sc["turning_fraction"]) == ("run 7", "synthetic", 0.5)
+    assert "best_kinematic" not in sc
+    assert sc["current_rmse"] == {"model": pytest.approx(0.25, rel=1e-12)}
+    assert sc["yaw_rate_rmse"]["model"] == pytest.approx(0.1, rel=1e-12)
+    p.best_kinematic = "chi_lag"
+    assert p.scores()["best_kinematic"] == "chi_lag"
