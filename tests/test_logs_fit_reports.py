@@ -478,3 +478,73 @@ def test_a_predictions_series_and_scores_name_it():
     assert sc["yaw_rate_rmse"]["model"] == pytest.approx(0.1, rel=1e-12)
     p.best_kinematic = "chi_lag"
     assert p.scores()["best_kinematic"] == "chi_lag"
+
+
+def test_stack_weight_is_the_clipped_least_squares_weight_over_inner_held_out_runs():
+    """Breiman's stacking over an inner leave-one-run-out of the training runs: for each run
+    j the baseline (here ``constant_icr``: χ = Σ d y / Σ d², d the side difference over the
+    track, by least squares on the *other* runs' ticks) and the physics' prediction of j by a
+    fit on the others (given here: 0.8 of the gyro plus 0.02 rad/s) are pooled, and ``w``
+    minimises ``Σ (w p + (1 − w) k − y)²``: ``Σ (p − k)(y − k) / Σ (p − k)²`` clipped to
+    [0, 1]; the inner RMSEs of the model, the baseline and the stacked predictor come with
+    it. Two runs are enough; one run gives the model alone, ``w = 1``."""
+    from test_logs_fit_samples import TRACK, _log
+
+    logs = [_log(rho, 0.0, 1.0, 0.03, seed=50 + i, name=f"r{i}", n=61)
+            for i, rho in enumerate((0.5, 1.0, 2.0))]
+    d = [(lg.wheel_right[1:] - lg.wheel_left[1:]) / TRACK for lg in logs]
+    y = [np.asarray(lg.wz[1:], float) for lg in logs]
+    for train in ([0, 1, 2], [0, 2]):
+        inner = {j: _prediction(f"r{j}", y[j], 0.8 * y[j] + 0.02, d[j], d[j], turning=0.5)
+                 for j in train}
+        p_all, k_all, y_all = [], [], []
+        for j in train:
+            others = [i for i in train if i != j]
+            chi = (sum(float(d[i] @ y[i]) for i in others)
+                   / sum(float(d[i] @ d[i]) for i in others))
+            p_all.append(0.8 * y[j] + 0.02)
+            k_all.append(chi * d[j])
+            y_all.append(y[j])
+        p, k, yy = (np.concatenate(a) for a in (p_all, k_all, y_all))
+        w_expected = float(np.clip((p - k) @ (yy - k) / ((p - k) @ (p - k)), 0, 1))
+        assert 0 < w_expected < 1  # the clip is not what is tested here
+        w, scores = F.stack_weight(V, logs, train, "constant_icr", inner)
+        assert w == pytest.approx(w_expected, rel=1e-12)
+        assert scores == {"model": pytest.approx(_rms((p, yy)), rel=1e-12),
+                          "kinematic": pytest.approx(_rms((k, yy)), rel=1e-12),
+                          "stacked": pytest.approx(_rms((w * p + (1 - w) * k, yy)),
+                                                   rel=1e-12)}
+    assert F.stack_weight(V, logs, [1], "constant_icr", {}) == (1.0, {})
+
+
+def test_inner_predictions_fit_each_run_on_the_others(monkeypatch):
+    """For each training run j: the slip model fitted on the other training runs (at the
+    tread lag given, not fitted) replays every tick of j at the window given (2 s, not the
+    default): the same numbers as that fit and prediction made directly."""
+    from test_logs_fit_samples import _log, stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+    logs = [_log(rho, 0.1, 1.0, 0.03, seed=30 + i, name=f"r{i}", n=101)
+            for i, rho in enumerate((0.6, 0.8, 1.2))]
+    grids = F.simulate_laws(V, logs, window=2.0, max_windows=1, lags=(0.0, 0.35),
+                            digs=(0.0,))
+    real_predict, windows_asked = F.predict, []
+
+    def predict(*a, **kw):  # the stubbed replays do not depend on the window: asked for it
+        windows_asked.append(kw.get("window"))
+        return real_predict(*a, **kw)
+
+    monkeypatch.setattr(F, "predict", predict)
+    out = F.inner_predictions(V, grids, logs, [0, 1, 2], lag=0.1, window=2.0)
+    assert sorted(out) == [0, 1, 2] and windows_asked == [2.0, 2.0, 2.0]
+    for j in range(3):
+        others = [i for i in range(3) if i != j]
+        fit = F.fit_laws(V, grids, train=others, lag=0.1)
+        assert fit.parameters["tread_lag"].value == 0.1
+        ref = F.predict(fit.vehicle, logs[j], window=2.0)
+        np.testing.assert_array_equal(out[j].model, ref.model)
+        np.testing.assert_array_equal(out[j].t, logs[j].t[1:])
+    # on two training runs each is fitted on the other alone
+    two = F.inner_predictions(V, grids, logs, [0, 2], lag=0.1, window=2.0)
+    ref = F.predict(F.fit_laws(V, grids, train=[2], lag=0.1).vehicle, logs[0], window=2.0)
+    np.testing.assert_array_equal(two[0].model, ref.model)
