@@ -548,3 +548,100 @@ def test_inner_predictions_fit_each_run_on_the_others(monkeypatch):
     two = F.inner_predictions(V, grids, logs, [0, 2], lag=0.1, window=2.0)
     ref = F.predict(F.fit_laws(V, grids, train=[2], lag=0.1).vehicle, logs[0], window=2.0)
     np.testing.assert_array_equal(two[0].model, ref.model)
+
+
+def _kt(vehicle):
+    """N·m per A of one side: motors × torque constant × gear ratio."""
+    mo = vehicle.motor
+    return mo.motors_per_side * mo.torque_constant * mo.gear_ratio
+
+
+def test_a_prediction_with_baselines_stacks_corrects_and_replays_its_windows(monkeypatch):
+    """``predict`` with a fitted :class:`KinematicFit`: the replay runs on the log's 2 s
+    windows (41, 41 and the 21-tick tail of a 5 s log at 20 Hz); every baseline's prediction
+    (``constant_icr`` χ d), the best one, the stacked ``w p + (1 − w) k_best`` and the
+    residual's correction (coefficients (1.1, 0, 0): 1.1 p) beside the model's p; the model's
+    currents are the replayed torques over the predicting vehicle's n K_t G; both rims are
+    kept. Without a stacked weight or a residual those predictors are left out; a log with
+    one side's current only has no currents; replays that miss a tick are an error naming the
+    log."""
+    from test_logs_fit_samples import TRACK, _log, _surrogate, stub_replays
+
+    lens = []
+
+    def replays(vehicle, wins, **kw):
+        lens.extend(len(w) for w in wins)
+        out = stub_replays(vehicle, wins, **kw)
+        for rp in out:  # currents through the vehicle asked for (the stub's ignore it)
+            rp.currents = (lambda veh, a=rp.tau_left, b=rp.tau_right:
+                           (np.abs(a) / _kt(veh), np.abs(b) / _kt(veh)))
+        return out
+
+    monkeypatch.setattr(F, "replay_windows", replays)
+    log = _log(0.8, 0.1, 1.0, 0.03, seed=5, n=101)
+    kin = KinematicFit({"differential_drive": Kinematic("differential_drive"),
+                        "constant_icr": Kinematic("constant_icr", {"chi": 0.7})},
+                       best="constant_icr", loro_rmse={}, selection="", stack_weight=0.25,
+                       residual=Residual(coef=(1.1, 0.0, 0.0), lag_s=0.0, kept=True))
+    pred = F.predict(V, log, kin, window=2.0)
+    assert lens == [41, 41, 21]
+    d = (log.wheel_right[1:] - log.wheel_left[1:]) / TRACK
+    p = pred.model
+    assert set(pred.predictions) == {"model", "differential_drive", "constant_icr",
+                                     "best_kinematic", "stacked", "residual"}
+    np.testing.assert_allclose(pred.predictions["best_kinematic"], 0.7 * d, rtol=1e-14)
+    np.testing.assert_allclose(pred.predictions["stacked"], 0.25 * p + 0.75 * 0.7 * d,
+                               rtol=1e-14, atol=1e-17)
+    np.testing.assert_allclose(pred.predictions["residual"], 1.1 * p, rtol=1e-14)
+    np.testing.assert_allclose(pred.model_current, np.abs(_surrogate(V, log)[1]) / _kt(V),
+                               rtol=1e-14)
+    np.testing.assert_array_equal(pred.wheel_right, log.wheel_right[1:])
+    bare = dataclasses.replace(kin, stack_weight=None, residual=None)
+    assert set(F.predict(V, log, bare, window=2.0).predictions) == {
+        "model", "differential_drive", "constant_icr", "best_kinematic"}
+    one = F.predict(V, dataclasses.replace(log, current_right=None), window=2.0)
+    assert one.current is None and one.model_current is None
+
+    def missing(vehicle, wins, **kw):
+        out = replays(vehicle, wins, **kw)
+        out[-1].t = out[-1].t[:-1]
+        return out
+
+    monkeypatch.setattr(F, "replay_windows", missing)
+    with pytest.raises(AssertionError, match="^run: the replay windows do not cover every "
+                                             "tick once$"):
+        F.predict(V, log, window=2.0)
+
+
+def test_fit_extras_fits_the_stack_on_inner_fits_and_the_residual_on_the_fitted(monkeypatch):
+    """``fit_extras`` on three training runs: the stacked weight is :func:`stack_weight` on
+    :func:`inner_predictions` made at the lag and window given (0.1 s, 2 s), the residual is
+    fitted on the predictions of the vehicle fitted on all of them at that window, with
+    ``chi_turn``'s lag (the same numbers as those calls made directly)."""
+    from skidsteer.logs.kinematic import fit_kinematic, fit_residual
+    from test_logs_fit_samples import TRACK, _log, stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+    logs = [_log(rho, 0.1, 1.0, 0.03, seed=20 + i, name=f"r{i}", n=101)
+            for i, rho in enumerate((0.6, 0.8, 1.2))]
+    grids = F.simulate_laws(V, logs, window=2.0, max_windows=1, lags=(0.0, 0.35),
+                            digs=(0.0,))
+    fitted = F.fit_laws(V, grids, lag=0.1).vehicle
+    kin = fit_kinematic(logs, TRACK)
+    asked = []
+    real_predict = F.predict
+
+    def predict(*a, **kw):  # the stub does not depend on the window: asked for it
+        asked.append(kw.get("window"))
+        return real_predict(*a, **kw)
+
+    monkeypatch.setattr(F, "predict", predict)
+    F.fit_extras(V, grids, logs, [0, 1, 2], kin, fitted, lag=0.1, window=2.0)
+    assert asked == [2.0] * 6  # three inner predictions, three of the fitted vehicle
+    monkeypatch.setattr(F, "predict", real_predict)
+    inner = F.inner_predictions(V, grids, logs, [0, 1, 2], lag=0.1, window=2.0)
+    w, scores = F.stack_weight(V, logs, [0, 1, 2], kin.best, inner)
+    assert (kin.stack_weight, kin.stack_inner_rmse) == (w, scores)
+    res = fit_residual([(lg, F.predict(fitted, lg, window=2.0).model) for lg in logs], TRACK,
+                       kin.baselines["chi_turn"].params["lag_s"])
+    assert kin.residual == res
