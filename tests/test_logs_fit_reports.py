@@ -618,8 +618,9 @@ def test_fit_extras_fits_the_stack_on_inner_fits_and_the_residual_on_the_fitted(
     :func:`inner_predictions` made at the lag and window given (0.1 s, 2 s), the residual is
     fitted on the predictions of the vehicle fitted on all of them at that window, with
     ``chi_turn``'s lag (the same numbers as those calls made directly)."""
-    from skidsteer.logs.kinematic import fit_kinematic, fit_residual
     from test_logs_fit_samples import TRACK, _log, stub_replays
+
+    from skidsteer.logs.kinematic import fit_kinematic, fit_residual
 
     monkeypatch.setattr(F, "replay_windows", stub_replays)
     logs = [_log(rho, 0.1, 1.0, 0.03, seed=20 + i, name=f"r{i}", n=101)
