@@ -646,3 +646,76 @@ def test_fit_extras_fits_the_stack_on_inner_fits_and_the_residual_on_the_fitted(
     res = fit_residual([(lg, F.predict(fitted, lg, window=2.0).model) for lg in logs], TRACK,
                        kin.baselines["chi_turn"].params["lag_s"])
     assert kin.residual == res
+
+
+def test_law_labels_vehicles_and_the_grid_count():
+    """The label of a law names its K and, for a dig-in, its L (none by default); the law's
+    vehicle has no dig-in by default; a grid count says what it counts ("grid simulations"
+    until a law names it); without a lag grid each window is replayed once per ratio."""
+    from test_logs_fit_samples import _log
+
+    assert F.law_label("anisotropic", None) == "anisotropic"
+    assert F.law_label("shear-displacement", 0.01, 0.25) == (
+        "shear-displacement K=0.01 m, dig-in L=0.25 m")
+    assert F.law_label("anisotropic", None, 0.5) == "anisotropic, dig-in L=0.5 m"
+    v = F.law_vehicle(V, "shear-displacement", 0.01)
+    assert (v.contact.law, v.contact.shear_modulus, v.contact.dig_length) == (
+        "shear-displacement", 0.01, 0.0)
+    seen = []
+    count = F.GridCount(lambda d, t, w: seen.append((d, t, w)), 10)
+    count.add(3)
+    assert seen == [(3, 10, "grid simulations")]
+    logs = [_log(0.8, 0.1, 1.0, 0.03, seed=1, n=101)]
+    assert F.grid_simulations(logs, window=2.0, lags=None, digs=(0.0,)) == 3 * len(F.RHO_GRID)
+
+
+def test_fit_laws_keeps_the_law_of_least_training_error_fitted_on_the_training_runs(
+        monkeypatch):
+    """Two laws' grids, the shear-displacement one (K = 0.01 m) the surrogate's own and the
+    anisotropic one's yaw rates 0.3 rad/s off: the shear-displacement law is kept (by its training
+    RMSE, not by its name: "anisotropic" sorts first), with its K and every law's RMSE; the
+    fits are on the training runs given, and polished at the lag given where asked (the same
+    numbers as :func:`fit_samples` on those runs)."""
+    from test_logs_fit_samples import _log, stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+    logs = [_log(rho, 0.1, 1.0, 0.03, seed=10 + i, name=f"r{i}", n=101)
+            for i, rho in enumerate((0.7, 1.4))]
+    s = F.simulate_grid(V, logs, window=2.0, max_windows=1, lags=(0.0, 0.35))
+    bad = dataclasses.replace(s, grid_wz=s.grid_wz + 0.3)  # no ratio or lag undoes an offset
+    good_key, bad_key = ("shear-displacement", 0.01, 0.0), ("anisotropic", None, 0.0)
+    grids = {bad_key: bad, good_key: s}
+    fit = F.fit_laws(V, grids, train=[1])
+    assert fit.law == "shear-displacement K=0.01 m" and fit.shear_modulus == 0.01
+    assert fit.law_rmse["anisotropic"] > fit.law_rmse["shear-displacement K=0.01 m"]
+    assert fit.parameters["dig_length"].value == 0.0
+    ref = F.fit_samples(F.law_vehicle(V, *good_key), s, train=[1])
+    assert fit.parameters["lateral_ratio"].value == ref.parameters["lateral_ratio"].value
+    assert fit.ticks == ref.ticks == 40
+    polished = F.fit_laws(V, grids, train=[1], polish=True, lag=0.1)
+    ref = F.fit_samples(F.law_vehicle(V, *good_key), s, train=[1], polish=True, lag=0.1)
+    assert polished.parameters["tread_lag"].value == 0.1
+    assert (polished.parameters["lateral_ratio"].value
+            == ref.parameters["lateral_ratio"].value
+            != fit.parameters["lateral_ratio"].value)
+
+
+def test_a_prediction_keeps_the_logs_interval_ticks_and_types(monkeypatch):
+    """The interval before the first scored tick is the log's (a log starting at t = 10 s:
+    0.05 s, not the sum of the times); a tick turns when its rims differ by more than 0.1
+    m/s (exactly 0.1 does not); integer logs give float series."""
+    from test_logs_fit_samples import stub_replays
+
+    t = 10.0 + 0.05 * np.arange(41)
+    left = np.zeros(41, dtype=int)
+    right = np.where(np.arange(41) < 20, 1, 0)  # 1 m/s for the first half: a turn
+    log = F.DriveLog(t=t, wheel_left=left, wheel_right=right, wz=np.zeros(41, dtype=int),
+                     name="int")
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+    pred = F.predict(V, log, window=2.0)
+    edge = F.predict(V, dataclasses.replace(log, wheel_right=np.full(41, 0.1)), window=2.0)
+    assert pred.dt == pytest.approx(0.05, rel=1e-9)
+    assert pred.turning_fraction == pytest.approx(19 / 40, rel=1e-12)  # ticks 1..19 of 1..40
+    assert edge.turning_fraction == 0.0
+    for a in (pred.wz, pred.wheel_left, pred.wheel_right):
+        assert a.dtype == np.float64
