@@ -719,3 +719,82 @@ def test_a_prediction_keeps_the_logs_interval_ticks_and_types(monkeypatch):
     assert edge.turning_fraction == 0.0
     for a in (pred.wz, pred.wheel_left, pred.wheel_right):
         assert a.dtype == np.float64
+
+
+def test_simulate_laws_simulates_each_law_and_dig_length_on_its_own_vehicle(monkeypatch):
+    """Each (law, K, L) of the laws × dig lengths is simulated on the vehicle with that law,
+    K and L, at the window given (2 s windows: 40 scored ticks of a 5 s log's first window),
+    its progress and count naming it with its dig length, a held grid point's message
+    reaching the progress; the refusals name what is allowed."""
+    from test_logs_fit_samples import _log, stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+    real_grid, vehicles = F.simulate_grid, []
+
+    def simulate_grid(vehicle, logs, **kw):
+        vehicles.append((vehicle.contact.law, vehicle.contact.shear_modulus,
+                         vehicle.contact.dig_length, kw["count"].what))
+        return real_grid(vehicle, logs, **kw)
+
+    monkeypatch.setattr(F, "simulate_grid", simulate_grid)
+    logs = [_log(0.8, 0.1, 1.0, 0.03, seed=2, n=101)]
+    said = []
+    count = F.GridCount(lambda d, t, w: None, 10 ** 6)
+    out = F.simulate_laws(V, logs, laws=(("shear-displacement", 0.01),), window=2.0,
+                          max_windows=1, lags=(0.0,), digs=(0.0, 0.5), progress=said.append,
+                          count=count)
+    assert list(out) == [("shear-displacement", 0.01, 0.0), ("shear-displacement", 0.01, 0.5)]
+    assert vehicles == [
+        ("shear-displacement", 0.01, 0.0, "grid simulations, shear-displacement K=0.01 m"),
+        ("shear-displacement", 0.01, 0.5,
+         "grid simulations, shear-displacement K=0.01 m, dig-in L=0.5 m")]
+    assert said == ["  contact law shear-displacement K=0.01 m",
+                    "  contact law shear-displacement K=0.01 m, dig-in L=0.5 m"]
+    assert all(s.grid_wz.shape[-1] == 40 for s in out.values())
+
+    def failing(vehicle, wins, **kw):  # every window fails above µy/µx = 2
+        rho = vehicle.contact.lateral_friction_coefficient / vehicle.tyre.friction_coefficient
+        return [F.SimulationError("stalled") if rho > 2 else r
+                for r in stub_replays(vehicle, wins, **kw)]
+
+    monkeypatch.setattr(F, "replay_windows", failing)
+    monkeypatch.setattr(F, "simulate_grid", real_grid)
+    said.clear()
+    F.simulate_laws(V, logs, window=2.0, max_windows=1, lags=(0.0,), digs=(0.0,),
+                    progress=said.append)
+    assert any(m.startswith("  grid point held: ") for m in said)
+    with pytest.raises(ss.ParameterError, match="^laws: at least one \\(law, shear_modulus\\) "
+                                                "pair is needed$"):
+        F.simulate_laws(V, logs, laws=())
+    for digs in ((), (-0.5,), (math.nan,)):
+        with pytest.raises(ss.ParameterError, match=r"^digs = .*: at least one dig length, each "
+                                                    r"a non-negative number of metres \(0: no "
+                                                    r"dig-in\)$"):
+            F.simulate_laws(V, logs, digs=digs)
+
+
+def test_the_fit_reaches_the_grids_low_end_and_clips_a_given_lag(monkeypatch):
+    """A truth at µy/µx = 0.115, inside the grid's first interval (0.1 to 0.134): the fit
+    with a free lag and the one with a given lag both find it within 3 of its standard
+    errors, not at the second grid point; a truth below the grid (0.09) with a given lag is
+    put at the grid's low end, 0.1, and said to be there. A given lag below the lag grid
+    (0.0 s for a grid from 0.1 s) is clipped to the grid, not extrapolated."""
+    from test_logs_fit_samples import _log, stub_replays
+
+    monkeypatch.setattr(F, "replay_windows", stub_replays)
+
+    def grid(rho):
+        logs = [_log(rho, 0.15, 1.0, 0.03, seed=3 + i, name=f"r{i}", noise=0.002)
+                for i in range(2)]
+        return F.simulate_grid(V, logs, window=3.0, max_windows=2, lags=(0.1, 0.2, 0.35))
+
+    s = grid(0.115)
+    for lag in (None, 0.15):
+        e = F.fit_samples(V, s, lag=lag).parameters["lateral_ratio"]
+        assert abs(e.value - 0.115) < 3 * e.stderr < 0.01, (lag, e)
+    low = F.fit_samples(V, grid(0.09), lag=0.15)
+    # to 2e-5: the bounded search in ln ρ stops within its xatol, 1e-5, of the bound
+    assert low.parameters["lateral_ratio"].value == pytest.approx(0.1, rel=2e-5)
+    assert low.at_bound
+    clipped = F.fit_samples(V, s, lag=0.0)
+    assert clipped.parameters["tread_lag"].value == 0.1
