@@ -798,3 +798,33 @@ def test_the_fit_reaches_the_grids_low_end_and_clips_a_given_lag(monkeypatch):
     assert low.at_bound
     clipped = F.fit_samples(V, s, lag=0.0)
     assert clipped.parameters["tread_lag"].value == 0.1
+
+
+def test_the_ratios_interval_is_the_gauss_newton_one_of_the_surrogate():
+    """With a given lag τ the stubbed replays' yaw rate is ``χ(u) x``, ``u = ln ρ``,
+    ``x = d − τ ḋ`` (``test_logs_fit_samples.py``'s surrogate: χ quadratic in u, linear in τ,
+    both reproduced exactly by the fit's splines), so the Gauss–Newton interval of u has a
+    closed form: ``σ_u² = s² infl / Σ J²`` with ``J = χ'(û) x``, ``χ' = −0.15 + 0.02 u``,
+    ``s² = Σ r²/(n − 1)`` and the residuals' AR(1) inflation; the ratio's standard error is
+    ``ρ σ_u``. To 1e-9 relative: the splines' round-off."""
+    from test_logs_fit_samples import DT, TRACK, _log, chi, stub_replays
+
+    from skidsteer.logs.replay import autocorrelation_inflation
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(F, "replay_windows", stub_replays)
+        logs = [_log(0.8, 0.15, 1.0, 0.03, seed=40 + i, name=f"r{i}") for i in range(2)]
+        s = F.simulate_grid(V, logs, window=3.0, max_windows=2, lags=(0.0, 0.1, 0.2, 0.35))
+        fit = F.fit_samples(V, s, lag=0.15)
+    e = fit.parameters["lateral_ratio"]
+    u = math.log(e.value)
+    xs = []
+    for _, w in s.windows:
+        d = (np.asarray(w.wheel_right) - np.asarray(w.wheel_left)) / TRACK
+        xs.append(d[1:] - 0.15 * np.diff(d) / DT)
+    x = np.concatenate(xs)
+    r = chi(e.value) * x - s.wz
+    jac = (-0.15 + 0.02 * u) * x
+    var_u = float(r @ r) / (len(r) - 1) * autocorrelation_inflation(r) / float(jac @ jac)
+    assert e.stderr == pytest.approx(e.value * math.sqrt(var_u), rel=1e-9)
+    assert fit.rmse["model"] == pytest.approx(math.sqrt(float(r @ r) / len(r)), rel=1e-9)
