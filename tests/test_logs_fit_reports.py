@@ -828,3 +828,53 @@ def test_the_ratios_interval_is_the_gauss_newton_one_of_the_surrogate():
     var_u = float(r @ r) / (len(r) - 1) * autocorrelation_inflation(r) / float(jac @ jac)
     assert e.stderr == pytest.approx(e.value * math.sqrt(var_u), rel=1e-9)
     assert fit.rmse["model"] == pytest.approx(math.sqrt(float(r @ r) / len(r)), rel=1e-9)
+
+
+def _chi_sigmoid(rho):
+    """A steering efficiency the fit's cubic spline in ln ρ does not reproduce exactly:
+    ``0.3 + 0.3/(1 + e^{3 ln ρ})`` (so polishing by true replays has a bias to remove)."""
+    return 0.3 + 0.3 / (1 + np.exp(3 * np.log(rho)))
+
+
+def _sigmoid_replays(vehicle, wins, drive="speed", backend=None, errors="raise"):
+    """The surrogate's yaw rate with :func:`_chi_sigmoid` (torques 1 N·m, loads 100 N)."""
+    from types import SimpleNamespace
+
+    from test_logs_fit_samples import DT, TRACK
+
+    rho = vehicle.contact.lateral_friction_coefficient / vehicle.tyre.friction_coefficient
+    lag = vehicle.contact.tread_lag
+    out = []
+    for w in wins:
+        d = (np.asarray(w.wheel_right) - np.asarray(w.wheel_left)) / TRACK
+        one = np.ones(len(d) - 1)
+        out.append(SimpleNamespace(
+            t=np.asarray(w.t[1:], float), wz=_chi_sigmoid(rho) * (d[1:] - lag * np.diff(d) / DT),
+            vx=0 * one, tau_left=one, tau_right=one, load_left=100 * one, load_right=100 * one,
+            currents=lambda veh, one=one: (one, one)))
+    return out
+
+
+@pytest.mark.parametrize("truth", [0.8, 1.7])
+def test_polishing_removes_the_splines_bias(monkeypatch, truth):
+    """Noise-free logs of a steering efficiency the spline in ln ρ interpolates with an error
+    (:func:`_chi_sigmoid`, lag 0.1 s): the grid's fit is off the true ratio by 4e-5 to 5e-4;
+    the two Gauss–Newton steps from true replays (``polish``) bring it, and with the lag
+    free the lag, to the truth within 1e-7 (the steps converge quadratically: 1e-9 measured),
+    the lag given or fitted."""
+    from test_logs_fit_samples import DT, TRACK, _log
+
+    monkeypatch.setattr(F, "replay_windows", _sigmoid_replays)
+    logs = []
+    for i in range(2):
+        lg = _log(0.8, 0.1, 1.0, 0.03, seed=40 + i, name=f"r{i}", noise=0.0, currents=False)
+        d = (lg.wheel_right - lg.wheel_left) / TRACK
+        wz = np.concatenate([[0.0], _chi_sigmoid(truth) * (d[1:] - 0.1 * np.diff(d) / DT)])
+        logs.append(dataclasses.replace(lg, wz=wz))
+    s = F.simulate_grid(V, logs, window=3.0, max_windows=2, lags=(0.0, 0.1, 0.2, 0.35))
+    for lag in (0.1, None):
+        grid = F.fit_samples(V, s, lag=lag).parameters
+        polished = F.fit_samples(V, s, lag=lag, polish=True).parameters
+        assert abs(grid["lateral_ratio"].value - truth) > 1e-5  # the bias is there
+        assert polished["lateral_ratio"].value == pytest.approx(truth, rel=1e-7)
+        assert polished["tread_lag"].value == pytest.approx(0.1, abs=1e-7)
