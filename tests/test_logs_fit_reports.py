@@ -878,3 +878,16 @@ def test_polishing_removes_the_splines_bias(monkeypatch, truth):
         assert abs(grid["lateral_ratio"].value - truth) > 1e-5  # the bias is there
         assert polished["lateral_ratio"].value == pytest.approx(truth, rel=1e-7)
         assert polished["tread_lag"].value == pytest.approx(0.1, abs=1e-7)
+
+
+def test_progress_to_stderr_is_one_line_a_message():
+    """``logs fit``'s progress: each message on its own line of stderr, flushed, nothing on
+    stdout."""
+    import contextlib
+    import io
+
+    err, out = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        F.stderr_progress("  contact law anisotropic")
+        F.stderr_progress("done")
+    assert err.getvalue() == "  contact law anisotropic\ndone\n" and out.getvalue() == ""
