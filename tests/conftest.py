@@ -1,11 +1,21 @@
 import importlib.util
 import os
+import signal
 import subprocess
 import sys
 
 import pytest
 
 import skidsteer as ss
+
+# The interrupt tests (test_error_contract.py, test_sweep_faults.py) send SIGINT to commands
+# they start, as a terminal would. A runner started in the background without job control
+# (`cmd &` in a script, nohup) passes SIGINT on ignored; an ignored signal stays ignored
+# across exec, and Python then installs no KeyboardInterrupt handler, so those tests would
+# test the runner, not the command (seen 2026-12-24). A handler set here is reset to the
+# default at exec: every command a test starts has SIGINT as from a terminal.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 HAS_NUMBA = importlib.util.find_spec("numba") is not None
 """numba is installed (the compiled backend's extra, skidsteer[fast])."""

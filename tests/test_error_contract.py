@@ -126,6 +126,19 @@ def test_a_bad_waypoint_csv_is_exit_2(capsys, tmp_path, content, needle):
     _exit_2(capsys, ["track", p], needle, within=30.0)
 
 
+def _ended(proc, timeout: float) -> str:
+    """The stderr of ``proc`` once it ends; past ``timeout`` s it is killed (so that a failed
+    interrupt test leaves no command running on) and the test fails."""
+    import subprocess
+
+    try:
+        return proc.communicate(timeout=timeout)[1]
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        raise
+
+
 def test_sigterm_is_handled_as_sigint_with_exit_143(tmp_path):
     """SIGTERM was not handled (the process died by the signal, -15, without clean-up).
     A long run (coulomb on scipy's RK45, whose right-hand side is Python) is sent SIGTERM
@@ -144,7 +157,7 @@ def test_sigterm_is_handled_as_sigint_with_exit_143(tmp_path):
     assert proc.stdout.readline().strip() == "ready"
     time.sleep(2.0)  # inside main: parsing done, the run going
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    err = _ended(proc, 60)
     assert proc.returncode == 143, (proc.returncode, err)
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: terminated (SIGTERM)"
 
@@ -175,7 +188,7 @@ def test_ctrl_c_ends_a_compiled_run_within_2_s(tmp_path, sig, code):
     time.sleep(4.0)  # the kernel loaded from numba's cache and running
     t = time.perf_counter()
     proc.send_signal(getattr(signal, sig))
-    _, err = proc.communicate(timeout=120)
+    err = _ended(proc, 120)
     took = time.perf_counter() - t
     assert proc.returncode == code, (proc.returncode, err)
     assert "Traceback" not in err
@@ -220,7 +233,7 @@ def test_ctrl_c_ends_any_long_command_within_2_s(tmp_path, argv):
     assert proc.poll() is None, proc.communicate()
     t = time.perf_counter()
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    err = _ended(proc, 120)
     took = time.perf_counter() - t
     assert proc.returncode == 130, (proc.returncode, err)
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "error: interrupted"

@@ -113,7 +113,12 @@ def _kill_after_chunks(proc, parts: Path, chunks: int, sig) -> tuple[int, str]:
         time.sleep(0.02)
     if proc.poll() is None:
         proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()  # a failed interrupt leaves no sweep running on
+        proc.communicate()
+        raise
     return proc.returncode, err
 
 
