@@ -178,22 +178,31 @@ def _where_one(name, model, terrain, repeats, sweep) -> None:
     ts = sample_times(float(run.duration), 0.01, edges)
     out = np.empty((len(ts), len(x0)))
     rtol, atol = m.tolerances
-    d = compiled.kernels(m).derivative
-    seen = []
+    k = compiled.kernels(m)
+    d = k.derivative
+    seen, at_jac = [], []
 
     def logged(t, y, o, c):
         seen.append((t, y.copy()))
         return d(t, y, o, c)
 
+    def logged_jac(c, t, y, f, jac, lo, hi, ytmp, ftmp):  # the model's own Jacobian
+        at_jac.append((t, y.copy(), f.copy()))
+        return k.jacobian(c, t, y, f, jac, lo, hi, ytmp, ftmp)
+
     stats = np.zeros(integrate.N_STATS)
+    own = k.jacobian is not None
     compiled.run_kernel(m, "ROS", ctx, x0, edges, ts, out, stats, rtol=rtol, atol=atol,
-                        cap=1e7, kernel=integrate.bind("ros", logged))
+                        cap=1e7, kernel=integrate.bind("ros", logged,
+                                                       jacobian=logged_jac if own else None))
     te = np.array([t for t, _ in seen])
     ye = np.ascontiguousarray(np.array([y for _, y in seen]))
     counts = np.histogram(te, (0.0, 0.03, 0.1, 0.5, math.inf))[0]
-    print(f"{name} {model}: {len(te)} evaluations, {stats[integrate.STEPS]:.0f} steps, "
-          f"{stats[integrate.REJECTED]:.0f} rejected, {stats[integrate.JACOBIANS]:.0f} "
-          f"Jacobians; evaluations in t = 0-0.03 / 0.03-0.1 / 0.1-0.5 / 0.5- s: "
+    print(f"{name} {model}: {stats[integrate.EVALS]:.0f} evaluations, "
+          f"{stats[integrate.STEPS]:.0f} steps, {stats[integrate.REJECTED]:.0f} rejected, "
+          f"{stats[integrate.JACOBIANS]:.0f} Jacobians"
+          + (f" (the model's own: {len(te)} evaluations outside them)" if own else "")
+          + "; evaluations in t = 0-0.03 / 0.03-0.1 / 0.1-0.5 / 0.5- s: "
           + " / ".join(str(c) for c in counts))
     outs = np.empty((len(ts), len(m.output_names)))
     o = np.empty(len(x0))
@@ -209,11 +218,22 @@ def _where_one(name, model, terrain, repeats, sweep) -> None:
     whole()
     t_all, t_kernel = best(whole), best(kernel)
     t_deriv = best(lambda: sweep(d, te, ye, o, ctx))
+    t_jac, jac_part = 0.0, ""
+    if own:
+        lo, hi = compiled.jacobian_columns(m)
+        jac_sweep = _jacobian_sweep()
+        tj = np.array([t for t, _, _ in at_jac])
+        yj = np.ascontiguousarray(np.array([y for _, y, _ in at_jac]))
+        fj = np.ascontiguousarray(np.array([f for _, _, f in at_jac]))
+        jac_sweep(k.jacobian, tj[:1], yj[:1], fj[:1], ctx, lo, hi)
+        t_jac = best(lambda: jac_sweep(k.jacobian, tj, yj, fj, ctx, lo, hi))
+        jac_part = (f", the model's {len(tj)} Jacobians {t_jac:.3f}, "
+                    f"{1e3 * t_jac / len(tj):.2f} µs each")
     t_out = best(lambda: compiled.kernels(m).outputs_along(ts, out, ctx, outs))
     line = (f"  CPU ms: whole run {t_all:.3f} = integrator {t_kernel:.3f} (derivative "
-            f"{t_deriv:.3f}, {1e3 * t_deriv / len(te):.3f} µs a call; the integrator's own "
-            f"{t_kernel - t_deriv:.3f}) + outputs {t_out:.3f} + the rest "
-            f"{t_all - t_kernel - t_out:.3f}")
+            f"{t_deriv:.3f}, {1e3 * t_deriv / len(te):.3f} µs a call{jac_part}; the "
+            f"integrator's own {t_kernel - t_deriv - t_jac:.3f}) + outputs {t_out:.3f} + the "
+            f"rest {t_all - t_kernel - t_out:.3f}")
     if model == "body3d":
         search = _contact_search()
         search(ye[:2], ctx[5])
@@ -221,6 +241,23 @@ def _where_one(name, model, terrain, repeats, sweep) -> None:
         line += (f"; the contact search {1e3 * t_s / len(te):.3f} µs a call of the "
                  f"derivative's")
     print(line)
+
+
+def _jacobian_sweep():
+    """A compiled loop of a model's own Jacobian function over states."""
+    import numba
+
+    @numba.njit(error_model="numpy")
+    def sweep(jacobian, ts, states, fs, ctx, lo, hi):
+        n = states.shape[1]
+        jac, ytmp, ftmp = np.empty((n, n)), np.empty(n), np.empty(n)
+        acc = 0.0
+        for k in range(states.shape[0]):
+            jacobian(ctx, ts[k], states[k], fs[k], jac, lo, hi, ytmp, ftmp)
+            acc += jac[2, 2]
+        return acc
+
+    return sweep
 
 
 def _contact_search():

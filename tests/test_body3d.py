@@ -493,3 +493,90 @@ def test_a_batch_run_that_leaves_the_map_fails_with_the_reason(p3at):
                          model="body3d", terrain=short, duration=4.0, method="ROS")
     assert list(res.status) == ["ok", "failed"]
     assert "left the terrain map" in res.reasons[1] and res.reasons[1].startswith("wheel ")
+
+
+def test_the_contact_search_reads_only_the_contact_states(p3at):
+    """What the compiled Jacobian's reuse rests on (``body3d.contact_states``): on random
+    bumps, moving a velocity, a rate, a wheel spin or a PI integral (by a lot) leaves the
+    four wheels' contact candidates as they were, and ``rhs_contacts`` on the old candidates
+    is ``rhs`` of the moved state exactly; moving the position or the attitude by 1 mm or
+    1 mrad moves them (so the list is not longer than it must be)."""
+    terrain = Bumps.random(0.01, 0.6, seed=1)
+    p = body3d.params(p3at, terrain)
+    y = body3d.initial_state(InitialState(x=0.7, y=0.2, vx=0.4, yaw_rate=0.2), terrain, p3at)
+    mode = MODE_CODES["pid"]
+
+    def search(state):
+        return body3d.rhs_contacts(list(state), 0.4, 0.5, mode, p, body3d.NO_CONTACTS,
+                                   True)
+
+    base = search(y)[2]
+    assert all(k[0] >= 1 for k in base)  # every wheel has its candidate
+    for j, name in enumerate(body3d.state_names):
+        moved = y.copy()
+        if name in body3d.contact_states:
+            moved[j] += 1e-3
+            assert search(moved)[2] != base, name
+        else:
+            moved[j] += 0.3
+            xd, out, found = search(moved)
+            assert found == base, name
+            assert body3d.rhs_contacts(list(moved), 0.4, 0.5, mode, p, base, False)[:2] == (
+                xd, out), name
+
+
+def _fd_jacobian(deriv, ctx, t, y, lo, hi):
+    """Forward differences of ``deriv`` as skidsteer.integrate.jacobian_fd takes them (step
+    √eps·max(|y_j|, 1), the step actually taken), written out here."""
+    f, g = np.empty(len(y)), np.empty(len(y))
+    assert deriv(t, y, f, ctx)
+    jac = np.zeros((len(y), len(y)))
+    for j in range(lo, hi):
+        yp = y.copy()
+        yp[j] = y[j] + math.sqrt(np.finfo(float).eps) * max(abs(y[j]), 1.0)
+        assert deriv(t, yp, g, ctx)
+        jac[:, j] = (g - f) / (yp[j] - y[j])
+    return f, jac
+
+
+def test_the_compiled_jacobian_is_the_finite_differences_bit_for_bit(p3at):
+    """The compiled backend's Jacobian for body3d (``compiled.jacobian_contacts``: the
+    velocity, rate and wheel-spin columns on the contact search at the unperturbed state)
+    against forward differences of the compiled derivative, at states along runs that
+    cover the cases: rest with the rims at ground speed (stick), the incline's torque step
+    on a tilted heightmap (slip, the front wheels lifted), random bumps, and a ledge's edge
+    (the piecewise search, a wheel off the ground). The same arithmetic, so equal to the
+    last bit (any difference in how a column is formed shows); one evaluation more than
+    the columns (the search at the state itself)."""
+    pytest.importorskip("numba")
+    from skidsteer.backends import compiled
+
+    k = compiled.kernels(body3d)
+    lo, hi = compiled.jacobian_columns(body3d)
+    runs = [
+        ({"scenario": "incline", "terrain": _heightmap(tilted=True)}, False),
+        ({"terrain": Bumps.random(0.01, 0.6, seed=1), "inputs": SpeedCommand.constant(0.5, 0.5),
+          "duration": 1.5}, False),
+        ({"terrain": Step(0.04, distance=0.6, width=10.0), "duration": 1.5,
+          "inputs": SpeedCommand.constant(1.0, 1.0), "initial": InitialState(x=9.9, vx=1.0)},
+         True),
+    ]
+    lifted = pieces = 0
+    for kw, piecewise in runs:
+        tr = simulate(model="body3d", backend="compiled", **kw)
+        run = scenarios.prepare_run(tr.vehicle, kw.get("scenario"), kw.get("inputs"),
+                                    kw["terrain"], kw.get("duration"), kw.get("initial"))
+        p = body3d.params(run.vehicle, run.terrain)
+        assert p.pieces == piecewise
+        pieces += p.pieces
+        ctx = compiled.context(run.inputs, p)
+        for s in range(0, len(tr.t), max(1, len(tr.t) // 25)):
+            y, t = np.ascontiguousarray(tr.states[s]), float(tr.t[s])
+            lifted += tr.outputs["min_load_ratio"][s] < 0
+            f, want = _fd_jacobian(k.derivative, ctx, t, y, lo, hi)
+            jac = np.full((len(y), len(y)), np.nan)
+            ok, evals = k.jacobian(ctx, t, y, f, jac, lo, hi, np.empty(len(y)),
+                                   np.empty(len(y)))
+            assert ok and evals == hi - lo + 1
+            assert np.array_equal(jac, want), (kw, s, np.abs(jac - want).max())
+    assert lifted and pieces  # the cases the docstring names were among the states

@@ -209,6 +209,48 @@ def test_ros_on_a_stiff_linear_problem_vs_exact():
     assert sol.steps * 20 < dp.steps
 
 
+def linear_jacobian(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp):
+    """The exact Jacobian of :func:`linear` (its columns jlo..jhi, the others zero), no
+    evaluation."""
+    a = ctx[0]
+    for i in range(y.shape[0]):
+        for j in range(y.shape[0]):
+            jac[i, j] = a[i, j] if jlo <= j < jhi else 0.0
+    return True, 0
+
+
+def failing_jacobian(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp):
+    """A Jacobian whose evaluation failed (a non-finite column)."""
+    return False, 1
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_ros_takes_a_models_own_jacobian(compiled):
+    """``jacobian=``: ROS34PW2 calls the model's Jacobian instead of its finite differences.
+    On the stiff linear problem the exact Jacobian is what the differences approximate (to
+    ~1e-8 relative), so the run is as accurate, and it evaluates the derivative
+    ``n`` = 2 times fewer per Jacobian; a Jacobian that fails fails the run."""
+    if compiled:
+        nb = pytest.importorskip("numba")
+        deriv, jac, bad = (nb.njit(cache=True)(f) for f in (linear, linear_jacobian,
+                                                             failing_jacobian))
+    else:
+        deriv, jac, bad = linear, linear_jacobian, failing_jacobian
+    lam = np.array([-1.0, -1e4])
+    q = np.array([[1.0, 1.0], [1.0, -1.0]]) / math.sqrt(2)
+    a = q @ np.diag(lam) @ q.T
+    y0, ts = np.array([1.0, 0.0]), np.linspace(0, 2, 11)
+    exact = np.array([q @ (np.exp(lam * t) * (q.T @ y0)) for t in ts])
+    kw = {"method": "ros", "rtol": 1e-6, "atol": 1e-9, "compiled": compiled}
+    fd = I.integrate(deriv, (a,), y0, ts, **kw)
+    own = I.integrate(deriv, (a,), y0, ts, jacobian=jac, **kw)
+    np.testing.assert_allclose(own.y, exact, atol=1e-5)  # as the FD run's bound above
+    assert own.steps == fd.steps and own.jacobians == fd.jacobians  # J to 1e-8: same steps
+    assert fd.evaluations - own.evaluations == 2 * fd.jacobians
+    with pytest.raises(I.IntegrationError, match="non-finite"):
+        I.integrate(deriv, (a,), y0, ts, jacobian=bad, **kw)
+
+
 def test_ros_van_der_pol_stiff_vs_radau():
     mu = 1000.0
     ts = np.linspace(0, 1000, 11)  # includes the fast jump near t ≈ 807

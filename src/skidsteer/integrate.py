@@ -55,7 +55,8 @@ Methods (:data:`METHODS`)
         c_i = Σ_j α_ij,   γ_i = γ + Σ_j γ_ij.
 
     ``J`` is a forward-difference Jacobian of the columns ``jac_lo ≤ j < jac_hi`` (others
-    zero), step ``√eps·max(|y_j|, 1)``, refreshed every :data:`JAC_REUSE` accepted steps
+    zero), step ``√eps·max(|y_j|, 1)`` (or the model's own Jacobian function, :func:`bind`),
+    refreshed every :data:`JAC_REUSE` accepted steps
     and after a rejection on a reused one (``"ros"``; every step in ``"ros_fixed"``);
     ``∂f/∂t`` by a
     forward difference in t. ``W`` is factored by Gaussian elimination with partial
@@ -298,10 +299,15 @@ def jacobian_fd(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp):
     return True, jhi - jlo
 
 
+jacobian = jacobian_fd
+"""The Jacobian :func:`ros_prepare` calls: :func:`jacobian_fd` unless :func:`bind` is given a
+model's own (same signature and result)."""
+
+
 def ros_prepare(ctx, t, y, f, h_hint, jac, ft, jlo, jhi, autonomous, ytmp, ftmp):
     """Jacobian and ``∂f/∂t`` at ``(t, y)`` for ROS34PW2 (``∂f/∂t = 0`` without an evaluation
     where ``autonomous``). Returns ``(ok, evaluations)``."""
-    ok, ev = jacobian_fd(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp)
+    ok, ev = jacobian(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp)
     if not ok:
         return False, ev
     if autonomous:
@@ -932,7 +938,7 @@ def _clone(fn, g, qualname):
 _bound: dict = {}
 
 
-def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
+def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = "", jacobian=None):
     """The kernel of ``method`` with the model derivative ``deriv_fn`` bound.
 
     Parameters
@@ -944,6 +950,11 @@ def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
     compiled : return the ``numba.njit(**NJIT_OPTIONS)`` kernel (else plain Python).
     key : extra text for the disk-cache key, e.g. a digest of the files the derivative calls
         (a change there must recompile the kernel; numba itself only watches this file).
+    jacobian : ``"ros"``/``"ros_fixed"``: the model's own Jacobian of ``deriv_fn``,
+        ``jacobian(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp) -> (ok, evaluations)`` as
+        :func:`jacobian_fd` (columns ``jlo ≤ j < jhi`` into ``jac``, the others zero;
+        ``ytmp``, ``ftmp`` work arrays), compiled with ``deriv_fn`` (a dispatcher) or plain;
+        default :func:`jacobian_fd`.
 
     Returns
     -------
@@ -954,10 +965,14 @@ def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
     """
     if method not in _KERNELS:
         raise ValueError(f"method = {method!r}: must be one of {list(METHODS)}")
-    ident = (method, id(deriv_fn), compiled, key)
+    ident = (method, id(deriv_fn), compiled, key, id(jacobian))
     if ident in _bound:
         return _bound[ident][0]
     py = getattr(deriv_fn, "py_func", deriv_fn)
+    if jacobian is not None:  # its name and source file join the cache key
+        jpy = getattr(jacobian, "py_func", jacobian)
+        src_j = _file_digest(inspect.getsourcefile(jpy))
+        key = f"{key}{jpy.__module__}.{jpy.__qualname__}{src_j}"
     if compiled:
         # pragma: no mutate block (compiled path: docs/testing.md, "Mutation testing")
         nb = _numba()
@@ -973,14 +988,20 @@ def bind(method: str, deriv_fn, *, compiled: bool = False, key: str = ""):
             c = nb.njit(**NJIT_OPTIONS)(
                 _clone(fn, dict(g), f"{fn.__name__}__{tag}_{digest}"))
             g[fn.__name__] = c
+            if fn is jacobian_fd:
+                g["jacobian"] = c if jacobian is None else (
+                    jacobian if hasattr(jacobian, "py_func") else nb.njit(**NJIT_OPTIONS)(
+                        jacobian))
         kernel = g[_KERNELS[method].__name__]
     else:
         g = dict(dp45.__globals__)
         g["deriv"] = deriv_fn
         for fn in (*_DERIV_HELPERS, _KERNELS[method]):
             g[fn.__name__] = _clone(fn, g, fn.__qualname__)
+            if fn is jacobian_fd:
+                g["jacobian"] = g[fn.__name__] if jacobian is None else jacobian
         kernel = g[_KERNELS[method].__name__]
-    _bound[ident] = (kernel, deriv_fn)  # hold deriv_fn so its id stays unique
+    _bound[ident] = (kernel, deriv_fn, jacobian)  # hold both so their ids stay unique
     return kernel
 
 
@@ -1044,7 +1065,7 @@ def integrate(deriv_fn, ctx, y0, t, *, edges=None, method: str = "dp45",
               jac_range: tuple[int, int] | None = None, autonomous: bool = False,
               check_every: int = 8,
               on_inaccurate: str = "raise", compiled: bool = False, key: str = "",
-              check: bool = True) -> Solution:
+              check: bool = True, jacobian=None) -> Solution:
     """Integrate ``dy/dt = f(t, y)`` and return samples at the times ``t``.
 
     Parameters
@@ -1071,6 +1092,8 @@ def integrate(deriv_fn, ctx, y0, t, *, edges=None, method: str = "dp45",
     compiled : run the numba kernel (:func:`bind`).
     key : cache key text for :func:`bind`.
     check : raise :class:`IntegrationError` unless the status is :data:`OK`.
+    jacobian : ``"ros"``/``"ros_fixed"``: the model's own Jacobian function (:func:`bind`);
+        default finite differences (:func:`jacobian_fd`).
 
     Returns
     -------
@@ -1104,7 +1127,7 @@ def integrate(deriv_fn, ctx, y0, t, *, edges=None, method: str = "dp45",
         raise ValueError(f"h = {h!r}: method {method!r} needs a positive finite step")
     if method == "rk4" and not (isinstance(check_every, int) and check_every >= 1):
         raise ValueError(f"check_every = {check_every!r}: must be an integer >= 1")
-    kernel = bind(method, deriv_fn, compiled=compiled, key=key)
+    kernel = bind(method, deriv_fn, compiled=compiled, key=key, jacobian=jacobian)
     out = np.full((ts.size, n), np.nan)
     stats = np.zeros(N_STATS)
     stats[H_OK] = math.inf

@@ -60,13 +60,14 @@ PHYSICS = (
     (_listing, ("_sign", "_mdiv", "sind", "cosd", "diffa1a12")),
     (_terrain, _terrain.KERNEL_FUNCTIONS),
     (_body3d, ("rotation", "profile_point", "nearest_point", "local_minimum",
-                "wheel_contacts", "normal_force", "wheel", "load_ratio", "foot",
-                "edge_margin")),
+                "wheel_contacts", "wheel_search", "normal_force", "wheel", "load_ratio", "foot",
+                "edge_margin", "rhs_contacts")),
 )
 """Physics functions compiled, callees first, by module."""
 
 INLINE = frozenset({"keys_weights", "bicubic", "friction_factor", "surface", "profile_point",
-                    "nearest_point", "wheel_contacts", "normal_force", "wheel"})
+                    "nearest_point", "wheel_contacts", "wheel_search", "normal_force", "wheel",
+                    "rhs_contacts"})
 """Physics functions numba inlines into their callers (``inline="always"``, at its IR level):
 the contact search's chain, wheel → candidates → nearest point → profile point → terrain
 kernel, four wheels an evaluation, each call passing a terrain grid of 20 fields. Inlined,
@@ -146,6 +147,18 @@ def model_rhs(y, cmd_left, cmd_right, mode, p):  # pragma: no cover - rebound pe
     raise NotImplementedError
 
 
+def model_rhs_contacts(y, cmd_left, cmd_right, mode, p, found, search):  # pragma: no cover
+    """Placeholder for a model's ``rhs_contacts``; :func:`kernels` binds it (and the two
+    names below) where the model has one."""
+    raise NotImplementedError
+
+
+model_moves_contacts: tuple = ()
+"""Per state: whether the model's contact search reads it (``contact_states``)."""
+model_no_contacts: tuple = ()
+"""The model's ``NO_CONTACTS`` (``rhs_contacts``'s ``found`` where it searches)."""
+
+
 def command_at(t, times, left, right, linear):
     """Commanded side values at ``t``: piecewise constant (``times[k] ≤ t``) or linear."""
     n = times.shape[0]
@@ -183,6 +196,42 @@ def derivative(t, y, out, ctx):
     return ok
 
 
+def jacobian_contacts(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp):
+    """The Rosenbrock method's Jacobian of :func:`derivative` for a model whose
+    ``rhs_contacts(y, cmd_left, cmd_right, mode, p, found, search)`` can take its contact
+    search's result ``found`` instead of searching (:mod:`skidsteer.models.body3d`): the
+    forward differences of :func:`skidsteer.integrate.jacobian_fd`, the same steps and the
+    same numbers bit for bit, with the columns of the states the search does not read (not in
+    the model's ``contact_states``: the velocities, the rates, the wheel spins) on the search
+    at ``y``, done once first. Same signature and result as ``jacobian_fd``; every right-hand
+    side it evaluates counts, the first (at ``y``, for its search) too."""
+    times, left, right, linear, mode, p = ctx
+    cl, cr = command_at(t, times, left, right, linear)
+    n = y.shape[0]
+    jac[:, :] = 0.0
+    ytmp[:] = y
+    found = model_no_contacts
+    for j in range(jlo - 1, jhi):  # jlo − 1: y itself, for its contacts
+        d = 1.0
+        if j >= jlo:
+            d = _integrate._SQRT_EPS * max(abs(y[j]), 1.0)
+            ytmp[j] = y[j] + d
+            d = ytmp[j] - y[j]  # the step actually taken
+        search = j < jlo or model_moves_contacts[j]
+        xd, _out, got = model_rhs_contacts(ytmp, cl, cr, mode, p, found, search)
+        if n != len(xd):
+            return False, j - jlo + 2
+        if j < jlo:
+            found = got
+            continue
+        for i in range(n):
+            if not math.isfinite(xd[i]):
+                return False, j - jlo + 2
+            jac[i, j] = (xd[i] - f[i]) / d
+        ytmp[j] = y[j]
+    return True, jhi - jlo + 1
+
+
 def outputs_along(ts, states, ctx, out):
     """Model outputs at every sample (rows of ``states`` at times ``ts``) into ``out``."""
     times, left, right, linear, mode, p = ctx
@@ -206,8 +255,17 @@ def kernels(model) -> types.SimpleNamespace:
     ns = types.SimpleNamespace()
     inlined = jit(model.rhs, name=f"rhs_inline_{tag}", inline=True)
     ns.derivative = jit(derivative, {**bound, "model_rhs": inlined}, name=f"derivative_{tag}")
-    ns.outputs_along = jit(outputs_along, bound, name=f"outputs_{tag}")
+    ns.outputs_along = jit(outputs_along, {**bound, "model_rhs": inlined},
+                           name=f"outputs_{tag}")
     ns.rhs = rhs
+    ns.jacobian = None
+    if hasattr(model, "rhs_contacts"):
+        moves = tuple(s in model.contact_states for s in model.state_names)
+        ns.jacobian = jit(jacobian_contacts, {
+            "command_at": bound["command_at"], "model_moves_contacts": moves,
+            "model_no_contacts": model.NO_CONTACTS,
+            "model_rhs_contacts": jit(model.rhs_contacts, name=f"rhs_contacts_{tag}",
+                                      inline=True)}, name=f"jacobian_{tag}")
     return ns
 
 
@@ -218,8 +276,9 @@ def _command_at():
 
 def integrator(model, method: str):
     """The compiled :mod:`skidsteer.integrate` kernel of ``method`` for ``model``."""
-    return _integrate.bind(METHODS[method], kernels(model).derivative, compiled=True,
-                           key=digest())
+    k = kernels(model)
+    return _integrate.bind(METHODS[method], k.derivative, compiled=True, key=digest(),
+                           jacobian=k.jacobian if METHODS[method] == "ros" else None)
 
 
 def run_kernel(model, method: str, ctx, x0, edges, ts, out, stats, *, rtol: float,

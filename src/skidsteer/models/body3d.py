@@ -19,7 +19,10 @@ State (SI; world frame W of :mod:`skidsteer.physics.terrain`, REP-103, z up; bod
 
 (``x`` … ``omega_right`` are consecutive: the Rosenbrock method's Jacobian columns,
 :func:`skidsteer.backends.compiled.jacobian_columns`, cover the contact's stiff modes in
-``z``, the attitude and the position, which sets the ground height under each wheel.)
+``z``, the attitude and the position, which sets the ground height under each wheel. The
+contact search reads only the position and the attitude (:data:`contact_states`), so the
+compiled Jacobian's other columns reuse the unperturbed state's search,
+:func:`rhs_contacts`, :func:`skidsteer.backends.compiled.jacobian_contacts`.)
 
 Rigid body (Newton–Euler in B; Greenwood, "Principles of Dynamics", 2nd ed., 1988, 7.2)::
 
@@ -201,10 +204,7 @@ def sharpness(terrain, r: float) -> float:
         w = terrain.grid(1.0).waves
         return r * float(np.sum(np.abs(w[:, 2]) * (w[:, 0] ** 2 + w[:, 1] ** 2)))
     if isinstance(terrain, Heightmap):
-        z = np.asarray(terrain.grid(1.0).z)
-        dxx = np.abs(np.diff(z, 2, axis=1)).max(initial=0.0)
-        dyy = np.abs(np.diff(z, 2, axis=0)).max(initial=0.0)
-        return r * max(dxx, dyy) / terrain.cell_size ** 2
+        return r * terrain.curvature()
     return 0.0
 
 
@@ -386,30 +386,41 @@ def normal_force(delta, rate, p):
     return max(n, 0.0), energy
 
 
-def wheel(centre, rim, pos, vel, rate, rot, axes, p):
-    """One wheel's contacts (module docstring), its centre at ``centre`` (m, B) and its
-    side's rim speed ``rim`` (m/s), the body at ``pos`` (CG, m, W) with velocity ``vel`` (m/s)
-    and rates ``rate`` (rad/s) in W, ``rot`` = R_WB (row-major 9-tuple) and ``axes`` the
-    axle's and the wheel plane's directions ``(e_y, e₁xy, e₂)`` (W, 8 numbers): ``(N, F₁,
-    F₂, terrain z under it, force on the body in W (3), its moment about the CG in W (3),
-    stored energy, deepest penetration)`` summed over the wheel's contacts (SI; ``F₁``,
-    ``F₂`` along each contact's own ``t₁``, ``t₂``). Tuples, not scalars, so that a call
-    takes fewer than 30 arguments (CPython passes more as ``*args``, which numba cannot
-    inline: ``backends.compiled.INLINE``)."""
+def wheel_search(centre, pos, rot, axes, p):
+    """The contact candidates (:func:`wheel_contacts`) of the wheel whose centre is at
+    ``centre`` (m, B), the body at ``pos`` (CG, m, W) with ``rot`` and ``axes`` as
+    :func:`wheel`: they depend on the position and the attitude only."""
     bx, by, bz = centre
-    px, py, pz = pos
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+    _eyx, _eyy, _eyz, e1x, e1y, e2x, e2y, e2z = axes
+    ox = r00 * bx + r01 * by + r02 * bz  # the centre's offset from the CG, W
+    oy = r10 * bx + r11 * by + r12 * bz
+    oz = r20 * bx + r21 * by + r22 * bz
+    cx, cy, cz = pos[0] + ox, pos[1] + oy, pos[2] + oz
+    return wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, p.r, p.pieces, p.grid)
+
+
+def wheel(centre, rim, vel, rate, rot, axes, found, p):
+    """One wheel's contacts (module docstring), its centre at ``centre`` (m, B) and its
+    side's rim speed ``rim`` (m/s), the body with velocity ``vel`` (m/s) and rates ``rate``
+    (rad/s) in W, ``rot`` = R_WB (row-major 9-tuple), ``axes`` the axle's and the wheel
+    plane's directions ``(e_y, e₁xy, e₂)`` (W, 8 numbers) and ``found`` its contact
+    candidates (:func:`wheel_search`): ``(N, F₁, F₂, terrain z under it, force on the body
+    in W (3), its moment about the CG in W (3), stored energy, deepest penetration)`` summed
+    over the wheel's contacts (SI; ``F₁``, ``F₂`` along each contact's own ``t₁``, ``t₂``).
+    Tuples, not scalars, so that a call takes fewer than 30 arguments (CPython passes more
+    as ``*args``, which numba cannot inline: ``backends.compiled.INLINE``)."""
+    bx, by, bz = centre
     vwx, vwy, vwz = vel
     owx, owy, owz = rate
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
     eyx, eyy, eyz, e1x, e1y, e2x, e2y, e2z = axes
     r = p.r
-    # wheel centre offset from the CG in W, and the centre
+    # wheel centre offset from the CG in W
     ox = r00 * bx + r01 * by + r02 * bz
     oy = r10 * bx + r11 * by + r12 * bz
     oz = r20 * bx + r21 * by + r22 * bz
-    cx, cy, cz = px + ox, py + oy, pz + oz
-    count, c0, c1, c2 = wheel_contacts(cx, cy, cz, e1x, e1y, e2x, e2y, e2z, r, p.pieces,
-                                       p.grid)
+    count, c0, c1, c2 = found
     # centre velocity in W (ω × offset)
     vcx = vwx + owy * oz - owz * oy
     vcy = vwy + owz * ox - owx * oz
@@ -480,8 +491,27 @@ def edge_margin(a, b):
     return math.inf
 
 
+_NO_CONTACT = (0, (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0))
+NO_CONTACTS = (_NO_CONTACT, _NO_CONTACT, _NO_CONTACT, _NO_CONTACT)
+"""The four wheels' contact candidates (:func:`wheel_search`) of none: :func:`rhs_contacts`'s
+placeholder where it searches."""
+
+contact_states = ("x", "y", "z", "qw", "qx", "qy", "qz")
+"""The states the contact search reads (the position and the attitude): the other states'
+Jacobian columns reuse the search of the unperturbed state
+(:func:`skidsteer.backends.compiled.jacobian_contacts`)."""
+
+
 def rhs(y, cmd_left, cmd_right, mode, p):
     """``(ẏ, outputs)`` of the 3D body (module docstring)."""
+    xd, out, _found = rhs_contacts(y, cmd_left, cmd_right, mode, p, NO_CONTACTS, True)
+    return xd, out
+
+
+def rhs_contacts(y, cmd_left, cmd_right, mode, p, found, search):
+    """``(ẏ, outputs, contacts)``: :func:`rhs` and the four wheels' contact candidates
+    (:func:`wheel_search`, wheels 1–4), searched where ``search`` is true, else ``found``
+    (those of a state with the same :data:`contact_states`)."""
     px, py, pz = y[0], y[1], y[8]
     vx, vy, vz, wx, wy, wz = y[2], y[3], y[4], y[5], y[6], y[7]
     qw, qx, qy, qz = y[9], y[10], y[11], y[12]
@@ -522,17 +552,21 @@ def rhs(y, cmd_left, cmd_right, mode, p):
     xs, ys, zs = (p.x_c1, p.x_c2, p.x_c3, p.x_c4), (p.y_c1, p.y_c2, p.y_c3, p.y_c4), (
         p.z_c1, p.z_c2, p.z_c3, p.z_c4)
     w1 = w2 = w3 = w4 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    for i in range(4):  # one call site: compiled, the wheel is inlined once (INLINE)
-        w = wheel((xs[i], ys[i], zs[i]), ul if i % 2 == 0 else ur, pos, vel, rate, rot, axes,
-                  p)
+    k1, k2, k3, k4 = found
+    for i in range(4):  # one call site each: compiled, the wheel is inlined once (INLINE)
+        centre = (xs[i], ys[i], zs[i])
+        k = found[i]
+        if search:
+            k = wheel_search(centre, pos, rot, axes, p)
+        w = wheel(centre, ul if i % 2 == 0 else ur, vel, rate, rot, axes, k, p)
         if i == 0:
-            w1 = w
+            w1, k1 = w, k
         elif i == 1:
-            w2 = w
+            w2, k2 = w, k
         elif i == 2:
-            w3 = w
+            w3, k3 = w, k
         else:
-            w4 = w
+            w4, k4 = w, k
     fwx = w1[4] + w2[4] + w3[4] + w4[4]
     fwy = w1[5] + w2[5] + w3[5] + w4[5]
     fwz = w1[6] + w2[6] + w3[6] + w4[6]
@@ -591,11 +625,12 @@ def rhs(y, cmd_left, cmd_right, mode, p):
            tl, tr, cur_l, cur_r, ul, ur, vx - wz * p.half_track - ul,
            vx + wz * p.half_track - ur, 0.0, w1[3], w2[3], w3[3], w4[3], margin, ke,
            m * p.g * pz, e_contact, min_ratio)
+    found = (k1, k2, k3, k4)
     if margin < -p.half_track:  # on its side, past the footprint by half a track: over
         return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-                0.0), out
+                0.0), out, found
     return (vwx, vwy, dvx, dvy, dvz, dwx, dwy, dwz, vwz, dqw, dqx, dqy, dqz, dul / r,
-            dur / r, dil, dir_), out
+            dur / r, dil, dir_), out, found
 
 
 def liftoff(outputs) -> float:
@@ -710,21 +745,35 @@ def initial_state(initial, terrain, vehicle) -> np.ndarray:
                      pos[2], *q, ul / r, ur / r, 0.0, 0.0])
 
 
+def _rotation_form() -> np.ndarray:
+    """``C`` (16, 9) with ``R_WB(q/|q|).ravel() = (q ⊗ q).ravel() @ C / |q|²``: the rotation of
+    a quaternion ``(w, x, y, z)`` as a quadratic form (:func:`rotation`'s entries, each
+    ``1 − 2(…)`` written ``(w² + x² + y² + z² − 2(…))/|q|²``)."""
+    c = np.zeros((4, 4, 9))
+    w, x, y, z = range(4)
+    terms = (  # entry: (sign, a, b) of q_a q_b
+        ((1, w, w), (1, x, x), (-1, y, y), (-1, z, z)), ((2, x, y), (-2, w, z)),
+        ((2, x, z), (2, w, y)), ((2, x, y), (2, w, z)), ((1, w, w), (-1, x, x), (1, y, y),
+                                                         (-1, z, z)),
+        ((2, y, z), (-2, w, x)), ((2, x, z), (-2, w, y)), ((2, y, z), (2, w, x)),
+        ((1, w, w), (-1, x, x), (-1, y, y), (1, z, z)))
+    for k, entry in enumerate(terms):
+        for sign, a, b in entry:
+            c[a, b, k] += sign
+    return c.reshape(16, 9)
+
+
+_ROTATION_FORM = _rotation_form()
+
+
 def rotations(states: np.ndarray) -> np.ndarray:
-    """``R_WB`` of every sample, (N, 3, 3)."""
-    q = states[:, 9:13] / np.linalg.norm(states[:, 9:13], axis=1)[:, None]
-    w, x, y, z = q.T
-    rot = np.empty((len(q), 3, 3))
-    rot[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    rot[:, 0, 1] = 2 * (x * y - w * z)
-    rot[:, 0, 2] = 2 * (x * z + w * y)
-    rot[:, 1, 0] = 2 * (x * y + w * z)
-    rot[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    rot[:, 1, 2] = 2 * (y * z - w * x)
-    rot[:, 2, 0] = 2 * (x * z - w * y)
-    rot[:, 2, 1] = 2 * (y * z + w * x)
-    rot[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return rot
+    """``R_WB`` of every sample, (N, 3, 3): :func:`rotation` of each (to round-off), as one
+    product (:func:`_rotation_form`; 31 µs over 501 samples against 63 µs for the entries
+    one by one, 2026-12-24)."""
+    q = np.ascontiguousarray(states[:, 9:13].T)  # (4, N): the products below on rows
+    rot = (_ROTATION_FORM.T @ (q[:, None, :] * q[None, :, :]).reshape(16, -1)) / np.einsum(
+        "in,in->n", q, q)
+    return rot.T.reshape(-1, 3, 3)
 
 
 def off_map(t: np.ndarray, states: np.ndarray, terrain, vehicle) -> str | None:
@@ -738,7 +787,7 @@ def off_map(t: np.ndarray, states: np.ndarray, terrain, vehicle) -> str | None:
     x0, x1, y0, y1 = terrain.extent
     centres = wheel_centres(vehicle)[0]
     reach = float(np.linalg.norm(centres, axis=1).max()) + r  # no profile point is farther
-    lo, hi = states[:, [0, 1]].min(axis=0), states[:, [0, 1]].max(axis=0)
+    lo, hi = states[:, :2].min(axis=0), states[:, :2].max(axis=0)
     if lo[0] - reach >= x0 and hi[0] + reach <= x1 and lo[1] - reach >= y0 and (
             hi[1] + reach <= y1):
         return None

@@ -50,6 +50,17 @@ class Heightmap(Terrain):
         x0, y0 = self.origin
         return (x0, x0 + (nx - 1) * self.cell_size, y0, y0 + (ny - 1) * self.cell_size)
 
+    def curvature(self) -> float:
+        """The largest second difference of the kernel's (padded) nodes along x or y over the
+        cell size squared (1/m): the bicubic's curvature is of that size. Computed once and
+        kept, as :meth:`grid` (every run of a model on any terrain asks for it)."""
+        if "_curvature" not in self.__dict__:  # frozen: set once through the instance dict
+            z = np.asarray(self.grid(1.0).z)
+            dxx = np.abs(np.diff(z, 2, axis=1)).max(initial=0.0)
+            dyy = np.abs(np.diff(z, 2, axis=0)).max(initial=0.0)
+            self.__dict__["_curvature"] = float(max(dxx, dyy)) / self.cell_size ** 2
+        return self.__dict__["_curvature"]
+
     def node_xy(self) -> tuple[np.ndarray, np.ndarray]:
         """World x (nx,) and y (ny,) of the nodes, m."""
         ny, nx = self.z.shape
