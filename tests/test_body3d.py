@@ -544,8 +544,8 @@ def test_the_compiled_jacobian_is_the_finite_differences_bit_for_bit(p3at):
     velocity, rate and wheel-spin columns on the contact search at the unperturbed state)
     against forward differences of the compiled derivative, at states along runs that
     cover the cases: rest with the rims at ground speed (stick), the incline's torque step
-    on a tilted heightmap (slip, the front wheels lifted), random bumps, and a ledge's edge
-    (the piecewise search, a wheel off the ground). The same arithmetic, so equal to the
+    on a tilted heightmap (slip, the front wheels lifted; the smooth profile's search),
+    random bumps and a ledge's edge (the piecewise search, a wheel off the ground). The same arithmetic, so equal to the
     last bit (any difference in how a column is formed shows); one evaluation more than
     the columns (the search at the state itself)."""
     pytest.importorskip("numba")
@@ -554,21 +554,19 @@ def test_the_compiled_jacobian_is_the_finite_differences_bit_for_bit(p3at):
     k = compiled.kernels(body3d)
     lo, hi = compiled.jacobian_columns(body3d)
     runs = [
-        ({"scenario": "incline", "terrain": _heightmap(tilted=True)}, False),
-        ({"terrain": Bumps.random(0.01, 0.6, seed=1), "inputs": SpeedCommand.constant(0.5, 0.5),
-          "duration": 1.5}, False),
-        ({"terrain": Step(0.04, distance=0.6, width=10.0), "duration": 1.5,
-          "inputs": SpeedCommand.constant(1.0, 1.0), "initial": InitialState(x=9.9, vx=1.0)},
-         True),
+        {"scenario": "incline", "terrain": _heightmap(tilted=True)},
+        {"terrain": Bumps.random(0.01, 0.6, seed=1), "inputs": SpeedCommand.constant(0.5, 0.5),
+         "duration": 1.5},
+        {"terrain": Step(0.04, distance=0.6, width=10.0), "duration": 1.5,
+         "inputs": SpeedCommand.constant(1.0, 1.0), "initial": InitialState(x=9.9, vx=1.0)},
     ]
-    lifted = pieces = 0
-    for kw, piecewise in runs:
+    lifted, searches = 0, set()
+    for kw in runs:
         tr = simulate(model="body3d", backend="compiled", **kw)
         run = scenarios.prepare_run(tr.vehicle, kw.get("scenario"), kw.get("inputs"),
                                     kw["terrain"], kw.get("duration"), kw.get("initial"))
         p = body3d.params(run.vehicle, run.terrain)
-        assert p.pieces == piecewise
-        pieces += p.pieces
+        searches.add(p.pieces)
         ctx = compiled.context(run.inputs, p)
         for s in range(0, len(tr.t), max(1, len(tr.t) // 25)):
             y, t = np.ascontiguousarray(tr.states[s]), float(tr.t[s])
@@ -579,4 +577,4 @@ def test_the_compiled_jacobian_is_the_finite_differences_bit_for_bit(p3at):
                                    np.empty(len(y)))
             assert ok and evals == hi - lo + 1
             assert np.array_equal(jac, want), (kw, s, np.abs(jac - want).max())
-    assert lifted and pieces  # the cases the docstring names were among the states
+    assert lifted and searches == {0, 1}  # a lifted wheel; the smooth and piecewise search
