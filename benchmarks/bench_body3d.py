@@ -26,9 +26,12 @@ plane and ``body3d`` on the heightmap of SCENARIO (default ``incline``): the eva
 windows of time (the compiled derivative under the plain-Python ROS, which takes the same steps
 as the compiled one), and best of REPEATS (default 40) in CPU time of the calling thread: the
 whole ``simulate``, the compiled integrator alone, the derivative over the states that
-integrator evaluates (so the integrator's own work, its LU factorisations, solves and step
-control, is the difference), the outputs at the samples, and the rest (Python); for
-``body3d`` also the four wheels' contact search over the same states. ``batch``: N (default 10,000) ``bumps`` runs, each its own
+integrator evaluates, and, for a model with its own Jacobian (``body3d``:
+``backends.compiled.jacobian_contacts``), that Jacobian at the states where the integrator
+takes one (the evaluations it makes are then not among the derivative's; so the
+integrator's own work, its LU factorisations, solves and step control, is the difference),
+the outputs at the samples, and the rest (Python); for ``body3d`` also the four wheels'
+contact search over the derivative's states. ``batch``: N (default 10,000) ``bumps`` runs, each its own
 PI speed command (0.3-0.7 m/s a side, seed 7), compiled, on all cores; prints the wall and
 CPU time, the runs per second and the evaluations per run. ``sill``: the largest sill the
 ``sill`` scenario's PI crawl climbs (the rear axle 5 cm past the top edge after 10 s), by

@@ -79,7 +79,10 @@ kernel and the profile point alone give 1.66 µs (47 s), the candidates and the 
 alone 1.55 µs (30 s). The wheel itself (2026-12-24) is inlined once: ``body3d.rhs`` calls it
 from a loop over the four wheels (one call site; four inlined copies had not finished
 compiling after 6 min of CPU), 1.225 → 1.024 µs a call on the straight run's states and
-1.497 → 1.310 µs on the incline's (docs/notes/2026-12-24-body3d-derivative-inlining.md)."""
+1.497 → 1.310 µs on the incline's (docs/notes/2026-12-24-body3d-derivative-inlining.md).
+``rhs_contacts`` (``rhs``'s body, its contact search optional: :func:`jacobian_contacts`) and
+``wheel_search`` (one wheel's search, split from ``wheel``) are inlined too, each at its one
+call site; every output stays bit-identical (2026-12-24)."""
 
 METHODS = {"RK45": "dp45", "ode45": "ode45", "ROS": "ros", "RK4": "rk4"}
 """Methods of this backend and the :mod:`skidsteer.integrate` kernel each runs."""
@@ -248,7 +251,10 @@ def kernels(model) -> types.SimpleNamespace:
     disk cache on first use). The derivative calls its own clone of the model's ``rhs``,
     inlined (no call passing the parameters; the outputs it does not read can go): body3d's
     1.012 → 0.921 µs a call on the straight run's states, 1.294 → 1.175 µs on the incline's,
-    slip's 0.36–0.38 µs unchanged (2026-12-24); the output kernel calls the plain one."""
+    slip's 0.36–0.38 µs unchanged (2026-12-24); so does the output kernel (2026-12-24:
+    body3d's 0.49 → 0.40 ms over the incline's 401 samples, slip's 0.16 → 0.11 ms). A model
+    with ``rhs_contacts`` also gets :func:`jacobian_contacts` (``jacobian``; else None: finite
+    differences)."""
     tag = model.name.replace("-", "_")
     rhs = jit(model.rhs, name=f"rhs_{tag}")
     bound = {"model_rhs": rhs, "command_at": _command_at()}
@@ -277,8 +283,10 @@ def _command_at():
 def integrator(model, method: str):
     """The compiled :mod:`skidsteer.integrate` kernel of ``method`` for ``model``."""
     k = kernels(model)
-    return _integrate.bind(METHODS[method], k.derivative, compiled=True, key=digest(),
-                           jacobian=k.jacobian if METHODS[method] == "ros" else None)
+    if k.jacobian is None or METHODS[method] != "ros":
+        return _integrate.bind(METHODS[method], k.derivative, compiled=True, key=digest())
+    return _integrate.bind("ros", k.derivative, compiled=True, key=digest(),
+                           jacobian=k.jacobian)
 
 
 def run_kernel(model, method: str, ctx, x0, edges, ts, out, stats, *, rtol: float,
