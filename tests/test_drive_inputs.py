@@ -135,6 +135,19 @@ def test_torque_csv_names_what_is_wrong(tmp_path):
         read_torque_csv(f)
 
 
+def test_torque_csv_reads_every_line_ending_and_quotes_fields_as_written(tmp_path):
+    """The csv module's rule (its docs: open with ``newline=""``): old-Mac CR line ends read
+    as lines, and a quoted field keeps its own CR LF, so a refusal quotes the field as the
+    file has it."""
+    f = tmp_path / "tau.csv"
+    f.write_bytes(b"t,tau_left,tau_right\r0,1,2\r1,3,4\r")
+    s = read_torque_csv(f)
+    np.testing.assert_array_equal(np.c_[s.times, s.left, s.right], [[0, 1, 2], [1, 3, 4]])
+    f.write_bytes(b't,tau_left,tau_right\r\n0,"1\r\n2",3\r\n')
+    with pytest.raises(ss.ParameterError, match=re.escape("tau_left = '1\\r\\n2' is not")):
+        read_torque_csv(f)
+
+
 def test_hold_prescribed_and_commanded_speeds_carry_their_mode():
     h = Hold()
     assert h(3.0) == (0.0, 0.0) and h.locked and h.mode == "hold" and h.breakpoints == ()

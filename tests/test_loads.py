@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import skidsteer as ss
-from skidsteer.physics.loads import clip_liftoff, static_loads, wheel_loads
+from skidsteer.physics.loads import clip_liftoff, static_loads, tyre_spring, wheel_loads
 from skidsteer.vehicle import STANDARD_GRAVITY
 
 M, G, A, B, T, H = 40.0, 10.0, 0.15, 0.10, 0.4, 0.2
@@ -246,3 +246,19 @@ def test_clipped_loads_are_never_negative_and_keep_any_positive_total():
             assert min(out) >= 0.0, raw
             # a sum of four products of fractions of the total: a few ulp of it
             assert sum(out) == pytest.approx(total, rel=1e-12), raw
+
+
+def test_tyre_spring_deflects_by_its_deflection_at_the_mean_load_and_damps_at_its_ratio():
+    """A corner is a quarter of the mass on one tyre: the spring ``k`` carries the mean static
+    wheel load ``m g/4`` at the given deflection (``k d = m g/4``), and ``c`` is ζ times the
+    critical damping ``2 √(k m/4)`` of that mass on that spring: the corner's natural
+    frequency ``ω = √(k/(m/4))`` and ``c = 2 ζ (m/4) ω`` (the damped oscillator's definition
+    of ζ). m = 12 kg, d = 4 mm, ζ = 0.3: not 1 or ¼, so a factor dropped or inverted shows."""
+    m, d, zeta = 12.0, 0.004, 0.3
+    k, c = tyre_spring(m, d, zeta)
+    quarter = m / 4
+    # a product and a quotient of a few floats: rounding of a few ulp
+    assert k * d == pytest.approx(quarter * STANDARD_GRAVITY, rel=1e-14)
+    omega = math.sqrt(k / quarter)
+    assert c / (2 * quarter * omega) == pytest.approx(zeta, rel=1e-14)
+    assert STANDARD_GRAVITY / omega**2 == pytest.approx(d, rel=1e-14)  # static sag g/ω² = d

@@ -1044,6 +1044,63 @@ def test_start_states_methods_modes_and_liftoff(p3at):
     assert OUTPUT_NAMES[-1] == "min_load_ratio"
 
 
+def test_models_refuse_what_they_cannot_run_naming_themselves(p3at):
+    """A plane with a friction map needs the 3D body: each plane model refuses it by its own
+    name; the slip model names each missing table with the keys it needs (those of
+    :func:`skidsteer.vehicle.keys.table_needs`, up to its ``;``) and the template that writes
+    them, "table" or "tables" by their number."""
+    from skidsteer.physics.terrain import FrictionMap
+    from skidsteer.vehicle.keys import table_needs
+
+    iced = ss.Plane(friction_map=FrictionMap(np.array([[0.8, 0.1], [0.8, 0.8]]), 1.0))
+    for model in (coulomb, slip):
+        with pytest.raises(ss.ParameterError, match=rf"model '{model.name}' runs on a plane"):
+            model.params(p3at, iced)
+    whole = ss.vehicle.to_dict(p3at)
+    need = {t: f"[{t}] ({table_needs(t).split('; ')[0]})" for t in ("contact", "motor")}
+    tail = "; `skidsteer vehicle template --like pioneer3at` writes them with comments"
+    for drop, tables in ((("motor",), "table " + need["motor"]),
+                         (("contact", "motor"),
+                          "tables " + need["contact"] + "; " + need["motor"])):
+        bare = ss.vehicle.from_dict({k: val for k, val in whole.items() if k not in drop})
+        with pytest.raises(ss.ParameterError) as err:
+            slip.params(bare, ss.FLAT)
+        assert str(err.value) == f"vehicle 'pioneer3at': the slip model needs the {tables}{tail}"
+
+
+def test_slip_starts_at_given_rim_speeds_and_integrates_prescribed_turns_stiffly(p3at):
+    """Rim speeds given in the initial state are the wheels' start (ω = u/r), whatever the
+    body's velocity; prescribed rim speeds that differ between the sides in some segment
+    (a turn: it creeps inside the band, module docstring of :func:`slip.method_for`) take
+    LSODA, equal ones RK45."""
+    r = p3at.geometry.wheel_radius
+    init = ss.InitialState(vx=0.5, yaw_rate=0.8, rim_left=0.3, rim_right=-0.1)
+    assert tuple(slip.initial_state(init, ss.FLAT, p3at)[6:8]) == (0.3 / r, -0.1 / r)
+    straight = ss.PrescribedSpeed((0.0, 1.0), (0.2, 0.4), (0.2, 0.4))
+    turn = ss.PrescribedSpeed((0.0, 1.0), (0.2, 0.4), (0.2, 0.3))
+    assert [slip.method_for("speed", p3at, i) for i in (None, straight, turn)] == [
+        "RK45", "RK45", "LSODA"]
+
+
+def test_slip_pi_loop_keeps_each_sides_integral(p3at):
+    """The two sides' PI loops at once, left passing its command and right saturated (the
+    cases of :func:`test_slip_pi_law_and_its_back_calculation_anti_windup`): each side's
+    torque is its own ``kp e + ki I`` and each integral's rate its own, so swapping the
+    integrals between the sides shows (robot at rest, rims still)."""
+    p = slip.params(p3at, ss.FLAT)
+    mo = p3at.motor
+    y = state(slip, p3at, 0.0, 0.0, 0.0, 0.0, integrals=(0.0, 0.01))
+    dy, out = slip.rhs(y, 0.1, 2.0, PID, p)
+    o = named(out)
+    ktg = mo.torque_constant * mo.gear_ratio
+    assert o["tau_left"] == pytest.approx(mo.speed_kp * 0.1, rel=REL)  # τ* = 2 N·m passes
+    assert dy[8] == pytest.approx(0.1, rel=1e-12)  # İ = e while the drive passes τ*
+    wanted = mo.speed_kp * 2.0 + mo.speed_ki * 0.01
+    tau = mo.motors_per_side * ktg * mo.current_limit  # the current limit at rest
+    assert o["tau_right"] == pytest.approx(tau, rel=REL)
+    assert dy[9] == pytest.approx(2.0 + (tau - wanted) / mo.speed_kp, rel=REL)
+
+
 @pytest.mark.parametrize("model", [coulomb, slip])
 def test_rhs_kinematics_on_the_plane(p3at, model):
     """``ẋ = vx cos ψ − vy sin ψ``, ``ẏ = vx sin ψ + vy cos ψ``, ``ψ̇ = wz`` (plane frame)."""

@@ -154,3 +154,35 @@ def test_a_heightmap_keeps_its_grid_and_its_heights_cannot_change_under_it():
     assert hm.grid(1.0) is hm.grid(0.8)  # no friction map: one grid for any µ
     with pytest.raises(ValueError):
         hm.z[1, 1] = 1.0
+
+
+def test_plane_grid_is_the_plane_through_the_origin_with_its_friction_map():
+    """The kernel grid of a plane: its height at world (x, y) lies on the plane through the
+    origin with the normal ``n = R_WP e_z`` (``n · (x, y, z) = 0``, so ``z = −(n_x x + n_y y)/n_z``,
+    from :meth:`Plane.rotation`, pinned above against gravity), its gradient that plane's slope;
+    a friction map's cells enter as µ/µ₀ of the vehicle's µ₀ (0.1/0.5 on the ice)."""
+    from skidsteer.physics.terrain import FrictionMap
+    from skidsteer.physics.terrain.kernel import surface
+
+    ice = FrictionMap(np.array([[0.8, 0.1], [0.8, 0.8]]), 1.0, (0.0, 0.0))
+    for plane in (ss.Plane.from_degrees(20.0, 50.0), ss.Plane.from_degrees(-8.0, 200.0),
+                  ss.Plane(0.3, 2.0, friction_map=ice)):
+        n = plane.rotation()[:, 2]
+        g = plane.grid(0.5)
+        for x, y in ((1.0, 0.0), (0.0, 1.0), (-1.3, 2.7)):
+            z, zx, zy, mu, _ = surface(x, y, g)
+            # z of order 1 m from a few products: rounding of a few ulp
+            assert z == pytest.approx(-(n[0] * x + n[1] * y) / n[2], rel=1e-12, abs=1e-15)
+            assert (zx, zy) == pytest.approx((-n[0] / n[2], -n[1] / n[2]), rel=1e-12, abs=1e-15)
+        assert surface(1.0, 0.0, g)[3] == (pytest.approx(0.1 / 0.5) if plane.friction_map
+                                           else 1.0)
+
+
+def test_plane_describes_its_slope_uphill_and_friction_map():
+    from skidsteer.physics.terrain import FrictionMap
+
+    assert ss.Plane.from_degrees(12.5, -30.0).describe() == (
+        "plane, slope 12.5 deg, uphill -30 deg")
+    ice = FrictionMap(np.array([[0.8, 0.1], [0.8, 0.8]]), 1.0, (0.0, 0.0))
+    assert ss.Plane(math.radians(3.0), 0.0, friction_map=ice).describe() == (
+        "plane, slope 3 deg, uphill 0 deg, with a friction map")
