@@ -5,7 +5,10 @@ import pytest
 
 import skidsteer as ss
 from skidsteer.physics.frames import matrix_from_rpy, rot_z, rpy_from_matrix
-from skidsteer.physics.terrain import Heightmap
+from skidsteer.physics.terrain import FrictionMap, Heightmap
+
+ICE = FrictionMap(np.array([[0.8, 0.1], [0.8, 0.8]]), 1.0, (0.0, 0.0))
+"""µ 0.8 with one cell of ice (0.1) at x in (0.5, 1.5) m, y near 0."""
 
 
 @pytest.mark.parametrize("slope,uphill,heading", [(10, 0, 0), (10, 0, 90), (15, 40, 200),
@@ -161,16 +164,14 @@ def test_plane_grid_is_the_plane_through_the_origin_with_its_friction_map():
     origin with the normal ``n = R_WP e_z`` (``n · (x, y, z) = 0``, so ``z = −(n_x x + n_y y)/n_z``,
     from :meth:`Plane.rotation`, pinned above against gravity), its gradient that plane's slope;
     a friction map's cells enter as µ/µ₀ of the vehicle's µ₀ (0.1/0.5 on the ice)."""
-    from skidsteer.physics.terrain import FrictionMap
     from skidsteer.physics.terrain.kernel import surface
 
-    ice = FrictionMap(np.array([[0.8, 0.1], [0.8, 0.8]]), 1.0, (0.0, 0.0))
     for plane in (ss.Plane.from_degrees(20.0, 50.0), ss.Plane.from_degrees(-8.0, 200.0),
-                  ss.Plane(0.3, 2.0, friction_map=ice)):
+                  ss.Plane(0.3, 2.0, friction_map=ICE)):
         n = plane.rotation()[:, 2]
         g = plane.grid(0.5)
         for x, y in ((1.0, 0.0), (0.0, 1.0), (-1.3, 2.7)):
-            z, zx, zy, mu, _ = surface(x, y, g)
+            z, zx, zy = surface(x, y, g)[:3]
             # z of order 1 m from a few products: rounding of a few ulp
             assert z == pytest.approx(-(n[0] * x + n[1] * y) / n[2], rel=1e-12, abs=1e-15)
             assert (zx, zy) == pytest.approx((-n[0] / n[2], -n[1] / n[2]), rel=1e-12, abs=1e-15)
@@ -179,10 +180,7 @@ def test_plane_grid_is_the_plane_through_the_origin_with_its_friction_map():
 
 
 def test_plane_describes_its_slope_uphill_and_friction_map():
-    from skidsteer.physics.terrain import FrictionMap
-
     assert ss.Plane.from_degrees(12.5, -30.0).describe() == (
         "plane, slope 12.5 deg, uphill -30 deg")
-    ice = FrictionMap(np.array([[0.8, 0.1], [0.8, 0.8]]), 1.0, (0.0, 0.0))
-    assert ss.Plane(math.radians(3.0), 0.0, friction_map=ice).describe() == (
+    assert ss.Plane(math.radians(3.0), 0.0, friction_map=ICE).describe() == (
         "plane, slope 3 deg, uphill 0 deg, with a friction map")
