@@ -59,6 +59,8 @@ def test_piecewise_torque_steps_at_its_times():
     (((0.0,), "1", (1.0,)), r"^inputs\.left = '1': must be a list of numbers$"),
     (((0.0, 1.0), (1.0, "a"), (1.0, 2.0)), r"^inputs\.left\[1\] = 'a': must be a number$"),
     (((0.0, 1.0), (1.0, 2.0), (True, 2.0)), r"^inputs\.right\[0\] = True: must be a number$"),
+    (((0.0, 1.0), (1.0, np.complex128(2.0)), (1.0, 2.0)),
+     r"^inputs\.left\[1\] = np\.complex128\(2\+0j\): must be a number$"),
     (((0.0, 1.0, 1.0), (1.0, 2.0, 3.0), (1.0, 2.0, 3.0)),
      r"^inputs\.times: must be strictly increasing$"),
     (((0.0, 2.0, 1.0), (1.0, 2.0, 3.0), (1.0, 2.0, 3.0)),
@@ -67,6 +69,12 @@ def test_piecewise_torque_steps_at_its_times():
 def test_piecewise_torque_names_bad_input(args, message):
     with pytest.raises(ss.ParameterError, match=message):
         PiecewiseTorque(*args)
+
+
+def test_integers_past_int64_are_finite_numbers():
+    """Any real number that is finite passes, also a Python int beyond numpy's int64
+    (1e30 N·m, far past any drive, but finite: the check is only of finiteness)."""
+    assert PiecewiseTorque((0, 1), (10**30, 2), (0, np.int64(3))).left == (10**30, 2)
 
 
 def test_sampled_torque_interpolates_linearly_and_holds_after_the_last_sample():

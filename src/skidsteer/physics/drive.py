@@ -160,7 +160,8 @@ def _check_finite(values, what: str) -> None:
     if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
         raise ParameterError(f"{what} = {values!r}: must be a list of numbers")
     for i, v in enumerate(values):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(
+                v, (int, float, np.integer, np.floating)):  # real: np.number has complex
             raise ParameterError(f"{what}[{i}] = {v!r}: must be a number")
     arr = np.asarray(values, dtype=float)
     bad = np.flatnonzero(~np.isfinite(arr))
