@@ -139,14 +139,19 @@ def test_force_scales_with_the_normal_load():
         np.testing.assert_allclose(law(3 * N), 3 * np.array(law(N)), rtol=1e-12)
 
 
-@pytest.mark.parametrize("q", [1e-7, 1e-3, 0.5, 2.0, 30.0])
+@pytest.mark.parametrize("q", [1e-7, 1e-6, 2e-6, 1e-5, 3e-4, 9e-4, 1e-3, 0.5, 2.0, 30.0])
 def test_shear_saturation_is_the_patch_average(q):
     """(1/q) ∫₀^q (1 − e^(−x)) dx = 1 − (1 − e^(−q))/q: compare with numerical quadrature of
-    the integrand, so the closed form and its small-q series (q/2 − q²/6 …) are both checked.
-    At q = 1e-7 the series' first omitted term q²/6 is 1e-15 relative."""
+    the integrand (its own error under 1e-13), so the closed form and its small-q series
+    (q/2 − q²/6 + q³/24 …) are both checked, the series' terms each by more than the
+    tolerance (q³/24 is 6.8e-8 of the sum at 9e-4). The tolerance, 1e-10, is the larger
+    of the two forms' errors near their cut at 1e-3: the series' first omitted term q⁴/120
+    (2e-11 of the sum) and the closed form's cancellation, about 2e-16/q² (6e-11). The
+    former cut, to q/2 below 1e-6, was 3e-5 off at q = 1e-6 and 1e-7 at 1e-5."""
     from scipy.integrate import quad
     integral, _ = quad(lambda x: -math.expm1(-x), 0.0, q, epsabs=0, epsrel=1e-13)
-    assert fr.shear_saturation(q) == pytest.approx(integral / q, rel=1e-9)
+    # abs=0: pytest.approx's default 1e-12 would allow 2e-7 of the 5e-6 at q = 1e-5
+    assert fr.shear_saturation(q) == pytest.approx(integral / q, rel=1e-10, abs=0)
 
 
 def test_shear_direction_is_the_anisotropic_one_and_its_magnitude_the_saturation():

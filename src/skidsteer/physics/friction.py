@@ -84,9 +84,15 @@ def anisotropic(sx: float, sy: float, n: float, mux: float, muy: float,
 
 
 def shear_saturation(q: float) -> float:
-    """``1 − (1 − e^(−q))/q``: the patch-averaged shear-stress fraction, q ≥ 0."""
-    if q < 1e-6:
-        return 0.5 * q  # series 1 − (1 − q/2 + q²/6 …)
+    """``1 − (1 − e^(−q))/q``: the patch-averaged shear-stress fraction, q ≥ 0.
+
+    Below ``q = 1e-3`` its series ``q/2 − q²/6 + q³/24 − …`` (from ``e^(−q)``'s), whose first
+    omitted term ``q⁴/120`` is under 2e-11 of the sum there; the closed form cancels ``1 −
+    e^(−q) ≈ q`` against 1 and loses about ``2e-16/q²`` relatively (6e-11 at 1e-3, 3e-5 at
+    1e-6, where the former cut to ``q/2`` was).
+    """
+    if q < 1e-3:
+        return q * (0.5 - q * (1.0 / 6.0 - q / 24.0))
     return 1.0 - (1.0 - math.exp(-q)) / q
 
 
