@@ -862,7 +862,10 @@ def test_cli_fit_predict_crossval_on_the_shipped_sample(tmp_path, capsys):
     # the held-out runs are scored on every tick, whatever --max-windows the fit used
     assert t["ticks"] == sum(len(read_borealtc(DATA / "ICE" / f"pro_{n}.csv")) - 1
                              for n in ("04", "06", "07"))
-    assert "| ICE |" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    # the targets table first, then the full table and the parameters, each with its ICE row
+    assert printed.count("| ICE |") == 3
+    assert printed.index("targets met") < printed.index("best kinematic (folds)")
 
 
 def _check_prediction_mcap(path, log, table):

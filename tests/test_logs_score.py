@@ -245,7 +245,8 @@ def test_the_tables_in_docs_logs_are_the_stored_crossvalidation():
     root = Path(__file__).resolve().parents[1]
     terrains = json.loads((root / "docs/data/logs-crossval.json").read_text("utf-8"))["terrains"]
     doc = (root / "docs/logs.md").read_text("utf-8").splitlines()
-    for table in (score.format_table(terrains), format_parameters(terrains)):
+    for table in (score.format_targets(terrains), score.format_table(terrains),
+                  format_parameters(terrains)):
         want = table.splitlines()
         i = doc.index(want[0])
         assert doc[i:i + len(want)] == want
@@ -253,6 +254,37 @@ def test_the_tables_in_docs_logs_are_the_stored_crossvalidation():
     for t in terrains:
         assert t["runs"] == len(t["folds"])
         assert t["ticks"] == sum(f["ticks"] for f in t["folds"])
+
+
+def _terrain_for_targets(kin, dd, drift, cur):
+    """A terrain dict with only what :func:`score.format_targets` reads: the model's ratios
+    ``kin`` and ``dd`` (run mean, pooled), its 5 s drift and best_kinematic's (``drift``),
+    and the current-driven RMSEs ``cur`` = {figure: (model, arx, arx_start)} (pooled and run
+    mean the same)."""
+    def ratios(m):
+        return {"model/best_kinematic": {"value": kin[m]},
+                "model/differential_drive": {"value": dd[m]}}
+    current = {}
+    for f, (model, arx, arx_start) in cur.items():
+        s = {"model": model, "arx": arx, "arx_start": arx_start}
+        current[f] = {**s, "run_mean": dict(s)}
+    return {"terrain": "T", "yaw_rate_rmse": {"ratios": ratios(1), "run_mean": {"ratios": ratios(0)}},
+            "heading_drift_5s_deg": {"model": drift[0], "best_kinematic": drift[1]},
+            "current_driven": current}
+
+
+def test_targets_table_judges_each_target_at_its_boundary():
+    """Issue 22's wording: "below" best_kinematic (a tie at 1.00 is not met), "at or below half"
+    of ideal DD (0.5 is met), drift "below", current-driven "below ARX" (the lower of the two
+    forms is the one to beat, so beating only the worse one is not met)."""
+    ok = {"wheel_speed_rmse": (1.0, 2.0, 3.0), "yaw_rate_rmse": (1.0, 2.0, 2.0)}
+    row = score.format_targets([_terrain_for_targets((0.9, 0.99), (0.5, 0.4), (1.0, 2.0), ok)])
+    assert row.splitlines()[-1].endswith("| 4 of 4: below best kinematic, ≤ ½ ideal DD, "
+                                         "5 s drift, current-driven |")
+    tie = score.format_targets([_terrain_for_targets((0.9, 1.0), (0.51, 0.4), (2.0, 2.0), {
+        "wheel_speed_rmse": (1.0, 0.9, 3.0), "yaw_rate_rmse": (1.0, 2.0, 2.0)})])
+    # 1.0 pooled ties, 0.51 > 0.5, equal drift, and the model loses to arx (1.0 / 0.9)
+    assert tie.splitlines()[-1].endswith("| 1.11 | 0 of 4: none |")
 
 
 def test_the_stored_current_driven_replay_is_below_both_arx_forms_on_every_terrain():

@@ -32,7 +32,7 @@ from .fit import (
 )
 from .kinematic import Kinematic, KinematicFit
 from .readers import read_log
-from .score import PREDICTORS, format_table, heading_errors, summarize
+from .score import PREDICTORS, format_table, format_targets, heading_errors, summarize
 
 
 def _vehicle(path):
@@ -250,6 +250,8 @@ def cmd_crossval(args) -> int:
     results = crossval_dirs(_vehicle(args.vehicle), args.dirs, args.format, args.map,
                             args.window, args.max_windows, digs=args.dig_lengths)
     terrains = [cv.to_dict() for cv in results]
+    print(format_targets(terrains))
+    print()
     print(format_table(terrains))
     print()
     print(format_parameters(terrains))

@@ -303,7 +303,44 @@ def format_table(terrains: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def format_targets(terrains: list[dict]) -> str:
+    """Markdown: per terrain, issue 22's four targets for the physics ``model`` against the
+    numbers they are judged on (the dicts of :func:`format_table`), and whether each is met:
+
+    * yaw rate below ``best_kinematic``: the paired ratio under 1, run mean and pooled;
+    * at or below half of ideal differential drive: the ratio at most 0.5, run mean and pooled;
+    * the RMS 5 s heading drift (pooled over windows) below ``best_kinematic``'s;
+    * the current-driven replay below ARX: the model's RMSE over the lower of the two ARX
+      forms' (``arx``, ``arx_start``), wheel speed and yaw rate, run mean and pooled, all
+      under 1 (shown: the largest of the four ratios).
+
+    A target is met on the point values, as the issue states it; the intervals are in
+    :func:`format_table`."""
+    header = ("| terrain | model / best kinematic, run mean | pooled | model / ideal DD, run mean "
+              "| pooled | heading drift 5 s (°), model | best kinematic | current-driven / ARX, "
+              "worst of four | targets met |")
+    lines = [header, "|" + "---|" * 9]
+    for t in terrains:
+        y, h, c = t["yaw_rate_rmse"], t["heading_drift_5s_deg"], t["current_driven"]
+
+        def r(name, m, y=y):
+            return (y["run_mean"] if m == "run_mean" else y)["ratios"][name]["value"]
+
+        kin = [r("model/best_kinematic", m) for m in ("run_mean", "pooled")]
+        dd = [r("model/differential_drive", m) for m in ("run_mean", "pooled")]
+        cur = max(s["model"] / min(s["arx"], s["arx_start"])
+                  for f in ("wheel_speed_rmse", "yaw_rate_rmse")
+                  for s in (c[f], c[f]["run_mean"]))
+        met = {"below best kinematic": max(kin) < 1, "≤ ½ ideal DD": max(dd) <= 0.5,
+               "5 s drift": h["model"] < h["best_kinematic"], "current-driven": cur < 1}
+        said = ", ".join(k for k, v in met.items() if v) or "none"
+        lines.append(f"| {t['terrain']} | {kin[0]:.2f} | {kin[1]:.2f} | {dd[0]:.2f} | "
+                     f"{dd[1]:.2f} | {h['model']:.1f} | {h['best_kinematic']:.1f} | {cur:.2f} "
+                     f"| {sum(met.values())} of 4: {said} |")
+    return "\n".join(lines)
+
+
 __all__ = ["BOOTSTRAP_RESAMPLES", "BOOTSTRAP_SEED", "HEADING_WINDOW", "PHYSICS", "PREDICTORS",
            "RATIOS", "RunSeries", "block_rms_ci", "current_driven_scores",
-           "current_hook", "format_table", "heading_errors", "score_run", "series_rmse",
+           "current_hook", "format_table", "format_targets", "heading_errors", "score_run", "series_rmse",
            "summarize", "table_header"]
