@@ -175,8 +175,9 @@ def test_plane_grid_is_the_plane_through_the_origin_with_its_friction_map():
             # z of order 1 m from a few products: rounding of a few ulp
             assert z == pytest.approx(-(n[0] * x + n[1] * y) / n[2], rel=1e-12, abs=1e-15)
             assert (zx, zy) == pytest.approx((-n[0] / n[2], -n[1] / n[2]), rel=1e-12, abs=1e-15)
-        assert surface(1.0, 0.0, g)[3] == (pytest.approx(0.1 / 0.5) if plane.friction_map
-                                           else 1.0)
+        # the ice cell's µ/µ₀: one division, an ulp
+        assert surface(1.0, 0.0, g)[3] == (pytest.approx(0.1 / 0.5, rel=1e-15)
+                                           if plane.friction_map else 1.0)
 
 
 def test_plane_describes_its_slope_uphill_and_friction_map():
