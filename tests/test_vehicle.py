@@ -100,6 +100,21 @@ def test_load_reports_missing_file_and_bad_toml(tmp_path):
         ss.load(bad)
 
 
+def test_integers_past_tomls_64_bit_range_are_refused_naming_the_key(tmp_path):
+    """TOML 1.0: integers are 64-bit and one that cannot be held losslessly must be an error;
+    tomllib reads any size, which float() then fails on deep inside a run."""
+    f = tmp_path / "big.toml"
+    f.write_text("[drive]\nmax_side_torque = 9223372036854775808\n")  # 2**63
+    with pytest.raises(ss.ParameterError, match=r"big.toml.*drive\.max_side_torque: an "
+                                                r"integer of 64 bits, past TOML's 64-bit"):
+        ss.load(f)
+    f.write_text("[drive]\nmax_side_torque = [-9223372036854775808, 9223372036854775807]\n")
+    assert vh.read_toml(f, "vehicle")["drive"]["max_side_torque"] == [-2**63, 2**63 - 1]  # TOML's
+    f.write_text("a = [1, " + "1" * 5000 + "]\n")  # past Python's 4300-digit int() limit
+    with pytest.raises(ss.ParameterError, match="big.toml': an integer too long to read"):
+        vh.read_toml(f, "vehicle")
+
+
 def test_wheel_positions_follow_the_thesis_numbering(p3at):
     (x1, y1), (x2, y2), (x3, y3), (x4, y4) = p3at.wheel_positions()
     assert x1 == x2 == 0.138 and x3 == x4 == -0.122

@@ -56,9 +56,33 @@ def read_toml(path: str | os.PathLike, what: str) -> dict[str, Any]:
     p = Path(path)
     text = read_text(p, f"{what} file")
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"{what} file {str(p)!r}: not valid TOML ({e})") from None
+    except ValueError as e:  # Python's int() refuses over 4300 digits, inside tomllib
+        raise ParameterError(f"{what} file {str(p)!r}: an integer too long to read ({e})"
+                             ) from None
+    for key, v in _integers(data):
+        if not -2**63 <= v < 2**63:
+            # the size by its bits: a float() or str() of the value may itself fail
+            raise ParameterError(f"{what} file {str(p)!r}: {key}: an integer of "
+                                 f"{v.bit_length()} bits, past TOML's 64-bit range (±9.2e18), "
+                                 "which TOML 1.0 says a reader must refuse; give a number "
+                                 "in range")
+    return data
+
+
+def _integers(value, key: str = ""):
+    """(dotted key, value) of every integer in parsed TOML (tables and arrays, depth first);
+    tomllib reads integers of any size, the TOML 1.0 spec allows 64-bit ones only."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from _integers(v, f"{key}.{k}" if key else k)
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from _integers(v, f"{key}[{i}]")
+    elif isinstance(value, int) and not isinstance(value, bool):
+        yield key, value
 
 @contextlib.contextmanager
 def in_file(path: str | os.PathLike, what: str):
