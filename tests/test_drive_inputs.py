@@ -59,6 +59,8 @@ def test_piecewise_torque_steps_at_its_times():
     (((0.0,), "1", (1.0,)), r"^inputs\.left = '1': must be a list of numbers$"),
     (((0.0, 1.0), (1.0, "a"), (1.0, 2.0)), r"^inputs\.left\[1\] = 'a': must be a number$"),
     (((0.0, 1.0), (1.0, 2.0), (True, 2.0)), r"^inputs\.right\[0\] = True: must be a number$"),
+    (((0.0, 1.0), (1.0, np.complex128(2.0)), (1.0, 2.0)),
+     r"^inputs\.left\[1\] = np\.complex128\(2\+0j\): must be a number$"),
     (((0.0, 1.0, 1.0), (1.0, 2.0, 3.0), (1.0, 2.0, 3.0)),
      r"^inputs\.times: must be strictly increasing$"),
     (((0.0, 2.0, 1.0), (1.0, 2.0, 3.0), (1.0, 2.0, 3.0)),
@@ -67,6 +69,12 @@ def test_piecewise_torque_steps_at_its_times():
 def test_piecewise_torque_names_bad_input(args, message):
     with pytest.raises(ss.ParameterError, match=message):
         PiecewiseTorque(*args)
+
+
+def test_integers_past_int64_are_finite_numbers():
+    """Any real number that is finite passes, also a Python int beyond numpy's int64
+    (1e30 N·m, far past any drive, but finite: the check is only of finiteness)."""
+    assert PiecewiseTorque((0, 1), (10**30, 2), (0, np.int64(3))).left == (10**30, 2)
 
 
 def test_sampled_torque_interpolates_linearly_and_holds_after_the_last_sample():
@@ -132,6 +140,19 @@ def test_torque_csv_names_what_is_wrong(tmp_path):
         read_torque_csv(f)
     f.write_text("t,tau_left,tau_right\n0,1\n", encoding="utf-8")
     with pytest.raises(ss.ParameterError, match=r"line 2: tau_right = None is not a number$"):
+        read_torque_csv(f)
+
+
+def test_torque_csv_reads_every_line_ending_and_quotes_fields_as_written(tmp_path):
+    """The csv module's rule (its docs: open with ``newline=""``): old-Mac CR line ends read
+    as lines, and a quoted field keeps its own CR LF, so a refusal quotes the field as the
+    file has it."""
+    f = tmp_path / "tau.csv"
+    f.write_bytes(b"t,tau_left,tau_right\r0,1,2\r1,3,4\r")
+    s = read_torque_csv(f)
+    np.testing.assert_array_equal(np.c_[s.times, s.left, s.right], [[0, 1, 2], [1, 3, 4]])
+    f.write_bytes(b't,tau_left,tau_right\r\n0,"1\r\n2",3\r\n')
+    with pytest.raises(ss.ParameterError, match=re.escape("tau_left = '1\\r\\n2' is not")):
         read_torque_csv(f)
 
 
