@@ -168,7 +168,7 @@ tolerances = (1e-6, 1e-6)
 """``(rtol, atol)``. The absolute tolerance is the plane models' 1e-9 raised to 1e-6: the
 body's own states ring about zero after every torque step (pitch rate, heave: the tyres'
 modes near 70 rad/s), and an atol of 1e-9 rad/s resolves that ringing to 1e-9 at 3.6 times
-the evaluations (straight: 5,590 against 1,569) for no figure's sake. At 1e-6 (1 µm,
+the evaluations (straight: 5,701 against 1,603) for no figure's sake. At 1e-6 (1 µm,
 1 µm/s, 1 µrad/s) the figures stay as close to a 1e-10/1e-13 reference as ``slip``'s at its
 1e-9 (straight distance 3e-9 against 3e-8 relative, incline 8e-9 against 8e-9; the curve's
 circle 9e-6, 6 µm; ``benchmarks/bench_body3d.py accuracy``)."""
