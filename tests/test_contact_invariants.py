@@ -38,6 +38,8 @@ import skidsteer as ss
 from skidsteer.models import coulomb, slip
 from skidsteer.physics import contact
 from skidsteer.vehicle import STANDARD_GRAVITY as G
+from skidsteer.physics.drive import envelope_clip
+from skidsteer.physics.friction import smooth_sign
 from skidsteer.physics.contact import (
     DRIVE_ENVELOPE,
     MODE_HOLD,
@@ -88,6 +90,14 @@ STATES = [
      (0, 0), (0.3, 0.3), MODE_SPEED),
     ("slip speed sliding", "slip", {}, ss.FLAT, 0.0, (0.2, 0.0, 0.0), (0.3, 0.3), (0, 0),
      (0.3, 0.3), MODE_SPEED),
+    # massless rims under the anisotropic and the shear-displacement law (dynamics' own API)
+    ("massless anisotropic sliding", "coulomb",
+     {"p.law": contact.LAW_ANISOTROPIC, "p.mu_y": 0.6}, SLOPE, 1.0, (0.4, -0.3, 1.2), None,
+     (0, 0), (5.0, -3.0), MODE_TORQUE),
+    ("massless shear sliding", "coulomb",
+     {"p.law": contact.LAW_SHEAR, "p.mu_y": 0.6, "p.shear_modulus": 0.02,
+      "p.patch_length": 0.05}, SLOPE, 1.0, (0.4, -0.3, 1.2), None, (0, 0), (5.0, -3.0),
+     MODE_TORQUE),
     # the Karnopp state at the contacts' limit blended into sliding (opposite torques from
     # rest past the stick limit: weight 0.95 and 0.18; on the slope an axle on its bound)
     ("coulomb karnopp spin", "coulomb", {}, ss.FLAT, 0.0, (0.0, 0.0, 1e-3), None, (0, 0),
@@ -107,6 +117,18 @@ STATES = [
      (0, 0), (0.0, 0.0), MODE_HOLD),
     ("coulomb tipping sliding", "coulomb", STICKY, TIPPING, -math.pi / 2, (0.1, 0.3, -0.5),
      None, (0, 0), (1.0, 2.0), MODE_TORQUE),
+    # across a 50° slope, µ = 1.2: the stuck candidate's uphill (left) side lifted; without
+    # torque on it the box holds the downhill contacts at their limit, with torque on it
+    # the lifted rims spin up (sliding; before, the Karnopp state kept that side's traction
+    # in the accelerations while the shares dropped it from the forces: Newton broken)
+    ("coulomb karnopp side lifted", "coulomb", {"tyre.friction_coefficient": 1.2},
+     ss.Plane.from_degrees(50.0, 0.0), -math.pi / 2, (0.0, 0.0, 0.0), None, (0, 0),
+     (0.0, 1.5), MODE_TORQUE),
+    ("coulomb lifted side driven", "coulomb", {"tyre.friction_coefficient": 1.2},
+     ss.Plane.from_degrees(50.0, 0.0), -math.pi / 2, (0.0, 0.0, 0.0), None, (0, 0),
+     (1.0, 1.5), MODE_TORQUE),
+    ("slip held on one wheel", "slip", STICKY, ss.Plane.from_degrees(50.0, 0.0), 0.8,
+     (0.0, 0.0, 0.0), (0, 0), (0, 0), (0.0, 0.0), MODE_HOLD),  # at rest only wheel 4 is down
     ("coulomb tipping parked", "coulomb", STICKY, TIPPING, -math.pi / 2, (0.0, 0.0, 0.0),
      None, (0, 0), (0.0, 0.0), MODE_TORQUE),
 ]
@@ -114,10 +136,13 @@ IDS = [s[0] for s in STATES]
 
 
 def _params(p3at, name, changes, plane):
-    v = p3at.with_changes(**changes) if changes else p3at
+    """Vehicle and contact parameters; keys ``p.<field>`` of ``changes`` replace a field of
+    :class:`ContactParams` (``dynamics`` is public: massless rims with another law)."""
+    vehicle = {k: x for k, x in changes.items() if not k.startswith("p.")}
+    fields = {k[2:]: x for k, x in changes.items() if k.startswith("p.")}
+    v = p3at.with_changes(**vehicle) if vehicle else p3at
     model = coulomb if name == "coulomb" else slip
-    p = model.params(v, plane, CONVERGED)
-    return v, p
+    return v, model.params(v, plane, CONVERGED)._replace(**fields)
 
 
 def _run(p, case):
@@ -139,6 +164,50 @@ def _clipped(raw):
 
 def _wheels(o, key):
     return np.array([o[f"{key}{i}"] for i in range(1, 5)])
+
+
+def pure_slips(p, o, vx, vy, wz):
+    """Every slip component outside the band ε: the kinetic law alone, no stick candidate."""
+    ht = p.half_track
+    slips = (vx - wz * ht - o["rim_left"], vx + wz * ht - o["rim_right"], vy + wz * p.a,
+             vy - wz * p.b)
+    return min(abs(s) for s in slips) >= p.eps
+
+
+def _assert_each_side_balances(p, der, o, case, sliding):
+    """Each side's wheel equation ``j u̇ = τ/r − X_side − ρ`` (module docstring of
+    ``test_model_terms.py``) with the rolling resistance ρ it allows: locked wheels none, a
+    turning rim the kinetic ``fr N_side σ(u)`` (the smoothed sign over ε), a massless rim
+    ``fr N_side sign(u)`` once it turns (Coulomb's, unsmoothed: the balance's root) and any
+    ``|ρ| ≤ fr N_side`` while it stands or sticks; the delivered torque is the drive law at
+    the rim's speed (the envelope, under the PI law ``kp (u* − u) + ki I`` in PI mode;
+    the DC motor has its own tests, ``test_motor.py``).
+    Tolerance 1e-7 N: the rim's root is found to 1e-10 N or 1e-12 m/s."""
+    mode, (il, ir), cmds = case[-1], case[7], case[8]
+    r = p.r
+    free = mode in (MODE_TORQUE, MODE_PID)
+    for side, (i, k) in enumerate(((1, 3), (2, 4))):
+        key = ("left", "right")[side]
+        tau, u = o[f"tau_{key}"], o[f"rim_{key}"]
+        x_side = o[f"Fx{i}"] + o[f"Fx{k}"]
+        cap = p.fr * (o[f"N{i}"] + o[f"N{k}"])
+        rho = tau / r - x_side - p.j * der[3 + side]
+        if mode == MODE_HOLD:
+            assert rho == pytest.approx(0.0, abs=1e-7)
+        elif mode == MODE_SPEED or p.j > 0.0 and sliding:
+            assert rho == pytest.approx(cap * smooth_sign(u, p.eps), abs=1e-7)
+        else:
+            assert abs(rho) <= cap + 1e-7
+            if sliding and u != 0.0 and p.j == 0.0:
+                assert rho == pytest.approx(math.copysign(cap, u), abs=1e-7)
+        if free and p.drive == DRIVE_ENVELOPE and (sliding or o["stuck"] == 1.0):
+            integral = (il, ir)[side]
+            wanted = (cmds[side] if mode == MODE_TORQUE
+                      else p.speed_kp * (cmds[side] - u) + p.speed_ki * integral)
+            assert tau == pytest.approx(envelope_clip(wanted, u, p.tau_max, p.v0), abs=1e-9)
+            if mode == MODE_PID:
+                rate = cmds[side] - u + (tau - wanted) / p.speed_kp
+                assert der[5 + side] == pytest.approx(rate, abs=1e-9)
 
 
 @pytest.mark.parametrize("case", STATES, ids=IDS)
@@ -175,11 +244,9 @@ def test_every_state_obeys_newton_and_the_contact_definitions(p3at, case):
             assert fx[i] == 0.0 and fy[i] == 0.0, f"{name}: lifted wheel {i + 1} pulls"
         else:
             assert math.hypot(fx[i] / (mux * n[i]), fy[i] / (muy * n[i])) <= 1.0 + 1e-9
+    _assert_each_side_balances(p, der, o, case, pure_slips(p, o, vx, vy, wz))
     # pure states: loads at the transfer the forces cause, the lightest raw load reported
-    slips = (vx - wz * ht - o["rim_left"], vx + wz * ht - o["rim_right"], vy + wz * p.a,
-             vy - wz * p.b)
-    pure = o["stuck"] == 1.0 or min(abs(s) for s in slips) >= p.eps
-    if pure:
+    if o["stuck"] == 1.0 or pure_slips(p, o, vx, vy, wz):
         raw = loads(v, gb, fx.sum() / m, fy.sum() / m)
         np.testing.assert_allclose(n, _clipped(raw), atol=1e-7)
         assert o["min_load_ratio"] == pytest.approx(raw.min() / (m * G * math.cos(plane.slope)),
@@ -222,3 +289,28 @@ def test_scaling_the_mass_and_the_torques_scales_every_force_and_no_motion(p3at,
             assert o_s[key] / SCALE == pytest.approx(o[key], rel=1e-7, abs=1e-9), key
         else:
             assert o_s[key] == pytest.approx(o[key], rel=1e-7, abs=1e-9), key
+
+
+@pytest.mark.parametrize("scale", [1.0, SCALE])
+@pytest.mark.parametrize("vel,heading", [((0.1, -0.4, 0.3), 1.0), ((-0.3, 0.5, -0.6), -2.0),
+                                         ((0.5, 0.2, 0.8), 0.3)])
+def test_sliding_loads_take_three_newton_passes_sideways_and_on_a_small_robot(p3at, vel,
+                                                                               heading, scale):
+    """``test_model_terms.py``'s quadratic convergence of the sliding loads (Newton on the
+    bilinear product split, exact for the slip model, whose rims are states) with both load
+    transfers at work: held wheels sliding sideways and lengthwise on the 12° plane, so that
+    the lateral rows of the Jacobian count (``A_y`` moves the left/right split as much as
+    ``A_x`` the front/rear one), and on the 36 g robot (λ = 1e-3, loads under 1 N). Three
+    passes from the static split match 40 passes to 1e-12 relative (Newton squares a first
+    error of ~1e-3 to ~1e-6 and ~1e-12 of it; substitution, contracting by 0.5–0.7, or a
+    Newton step with a wrong Jacobian row, converging linearly, would keep over 1e-5)."""
+    v = p3at.with_changes(**{"contact.law": "anisotropic"})
+    p = slip.params(v, SLOPE, CONVERGED)
+    p = p._replace(m=scale * p.m, izz=scale * p.izz, j=scale * p.j)
+    few = p._replace(n_iter=3)
+    args = (heading, *vel, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, MODE_HOLD)
+    n = np.array(contact.dynamics(*args, p)[1][:4])
+    n3 = np.array(contact.dynamics(*args, few)[1][:4])
+    one = np.array(contact.dynamics(*args, p._replace(n_iter=1))[1][:4])
+    assert np.abs(one - n).max() > 1e-5 * n.max()  # one pass is not there yet
+    np.testing.assert_allclose(n3, n, rtol=1e-12)

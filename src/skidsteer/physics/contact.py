@@ -218,11 +218,11 @@ def drive_torque(cmd: float, integral: float, u: float, mode: int,
 
 
 def _side_force(u, vxs, vyf, vyr, nf, nr, p):
-    """Tyre forces of one side's front and rear contact at rim speed ``u`` (N, body axes:
-    ``(Fx_front, Fx_rear, Fy_front, Fy_rear)``) and its rolling resistance ρ (N)."""
+    """Longitudinal tyre forces of one side's front and rear contact at rim speed ``u`` (N, body
+    x: ``(Fx_front, Fx_rear)``)."""
     ff = unit_force(vxs - u, vyf, u, p.mu_y, p.eps, p)
     fb = unit_force(vxs - u, vyr, u, p.mu_y, p.eps, p)
-    return nf * ff[0], nr * fb[0], nf * ff[1], nr * fb[1], p.fr * (nf + nr) * smooth_sign(u, p.eps)
+    return nf * ff[0], nr * fb[0]
 
 
 def tread_relaxation(u, cmd, p):
@@ -337,7 +337,7 @@ def _balance(u, cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
     alternated across it and its result was the iteration's parity (issue 25).
     """
     tau = drive_torque(cmd, integral, u, mode, p)[0]
-    xf, xr, _, _, _ = _side_force(u, vxs, vyf, vyr, nf, nr, p)
+    xf, xr = _side_force(u, vxs, vyf, vyr, nf, nr, p)
     turning = 1.0 if u > 0.0 else (-1.0 if u < 0.0 else 0.0)
     return tau / p.r - xf - xr - p.fr * (nf + nr) * turning
 
@@ -356,7 +356,7 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
     bracket), to 1e-12 m/s or 1e-10 N.
     """
     tau0 = drive_torque(cmd, integral, 0.0, mode, p)[0]
-    xf0, xr0, _, _, _ = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
+    xf0, xr0 = _side_force(0.0, vxs, vyf, vyr, nf, nr, p)
     need = tau0 / p.r - xf0 - xr0
     if abs(need) <= p.fr * (nf + nr):
         return 0.0
@@ -410,10 +410,9 @@ def _side_rim_speed(cmd, integral, mode, vxs, vyf, vyr, nf, nr, p):
 
 
 def _contact_ok(x_side, y_axle, n_side, n_axle, p):
-    """Utilisation ``√((X/(µx N_side))² + (Y/(µy N_axle))²)`` of the sums' shares (≤ 1 holds)."""
-    ux = x_side / (p.mu * n_side) if n_side > 0.0 else (0.0 if x_side == 0.0 else math.inf)
-    uy = y_axle / (p.mu_y * n_axle) if n_axle > 0.0 else (0.0 if y_axle == 0.0 else math.inf)
-    return math.hypot(ux, uy)
+    """Utilisation ``√((X/(µx N_side))² + (Y/(µy N_axle))²)`` of the sums' shares (≤ 1 holds),
+    of a loaded contact (its side's and axle's loads include its own, so both are > 0)."""
+    return math.hypot(x_side / (p.mu * n_side), y_axle / (p.mu_y * n_axle))
 
 
 def _shares(n, xl, xr, yf, yb):
@@ -652,10 +651,16 @@ def _lateral_at_limit(n, xl, xr, yf, yb, p):
     beside its traction: ``(X_side/(µx N_side))² + (λ Y_axle/(µy N_axle))² ≤ 1`` at every
     loaded contact, the traction ``X`` kept (the massless wheel's balance fixes it). Returns
     the largest such ``λ`` below 1, or ``-1`` where a contact's traction alone passes its
-    limit (the wheels then spin: sliding) or the stuck forces fit (``λ`` would be 1).
+    limit (the wheels then spin: sliding), where a side whose wheels have both lifted is
+    left a traction (its limit is 0: the free rims spin up, as in sliding, and the shares
+    would drop the force the stuck accelerations count) or the stuck forces fit (``λ``
+    would be 1).
     """
     n1, n2, n3, n4 = n
     nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    tiny = 1e-12 * p.m * p.g  # round-off of a force sum, as in _feasible
+    if (nl <= 0.0 and abs(xl) > tiny) or (nr_ <= 0.0 and abs(xr) > tiny):
+        return -1.0
     lam = 1.0
     for ni, x, y, ns, na in ((n1, xl, yf, nl, nf), (n2, xr, yf, nr_, nf),
                              (n3, xl, yb, nl, nb), (n4, xr, yb, nr_, nb)):
@@ -704,14 +709,14 @@ def _lateral_box(n, xl, xr, vx, vy, wz, gy, k, p):
     ``benchmarks/bench_stalls.py``, σ_b at ±1e-5 m/s).
     """
     m, izz, a, b, ht = p.m, p.izz, p.a, p.b, p.half_track
-    n1, n2, n3, n4 = n
-    nl, nr_, nf, nb = n1 + n3, n2 + n4, n1 + n2, n3 + n4
+    nl, nr_, nf, nb = n[0] + n[2], n[1] + n[3], n[0] + n[1], n[2] + n[3]
     ul2 = (xl / (p.mu * nl)) ** 2 if nl > 0.0 else 0.0
     ur2 = (xr / (p.mu * nr_)) ** 2 if nr_ > 0.0 else 0.0
-    used_f = max(ul2 if n1 > 0.0 else 0.0, ur2 if n2 > 0.0 else 0.0)
-    used_b = max(ul2 if n3 > 0.0 else 0.0, ur2 if n4 > 0.0 else 0.0)
-    lf = p.mu_y * nf * math.sqrt(max(0.0, 1.0 - used_f)) if nf > 0.0 else 0.0
-    lb = p.mu_y * nb * math.sqrt(max(0.0, 1.0 - used_b)) if nb > 0.0 else 0.0
+    # each axle's room beside the traction of its loaded contacts: a lifted contact's side has
+    # lifted (its share ul2 or ur2 is 0) or its axle has (its limit µy N_axle is 0), the
+    # lift-off split being a front fraction times a left one (loads.clip_liftoff)
+    room = math.sqrt(max(0.0, 1.0 - max(ul2, ur2)))
+    lf, lb = p.mu_y * nf * room, p.mu_y * nb * room
     sf, sb = vy + wz * a, vy - wz * b
     # the force's range is the negated resistance range: Y σ ≤ 0 is ρ σ ≥ 0 for ρ = −Y
     neg_hi, neg_lo = _rolling_range(lf, sf, p)
