@@ -37,9 +37,6 @@ from test_model_terms import CONVERGED, gravity_body, loads
 import skidsteer as ss
 from skidsteer.models import coulomb, slip
 from skidsteer.physics import contact
-from skidsteer.vehicle import STANDARD_GRAVITY as G
-from skidsteer.physics.drive import envelope_clip
-from skidsteer.physics.friction import smooth_sign
 from skidsteer.physics.contact import (
     DRIVE_ENVELOPE,
     MODE_HOLD,
@@ -48,6 +45,9 @@ from skidsteer.physics.contact import (
     MODE_TORQUE,
     OUTPUT_NAMES,
 )
+from skidsteer.physics.drive import envelope_clip
+from skidsteer.physics.friction import smooth_sign
+from skidsteer.vehicle import STANDARD_GRAVITY as G
 
 SLOPE = ss.Plane.from_degrees(12.0, 40.0)
 TIPPING = ss.Plane.from_degrees(42.0, 0.0)  # past the preset's tipping ratio sideways
@@ -73,6 +73,12 @@ STATES = [
      (0.6, 0.0), MODE_PID),
     ("slip hold sliding", "slip", {}, SLOPE, -2.3, (0.4, -0.3, 1.2), (0, 0), (0, 0),
      (0.0, 0.0), MODE_HOLD),
+    ("coulomb pid braking", "coulomb", {}, ss.FLAT, 0.0, (0.8, 0.3, 0.5), None, (0.0, 0.0),
+     (0.3, 0.3), MODE_PID),  # the PI torque brakes: τ* = kp (u* − u) < 0 while u* > 0
+    ("coulomb creeping sideways", "coulomb", {}, SLOPE, 0.4, (0.3, 0.03, 0.0), None, (0, 0),
+     (1.0, 1.0), MODE_TORQUE),  # lateral slip 3 ε: kinetic, though a stick would fit
+    ("slip creeping sideways", "slip", {}, SLOPE, 0.4, (0.3, 0.003, 0.0), (0.3, 0.3), (0, 0),
+     (0.3, 0.3), MODE_SPEED),
     # stick: rolling, parked, prescribed
     ("coulomb rolling stick", "coulomb", {}, ss.FLAT, 0.0, (0.3, 0.0, 0.0), None, (0, 0),
      (2.0, 2.0), MODE_TORQUE),
@@ -111,6 +117,8 @@ STATES = [
      (14.0, 14.0), MODE_TORQUE),
     ("coulomb wheelie sliding", "coulomb", GRIP, ss.FLAT, 0.0, (0.3, 0.2, 0.5), None, (0, 0),
      (14.0, 13.0), MODE_TORQUE),
+    ("coulomb wheelie sliding backwards", "coulomb", GRIP, ss.FLAT, 0.0, (0.3, 0.2, 0.5), None,
+     (0, 0), (14.0, -13.0), MODE_TORQUE),  # the lifted side spins back to −v₀
     ("slip tipping held", "slip", STICKY, TIPPING, math.pi / 2, (0.0, 0.0, 0.0), (0, 0),
      (0, 0), (0.0, 0.0), MODE_HOLD),
     ("slip tipping sliding", "slip", STICKY, TIPPING, math.pi / 2, (0.1, -0.3, 0.5), (0, 0),
@@ -245,6 +253,18 @@ def test_every_state_obeys_newton_and_the_contact_definitions(p3at, case):
         else:
             assert math.hypot(fx[i] / (mux * n[i]), fy[i] / (muy * n[i])) <= 1.0 + 1e-9
     _assert_each_side_balances(p, der, o, case, pure_slips(p, o, vx, vy, wz))
+    # outside the band (no stick candidate, no blend) a contact that slides by ε or more
+    # carries the kinetic Coulomb force on its ellipse, F = −N M² s/|M s|, M = diag(µx, µy)
+    ht = p.half_track
+    sx = np.array([vx - wz * ht - o["rim_left"], vx + wz * ht - o["rim_right"]] * 2)
+    sy = np.array([vy + wz * p.a] * 2 + [vy - wz * p.b] * 2)
+    if max(np.abs(sx).max(), np.abs(sy).max()) >= p.eps and p.law != contact.LAW_SHEAR:
+        muy = p.mu if p.law == contact.LAW_CIRCLE else p.mu_y
+        for i in range(4):
+            if math.hypot(sx[i], sy[i]) >= p.eps:
+                size = math.hypot(p.mu * sx[i], muy * sy[i])
+                kinetic = (-n[i] * p.mu**2 * sx[i] / size, -n[i] * muy**2 * sy[i] / size)
+                np.testing.assert_allclose((fx[i], fy[i]), kinetic, rtol=1e-9, atol=1e-7)
     # pure states: loads at the transfer the forces cause, the lightest raw load reported
     if o["stuck"] == 1.0 or pure_slips(p, o, vx, vy, wz):
         raw = loads(v, gb, fx.sum() / m, fy.sum() / m)
@@ -314,3 +334,160 @@ def test_sliding_loads_take_three_newton_passes_sideways_and_on_a_small_robot(p3
     one = np.array(contact.dynamics(*args, p._replace(n_iter=1))[1][:4])
     assert np.abs(one - n).max() > 1e-5 * n.max()  # one pass is not there yet
     np.testing.assert_allclose(n3, n, rtol=1e-12)
+
+
+# ---- the stick test's helpers at their boundaries (hand values) ---------------------------
+
+def _flat(p3at, **fields):
+    return coulomb.params(p3at, ss.FLAT, CONVERGED)._replace(**fields)
+
+
+@pytest.mark.parametrize("scale", [1.0, 2.0**-10])
+def test_feasible_reads_each_contacts_own_ellipse_exactly_at_its_limit(p3at, scale):
+    """``_feasible``: contact i is within its limit iff
+    ``(X_side/(µ N_side))² + (Y_axle/(µy N_axle))² ≤ 1`` (its side's traction and its axle's
+    lateral force, shared like the loads). Loads 16, 32, 64, 128 N (times 2⁻¹⁰ as well: a
+    30 g robot, loads under 1 N; powers of two keep every ratio exact), µ = 0.5, µy = 0.25.
+    For each contact alone: its side's traction and its axle's lateral force at 0.71 of
+    their limits (utilisation 1.004) is refused, at 0.70 (0.990) held, while every other
+    contact carries at most one of the two (0.71 < 1). Traction exactly µ N_side with no
+    lateral force is on the ellipse: held. A lifted side (N_L = 0) may keep a force sum
+    only at round-off, 1e-12 of the weight: 0.5e-12 m g held, 2e-12 m g refused."""
+    p = _flat(p3at, mu=0.5, mu_y=0.25)
+    n = tuple(scale * x for x in (16.0, 32.0, 64.0, 128.0))
+    side_load = (n[0] + n[2], n[1] + n[3])
+    axle_load = (n[0] + n[1], n[2] + n[3])
+    for contact_i, (side, axle) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
+        for f, held in ((0.71, False), (0.70, True)):
+            x = [0.0, 0.0]
+            y = [0.0, 0.0]
+            x[side] = f * p.mu * side_load[side]
+            y[axle] = f * p.mu_y * axle_load[axle]
+            assert contact._feasible(n, x[0], x[1], y[0], y[1], p) is held, (contact_i, f)
+    for side in (0, 1):
+        x = [0.0, 0.0]
+        x[side] = p.mu * side_load[side]  # exactly on the ellipse
+        assert contact._feasible(n, x[0], x[1], 0.0, 0.0, p)
+        x[side] *= 1.0 + 2.0**-40
+        assert not contact._feasible(n, x[0], x[1], 0.0, 0.0, p)
+    lifted = (0.0, 32.0, 0.0, 128.0)
+    w = p.m * p.g
+    assert contact._feasible(lifted, 0.5e-12 * w, 0.0, 0.0, 0.0, p)
+    assert not contact._feasible(lifted, 2e-12 * w, 0.0, 0.0, 0.0, p)
+    assert contact._feasible(lifted, 0.0, 0.3 * p.mu * 160.0, 0.1 * p.mu_y * 32.0,
+                             0.1 * p.mu_y * 128.0, p)
+
+
+def test_powers_count_each_slip_component_outside_the_dead_zone(p3at):
+    """``_powers``: contact i's stuck force on its residual slip, per newton of load,
+    ``X_side/N_side σ_side + Y_axle/N_axle σ_axle`` (load-proportional shares), a component
+    under ``δ = 1e-3 ε`` counted as 0. Loads 16, 32, 64, 128 N and sums giving ±0.1 N per
+    newton on each side and axle (X_L = 8, X_R = −16, Y_f = 4.8, Y_b = −19.2 N); slips at
+    2δ or 3δ (counted) and ±δ/2 (not), each component in turn inside and outside. Exact to
+    round-off (1e-12 relative)."""
+    p = _flat(p3at)
+    d = 1e-3 * p.eps
+    n = (16.0, 32.0, 64.0, 128.0)
+    sums = (8.0, -16.0, 4.8, -19.2)
+    per = (0.1, -0.1, 0.1, -0.1)  # X_L/N_L, X_R/N_R, Y_f/N_f, Y_b/N_b
+    for slips in ((2 * d, 0.5 * d, -0.5 * d, 3 * d), (0.5 * d, 2 * d, 3 * d, -0.5 * d)):
+        kept = [s if abs(s) >= d else 0.0 for s in slips]
+        px = (per[0] * kept[0], per[1] * kept[1])
+        py = (per[2] * kept[2], per[3] * kept[3])
+        expected = (px[0] + py[0], px[1] + py[0], px[0] + py[1], px[1] + py[1])
+        got = contact._powers(n, *sums, *slips, p)
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-20)
+
+
+def test_decay_rate_is_where_each_stuck_element_stops_working(p3at):
+    """``_decay_rate``: each element's power is linear in the decay rate,
+    ``P(k) = P(0) + k (P(k0) − P(0))/k0``; an element doing work above the tolerance
+    ``1e-9 g ε`` per newton at ``k0`` needs ``k = −P(0)/slope`` (zero work), the largest
+    over the elements; a slope ≥ 0 (faster decay does not help) has no such rate: negative.
+    Here k0 = 1/s, ε = 0.01 m/s, g = 9.80665: tolerance 9.8e-11 W/N."""
+    p = _flat(p3at)
+    zeros = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    def rate(w0, w1):
+        return contact._decay_rate(1.0, w0 + zeros[len(w0):], w1 + zeros[len(w1):], p)
+
+    assert rate((2e-3,), (1e-3,)) == pytest.approx(2.0, rel=1e-8)  # P(k) = 2e-3 − 1e-3 k
+    assert rate((2e-3, 5e-3), (1e-3, 3e-3)) == pytest.approx(2.5, rel=1e-8)  # the larger
+    assert rate((1e-3,), (1e-3,)) < 0.0  # slope 0
+    assert rate((0.5e-3,), (1e-3,)) < 0.0  # slope 5e-4 > 0
+    assert rate((2e-9,), (1e-9,)) == pytest.approx(2.0, rel=1e-8)  # 1e-9: ten tolerances
+    assert rate((1e-10,), (5e-11,)) == 1.0  # half the tolerance: not working, k0 kept
+
+
+def test_lateral_at_limit_with_a_contact_without_lateral_force_or_on_a_lifted_side(p3at):
+    """``_lateral_at_limit`` as in ``test_contact_edges.py``'s closed forms (equal loads 50 N,
+    traction at ux = 0.6, the front axle's lateral at uy = 1: λ = √(1 − 0.36) = 0.8) with
+    the rear axle carrying no lateral force (those contacts decide nothing), and with the
+    left side lifted: its wheels carry no traction (then the right side decides) or are
+    left one (−1: its free rims would spin, the state slides)."""
+    p = _flat(p3at)
+    n = (50.0, 50.0, 50.0, 50.0)
+    cx, cy = p.mu * 100.0, p.mu_y * 100.0
+    assert contact._lateral_at_limit(n, 0.6 * cx, 0.6 * cx, cy, 0.0, p) == pytest.approx(0.8)
+    lifted = (0.0, 50.0, 0.0, 50.0)
+    cy_lifted = p.mu_y * 50.0
+    got = contact._lateral_at_limit(lifted, 0.0, 0.6 * cx, cy_lifted, cy_lifted, p)
+    assert got == pytest.approx(0.8)
+    assert contact._lateral_at_limit(lifted, 1.0, 0.6 * cx, cy_lifted, cy_lifted, p) == -1.0
+
+
+@pytest.mark.parametrize("tau_l,share,clipped", [(3.0, 0.5, "L+"), (3.0, -0.5, "R-"),
+                                                 (-3.0, 0.5, "R+"), (-3.0, -0.5, "L-")])
+def test_parked_split_meets_each_of_its_four_rolling_limits_on_unequal_sides(p3at, tau_l,
+                                                                              share, clipped):
+    """The coulomb model parked across a 10° slope (g_y = g sin α: the downhill side carries
+    more, so the sides' static rolling limits ``c = fr N_side`` differ, c_L = 9.0 N,
+    c_R = 5.8 N), torques ``τ_L/r = ±3 c_L`` and ``τ_R/r = S − τ_L/r``: the hold needs
+    ``ρ_L + ρ_R = S`` (the wheel equations with the body at rest, ``X_L + X_R = 0``), here
+    ``S = ±0.5 (c_L + c_R)``. The least-norm split leans ρ of the side with the big torque
+    its way and ρ of the other side against it (each cuts its own side's traction), so it
+    is clipped at the first of the two limits it reaches: ``ρ_L = ±c_L`` where that leaves
+    the other side within its own, ``|S ∓ c_L| ≤ c_R``, else the other side's ``ρ_R = ∓c_R``
+    (the norm is convex in the split, so the constrained minimum is the clipped one). The
+    four cases put the split on each of the four bounds; still held (``ok``). Exact to
+    round-off: 1e-12 relative."""
+    p = _flat(p3at)
+    plane = ss.Plane.from_degrees(10.0, 0.0)
+    gb = gravity_body(plane, math.pi / 2)  # heading across the slope: gravity to the left
+    v = p3at
+    n = loads(v, gb, 0.0, -gb[1])  # at rest: A = −g in the plane
+    c_l, c_r = p.fr * (n[0] + n[2]), p.fr * (n[1] + n[3])
+    assert c_l > 1.5 * c_r  # the sides differ
+    s = share * (c_l + c_r)
+    tl = tau_l * c_l * p.r
+    tr = (s - tau_l * c_l) * p.r
+    ok, acc, _, rho, _, _ = contact._stick_free(0.0, 0.0, 0.0, 0.0, 0.0, tl, tr, *gb, p.k_stick,
+                                                p)
+    expected = {"L+": (c_l, s - c_l), "L-": (-c_l, s + c_l), "R+": (s - c_r, c_r),
+                "R-": (s + c_r, -c_r)}[clipped]
+    assert ok
+    np.testing.assert_allclose(rho, expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(acc, 0.0, atol=1e-12)  # at rest: nothing to decay
+
+
+@pytest.mark.parametrize("vx", [-5e-4, -2e-3])
+@pytest.mark.parametrize("tau", [0.3, 0.5])
+def test_parked_wheels_rolling_back_under_a_forward_torque_do_no_positive_work(p3at, vx, tau):
+    """The coulomb model parked on the flat, creeping backwards (vx < 0, inside ε: the wheels
+    turn back at u = vx, more than the dead zone 1e-3 ε) under equal forward torques below
+    the hold (2τ/r < fr m g): the stuck candidate's rolling resistance must not push the
+    rotation, ``ρ u ≥ 0``, so with ``u < 0`` each side's ``ρ ≤ 0``. The hold needs
+    ``ρ_L + ρ_R = 2τ/r + m k vx`` (the wheel equations with ``m v̇x = X_L + X_R = −m k vx``),
+    positive at the preset's decay rate k = 50/s (``m k |vx|`` 0.9–3.6 N, ``2τ/r`` 5.6–9.3 N):
+    the decay is raised until the rolling resistance does no work, ``ρ = 0``, so
+    ``m v̇x = 2τ/r`` (the torques alone decelerate the creep; ``X_side = τ/r``). Tolerance
+    1e-8 relative: the raised rate carries a 1e-9 margin (``_decay_rate``)."""
+    p = _flat(p3at)
+    der, out = contact.dynamics(0.0, vx, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, tau, tau,
+                                MODE_TORQUE, p)
+    o = dict(zip(OUTPUT_NAMES, out))
+    assert p.m * p.k_stick * abs(vx) < 2 * tau / p.r  # the decay alone would need ρ > 0
+    assert o["stuck"] == 1.0
+    assert der[0] == pytest.approx(2 * tau / (p.r * p.m), rel=1e-8)
+    assert o["Fx1"] + o["Fx3"] == pytest.approx(tau / p.r, rel=1e-8)
+    assert o["Fx2"] + o["Fx4"] == pytest.approx(tau / p.r, rel=1e-8)
