@@ -77,6 +77,8 @@ STATES = [
      (0.3, 0.3), MODE_PID),  # the PI torque brakes: τ* = kp (u* − u) < 0 while u* > 0
     ("coulomb creeping sideways", "coulomb", {}, SLOPE, 0.4, (0.3, 0.03, 0.0), None, (0, 0),
      (1.0, 1.0), MODE_TORQUE),  # lateral slip 3 ε: kinetic, though a stick would fit
+    ("coulomb front axle sliding", "coulomb", {}, ss.FLAT, 0.0, (0.3, 0.005, 0.0507), None,
+     (0, 0), (1.0, 1.0), MODE_TORQUE),  # σ_f = 1.2 ε, σ_b = −0.12 ε: the front slides
     ("slip creeping sideways", "slip", {}, SLOPE, 0.4, (0.3, 0.003, 0.0), (0.3, 0.3), (0, 0),
      (0.3, 0.3), MODE_SPEED),
     # stick: rolling, parked, prescribed
@@ -491,3 +493,25 @@ def test_parked_wheels_rolling_back_under_a_forward_torque_do_no_positive_work(p
     assert der[0] == pytest.approx(2 * tau / (p.r * p.m), rel=1e-8)
     assert o["Fx1"] + o["Fx3"] == pytest.approx(tau / p.r, rel=1e-8)
     assert o["Fx2"] + o["Fx4"] == pytest.approx(tau / p.r, rel=1e-8)
+
+
+@pytest.mark.parametrize("tau", [6.0, 10.0])
+def test_the_state_at_the_contacts_limit_meets_the_kinetic_law_at_the_bands_edge(p3at, tau):
+    """Opposite torques ∓τ on the coulomb model at rest on the flat, turning at a residual yaw
+    rate that puts the front axle's lateral slip ``wz a`` at the band's edge ε (1 ∓ 1e-9):
+    the stuck forces do not fit beside the traction, so inside the band the contacts are
+    held at their limit and that state is blended with the kinetic law by ``λ (1 − x⁴)``
+    (``x = max|σ|/ε``), 0 at ``x = 1``; just outside, the kinetic law alone. The two meet:
+    every derivative and output within 1e-6 (the weight at ``x = 1 − 1e-9`` is 4e-9 λ, times
+    differences of at most 60 rad/s² or 100 N). Without the blend the state jumped there
+    (issue 25: the solver chattered on the band's edge)."""
+    p = _flat(p3at)
+    runs = []
+    for f in (1.0 - 1e-9, 1.0 + 1e-9):
+        wz = p.eps * f / p.a  # a > b: the front axle's slip is the largest component
+        der, out = contact.dynamics(0.0, 0.0, 0.0, wz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -tau, tau,
+                                    MODE_TORQUE, p)
+        runs.append((np.array(der), np.array(out)))
+    assert runs[0][1][OUTPUT_NAMES.index("stuck")] == 0.0  # not held: at the limit
+    np.testing.assert_allclose(runs[0][0], runs[1][0], atol=1e-6)
+    np.testing.assert_allclose(runs[0][1], runs[1][1], atol=1e-6)
