@@ -25,6 +25,13 @@ survivor broke somewhere:
   is replaced by the envelope drive for this (the motor's back-EMF ties torque to speed
   through constants that do not scale with m).
 
+Then closed forms at the boundaries the catalogue does not pin by itself: the sliding loads'
+three Newton passes sideways and on the small robot, the parked split on each of its four
+rolling limits, a parked creep backwards under a forward torque (no positive work), the
+state at the contacts' limit meeting the kinetic law at the band's edge, and the stick
+test's helpers (``_feasible`` exactly on the ellipse, ``_powers``' dead zone,
+``_decay_rate``, ``_lateral_at_limit``) on hand values.
+
 Frames, wheel numbering and units as in ``test_model_terms.py``.
 """
 
