@@ -77,6 +77,18 @@ def test_integers_past_int64_are_finite_numbers():
     assert PiecewiseTorque((0, 1), (10**30, 2), (0, np.int64(3))).left == (10**30, 2)
 
 
+def test_integers_past_the_float_range_are_refused_by_their_size():
+    """10**400 has no float value (float() overflows): refused as not finite, the message
+    giving its size in bits, not 401 digits (a Python int's repr can be thousands long)."""
+    big = 10**400
+    with pytest.raises(ss.ParameterError, match=r"^inputs\.right\[1\] = an integer of 1329 "
+                                                r"bits: must be a finite number$"):
+        PiecewiseTorque((0, 1), (0, 0), (0, big))
+    with pytest.raises(ss.ParameterError, match=r"^inputs\.left = an integer of 1329 bits "
+                                                r"N·m: must be a finite number$"):
+        ss.ConstantTorque(big, 0.0)
+
+
 def test_sampled_torque_interpolates_linearly_and_holds_after_the_last_sample():
     s = SampledTorque(np.array([0.0, 1.0, 3.0]), np.array([0.0, 2.0, 4.0]),
                       np.array([1.0, -1.0, -1.0]), source="run.csv")

@@ -156,17 +156,38 @@ def pi_speed_torque(target: float, integral: float, omega: float, wheel_radius: 
     return tau, i, rate
 
 
+def _real(v) -> bool:
+    """``v`` is a real number: an int or float of Python or numpy, not a bool, not complex."""
+    return not isinstance(v, (bool, np.bool_)) and isinstance(
+        v, (int, float, np.integer, np.floating))  # real: np.number has complex
+
+
+def _finite(v) -> bool:
+    """A real ``v`` of finite float value; a Python int past the float range (float()
+    overflows) is not."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
 def _check_finite(values, what: str) -> None:
     if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
         raise ParameterError(f"{what} = {values!r}: must be a list of numbers")
     for i, v in enumerate(values):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(
-                v, (int, float, np.integer, np.floating)):  # real: np.number has complex
+        if not _real(v):
             raise ParameterError(f"{what}[{i}] = {v!r}: must be a number")
-    arr = np.asarray(values, dtype=float)
-    bad = np.flatnonzero(~np.isfinite(arr))
-    if bad.size:
-        raise ParameterError(f"{what}[{bad[0]}] = {arr.flat[bad[0]]}: must be a finite number")
+    for i, v in enumerate(values):
+        if not _finite(v):
+            raise ParameterError(f"{what}[{i}] = {_short(v)}: must be a finite number")
+
+
+def _short(v) -> str:
+    """A non-finite real ``v`` as a message shows it: ``nan``, ``inf``, ``-inf``, or an int past
+    the float range by its size (its repr can be thousands of digits long)."""
+    if isinstance(v, int) and not isinstance(v, bool) and not _finite(v):
+        return f"an integer of {v.bit_length()} bits"
+    return str(float(v))
 
 
 @dataclass(frozen=True)
@@ -181,8 +202,8 @@ class ConstantTorque:
     def __post_init__(self) -> None:
         for side in ("left", "right"):
             v = getattr(self, side)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ParameterError(f"inputs.{side} = {v!r} N·m: must be a finite number")
+            if not (_real(v) and _finite(v)):
+                raise ParameterError(f"inputs.{side} = {_short(v)} N·m: must be a finite number")
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
