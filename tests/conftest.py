@@ -69,8 +69,8 @@ def _plain_kernels_through_the_trampolines(monkeypatch):
     globals are the module's), so they met the placeholder ``deriv`` and every plain
     integration failed on the unmutated code. Here ``bind`` (the module's, mutated or not)
     still chooses and validates the kernel, and each call of it runs with the module's
-    ``deriv`` set to the model's for the call (restored after it, so nested integrations
-    work). Outside mutmut, or where ``integrate`` is not mutated, nothing is changed."""
+    ``deriv`` (and ``jacobian``, where one is given) set to the model's for the call
+    (restored after it, so nested integrations work). Outside mutmut, or where ``integrate`` is not mutated, nothing is changed."""
     if not UNDER_MUTMUT:
         return
     from skidsteer import integrate
@@ -79,18 +79,20 @@ def _plain_kernels_through_the_trampolines(monkeypatch):
         return  # not wrapped: bind's clones work as they are
     real_bind = integrate.bind
 
-    def bind(method, deriv_fn, *, compiled=False, key=""):
-        kernel = real_bind(method, deriv_fn, compiled=compiled, key=key)
+    def bind(method, deriv_fn, *, compiled=False, key="", jacobian=None):
+        kernel = real_bind(method, deriv_fn, compiled=compiled, key=key, jacobian=jacobian)
         if compiled:
             return kernel
 
         def run(*args):
-            held = integrate.deriv
+            held = integrate.deriv, integrate.jacobian
             integrate.deriv = deriv_fn
+            if jacobian is not None:  # else the module's own, jacobian_fd or its mutant
+                integrate.jacobian = jacobian
             try:
                 return kernel(*args)
             finally:
-                integrate.deriv = held
+                integrate.deriv, integrate.jacobian = held
 
         return run
 

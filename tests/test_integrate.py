@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 import warnings
 
 import numpy as np
@@ -225,8 +224,6 @@ def failing_jacobian(ctx, t, y, f, jac, jlo, jhi, ytmp, ftmp):
     return False, 1
 
 
-@pytest.mark.skipif("MUTANT_UNDER_TEST" in os.environ,
-                    reason="the mutation run's wrapper of bind binds no Jacobian (conftest.py)")
 @pytest.mark.parametrize("compiled", [False, True])
 def test_ros_takes_a_models_own_jacobian(compiled):
     """``jacobian=``: ROS34PW2 calls the model's Jacobian instead of its finite differences.

@@ -1133,9 +1133,7 @@ def integrate(deriv_fn, ctx, y0, t, *, edges=None, method: str = "dp45",
         raise ValueError(f"h = {h!r}: method {method!r} needs a positive finite step")
     if method == "rk4" and not (isinstance(check_every, int) and check_every >= 1):
         raise ValueError(f"check_every = {check_every!r}: must be an integer >= 1")
-    # the keyword only where given: the tests' mutation-run wrapper of bind has no such keyword
-    kernel = (bind(method, deriv_fn, compiled=compiled, key=key) if jacobian is None
-              else bind(method, deriv_fn, compiled=compiled, key=key, jacobian=jacobian))
+    kernel = bind(method, deriv_fn, compiled=compiled, key=key, jacobian=jacobian)
     out = np.full((ts.size, n), np.nan)
     stats = np.zeros(N_STATS)
     stats[H_OK] = math.inf
