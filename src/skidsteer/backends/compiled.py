@@ -283,10 +283,8 @@ def _command_at():
 def integrator(model, method: str):
     """The compiled :mod:`skidsteer.integrate` kernel of ``method`` for ``model``."""
     k = kernels(model)
-    if k.jacobian is None or METHODS[method] != "ros":
-        return _integrate.bind(METHODS[method], k.derivative, compiled=True, key=digest())
-    return _integrate.bind("ros", k.derivative, compiled=True, key=digest(),
-                           jacobian=k.jacobian)
+    return _integrate.bind(METHODS[method], k.derivative, compiled=True, key=digest(),
+                           jacobian=k.jacobian if METHODS[method] == "ros" else None)
 
 
 def run_kernel(model, method: str, ctx, x0, edges, ts, out, stats, *, rtol: float,
