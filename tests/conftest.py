@@ -70,7 +70,8 @@ def _plain_kernels_through_the_trampolines(monkeypatch):
     integration failed on the unmutated code. Here ``bind`` (the module's, mutated or not)
     still chooses and validates the kernel, and each call of it runs with the module's
     ``deriv`` (and ``jacobian``, where one is given) set to the model's for the call
-    (restored after it, so nested integrations work). Outside mutmut, or where ``integrate`` is not mutated, nothing is changed."""
+    (restored after it, so nested integrations work). Outside mutmut, or where ``integrate``
+    is not mutated, nothing is changed."""
     if not UNDER_MUTMUT:
         return
     from skidsteer import integrate

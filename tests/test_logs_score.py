@@ -268,7 +268,8 @@ def _terrain_for_targets(kin, dd, drift, cur):
     for f, (model, arx, arx_start) in cur.items():
         s = {"model": model, "arx": arx, "arx_start": arx_start}
         current[f] = {**s, "run_mean": dict(s)}
-    return {"terrain": "T", "yaw_rate_rmse": {"ratios": ratios(1), "run_mean": {"ratios": ratios(0)}},
+    return {"terrain": "T",
+            "yaw_rate_rmse": {"ratios": ratios(1), "run_mean": {"ratios": ratios(0)}},
             "heading_drift_5s_deg": {"model": drift[0], "best_kinematic": drift[1]},
             "current_driven": current}
 

@@ -342,5 +342,5 @@ def format_targets(terrains: list[dict]) -> str:
 
 __all__ = ["BOOTSTRAP_RESAMPLES", "BOOTSTRAP_SEED", "HEADING_WINDOW", "PHYSICS", "PREDICTORS",
            "RATIOS", "RunSeries", "block_rms_ci", "current_driven_scores",
-           "current_hook", "format_table", "format_targets", "heading_errors", "score_run", "series_rmse",
-           "summarize", "table_header"]
+           "current_hook", "format_table", "format_targets", "heading_errors", "score_run",
+           "series_rmse", "summarize", "table_header"]
